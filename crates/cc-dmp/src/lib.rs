@@ -1,0 +1,1 @@
+//! Coordinate Change Dynamic Movement Primitives. (Being written.)
