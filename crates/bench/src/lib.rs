@@ -1,0 +1,42 @@
+//! The benchmark harness: scenario files, the runner, metrics and CSV output.
+//!
+//! - [`scenario`]: `scenarios/*.toml` (serde, unknown fields rejected with file and field).
+//! - [`runner`]: runs a scenario on [`control_loop::Simulation`], recording every tick.
+//! - [`metrics`]: the summary, from MuJoCo's ground-truth contact force.
+//! - [`output`]: atomic results folders (`timeseries.csv`, `summary.csv`).
+
+#![warn(missing_docs)]
+
+pub mod metrics;
+pub mod output;
+pub mod runner;
+pub mod scenario;
+
+use std::path::{Path, PathBuf};
+
+/// The scenario run when none is named.
+pub const DEFAULT_SCENARIO: &str = "press_5N_30deg";
+
+/// Runs the scenario file `file` and writes `timeseries.csv` and `summary.csv` into
+/// `out` (default `results/NAME/`). Nothing is written when the scenario is invalid.
+pub fn run_and_write(
+    file: &Path,
+    out: Option<&Path>,
+    progress: Option<&indicatif::ProgressBar>,
+) -> Result<(PathBuf, metrics::Summary), String> {
+    let ls = scenario::load(file)?;
+    // Resolve the scene before creating any output.
+    let out = out
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| scenario::project_root().join("results").join(&ls.name));
+    if let Some(pb) = progress {
+        pb.set_length((ls.scenario.duration_s * ls.scenario.scene.control_hz).round() as u64);
+        pb.set_message(ls.name.clone());
+    }
+    let result = runner::run(&ls, progress)?;
+    let staging = output::Staging::new(&out)?;
+    output::write_csv(&staging.file("timeseries.csv"), &result.records)?;
+    output::write_csv(&staging.file("summary.csv"), std::slice::from_ref(&result.summary))?;
+    let dir = staging.commit()?;
+    Ok((dir, result.summary))
+}

@@ -1,0 +1,67 @@
+//! Writing a run's results folder atomically.
+//!
+//! Files go into a hidden staging folder beside the destination, which replaces the old
+//! folder by renames only once everything is written: an interrupted or failed run never
+//! leaves a truncated file that looks complete, and never destroys earlier results.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+/// Writes `rows` as CSV with a header into `path`.
+pub fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<(), String> {
+    let mut w = csv::Writer::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    for r in rows {
+        w.serialize(r).map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    w.flush().map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// A results folder being written.
+pub struct Staging {
+    staging: PathBuf,
+    dest: PathBuf,
+}
+
+impl Staging {
+    /// Starts writing the folder `dest` (created with its parents at commit).
+    pub fn new(dest: &Path) -> Result<Staging, String> {
+        let parent = dest.parent().unwrap_or(Path::new("."));
+        fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
+        let name = dest
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "results".into());
+        let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&staging);
+        fs::create_dir_all(&staging).map_err(|e| format!("{}: {e}", staging.display()))?;
+        Ok(Staging {
+            staging,
+            dest: dest.to_path_buf(),
+        })
+    }
+
+    /// Path of a file inside the staging folder.
+    pub fn file(&self, name: &str) -> PathBuf {
+        self.staging.join(name)
+    }
+
+    /// Moves the staging folder into place, replacing an older `dest`.
+    pub fn commit(self) -> Result<PathBuf, String> {
+        let old = self.staging.with_extension("old");
+        if self.dest.exists() {
+            fs::rename(&self.dest, &old).map_err(|e| format!("{}: {e}", self.dest.display()))?;
+        }
+        fs::rename(&self.staging, &self.dest).map_err(|e| format!("{}: {e}", self.dest.display()))?;
+        let _ = fs::remove_dir_all(&old);
+        Ok(self.dest.clone())
+    }
+}
+
+impl Drop for Staging {
+    fn drop(&mut self) {
+        // Not committed: leave no half-written folder behind.
+        let _ = fs::remove_dir_all(&self.staging);
+    }
+}

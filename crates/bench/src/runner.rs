@@ -1,0 +1,175 @@
+//! Runs one scenario on the simulated arm and records every control tick.
+//!
+//! The controller sees only the [`Observation`] (robot state, wrist sensor, surface
+//! perceived through the scene's frame sensors). Ground truth from MuJoCo's contact
+//! forces ([`control_loop::ContactTruth`]) is recorded beside it, for the metrics.
+
+use std::time::Instant;
+
+use control_loop::{
+    CartesianImpedance, LowPass, Observation, PoseTarget, Rates, Simulation, WristCompensation,
+};
+use indicatif::ProgressBar;
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use serde::Serialize;
+
+use crate::metrics::{self, Summary};
+use crate::scenario::LoadedScenario;
+
+/// One control tick, as written to `timeseries.csv`.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct TickRecord {
+    /// Simulation time (s).
+    pub t: f64,
+    /// Target normal force F_g (N).
+    pub force_target: f64,
+    /// Normal force from the gravity-compensated wrist sensor, unfiltered (N).
+    pub force_sensor: f64,
+    /// The same, low-pass filtered: what the force loop uses (N).
+    pub force_sensor_filtered: f64,
+    /// Ground-truth normal contact force between pad and surface, from MuJoCo (N).
+    pub force_contact: f64,
+    /// 1 when the pad touches the surface (ground truth), else 0.
+    pub in_contact: u8,
+    /// Contact point in the surface frame, x (m); the last contact point when not in contact.
+    pub contact_x: f64,
+    /// Contact point in the surface frame, y (m).
+    pub contact_y: f64,
+    /// Tool-centre point in the true surface frame, x (m).
+    pub tool_x: f64,
+    /// Tool-centre point in the true surface frame, y (m).
+    pub tool_y: f64,
+    /// Tool-centre point in the true surface frame, z (m; negative below the surface).
+    pub tool_z: f64,
+    /// Depth of the impedance target below the perceived surface set by the force loop (m).
+    pub target_depth: f64,
+    /// Number of joints whose torque was clipped at its limit this tick.
+    pub torque_clipped: u8,
+}
+
+/// A finished (or stopped) run.
+#[derive(Debug, Clone)]
+pub struct RunOutput {
+    /// Every control tick.
+    pub records: Vec<TickRecord>,
+    /// The metrics.
+    pub summary: Summary,
+}
+
+/// Minimum-jerk blend 0 -> 1 over `s` in [0, 1].
+fn min_jerk(s: f64) -> f64 {
+    let s = s.clamp(0.0, 1.0);
+    s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+}
+
+/// Runs the scenario. `progress`, when given, advances once per control tick.
+pub fn run(ls: &LoadedScenario, progress: Option<&ProgressBar>) -> Result<RunOutput, String> {
+    let sc = &ls.scenario;
+    let rates = Rates {
+        physics_hz: sc.scene.physics_hz,
+        control_hz: sc.scene.control_hz,
+    };
+    let mut sim = Simulation::load(&ls.model, rates)?;
+    if let Some(q) = sc.scene.initial_q {
+        sim.set_arm_posture(&q.into());
+    }
+    sim.place_surface(sc.surface.tilt_deg.to_radians(), sc.surface.shift_m);
+
+    let dt = sim.control_dt();
+    let ticks = (sc.duration_s / dt).round() as usize;
+    let mut records = Vec::with_capacity(ticks);
+    let mut obs = Observation::default();
+    sim.observe(&mut obs);
+
+    let comp = WristCompensation {
+        tool_mass: sim.ids().tool_mass,
+        gravity: Vector3::new(0.0, 0.0, -9.81),
+    };
+    // Orientation relationship to the surface: the pad's axis against the normal,
+    // turned from the start orientation by the smallest rotation.
+    let start_pose = obs.tcp;
+    let tool_axis = start_pose.rotation * Vector3::z();
+    let align = UnitQuaternion::rotation_between(&tool_axis, &-obs.surface.normal())
+        .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
+    let rel_rotation = obs.surface.pose.rotation.inverse() * (align * start_pose.rotation);
+    let controller = CartesianImpedance::new(sc.impedance.gains(), obs.q);
+
+    let p = &sc.press;
+    let (cx, cy) = (p.contact_point_m[0], p.contact_point_m[1]);
+    let mut filter = LowPass::new(sc.wrist.lowpass_hz, dt);
+    let mut integral_depth = -p.start_height_m;
+    let mut tau = control_loop::JointVector::zeros();
+    let mut last_point = Point3::origin();
+    let mut stopped_reason = String::new();
+    let wall = Instant::now();
+
+    for _ in 0..ticks {
+        sim.observe(&mut obs);
+        let truth = sim.contact_truth(last_point);
+        last_point = truth.point;
+        let normal = obs.surface.normal();
+        let force_sensor = comp.normal_force(&obs.wrist_force, &obs.wrist_frame, &normal);
+        let force_filtered = filter.update(force_sensor);
+
+        // Impedance target in the perceived surface frame.
+        let t = obs.time;
+        let target_rotation = obs.surface.pose.rotation * rel_rotation;
+        let depth;
+        let target = if t < sc.scene.approach_time_s {
+            let s = min_jerk(t / sc.scene.approach_time_s.max(1e-9));
+            let above = obs.surface.pose * Point3::new(cx, cy, p.start_height_m);
+            let pos = start_pose.translation.vector.lerp(&above.coords, s);
+            let rot = start_pose.rotation.slerp(&target_rotation, s);
+            depth = -p.start_height_m;
+            Isometry3::from_parts(Translation3::from(pos), rot)
+        } else {
+            // PI force loop along the normal (rate-limited), moving the target into the surface.
+            let error = p.force_target_n - force_filtered;
+            let rate = (p.ki * error).clamp(-p.max_speed_m_s, p.max_speed_m_s);
+            integral_depth += rate * dt;
+            depth = integral_depth + p.kp * error;
+            let point = obs.surface.pose * Point3::new(cx, cy, -depth);
+            Isometry3::from_parts(Translation3::from(point.coords), target_rotation)
+        };
+        controller.torques_into(&obs, &PoseTarget::at_rest(target), &mut tau);
+        let clipped = sim.apply_torques(&tau);
+
+        let contact_local = truth.point_in_surface();
+        let tool_local = truth
+            .surface_pose
+            .inverse_transform_point(&Point3::from(obs.tcp.translation.vector));
+        records.push(TickRecord {
+            t,
+            force_target: p.force_target_n,
+            force_sensor,
+            force_sensor_filtered: force_filtered,
+            force_contact: truth.normal_force,
+            in_contact: truth.in_contact as u8,
+            contact_x: contact_local.x,
+            contact_y: contact_local.y,
+            tool_x: tool_local.x,
+            tool_y: tool_local.y,
+            tool_z: tool_local.z,
+            target_depth: depth,
+            torque_clipped: clipped as u8,
+        });
+        if let Some(pb) = progress {
+            pb.inc(1);
+        }
+        if let Err(e) = sim.advance() {
+            stopped_reason = e.to_string();
+            break;
+        }
+    }
+    let wall_time = wall.elapsed().as_secs_f64();
+    let summary = metrics::summarize(
+        &ls.name,
+        &records,
+        sc.settle_time_s,
+        records.len() * sim.substeps(),
+        sim.time(),
+        wall_time,
+        stopped_reason,
+    );
+    Ok(RunOutput { records, summary })
+}

@@ -1,0 +1,326 @@
+//! Scenario files (`scenarios/*.toml`).
+//!
+//! Every table rejects unknown fields, so a typo is an error that names the file, the
+//! line and the field, before anything runs or is written. Paths inside a scenario are
+//! relative to the scenario file's folder. See the README ("Writing a scenario").
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+/// A scenario: what scene, which surface, which task, which gains.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// One line saying what the scenario shows.
+    #[serde(default)]
+    pub description: String,
+    /// Simulated duration of the run (s).
+    pub duration_s: f64,
+    /// Metrics start this long after the first contact (s), so the initial transient
+    /// does not count. Typical 1-3 s.
+    #[serde(default = "default_settle")]
+    pub settle_time_s: f64,
+    /// Scene and rates.
+    #[serde(default)]
+    pub scene: SceneConfig,
+    /// Surface placement.
+    #[serde(default)]
+    pub surface: SurfaceConfig,
+    /// The pressing task with its force loop.
+    pub press: PressConfig,
+    /// Arm impedance gains.
+    #[serde(default)]
+    pub impedance: ImpedanceConfig,
+    /// Wrist force processing.
+    #[serde(default)]
+    pub wrist: WristConfig,
+}
+
+fn default_settle() -> f64 {
+    2.0
+}
+
+/// Scene file and rates.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SceneConfig {
+    /// MJCF scene, relative to the scenario file; the default is the project's
+    /// `models/wiping_scene.xml`.
+    pub model: Option<PathBuf>,
+    /// Physics rate (Hz); the MuJoCo timestep is its inverse.
+    pub physics_hz: f64,
+    /// Control rate (Hz); must divide `physics_hz`.
+    pub control_hz: f64,
+    /// Start posture of the arm's seven joints (rad); the model's `home` keyframe when absent.
+    pub initial_q: Option<[f64; 7]>,
+    /// Seconds the arm takes to move from its start pose to above the contact point.
+    pub approach_time_s: f64,
+}
+
+impl Default for SceneConfig {
+    fn default() -> Self {
+        SceneConfig {
+            model: None,
+            physics_hz: 1000.0,
+            control_hz: 500.0,
+            initial_q: None,
+            approach_time_s: 1.5,
+        }
+    }
+}
+
+/// Where the surface is.
+#[derive(Debug, Clone, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct SurfaceConfig {
+    /// Inclination about the world y axis (deg): 0 horizontal, 90 a vertical wall facing the arm.
+    #[serde(default)]
+    pub tilt_deg: f64,
+    /// Offset along the surface normal (m).
+    #[serde(default)]
+    pub shift_m: f64,
+}
+
+/// Press the pad on one point of the surface at a target force with a PI loop along
+/// the normal (the loop moves the impedance target into the surface).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PressConfig {
+    /// Target normal force F_g (N). Typical 2-30.
+    pub force_target_n: f64,
+    /// Contact point in the surface frame (m), x and y.
+    #[serde(default)]
+    pub contact_point_m: [f64; 2],
+    /// Height above the surface where the approach ends and the force loop starts (m).
+    #[serde(default = "default_start_height")]
+    pub start_height_m: f64,
+    /// Proportional gain of the force loop (m/N).
+    #[serde(default = "default_kp")]
+    pub kp: f64,
+    /// Integral gain of the force loop (m/(N s)).
+    #[serde(default = "default_ki")]
+    pub ki: f64,
+    /// Fastest the loop may move the target along the normal (m/s).
+    #[serde(default = "default_max_speed")]
+    pub max_speed_m_s: f64,
+}
+
+fn default_start_height() -> f64 {
+    0.02
+}
+fn default_kp() -> f64 {
+    2.0e-4
+}
+fn default_ki() -> f64 {
+    5.0e-3
+}
+fn default_max_speed() -> f64 {
+    0.03
+}
+
+/// Cartesian impedance gains (see `control_loop::ImpedanceGains`).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct ImpedanceConfig {
+    /// N/m.
+    pub translational_stiffness: f64,
+    /// N m/rad.
+    pub rotational_stiffness: f64,
+    /// 1 = critical.
+    pub damping_ratio: f64,
+    /// N m/rad.
+    pub nullspace_stiffness: f64,
+    /// N m s/rad.
+    pub nullspace_damping: f64,
+}
+
+impl Default for ImpedanceConfig {
+    fn default() -> Self {
+        let g = control_loop::ImpedanceGains::default();
+        ImpedanceConfig {
+            translational_stiffness: g.translational_stiffness,
+            rotational_stiffness: g.rotational_stiffness,
+            damping_ratio: g.damping_ratio,
+            nullspace_stiffness: g.nullspace_stiffness,
+            nullspace_damping: g.nullspace_damping,
+        }
+    }
+}
+
+impl ImpedanceConfig {
+    /// As controller gains.
+    pub fn gains(&self) -> control_loop::ImpedanceGains {
+        control_loop::ImpedanceGains {
+            translational_stiffness: self.translational_stiffness,
+            rotational_stiffness: self.rotational_stiffness,
+            damping_ratio: self.damping_ratio,
+            nullspace_stiffness: self.nullspace_stiffness,
+            nullspace_damping: self.nullspace_damping,
+        }
+    }
+}
+
+/// Wrist force processing.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct WristConfig {
+    /// Low-pass cutoff of the normal force the controller uses (Hz); 0 = no filter.
+    pub lowpass_hz: f64,
+}
+
+impl Default for WristConfig {
+    fn default() -> Self {
+        WristConfig { lowpass_hz: 50.0 }
+    }
+}
+
+/// A scenario with where it came from.
+#[derive(Debug, Clone)]
+pub struct LoadedScenario {
+    /// Name: the file stem.
+    pub name: String,
+    /// The file.
+    pub file: PathBuf,
+    /// The scene file, resolved.
+    pub model: PathBuf,
+    /// The parsed scenario.
+    pub scenario: Scenario,
+}
+
+/// The project's root (two levels above this crate).
+pub fn project_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .canonicalize()
+        .unwrap_or_else(|_| Path::new(env!("CARGO_MANIFEST_DIR")).join("../.."))
+}
+
+/// Resolves a scenario argument: an existing path, or a name under `scenarios/`.
+pub fn resolve(arg: &str) -> PathBuf {
+    let p = PathBuf::from(arg);
+    if p.is_file() || arg.ends_with(".toml") || arg.contains('/') {
+        p
+    } else {
+        project_root().join("scenarios").join(format!("{arg}.toml"))
+    }
+}
+
+/// Reads, parses and checks a scenario file. Errors name the file (and the field).
+pub fn load(file: &Path) -> Result<LoadedScenario, String> {
+    let text = std::fs::read_to_string(file).map_err(|e| format!("{}: {e}", file.display()))?;
+    let scenario = parse(&text).map_err(|e| format!("{}: {e}", file.display()))?;
+    let dir = file.parent().unwrap_or(Path::new("."));
+    let model = match &scenario.scene.model {
+        Some(m) => dir.join(m),
+        None => project_root().join("models").join("wiping_scene.xml"),
+    };
+    let name = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "scenario".into());
+    Ok(LoadedScenario {
+        name,
+        file: file.to_path_buf(),
+        model,
+        scenario,
+    })
+}
+
+/// Parses scenario text and checks the values.
+pub fn parse(text: &str) -> Result<Scenario, String> {
+    let s: Scenario = toml::from_str(text).map_err(|e| e.to_string().trim_end().to_string())?;
+    s.validate()?;
+    Ok(s)
+}
+
+impl Scenario {
+    /// Checks values that parse but make no sense; the message names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        let positive = |v: f64, field: &str| {
+            if v > 0.0 && v.is_finite() {
+                Ok(())
+            } else {
+                Err(format!("field `{field}` must be a positive number (got {v})"))
+            }
+        };
+        let non_negative = |v: f64, field: &str| {
+            if v >= 0.0 && v.is_finite() {
+                Ok(())
+            } else {
+                Err(format!("field `{field}` must be zero or positive (got {v})"))
+            }
+        };
+        positive(self.duration_s, "duration_s")?;
+        non_negative(self.settle_time_s, "settle_time_s")?;
+        positive(self.scene.physics_hz, "scene.physics_hz")?;
+        positive(self.scene.control_hz, "scene.control_hz")?;
+        non_negative(self.scene.approach_time_s, "scene.approach_time_s")?;
+        control_loop::Rates {
+            physics_hz: self.scene.physics_hz,
+            control_hz: self.scene.control_hz,
+        }
+        .substeps()
+        .map_err(|e| format!("fields `scene.physics_hz`/`scene.control_hz`: {e}"))?;
+        if !(-100.0..=100.0).contains(&self.surface.tilt_deg) {
+            return Err(format!(
+                "field `surface.tilt_deg` must be within -100..100 degrees (got {})",
+                self.surface.tilt_deg
+            ));
+        }
+        positive(self.press.force_target_n, "press.force_target_n")?;
+        non_negative(self.press.start_height_m, "press.start_height_m")?;
+        non_negative(self.press.kp, "press.kp")?;
+        non_negative(self.press.ki, "press.ki")?;
+        positive(self.press.max_speed_m_s, "press.max_speed_m_s")?;
+        positive(self.impedance.translational_stiffness, "impedance.translational_stiffness")?;
+        positive(self.impedance.rotational_stiffness, "impedance.rotational_stiffness")?;
+        non_negative(self.impedance.damping_ratio, "impedance.damping_ratio")?;
+        non_negative(self.wrist.lowpass_hz, "wrist.lowpass_hz")?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = "duration_s = 3.0\n[press]\nforce_target_n = 5.0\n";
+
+    #[test]
+    fn minimal_scenario_gets_defaults() {
+        let s = parse(MINIMAL).unwrap();
+        assert_eq!(s.scene.physics_hz, 1000.0);
+        assert_eq!(s.press.contact_point_m, [0.0, 0.0]);
+    }
+
+    #[test]
+    fn typo_in_a_field_is_named() {
+        let err = parse("duration_s = 3.0\n[press]\nforce_target_n = 5.0\nkpp = 1.0\n").unwrap_err();
+        assert!(err.contains("kpp"), "{err}");
+        let err = parse("duration_s = 3.0\n[surface]\ntilt_degs = 3.0\n[press]\nforce_target_n = 5.0\n")
+            .unwrap_err();
+        assert!(err.contains("tilt_degs"), "{err}");
+    }
+
+    #[test]
+    fn rates_that_do_not_divide_are_refused() {
+        let err = parse("duration_s = 3.0\n[scene]\nphysics_hz = 1000.0\ncontrol_hz = 300.0\n[press]\nforce_target_n = 5.0\n")
+            .unwrap_err();
+        assert!(err.contains("control_hz"), "{err}");
+    }
+
+    #[test]
+    fn every_shipped_scenario_parses() {
+        let dir = project_root().join("scenarios");
+        let mut n = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let p = entry.unwrap().path();
+            if p.extension().is_some_and(|e| e == "toml") {
+                load(&p).unwrap_or_else(|e| panic!("{e}"));
+                n += 1;
+            }
+        }
+        assert!(n >= 12, "expected the 12 press scenarios, found {n}");
+    }
+}

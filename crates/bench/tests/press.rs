@@ -1,0 +1,77 @@
+//! The foundation's figures: pressing at 5/10/20 N on 0/30/60/90 degree planes, judged by
+//! MuJoCo's own contact force, and the wrist sensor's agreement with it.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use bench::scenario;
+
+fn scenario_file(name: &str) -> PathBuf {
+    scenario::project_root().join("scenarios").join(format!("{name}.toml"))
+}
+
+/// Steady state within 0.05 N of the target, and the gravity-compensated wrist reading
+/// within 0.05 N RMS of the contact force, for every shipped press scenario.
+#[test]
+fn press_scenarios_hold_the_target_and_the_wrist_agrees_with_physics() {
+    let mut failures = Vec::new();
+    for force in [5, 10, 20] {
+        for tilt in [0, 30, 60, 90] {
+            let name = format!("press_{force}N_{tilt}deg");
+            let ls = scenario::load(&scenario_file(&name)).unwrap();
+            let out = bench::runner::run(&ls, None).unwrap();
+            let s = &out.summary;
+            println!(
+                "{name}: steady error {:+.4} N, sensor-vs-contact RMS {:.4} N, contact loss {:.3}",
+                s.steady_state_error, s.sensor_vs_contact_rmse, s.contact_loss_fraction
+            );
+            if !s.stopped_reason.is_empty()
+                || s.steady_state_error.abs() > 0.05
+                || !(s.sensor_vs_contact_rmse < 0.05)
+                || s.contact_loss_fraction > 0.0
+            {
+                failures.push(format!("{name}: {s:?}"));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// A scenario with a misspelt field exits non-zero naming the file and the field, and
+/// writes nothing.
+#[test]
+fn a_typo_in_a_scenario_is_refused_and_nothing_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("typo.toml");
+    std::fs::write(
+        &file,
+        "duration_s = 2.0\n[surface]\ntilt_degree = 30.0\n[press]\nforce_target_n = 5.0\n",
+    )
+    .unwrap();
+    let out = dir.path().join("results");
+    let run = Command::new(env!("CARGO_BIN_EXE_bench"))
+        .arg("run")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success(), "a typo must fail the run");
+    assert!(stderr.contains("typo.toml"), "the file is named: {stderr}");
+    assert!(stderr.contains("tilt_degree"), "the field is named: {stderr}");
+    assert!(!out.exists(), "nothing is written");
+}
+
+#[test]
+fn an_existing_results_folder_survives_a_failed_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("results");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("summary.csv"), "earlier results\n").unwrap();
+    let file = dir.path().join("bad.toml");
+    std::fs::write(&file, "duration_s = -1.0\n[press]\nforce_target_n = 5.0\n").unwrap();
+    let err = bench::run_and_write(&file, Some(&out), None).unwrap_err();
+    assert!(err.contains("duration_s"), "{err}");
+    assert_eq!(std::fs::read_to_string(out.join("summary.csv")).unwrap(), "earlier results\n");
+}

@@ -1,0 +1,316 @@
+//! Loading a scene and resolving every name once.
+//!
+//! A scene is an MJCF file that follows the name contract of [`SceneNames`] (see
+//! `models/README.md`). [`Scene::load`] looks every name up right after parsing, so a
+//! model with a missing site, sensor, joint or actuator is refused with the file and the
+//! name before any run starts; the step loop then uses only the resolved indices.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use mujoco_rs::prelude::*;
+
+use crate::ARM_DOF;
+
+/// The names a scene must define (the contract between `models/` and this crate).
+#[derive(Debug, Clone)]
+pub struct SceneNames {
+    /// Arm joints, base to flange.
+    pub joints: [String; ARM_DOF],
+    /// Motor (torque) actuators of the arm joints, same order.
+    pub motors: [String; ARM_DOF],
+    /// Site of the tool centre point on the pad's nominal contact face; z points out of the pad.
+    pub tcp_site: String,
+    /// Site of the wrist force/torque sensor (between flange and tool).
+    pub wrist_site: String,
+    /// The body below the wrist sensor (the tool; its subtree is what the sensor carries).
+    pub tool_body: String,
+    /// `force` sensor at the wrist site.
+    pub wrist_force: String,
+    /// `torque` sensor at the wrist site.
+    pub wrist_torque: String,
+    /// `framepos` sensor of the surface frame.
+    pub surface_pos: String,
+    /// `framequat` sensor of the surface frame.
+    pub surface_quat: String,
+    /// `framelinvel` sensor of the surface frame.
+    pub surface_linvel: String,
+    /// `frameangvel` sensor of the surface frame.
+    pub surface_angvel: String,
+    /// Site of the surface frame (z = outward normal); ground truth only.
+    pub surface_site: String,
+    /// The pad's collision geom.
+    pub pad_geom: String,
+    /// The surface's collision geom.
+    pub surface_geom: String,
+    /// Hinge that tilts the surface about the world y axis.
+    pub surface_tilt_joint: String,
+    /// Slide that moves the surface along its normal.
+    pub surface_shift_joint: String,
+    /// Position servo of the tilt hinge.
+    pub surface_tilt_servo: String,
+    /// Position servo of the shift slide.
+    pub surface_shift_servo: String,
+    /// Keyframe with the arm's start posture.
+    pub home_key: String,
+}
+
+impl Default for SceneNames {
+    fn default() -> Self {
+        let s = |x: &str| x.to_string();
+        Self {
+            joints: std::array::from_fn(|i| format!("joint{}", i + 1)),
+            motors: std::array::from_fn(|i| format!("motor{}", i + 1)),
+            tcp_site: s("tcp"),
+            wrist_site: s("wrist_ft"),
+            tool_body: s("tool"),
+            wrist_force: s("wrist_force"),
+            wrist_torque: s("wrist_torque"),
+            surface_pos: s("surface_pos"),
+            surface_quat: s("surface_quat"),
+            surface_linvel: s("surface_linvel"),
+            surface_angvel: s("surface_angvel"),
+            surface_site: s("surface_frame"),
+            pad_geom: s("pad_geom"),
+            surface_geom: s("surface_geom"),
+            surface_tilt_joint: s("surface_tilt"),
+            surface_shift_joint: s("surface_shift"),
+            surface_tilt_servo: s("surface_tilt_servo"),
+            surface_shift_servo: s("surface_shift_servo"),
+            home_key: s("home"),
+        }
+    }
+}
+
+/// Why a scene could not be used.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SceneError {
+    /// MuJoCo could not parse or compile the file.
+    Load {
+        /// The scene file.
+        file: PathBuf,
+        /// MuJoCo's message.
+        message: String,
+    },
+    /// A name of the contract is not in the model.
+    MissingName {
+        /// The scene file.
+        file: PathBuf,
+        /// What kind of element (site, sensor, joint, ...).
+        kind: &'static str,
+        /// The name looked for.
+        name: String,
+    },
+    /// An element exists but is not what the controller needs (wrong type or size).
+    Unsuitable {
+        /// The scene file.
+        file: PathBuf,
+        /// The element's name.
+        name: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+}
+
+impl fmt::Display for SceneError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SceneError::Load { file, message } => {
+                write!(f, "{}: MuJoCo could not load the scene: {message}", file.display())
+            }
+            SceneError::MissingName { file, kind, name } => write!(
+                f,
+                "{}: the scene has no {kind} named `{name}` (see models/README.md for the names a scene must define)",
+                file.display()
+            ),
+            SceneError::Unsuitable { file, name, reason } => {
+                write!(f, "{}: `{name}` {reason}", file.display())
+            }
+        }
+    }
+}
+
+impl std::error::Error for SceneError {}
+
+/// Indices resolved from [`SceneNames`] at load time.
+#[derive(Debug, Clone)]
+pub struct SceneIds {
+    /// qpos address of each arm joint.
+    pub arm_qpos: [usize; ARM_DOF],
+    /// dof (qvel) address of each arm joint.
+    pub arm_dof: [usize; ARM_DOF],
+    /// Actuator index of each arm motor.
+    pub motors: [usize; ARM_DOF],
+    /// Torque limit of each motor (N m), from its `ctrlrange`.
+    pub torque_limits: [f64; ARM_DOF],
+    /// Tool-centre-point site.
+    pub tcp_site: usize,
+    /// Wrist sensor site.
+    pub wrist_site: usize,
+    /// Surface frame site (ground truth).
+    pub surface_site: usize,
+    /// Address in `sensordata` of the wrist force (3).
+    pub wrist_force: usize,
+    /// Address in `sensordata` of the wrist torque (3).
+    pub wrist_torque: usize,
+    /// Address in `sensordata` of the surface position (3).
+    pub surface_pos: usize,
+    /// Address in `sensordata` of the surface quaternion (4, w x y z).
+    pub surface_quat: usize,
+    /// Address in `sensordata` of the surface linear velocity (3).
+    pub surface_linvel: usize,
+    /// Address in `sensordata` of the surface angular velocity (3).
+    pub surface_angvel: usize,
+    /// Pad geom.
+    pub pad_geom: usize,
+    /// Surface geom.
+    pub surface_geom: usize,
+    /// Mass below the wrist sensor (kg): the tool body's subtree.
+    pub tool_mass: f64,
+    /// Tool body.
+    pub tool_body: usize,
+    /// qpos address of the surface tilt hinge.
+    pub surface_tilt_qpos: usize,
+    /// qpos address of the surface shift slide.
+    pub surface_shift_qpos: usize,
+    /// Actuator of the tilt servo.
+    pub surface_tilt_servo: usize,
+    /// Actuator of the shift servo.
+    pub surface_shift_servo: usize,
+    /// Home keyframe.
+    pub home_key: usize,
+}
+
+/// A loaded scene: MuJoCo model and data plus the resolved indices.
+pub struct Scene {
+    /// The MuJoCo data (it owns the model).
+    pub data: MjData<Box<MjModel>>,
+    /// Resolved indices.
+    pub ids: SceneIds,
+    /// The file it came from.
+    pub file: PathBuf,
+}
+
+impl Scene {
+    /// Loads `file`, sets the physics timestep to `timestep` seconds when given, and
+    /// resolves the default [`SceneNames`].
+    pub fn load(file: &Path, timestep: Option<f64>) -> Result<Scene, SceneError> {
+        Self::load_with_names(file, timestep, &SceneNames::default())
+    }
+
+    /// As [`Scene::load`], with another set of names.
+    pub fn load_with_names(
+        file: &Path,
+        timestep: Option<f64>,
+        names: &SceneNames,
+    ) -> Result<Scene, SceneError> {
+        if !file.is_file() {
+            return Err(SceneError::Load {
+                file: file.to_path_buf(),
+                message: "no such file".into(),
+            });
+        }
+        let mut model = MjModel::from_xml(file).map_err(|e| SceneError::Load {
+            file: file.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        if let Some(dt) = timestep {
+            model.opt_mut().timestep = dt;
+        }
+        let ids = resolve(&model, file, names)?;
+        let data = MjData::new(Box::new(model));
+        Ok(Scene {
+            data,
+            ids,
+            file: file.to_path_buf(),
+        })
+    }
+
+    /// The model.
+    pub fn model(&self) -> &MjModel {
+        self.data.model()
+    }
+}
+
+fn resolve(model: &MjModel, file: &Path, names: &SceneNames) -> Result<SceneIds, SceneError> {
+    let missing = |kind: &'static str, name: &str| SceneError::MissingName {
+        file: file.to_path_buf(),
+        kind,
+        name: name.to_string(),
+    };
+    let unsuitable = |name: &str, reason: String| SceneError::Unsuitable {
+        file: file.to_path_buf(),
+        name: name.to_string(),
+        reason,
+    };
+    let id = |ty: MjtObjBase, kind: &'static str, name: &str| {
+        model.name_to_id(ty, name).ok_or_else(|| missing(kind, name))
+    };
+    let joint = |name: &str| id(MjtObjBase::mjOBJ_JOINT, "joint", name);
+    let actuator = |name: &str| id(MjtObjBase::mjOBJ_ACTUATOR, "actuator", name);
+    let site = |name: &str| id(MjtObjBase::mjOBJ_SITE, "site", name);
+    let geom = |name: &str| id(MjtObjBase::mjOBJ_GEOM, "geom", name);
+    let sensor = |name: &str, dim: i32| -> Result<usize, SceneError> {
+        let s = id(MjtObjBase::mjOBJ_SENSOR, "sensor", name)?;
+        let got = model.sensor_dim()[s];
+        if got != dim {
+            return Err(unsuitable(name, format!("is a sensor of dimension {got}, expected {dim}")));
+        }
+        Ok(model.sensor_adr()[s] as usize)
+    };
+
+    let mut arm_qpos = [0; ARM_DOF];
+    let mut arm_dof = [0; ARM_DOF];
+    let mut motors = [0; ARM_DOF];
+    let mut torque_limits = [0.0; ARM_DOF];
+    for i in 0..ARM_DOF {
+        let j = joint(&names.joints[i])?;
+        arm_qpos[i] = model.jnt_qposadr()[j] as usize;
+        arm_dof[i] = model.jnt_dofadr()[j] as usize;
+        let a = actuator(&names.motors[i])?;
+        if model.actuator_trnid()[a][0] as usize != j {
+            return Err(unsuitable(
+                &names.motors[i],
+                format!("does not drive joint `{}`", names.joints[i]),
+            ));
+        }
+        let range = model.actuator_ctrlrange()[a];
+        let limit = range[1].min(-range[0]);
+        if !(limit > 0.0) {
+            return Err(unsuitable(
+                &names.motors[i],
+                "needs a symmetric ctrlrange (the torque limit), e.g. ctrlrange=\"-87 87\"".into(),
+            ));
+        }
+        motors[i] = a;
+        torque_limits[i] = limit;
+    }
+    let tool_body = id(MjtObjBase::mjOBJ_BODY, "body", &names.tool_body)?;
+    let home_key = id(MjtObjBase::mjOBJ_KEY, "keyframe", &names.home_key)?;
+    let tilt = joint(&names.surface_tilt_joint)?;
+    let shift = joint(&names.surface_shift_joint)?;
+    Ok(SceneIds {
+        arm_qpos,
+        arm_dof,
+        motors,
+        torque_limits,
+        tcp_site: site(&names.tcp_site)?,
+        wrist_site: site(&names.wrist_site)?,
+        surface_site: site(&names.surface_site)?,
+        wrist_force: sensor(&names.wrist_force, 3)?,
+        wrist_torque: sensor(&names.wrist_torque, 3)?,
+        surface_pos: sensor(&names.surface_pos, 3)?,
+        surface_quat: sensor(&names.surface_quat, 4)?,
+        surface_linvel: sensor(&names.surface_linvel, 3)?,
+        surface_angvel: sensor(&names.surface_angvel, 3)?,
+        pad_geom: geom(&names.pad_geom)?,
+        surface_geom: geom(&names.surface_geom)?,
+        tool_mass: model.body_subtreemass()[tool_body],
+        tool_body,
+        surface_tilt_qpos: model.jnt_qposadr()[tilt] as usize,
+        surface_shift_qpos: model.jnt_qposadr()[shift] as usize,
+        surface_tilt_servo: actuator(&names.surface_tilt_servo)?,
+        surface_shift_servo: actuator(&names.surface_shift_servo)?,
+        home_key,
+    })
+}

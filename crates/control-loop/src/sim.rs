@@ -1,0 +1,432 @@
+//! The simulated robot, seen the way a controller sees a real one.
+//!
+//! [`Simulation`] wraps a [`Scene`] with separate physics and control rates. Each control
+//! tick the caller [`observe`](Simulation::observe)s (robot state, wrist sensor, perceived
+//! surface), computes torques, [`apply_torques`](Simulation::apply_torques) and
+//! [`advance`](Simulation::advance)s one control period (several physics steps with the
+//! torques held, like a real torque interface). Ground truth is a separate call,
+//! [`contact_truth`](Simulation::contact_truth), that only metrics use. Nothing here
+//! allocates after [`Simulation::new`].
+
+use std::fmt;
+
+use mujoco_rs::prelude::*;
+use mujoco_rs::wrappers::mj_model::traits::ModelType;
+use nalgebra::{Isometry3, Matrix3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3, Vector6};
+
+use crate::scene::{Scene, SceneIds};
+use crate::{ffi, Jacobian, JointVector, MassMatrix, ARM_DOF};
+
+/// Physics and control rates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rates {
+    /// Physics rate (Hz): the MuJoCo timestep is its inverse. Typical 1000-2000.
+    pub physics_hz: f64,
+    /// Control rate (Hz): torques are recomputed this often and held in between.
+    /// Must divide `physics_hz`. Typical 500-1000.
+    pub control_hz: f64,
+}
+
+impl Default for Rates {
+    fn default() -> Self {
+        Rates {
+            physics_hz: 1000.0,
+            control_hz: 500.0,
+        }
+    }
+}
+
+impl Rates {
+    /// Physics steps per control period, or an error when the rates do not divide.
+    pub fn substeps(&self) -> Result<usize, String> {
+        if !(self.physics_hz > 0.0 && self.control_hz > 0.0) {
+            return Err("rates must be positive".into());
+        }
+        let n = self.physics_hz / self.control_hz;
+        let rounded = n.round();
+        if rounded < 1.0 || (n - rounded).abs() > 1e-9 {
+            return Err(format!(
+                "control_hz ({}) must divide physics_hz ({})",
+                self.control_hz, self.physics_hz
+            ));
+        }
+        Ok(rounded as usize)
+    }
+}
+
+/// The surface pose and velocity as the scene's frame sensors report them
+/// (the controller's perception of the leader, `R_G^L` of eq. 3 comes from `pose`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurfaceEstimate {
+    /// Surface frame in the world: origin on the surface, z = outward normal.
+    pub pose: Isometry3<f64>,
+    /// Linear velocity of the frame origin, world (m/s).
+    pub linvel: Vector3<f64>,
+    /// Angular velocity, world (rad/s).
+    pub angvel: Vector3<f64>,
+}
+
+impl SurfaceEstimate {
+    /// The outward normal in the world.
+    pub fn normal(&self) -> Vector3<f64> {
+        self.pose.rotation * Vector3::z()
+    }
+}
+
+/// What the controller knows at one control tick.
+#[derive(Debug, Clone)]
+pub struct Observation {
+    /// Simulation time (s).
+    pub time: f64,
+    /// Joint positions (rad).
+    pub q: JointVector,
+    /// Joint velocities (rad/s).
+    pub dq: JointVector,
+    /// Tool-centre-point pose in the world.
+    pub tcp: Isometry3<f64>,
+    /// Tool-centre-point twist in the world: linear (m/s) then angular (rad/s).
+    pub tcp_twist: Vector6<f64>,
+    /// Tool-centre-point Jacobian (world frame).
+    pub jacobian: Jacobian,
+    /// Joint-space mass matrix.
+    pub mass: MassMatrix,
+    /// Gravity, Coriolis and centrifugal joint torques (`qfrc_bias`, N m).
+    pub bias: JointVector,
+    /// Wrist force reading in the sensor frame (N), raw.
+    pub wrist_force: Vector3<f64>,
+    /// Wrist torque reading in the sensor frame (N m), raw.
+    pub wrist_torque: Vector3<f64>,
+    /// Orientation of the wrist sensor frame in the world (from the arm's kinematics).
+    pub wrist_frame: UnitQuaternion<f64>,
+    /// The perceived surface.
+    pub surface: SurfaceEstimate,
+}
+
+impl Default for Observation {
+    fn default() -> Self {
+        Observation {
+            time: 0.0,
+            q: JointVector::zeros(),
+            dq: JointVector::zeros(),
+            tcp: Isometry3::identity(),
+            tcp_twist: Vector6::zeros(),
+            jacobian: Jacobian::zeros(),
+            mass: MassMatrix::identity(),
+            bias: JointVector::zeros(),
+            wrist_force: Vector3::zeros(),
+            wrist_torque: Vector3::zeros(),
+            wrist_frame: UnitQuaternion::identity(),
+            surface: SurfaceEstimate {
+                pose: Isometry3::identity(),
+                linvel: Vector3::zeros(),
+                angvel: Vector3::zeros(),
+            },
+        }
+    }
+}
+
+/// Ground truth about the pad-surface contact, from MuJoCo's own contact forces
+/// (`mj_contactForce` over the active contacts between the pad and surface geoms).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactTruth {
+    /// Whether any pad-surface contact carries force.
+    pub in_contact: bool,
+    /// Number of contact points between pad and surface.
+    pub contacts: usize,
+    /// Net contact force on the pad, world frame (N).
+    pub force_on_pad: Vector3<f64>,
+    /// Normal force: `force_on_pad` along the true surface normal (N, positive when pressing).
+    pub normal_force: f64,
+    /// Force-weighted contact point, world (m); the last one when not in contact.
+    pub point: Point3<f64>,
+    /// The true surface frame (site pose), world.
+    pub surface_pose: Isometry3<f64>,
+}
+
+impl ContactTruth {
+    /// The contact point in the true surface frame (x, y in the plane, z along the normal).
+    pub fn point_in_surface(&self) -> Point3<f64> {
+        self.surface_pose.inverse_transform_point(&self.point)
+    }
+}
+
+/// A problem MuJoCo reported during a step.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimError {
+    /// MuJoCo raised a warning (e.g. bad qacc: the simulation became unstable).
+    Warning {
+        /// Simulation time (s).
+        time: f64,
+        /// Which warning.
+        what: &'static str,
+    },
+    /// The state contains NaN or infinity.
+    NonFinite {
+        /// Simulation time (s).
+        time: f64,
+    },
+}
+
+impl fmt::Display for SimError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SimError::Warning { time, what } => write!(f, "MuJoCo warning at t={time:.3} s: {what}"),
+            SimError::NonFinite { time } => write!(f, "non-finite state at t={time:.3} s"),
+        }
+    }
+}
+
+impl std::error::Error for SimError {}
+
+const WARNINGS: [(MjtWarning, &str); 6] = [
+    (MjtWarning::mjWARN_INERTIA, "inertia matrix not positive definite"),
+    (MjtWarning::mjWARN_CONTACTFULL, "too many contacts"),
+    (MjtWarning::mjWARN_CNSTRFULL, "constraint buffer full"),
+    (MjtWarning::mjWARN_BADQPOS, "bad qpos (unstable simulation)"),
+    (MjtWarning::mjWARN_BADQVEL, "bad qvel (unstable simulation)"),
+    (MjtWarning::mjWARN_BADQACC, "bad qacc (unstable simulation)"),
+];
+
+/// A scene run at a physics rate with a controller at a control rate.
+pub struct Simulation {
+    scene: Scene,
+    substeps: usize,
+    control_dt: f64,
+    nv: usize,
+    jacp: Vec<f64>,
+    jacr: Vec<f64>,
+    full_mass: Vec<f64>,
+}
+
+impl Simulation {
+    /// Loads `file` with timestep `1 / rates.physics_hz` and wraps it.
+    pub fn load(file: &std::path::Path, rates: Rates) -> Result<Simulation, String> {
+        let scene = Scene::load(file, Some(1.0 / rates.physics_hz)).map_err(|e| e.to_string())?;
+        Simulation::new(scene, rates)
+    }
+
+    /// Wraps a scene whose timestep is `1 / rates.physics_hz`, resets it to the home
+    /// keyframe and computes the forward dynamics once.
+    pub fn new(scene: Scene, rates: Rates) -> Result<Simulation, String> {
+        let substeps = rates.substeps()?;
+        let timestep = scene.model().opt().timestep;
+        if (timestep * rates.physics_hz - 1.0).abs() > 1e-9 {
+            return Err(format!(
+                "{}: the model's timestep is {timestep} s but physics_hz is {} (load the scene with Scene::load(file, Some(1.0 / physics_hz)))",
+                scene.file.display(),
+                rates.physics_hz
+            ));
+        }
+        let nv = scene.model().ffi().nv as usize;
+        let mut sim = Simulation {
+            scene,
+            substeps,
+            control_dt: 1.0 / rates.control_hz,
+            nv,
+            jacp: vec![0.0; 3 * nv],
+            jacr: vec![0.0; 3 * nv],
+            full_mass: vec![0.0; nv * nv],
+        };
+        sim.reset();
+        Ok(sim)
+    }
+
+    /// The scene (model, data and resolved indices).
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// Resolved indices.
+    pub fn ids(&self) -> &SceneIds {
+        &self.scene.ids
+    }
+
+    /// Control period (s).
+    pub fn control_dt(&self) -> f64 {
+        self.control_dt
+    }
+
+    /// Physics steps per control period.
+    pub fn substeps(&self) -> usize {
+        self.substeps
+    }
+
+    /// Simulation time (s).
+    pub fn time(&self) -> f64 {
+        self.scene.data.time()
+    }
+
+    /// Resets to the home keyframe (arm posture, surface joints) and runs `mj_forward`.
+    pub fn reset(&mut self) {
+        let key = self.scene.ids.home_key;
+        self.scene
+            .data
+            .reset_keyframe(key)
+            .expect("home keyframe was resolved at load time");
+        self.scene.data.forward();
+    }
+
+    /// Sets the arm's joint positions (rad) with zero velocity, then `mj_forward`.
+    pub fn set_arm_posture(&mut self, q: &JointVector) {
+        let adr = self.scene.ids.arm_qpos;
+        let dof = self.scene.ids.arm_dof;
+        let qpos = self.scene.data.qpos_mut();
+        for i in 0..ARM_DOF {
+            qpos[adr[i]] = q[i];
+        }
+        let qvel = self.scene.data.qvel_mut();
+        for i in 0..ARM_DOF {
+            qvel[dof[i]] = 0.0;
+        }
+        self.scene.data.forward();
+    }
+
+    /// Places the surface at `tilt` (rad, about world y) and `shift` (m, along its normal)
+    /// with zero velocity, and sets both servo targets there; then `mj_forward`.
+    pub fn place_surface(&mut self, tilt: f64, shift: f64) {
+        let ids = self.scene.ids.clone();
+        let qpos = self.scene.data.qpos_mut();
+        qpos[ids.surface_tilt_qpos] = tilt;
+        qpos[ids.surface_shift_qpos] = shift;
+        self.set_surface_servo(tilt, shift);
+        self.scene.data.forward();
+    }
+
+    /// Servo targets of the surface rig: tilt (rad) and shift (m). The servos move the
+    /// surface through its joints, so it has a real velocity for friction.
+    pub fn set_surface_servo(&mut self, tilt: f64, shift: f64) {
+        let (t, s) = (self.scene.ids.surface_tilt_servo, self.scene.ids.surface_shift_servo);
+        let ctrl = self.scene.data.ctrl_mut();
+        ctrl[t] = tilt;
+        ctrl[s] = shift;
+    }
+
+    /// Fills `obs` with what the controller may know now. Allocates nothing.
+    pub fn observe(&mut self, obs: &mut Observation) {
+        let ids = &self.scene.ids;
+        let data = &self.scene.data;
+        obs.time = data.time();
+        let (qpos, qvel, bias) = (data.qpos(), data.qvel(), data.qfrc_bias());
+        for i in 0..ARM_DOF {
+            obs.q[i] = qpos[ids.arm_qpos[i]];
+            obs.dq[i] = qvel[ids.arm_dof[i]];
+            obs.bias[i] = bias[ids.arm_dof[i]];
+        }
+        obs.tcp = site_pose(data, ids.tcp_site);
+        ffi::jac_site_into(data, ids.tcp_site, &mut self.jacp, &mut self.jacr);
+        for (c, &d) in ids.arm_dof.iter().enumerate() {
+            for r in 0..3 {
+                obs.jacobian[(r, c)] = self.jacp[r * self.nv + d];
+                obs.jacobian[(r + 3, c)] = self.jacr[r * self.nv + d];
+            }
+        }
+        obs.tcp_twist = obs.jacobian * obs.dq;
+        data.full_m(&mut self.full_mass)
+            .expect("mass buffer sized nv*nv at construction");
+        for (r, &dr) in ids.arm_dof.iter().enumerate() {
+            for (c, &dc) in ids.arm_dof.iter().enumerate() {
+                obs.mass[(r, c)] = self.full_mass[dr * self.nv + dc];
+            }
+        }
+        let s = data.sensordata();
+        obs.wrist_force = vec3(s, ids.wrist_force);
+        obs.wrist_torque = vec3(s, ids.wrist_torque);
+        obs.wrist_frame = site_pose(data, ids.wrist_site).rotation;
+        let q = &s[ids.surface_quat..ids.surface_quat + 4];
+        obs.surface = SurfaceEstimate {
+            pose: Isometry3::from_parts(
+                Translation3::from(vec3(s, ids.surface_pos)),
+                UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3])),
+            ),
+            linvel: vec3(s, ids.surface_linvel),
+            angvel: vec3(s, ids.surface_angvel),
+        };
+    }
+
+    /// Writes motor torques (N m), each clipped to its limit. Returns how many were clipped.
+    pub fn apply_torques(&mut self, tau: &JointVector) -> usize {
+        let ids = &self.scene.ids;
+        let (motors, limits) = (ids.motors, ids.torque_limits);
+        let ctrl = self.scene.data.ctrl_mut();
+        let mut clipped = 0;
+        for i in 0..ARM_DOF {
+            let t = tau[i].clamp(-limits[i], limits[i]);
+            if t != tau[i] {
+                clipped += 1;
+            }
+            ctrl[motors[i]] = t;
+        }
+        clipped
+    }
+
+    /// Steps the physics for one control period with the current controls.
+    /// Returns an error when MuJoCo warns of an unstable simulation.
+    pub fn advance(&mut self) -> Result<(), SimError> {
+        for _ in 0..self.substeps {
+            self.scene.data.step();
+        }
+        let data = &self.scene.data;
+        let warnings = data.warning();
+        for (w, what) in WARNINGS {
+            if warnings[w as usize].number > 0 {
+                return Err(SimError::Warning { time: data.time(), what });
+            }
+        }
+        if data.qpos().iter().chain(data.qvel()).any(|x| !x.is_finite()) {
+            return Err(SimError::NonFinite { time: data.time() });
+        }
+        Ok(())
+    }
+
+    /// Ground truth of the pad-surface contact (for metrics, never for the controller).
+    pub fn contact_truth(&self, last_point: Point3<f64>) -> ContactTruth {
+        let ids = &self.scene.ids;
+        let data = &self.scene.data;
+        let surface_pose = site_pose(data, ids.surface_site);
+        let normal = surface_pose.rotation * Vector3::z();
+        let mut force = Vector3::zeros();
+        let mut weighted = Vector3::zeros();
+        let mut weight = 0.0;
+        let mut contacts = 0;
+        for (i, c) in data.contact().iter().enumerate() {
+            let pad_first = c.geom[0] as usize == ids.pad_geom && c.geom[1] as usize == ids.surface_geom;
+            let pad_second = c.geom[1] as usize == ids.pad_geom && c.geom[0] as usize == ids.surface_geom;
+            if !(pad_first || pad_second) || c.exclude != 0 || c.efc_address < 0 {
+                continue;
+            }
+            contacts += 1;
+            // mj_contactForce: force in the contact frame, whose rows are the frame's axes
+            // (row 0 the normal, from geom[0] toward geom[1]); it is the force geom[0]
+            // exerts on geom[1].
+            let f = data.contact_force(i);
+            let frame = Matrix3::from_row_slice(&c.frame);
+            let on_second = frame.transpose() * Vector3::new(f[0], f[1], f[2]);
+            let on_pad = if pad_second { on_second } else { -on_second };
+            force += on_pad;
+            let w = f[0].abs();
+            weighted += w * Vector3::new(c.pos[0], c.pos[1], c.pos[2]);
+            weight += w;
+        }
+        let normal_force = force.dot(&normal);
+        let in_contact = weight > 1e-9;
+        ContactTruth {
+            in_contact,
+            contacts,
+            force_on_pad: force,
+            normal_force,
+            point: if in_contact { Point3::from(weighted / weight) } else { last_point },
+            surface_pose,
+        }
+    }
+}
+
+fn vec3(s: &[f64], adr: usize) -> Vector3<f64> {
+    Vector3::new(s[adr], s[adr + 1], s[adr + 2])
+}
+
+fn site_pose<M: ModelType>(data: &MjData<M>, site: usize) -> Isometry3<f64> {
+    let p = data.site_xpos()[site];
+    let m = data.site_xmat()[site];
+    let rot = nalgebra::Rotation3::from_matrix_unchecked(Matrix3::from_row_slice(&m));
+    Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), UnitQuaternion::from_rotation_matrix(&rot))
+}

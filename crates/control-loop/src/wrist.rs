@@ -1,0 +1,121 @@
+//! Wrist force processing: what a real robot does with its F/T sensor.
+//!
+//! MuJoCo's `force` sensor at the wrist site reports the interaction between the tool
+//! (the site's body) and the flange, in the site frame. That reading contains the weight
+//! of everything below the sensor (tool and pad), so the external force is recovered by
+//! rotating the reading into the world and removing the tool's weight, which depends on
+//! the pose ([`WristCompensation`]). [`LowPass`] is an optional first-order filter.
+
+use nalgebra::{UnitQuaternion, Vector3};
+
+/// The sign that relates MuJoCo's `force` sensor reading to the force the tool exerts on
+/// the flange: `R * reading = SENSOR_SIGN * (force of tool on flange)`. Measured by the
+/// test `wrist_reading_at_rest_is_tool_weight` (a tool hanging at rest reads its weight
+/// pointing down in the world when this is +1).
+pub const SENSOR_SIGN: f64 = 1.0;
+
+/// Tool-weight compensation of the wrist force reading.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WristCompensation {
+    /// Mass below the sensor (kg): the tool and the pad. Typically 0.2-1 kg.
+    pub tool_mass: f64,
+    /// Gravity in the world (m/s^2), usually (0, 0, -9.81).
+    pub gravity: Vector3<f64>,
+}
+
+impl WristCompensation {
+    /// The force the environment exerts on the tool, world frame (N), from the raw reading
+    /// in the sensor frame and the sensor frame's orientation.
+    ///
+    /// Static balance of the tool: `F_flange_on_tool + m g + F_env = 0`, and the sensor
+    /// reads the opposite of the first term (the tool's force on the flange), so
+    /// `F_env = R f - m g`. Inertial forces of the tool (m a) are not removed, as on a real
+    /// robot without an accelerometer; they are small at wiping speeds.
+    pub fn external_force(&self, reading: &Vector3<f64>, frame: &UnitQuaternion<f64>) -> Vector3<f64> {
+        SENSOR_SIGN * (frame * reading) - self.tool_mass * self.gravity
+    }
+
+    /// Normal force on the surface (N, positive when the tool presses on it): the
+    /// external force on the tool along the surface's outward normal.
+    pub fn normal_force(
+        &self,
+        reading: &Vector3<f64>,
+        frame: &UnitQuaternion<f64>,
+        surface_normal: &Vector3<f64>,
+    ) -> f64 {
+        self.external_force(reading, frame).dot(surface_normal)
+    }
+}
+
+/// First-order low-pass filter `y += alpha (x - y)`, `alpha = dt / (dt + 1 / (2 pi fc))`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LowPass {
+    alpha: f64,
+    state: Option<f64>,
+}
+
+impl LowPass {
+    /// A filter with cutoff `cutoff_hz` (Hz) sampled every `dt` seconds. A cutoff of
+    /// zero or below, or infinite, passes the signal through unchanged.
+    pub fn new(cutoff_hz: f64, dt: f64) -> LowPass {
+        let alpha = if cutoff_hz > 0.0 && cutoff_hz.is_finite() {
+            let rc = 1.0 / (2.0 * std::f64::consts::PI * cutoff_hz);
+            dt / (dt + rc)
+        } else {
+            1.0
+        };
+        LowPass { alpha, state: None }
+    }
+
+    /// Feeds one sample and returns the filtered value (the first sample passes unchanged).
+    pub fn update(&mut self, x: f64) -> f64 {
+        let y = match self.state {
+            None => x,
+            Some(y) => y + self.alpha * (x - y),
+        };
+        self.state = Some(y);
+        y
+    }
+
+    /// The last output, if any.
+    pub fn value(&self) -> Option<f64> {
+        self.state
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn low_pass_step_response_is_first_order() {
+        // After n samples of a unit step the output is 1 - (1 - alpha)^n exactly.
+        let dt = 0.002;
+        let mut f = LowPass::new(10.0, dt);
+        f.update(0.0);
+        let alpha = dt / (dt + 1.0 / (2.0 * std::f64::consts::PI * 10.0));
+        let mut y = 0.0;
+        for _ in 0..50 {
+            y = f.update(1.0);
+        }
+        assert_relative_eq!(y, 1.0 - (1.0 - alpha).powi(50), epsilon = 1e-12);
+    }
+
+    #[test]
+    fn compensation_removes_weight_in_any_pose() {
+        // A tool of 0.3 kg at rest, no contact: the sensor (in any orientation) reads the
+        // weight rotated into its frame; the compensated force must vanish.
+        let comp = WristCompensation {
+            tool_mass: 0.3,
+            gravity: Vector3::new(0.0, 0.0, -9.81),
+        };
+        for angle in [0.0, 0.5, 1.0, 1.5707963, 2.5] {
+            let frame = UnitQuaternion::from_euler_angles(angle, 0.3 * angle, -angle);
+            let weight_world = comp.tool_mass * comp.gravity;
+            let reading = frame.inverse() * (SENSOR_SIGN * weight_world);
+            let f = comp.external_force(&reading, &frame);
+            assert_relative_eq!(f.norm(), 0.0, epsilon = 1e-12);
+        }
+    }
+}

@@ -1,0 +1,153 @@
+//! Tests against the real MuJoCo engine and the project's scene (`models/`).
+
+use std::path::{Path, PathBuf};
+
+use approx::assert_relative_eq;
+use control_loop::{Observation, Rates, Scene, SceneError, Simulation, WristCompensation};
+use nalgebra::Vector3;
+
+fn models() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models")
+}
+
+fn scene_file() -> PathBuf {
+    models().join("wiping_scene.xml")
+}
+
+/// Copies the model folder into a temporary one, with `from` replaced by `to` in `file`.
+fn edited_models(file: &str, from: &str, to: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!(
+        "control-loop-test-{}-{}",
+        std::process::id(),
+        to.replace(|c: char| !c.is_alphanumeric(), "_")
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for entry in std::fs::read_dir(models()).unwrap() {
+        let p = entry.unwrap().path();
+        if p.extension().is_some_and(|e| e == "xml") {
+            let mut text = std::fs::read_to_string(&p).unwrap();
+            if p.file_name().unwrap() == file {
+                assert!(text.contains(from), "{file} has no `{from}` to edit");
+                text = text.replacen(from, to, 1);
+            }
+            std::fs::write(dir.join(p.file_name().unwrap()), text).unwrap();
+        }
+    }
+    dir
+}
+
+#[test]
+fn the_shipped_scene_resolves_every_name() {
+    let scene = Scene::load(&scene_file(), None).unwrap_or_else(|e| panic!("{e}"));
+    assert!(scene.ids.tool_mass > 0.1 && scene.ids.tool_mass < 2.0, "tool mass {}", scene.ids.tool_mass);
+    assert_eq!(scene.ids.torque_limits, [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]);
+}
+
+#[test]
+fn a_missing_sensor_is_reported_at_load_time() {
+    let dir = edited_models("wiping_scene.xml", "name=\"wrist_force\"", "name=\"wrist_forc\"");
+    let err = Scene::load(&dir.join("wiping_scene.xml"), None).err().expect("load must fail");
+    match &err {
+        SceneError::MissingName { kind, name, file } => {
+            assert_eq!(*kind, "sensor");
+            assert_eq!(name, "wrist_force");
+            assert!(file.ends_with("wiping_scene.xml"));
+        }
+        other => panic!("expected MissingName, got {other:?}"),
+    }
+    assert!(err.to_string().contains("wrist_force"), "{err}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn a_missing_site_is_reported_at_load_time() {
+    let dir = edited_models("wiping_tool.xml", "name=\"tcp\"", "name=\"tool_tip\"");
+    let err = Scene::load(&dir.join("wiping_scene.xml"), None).err().expect("load must fail");
+    assert!(
+        matches!(&err, SceneError::MissingName { kind: "site", name, .. } if name == "tcp"),
+        "{err:?}"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn control_rate_must_divide_physics_rate() {
+    let rates = Rates { physics_hz: 1000.0, control_hz: 300.0 };
+    assert!(Simulation::load(&scene_file(), rates).is_err());
+}
+
+/// The sign convention of `control_loop::wrist::SENSOR_SIGN`: with the arm held still
+/// in its home posture and the pad free, the wrist reading rotated into the world is the
+/// weight of everything below the sensor, and the compensated external force vanishes.
+#[test]
+fn wrist_reading_at_rest_is_tool_weight() {
+    let rates = Rates::default();
+    let mut sim = Simulation::load(&scene_file(), rates).unwrap();
+    // Hold the arm by gravity compensation until the pad spring settles.
+    let mut obs = Observation::default();
+    for _ in 0..500 {
+        sim.observe(&mut obs);
+        let tau = obs.bias - obs.dq * 5.0;
+        sim.apply_torques(&tau);
+        sim.advance().unwrap();
+    }
+    sim.observe(&mut obs);
+    let truth = sim.contact_truth(nalgebra::Point3::origin());
+    assert!(!truth.in_contact, "the pad must be free in the home posture");
+    let m = sim.ids().tool_mass;
+    let g = Vector3::new(0.0, 0.0, -9.81);
+    let reading_world = obs.wrist_frame * obs.wrist_force;
+    // Tolerance 2 mN: the arm drifts slowly under pure gravity compensation, and the
+    // tool's acceleration (m a) enters the reading; 2 mN bounds a = 7 mm/s^2 at 0.3 kg.
+    assert_relative_eq!(
+        reading_world,
+        control_loop::wrist::SENSOR_SIGN * m * g,
+        epsilon = 2e-3
+    );
+    let comp = WristCompensation { tool_mass: m, gravity: g };
+    assert!(comp.external_force(&obs.wrist_force, &obs.wrist_frame).norm() < 2e-3);
+}
+
+/// The ground truth is MuJoCo's own: the normal force summed from `mj_contactForce`
+/// (what [`Simulation::contact_truth`] reports) equals the scene's `contact` sensor
+/// (`reduce="netforce"`) projected on the surface normal, while the arm presses the pad
+/// onto the surface with a plain impedance target 1 cm below it.
+#[test]
+fn contact_truth_matches_the_contact_sensor() {
+    use control_loop::{CartesianImpedance, ImpedanceGains, PoseTarget};
+    use mujoco_rs::prelude::*;
+    use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
+
+    let mut sim = Simulation::load(&scene_file(), Rates::default()).unwrap();
+    let sensor = sim
+        .scene()
+        .model()
+        .name_to_id(MjtObjBase::mjOBJ_SENSOR, "contact_force")
+        .expect("the scene has a contact_force sensor");
+    let adr = sim.scene().model().sensor_adr()[sensor] as usize;
+    let mut obs = Observation::default();
+    sim.observe(&mut obs);
+    let controller = CartesianImpedance::new(ImpedanceGains::default(), obs.q);
+    let down = UnitQuaternion::rotation_between(&(obs.tcp.rotation * Vector3::z()), &-obs.surface.normal())
+        .unwrap()
+        * obs.tcp.rotation;
+    let below = obs.surface.pose * Point3::new(0.0, 0.0, -0.01);
+    let target = PoseTarget::at_rest(Isometry3::from_parts(Translation3::from(below.coords), down));
+    let mut tau = control_loop::JointVector::zeros();
+    for _ in 0..1500 {
+        sim.observe(&mut obs);
+        controller.torques_into(&obs, &target, &mut tau);
+        sim.apply_torques(&tau);
+        sim.advance().unwrap();
+    }
+    let truth = sim.contact_truth(Point3::origin());
+    assert!(truth.in_contact && truth.normal_force > 1.0, "pressing: {truth:?}");
+    let s = sim.scene().data.sensordata();
+    let sensor_force = Vector3::new(s[adr], s[adr + 1], s[adr + 2]);
+    let normal = truth.surface_pose.rotation * Vector3::z();
+    // The sensor reports the force from geom1 (pad) on geom2 (surface), so its normal
+    // component is minus ours. Both are computed from the same solver result, so they
+    // must agree to rounding (1e-9 N).
+    assert_relative_eq!(-sensor_force.dot(&normal), truth.normal_force, epsilon = 1e-9);
+}

@@ -1,0 +1,85 @@
+//! `cargo xtask`: the project's automation, in the style of matklad's cargo-xtask.
+//!
+//! One binary, one module per command. It never links MuJoCo itself, so that it can
+//! fetch the library first (see [`mujoco`]) and then run cargo with the environment
+//! the MuJoCo-linked crates need.
+
+mod mujoco;
+mod run_scenario;
+mod test;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "cargo xtask", about = "Automation for the force-adaptive wiping benchmark")]
+struct Cli {
+    #[command(subcommand)]
+    command: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Fetch MuJoCo 3.17.0 (from the official `mujoco` wheel on PyPI) unless
+    /// MUJOCO_DYNAMIC_LINK_DIR is set, and print the library folder.
+    Setup,
+    /// Run one scenario (release build) and write results/NAME/.
+    RunScenario {
+        /// Scenario name (scenarios/NAME.toml) or a path to a TOML file.
+        /// Without it, the default scenario runs.
+        scenario: Option<String>,
+        /// Write the results into this folder instead of results/NAME/.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// The project's test command: fmt check, clippy, all tests.
+    Test,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Cmd::Setup => mujoco::ensure().map(|dir| println!("{}", dir.display())),
+        Cmd::RunScenario { scenario, out } => run_scenario::run(scenario.as_deref(), out.as_deref()),
+        Cmd::Test => test::run(),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(msg) => {
+            eprintln!("error: {msg}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The workspace root (the folder above `xtask/`).
+pub fn project_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("xtask lives one level below the workspace root")
+        .to_path_buf()
+}
+
+/// A `cargo` command (the one that runs us, through `$CARGO`) in the project root,
+/// with MuJoCo's location in its environment.
+pub fn cargo(mujoco_dir: &Path) -> Command {
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let mut cmd = Command::new(cargo);
+    cmd.current_dir(project_root());
+    mujoco::apply_env(&mut cmd, mujoco_dir);
+    cmd
+}
+
+/// Runs a command, turning a non-zero exit into an error that names it.
+pub fn run_checked(cmd: &mut Command, what: &str) -> Result<(), String> {
+    let status = cmd
+        .status()
+        .map_err(|e| format!("could not start {what}: {e}"))?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("{what} failed ({status})"))
+    }
+}

@@ -1,0 +1,19 @@
+//! `cargo xtask test`: what CI runs. Format check, clippy with warnings denied, then
+//! every test of the workspace (MuJoCo fetched first, so a fresh clone passes).
+
+pub fn run() -> Result<(), String> {
+    let dir = crate::mujoco::ensure()?;
+    crate::run_checked(
+        crate::cargo(&dir).args(["fmt", "--all", "--", "--check"]),
+        "cargo fmt --check",
+    )?;
+    crate::run_checked(
+        crate::cargo(&dir).args(["clippy", "--workspace", "--all-targets", "--", "-D", "warnings"]),
+        "cargo clippy",
+    )?;
+    crate::run_checked(
+        crate::cargo(&dir).args(["test", "--workspace", "--release"]),
+        "cargo test",
+    )?;
+    Ok(())
+}
