@@ -14,7 +14,10 @@ use std::process::{Command, ExitCode};
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "cargo xtask", about = "Automation for the force-adaptive wiping benchmark")]
+#[command(
+    name = "cargo xtask",
+    about = "Automation for the force-adaptive wiping benchmark"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Cmd,
@@ -42,7 +45,9 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Cmd::Setup => mujoco::ensure().map(|dir| println!("{}", dir.display())),
-        Cmd::RunScenario { scenario, out } => run_scenario::run(scenario.as_deref(), out.as_deref()),
+        Cmd::RunScenario { scenario, out } => {
+            run_scenario::run(scenario.as_deref(), out.as_deref())
+        }
         Cmd::Test => test::run(),
     };
     match result {

@@ -76,10 +76,22 @@ fn fetch_into(dir: &Path) -> Result<(), String> {
     fs::create_dir_all(staging.join("wheel")).map_err(|e| format!("{}: {e}", staging.display()))?;
     eprintln!("Fetching MuJoCo {VERSION} (the official `mujoco` wheel from PyPI) ...");
     let status = Command::new(&python)
-        .args(["-m", "pip", "download", "--quiet", "--no-deps", "--only-binary=:all:"])
+        .args([
+            "-m",
+            "pip",
+            "download",
+            "--quiet",
+            "--no-deps",
+            "--only-binary=:all:",
+        ])
         // The shared library is the same in every CPython build of the wheel; ask for one
         // fixed tag so the local Python version does not matter.
-        .args(["--platform", "manylinux_2_28_x86_64", "--python-version", "311"])
+        .args([
+            "--platform",
+            "manylinux_2_28_x86_64",
+            "--python-version",
+            "311",
+        ])
         .args(["--implementation", "cp", "--abi", "cp311"])
         .arg("--dest")
         .arg(staging.join("wheel"))
@@ -114,7 +126,10 @@ fn fetch_into(dir: &Path) -> Result<(), String> {
         .map_err(|e| format!("could not run {python}: {e}"))?;
     if !status.success() {
         let _ = fs::remove_dir_all(&staging);
-        return Err(format!("could not unpack {LIB_IN_WHEEL} from {}", wheel.display()));
+        return Err(format!(
+            "could not unpack {LIB_IN_WHEEL} from {}",
+            wheel.display()
+        ));
     }
     std::os::unix::fs::symlink(SONAME, lib_dir.join("libmujoco.so")).map_err(|e| e.to_string())?;
     let _ = fs::remove_dir_all(staging.join("wheel"));

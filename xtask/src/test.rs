@@ -8,7 +8,14 @@ pub fn run() -> Result<(), String> {
         "cargo fmt --check",
     )?;
     crate::run_checked(
-        crate::cargo(&dir).args(["clippy", "--workspace", "--all-targets", "--", "-D", "warnings"]),
+        crate::cargo(&dir).args([
+            "clippy",
+            "--workspace",
+            "--all-targets",
+            "--",
+            "-D",
+            "warnings",
+        ]),
         "cargo clippy",
     )?;
     crate::run_checked(

@@ -36,7 +36,10 @@ pub fn run_and_write(
     let result = runner::run(&ls, progress)?;
     let staging = output::Staging::new(&out)?;
     output::write_csv(&staging.file("timeseries.csv"), &result.records)?;
-    output::write_csv(&staging.file("summary.csv"), std::slice::from_ref(&result.summary))?;
+    output::write_csv(
+        &staging.file("summary.csv"),
+        std::slice::from_ref(&result.summary),
+    )?;
     let dir = staging.commit()?;
     Ok((dir, result.summary))
 }

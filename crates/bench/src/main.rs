@@ -7,7 +7,10 @@ use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
 #[derive(Parser)]
-#[command(name = "bench", about = "Force-adaptive wiping benchmark: scenario runner")]
+#[command(
+    name = "bench",
+    about = "Force-adaptive wiping benchmark: scenario runner"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Cmd,

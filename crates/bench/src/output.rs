@@ -13,7 +13,8 @@ use serde::Serialize;
 pub fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<(), String> {
     let mut w = csv::Writer::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
     for r in rows {
-        w.serialize(r).map_err(|e| format!("{}: {e}", path.display()))?;
+        w.serialize(r)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
     }
     w.flush().map_err(|e| format!("{}: {e}", path.display()))
 }
@@ -53,7 +54,8 @@ impl Staging {
         if self.dest.exists() {
             fs::rename(&self.dest, &old).map_err(|e| format!("{}: {e}", self.dest.display()))?;
         }
-        fs::rename(&self.staging, &self.dest).map_err(|e| format!("{}: {e}", self.dest.display()))?;
+        fs::rename(&self.staging, &self.dest)
+            .map_err(|e| format!("{}: {e}", self.dest.display()))?;
         let _ = fs::remove_dir_all(&old);
         Ok(self.dest.clone())
     }

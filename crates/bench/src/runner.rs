@@ -90,7 +90,9 @@ pub fn run(ls: &LoadedScenario, progress: Option<&ProgressBar>) -> Result<RunOut
     let start_pose = obs.tcp;
     let tool_axis = start_pose.rotation * Vector3::z();
     let align = UnitQuaternion::rotation_between(&tool_axis, &-obs.surface.normal())
-        .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
+        .unwrap_or_else(|| {
+            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+        });
     let rel_rotation = obs.surface.pose.rotation.inverse() * (align * start_pose.rotation);
     let controller = CartesianImpedance::new(sc.impedance.gains(), obs.q);
 

@@ -241,14 +241,18 @@ impl Scenario {
             if v > 0.0 && v.is_finite() {
                 Ok(())
             } else {
-                Err(format!("field `{field}` must be a positive number (got {v})"))
+                Err(format!(
+                    "field `{field}` must be a positive number (got {v})"
+                ))
             }
         };
         let non_negative = |v: f64, field: &str| {
             if v >= 0.0 && v.is_finite() {
                 Ok(())
             } else {
-                Err(format!("field `{field}` must be zero or positive (got {v})"))
+                Err(format!(
+                    "field `{field}` must be zero or positive (got {v})"
+                ))
             }
         };
         positive(self.duration_s, "duration_s")?;
@@ -273,8 +277,14 @@ impl Scenario {
         non_negative(self.press.kp, "press.kp")?;
         non_negative(self.press.ki, "press.ki")?;
         positive(self.press.max_speed_m_s, "press.max_speed_m_s")?;
-        positive(self.impedance.translational_stiffness, "impedance.translational_stiffness")?;
-        positive(self.impedance.rotational_stiffness, "impedance.rotational_stiffness")?;
+        positive(
+            self.impedance.translational_stiffness,
+            "impedance.translational_stiffness",
+        )?;
+        positive(
+            self.impedance.rotational_stiffness,
+            "impedance.rotational_stiffness",
+        )?;
         non_negative(self.impedance.damping_ratio, "impedance.damping_ratio")?;
         non_negative(self.wrist.lowpass_hz, "wrist.lowpass_hz")?;
         Ok(())
@@ -296,10 +306,12 @@ mod tests {
 
     #[test]
     fn typo_in_a_field_is_named() {
-        let err = parse("duration_s = 3.0\n[press]\nforce_target_n = 5.0\nkpp = 1.0\n").unwrap_err();
+        let err =
+            parse("duration_s = 3.0\n[press]\nforce_target_n = 5.0\nkpp = 1.0\n").unwrap_err();
         assert!(err.contains("kpp"), "{err}");
-        let err = parse("duration_s = 3.0\n[surface]\ntilt_degs = 3.0\n[press]\nforce_target_n = 5.0\n")
-            .unwrap_err();
+        let err =
+            parse("duration_s = 3.0\n[surface]\ntilt_degs = 3.0\n[press]\nforce_target_n = 5.0\n")
+                .unwrap_err();
         assert!(err.contains("tilt_degs"), "{err}");
     }
 

@@ -7,7 +7,9 @@ use std::process::Command;
 use bench::scenario;
 
 fn scenario_file(name: &str) -> PathBuf {
-    scenario::project_root().join("scenarios").join(format!("{name}.toml"))
+    scenario::project_root()
+        .join("scenarios")
+        .join(format!("{name}.toml"))
 }
 
 /// Steady state within 0.05 N of the target, and the gravity-compensated wrist reading
@@ -27,7 +29,8 @@ fn press_scenarios_hold_the_target_and_the_wrist_agrees_with_physics() {
             );
             if !s.stopped_reason.is_empty()
                 || s.steady_state_error.abs() > 0.05
-                || !(s.sensor_vs_contact_rmse < 0.05)
+                || s.sensor_vs_contact_rmse.is_nan()
+                || s.sensor_vs_contact_rmse >= 0.05
                 || s.contact_loss_fraction > 0.0
             {
                 failures.push(format!("{name}: {s:?}"));
@@ -59,7 +62,10 @@ fn a_typo_in_a_scenario_is_refused_and_nothing_is_written() {
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert!(!run.status.success(), "a typo must fail the run");
     assert!(stderr.contains("typo.toml"), "the file is named: {stderr}");
-    assert!(stderr.contains("tilt_degree"), "the field is named: {stderr}");
+    assert!(
+        stderr.contains("tilt_degree"),
+        "the field is named: {stderr}"
+    );
     assert!(!out.exists(), "nothing is written");
 }
 
@@ -73,5 +79,8 @@ fn an_existing_results_folder_survives_a_failed_run() {
     std::fs::write(&file, "duration_s = -1.0\n[press]\nforce_target_n = 5.0\n").unwrap();
     let err = bench::run_and_write(&file, Some(&out), None).unwrap_err();
     assert!(err.contains("duration_s"), "{err}");
-    assert_eq!(std::fs::read_to_string(out.join("summary.csv")).unwrap(), "earlier results\n");
+    assert_eq!(
+        std::fs::read_to_string(out.join("summary.csv")).unwrap(),
+        "earlier results\n"
+    );
 }

@@ -21,8 +21,14 @@ pub fn jac_site_into<M: ModelType>(
 ) {
     let model = data.model();
     let nv = model.ffi().nv as usize;
-    assert!(jacp.len() >= 3 * nv && jacr.len() >= 3 * nv, "Jacobian buffers too short");
-    assert!(site_id < model.ffi().nsite as usize, "site id {site_id} out of range");
+    assert!(
+        jacp.len() >= 3 * nv && jacr.len() >= 3 * nv,
+        "Jacobian buffers too short"
+    );
+    assert!(
+        site_id < model.ffi().nsite as usize,
+        "site id {site_id} out of range"
+    );
     // SAFETY: `model` and `data` are the live, matching pair owned by `data` (MjData keeps
     // its model); both buffers hold at least 3*nv doubles, which is all mj_jacSite writes;
     // `site_id` was checked against nsite above, so the C code indexes in bounds.

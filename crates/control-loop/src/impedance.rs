@@ -94,7 +94,11 @@ impl CartesianImpedance {
 
         let mut wrench = target.wrench;
         for i in 0..6 {
-            let k = if i < 3 { g.translational_stiffness } else { g.rotational_stiffness };
+            let k = if i < 3 {
+                g.translational_stiffness
+            } else {
+                g.rotational_stiffness
+            };
             let d = 2.0 * g.damping_ratio * (k * lambda[(i, i)].max(0.0)).sqrt();
             wrench[i] += k * e[i] + d * ev[i];
         }
@@ -106,9 +110,7 @@ impl CartesianImpedance {
 
 /// Inverse of a symmetric positive definite matrix by Cholesky (fixed size, no
 /// allocation); falls back to the identity-regularised inverse if it is not SPD.
-fn invert_spd<const N: usize>(
-    m: &nalgebra::SMatrix<f64, N, N>,
-) -> nalgebra::SMatrix<f64, N, N> {
+fn invert_spd<const N: usize>(m: &nalgebra::SMatrix<f64, N, N>) -> nalgebra::SMatrix<f64, N, N> {
     match m.cholesky() {
         Some(c) => c.inverse(),
         None => (m + nalgebra::SMatrix::<f64, N, N>::identity() * 1e-6)

@@ -244,7 +244,9 @@ fn resolve(model: &MjModel, file: &Path, names: &SceneNames) -> Result<SceneIds,
         reason,
     };
     let id = |ty: MjtObjBase, kind: &'static str, name: &str| {
-        model.name_to_id(ty, name).ok_or_else(|| missing(kind, name))
+        model
+            .name_to_id(ty, name)
+            .ok_or_else(|| missing(kind, name))
     };
     let joint = |name: &str| id(MjtObjBase::mjOBJ_JOINT, "joint", name);
     let actuator = |name: &str| id(MjtObjBase::mjOBJ_ACTUATOR, "actuator", name);
@@ -254,7 +256,10 @@ fn resolve(model: &MjModel, file: &Path, names: &SceneNames) -> Result<SceneIds,
         let s = id(MjtObjBase::mjOBJ_SENSOR, "sensor", name)?;
         let got = model.sensor_dim()[s];
         if got != dim {
-            return Err(unsuitable(name, format!("is a sensor of dimension {got}, expected {dim}")));
+            return Err(unsuitable(
+                name,
+                format!("is a sensor of dimension {got}, expected {dim}"),
+            ));
         }
         Ok(model.sensor_adr()[s] as usize)
     };
@@ -276,7 +281,7 @@ fn resolve(model: &MjModel, file: &Path, names: &SceneNames) -> Result<SceneIds,
         }
         let range = model.actuator_ctrlrange()[a];
         let limit = range[1].min(-range[0]);
-        if !(limit > 0.0) {
+        if limit.is_nan() || limit <= 0.0 {
             return Err(unsuitable(
                 &names.motors[i],
                 "needs a symmetric ctrlrange (the torque limit), e.g. ctrlrange=\"-87 87\"".into(),

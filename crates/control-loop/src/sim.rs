@@ -12,7 +12,9 @@ use std::fmt;
 
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_model::traits::ModelType;
-use nalgebra::{Isometry3, Matrix3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{
+    Isometry3, Matrix3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3, Vector6,
+};
 
 use crate::scene::{Scene, SceneIds};
 use crate::{ffi, Jacobian, JointVector, MassMatrix, ARM_DOF};
@@ -170,7 +172,9 @@ pub enum SimError {
 impl fmt::Display for SimError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            SimError::Warning { time, what } => write!(f, "MuJoCo warning at t={time:.3} s: {what}"),
+            SimError::Warning { time, what } => {
+                write!(f, "MuJoCo warning at t={time:.3} s: {what}")
+            }
             SimError::NonFinite { time } => write!(f, "non-finite state at t={time:.3} s"),
         }
     }
@@ -179,7 +183,10 @@ impl fmt::Display for SimError {
 impl std::error::Error for SimError {}
 
 const WARNINGS: [(MjtWarning, &str); 6] = [
-    (MjtWarning::mjWARN_INERTIA, "inertia matrix not positive definite"),
+    (
+        MjtWarning::mjWARN_INERTIA,
+        "inertia matrix not positive definite",
+    ),
     (MjtWarning::mjWARN_CONTACTFULL, "too many contacts"),
     (MjtWarning::mjWARN_CNSTRFULL, "constraint buffer full"),
     (MjtWarning::mjWARN_BADQPOS, "bad qpos (unstable simulation)"),
@@ -295,7 +302,10 @@ impl Simulation {
     /// Servo targets of the surface rig: tilt (rad) and shift (m). The servos move the
     /// surface through its joints, so it has a real velocity for friction.
     pub fn set_surface_servo(&mut self, tilt: f64, shift: f64) {
-        let (t, s) = (self.scene.ids.surface_tilt_servo, self.scene.ids.surface_shift_servo);
+        let (t, s) = (
+            self.scene.ids.surface_tilt_servo,
+            self.scene.ids.surface_shift_servo,
+        );
         let ctrl = self.scene.data.ctrl_mut();
         ctrl[t] = tilt;
         ctrl[s] = shift;
@@ -369,10 +379,18 @@ impl Simulation {
         let warnings = data.warning();
         for (w, what) in WARNINGS {
             if warnings[w as usize].number > 0 {
-                return Err(SimError::Warning { time: data.time(), what });
+                return Err(SimError::Warning {
+                    time: data.time(),
+                    what,
+                });
             }
         }
-        if data.qpos().iter().chain(data.qvel()).any(|x| !x.is_finite()) {
+        if data
+            .qpos()
+            .iter()
+            .chain(data.qvel())
+            .any(|x| !x.is_finite())
+        {
             return Err(SimError::NonFinite { time: data.time() });
         }
         Ok(())
@@ -389,15 +407,18 @@ impl Simulation {
         let mut weight = 0.0;
         let mut contacts = 0;
         for (i, c) in data.contact().iter().enumerate() {
-            let pad_first = c.geom[0] as usize == ids.pad_geom && c.geom[1] as usize == ids.surface_geom;
-            let pad_second = c.geom[1] as usize == ids.pad_geom && c.geom[0] as usize == ids.surface_geom;
+            let pad_first =
+                c.geom[0] as usize == ids.pad_geom && c.geom[1] as usize == ids.surface_geom;
+            let pad_second =
+                c.geom[1] as usize == ids.pad_geom && c.geom[0] as usize == ids.surface_geom;
             if !(pad_first || pad_second) || c.exclude != 0 || c.efc_address < 0 {
                 continue;
             }
             contacts += 1;
-            // mj_contactForce: force in the contact frame, whose rows are the frame's axes
-            // (row 0 the normal, from geom[0] toward geom[1]); it is the force geom[0]
-            // exerts on geom[1].
+            // mj_contactForce: the force in the contact frame, whose rows are the frame's
+            // axes (row 0 the normal, from geom[0] toward geom[1]). Rotated into the world
+            // it is the force geom[0] exerts on geom[1] (checked against the scene's
+            // `contact` sensor by the test `contact_truth_matches_the_contact_sensor`).
             let f = data.contact_force(i);
             let frame = Matrix3::from_row_slice(&c.frame);
             let on_second = frame.transpose() * Vector3::new(f[0], f[1], f[2]);
@@ -414,7 +435,11 @@ impl Simulation {
             contacts,
             force_on_pad: force,
             normal_force,
-            point: if in_contact { Point3::from(weighted / weight) } else { last_point },
+            point: if in_contact {
+                Point3::from(weighted / weight)
+            } else {
+                last_point
+            },
             surface_pose,
         }
     }
@@ -428,5 +453,8 @@ fn site_pose<M: ModelType>(data: &MjData<M>, site: usize) -> Isometry3<f64> {
     let p = data.site_xpos()[site];
     let m = data.site_xmat()[site];
     let rot = nalgebra::Rotation3::from_matrix_unchecked(Matrix3::from_row_slice(&m));
-    Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), UnitQuaternion::from_rotation_matrix(&rot))
+    Isometry3::from_parts(
+        Translation3::new(p[0], p[1], p[2]),
+        UnitQuaternion::from_rotation_matrix(&rot),
+    )
 }

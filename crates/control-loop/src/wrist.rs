@@ -9,10 +9,11 @@
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// The sign that relates MuJoCo's `force` sensor reading to the force the tool exerts on
-/// the flange: `R * reading = SENSOR_SIGN * (force of tool on flange)`. Measured by the
-/// test `wrist_reading_at_rest_is_tool_weight` (a tool hanging at rest reads its weight
-/// pointing down in the world when this is +1).
-pub const SENSOR_SIGN: f64 = 1.0;
+/// the flange: `R * reading = SENSOR_SIGN * (force of tool on flange)`. MuJoCo reports
+/// the force the parent (flange) exerts on the child (tool), so the sign is -1: a tool
+/// hanging at rest reads its weight pointing *up* in the world. Checked against the
+/// engine by the test `wrist_reading_at_rest_is_tool_weight`.
+pub const SENSOR_SIGN: f64 = -1.0;
 
 /// Tool-weight compensation of the wrist force reading.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -27,11 +28,15 @@ impl WristCompensation {
     /// The force the environment exerts on the tool, world frame (N), from the raw reading
     /// in the sensor frame and the sensor frame's orientation.
     ///
-    /// Static balance of the tool: `F_flange_on_tool + m g + F_env = 0`, and the sensor
-    /// reads the opposite of the first term (the tool's force on the flange), so
-    /// `F_env = R f - m g`. Inertial forces of the tool (m a) are not removed, as on a real
+    /// Static balance of the tool: `F_flange_on_tool + m g + F_env = 0`. The reading in
+    /// the world is `R f = -SENSOR_SIGN * F_flange_on_tool`, so
+    /// `F_env = SENSOR_SIGN * R f - m g` (with `SENSOR_SIGN = -1`: `-R f - m g`). Inertial forces of the tool (m a) are not removed, as on a real
     /// robot without an accelerometer; they are small at wiping speeds.
-    pub fn external_force(&self, reading: &Vector3<f64>, frame: &UnitQuaternion<f64>) -> Vector3<f64> {
+    pub fn external_force(
+        &self,
+        reading: &Vector3<f64>,
+        frame: &UnitQuaternion<f64>,
+    ) -> Vector3<f64> {
         SENSOR_SIGN * (frame * reading) - self.tool_mass * self.gravity
     }
 
@@ -110,7 +115,7 @@ mod tests {
             tool_mass: 0.3,
             gravity: Vector3::new(0.0, 0.0, -9.81),
         };
-        for angle in [0.0, 0.5, 1.0, 1.5707963, 2.5] {
+        for angle in [0.0, 0.5, 1.0, std::f64::consts::FRAC_PI_2, 2.5] {
             let frame = UnitQuaternion::from_euler_angles(angle, 0.3 * angle, -angle);
             let weight_world = comp.tool_mass * comp.gravity;
             let reading = frame.inverse() * (SENSOR_SIGN * weight_world);

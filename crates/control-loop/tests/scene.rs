@@ -14,7 +14,8 @@ fn scene_file() -> PathBuf {
     models().join("wiping_scene.xml")
 }
 
-/// Copies the model folder into a temporary one, with `from` replaced by `to` in `file`.
+/// Copies the model folder into a temporary one, with every `from` replaced by `to` in
+/// all its files (`file` must contain it).
 fn edited_models(file: &str, from: &str, to: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!(
         "control-loop-test-{}-{}",
@@ -29,8 +30,8 @@ fn edited_models(file: &str, from: &str, to: &str) -> PathBuf {
             let mut text = std::fs::read_to_string(&p).unwrap();
             if p.file_name().unwrap() == file {
                 assert!(text.contains(from), "{file} has no `{from}` to edit");
-                text = text.replacen(from, to, 1);
             }
+            text = text.replace(from, to);
             std::fs::write(dir.join(p.file_name().unwrap()), text).unwrap();
         }
     }
@@ -40,14 +41,27 @@ fn edited_models(file: &str, from: &str, to: &str) -> PathBuf {
 #[test]
 fn the_shipped_scene_resolves_every_name() {
     let scene = Scene::load(&scene_file(), None).unwrap_or_else(|e| panic!("{e}"));
-    assert!(scene.ids.tool_mass > 0.1 && scene.ids.tool_mass < 2.0, "tool mass {}", scene.ids.tool_mass);
-    assert_eq!(scene.ids.torque_limits, [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]);
+    assert!(
+        scene.ids.tool_mass > 0.1 && scene.ids.tool_mass < 2.0,
+        "tool mass {}",
+        scene.ids.tool_mass
+    );
+    assert_eq!(
+        scene.ids.torque_limits,
+        [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]
+    );
 }
 
 #[test]
 fn a_missing_sensor_is_reported_at_load_time() {
-    let dir = edited_models("wiping_scene.xml", "name=\"wrist_force\"", "name=\"wrist_forc\"");
-    let err = Scene::load(&dir.join("wiping_scene.xml"), None).err().expect("load must fail");
+    let dir = edited_models(
+        "wiping_scene.xml",
+        "name=\"wrist_force\"",
+        "name=\"wrist_forc\"",
+    );
+    let err = Scene::load(&dir.join("wiping_scene.xml"), None)
+        .err()
+        .expect("load must fail");
     match &err {
         SceneError::MissingName { kind, name, file } => {
             assert_eq!(*kind, "sensor");
@@ -62,8 +76,12 @@ fn a_missing_sensor_is_reported_at_load_time() {
 
 #[test]
 fn a_missing_site_is_reported_at_load_time() {
-    let dir = edited_models("wiping_tool.xml", "name=\"tcp\"", "name=\"tool_tip\"");
-    let err = Scene::load(&dir.join("wiping_scene.xml"), None).err().expect("load must fail");
+    // Renamed everywhere (the tcp_pos sensor refers to it too), so MuJoCo accepts the
+    // model and only our contract is broken.
+    let dir = edited_models("wiping_tool.xml", "\"tcp\"", "\"tool_tip\"");
+    let err = Scene::load(&dir.join("wiping_scene.xml"), None)
+        .err()
+        .expect("load must fail");
     assert!(
         matches!(&err, SceneError::MissingName { kind: "site", name, .. } if name == "tcp"),
         "{err:?}"
@@ -72,8 +90,24 @@ fn a_missing_site_is_reported_at_load_time() {
 }
 
 #[test]
+fn a_missing_motor_is_reported_at_load_time() {
+    let dir = edited_models("panda_arm.xml", "name=\"motor5\"", "name=\"motor_5\"");
+    let err = Scene::load(&dir.join("wiping_scene.xml"), None)
+        .err()
+        .expect("load must fail");
+    assert!(
+        matches!(&err, SceneError::MissingName { kind: "actuator", name, .. } if name == "motor5"),
+        "{err:?}"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
 fn control_rate_must_divide_physics_rate() {
-    let rates = Rates { physics_hz: 1000.0, control_hz: 300.0 };
+    let rates = Rates {
+        physics_hz: 1000.0,
+        control_hz: 300.0,
+    };
     assert!(Simulation::load(&scene_file(), rates).is_err());
 }
 
@@ -94,7 +128,10 @@ fn wrist_reading_at_rest_is_tool_weight() {
     }
     sim.observe(&mut obs);
     let truth = sim.contact_truth(nalgebra::Point3::origin());
-    assert!(!truth.in_contact, "the pad must be free in the home posture");
+    assert!(
+        !truth.in_contact,
+        "the pad must be free in the home posture"
+    );
     let m = sim.ids().tool_mass;
     let g = Vector3::new(0.0, 0.0, -9.81);
     let reading_world = obs.wrist_frame * obs.wrist_force;
@@ -105,8 +142,15 @@ fn wrist_reading_at_rest_is_tool_weight() {
         control_loop::wrist::SENSOR_SIGN * m * g,
         epsilon = 2e-3
     );
-    let comp = WristCompensation { tool_mass: m, gravity: g };
-    assert!(comp.external_force(&obs.wrist_force, &obs.wrist_frame).norm() < 2e-3);
+    let comp = WristCompensation {
+        tool_mass: m,
+        gravity: g,
+    };
+    assert!(
+        comp.external_force(&obs.wrist_force, &obs.wrist_frame)
+            .norm()
+            < 2e-3
+    );
 }
 
 /// The ground truth is MuJoCo's own: the normal force summed from `mj_contactForce`
@@ -129,11 +173,17 @@ fn contact_truth_matches_the_contact_sensor() {
     let mut obs = Observation::default();
     sim.observe(&mut obs);
     let controller = CartesianImpedance::new(ImpedanceGains::default(), obs.q);
-    let down = UnitQuaternion::rotation_between(&(obs.tcp.rotation * Vector3::z()), &-obs.surface.normal())
-        .unwrap()
+    let down = UnitQuaternion::rotation_between(
+        &(obs.tcp.rotation * Vector3::z()),
+        &-obs.surface.normal(),
+    )
+    .unwrap()
         * obs.tcp.rotation;
     let below = obs.surface.pose * Point3::new(0.0, 0.0, -0.01);
-    let target = PoseTarget::at_rest(Isometry3::from_parts(Translation3::from(below.coords), down));
+    let target = PoseTarget::at_rest(Isometry3::from_parts(
+        Translation3::from(below.coords),
+        down,
+    ));
     let mut tau = control_loop::JointVector::zeros();
     for _ in 0..1500 {
         sim.observe(&mut obs);
@@ -142,12 +192,19 @@ fn contact_truth_matches_the_contact_sensor() {
         sim.advance().unwrap();
     }
     let truth = sim.contact_truth(Point3::origin());
-    assert!(truth.in_contact && truth.normal_force > 1.0, "pressing: {truth:?}");
+    assert!(
+        truth.in_contact && truth.normal_force > 1.0,
+        "pressing: {truth:?}"
+    );
     let s = sim.scene().data.sensordata();
     let sensor_force = Vector3::new(s[adr], s[adr + 1], s[adr + 2]);
     let normal = truth.surface_pose.rotation * Vector3::z();
     // The sensor reports the force from geom1 (pad) on geom2 (surface), so its normal
     // component is minus ours. Both are computed from the same solver result, so they
     // must agree to rounding (1e-9 N).
-    assert_relative_eq!(-sensor_force.dot(&normal), truth.normal_force, epsilon = 1e-9);
+    assert_relative_eq!(
+        -sensor_force.dot(&normal),
+        truth.normal_force,
+        epsilon = 1e-9
+    );
 }
