@@ -25,7 +25,15 @@ pub fn run_and_write(
     progress: Option<&indicatif::ProgressBar>,
 ) -> Result<(PathBuf, metrics::Summary), String> {
     let ls = scenario::load(file)?;
-    // Resolve the scene before creating any output.
+    run_loaded_and_write(&ls, out, progress)
+}
+
+/// As [`run_and_write`], for a scenario already loaded (e.g. with overrides).
+pub fn run_loaded_and_write(
+    ls: &scenario::LoadedScenario,
+    out: Option<&Path>,
+    progress: Option<&indicatif::ProgressBar>,
+) -> Result<(PathBuf, metrics::Summary), String> {
     let out = out
         .map(Path::to_path_buf)
         .unwrap_or_else(|| scenario::project_root().join("results").join(&ls.name));
@@ -33,7 +41,7 @@ pub fn run_and_write(
         pb.set_length((ls.scenario.duration_s * ls.scenario.scene.control_hz).round() as u64);
         pb.set_message(ls.name.clone());
     }
-    let result = runner::run(&ls, progress)?;
+    let result = runner::run(ls, progress)?;
     let staging = output::Staging::new(&out)?;
     output::write_csv(&staging.file("timeseries.csv"), &result.records)?;
     output::write_csv(

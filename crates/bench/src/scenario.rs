@@ -208,8 +208,37 @@ pub fn resolve(arg: &str) -> PathBuf {
 
 /// Reads, parses and checks a scenario file. Errors name the file (and the field).
 pub fn load(file: &Path) -> Result<LoadedScenario, String> {
+    load_with_overrides(file, &[])
+}
+
+/// A value to set in a scenario before it is parsed: a dotted field path
+/// (`press.force_target_n`, `surface.tilt_deg`) and its TOML value.
+pub type Override = (String, toml::Value);
+
+/// As [`load`], with fields replaced (or added) by `overrides` before the scenario is
+/// checked, so an override is validated like a field written in the file. A path whose
+/// parent is not a table, or a field the scenario does not know, is an error naming it.
+pub fn load_with_overrides(file: &Path, overrides: &[Override]) -> Result<LoadedScenario, String> {
     let text = std::fs::read_to_string(file).map_err(|e| format!("{}: {e}", file.display()))?;
-    let scenario = parse(&text).map_err(|e| format!("{}: {e}", file.display()))?;
+    let mut value: toml::Table = toml::from_str(&text)
+        .map_err(|e| format!("{}: {}", file.display(), e.to_string().trim_end()))?;
+    for (path, v) in overrides {
+        set_path(&mut value, path, v.clone()).map_err(|e| format!("{}: {e}", file.display()))?;
+    }
+    let scenario: Scenario =
+        toml::Value::Table(value)
+            .try_into()
+            .map_err(|e: toml::de::Error| {
+                let msg = e.to_string().trim_end().to_string();
+                if overrides.is_empty() {
+                    format!("{}: {msg}", file.display())
+                } else {
+                    format!("{} (with overrides): {msg}", file.display())
+                }
+            })?;
+    scenario
+        .validate()
+        .map_err(|e| format!("{}: {e}", file.display()))?;
     let dir = file.parent().unwrap_or(Path::new("."));
     let model = match &scenario.scene.model {
         Some(m) => dir.join(m),
@@ -225,6 +254,26 @@ pub fn load(file: &Path) -> Result<LoadedScenario, String> {
         model,
         scenario,
     })
+}
+
+/// Sets `path` (dotted) in `table` to `value`, creating intermediate tables.
+pub fn set_path(table: &mut toml::Table, path: &str, value: toml::Value) -> Result<(), String> {
+    let mut parts: Vec<&str> = path.split('.').collect();
+    let leaf = parts
+        .pop()
+        .filter(|l| !l.is_empty())
+        .ok_or_else(|| format!("empty field path `{path}`"))?;
+    let mut cur = table;
+    for part in parts {
+        let entry = cur
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        cur = entry
+            .as_table_mut()
+            .ok_or_else(|| format!("field path `{path}`: `{part}` is not a table"))?;
+    }
+    cur.insert(leaf.to_string(), value);
+    Ok(())
 }
 
 /// Parses scenario text and checks the values.
@@ -313,6 +362,25 @@ mod tests {
             parse("duration_s = 3.0\n[surface]\ntilt_degs = 3.0\n[press]\nforce_target_n = 5.0\n")
                 .unwrap_err();
         assert!(err.contains("tilt_degs"), "{err}");
+    }
+
+    #[test]
+    fn overrides_are_validated_like_file_fields() {
+        let dir = std::env::temp_dir().join(format!("bench-override-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("s.toml");
+        std::fs::write(&file, MINIMAL).unwrap();
+        let ov = |p: &str, v: toml::Value| vec![(p.to_string(), v)];
+        let ls =
+            load_with_overrides(&file, &ov("surface.tilt_deg", toml::Value::Float(45.0))).unwrap();
+        assert_eq!(ls.scenario.surface.tilt_deg, 45.0);
+        let err = load_with_overrides(&file, &ov("surface.tilt_degs", toml::Value::Float(45.0)))
+            .unwrap_err();
+        assert!(err.contains("tilt_degs"), "{err}");
+        let err = load_with_overrides(&file, &ov("press.force_target_n", toml::Value::Float(-1.0)))
+            .unwrap_err();
+        assert!(err.contains("press.force_target_n"), "{err}");
+        let _ = std::fs::remove_dir_all(dir);
     }
 
     #[test]
