@@ -55,7 +55,7 @@ fn the_shipped_scene_resolves_every_name() {
 #[test]
 fn a_missing_sensor_is_reported_at_load_time() {
     let dir = edited_models(
-        "wiping_scene.xml",
+        "scene_common.xml",
         "name=\"wrist_force\"",
         "name=\"wrist_forc\"",
     );
