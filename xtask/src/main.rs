@@ -4,6 +4,7 @@
 //! fetch the library first (see [`mujoco`]) and then run cargo with the environment
 //! the MuJoCo-linked crates need.
 
+mod gen_demo;
 mod mujoco;
 mod run_scenario;
 mod test;
@@ -39,6 +40,15 @@ enum Cmd {
     },
     /// The project's test command: fmt check, clippy, all tests.
     Test,
+    /// Write the shipped human-like wiping demonstration (deterministic for a seed).
+    GenDemo {
+        /// Seed of the jitter and noise.
+        #[arg(long, default_value_t = gen_demo::DEFAULT_SEED)]
+        seed: u64,
+        /// Output CSV (default scenarios/demos/wiping_circles.csv).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -49,6 +59,7 @@ fn main() -> ExitCode {
             run_scenario::run(scenario.as_deref(), out.as_deref())
         }
         Cmd::Test => test::run(),
+        Cmd::GenDemo { seed, out } => gen_demo::run(seed, out.as_deref()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -3,7 +3,9 @@
 //! - [`scenario`]: `scenarios/*.toml` (serde, unknown fields rejected with file and field).
 //! - [`runner`]: runs a scenario on [`control_loop::Simulation`], recording every tick.
 //! - [`metrics`]: the summary, from MuJoCo's ground-truth contact force.
-//! - [`output`]: atomic results folders (`timeseries.csv`, `summary.csv`).
+//! - [`output`]: atomic results folders (`timeseries.csv`, `summary.csv`, and for
+//!   wiping `periods.csv`, `plot.svg`, `coupling_model.json`).
+//! - [`wiping`]: the force-adaptive wiping system (two-layer CC-DMP, eq. 6, LWPR).
 
 #![warn(missing_docs)]
 
@@ -11,6 +13,8 @@ pub mod metrics;
 pub mod output;
 pub mod runner;
 pub mod scenario;
+pub mod wiping;
+pub mod sweep;
 
 use std::path::{Path, PathBuf};
 
@@ -38,7 +42,7 @@ pub fn run_loaded_and_write(
         .map(Path::to_path_buf)
         .unwrap_or_else(|| scenario::project_root().join("results").join(&ls.name));
     if let Some(pb) = progress {
-        pb.set_length((ls.scenario.duration_s * ls.scenario.scene.control_hz).round() as u64);
+        pb.set_length(runner::total_ticks(ls));
         pb.set_message(ls.name.clone());
     }
     let result = runner::run(ls, progress)?;
@@ -48,6 +52,14 @@ pub fn run_loaded_and_write(
         &staging.file("summary.csv"),
         std::slice::from_ref(&result.summary),
     )?;
+    if !result.periods.is_empty() {
+        output::write_csv(&staging.file("periods.csv"), &result.periods)?;
+        wiping::plot::draw(&staging.file("plot.svg"), &ls.name, &result.records, &result.periods)?;
+    }
+    if let Some(model) = &result.coupling_model {
+        let f = staging.file("coupling_model.json");
+        std::fs::write(&f, model).map_err(|e| format!("{}: {e}", f.display()))?;
+    }
     let dir = staging.commit()?;
     Ok((dir, result.summary))
 }

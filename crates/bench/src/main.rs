@@ -26,11 +26,91 @@ enum Cmd {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Run a sweep (scenarios/sweeps/NAME.toml or a path): every cell of its grid, in
+    /// parallel; writes results/sweeps/NAME/ (summary.csv, cells/CELL/). Finished cells
+    /// are not run again unless --force. Exits non-zero when a cell failed.
+    Sweep {
+        /// Sweep spec: a name under scenarios/sweeps/ or a path.
+        spec: String,
+        /// Redo cells that are already finished.
+        #[arg(long)]
+        force: bool,
+        /// Run only slice I of N (I from 0), e.g. --shard 0/4; writes summary.shard-I-of-N.csv.
+        #[arg(long)]
+        shard: Option<bench::sweep::Shard>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Results folder (default results/sweeps/NAME/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Join the shard summaries of a sharded sweep into one summary.csv.
+    Merge {
+        /// Shard summary files, or folders holding summary.shard-I-of-N.csv files, or a
+        /// sweep name (results/sweeps/NAME/).
+        #[arg(required = true)]
+        inputs: Vec<String>,
+        /// Output file (default: summary.csv in the folder, when one folder is given).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// The regression gate: run the suite and compare with the baseline under its
+    /// tolerances; exits non-zero when a metric got worse or a cell fails.
+    Regress {
+        /// Rewrite the baseline's summary.csv from this run instead of comparing.
+        #[arg(long)]
+        update: bool,
+        /// Baseline folder (summary.csv, tolerances.toml; default results/baseline/).
+        #[arg(long)]
+        baseline: Option<PathBuf>,
+        /// Suite, a sweep spec (default BASELINE/suite.toml).
+        #[arg(long)]
+        suite: Option<PathBuf>,
+        /// Where the suite's cells are written (default results/regress/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
+        Cmd::Sweep {
+            spec,
+            force,
+            shard,
+            jobs,
+            out,
+        } => sweep_cmd(&spec, force, shard, jobs, out),
+        Cmd::Merge { inputs, out } => merge_cmd(&inputs, out),
+        Cmd::Regress {
+            update,
+            baseline,
+            suite,
+            out,
+            jobs,
+        } => {
+            let paths = bench::sweep::regress::Paths::resolve(baseline, suite, out);
+            match bench::sweep::regress::run(&paths, update, jobs, true) {
+                Ok((outcome, text)) => {
+                    print!("{text}");
+                    if outcome.failures() == 0 {
+                        ExitCode::SUCCESS
+                    } else {
+                        eprintln!("regression gate FAILED: {} failure(s)", outcome.failures());
+                        ExitCode::FAILURE
+                    }
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
         Cmd::Run { scenario, out } => {
             let arg = scenario.unwrap_or_else(|| bench::DEFAULT_SCENARIO.to_string());
             let file = bench::scenario::resolve(&arg);
@@ -77,6 +157,94 @@ fn main() -> ExitCode {
                     ExitCode::FAILURE
                 }
             }
+        }
+    }
+}
+
+fn sweep_cmd(
+    spec: &str,
+    force: bool,
+    shard: Option<bench::sweep::Shard>,
+    jobs: Option<usize>,
+    out: Option<PathBuf>,
+) -> ExitCode {
+    use bench::sweep;
+    let file = sweep::spec::resolve(spec);
+    let plan = match sweep::spec::load(&file) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let opts = sweep::Options {
+        out: out.unwrap_or_else(|| sweep::default_out(&plan.name)),
+        force,
+        shard,
+        jobs,
+        progress: true,
+    };
+    match sweep::run(&plan, &opts) {
+        Ok(r) => {
+            sweep::print_report(&plan, &opts, &r);
+            if r.failed.is_empty() {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            }
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn merge_cmd(inputs: &[String], out: Option<PathBuf>) -> ExitCode {
+    use bench::sweep;
+    let paths: Vec<PathBuf> = inputs
+        .iter()
+        .map(|a| {
+            let p = PathBuf::from(a);
+            if !p.exists() && !a.contains('/') && sweep::default_out(a).is_dir() {
+                sweep::default_out(a)
+            } else {
+                p
+            }
+        })
+        .collect();
+    let out = match (out, paths.as_slice()) {
+        (Some(o), _) => o,
+        (None, [dir]) if dir.is_dir() => dir.join("summary.csv"),
+        _ => {
+            eprintln!("error: give --out FILE when merging more than one folder or files");
+            return ExitCode::FAILURE;
+        }
+    };
+    let result = sweep::merge::shard_files(&paths)
+        .and_then(|files| sweep::merge::merge(&files).map(|t| (files.len(), t)))
+        .and_then(|(n, t)| t.write_atomic(&out).map(|()| (n, t)));
+    match result {
+        Ok((n, t)) => {
+            let failed = sweep::failures(&t);
+            println!(
+                "merged {n} shard(s): {} cells, {} failed -> {}",
+                t.rows.len(),
+                failed.len(),
+                out.display()
+            );
+            for (id, why) in &failed {
+                eprintln!("  failed: {id}: {why}");
+            }
+            if failed.is_empty() {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            }
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
         }
     }
 }

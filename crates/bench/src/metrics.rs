@@ -1,45 +1,100 @@
-//! Metrics of a run, all computed from the ground-truth contact force (MuJoCo's), with a
-//! `_sensor` twin from the wrist reading the controller sees.
+//! Metrics of a run, all computed from the ground-truth contact force (MuJoCo's), each
+//! with a `_sensor` twin from the wrist reading the controller sees.
+//!
+//! The *metric window* of an execution runs from its first contact plus the scenario's
+//! settle time to its end. Per-period figures (wiping) use every tick of the period after
+//! the execution's first contact, so the first period shows the cold-start transient.
 
 use serde::Serialize;
 
 use crate::runner::TickRecord;
 
-/// One run's summary, as written to `summary.csv` (one header, one row).
+/// One run's summary, as written to `summary.csv` (one header, one row). Wiping-only
+/// columns are NaN for a press scenario.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Summary {
     /// Scenario name.
     pub scenario: String,
     /// Target force (N).
     pub force_target: f64,
-    /// RMS of `force_contact - force_target` over the metric window (N): the ticks from
-    /// first contact plus the settle time to the end.
+    /// RMS of `force_contact - force_target` over the metric windows (N).
     pub force_rmse: f64,
     /// The same with the wrist sensor's normal force (N).
     pub force_rmse_sensor: f64,
-    /// Mean contact force over the last second of the run (N).
+    /// Mean contact force over the last second of the last execution (N).
     pub force_final_mean: f64,
     /// `force_final_mean - force_target` (N): the steady-state error.
     pub steady_state_error: f64,
     /// Largest contact force over the whole run (N).
     pub force_max: f64,
-    /// Fraction of the metric window without contact.
+    /// Fraction of the metric windows without contact.
     pub contact_loss_fraction: f64,
-    /// RMS of `force_sensor - force_contact` over the metric window (N): how well the
+    /// RMS of `force_sensor - force_contact` over the metric windows (N): how well the
     /// gravity-compensated wrist reading agrees with the physics.
     pub sensor_vs_contact_rmse: f64,
-    /// Time of the first contact (s); NaN if none.
+    /// Time of the first contact in the first execution (s); NaN if none.
     pub first_contact_s: f64,
-    /// Start of the metric window (s).
+    /// Start of the first execution's metric window (s).
     pub metrics_from_s: f64,
+    /// Executions run (wiping; 1 for press).
+    pub executions: usize,
+    /// Force RMSE of the first period of the first execution (N): the cold start.
+    pub first_period_rmse: f64,
+    /// Its wrist-sensor twin (N).
+    pub first_period_rmse_sensor: f64,
+    /// Force RMSE of the first period of the last execution (N): starting learned.
+    pub learned_first_period_rmse: f64,
+    /// Its wrist-sensor twin (N).
+    pub learned_first_period_rmse_sensor: f64,
+    /// Force RMSE of the last period of the last execution (N).
+    pub last_period_rmse: f64,
+    /// Its wrist-sensor twin (N).
+    pub last_period_rmse_sensor: f64,
+    /// Force RMSE over the last three periods of the last execution (N).
+    pub converged_rmse: f64,
+    /// Its wrist-sensor twin (N).
+    pub converged_rmse_sensor: f64,
+    /// 95th percentile of |force error| over the last three periods of the last execution (N).
+    pub force_p95_abs_err: f64,
+    /// Its wrist-sensor twin (N).
+    pub force_p95_abs_err_sensor: f64,
+    /// First period (counted 1, 2, ... across all executions) after which the period RMSE
+    /// stays under 10 % of the target for three periods; NaN when it never does.
+    pub periods_to_converge: f64,
+    /// RMS tangential distance between the tool and the pattern in the leader frame over
+    /// the wiping ticks after first contact of the last execution (mm).
+    pub path_rmse_mm: f64,
+    /// RMS angle between the pad's axis and the true surface normal over the same ticks (deg).
+    pub tilt_error_deg: f64,
     /// Physics steps taken.
     pub steps: usize,
-    /// Simulated time (s).
+    /// Simulated time (s), all executions.
     pub sim_time_s: f64,
-    /// Wall-clock time of the simulation loop (s).
+    /// Wall-clock time of the simulation loops (s).
     pub wall_time_s: f64,
     /// Why the run stopped early; empty when it completed.
     pub stopped_reason: String,
+}
+
+/// One period of one execution, as written to `periods.csv`.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct PeriodRow {
+    /// Execution (0-based).
+    pub execution: u32,
+    /// Period within the execution (1-based).
+    pub period: u32,
+    /// RMS force error (N, contact force).
+    pub force_rmse: f64,
+    /// RMS force error of the wrist sensor (N).
+    pub force_rmse_sensor: f64,
+    /// Mean absolute force error (N).
+    pub force_mae: f64,
+    /// Largest absolute force error (N).
+    pub force_max_abs_err: f64,
+    /// Fraction of the period's ticks without contact.
+    pub contact_loss_fraction: f64,
+    /// Mean coupling term over the period (m/s^2).
+    pub coupling_mean: f64,
 }
 
 fn rms(values: impl Iterator<Item = f64>) -> f64 {
@@ -55,37 +110,151 @@ fn rms(values: impl Iterator<Item = f64>) -> f64 {
     }
 }
 
-/// Computes the summary of `records`.
-pub fn summarize(
-    scenario: &str,
-    records: &[TickRecord],
-    settle_time_s: f64,
-    steps: usize,
-    sim_time_s: f64,
-    wall_time_s: f64,
-    stopped_reason: String,
-) -> Summary {
-    let target = records.first().map_or(f64::NAN, |r| r.force_target);
-    let first_contact = records.iter().find(|r| r.in_contact == 1).map(|r| r.t);
-    let from = first_contact.map_or(f64::INFINITY, |t| t + settle_time_s);
-    let window: Vec<&TickRecord> = records.iter().filter(|r| r.t >= from).collect();
-    let end = records.last().map_or(0.0, |r| r.t);
-    let last_second: Vec<f64> = window
-        .iter()
-        .filter(|r| r.t > end - 1.0)
-        .map(|r| r.force_contact)
-        .collect();
-    let final_mean = if last_second.is_empty() {
+fn mean(values: impl Iterator<Item = f64>) -> f64 {
+    let (mut sum, mut n) = (0.0, 0usize);
+    for v in values {
+        sum += v;
+        n += 1;
+    }
+    if n == 0 {
         f64::NAN
     } else {
-        last_second.iter().sum::<f64>() / last_second.len() as f64
-    };
-    let mut stopped_reason = stopped_reason;
-    if first_contact.is_none() && stopped_reason.is_empty() {
+        sum / n as f64
+    }
+}
+
+/// The `q`-quantile (0..1) of `values` (nearest rank); NaN when empty.
+pub fn quantile(mut values: Vec<f64>, q: f64) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    values.sort_by(f64::total_cmp);
+    let rank = ((q * values.len() as f64).ceil() as usize).clamp(1, values.len());
+    values[rank - 1]
+}
+
+/// Ticks of one execution from its first contact on.
+fn after_first_contact(records: &[TickRecord]) -> &[TickRecord] {
+    match records.iter().position(|r| r.in_contact == 1) {
+        Some(i) => &records[i..],
+        None => &records[records.len()..],
+    }
+}
+
+/// Per-period rows of a wiping run (ticks with `period > 0`, after each execution's
+/// first contact).
+pub fn periods(records: &[TickRecord]) -> Vec<PeriodRow> {
+    let mut rows = Vec::new();
+    for exec in split_executions(records) {
+        let ticks = after_first_contact(exec);
+        let max_period = ticks.iter().map(|r| r.period).max().unwrap_or(0);
+        for p in 1..=max_period {
+            let sel: Vec<&TickRecord> = ticks.iter().filter(|r| r.period == p).collect();
+            if sel.is_empty() {
+                continue;
+            }
+            let err = || sel.iter().map(|r| r.force_contact - r.force_target);
+            rows.push(PeriodRow {
+                execution: sel[0].execution,
+                period: p,
+                force_rmse: rms(err()),
+                force_rmse_sensor: rms(sel.iter().map(|r| r.force_sensor - r.force_target)),
+                force_mae: mean(err().map(f64::abs)),
+                force_max_abs_err: err().map(f64::abs).fold(0.0, f64::max),
+                contact_loss_fraction: sel.iter().filter(|r| r.in_contact == 0).count() as f64 / sel.len() as f64,
+                coupling_mean: mean(sel.iter().map(|r| r.coupling)),
+            });
+        }
+    }
+    rows
+}
+
+/// Splits the records into executions (consecutive runs of the same `execution`).
+pub fn split_executions(records: &[TickRecord]) -> Vec<&[TickRecord]> {
+    let mut out = Vec::new();
+    let mut start = 0;
+    for i in 1..=records.len() {
+        if i == records.len() || records[i].execution != records[start].execution {
+            if i > start {
+                out.push(&records[start..i]);
+            }
+            start = i;
+        }
+    }
+    out
+}
+
+/// What a run's loop measured besides the records.
+pub struct RunInfo<'a> {
+    /// Scenario name.
+    pub scenario: &'a str,
+    /// Settle time after first contact before the metric window (s).
+    pub settle_time_s: f64,
+    /// Physics steps taken.
+    pub steps: usize,
+    /// Simulated time (s).
+    pub sim_time_s: f64,
+    /// Wall-clock time (s).
+    pub wall_time_s: f64,
+    /// Why the run stopped early, or empty.
+    pub stopped_reason: String,
+}
+
+/// Computes the summary of `records`.
+pub fn summarize(records: &[TickRecord], info: RunInfo<'_>) -> Summary {
+    let target = records.first().map_or(f64::NAN, |r| r.force_target);
+    let execs = split_executions(records);
+    let mut window: Vec<&TickRecord> = Vec::new();
+    let mut first_contact_s = f64::NAN;
+    let mut metrics_from_s = f64::NAN;
+    for (e, exec) in execs.iter().enumerate() {
+        if let Some(first) = exec.iter().find(|r| r.in_contact == 1) {
+            let from = first.t + info.settle_time_s;
+            if e == 0 {
+                first_contact_s = first.t;
+                metrics_from_s = from;
+            }
+            window.extend(exec.iter().filter(|r| r.t >= from));
+        }
+    }
+    let last = execs.last().copied().unwrap_or(&[]);
+    let end = last.last().map_or(0.0, |r| r.t);
+    let final_mean = mean(
+        after_first_contact(last)
+            .iter()
+            .filter(|r| r.t > end - 1.0)
+            .map(|r| r.force_contact),
+    );
+    let mut stopped_reason = info.stopped_reason;
+    if first_contact_s.is_nan() && stopped_reason.is_empty() {
         stopped_reason = "the pad never touched the surface".into();
     }
+
+    // Wiping: periods.
+    let rows = periods(records);
+    let wiping = records.iter().any(|r| r.period > 0);
+    let nan = f64::NAN;
+    let last_exec = execs.len().saturating_sub(1) as u32;
+    let find = |e: u32, p: u32| rows.iter().find(|r| r.execution == e && r.period == p);
+    let last_periods: Vec<u32> = rows.iter().filter(|r| r.execution == last_exec).map(|r| r.period).collect();
+    let max_last = last_periods.iter().copied().max().unwrap_or(0);
+    let converged: Vec<&TickRecord> = after_first_contact(last)
+        .iter()
+        .filter(|r| r.period > 0 && r.period + 3 > max_last)
+        .collect();
+    let wiping_last: Vec<&TickRecord> = after_first_contact(last).iter().filter(|r| r.period > 0).collect();
+    // The first period (1-based, across executions) that starts three periods in a row
+    // under 10 % of the target.
+    let periods_to_converge = {
+        let ok: Vec<bool> = rows.iter().map(|r| r.force_rmse < 0.1 * target).collect();
+        ok.windows(3)
+            .position(|w| w.iter().all(|&b| b))
+            .map_or(nan, |i| (i + 1) as f64)
+    };
+    let pick = |r: Option<&PeriodRow>, sensor: bool| r.map_or(nan, |r| if sensor { r.force_rmse_sensor } else { r.force_rmse });
+
     Summary {
-        scenario: scenario.to_string(),
+        scenario: info.scenario.to_string(),
         force_target: target,
         force_rmse: rms(window.iter().map(|r| r.force_contact - r.force_target)),
         force_rmse_sensor: rms(window.iter().map(|r| r.force_sensor - r.force_target)),
@@ -93,16 +262,55 @@ pub fn summarize(
         steady_state_error: final_mean - target,
         force_max: records.iter().map(|r| r.force_contact).fold(0.0, f64::max),
         contact_loss_fraction: if window.is_empty() {
-            f64::NAN
+            nan
         } else {
             window.iter().filter(|r| r.in_contact == 0).count() as f64 / window.len() as f64
         },
         sensor_vs_contact_rmse: rms(window.iter().map(|r| r.force_sensor - r.force_contact)),
-        first_contact_s: first_contact.unwrap_or(f64::NAN),
-        metrics_from_s: if from.is_finite() { from } else { f64::NAN },
-        steps,
-        sim_time_s,
-        wall_time_s,
+        first_contact_s,
+        metrics_from_s,
+        executions: execs.len(),
+        first_period_rmse: if wiping { pick(find(0, 1), false) } else { nan },
+        first_period_rmse_sensor: if wiping { pick(find(0, 1), true) } else { nan },
+        learned_first_period_rmse: if wiping { pick(find(last_exec, 1), false) } else { nan },
+        learned_first_period_rmse_sensor: if wiping { pick(find(last_exec, 1), true) } else { nan },
+        last_period_rmse: if wiping { pick(find(last_exec, max_last), false) } else { nan },
+        last_period_rmse_sensor: if wiping { pick(find(last_exec, max_last), true) } else { nan },
+        converged_rmse: if wiping { rms(converged.iter().map(|r| r.force_contact - r.force_target)) } else { nan },
+        converged_rmse_sensor: if wiping { rms(converged.iter().map(|r| r.force_sensor - r.force_target)) } else { nan },
+        force_p95_abs_err: if wiping {
+            quantile(converged.iter().map(|r| (r.force_contact - r.force_target).abs()).collect(), 0.95)
+        } else {
+            nan
+        },
+        force_p95_abs_err_sensor: if wiping {
+            quantile(converged.iter().map(|r| (r.force_sensor - r.force_target).abs()).collect(), 0.95)
+        } else {
+            nan
+        },
+        periods_to_converge: if wiping { periods_to_converge } else { nan },
+        path_rmse_mm: if wiping { rms(wiping_last.iter().map(|r| r.path_error_mm)) } else { nan },
+        tilt_error_deg: rms(
+            if wiping { wiping_last.clone() } else { window.clone() }
+                .iter()
+                .map(|r| r.tilt_error_deg),
+        ),
+        steps: info.steps,
+        sim_time_s: info.sim_time_s,
+        wall_time_s: info.wall_time_s,
         stopped_reason,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantile_is_nearest_rank() {
+        let v: Vec<f64> = (1..=100).map(f64::from).collect();
+        assert_eq!(quantile(v.clone(), 0.95), 95.0);
+        assert_eq!(quantile(v, 1.0), 100.0);
+        assert!(quantile(vec![], 0.5).is_nan());
     }
 }

@@ -19,7 +19,11 @@ use crate::scenario::LoadedScenario;
 /// One control tick, as written to `timeseries.csv`.
 #[derive(Debug, Clone, Copy, Serialize, PartialEq)]
 pub struct TickRecord {
-    /// Simulation time (s).
+    /// Execution (0-based; always 0 for a press scenario).
+    pub execution: u32,
+    /// Wiping period within the execution (1-based; 0 during the approach and for press).
+    pub period: u32,
+    /// Simulation time since the start of the execution (s).
     pub t: f64,
     /// Target normal force F_g (N).
     pub force_target: f64,
@@ -43,6 +47,21 @@ pub struct TickRecord {
     pub tool_z: f64,
     /// Depth of the impedance target below the perceived surface set by the force loop (m).
     pub target_depth: f64,
+    /// Coupling term C of eq. 4 along the normal, pressing positive (m/s^2; NaN for press):
+    /// the learned prediction plus the force controller's correction (eq. 6).
+    pub coupling: f64,
+    /// The learned part of C: LWPR's prediction at the contact position (m/s^2).
+    pub coupling_predicted: f64,
+    /// Desired position of the pattern in the leader frame, x (m; NaN for press).
+    pub desired_x: f64,
+    /// Desired position, y (m).
+    pub desired_y: f64,
+    /// Desired position, z (m; along the believed normal, before the coupling's offset).
+    pub desired_z: f64,
+    /// Tangential distance between the tool and the desired position in the leader frame (mm).
+    pub path_error_mm: f64,
+    /// Angle between the pad's axis and the true surface normal (deg).
+    pub tilt_error_deg: f64,
     /// Number of joints whose torque was clipped at its limit this tick.
     pub torque_clipped: u8,
 }
@@ -54,6 +73,10 @@ pub struct RunOutput {
     pub records: Vec<TickRecord>,
     /// The metrics.
     pub summary: Summary,
+    /// Per-period figures (wiping; empty for press).
+    pub periods: Vec<metrics::PeriodRow>,
+    /// The learned coupling model as LWPR JSON (wiping with learning).
+    pub coupling_model: Option<String>,
 }
 
 /// Minimum-jerk blend 0 -> 1 over `s` in [0, 1].
@@ -62,8 +85,47 @@ fn min_jerk(s: f64) -> f64 {
     s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
 }
 
-/// Runs the scenario. `progress`, when given, advances once per control tick.
+/// Runs the scenario (press or wiping). `progress`, when given, advances once per
+/// control tick.
 pub fn run(ls: &LoadedScenario, progress: Option<&ProgressBar>) -> Result<RunOutput, String> {
+    match (&ls.scenario.press, &ls.scenario.wiping) {
+        (Some(p), _) => run_press(ls, p, progress),
+        (None, Some(w)) => crate::wiping::run(ls, w, progress),
+        (None, None) => Err(format!("{}: no task", ls.file.display())),
+    }
+}
+
+/// Number of control ticks the scenario runs (for a progress bar).
+pub fn total_ticks(ls: &LoadedScenario) -> u64 {
+    let sc = &ls.scenario;
+    let seconds = match &sc.wiping {
+        Some(w) => w.executions as f64 * (sc.scene.approach_time_s + w.periods as f64 * w.period_s),
+        None => sc.duration_s,
+    };
+    (seconds * sc.scene.control_hz).round() as u64
+}
+
+/// The pad's axis against the surface: the smallest rotation from the tool's start
+/// orientation that turns its z axis onto `-normal`.
+pub fn aligned_orientation(tool: &UnitQuaternion<f64>, normal: &Vector3<f64>) -> UnitQuaternion<f64> {
+    let axis = tool * Vector3::z();
+    let align = UnitQuaternion::rotation_between(&axis, &-normal)
+        .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
+    align * tool
+}
+
+/// Angle between the pad's axis (tool z) and the inward true surface normal (deg).
+pub fn tilt_error_deg(tool: &UnitQuaternion<f64>, surface: &nalgebra::Isometry3<f64>) -> f64 {
+    let axis = tool * Vector3::z();
+    let inward = -(surface.rotation * Vector3::z());
+    axis.dot(&inward).clamp(-1.0, 1.0).acos().to_degrees()
+}
+
+fn run_press(
+    ls: &LoadedScenario,
+    p: &crate::scenario::PressConfig,
+    progress: Option<&ProgressBar>,
+) -> Result<RunOutput, String> {
     let sc = &ls.scenario;
     let rates = Rates {
         physics_hz: sc.scene.physics_hz,
@@ -85,18 +147,12 @@ pub fn run(ls: &LoadedScenario, progress: Option<&ProgressBar>) -> Result<RunOut
         tool_mass: sim.ids().tool_mass,
         gravity: Vector3::new(0.0, 0.0, -9.81),
     };
-    // Orientation relationship to the surface: the pad's axis against the normal,
-    // turned from the start orientation by the smallest rotation.
+    // Orientation relationship to the surface: the pad's axis against the normal.
     let start_pose = obs.tcp;
-    let tool_axis = start_pose.rotation * Vector3::z();
-    let align = UnitQuaternion::rotation_between(&tool_axis, &-obs.surface.normal())
-        .unwrap_or_else(|| {
-            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
-        });
-    let rel_rotation = obs.surface.pose.rotation.inverse() * (align * start_pose.rotation);
+    let rel_rotation = obs.surface.pose.rotation.inverse()
+        * aligned_orientation(&start_pose.rotation, &obs.surface.normal());
     let controller = CartesianImpedance::new(sc.impedance.gains(), obs.q);
 
-    let p = &sc.press;
     let (cx, cy) = (p.contact_point_m[0], p.contact_point_m[1]);
     let mut filter = LowPass::new(sc.wrist.lowpass_hz, dt);
     let mut integral_depth = -p.start_height_m;
@@ -141,6 +197,8 @@ pub fn run(ls: &LoadedScenario, progress: Option<&ProgressBar>) -> Result<RunOut
             .surface_pose
             .inverse_transform_point(&Point3::from(obs.tcp.translation.vector));
         records.push(TickRecord {
+            execution: 0,
+            period: 0,
             t,
             force_target: p.force_target_n,
             force_sensor,
@@ -153,6 +211,13 @@ pub fn run(ls: &LoadedScenario, progress: Option<&ProgressBar>) -> Result<RunOut
             tool_y: tool_local.y,
             tool_z: tool_local.z,
             target_depth: depth,
+            coupling: f64::NAN,
+            coupling_predicted: f64::NAN,
+            desired_x: f64::NAN,
+            desired_y: f64::NAN,
+            desired_z: f64::NAN,
+            path_error_mm: f64::NAN,
+            tilt_error_deg: tilt_error_deg(&obs.tcp.rotation, &truth.surface_pose),
             torque_clipped: clipped as u8,
         });
         if let Some(pb) = progress {
@@ -165,13 +230,20 @@ pub fn run(ls: &LoadedScenario, progress: Option<&ProgressBar>) -> Result<RunOut
     }
     let wall_time = wall.elapsed().as_secs_f64();
     let summary = metrics::summarize(
-        &ls.name,
         &records,
-        sc.settle_time_s,
-        records.len() * sim.substeps(),
-        sim.time(),
-        wall_time,
-        stopped_reason,
+        metrics::RunInfo {
+            scenario: &ls.name,
+            settle_time_s: sc.settle_time_s,
+            steps: records.len() * sim.substeps(),
+            sim_time_s: sim.time(),
+            wall_time_s: wall_time,
+            stopped_reason,
+        },
     );
-    Ok(RunOutput { records, summary })
+    Ok(RunOutput {
+        records,
+        summary,
+        periods: Vec::new(),
+        coupling_model: None,
+    })
 }

@@ -15,7 +15,9 @@ pub struct Scenario {
     /// One line saying what the scenario shows.
     #[serde(default)]
     pub description: String,
-    /// Simulated duration of the run (s).
+    /// Simulated duration of the run (s). For wiping, the duration of one execution
+    /// (approach plus periods) is computed and this field is ignored.
+    #[serde(default)]
     pub duration_s: f64,
     /// Metrics start this long after the first contact (s), so the initial transient
     /// does not count. Typical 1-3 s.
@@ -27,8 +29,11 @@ pub struct Scenario {
     /// Surface placement.
     #[serde(default)]
     pub surface: SurfaceConfig,
-    /// The pressing task with its force loop.
-    pub press: PressConfig,
+    /// The pressing task with its PI force loop (the foundation's task). Exactly one of
+    /// `press` and `wiping` is given.
+    pub press: Option<PressConfig>,
+    /// The force-adaptive wiping task (the paper's section V).
+    pub wiping: Option<WipingConfig>,
     /// Arm impedance gains.
     #[serde(default)]
     pub impedance: ImpedanceConfig,
@@ -80,6 +85,54 @@ pub struct SurfaceConfig {
     /// Offset along the surface normal (m).
     #[serde(default)]
     pub shift_m: f64,
+    /// Rotation during the run: amplitude of a sinusoidal tilt about the same axis (deg).
+    #[serde(default)]
+    pub tilt_amplitude_deg: f64,
+    /// Frequency of that rotation (Hz).
+    #[serde(default)]
+    pub tilt_frequency_hz: f64,
+    /// Translation during the run: amplitude of a sinusoidal motion along the normal (m),
+    /// like a person's back breathing.
+    #[serde(default)]
+    pub shift_amplitude_m: f64,
+    /// Frequency of that translation (Hz).
+    #[serde(default)]
+    pub shift_frequency_hz: f64,
+    /// Whether the controller perceives the surface (its leader frame follows the
+    /// surface's frame sensors). When false, the leader frame stays where the surface was
+    /// during training (`trained_tilt_deg`, shift 0), as in the paper's inclined-plane
+    /// experiment, and the coupling term has to learn the difference.
+    #[serde(default = "default_true")]
+    pub perceived: bool,
+    /// Tilt of the surface the motion was trained on (deg), used when not perceived.
+    #[serde(default)]
+    pub trained_tilt_deg: f64,
+}
+
+fn default_true() -> bool {
+    true
+}
+
+impl SurfaceConfig {
+    /// Tilt (rad) and shift (m) of the surface at time `t` (s), and their rates.
+    pub fn motion_at(&self, t: f64) -> (f64, f64, f64, f64) {
+        let (wt, ws) = (
+            std::f64::consts::TAU * self.tilt_frequency_hz,
+            std::f64::consts::TAU * self.shift_frequency_hz,
+        );
+        let a = self.tilt_amplitude_deg.to_radians();
+        let tilt = self.tilt_deg.to_radians() + a * (wt * t).sin();
+        let tilt_rate = a * wt * (wt * t).cos();
+        let shift = self.shift_m + self.shift_amplitude_m * (ws * t).sin();
+        let shift_rate = self.shift_amplitude_m * ws * (ws * t).cos();
+        (tilt, shift, tilt_rate, shift_rate)
+    }
+
+    /// Whether the surface moves during the run.
+    pub fn moves(&self) -> bool {
+        (self.tilt_amplitude_deg != 0.0 && self.tilt_frequency_hz != 0.0)
+            || (self.shift_amplitude_m != 0.0 && self.shift_frequency_hz != 0.0)
+    }
 }
 
 /// Press the pad on one point of the surface at a target force with a PI loop along
@@ -117,6 +170,94 @@ fn default_ki() -> f64 {
 }
 fn default_max_speed() -> f64 {
     0.03
+}
+
+/// The force-adaptive wiping task: a two-layer CC-DMP in the surface (leader) frame, a
+/// discrete setting-point motion across the surface carrying the periodic pattern learned
+/// from a demonstration, and the coupling term along the normal adjusted by the force
+/// controller of eq. 6 and learned over the contact position by LWPR across executions.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct WipingConfig {
+    /// Target normal force F_g (N). Typical 2-20.
+    pub force_target_n: f64,
+    /// Safety limit on the wrist sensor's normal force (N): above it the execution stops
+    /// and the reason is recorded, as a real robot's safety layer would. Default 4 F_g.
+    pub force_limit_n: Option<f64>,
+    /// Demonstration CSV `t,x,y,z` (s, m), relative to the scenario file; default the
+    /// shipped `scenarios/demos/wiping_circles.csv`.
+    pub demonstration: Option<PathBuf>,
+    /// Executions (the first cold, the later ones start from the learned coupling).
+    pub executions: usize,
+    /// Wiping periods per execution.
+    pub periods: usize,
+    /// Period of the pattern when executed (s); the demonstration's is time-scaled to it.
+    pub period_s: f64,
+    /// RMS radius of the pattern when executed (m); the demonstration's amplitude is
+    /// rescaled to it.
+    pub amplitude_m: f64,
+    /// Start of the setting-point path in the surface frame (m).
+    pub path_start_m: [f64; 2],
+    /// End of the setting-point path in the surface frame (m).
+    pub path_end_m: [f64; 2],
+    /// Height above the (believed) surface where each execution starts (m).
+    pub hover_m: f64,
+    /// k_C of eq. 6: coupling change per unit of controller output.
+    pub k_c: f64,
+    /// k_F of eq. 6: proportional gain on the force error.
+    pub k_f: f64,
+    /// d_F of eq. 6: derivative gain on the force rate (s).
+    pub d_f: f64,
+    /// How dF of eq. 6 is estimated: "filtered" (filtered finite difference) or
+    /// "interpolated" (2-D radial-basis interpolation over contact positions).
+    pub force_rate: String,
+    /// scale_C^L of eq. 4 (per execution; 1 by default).
+    pub coupling_scale: f64,
+    /// Learn the coupling term with LWPR across executions.
+    pub learn: bool,
+    /// LWPR's initial distance metric (in inputs normalised by `lwpr_input_range_m`).
+    pub lwpr_init_d: f64,
+    /// Half-width of the contact-position range LWPR normalises its input by (m).
+    pub lwpr_input_range_m: f64,
+    /// Load a learned coupling model (LWPR JSON, relative to the scenario file) before the
+    /// first execution.
+    pub coupling_model_in: Option<PathBuf>,
+    /// Save the learned coupling model into the results folder (`coupling_model.json`).
+    pub save_coupling_model: bool,
+}
+
+impl Default for WipingConfig {
+    fn default() -> Self {
+        WipingConfig {
+            force_target_n: 5.0,
+            force_limit_n: None,
+            demonstration: None,
+            executions: 4,
+            periods: 6,
+            period_s: 2.0,
+            amplitude_m: 0.025,
+            path_start_m: [-0.04, 0.0],
+            path_end_m: [0.04, 0.0],
+            hover_m: 0.01,
+            k_c: 0.02,
+            k_f: 1.0,
+            d_f: 0.05,
+            force_rate: "filtered".into(),
+            coupling_scale: 1.0,
+            learn: true,
+            lwpr_init_d: 25.0,
+            lwpr_input_range_m: 0.1,
+            coupling_model_in: None,
+            save_coupling_model: true,
+        }
+    }
+}
+
+impl WipingConfig {
+    /// The force limit (N).
+    pub fn force_limit(&self) -> f64 {
+        self.force_limit_n.unwrap_or(4.0 * self.force_target_n)
+    }
 }
 
 /// Cartesian impedance gains (see `control_loop::ImpedanceGains`).
@@ -184,6 +325,10 @@ pub struct LoadedScenario {
     pub file: PathBuf,
     /// The scene file, resolved.
     pub model: PathBuf,
+    /// The demonstration file of a wiping scenario, resolved.
+    pub demonstration: Option<PathBuf>,
+    /// A learned coupling model to start from, resolved.
+    pub coupling_model_in: Option<PathBuf>,
     /// The parsed scenario.
     pub scenario: Scenario,
 }
@@ -248,10 +393,20 @@ pub fn load_with_overrides(file: &Path, overrides: &[Override]) -> Result<Loaded
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "scenario".into());
+    let demonstration = scenario.wiping.as_ref().map(|w| match &w.demonstration {
+        Some(d) => dir.join(d),
+        None => project_root().join("scenarios/demos/wiping_circles.csv"),
+    });
+    let coupling_model_in = scenario
+        .wiping
+        .as_ref()
+        .and_then(|w| w.coupling_model_in.as_ref().map(|m| dir.join(m)));
     Ok(LoadedScenario {
         name,
         file: file.to_path_buf(),
         model,
+        demonstration,
+        coupling_model_in,
         scenario,
     })
 }
@@ -304,7 +459,16 @@ impl Scenario {
                 ))
             }
         };
-        positive(self.duration_s, "duration_s")?;
+        match (&self.press, &self.wiping) {
+            (Some(_), Some(_)) => return Err("give either a [press] or a [wiping] table, not both".into()),
+            (None, None) => return Err("missing the task: a [press] or a [wiping] table".into()),
+            _ => {}
+        }
+        if self.press.is_some() {
+            positive(self.duration_s, "duration_s")?;
+        } else {
+            non_negative(self.duration_s, "duration_s")?;
+        }
         non_negative(self.settle_time_s, "settle_time_s")?;
         positive(self.scene.physics_hz, "scene.physics_hz")?;
         positive(self.scene.control_hz, "scene.control_hz")?;
@@ -321,11 +485,50 @@ impl Scenario {
                 self.surface.tilt_deg
             ));
         }
-        positive(self.press.force_target_n, "press.force_target_n")?;
-        non_negative(self.press.start_height_m, "press.start_height_m")?;
-        non_negative(self.press.kp, "press.kp")?;
-        non_negative(self.press.ki, "press.ki")?;
-        positive(self.press.max_speed_m_s, "press.max_speed_m_s")?;
+        if let Some(p) = &self.press {
+            positive(p.force_target_n, "press.force_target_n")?;
+            non_negative(p.start_height_m, "press.start_height_m")?;
+            non_negative(p.kp, "press.kp")?;
+            non_negative(p.ki, "press.ki")?;
+            positive(p.max_speed_m_s, "press.max_speed_m_s")?;
+        }
+        if let Some(w) = &self.wiping {
+            positive(w.force_target_n, "wiping.force_target_n")?;
+            if let Some(l) = w.force_limit_n {
+                if !(l > w.force_target_n && l.is_finite()) {
+                    return Err(format!("field `wiping.force_limit_n` must exceed the target force (got {l})"));
+                }
+            }
+            if w.executions == 0 {
+                return Err("field `wiping.executions` must be at least 1".into());
+            }
+            if w.periods < 3 {
+                return Err("field `wiping.periods` must be at least 3 (the converged RMSE uses the last three)".into());
+            }
+            positive(w.period_s, "wiping.period_s")?;
+            positive(w.amplitude_m, "wiping.amplitude_m")?;
+            non_negative(w.hover_m, "wiping.hover_m")?;
+            non_negative(w.k_c, "wiping.k_c")?;
+            non_negative(w.k_f, "wiping.k_f")?;
+            non_negative(w.d_f, "wiping.d_f")?;
+            positive(w.coupling_scale, "wiping.coupling_scale")?;
+            positive(w.lwpr_init_d, "wiping.lwpr_init_d")?;
+            positive(w.lwpr_input_range_m, "wiping.lwpr_input_range_m")?;
+            if w.force_rate != "filtered" && w.force_rate != "interpolated" {
+                return Err(format!(
+                    "field `wiping.force_rate` must be \"filtered\" or \"interpolated\" (got \"{}\")",
+                    w.force_rate
+                ));
+            }
+        }
+        for (v, field) in [
+            (self.surface.tilt_amplitude_deg, "surface.tilt_amplitude_deg"),
+            (self.surface.tilt_frequency_hz, "surface.tilt_frequency_hz"),
+            (self.surface.shift_amplitude_m, "surface.shift_amplitude_m"),
+            (self.surface.shift_frequency_hz, "surface.shift_frequency_hz"),
+        ] {
+            non_negative(v, field)?;
+        }
         positive(
             self.impedance.translational_stiffness,
             "impedance.translational_stiffness",
@@ -350,7 +553,7 @@ mod tests {
     fn minimal_scenario_gets_defaults() {
         let s = parse(MINIMAL).unwrap();
         assert_eq!(s.scene.physics_hz, 1000.0);
-        assert_eq!(s.press.contact_point_m, [0.0, 0.0]);
+        assert_eq!(s.press.unwrap().contact_point_m, [0.0, 0.0]);
     }
 
     #[test]
@@ -401,6 +604,6 @@ mod tests {
                 n += 1;
             }
         }
-        assert!(n >= 12, "expected the 12 press scenarios, found {n}");
+        assert!(n >= 12, "expected at least the 12 press scenarios, found {n}");
     }
 }

@@ -1,6 +1,6 @@
 //! Cartesian impedance control of the tool-centre point.
 //!
-//! `tau = J^T (K e + D (v_d - v) + F_ff) + N^T tau_0 + qfrc_bias`, where `e` stacks the
+//! `tau = J^T (K e + D (v_d - v) + Lambda a_d + F_ff) + N^T tau_0 + qfrc_bias`, where `e` stacks the
 //! position error and the rotation error (axis-angle of `R_d R^T`), `D` gives the
 //! requested damping ratio for the task-space inertia `Lambda = (J M^-1 J^T)^-1`,
 //! `N^T = I - J^T Lambda J M^-1` is the dynamically consistent null-space projector, and
@@ -47,6 +47,10 @@ pub struct PoseTarget {
     pub pose: Isometry3<f64>,
     /// Desired twist in the world: linear (m/s), angular (rad/s).
     pub twist: Vector6<f64>,
+    /// Desired acceleration in the world: linear (m/s^2), angular (rad/s^2); fed forward
+    /// through the task-space inertia (`Lambda a_d`), so a pattern's accelerations do not
+    /// have to be produced by the stiffness.
+    pub acceleration: Vector6<f64>,
     /// Feed-forward wrench at the tool-centre point in the world (N, N m).
     pub wrench: Vector6<f64>,
 }
@@ -57,6 +61,7 @@ impl PoseTarget {
         PoseTarget {
             pose,
             twist: Vector6::zeros(),
+            acceleration: Vector6::zeros(),
             wrench: Vector6::zeros(),
         }
     }
@@ -92,7 +97,7 @@ impl CartesianImpedance {
         e.fixed_rows_mut::<3>(3).copy_from(&dr);
         let ev = target.twist - obs.tcp_twist;
 
-        let mut wrench = target.wrench;
+        let mut wrench = target.wrench + lambda * target.acceleration;
         for i in 0..6 {
             let k = if i < 3 {
                 g.translational_stiffness

@@ -1,0 +1,418 @@
+//! Sweeps: a grid of scenario cells run in parallel, resumable, shardable.
+//!
+//! A [`Plan`] is a list of [`Cell`]s (a scenario file with dotted-path overrides), usually
+//! read from a spec file by [`spec::load`]. [`run`] runs the cells that are not finished
+//! yet on a rayon pool (each cell builds its own simulation inside its worker thread),
+//! writes each cell's results folder `OUT/cells/CELL/` through
+//! [`crate::run_loaded_and_write`] (atomic: a staging folder renamed into place) and then
+//! rebuilds `OUT/summary.csv` (one row per cell) from the cells' own `summary.csv` files,
+//! atomically. A cell is finished when `OUT/cells/CELL/summary.csv` exists, so a sweep run
+//! again after an interruption only runs the missing cells.
+//!
+//! The summary columns are `cell_index`, `cell`, `scenario`, the varied parameters, every
+//! column of the runner's summary (whatever they are: they are read back from the cells'
+//! CSV files, never named here), then `status` (`ok`, `failed`: the run stopped early, or
+//! `error`: the scenario was refused or the runner failed) and `error` (the reason).
+//!
+//! `--shard I/N` keeps the cells whose index is I modulo N and writes
+//! `summary.shard-I-of-N.csv` instead; [`merge`] joins the shards' files.
+
+pub mod compare_gains;
+pub mod merge;
+pub mod regress;
+pub mod spec;
+pub mod table;
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+
+use crate::scenario::{self, Override};
+pub use table::Table;
+
+/// The columns every sweep summary starts with.
+pub const LEAD_COLUMNS: [&str; 3] = ["cell_index", "cell", "scenario"];
+/// The columns every sweep summary ends with.
+pub const TAIL_COLUMNS: [&str; 2] = ["status", "error"];
+
+/// One cell of a sweep: a scenario file run with overrides.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cell {
+    /// Position in the plan (stable: the sharding and the row order use it).
+    pub index: usize,
+    /// Filesystem-safe id: the scenario label and the varied values.
+    pub id: String,
+    /// Scenario label (the `scenario` column and the runner's scenario name).
+    pub scenario: String,
+    /// The scenario file.
+    pub file: PathBuf,
+    /// The varied parameters, as written in the summary: (column, value).
+    pub params: Vec<(String, String)>,
+    /// Every override applied to the scenario, the varied ones included.
+    pub overrides: Vec<Override>,
+}
+
+/// What to run: a named list of cells.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// Sweep name (the default results folder is `results/sweeps/NAME/`).
+    pub name: String,
+    /// One line saying what the sweep shows.
+    pub description: String,
+    /// The varied parameters' columns, in order.
+    pub param_columns: Vec<String>,
+    /// The cells, in order.
+    pub cells: Vec<Cell>,
+}
+
+/// One of N deterministic slices of a plan: the cells whose index is `index` mod `count`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// Which slice, from 0.
+    pub index: usize,
+    /// How many slices.
+    pub count: usize,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Shard, String> {
+        let (i, n) = s
+            .split_once('/')
+            .ok_or_else(|| format!("--shard `{s}`: expected I/N, e.g. 0/4"))?;
+        let index: usize = i
+            .trim()
+            .parse()
+            .map_err(|_| format!("--shard `{s}`: I is not a number"))?;
+        let count: usize = n
+            .trim()
+            .parse()
+            .map_err(|_| format!("--shard `{s}`: N is not a number"))?;
+        if count == 0 || index >= count {
+            return Err(format!(
+                "--shard `{s}`: need 0 <= I < N (shards count from 0)"
+            ));
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+impl Shard {
+    /// Whether `cell_index` belongs to this shard.
+    pub fn contains(&self, cell_index: usize) -> bool {
+        cell_index % self.count == self.index
+    }
+
+    /// The shard's summary file name, `summary.shard-I-of-N.csv`.
+    pub fn file_name(&self) -> String {
+        format!("summary.shard-{}-of-{}.csv", self.index, self.count)
+    }
+}
+
+/// How to run a plan.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Results folder (cells go to `OUT/cells/`).
+    pub out: PathBuf,
+    /// Redo finished cells.
+    pub force: bool,
+    /// Run only this slice.
+    pub shard: Option<Shard>,
+    /// Worker threads (default: all cores).
+    pub jobs: Option<usize>,
+    /// Show a progress bar on stderr (when it is a terminal).
+    pub progress: bool,
+}
+
+impl Options {
+    /// Defaults: no force, no shard, all cores, no progress bar.
+    pub fn new(out: impl Into<PathBuf>) -> Options {
+        Options {
+            out: out.into(),
+            force: false,
+            shard: None,
+            jobs: None,
+            progress: false,
+        }
+    }
+}
+
+/// What a sweep did.
+#[derive(Debug, Clone)]
+pub struct Report {
+    /// The summary file written.
+    pub summary_file: PathBuf,
+    /// The summary (this shard's rows).
+    pub table: Table,
+    /// Cells in this shard.
+    pub cells: usize,
+    /// Cells run now.
+    pub ran: usize,
+    /// Cells already finished, not run again.
+    pub skipped: usize,
+    /// Failed cells (this run's or earlier ones'): id and reason.
+    pub failed: Vec<(String, String)>,
+    /// Wall-clock time of the run (s).
+    pub wall_s: f64,
+}
+
+/// The default results folder of a sweep: `results/sweeps/NAME/`.
+pub fn default_out(name: &str) -> PathBuf {
+    scenario::project_root()
+        .join("results")
+        .join("sweeps")
+        .join(name)
+}
+
+/// Outcome of one cell run now.
+enum Outcome {
+    Done,
+    Error(String),
+}
+
+fn run_cell(cell: &Cell, cells_dir: &Path) -> Outcome {
+    let work = || -> Result<(), String> {
+        let mut ls = scenario::load_with_overrides(&cell.file, &cell.overrides)?;
+        ls.name = cell.scenario.clone();
+        crate::run_loaded_and_write(&ls, Some(&cells_dir.join(&cell.id)), None)?;
+        Ok(())
+    };
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)) {
+        Ok(Ok(())) => Outcome::Done,
+        Ok(Err(e)) => Outcome::Error(e),
+        Err(p) => {
+            let msg = p
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_else(|| "unknown panic".into());
+            Outcome::Error(format!("panicked: {msg}"))
+        }
+    }
+}
+
+/// Removes staging folders an interrupted run left for `id` (`.ID.partial-PID[.old]`).
+fn remove_stale_staging(cells_dir: &Path, id: &str) {
+    let prefix = format!(".{id}.partial-");
+    if let Ok(entries) = std::fs::read_dir(cells_dir) {
+        for e in entries.flatten() {
+            if e.file_name().to_string_lossy().starts_with(&prefix) {
+                let _ = std::fs::remove_dir_all(e.path());
+            }
+        }
+    }
+}
+
+/// Whether a cell's results folder is complete.
+pub fn is_finished(cells_dir: &Path, id: &str) -> bool {
+    cells_dir.join(id).join("summary.csv").is_file()
+}
+
+/// Runs the plan's cells (those of `opts.shard`) that are not finished (all with
+/// `opts.force`), then writes the summary. Failed cells are recorded, not fatal: see
+/// [`Report::failed`]. An error here means the sweep itself could not be done.
+pub fn run(plan: &Plan, opts: &Options) -> Result<Report, String> {
+    let start = Instant::now();
+    let cells: Vec<&Cell> = plan
+        .cells
+        .iter()
+        .filter(|c| opts.shard.is_none_or(|s| s.contains(c.index)))
+        .collect();
+    let cells_dir = opts.out.join("cells");
+    std::fs::create_dir_all(&cells_dir).map_err(|e| format!("{}: {e}", cells_dir.display()))?;
+    let todo: Vec<&Cell> = cells
+        .iter()
+        .copied()
+        .filter(|c| {
+            remove_stale_staging(&cells_dir, &c.id);
+            opts.force || !is_finished(&cells_dir, &c.id)
+        })
+        .collect();
+
+    let pb = if opts.progress {
+        ProgressBar::with_draw_target(Some(todo.len() as u64), ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    pb.set_style(
+        ProgressStyle::with_template(
+            "{prefix} [{bar:30}] {pos}/{len} cells, {msg}, elapsed {elapsed}, eta {eta}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    pb.set_prefix(plan.name.clone());
+    pb.set_message("0 failed");
+    let failed_now = AtomicUsize::new(0);
+    let jobs = opts.jobs.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()
+        .map_err(|e| format!("thread pool: {e}"))?;
+    let outcomes: Vec<(String, Outcome)> = pool.install(|| {
+        todo.par_iter()
+            .map(|c| {
+                let o = run_cell(c, &cells_dir);
+                let failed = match &o {
+                    Outcome::Error(_) => true,
+                    Outcome::Done => summary_failure(&cells_dir, &c.id).is_some(),
+                };
+                if failed {
+                    failed_now.fetch_add(1, Ordering::Relaxed);
+                }
+                pb.set_message(format!("{} failed", failed_now.load(Ordering::Relaxed)));
+                pb.inc(1);
+                (c.id.clone(), o)
+            })
+            .collect()
+    });
+    pb.finish_and_clear();
+    let errors: HashMap<String, String> = outcomes
+        .into_iter()
+        .filter_map(|(id, o)| match o {
+            Outcome::Error(e) => Some((id, e)),
+            Outcome::Done => None,
+        })
+        .collect();
+
+    let table = build_table(plan, &cells, &cells_dir, &errors)?;
+    let summary_file = opts.out.join(match opts.shard {
+        Some(s) => s.file_name(),
+        None => "summary.csv".into(),
+    });
+    table.write_atomic(&summary_file)?;
+    let failed = failures(&table);
+    Ok(Report {
+        summary_file,
+        cells: cells.len(),
+        ran: todo.len(),
+        skipped: cells.len() - todo.len(),
+        failed,
+        table,
+        wall_s: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// The stopped reason in a finished cell's summary, if it stopped early.
+fn summary_failure(cells_dir: &Path, id: &str) -> Option<String> {
+    let t = Table::read(&cells_dir.join(id).join("summary.csv")).ok()?;
+    let r = t.get(0, "stopped_reason")?;
+    (!r.is_empty()).then(|| r.to_string())
+}
+
+/// The failed rows of a sweep summary: (cell id, reason).
+pub fn failures(table: &Table) -> Vec<(String, String)> {
+    (0..table.rows.len())
+        .filter(|&r| table.get(r, "status") != Some("ok"))
+        .map(|r| {
+            (
+                table.get(r, "cell").unwrap_or("?").to_string(),
+                table.get(r, "error").unwrap_or("").to_string(),
+            )
+        })
+        .collect()
+}
+
+/// Builds the summary of `cells` from their folders (and this run's errors).
+fn build_table(
+    plan: &Plan,
+    cells: &[&Cell],
+    cells_dir: &Path,
+    errors: &HashMap<String, String>,
+) -> Result<Table, String> {
+    let lead: Vec<String> = LEAD_COLUMNS
+        .iter()
+        .map(|s| s.to_string())
+        .chain(plan.param_columns.iter().cloned())
+        .collect();
+    // The runner's columns, in the order first seen.
+    let mut metric_cols: Vec<String> = Vec::new();
+    let mut per_cell: Vec<Option<Table>> = Vec::new();
+    for c in cells {
+        let t = if errors.contains_key(&c.id) {
+            None
+        } else {
+            let f = cells_dir.join(&c.id).join("summary.csv");
+            if f.is_file() {
+                Some(Table::read(&f)?)
+            } else {
+                None
+            }
+        };
+        if let Some(t) = &t {
+            for h in &t.header {
+                if !lead.contains(h)
+                    && !TAIL_COLUMNS.contains(&h.as_str())
+                    && !metric_cols.contains(h)
+                {
+                    metric_cols.push(h.clone());
+                }
+            }
+        }
+        per_cell.push(t);
+    }
+    let header: Vec<String> = lead
+        .iter()
+        .cloned()
+        .chain(metric_cols.iter().cloned())
+        .chain(TAIL_COLUMNS.iter().map(|s| s.to_string()))
+        .collect();
+    let mut rows = Vec::new();
+    for (c, t) in cells.iter().zip(&per_cell) {
+        let mut row = vec![c.index.to_string(), c.id.clone(), c.scenario.clone()];
+        row.extend(c.params.iter().map(|(_, v)| v.clone()));
+        let (status, error) = match (t, errors.get(&c.id)) {
+            (_, Some(e)) => {
+                row.extend(metric_cols.iter().map(|_| String::new()));
+                ("error".to_string(), e.clone())
+            }
+            (Some(t), None) => {
+                for m in &metric_cols {
+                    row.push(t.get(0, m).unwrap_or("").to_string());
+                }
+                match t.get(0, "stopped_reason") {
+                    Some(r) if !r.is_empty() => ("failed".into(), r.to_string()),
+                    _ => ("ok".into(), String::new()),
+                }
+            }
+            (None, None) => {
+                row.extend(metric_cols.iter().map(|_| String::new()));
+                ("missing".into(), "not run".into())
+            }
+        };
+        row.push(status);
+        row.push(error);
+        rows.push(row);
+    }
+    Ok(Table { header, rows })
+}
+
+/// Prints a short account of a sweep to stdout (and failures to stderr).
+pub fn print_report(plan: &Plan, opts: &Options, r: &Report) {
+    let shard = opts
+        .shard
+        .map(|s| format!(" (shard {}/{})", s.index, s.count))
+        .unwrap_or_default();
+    println!(
+        "sweep {}{shard}: {} cells, {} run now, {} already finished, {} failed, {:.2} s with {} job(s)",
+        plan.name,
+        r.cells,
+        r.ran,
+        r.skipped,
+        r.failed.len(),
+        r.wall_s,
+        opts.jobs.map_or_else(|| "all".to_string(), |j| j.to_string()),
+    );
+    println!("  summary: {}", r.summary_file.display());
+    for (id, why) in &r.failed {
+        eprintln!("  failed: {id}: {why}");
+    }
+}

@@ -1,0 +1,1 @@
+//! Gain comparison across inclinations (in progress).

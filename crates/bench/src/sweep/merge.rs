@@ -1,0 +1,132 @@
+//! Joining the summaries of a sharded sweep (`summary.shard-I-of-N.csv`) into one
+//! `summary.csv`, as the unsharded sweep would have written it.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use super::{Table, TAIL_COLUMNS};
+
+/// Parses `summary.shard-I-of-N.csv` into (I, N).
+pub fn parse_shard_name(name: &str) -> Option<(usize, usize)> {
+    let rest = name.strip_prefix("summary.shard-")?.strip_suffix(".csv")?;
+    let (i, n) = rest.split_once("-of-")?;
+    Some((i.parse().ok()?, n.parse().ok()?))
+}
+
+/// The shard files of `inputs`: each a shard summary file, or a folder whose
+/// `summary.shard-*.csv` files are taken.
+pub fn shard_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
+    let mut files = Vec::new();
+    for p in inputs {
+        if p.is_dir() {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(p)
+                .map_err(|e| format!("{}: {e}", p.display()))?
+                .flatten()
+                .map(|e| e.path())
+                .filter(|f| {
+                    f.file_name()
+                        .and_then(|n| n.to_str())
+                        .is_some_and(|n| parse_shard_name(n).is_some())
+                })
+                .collect();
+            if found.is_empty() {
+                return Err(format!(
+                    "{}: no summary.shard-I-of-N.csv files in this folder",
+                    p.display()
+                ));
+            }
+            found.sort();
+            files.extend(found);
+        } else if p.is_file() {
+            files.push(p.clone());
+        } else {
+            return Err(format!("{}: no such file or folder", p.display()));
+        }
+    }
+    Ok(files)
+}
+
+/// Merges shard summaries: checks that the shards are all there (each I of one N, once),
+/// that no cell appears twice, and returns the rows in cell order with the columns'
+/// union (the runner's columns in the order first seen, `status`/`error` last).
+pub fn merge(files: &[PathBuf]) -> Result<Table, String> {
+    if files.is_empty() {
+        return Err("nothing to merge".into());
+    }
+    let mut shards: BTreeMap<usize, &Path> = BTreeMap::new();
+    let mut count = None;
+    for f in files {
+        let name = f.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        let (i, n) = parse_shard_name(name).ok_or_else(|| {
+            format!(
+                "{}: not a shard summary (expected summary.shard-I-of-N.csv)",
+                f.display()
+            )
+        })?;
+        if *count.get_or_insert(n) != n {
+            return Err(format!(
+                "{}: shard of {n}, but other files are shards of {}",
+                f.display(),
+                count.unwrap_or(0)
+            ));
+        }
+        if let Some(prev) = shards.insert(i, f) {
+            return Err(format!(
+                "shard {i} given twice: {} and {}",
+                prev.display(),
+                f.display()
+            ));
+        }
+    }
+    let n = count.unwrap_or(0);
+    let missing: Vec<String> = (0..n)
+        .filter(|i| !shards.contains_key(i))
+        .map(|i| i.to_string())
+        .collect();
+    if !missing.is_empty() {
+        return Err(format!(
+            "missing shard(s) {} of {n}",
+            missing.join(", ")
+        ));
+    }
+    let tables: Vec<(PathBuf, Table)> = shards
+        .values()
+        .map(|f| Table::read(f).map(|t| (f.to_path_buf(), t)))
+        .collect::<Result<_, _>>()?;
+    let mut header: Vec<String> = Vec::new();
+    for (f, t) in &tables {
+        if t.column("cell_index").is_none() || t.column("cell").is_none() {
+            return Err(format!("{}: no `cell_index`/`cell` column", f.display()));
+        }
+        for h in &t.header {
+            if !TAIL_COLUMNS.contains(&h.as_str()) && !header.contains(h) {
+                header.push(h.clone());
+            }
+        }
+    }
+    header.extend(TAIL_COLUMNS.iter().map(|s| s.to_string()));
+    let mut rows: BTreeMap<usize, (String, Vec<String>)> = BTreeMap::new();
+    for (f, t) in &tables {
+        for (r, _) in t.rows.iter().enumerate() {
+            let idx: usize = t
+                .get(r, "cell_index")
+                .and_then(|s| s.parse().ok())
+                .ok_or_else(|| format!("{}: row {}: bad cell_index", f.display(), r + 1))?;
+            let row: Vec<String> = header
+                .iter()
+                .map(|h| t.get(r, h).unwrap_or("").to_string())
+                .collect();
+            let id = t.get(r, "cell").unwrap_or("").to_string();
+            if let Some((other, _)) = rows.insert(idx, (id.clone(), row)) {
+                return Err(format!(
+                    "{}: cell {idx} ({id}) also in another shard ({other}): shards of different sweeps?",
+                    f.display()
+                ));
+            }
+        }
+    }
+    Ok(Table {
+        header,
+        rows: rows.into_values().map(|(_, r)| r).collect(),
+    })
+}

@@ -1,0 +1,118 @@
+//! A CSV table with columns known only at run time (a sweep's `summary.csv`), read and
+//! written without naming the runner's summary fields.
+
+use std::path::Path;
+
+/// A CSV table: one header, rows of strings of the same length.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Table {
+    /// Column names.
+    pub header: Vec<String>,
+    /// Rows, each as long as the header.
+    pub rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    /// Reads a CSV file with a header. Errors name the file.
+    pub fn read(path: &Path) -> Result<Table, String> {
+        let mut r = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let header: Vec<String> = r
+            .headers()
+            .map_err(|e| format!("{}: {e}", path.display()))?
+            .iter()
+            .map(str::to_string)
+            .collect();
+        let mut rows = Vec::new();
+        for rec in r.records() {
+            let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;
+            rows.push(rec.iter().map(str::to_string).collect());
+        }
+        Ok(Table { header, rows })
+    }
+
+    /// The table of `rows` serialized through serde (one column per field).
+    pub fn from_serialize<T: serde::Serialize>(rows: &[T]) -> Result<Table, String> {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        for r in rows {
+            w.serialize(r).map_err(|e| e.to_string())?;
+        }
+        let bytes = w.into_inner().map_err(|e| e.to_string())?;
+        let mut r = csv::Reader::from_reader(bytes.as_slice());
+        let header = r
+            .headers()
+            .map_err(|e| e.to_string())?
+            .iter()
+            .map(str::to_string)
+            .collect();
+        let mut out = Vec::new();
+        for rec in r.records() {
+            out.push(rec.map_err(|e| e.to_string())?.iter().map(str::to_string).collect());
+        }
+        Ok(Table { header, rows: out })
+    }
+
+    /// Index of column `name`.
+    pub fn column(&self, name: &str) -> Option<usize> {
+        self.header.iter().position(|h| h == name)
+    }
+
+    /// The value of column `name` in row `row` (None when the column is absent).
+    pub fn get(&self, row: usize, name: &str) -> Option<&str> {
+        self.column(name)
+            .and_then(|c| self.rows.get(row).and_then(|r| r.get(c)))
+            .map(String::as_str)
+    }
+
+    /// The table as CSV text.
+    pub fn to_csv(&self) -> Result<Vec<u8>, String> {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.write_record(&self.header).map_err(|e| e.to_string())?;
+        for r in &self.rows {
+            w.write_record(r).map_err(|e| e.to_string())?;
+        }
+        w.into_inner().map_err(|e| e.to_string())
+    }
+
+    /// Writes the table to `path` atomically: a temporary file beside it, renamed into
+    /// place, so `path` is either the old file or the complete new one.
+    pub fn write_atomic(&self, path: &Path) -> Result<(), String> {
+        write_atomic(path, &self.to_csv()?)
+    }
+
+    /// The table without the columns for which `drop` is true.
+    pub fn without_columns(&self, drop: impl Fn(&str) -> bool) -> Table {
+        let keep: Vec<usize> = (0..self.header.len())
+            .filter(|&i| !drop(&self.header[i]))
+            .collect();
+        Table {
+            header: keep.iter().map(|&i| self.header[i].clone()).collect(),
+            rows: self
+                .rows
+                .iter()
+                .map(|r| keep.iter().map(|&i| r.get(i).cloned().unwrap_or_default()).collect())
+                .collect(),
+        }
+    }
+}
+
+/// True for columns that hold wall-clock measurements (`wall_time_s`, ...), which differ
+/// from run to run and are left out of comparisons.
+pub fn is_wall_clock(column: &str) -> bool {
+    column.contains("wall")
+}
+
+/// Writes `bytes` to `path` through a temporary file and a rename (parents created).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    let parent = path.parent().unwrap_or(Path::new("."));
+    std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "file".into());
+    let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
+    std::fs::write(&tmp, bytes).map_err(|e| format!("{}: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        format!("{}: {e}", path.display())
+    })
+}

@@ -1,0 +1,230 @@
+//! Extracting the periodic wiping pattern from a human demonstration.
+//!
+//! A demonstrated wiping motion is the sum of a slow discrete movement of the hand (the
+//! *anchor*, or setting point) and a periodic pattern that rides on it, with a period and
+//! an amplitude that vary from period to period (the paper, section V-B, after its
+//! reference [10]). [`extract`] separates them:
+//!
+//! 1. the dominant period `T` from the first peak of the autocorrelation of the
+//!    detrended in-plane motion;
+//! 2. the anchor as a centred moving average over one period `T`;
+//! 3. the pattern as demonstration minus anchor; period boundaries at the upward zero
+//!    crossings of its x component; the amplitude profile as each period's RMS radius;
+//! 4. a clean pattern for learning: each complete period rescaled to unit amplitude and
+//!    time-warped onto the mean period, concatenated.
+
+use cc_dmp::Demonstration;
+use nalgebra::DMatrix;
+
+/// What [`extract`] finds in a demonstration.
+#[derive(Debug, Clone)]
+pub struct PatternExtraction {
+    /// Mean period of the complete periods (s).
+    pub period_s: f64,
+    /// Start and end time (s) of each complete period.
+    pub periods: Vec<(f64, f64)>,
+    /// RMS radius of the pattern in each complete period (m): the amplitude profile.
+    pub amplitudes: Vec<f64>,
+    /// Mean of `amplitudes` (m).
+    pub mean_amplitude: f64,
+    /// The anchor (moving average) at each demonstration sample, 3 x N (m).
+    pub anchor: DMatrix<f64>,
+    /// The complete periods, unit amplitude, each warped onto `period_s`, concatenated:
+    /// a 3-D demonstration to learn the periodic DMP from.
+    pub normalised: Demonstration,
+}
+
+/// Why a demonstration holds no usable periodic pattern.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PatternError(pub String);
+
+impl std::fmt::Display for PatternError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+/// Splits `demo` (3-D: x, y in the surface plane, z along the normal) into anchor,
+/// periods and a normalised pattern. `min_period_s` and `max_period_s` bound the search.
+pub fn extract(
+    demo: &Demonstration,
+    min_period_s: f64,
+    max_period_s: f64,
+) -> Result<PatternExtraction, PatternError> {
+    if demo.dims() != 3 {
+        return Err(PatternError(format!("the demonstration has {} columns after t, expected x,y,z", demo.dims())));
+    }
+    let t = demo.times();
+    let n = t.len();
+    let pos = demo.positions();
+    let dt = (t[n - 1] - t[0]) / (n - 1) as f64;
+
+    // 1. Dominant period: autocorrelation of the detrended x and y.
+    let detrended: Vec<[f64; 2]> = {
+        let mut out = Vec::with_capacity(n);
+        for axis in 0..2 {
+            let (a, b) = linear_fit(t, pos.row(axis).iter().copied());
+            for k in 0..n {
+                let v = pos[(axis, k)] - (a + b * t[k]);
+                if axis == 0 {
+                    out.push([v, 0.0]);
+                } else {
+                    out[k][1] = v;
+                }
+            }
+        }
+        out
+    };
+    let lag_min = (min_period_s / dt).floor().max(1.0) as usize;
+    let lag_max = ((max_period_s / dt).ceil() as usize).min(n / 2);
+    if lag_min >= lag_max {
+        return Err(PatternError("the demonstration is too short for the period range".into()));
+    }
+    let corr = |lag: usize| -> f64 {
+        let mut s = 0.0;
+        for k in 0..n - lag {
+            s += detrended[k][0] * detrended[k + lag][0] + detrended[k][1] * detrended[k + lag][1];
+        }
+        s / (n - lag) as f64
+    };
+    let values: Vec<f64> = (lag_min..=lag_max).map(corr).collect();
+    let best = (1..values.len() - 1)
+        .filter(|&i| values[i] >= values[i - 1] && values[i] >= values[i + 1] && values[i] > 0.0)
+        .max_by(|&a, &b| values[a].total_cmp(&values[b]))
+        .ok_or_else(|| PatternError("no periodic motion found in the demonstration".into()))?;
+    let rough_period = (lag_min + best) as f64 * dt;
+
+    // 2. Anchor: centred moving average over one period.
+    let half = ((rough_period / dt) / 2.0).round() as usize;
+    let mut anchor = DMatrix::zeros(3, n);
+    for k in 0..n {
+        let (lo, hi) = (k.saturating_sub(half), (k + half).min(n - 1));
+        for axis in 0..3 {
+            let sum: f64 = (lo..=hi).map(|i| pos[(axis, i)]).sum();
+            anchor[(axis, k)] = sum / (hi - lo + 1) as f64;
+        }
+    }
+    // 3. Pattern, period boundaries (upward zero crossings of x, interpolated), amplitude.
+    let pattern = pos - &anchor;
+    let mut crossings = Vec::new();
+    for k in half..n.saturating_sub(half + 1) {
+        let (a, b) = (pattern[(0, k)], pattern[(0, k + 1)]);
+        if a < 0.0 && b >= 0.0 {
+            let tc = t[k] + (t[k + 1] - t[k]) * (-a / (b - a));
+            if crossings.last().is_none_or(|&last: &f64| tc - last > 0.5 * rough_period) {
+                crossings.push(tc);
+            }
+        }
+    }
+    if crossings.len() < 2 {
+        return Err(PatternError("fewer than one complete period in the demonstration".into()));
+    }
+    let periods: Vec<(f64, f64)> = crossings.windows(2).map(|w| (w[0], w[1])).collect();
+    let period_s = periods.iter().map(|(a, b)| b - a).sum::<f64>() / periods.len() as f64;
+    let amplitudes: Vec<f64> = periods
+        .iter()
+        .map(|&(a, b)| {
+            let (mut s, mut m) = (0.0, 0usize);
+            for k in 0..n {
+                if t[k] >= a && t[k] < b {
+                    s += pattern[(0, k)].powi(2) + pattern[(1, k)].powi(2);
+                    m += 1;
+                }
+            }
+            (s / m.max(1) as f64).sqrt()
+        })
+        .collect();
+    let mean_amplitude = amplitudes.iter().sum::<f64>() / amplitudes.len() as f64;
+
+    // 4. Normalised pattern: each period at unit amplitude, warped onto period_s.
+    let per = (period_s / dt).round() as usize;
+    let mut times = Vec::with_capacity(per * periods.len() + 1);
+    let mut cols: Vec<[f64; 3]> = Vec::with_capacity(per * periods.len() + 1);
+    for (p, (&(a, b), &amp)) in periods.iter().zip(&amplitudes).enumerate() {
+        let last = p + 1 == periods.len();
+        for j in 0..per + usize::from(last) {
+            let s = j as f64 / per as f64;
+            let tq = a + s * (b - a);
+            let mut v = [0.0; 3];
+            for (axis, value) in v.iter_mut().enumerate() {
+                *value = interpolate(t, pattern.row(axis).iter().copied(), tq) / amp;
+            }
+            times.push((p * per + j) as f64 * period_s / per as f64);
+            cols.push(v);
+        }
+    }
+    let data = DMatrix::from_fn(3, cols.len(), |r, c| cols[c][r]);
+    let normalised =
+        Demonstration::new(times, data).map_err(|e| PatternError(format!("normalised pattern: {e:?}")))?;
+    Ok(PatternExtraction {
+        period_s,
+        periods,
+        amplitudes,
+        mean_amplitude,
+        anchor,
+        normalised,
+    })
+}
+
+fn linear_fit(t: &[f64], v: impl Iterator<Item = f64>) -> (f64, f64) {
+    let v: Vec<f64> = v.collect();
+    let n = t.len() as f64;
+    let (mt, mv) = (t.iter().sum::<f64>() / n, v.iter().sum::<f64>() / n);
+    let (mut sxy, mut sxx) = (0.0, 0.0);
+    for (ti, vi) in t.iter().zip(&v) {
+        sxy += (ti - mt) * (vi - mv);
+        sxx += (ti - mt) * (ti - mt);
+    }
+    let b = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+    (mv - b * mt, b)
+}
+
+fn interpolate(t: &[f64], v: impl Iterator<Item = f64>, tq: f64) -> f64 {
+    let v: Vec<f64> = v.collect();
+    let k = t.partition_point(|&x| x <= tq).clamp(1, t.len() - 1);
+    let (t0, t1) = (t[k - 1], t[k]);
+    let s = if t1 > t0 { (tq - t0) / (t1 - t0) } else { 0.0 };
+    v[k - 1] + s * (v[k] - v[k - 1])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    /// A drifting circle of known period and radius: the extraction recovers both.
+    #[test]
+    fn recovers_period_and_amplitude_of_a_drifting_circle() {
+        let (period, radius) = (0.8, 0.04);
+        let times: Vec<f64> = (0..800).map(|k| k as f64 * 0.01).collect();
+        let demo = Demonstration::from_fn(times, 3, |t| {
+            let w = std::f64::consts::TAU / period;
+            nalgebra::DVector::from_vec(vec![0.005 * t + radius * (w * t).cos(), radius * (w * t).sin(), 0.0])
+        })
+        .unwrap();
+        let ex = extract(&demo, 0.3, 3.0).unwrap();
+        // Tolerances: the period comes from interpolated zero crossings (sub-sample, < 0.5 %);
+        // the amplitude from a moving average that leaves a tiny residue of the drift.
+        assert_relative_eq!(ex.period_s, period, max_relative = 5e-3);
+        assert_relative_eq!(ex.mean_amplitude, radius, max_relative = 1e-2);
+        assert!(ex.periods.len() >= 7, "{} periods", ex.periods.len());
+        // Normalised: unit RMS radius.
+        let pos = ex.normalised.positions();
+        let rms = (pos.row(0).map(|x| x * x).sum() + pos.row(1).map(|x| x * x).sum()) / pos.ncols() as f64;
+        assert_relative_eq!(rms.sqrt(), 1.0, max_relative = 2e-2);
+    }
+
+    #[test]
+    fn the_shipped_demonstration_has_its_documented_period() {
+        let file = crate::scenario::project_root().join("scenarios/demos/wiping_circles.csv");
+        let demo = Demonstration::from_csv_path(&file).unwrap();
+        let ex = extract(&demo, 0.3, 3.0).unwrap();
+        // Generated at 1.1 Hz +- 8 % per period: the mean period is within that band.
+        assert!(ex.period_s > 1.0 / (1.1 * 1.08) && ex.period_s < 1.0 / (1.1 * 0.92), "{}", ex.period_s);
+        // Semi-axes 4.5 and 3.5 cm with +-12 % jitter: RMS radius about 4 cm.
+        assert!(ex.mean_amplitude > 0.033 && ex.mean_amplitude < 0.047, "{}", ex.mean_amplitude);
+        let spread = ex.amplitudes.iter().cloned().fold(f64::MIN, f64::max)
+            - ex.amplitudes.iter().cloned().fold(f64::MAX, f64::min);
+        assert!(spread > 0.001, "the amplitude profile shows the human variation");
+    }
+}

@@ -1,0 +1,193 @@
+//! `plot.svg`: force against target and the coupling term over time with the period
+//! boundaries (like the paper's Fig. 4 and 5), and the RMSE of every period.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use crate::metrics::PeriodRow;
+use crate::runner::TickRecord;
+
+/// Draws the run into an SVG file.
+pub fn draw(path: &Path, title: &str, records: &[TickRecord], periods: &[PeriodRow]) -> Result<(), String> {
+    let err = |e: String| format!("{}: {e}", path.display());
+    // One time axis across executions.
+    let mut time = Vec::with_capacity(records.len());
+    let (mut offset, mut last_t, mut last_exec) = (0.0, 0.0, u32::MAX);
+    let mut boundaries = Vec::new();
+    let mut exec_starts = Vec::new();
+    let mut last_period = 0;
+    for r in records {
+        if r.execution != last_exec {
+            if last_exec != u32::MAX {
+                offset += last_t;
+            }
+            exec_starts.push(offset);
+            last_exec = r.execution;
+            last_period = 0;
+        }
+        if r.period != last_period {
+            boundaries.push(offset + r.t);
+            last_period = r.period;
+        }
+        last_t = r.t;
+        time.push(offset + r.t);
+    }
+    let t_end = time.last().copied().unwrap_or(1.0).max(1e-3);
+    let target = records.first().map_or(0.0, |r| r.force_target);
+    let f_max = records
+        .iter()
+        .map(|r| r.force_contact.max(r.force_sensor))
+        .filter(|v| v.is_finite())
+        .fold(target * 1.5, f64::max)
+        .min(target * 4.0);
+    let (c_lo, c_hi) = records
+        .iter()
+        .flat_map(|r| [r.coupling, r.coupling_predicted])
+        .filter(|v| v.is_finite())
+        .fold((0.0f64, 1e-6f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+
+    let root = SVGBackend::new(path, (1200, 960)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    let root = root.titled(title, ("sans-serif", 22)).map_err(|e| err(e.to_string()))?;
+    let panels = root.split_evenly((3, 1));
+
+    let boundary_style = BLACK.mix(0.25);
+    {
+        let mut chart = ChartBuilder::on(&panels[0])
+            .margin(8)
+            .x_label_area_size(30)
+            .y_label_area_size(50)
+            .caption("normal force (MuJoCo contact, wrist sensor) and target", ("sans-serif", 16))
+            .build_cartesian_2d(0.0..t_end, 0.0..f_max)
+            .map_err(|e| err(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .x_desc("time across executions (s)")
+            .y_desc("force (N)")
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        for &b in &boundaries {
+            chart
+                .draw_series(LineSeries::new([(b, 0.0), (b, f_max)], boundary_style))
+                .map_err(|e| err(e.to_string()))?;
+        }
+        for &s in exec_starts.iter().skip(1) {
+            chart
+                .draw_series(LineSeries::new([(s, 0.0), (s, f_max)], BLACK.stroke_width(2)))
+                .map_err(|e| err(e.to_string()))?;
+        }
+        chart
+            .draw_series(LineSeries::new(
+                time.iter().zip(records).map(|(&t, r)| (t, r.force_sensor.clamp(0.0, f_max))),
+                GREEN.mix(0.6),
+            ))
+            .map_err(|e| err(e.to_string()))?
+            .label("wrist sensor")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], GREEN));
+        chart
+            .draw_series(LineSeries::new(
+                time.iter().zip(records).map(|(&t, r)| (t, r.force_contact.clamp(0.0, f_max))),
+                BLUE,
+            ))
+            .map_err(|e| err(e.to_string()))?
+            .label("contact (MuJoCo)")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLUE));
+        chart
+            .draw_series(LineSeries::new([(0.0, target), (t_end, target)], RED.stroke_width(2)))
+            .map_err(|e| err(e.to_string()))?
+            .label("target")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], RED));
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+    }
+    {
+        let pad = 0.05 * (c_hi - c_lo);
+        let mut chart = ChartBuilder::on(&panels[1])
+            .margin(8)
+            .x_label_area_size(30)
+            .y_label_area_size(50)
+            .caption("coupling term C (eq. 4-6): total and learned (LWPR) part", ("sans-serif", 16))
+            .build_cartesian_2d(0.0..t_end, (c_lo - pad)..(c_hi + pad))
+            .map_err(|e| err(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .x_desc("time across executions (s)")
+            .y_desc("C (m/s^2)")
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        for &b in &boundaries {
+            chart
+                .draw_series(LineSeries::new([(b, c_lo), (b, c_hi)], boundary_style))
+                .map_err(|e| err(e.to_string()))?;
+        }
+        let finite = |v: f64| v.is_finite();
+        chart
+            .draw_series(LineSeries::new(
+                time.iter().zip(records).filter(|(_, r)| finite(r.coupling)).map(|(&t, r)| (t, r.coupling)),
+                BLUE,
+            ))
+            .map_err(|e| err(e.to_string()))?
+            .label("C")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLUE));
+        chart
+            .draw_series(LineSeries::new(
+                time.iter()
+                    .zip(records)
+                    .filter(|(_, r)| finite(r.coupling_predicted))
+                    .map(|(&t, r)| (t, r.coupling_predicted)),
+                MAGENTA,
+            ))
+            .map_err(|e| err(e.to_string()))?
+            .label("learned C(u)")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], MAGENTA));
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+    }
+    {
+        let n = periods.len().max(1) as f64;
+        let r_max = periods
+            .iter()
+            .map(|p| p.force_rmse)
+            .filter(|v| v.is_finite())
+            .fold(0.2 * target, f64::max)
+            .min(2.0 * target);
+        let mut chart = ChartBuilder::on(&panels[2])
+            .margin(8)
+            .x_label_area_size(30)
+            .y_label_area_size(50)
+            .caption("force RMSE per period (contact force); dashed: 10 % of the target", ("sans-serif", 16))
+            .build_cartesian_2d(0.5..n + 0.5, 0.0..r_max * 1.05)
+            .map_err(|e| err(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .x_desc("period (across executions)")
+            .y_desc("RMSE (N)")
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        chart
+            .draw_series(LineSeries::new([(0.5, 0.1 * target), (n + 0.5, 0.1 * target)], RED.mix(0.6)))
+            .map_err(|e| err(e.to_string()))?;
+        let pts: Vec<(f64, f64)> = periods
+            .iter()
+            .enumerate()
+            .map(|(i, p)| ((i + 1) as f64, p.force_rmse.min(r_max)))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(pts.clone(), BLUE))
+            .map_err(|e| err(e.to_string()))?;
+        chart
+            .draw_series(pts.iter().map(|&p| Circle::new(p, 3, BLUE.filled())))
+            .map_err(|e| err(e.to_string()))?;
+    }
+    root.present().map_err(|e| err(e.to_string()))?;
+    Ok(())
+}

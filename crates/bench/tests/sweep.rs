@@ -1,0 +1,303 @@
+//! Sweeps, shards, the regression gate and determinism, on short cells (3-4 s simulated).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use bench::sweep::{self, table::is_wall_clock, Table};
+
+fn bench(args: &[&dyn AsRef<std::ffi::OsStr>]) -> Output {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_bench"));
+    for a in args {
+        cmd.arg(a);
+    }
+    cmd.output().expect("bench runs")
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// A small sweep: 2 scenarios x 2 forces x 2 integral gains, 3 s each.
+const SMALL: &str = r#"
+description = "test sweep"
+scenarios = ["press_5N_0deg", "press_5N_30deg"]
+[overrides]
+duration_s = 3.0
+settle_time_s = 0.5
+[grid]
+"press.force_target_n" = [5.0, 8.0]
+"press.ki" = [5.0e-3, 1.0e-2]
+"#;
+
+fn write(dir: &Path, name: &str, body: &str) -> PathBuf {
+    let f = dir.join(name);
+    std::fs::write(&f, body).unwrap();
+    f
+}
+
+fn without_wall_clock(file: &Path) -> Table {
+    Table::read(file).unwrap().without_columns(is_wall_clock)
+}
+
+#[test]
+fn sharded_and_merged_equals_unsharded() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write(dir.path(), "small.toml", SMALL);
+    let whole = dir.path().join("whole");
+    let o = bench(&[&"sweep", &spec, &"--out", &whole, &"--jobs", &"2"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let sharded = dir.path().join("sharded");
+    for i in 0..3 {
+        let shard = format!("{i}/3");
+        let o = bench(&[&"sweep", &spec, &"--out", &sharded, &"--shard", &shard]);
+        assert!(o.status.success(), "{}", text(&o));
+        assert!(sharded.join(format!("summary.shard-{i}-of-3.csv")).is_file());
+    }
+    // A missing shard is refused, naming it.
+    let lonely = dir.path().join("lonely");
+    std::fs::create_dir_all(&lonely).unwrap();
+    std::fs::copy(
+        sharded.join("summary.shard-0-of-3.csv"),
+        lonely.join("summary.shard-0-of-3.csv"),
+    )
+    .unwrap();
+    let o = bench(&[&"merge", &lonely]);
+    assert!(!o.status.success());
+    assert!(text(&o).contains("missing shard(s) 1, 2 of 3"), "{}", text(&o));
+
+    let o = bench(&[&"merge", &sharded]);
+    assert!(o.status.success(), "{}", text(&o));
+    let a = without_wall_clock(&whole.join("summary.csv"));
+    let b = without_wall_clock(&sharded.join("summary.csv"));
+    assert_eq!(a.rows.len(), 8);
+    assert!(a.column("force_rmse").is_some() && a.column("press.ki").is_some());
+    assert!(a.header.iter().all(|h| !h.contains("wall")));
+    assert_eq!(a, b, "merged shards differ from the unsharded sweep");
+    // The cells themselves are identical too, whichever process and thread ran them.
+    for r in 0..a.rows.len() {
+        let id = a.get(r, "cell").unwrap();
+        let x = std::fs::read(whole.join("cells").join(id).join("timeseries.csv")).unwrap();
+        let y = std::fs::read(sharded.join("cells").join(id).join("timeseries.csv")).unwrap();
+        assert!(x == y, "timeseries of {id} differ");
+    }
+}
+
+fn mtime(p: &Path) -> std::time::SystemTime {
+    std::fs::metadata(p).unwrap().modified().unwrap()
+}
+
+#[test]
+fn an_interrupted_sweep_resumes_without_redoing_finished_cells() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write(dir.path(), "small.toml", SMALL);
+    let out = dir.path().join("out");
+    let plan = sweep::spec::load(&spec).unwrap();
+    let opts = sweep::Options::new(&out);
+    let first = sweep::run(&plan, &opts).unwrap();
+    assert_eq!((first.ran, first.skipped, first.failed.len()), (8, 0, 0));
+    let cells = out.join("cells");
+    let ids: Vec<String> = plan.cells.iter().map(|c| c.id.clone()).collect();
+    let before: Vec<_> = ids
+        .iter()
+        .map(|id| mtime(&cells.join(id).join("summary.csv")))
+        .collect();
+
+    // Simulate an interruption: one cell lost, its staging folder half written, and the
+    // sweep's summary truncated.
+    std::fs::remove_dir_all(cells.join(&ids[3])).unwrap();
+    let staging = cells.join(format!(".{}.partial-999999", ids[3]));
+    std::fs::create_dir_all(&staging).unwrap();
+    std::fs::write(staging.join("timeseries.csv"), "t,force_tar").unwrap();
+    let full = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    std::fs::write(out.join("summary.csv"), &full[..full.len() / 2]).unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(20));
+
+    let second = sweep::run(&plan, &opts).unwrap();
+    assert_eq!((second.ran, second.skipped), (1, 7), "only the lost cell runs");
+    assert!(!staging.exists(), "the stale staging folder is cleared");
+    for (i, id) in ids.iter().enumerate() {
+        let now = mtime(&cells.join(id).join("summary.csv"));
+        if i == 3 {
+            assert!(now > before[i], "the lost cell was run again");
+        } else {
+            assert_eq!(now, before[i], "{id} was not redone");
+        }
+    }
+    assert_eq!(
+        without_wall_clock(&out.join("summary.csv")),
+        first.table.without_columns(is_wall_clock),
+        "the summary is rebuilt whole"
+    );
+    // Hidden staging leftovers are not cells.
+    assert_eq!(std::fs::read_dir(&cells).unwrap().count(), 8);
+
+    let mut force = opts.clone();
+    force.force = true;
+    let third = sweep::run(&plan, &force).unwrap();
+    assert_eq!((third.ran, third.skipped), (8, 0), "--force redoes every cell");
+}
+
+#[test]
+fn a_malformed_sweep_file_is_refused_naming_file_and_field_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        ("unknown_top.toml", "scenarios = [\"press_5N_0deg\"]\ngrdi = 1\n", "grdi"),
+        (
+            "bad_path.toml",
+            "scenarios = [\"press_5N_0deg\"]\n[grid]\n\"surface.tilt_degs\" = [0.0, 30.0]\n",
+            "surface.tilt_degs",
+        ),
+        (
+            "not_a_list.toml",
+            "scenarios = [\"press_5N_0deg\"]\n[grid]\n\"press.ki\" = 0.005\n",
+            "grid.\"press.ki\"",
+        ),
+        (
+            "no_scenario.toml",
+            "scenarios = [\"press_5N_0deg\", \"press_7N_0deg\"]\n",
+            "scenarios[1]",
+        ),
+        (
+            "entry_typo.toml",
+            "scenarios = [{ name = \"press_5N_0deg\", overides = {} }]\n",
+            "overides",
+        ),
+        ("syntax.toml", "scenarios = [\"press_5N_0deg\"\n", "syntax.toml"),
+    ];
+    for (file, body, field) in cases {
+        let spec = write(dir.path(), file, body);
+        let out = dir.path().join(format!("out-{file}"));
+        let o = bench(&[&"sweep", &spec, &"--out", &out]);
+        let t = text(&o);
+        assert!(!o.status.success(), "{file} must be refused");
+        assert!(t.contains(file), "{file}: the file is named: {t}");
+        assert!(t.contains(field), "{file}: the field `{field}` is named: {t}");
+        assert!(!out.exists(), "{file}: nothing is written");
+    }
+}
+
+#[test]
+fn a_failing_cell_is_recorded_and_the_others_complete() {
+    let dir = tempfile::tempdir().unwrap();
+    // 1000/500 and 1000/50 Hz run; 300 Hz does not divide either physics rate and 500 Hz
+    // does not divide 50 Hz (refused scenarios); 50/50 Hz is unstable (MuJoCo warning).
+    let spec = write(
+        dir.path(),
+        "failing.toml",
+        r#"
+scenarios = ["press_5N_0deg"]
+[overrides]
+duration_s = 3.0
+settle_time_s = 0.5
+[grid]
+"scene.physics_hz" = [1000.0, 50.0]
+"scene.control_hz" = [500.0, 300.0, 50.0]
+"#,
+    );
+    let out = dir.path().join("out");
+    let o = bench(&[&"sweep", &spec, &"--out", &out]);
+    assert!(!o.status.success(), "a failed cell fails the sweep");
+    assert!(text(&o).contains("4 failed"), "{}", text(&o));
+    let t = Table::read(&out.join("summary.csv")).unwrap();
+    assert_eq!(t.rows.len(), 6);
+    let row = |c: u32, p: u32| {
+        let id = format!("press_5N_0deg__scene.control_hz={c}__scene.physics_hz={p}");
+        let r = (0..t.rows.len())
+            .find(|&r| t.get(r, "cell") == Some(id.as_str()))
+            .unwrap_or_else(|| panic!("no row {id}: {t:?}"));
+        (
+            id,
+            t.get(r, "status").unwrap().to_string(),
+            t.get(r, "error").unwrap().to_string(),
+            t.get(r, "force_rmse").unwrap().to_string(),
+        )
+    };
+    for (c, p) in [(500, 1000), (50, 1000)] {
+        let (id, status, error, rmse) = row(c, p);
+        assert_eq!((status.as_str(), error.as_str()), ("ok", ""), "{id}");
+        assert!(rmse.parse::<f64>().unwrap() < 1.0, "{id}: {rmse}");
+        assert!(out.join("cells").join(&id).join("timeseries.csv").is_file());
+    }
+    for (c, p) in [(300, 1000), (300, 50), (500, 50)] {
+        let (id, status, error, rmse) = row(c, p);
+        assert_eq!(status, "error", "{id}");
+        assert!(error.contains("control_hz"), "{id}: {error}");
+        assert!(rmse.is_empty());
+        assert!(!out.join("cells").join(&id).exists(), "{id}: no results folder");
+    }
+    let (id, status, error, _) = row(50, 50);
+    assert_eq!(status, "failed", "{id}");
+    assert!(error.contains("unstable"), "{id}: {error}");
+    assert!(out.join("cells").join(&id).join("summary.csv").is_file());
+}
+
+const SUITE_GOOD: &str = r#"
+scenarios = ["press_5N_0deg", "press_10N_30deg"]
+[overrides]
+duration_s = 4.0
+settle_time_s = 1.0
+"#;
+
+#[test]
+fn the_regression_gate_fails_on_a_worse_gain_and_passes_on_main() {
+    // On main: the committed suite against the committed baseline.
+    let dir = tempfile::tempdir().unwrap();
+    let o = bench(&[&"regress", &"--out", &dir.path().join("main")]);
+    assert!(o.status.success(), "the gate passes on main:\n{}", text(&o));
+
+    // On a copy: a baseline made with the good gains, then a worse integral gain.
+    let base = dir.path().join("baseline");
+    std::fs::create_dir_all(&base).unwrap();
+    let committed = bench::scenario::project_root().join("results/baseline/tolerances.toml");
+    std::fs::copy(committed, base.join("tolerances.toml")).unwrap();
+    let good = write(dir.path(), "good.toml", SUITE_GOOD);
+    let bad = write(
+        dir.path(),
+        "bad.toml",
+        &SUITE_GOOD.replace("[overrides]", "[overrides]\n\"press.ki\" = 0.2"),
+    );
+    let cells = dir.path().join("cells");
+    let o = bench(&[&"regress", &"--update", &"--baseline", &base, &"--suite", &good, &"--out", &cells]);
+    assert!(o.status.success(), "{}", text(&o));
+    let baseline = std::fs::read_to_string(base.join("summary.csv")).unwrap();
+    assert!(!baseline.contains("wall_time_s"), "no wall clock in the baseline");
+
+    let o = bench(&[&"regress", &"--baseline", &base, &"--suite", &good, &"--out", &cells]);
+    assert!(o.status.success(), "same gains pass:\n{}", text(&o));
+    let o = bench(&[&"regress", &"--baseline", &base, &"--suite", &bad, &"--out", &cells]);
+    let t = text(&o);
+    assert!(!o.status.success(), "a worse gain fails the gate:\n{t}");
+    assert!(
+        t.lines()
+            .any(|l| l.contains("press_5N_0deg") && l.contains("| force_rmse |") && l.contains("WORSE")),
+        "{t}"
+    );
+    // The baseline is only rewritten when asked.
+    assert_eq!(std::fs::read_to_string(base.join("summary.csv")).unwrap(), baseline);
+
+    // A metric of the baseline that is missing now fails too.
+    let edited = baseline.replacen("force_rmse,", "force_rmse_old,", 1);
+    std::fs::write(base.join("summary.csv"), edited).unwrap();
+    let o = bench(&[&"regress", &"--baseline", &base, &"--suite", &good, &"--out", &cells]);
+    let t = text(&o);
+    assert!(!o.status.success(), "{t}");
+    assert!(t.contains("force_rmse_old") && t.contains("MISSING"), "{t}");
+}
+
+#[test]
+fn the_same_scenario_gives_a_byte_identical_timeseries() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = bench::scenario::resolve("press_10N_30deg");
+    let a = dir.path().join("a");
+    let b = dir.path().join("b");
+    bench::run_and_write(&file, Some(&a), None).unwrap();
+    bench::run_and_write(&file, Some(&b), None).unwrap();
+    let x = std::fs::read(a.join("timeseries.csv")).unwrap();
+    let y = std::fs::read(b.join("timeseries.csv")).unwrap();
+    assert!(x.len() > 100_000, "a real timeseries ({} bytes)", x.len());
+    assert!(x == y, "two runs of one scenario differ");
+}

@@ -1,0 +1,254 @@
+//! Canonical systems (the phase that drives the forcing term of eq. 1) and the basis functions
+//! defined on them, plus the locally weighted regression used to learn forcing-term weights.
+//!
+//! * Discrete DMPs use an exponentially decaying phase `τ ẋ = −α_x x`, x: 1 → 0, with
+//!   Gaussian basis functions ψ_i(x) = exp(−h_i (x − c_i)²).
+//! * Periodic DMPs use a phase oscillator `τ φ̇ = 1` (φ in rad, wrapped to [0, 2π)), so
+//!   τ = 1/Ω with Ω the angular frequency (rad/s) and period T = 2π τ, with von Mises basis
+//!   functions ψ_i(φ) = exp(h (cos(φ − c_i) − 1)).
+//!
+//! Both phases are integrated inside each primitive's state vector (see
+//! [`crate::integrator`]).
+
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+/// Exponentially decaying phase of a discrete DMP: `τ ẋ = −α_x x`, x(0) = 1.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DecayingPhase {
+    /// Decay rate α_x (dimensionless, typical 3–8). The default `ln 100 ≈ 4.6` makes the
+    /// phase fall to 1 % at t = τ.
+    pub alpha: f64,
+}
+
+impl Default for DecayingPhase {
+    fn default() -> Self {
+        Self { alpha: 100f64.ln() }
+    }
+}
+
+impl DecayingPhase {
+    /// dx/dt = −α_x x / τ.
+    pub fn derivative(&self, x: f64, tau: f64) -> f64 {
+        -self.alpha * x / tau
+    }
+
+    /// Closed-form phase x(t) = exp(−α_x t / τ).
+    pub fn at_time(&self, t: f64, tau: f64) -> f64 {
+        (-self.alpha * t / tau).exp()
+    }
+}
+
+/// Phase oscillator of a periodic DMP: `τ φ̇ = 1`, i.e. φ̇ = Ω = 1/τ (rad/s).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+pub struct PhaseOscillator;
+
+impl PhaseOscillator {
+    /// dφ/dt = 1/τ.
+    pub fn derivative(&self, tau: f64) -> f64 {
+        1.0 / tau
+    }
+
+    /// Wraps a phase into [0, 2π).
+    pub fn wrap(phase: f64) -> f64 {
+        phase.rem_euclid(std::f64::consts::TAU)
+    }
+}
+
+/// Gaussian basis functions on the decaying phase: ψ_i(x) = exp(−h_i (x − c_i)²) with centres
+/// spaced evenly in *time* (c_i = exp(−α_x i/(N−1))) and widths from the centre spacing.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GaussianBasis {
+    centres: DVector<f64>,
+    widths: DVector<f64>,
+}
+
+impl GaussianBasis {
+    /// `count` ≥ 2 kernels for a phase with decay rate `alpha`; `overlap` (typical 0.5–2)
+    /// scales the widths: h_i = 1 / (overlap · (c_{i+1} − c_i))².
+    pub fn new(count: usize, alpha: f64, overlap: f64) -> Self {
+        assert!(count >= 2, "need at least two basis functions");
+        let centres =
+            DVector::from_fn(count, |i, _| (-alpha * i as f64 / (count - 1) as f64).exp());
+        let widths = DVector::from_fn(count, |i, _| {
+            let j = if i + 1 < count { i } else { i - 1 };
+            let spacing = (centres[j + 1] - centres[j]).abs() * overlap;
+            1.0 / (spacing * spacing)
+        });
+        Self { centres, widths }
+    }
+
+    /// Number of kernels.
+    pub fn len(&self) -> usize {
+        self.centres.len()
+    }
+
+    /// Always false (at least two kernels).
+    pub fn is_empty(&self) -> bool {
+        self.centres.is_empty()
+    }
+
+    /// Activation ψ_i(x).
+    #[inline]
+    pub fn activation(&self, i: usize, x: f64) -> f64 {
+        let d = x - self.centres[i];
+        (-self.widths[i] * d * d).exp()
+    }
+}
+
+/// Von Mises basis functions on the periodic phase: ψ_i(φ) = exp(h (cos(φ − c_i) − 1)), centres
+/// c_i = 2π i / N.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VonMisesBasis {
+    centres: DVector<f64>,
+    concentration: f64,
+}
+
+impl VonMisesBasis {
+    /// `count` kernels with concentration `h` (≈ 1/σ² in rad⁻²; typical 2.5·N).
+    pub fn new(count: usize, concentration: f64) -> Self {
+        assert!(count >= 1, "need at least one basis function");
+        let centres = DVector::from_fn(count, |i, _| {
+            std::f64::consts::TAU * i as f64 / count as f64
+        });
+        Self {
+            centres,
+            concentration,
+        }
+    }
+
+    /// Number of kernels.
+    pub fn len(&self) -> usize {
+        self.centres.len()
+    }
+
+    /// Always false (at least one kernel).
+    pub fn is_empty(&self) -> bool {
+        self.centres.is_empty()
+    }
+
+    /// Activation ψ_i(φ).
+    #[inline]
+    pub fn activation(&self, i: usize, phase: f64) -> f64 {
+        (self.concentration * ((phase - self.centres[i]).cos() - 1.0)).exp()
+    }
+}
+
+/// Evaluates the normalised forcing term `f_j = ξ · Σ_i ψ_i w_ij / Σ_i ψ_i` (eq. 1) for all
+/// dimensions j into `out` without allocating. `activation(i)` gives ψ_i at the current phase
+/// and `regressor` is ξ (the phase x for discrete DMPs, 1 for periodic ones).
+#[inline]
+pub(crate) fn forcing_term_into(
+    weights: &DMatrix<f64>,
+    regressor: f64,
+    activation: impl Fn(usize) -> f64,
+    out: &mut [f64],
+) {
+    let dims = weights.ncols();
+    for o in out.iter_mut().take(dims) {
+        *o = 0.0;
+    }
+    let mut sum = 0.0;
+    for i in 0..weights.nrows() {
+        let psi = activation(i);
+        sum += psi;
+        for (j, o) in out.iter_mut().enumerate().take(dims) {
+            *o += psi * weights[(i, j)];
+        }
+    }
+    let factor = if sum > 1e-300 { regressor / sum } else { 0.0 };
+    for o in out.iter_mut().take(dims) {
+        *o *= factor;
+    }
+}
+
+/// Locally weighted regression of forcing-term weights (Schaal & Atkeson style, one local
+/// model per kernel): `w_ij = Σ_k q_k ψ_i(k) ξ_k f_jk / Σ_k q_k ψ_i(k) ξ_k²`.
+///
+/// * `activations` — `kernels × samples` matrix of ψ_i at each sample's phase;
+/// * `regressors` — ξ_k per sample;
+/// * `targets` — `dims × samples` forcing-term targets;
+/// * `sample_weights` — q_k, the time each sample represents (trapezoid quadrature weights), so
+///   that densely sampled stretches of a non-uniformly timed demonstration do not dominate.
+///
+/// A kernel that no sample activates gets weight 0.
+pub(crate) fn locally_weighted_regression(
+    activations: &DMatrix<f64>,
+    regressors: &[f64],
+    targets: &DMatrix<f64>,
+    sample_weights: &[f64],
+) -> DMatrix<f64> {
+    let kernels = activations.nrows();
+    let dims = targets.nrows();
+    let mut weights = DMatrix::zeros(kernels, dims);
+    for i in 0..kernels {
+        let mut den = 0.0;
+        for k in 0..regressors.len() {
+            den += sample_weights[k] * activations[(i, k)] * regressors[k] * regressors[k];
+        }
+        if den <= 1e-300 {
+            continue;
+        }
+        for j in 0..dims {
+            let mut num = 0.0;
+            for k in 0..regressors.len() {
+                num += sample_weights[k] * activations[(i, k)] * regressors[k] * targets[(j, k)];
+            }
+            weights[(i, j)] = num / den;
+        }
+    }
+    weights
+}
+
+/// Trapezoid quadrature weights of a time grid (s): half the span of the two adjacent intervals.
+pub(crate) fn quadrature_weights(times: &[f64]) -> Vec<f64> {
+    let n = times.len();
+    (0..n)
+        .map(|k| {
+            let left = if k > 0 { times[k] - times[k - 1] } else { 0.0 };
+            let right = if k + 1 < n {
+                times[k + 1] - times[k]
+            } else {
+                0.0
+            };
+            0.5 * (left + right)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn decaying_phase_reaches_one_percent_at_tau() {
+        let phase = DecayingPhase::default();
+        assert_relative_eq!(phase.at_time(2.0, 2.0), 0.01, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn normalised_forcing_term_reproduces_constant_weights() {
+        // With all weights equal to c the normalised mixture equals c·ξ for any phase.
+        let basis = GaussianBasis::new(10, 4.0, 1.0);
+        let weights = DMatrix::from_element(10, 2, 3.0);
+        let mut out = [0.0; 2];
+        for &x in &[1.0, 0.5, 0.01] {
+            forcing_term_into(&weights, x, |i| basis.activation(i, x), &mut out);
+            assert_relative_eq!(out[0], 3.0 * x, epsilon = 1e-12);
+            assert_relative_eq!(out[1], 3.0 * x, epsilon = 1e-12);
+        }
+    }
+
+    #[test]
+    fn von_mises_is_periodic() {
+        let basis = VonMisesBasis::new(8, 20.0);
+        for i in 0..8 {
+            assert_relative_eq!(
+                basis.activation(i, 0.3),
+                basis.activation(i, 0.3 + std::f64::consts::TAU),
+                epsilon = 1e-12
+            );
+        }
+    }
+}
