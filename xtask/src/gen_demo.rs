@@ -1,4 +1,5 @@
-//! `cargo xtask gen-demo`: writes the shipped human-like wiping demonstration.
+//! `cargo xtask gen-demo`: writes the shipped human-like wiping demonstration (and the
+//! height field of the bump surface, `models/surface_bump_hfield.xml`).
 //!
 //! A person wiping a table in circles: a slightly elliptical circle (semi-axes 4.5 and
 //! 3.5 cm) at about 1.1 Hz, whose frequency (±8 %) and amplitude (±12 %) change from
@@ -51,13 +52,18 @@ pub fn generate(seed: u64) -> String {
     const BASE_HZ: f64 = 1.1;
     const PERIODS: usize = 12; // more than the duration holds, so jitter never runs out
     let mut rng = SplitMix64(seed);
-    let freq: Vec<f64> = (0..PERIODS).map(|_| BASE_HZ * (1.0 + 0.08 * rng.symmetric())).collect();
+    let freq: Vec<f64> = (0..PERIODS)
+        .map(|_| BASE_HZ * (1.0 + 0.08 * rng.symmetric()))
+        .collect();
     let amp: Vec<f64> = (0..PERIODS).map(|_| 1.0 + 0.12 * rng.symmetric()).collect();
     let wobble_phase = TAU * rng.uniform();
 
     let mut out = String::new();
     let _ = writeln!(out, "# Human-like circular wiping demonstration, written by `cargo xtask gen-demo --seed {seed}`.");
-    let _ = writeln!(out, "# Columns: t (s), x, y (m, in the surface plane), z (m, along the surface normal).");
+    let _ = writeln!(
+        out,
+        "# Columns: t (s), x, y (m, in the surface plane), z (m, along the surface normal)."
+    );
     let _ = writeln!(out, "# {RATE_HZ} Hz for {DURATION_S} s; about {BASE_HZ} Hz circles with per-period frequency and amplitude jitter.");
     let _ = writeln!(out, "t,x,y,z");
     let samples = (DURATION_S * RATE_HZ) as usize;
@@ -86,9 +92,65 @@ pub fn generate(seed: u64) -> String {
     out
 }
 
+/// The bump surface: a smooth Gaussian hill on a plane, as a MuJoCo height field.
+pub mod bump {
+    /// Output path, relative to the project root.
+    pub const PATH: &str = "models/surface_bump_hfield.xml";
+    /// Hill height (m).
+    pub const HEIGHT_M: f64 = 0.012;
+    /// Hill width: standard deviation of the Gaussian (m).
+    pub const SIGMA_M: f64 = 0.025;
+    /// Half-size of the height field (m); `SAMPLES` x `SAMPLES` grid points.
+    pub const HALF_SIZE_M: f64 = 0.15;
+    /// Grid points per side.
+    pub const SAMPLES: usize = 61;
+
+    /// Height of the surface over its frame's plane at (x, y) (m).
+    pub fn height(x: f64, y: f64) -> f64 {
+        HEIGHT_M * (-(x * x + y * y) / (2.0 * SIGMA_M * SIGMA_M)).exp()
+    }
+
+    /// The MJCF text of `models/surface_bump_hfield.xml`.
+    pub fn generate() -> String {
+        use std::fmt::Write as _;
+        let mut elevation = String::new();
+        for r in 0..SAMPLES {
+            // MuJoCo's height-field rows run along y, columns along x, both from -size to +size.
+            let y = -HALF_SIZE_M + 2.0 * HALF_SIZE_M * r as f64 / (SAMPLES - 1) as f64;
+            elevation.push_str("\n      ");
+            for c in 0..SAMPLES {
+                let x = -HALF_SIZE_M + 2.0 * HALF_SIZE_M * c as f64 / (SAMPLES - 1) as f64;
+                let _ = write!(elevation, "{:.5} ", height(x, y) / HEIGHT_M);
+            }
+        }
+        format!(
+            r#"<!-- surface_bump_hfield.xml: written by `cargo xtask gen-demo` (xtask/src/gen_demo.rs); do not edit.
+     The height field of the bump surface (surface_bump.xml): a plane with a smooth hill the
+     controller does not know, height h(x, y) = {h} exp(-(x^2 + y^2) / (2 * {s}^2)) m over the surface
+     frame's plane ({h_mm} mm high, sigma {s_cm} cm, centred on P), sampled on a {n} x {n} grid
+     over +-{half} m. Included at the top level by wiping_scene_bump.xml. -->
+<mujoco>
+  <asset>
+    <hfield name="bump" nrow="{n}" ncol="{n}" size="{half} {half} {h} 0.01" elevation="{elevation}
+    "/>
+  </asset>
+</mujoco>
+"#,
+            h = HEIGHT_M,
+            s = SIGMA_M,
+            h_mm = HEIGHT_M * 1e3,
+            s_cm = SIGMA_M * 1e2,
+            n = SAMPLES,
+            half = HALF_SIZE_M,
+        )
+    }
+}
+
 /// Writes the demonstration to `path` (default [`DEFAULT_PATH`] under the root).
 pub fn run(seed: u64, path: Option<&Path>) -> Result<(), String> {
-    let path: PathBuf = path.map(Path::to_path_buf).unwrap_or_else(|| crate::project_root().join(DEFAULT_PATH));
+    let path: PathBuf = path
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| crate::project_root().join(DEFAULT_PATH));
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     }
@@ -96,6 +158,9 @@ pub fn run(seed: u64, path: Option<&Path>) -> Result<(), String> {
     std::fs::write(&tmp, generate(seed)).map_err(|e| format!("{}: {e}", tmp.display()))?;
     std::fs::rename(&tmp, &path).map_err(|e| format!("{}: {e}", path.display()))?;
     println!("wrote {}", path.display());
+    let bump_path = crate::project_root().join(bump::PATH);
+    std::fs::write(&bump_path, bump::generate()).map_err(|e| format!("{}: {e}", bump_path.display()))?;
+    println!("wrote {}", bump_path.display());
     Ok(())
 }
 
@@ -112,6 +177,10 @@ mod tests {
     #[test]
     fn the_shipped_demonstration_is_the_generated_one() {
         let shipped = std::fs::read_to_string(crate::project_root().join(DEFAULT_PATH)).unwrap();
-        assert_eq!(shipped, generate(DEFAULT_SEED), "regenerate with `cargo xtask gen-demo`");
+        assert_eq!(
+            shipped,
+            generate(DEFAULT_SEED),
+            "regenerate with `cargo xtask gen-demo`"
+        );
     }
 }

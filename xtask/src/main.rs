@@ -4,9 +4,13 @@
 //! fetch the library first (see [`mujoco`]) and then run cargo with the environment
 //! the MuJoCo-linked crates need.
 
+mod compare_gains;
 mod gen_demo;
+mod merge;
 mod mujoco;
+mod regress;
 mod run_scenario;
+mod sweep;
 mod test;
 
 use std::path::{Path, PathBuf};
@@ -38,8 +42,56 @@ enum Cmd {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// The project's test command: fmt check, clippy, all tests.
+    /// The project's test command: fmt check, clippy, all tests, then the regression gate.
     Test,
+    /// Run a sweep (scenarios/sweeps/NAME.toml or a path) in parallel; writes
+    /// results/sweeps/NAME/ (summary.csv, cells/). Finished cells are kept unless --force.
+    Sweep {
+        /// Sweep spec: a name under scenarios/sweeps/ or a path.
+        spec: String,
+        /// Redo cells that are already finished.
+        #[arg(long)]
+        force: bool,
+        /// Run only slice I of N (I counts from 0), e.g. --shard 0/4.
+        #[arg(long)]
+        shard: Option<String>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Results folder (default results/sweeps/NAME/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Join the shard summaries (summary.shard-I-of-N.csv) of a sharded sweep.
+    Merge {
+        /// Shard files, folders holding them, or a sweep name (results/sweeps/NAME/).
+        #[arg(required = true)]
+        inputs: Vec<String>,
+        /// Output file (default: summary.csv in the one folder given).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// The regression gate: the suite against results/baseline/ under its tolerances.
+    Regress {
+        /// Rewrite the baseline from this run (only when asked).
+        #[arg(long)]
+        update: bool,
+        /// Baseline folder (default results/baseline/).
+        #[arg(long)]
+        baseline: Option<PathBuf>,
+        /// Suite file (default BASELINE/suite.toml).
+        #[arg(long)]
+        suite: Option<PathBuf>,
+    },
+    /// Compare gain sets across inclinations (scenarios/sweeps/compare-gains.toml):
+    /// Markdown table, CSV and SVG plot under results/compare-gains/.
+    CompareGains {
+        /// Spec file (default scenarios/sweeps/compare-gains.toml).
+        spec: Option<String>,
+        /// Output folder (default results/compare-gains/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Write the shipped human-like wiping demonstration (deterministic for a seed).
     GenDemo {
         /// Seed of the jitter and noise.
@@ -59,6 +111,20 @@ fn main() -> ExitCode {
             run_scenario::run(scenario.as_deref(), out.as_deref())
         }
         Cmd::Test => test::run(),
+        Cmd::Sweep {
+            spec,
+            force,
+            shard,
+            jobs,
+            out,
+        } => sweep::run(&spec, force, shard.as_deref(), jobs, out.as_deref()),
+        Cmd::Merge { inputs, out } => merge::run(&inputs, out.as_deref()),
+        Cmd::Regress {
+            update,
+            baseline,
+            suite,
+        } => regress::run(update, baseline.as_deref(), suite.as_deref()),
+        Cmd::CompareGains { spec, out } => compare_gains::run(spec.as_deref(), out.as_deref()),
         Cmd::GenDemo { seed, out } => gen_demo::run(seed, out.as_deref()),
     };
     match result {

@@ -1,5 +1,6 @@
 //! `cargo xtask test`: what CI runs. Format check, clippy with warnings denied, then
-//! every test of the workspace (MuJoCo fetched first, so a fresh clone passes).
+//! every test of the workspace (MuJoCo fetched first, so a fresh clone passes), then the
+//! regression gate (`cargo xtask regress`), so every change is gated on force error.
 
 pub fn run() -> Result<(), String> {
     let dir = crate::mujoco::ensure()?;
@@ -22,5 +23,6 @@ pub fn run() -> Result<(), String> {
         crate::cargo(&dir).args(["test", "--workspace", "--release"]),
         "cargo test",
     )?;
+    crate::regress::run(false, None, None)?;
     Ok(())
 }

@@ -13,13 +13,13 @@ pub mod metrics;
 pub mod output;
 pub mod runner;
 pub mod scenario;
-pub mod wiping;
 pub mod sweep;
+pub mod wiping;
 
 use std::path::{Path, PathBuf};
 
 /// The scenario run when none is named.
-pub const DEFAULT_SCENARIO: &str = "press_5N_30deg";
+pub const DEFAULT_SCENARIO: &str = "wipe_incline_10deg_unknown";
 
 /// Runs the scenario file `file` and writes `timeseries.csv` and `summary.csv` into
 /// `out` (default `results/NAME/`). Nothing is written when the scenario is invalid.
@@ -54,7 +54,12 @@ pub fn run_loaded_and_write(
     )?;
     if !result.periods.is_empty() {
         output::write_csv(&staging.file("periods.csv"), &result.periods)?;
-        wiping::plot::draw(&staging.file("plot.svg"), &ls.name, &result.records, &result.periods)?;
+        wiping::plot::draw(
+            &staging.file("plot.svg"),
+            &ls.name,
+            &result.records,
+            &result.periods,
+        )?;
     }
     if let Some(model) = &result.coupling_model {
         let f = staging.file("coupling_model.json");

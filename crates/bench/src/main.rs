@@ -74,6 +74,17 @@ enum Cmd {
         #[arg(long)]
         jobs: Option<usize>,
     },
+    /// Compare gain sets across inclinations: Markdown table, CSV and SVG plot.
+    CompareGains {
+        /// Spec (default scenarios/sweeps/compare-gains.toml).
+        spec: Option<PathBuf>,
+        /// Output folder (default results/compare-gains/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -87,6 +98,28 @@ fn main() -> ExitCode {
             out,
         } => sweep_cmd(&spec, force, shard, jobs, out),
         Cmd::Merge { inputs, out } => merge_cmd(&inputs, out),
+        Cmd::CompareGains { spec, out, jobs } => {
+            use bench::sweep::compare_gains as cg;
+            let spec = spec.unwrap_or_else(cg::default_spec);
+            let out = out.unwrap_or_else(|| {
+                bench::scenario::project_root()
+                    .join("results")
+                    .join("compare-gains")
+            });
+            match cg::load(&spec).and_then(|c| cg::run(&c, &out, jobs, true)) {
+                Ok(r) => {
+                    println!("{}", r.markdown);
+                    for f in &r.files {
+                        println!("  wrote {}", f.display());
+                    }
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
         Cmd::Regress {
             update,
             baseline,

@@ -161,7 +161,8 @@ pub fn periods(records: &[TickRecord]) -> Vec<PeriodRow> {
                 force_rmse_sensor: rms(sel.iter().map(|r| r.force_sensor - r.force_target)),
                 force_mae: mean(err().map(f64::abs)),
                 force_max_abs_err: err().map(f64::abs).fold(0.0, f64::max),
-                contact_loss_fraction: sel.iter().filter(|r| r.in_contact == 0).count() as f64 / sel.len() as f64,
+                contact_loss_fraction: sel.iter().filter(|r| r.in_contact == 0).count() as f64
+                    / sel.len() as f64,
                 coupling_mean: mean(sel.iter().map(|r| r.coupling)),
             });
         }
@@ -236,13 +237,20 @@ pub fn summarize(records: &[TickRecord], info: RunInfo<'_>) -> Summary {
     let nan = f64::NAN;
     let last_exec = execs.len().saturating_sub(1) as u32;
     let find = |e: u32, p: u32| rows.iter().find(|r| r.execution == e && r.period == p);
-    let last_periods: Vec<u32> = rows.iter().filter(|r| r.execution == last_exec).map(|r| r.period).collect();
+    let last_periods: Vec<u32> = rows
+        .iter()
+        .filter(|r| r.execution == last_exec)
+        .map(|r| r.period)
+        .collect();
     let max_last = last_periods.iter().copied().max().unwrap_or(0);
     let converged: Vec<&TickRecord> = after_first_contact(last)
         .iter()
         .filter(|r| r.period > 0 && r.period + 3 > max_last)
         .collect();
-    let wiping_last: Vec<&TickRecord> = after_first_contact(last).iter().filter(|r| r.period > 0).collect();
+    let wiping_last: Vec<&TickRecord> = after_first_contact(last)
+        .iter()
+        .filter(|r| r.period > 0)
+        .collect();
     // The first period (1-based, across executions) that starts three periods in a row
     // under 10 % of the target.
     let periods_to_converge = {
@@ -251,7 +259,15 @@ pub fn summarize(records: &[TickRecord], info: RunInfo<'_>) -> Summary {
             .position(|w| w.iter().all(|&b| b))
             .map_or(nan, |i| (i + 1) as f64)
     };
-    let pick = |r: Option<&PeriodRow>, sensor: bool| r.map_or(nan, |r| if sensor { r.force_rmse_sensor } else { r.force_rmse });
+    let pick = |r: Option<&PeriodRow>, sensor: bool| {
+        r.map_or(nan, |r| {
+            if sensor {
+                r.force_rmse_sensor
+            } else {
+                r.force_rmse
+            }
+        })
+    };
 
     Summary {
         scenario: info.scenario.to_string(),
@@ -272,29 +288,71 @@ pub fn summarize(records: &[TickRecord], info: RunInfo<'_>) -> Summary {
         executions: execs.len(),
         first_period_rmse: if wiping { pick(find(0, 1), false) } else { nan },
         first_period_rmse_sensor: if wiping { pick(find(0, 1), true) } else { nan },
-        learned_first_period_rmse: if wiping { pick(find(last_exec, 1), false) } else { nan },
-        learned_first_period_rmse_sensor: if wiping { pick(find(last_exec, 1), true) } else { nan },
-        last_period_rmse: if wiping { pick(find(last_exec, max_last), false) } else { nan },
-        last_period_rmse_sensor: if wiping { pick(find(last_exec, max_last), true) } else { nan },
-        converged_rmse: if wiping { rms(converged.iter().map(|r| r.force_contact - r.force_target)) } else { nan },
-        converged_rmse_sensor: if wiping { rms(converged.iter().map(|r| r.force_sensor - r.force_target)) } else { nan },
+        learned_first_period_rmse: if wiping {
+            pick(find(last_exec, 1), false)
+        } else {
+            nan
+        },
+        learned_first_period_rmse_sensor: if wiping {
+            pick(find(last_exec, 1), true)
+        } else {
+            nan
+        },
+        last_period_rmse: if wiping {
+            pick(find(last_exec, max_last), false)
+        } else {
+            nan
+        },
+        last_period_rmse_sensor: if wiping {
+            pick(find(last_exec, max_last), true)
+        } else {
+            nan
+        },
+        converged_rmse: if wiping {
+            rms(converged.iter().map(|r| r.force_contact - r.force_target))
+        } else {
+            nan
+        },
+        converged_rmse_sensor: if wiping {
+            rms(converged.iter().map(|r| r.force_sensor - r.force_target))
+        } else {
+            nan
+        },
         force_p95_abs_err: if wiping {
-            quantile(converged.iter().map(|r| (r.force_contact - r.force_target).abs()).collect(), 0.95)
+            quantile(
+                converged
+                    .iter()
+                    .map(|r| (r.force_contact - r.force_target).abs())
+                    .collect(),
+                0.95,
+            )
         } else {
             nan
         },
         force_p95_abs_err_sensor: if wiping {
-            quantile(converged.iter().map(|r| (r.force_sensor - r.force_target).abs()).collect(), 0.95)
+            quantile(
+                converged
+                    .iter()
+                    .map(|r| (r.force_sensor - r.force_target).abs())
+                    .collect(),
+                0.95,
+            )
         } else {
             nan
         },
         periods_to_converge: if wiping { periods_to_converge } else { nan },
-        path_rmse_mm: if wiping { rms(wiping_last.iter().map(|r| r.path_error_mm)) } else { nan },
-        tilt_error_deg: rms(
-            if wiping { wiping_last.clone() } else { window.clone() }
-                .iter()
-                .map(|r| r.tilt_error_deg),
-        ),
+        path_rmse_mm: if wiping {
+            rms(wiping_last.iter().map(|r| r.path_error_mm))
+        } else {
+            nan
+        },
+        tilt_error_deg: rms(if wiping {
+            wiping_last.clone()
+        } else {
+            window.clone()
+        }
+        .iter()
+        .map(|r| r.tilt_error_deg)),
         steps: info.steps,
         sim_time_s: info.sim_time_s,
         wall_time_s: info.wall_time_s,

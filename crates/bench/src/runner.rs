@@ -21,7 +21,8 @@ use crate::scenario::LoadedScenario;
 pub struct TickRecord {
     /// Execution (0-based; always 0 for a press scenario).
     pub execution: u32,
-    /// Wiping period within the execution (1-based; 0 during the approach and for press).
+    /// Wiping period within the execution: 0 during the approach and the touch-down
+    /// period, then 1, 2, ... (always 0 for press).
     pub period: u32,
     /// Simulation time since the start of the execution (s).
     pub t: f64,
@@ -62,6 +63,9 @@ pub struct TickRecord {
     pub path_error_mm: f64,
     /// Angle between the pad's axis and the true surface normal (deg).
     pub tilt_error_deg: f64,
+    /// Height of the true contact point above the leader frame's plane (m; NaN without
+    /// contact or for press): the height profile the coupling term has to learn over u.
+    pub surface_height: f64,
     /// Number of joints whose torque was clipped at its limit this tick.
     pub torque_clipped: u8,
 }
@@ -99,7 +103,9 @@ pub fn run(ls: &LoadedScenario, progress: Option<&ProgressBar>) -> Result<RunOut
 pub fn total_ticks(ls: &LoadedScenario) -> u64 {
     let sc = &ls.scenario;
     let seconds = match &sc.wiping {
-        Some(w) => w.executions as f64 * (sc.scene.approach_time_s + w.periods as f64 * w.period_s),
+        Some(w) => {
+            w.executions as f64 * (sc.scene.approach_time_s + (w.periods + 1) as f64 * w.period_s)
+        }
         None => sc.duration_s,
     };
     (seconds * sc.scene.control_hz).round() as u64
@@ -107,10 +113,14 @@ pub fn total_ticks(ls: &LoadedScenario) -> u64 {
 
 /// The pad's axis against the surface: the smallest rotation from the tool's start
 /// orientation that turns its z axis onto `-normal`.
-pub fn aligned_orientation(tool: &UnitQuaternion<f64>, normal: &Vector3<f64>) -> UnitQuaternion<f64> {
+pub fn aligned_orientation(
+    tool: &UnitQuaternion<f64>,
+    normal: &Vector3<f64>,
+) -> UnitQuaternion<f64> {
     let axis = tool * Vector3::z();
-    let align = UnitQuaternion::rotation_between(&axis, &-normal)
-        .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
+    let align = UnitQuaternion::rotation_between(&axis, &-normal).unwrap_or_else(|| {
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+    });
     align * tool
 }
 
@@ -218,6 +228,7 @@ fn run_press(
             desired_z: f64::NAN,
             path_error_mm: f64::NAN,
             tilt_error_deg: tilt_error_deg(&obs.tcp.rotation, &truth.surface_pose),
+            surface_height: f64::NAN,
             torque_clipped: clipped as u8,
         });
         if let Some(pb) = progress {

@@ -189,7 +189,8 @@ pub struct WipingConfig {
     pub demonstration: Option<PathBuf>,
     /// Executions (the first cold, the later ones start from the learned coupling).
     pub executions: usize,
-    /// Wiping periods per execution.
+    /// Counted wiping periods per execution, after the touch-down period (period 0) in
+    /// which the pad comes into contact.
     pub periods: usize,
     /// Period of the pattern when executed (s); the demonstration's is time-scaled to it.
     pub period_s: f64,
@@ -202,6 +203,9 @@ pub struct WipingConfig {
     pub path_end_m: [f64; 2],
     /// Height above the (believed) surface where each execution starts (m).
     pub hover_m: f64,
+    /// During the touch-down period (period 0, before the counted periods) the coupling
+    /// term may move the tool toward the surface no faster than this (m/s).
+    pub touchdown_speed_m_s: f64,
     /// k_C of eq. 6: coupling change per unit of controller output.
     pub k_c: f64,
     /// k_F of eq. 6: proportional gain on the force error.
@@ -219,6 +223,12 @@ pub struct WipingConfig {
     pub lwpr_init_d: f64,
     /// Half-width of the contact-position range LWPR normalises its input by (m).
     pub lwpr_input_range_m: f64,
+    /// LWPR's initial forgetting factor (the reference library's default is 0.999; the
+    /// coupling's targets change from one execution to the next as it improves, so older
+    /// data should fade faster).
+    pub lwpr_init_lambda: f64,
+    /// LWPR's final forgetting factor (reference default 0.99999).
+    pub lwpr_final_lambda: f64,
     /// Load a learned coupling model (LWPR JSON, relative to the scenario file) before the
     /// first execution.
     pub coupling_model_in: Option<PathBuf>,
@@ -239,6 +249,7 @@ impl Default for WipingConfig {
             path_start_m: [-0.04, 0.0],
             path_end_m: [0.04, 0.0],
             hover_m: 0.01,
+            touchdown_speed_m_s: 0.02,
             k_c: 0.02,
             k_f: 1.0,
             d_f: 0.05,
@@ -247,6 +258,8 @@ impl Default for WipingConfig {
             learn: true,
             lwpr_init_d: 25.0,
             lwpr_input_range_m: 0.1,
+            lwpr_init_lambda: 0.95,
+            lwpr_final_lambda: 0.99,
             coupling_model_in: None,
             save_coupling_model: true,
         }
@@ -460,7 +473,9 @@ impl Scenario {
             }
         };
         match (&self.press, &self.wiping) {
-            (Some(_), Some(_)) => return Err("give either a [press] or a [wiping] table, not both".into()),
+            (Some(_), Some(_)) => {
+                return Err("give either a [press] or a [wiping] table, not both".into())
+            }
             (None, None) => return Err("missing the task: a [press] or a [wiping] table".into()),
             _ => {}
         }
@@ -496,7 +511,9 @@ impl Scenario {
             positive(w.force_target_n, "wiping.force_target_n")?;
             if let Some(l) = w.force_limit_n {
                 if !(l > w.force_target_n && l.is_finite()) {
-                    return Err(format!("field `wiping.force_limit_n` must exceed the target force (got {l})"));
+                    return Err(format!(
+                        "field `wiping.force_limit_n` must exceed the target force (got {l})"
+                    ));
                 }
             }
             if w.executions == 0 {
@@ -508,12 +525,21 @@ impl Scenario {
             positive(w.period_s, "wiping.period_s")?;
             positive(w.amplitude_m, "wiping.amplitude_m")?;
             non_negative(w.hover_m, "wiping.hover_m")?;
+            positive(w.touchdown_speed_m_s, "wiping.touchdown_speed_m_s")?;
             non_negative(w.k_c, "wiping.k_c")?;
             non_negative(w.k_f, "wiping.k_f")?;
             non_negative(w.d_f, "wiping.d_f")?;
             positive(w.coupling_scale, "wiping.coupling_scale")?;
             positive(w.lwpr_init_d, "wiping.lwpr_init_d")?;
             positive(w.lwpr_input_range_m, "wiping.lwpr_input_range_m")?;
+            for (v, field) in [
+                (w.lwpr_init_lambda, "wiping.lwpr_init_lambda"),
+                (w.lwpr_final_lambda, "wiping.lwpr_final_lambda"),
+            ] {
+                if !(v > 0.0 && v <= 1.0) {
+                    return Err(format!("field `{field}` must be in (0, 1] (got {v})"));
+                }
+            }
             if w.force_rate != "filtered" && w.force_rate != "interpolated" {
                 return Err(format!(
                     "field `wiping.force_rate` must be \"filtered\" or \"interpolated\" (got \"{}\")",
@@ -522,10 +548,16 @@ impl Scenario {
             }
         }
         for (v, field) in [
-            (self.surface.tilt_amplitude_deg, "surface.tilt_amplitude_deg"),
+            (
+                self.surface.tilt_amplitude_deg,
+                "surface.tilt_amplitude_deg",
+            ),
             (self.surface.tilt_frequency_hz, "surface.tilt_frequency_hz"),
             (self.surface.shift_amplitude_m, "surface.shift_amplitude_m"),
-            (self.surface.shift_frequency_hz, "surface.shift_frequency_hz"),
+            (
+                self.surface.shift_frequency_hz,
+                "surface.shift_frequency_hz",
+            ),
         ] {
             non_negative(v, field)?;
         }
@@ -604,6 +636,9 @@ mod tests {
                 n += 1;
             }
         }
-        assert!(n >= 12, "expected at least the 12 press scenarios, found {n}");
+        assert!(
+            n >= 12,
+            "expected at least the 12 press scenarios, found {n}"
+        );
     }
 }

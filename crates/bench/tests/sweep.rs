@@ -6,7 +6,13 @@ use std::process::{Command, Output};
 use bench::sweep::{self, table::is_wall_clock, Table};
 
 fn bench(args: &[&dyn AsRef<std::ffi::OsStr>]) -> Output {
+    bench_in(&std::env::temp_dir(), args)
+}
+
+/// Runs the binary in `cwd` (MuJoCo writes MUJOCO_LOG.TXT there on a warning).
+fn bench_in(cwd: &Path, args: &[&dyn AsRef<std::ffi::OsStr>]) -> Output {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_bench"));
+    cmd.current_dir(cwd);
     for a in args {
         cmd.arg(a);
     }
@@ -55,7 +61,9 @@ fn sharded_and_merged_equals_unsharded() {
         let shard = format!("{i}/3");
         let o = bench(&[&"sweep", &spec, &"--out", &sharded, &"--shard", &shard]);
         assert!(o.status.success(), "{}", text(&o));
-        assert!(sharded.join(format!("summary.shard-{i}-of-3.csv")).is_file());
+        assert!(sharded
+            .join(format!("summary.shard-{i}-of-3.csv"))
+            .is_file());
     }
     // A missing shard is refused, naming it.
     let lonely = dir.path().join("lonely");
@@ -67,7 +75,11 @@ fn sharded_and_merged_equals_unsharded() {
     .unwrap();
     let o = bench(&[&"merge", &lonely]);
     assert!(!o.status.success());
-    assert!(text(&o).contains("missing shard(s) 1, 2 of 3"), "{}", text(&o));
+    assert!(
+        text(&o).contains("missing shard(s) 1, 2 of 3"),
+        "{}",
+        text(&o)
+    );
 
     let o = bench(&[&"merge", &sharded]);
     assert!(o.status.success(), "{}", text(&o));
@@ -117,7 +129,11 @@ fn an_interrupted_sweep_resumes_without_redoing_finished_cells() {
     std::thread::sleep(std::time::Duration::from_millis(20));
 
     let second = sweep::run(&plan, &opts).unwrap();
-    assert_eq!((second.ran, second.skipped), (1, 7), "only the lost cell runs");
+    assert_eq!(
+        (second.ran, second.skipped),
+        (1, 7),
+        "only the lost cell runs"
+    );
     assert!(!staging.exists(), "the stale staging folder is cleared");
     for (i, id) in ids.iter().enumerate() {
         let now = mtime(&cells.join(id).join("summary.csv"));
@@ -138,14 +154,22 @@ fn an_interrupted_sweep_resumes_without_redoing_finished_cells() {
     let mut force = opts.clone();
     force.force = true;
     let third = sweep::run(&plan, &force).unwrap();
-    assert_eq!((third.ran, third.skipped), (8, 0), "--force redoes every cell");
+    assert_eq!(
+        (third.ran, third.skipped),
+        (8, 0),
+        "--force redoes every cell"
+    );
 }
 
 #[test]
 fn a_malformed_sweep_file_is_refused_naming_file_and_field_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let cases = [
-        ("unknown_top.toml", "scenarios = [\"press_5N_0deg\"]\ngrdi = 1\n", "grdi"),
+        (
+            "unknown_top.toml",
+            "scenarios = [\"press_5N_0deg\"]\ngrdi = 1\n",
+            "grdi",
+        ),
         (
             "bad_path.toml",
             "scenarios = [\"press_5N_0deg\"]\n[grid]\n\"surface.tilt_degs\" = [0.0, 30.0]\n",
@@ -166,7 +190,11 @@ fn a_malformed_sweep_file_is_refused_naming_file_and_field_and_writes_nothing() 
             "scenarios = [{ name = \"press_5N_0deg\", overides = {} }]\n",
             "overides",
         ),
-        ("syntax.toml", "scenarios = [\"press_5N_0deg\"\n", "syntax.toml"),
+        (
+            "syntax.toml",
+            "scenarios = [\"press_5N_0deg\"\n",
+            "syntax.toml",
+        ),
     ];
     for (file, body, field) in cases {
         let spec = write(dir.path(), file, body);
@@ -175,7 +203,10 @@ fn a_malformed_sweep_file_is_refused_naming_file_and_field_and_writes_nothing() 
         let t = text(&o);
         assert!(!o.status.success(), "{file} must be refused");
         assert!(t.contains(file), "{file}: the file is named: {t}");
-        assert!(t.contains(field), "{file}: the field `{field}` is named: {t}");
+        assert!(
+            t.contains(field),
+            "{file}: the field `{field}` is named: {t}"
+        );
         assert!(!out.exists(), "{file}: nothing is written");
     }
 }
@@ -183,8 +214,9 @@ fn a_malformed_sweep_file_is_refused_naming_file_and_field_and_writes_nothing() 
 #[test]
 fn a_failing_cell_is_recorded_and_the_others_complete() {
     let dir = tempfile::tempdir().unwrap();
-    // 1000/500 and 1000/50 Hz run; 300 Hz does not divide either physics rate and 500 Hz
-    // does not divide 50 Hz (refused scenarios); 50/50 Hz is unstable (MuJoCo warning).
+    // 1000/500 and 1000/250 Hz run; 300 Hz does not divide either physics rate, 500 and
+    // 250 Hz do not divide 50 Hz (refused scenarios); 50/50 Hz is unstable (MuJoCo
+    // warning); at 1000/50 Hz the pad does not reach the surface in time.
     let spec = write(
         dir.path(),
         "failing.toml",
@@ -195,15 +227,15 @@ duration_s = 3.0
 settle_time_s = 0.5
 [grid]
 "scene.physics_hz" = [1000.0, 50.0]
-"scene.control_hz" = [500.0, 300.0, 50.0]
+"scene.control_hz" = [500.0, 250.0, 300.0, 50.0]
 "#,
     );
     let out = dir.path().join("out");
-    let o = bench(&[&"sweep", &spec, &"--out", &out]);
+    let o = bench_in(dir.path(), &[&"sweep", &spec, &"--out", &out]);
     assert!(!o.status.success(), "a failed cell fails the sweep");
-    assert!(text(&o).contains("4 failed"), "{}", text(&o));
+    assert!(text(&o).contains("6 failed"), "{}", text(&o));
     let t = Table::read(&out.join("summary.csv")).unwrap();
-    assert_eq!(t.rows.len(), 6);
+    assert_eq!(t.rows.len(), 8);
     let row = |c: u32, p: u32| {
         let id = format!("press_5N_0deg__scene.control_hz={c}__scene.physics_hz={p}");
         let r = (0..t.rows.len())
@@ -216,23 +248,29 @@ settle_time_s = 0.5
             t.get(r, "force_rmse").unwrap().to_string(),
         )
     };
-    for (c, p) in [(500, 1000), (50, 1000)] {
+    for (c, p) in [(500, 1000), (250, 1000)] {
         let (id, status, error, rmse) = row(c, p);
         assert_eq!((status.as_str(), error.as_str()), ("ok", ""), "{id}");
         assert!(rmse.parse::<f64>().unwrap() < 1.0, "{id}: {rmse}");
         assert!(out.join("cells").join(&id).join("timeseries.csv").is_file());
     }
-    for (c, p) in [(300, 1000), (300, 50), (500, 50)] {
+    for (c, p) in [(300, 1000), (300, 50), (500, 50), (250, 50)] {
         let (id, status, error, rmse) = row(c, p);
         assert_eq!(status, "error", "{id}");
         assert!(error.contains("control_hz"), "{id}: {error}");
         assert!(rmse.is_empty());
-        assert!(!out.join("cells").join(&id).exists(), "{id}: no results folder");
+        assert!(
+            !out.join("cells").join(&id).exists(),
+            "{id}: no results folder"
+        );
     }
     let (id, status, error, _) = row(50, 50);
     assert_eq!(status, "failed", "{id}");
     assert!(error.contains("unstable"), "{id}: {error}");
     assert!(out.join("cells").join(&id).join("summary.csv").is_file());
+    let (id, status, error, _) = row(50, 1000);
+    assert_eq!(status, "failed", "{id}");
+    assert!(error.contains("never touched"), "{id}: {error}");
 }
 
 const SUITE_GOOD: &str = r#"
@@ -261,28 +299,68 @@ fn the_regression_gate_fails_on_a_worse_gain_and_passes_on_main() {
         &SUITE_GOOD.replace("[overrides]", "[overrides]\n\"press.ki\" = 0.2"),
     );
     let cells = dir.path().join("cells");
-    let o = bench(&[&"regress", &"--update", &"--baseline", &base, &"--suite", &good, &"--out", &cells]);
+    let o = bench(&[
+        &"regress",
+        &"--update",
+        &"--baseline",
+        &base,
+        &"--suite",
+        &good,
+        &"--out",
+        &cells,
+    ]);
     assert!(o.status.success(), "{}", text(&o));
     let baseline = std::fs::read_to_string(base.join("summary.csv")).unwrap();
-    assert!(!baseline.contains("wall_time_s"), "no wall clock in the baseline");
+    assert!(
+        !baseline.contains("wall_time_s"),
+        "no wall clock in the baseline"
+    );
 
-    let o = bench(&[&"regress", &"--baseline", &base, &"--suite", &good, &"--out", &cells]);
+    let o = bench(&[
+        &"regress",
+        &"--baseline",
+        &base,
+        &"--suite",
+        &good,
+        &"--out",
+        &cells,
+    ]);
     assert!(o.status.success(), "same gains pass:\n{}", text(&o));
-    let o = bench(&[&"regress", &"--baseline", &base, &"--suite", &bad, &"--out", &cells]);
+    let o = bench(&[
+        &"regress",
+        &"--baseline",
+        &base,
+        &"--suite",
+        &bad,
+        &"--out",
+        &cells,
+    ]);
     let t = text(&o);
     assert!(!o.status.success(), "a worse gain fails the gate:\n{t}");
     assert!(
-        t.lines()
-            .any(|l| l.contains("press_5N_0deg") && l.contains("| force_rmse |") && l.contains("WORSE")),
+        t.lines().any(|l| l.contains("press_5N_0deg")
+            && l.contains("| force_rmse |")
+            && l.contains("WORSE")),
         "{t}"
     );
     // The baseline is only rewritten when asked.
-    assert_eq!(std::fs::read_to_string(base.join("summary.csv")).unwrap(), baseline);
+    assert_eq!(
+        std::fs::read_to_string(base.join("summary.csv")).unwrap(),
+        baseline
+    );
 
     // A metric of the baseline that is missing now fails too.
     let edited = baseline.replacen("force_rmse,", "force_rmse_old,", 1);
     std::fs::write(base.join("summary.csv"), edited).unwrap();
-    let o = bench(&[&"regress", &"--baseline", &base, &"--suite", &good, &"--out", &cells]);
+    let o = bench(&[
+        &"regress",
+        &"--baseline",
+        &base,
+        &"--suite",
+        &good,
+        &"--out",
+        &cells,
+    ]);
     let t = text(&o);
     assert!(!o.status.success(), "{t}");
     assert!(t.contains("force_rmse_old") && t.contains("MISSING"), "{t}");
@@ -300,4 +378,56 @@ fn the_same_scenario_gives_a_byte_identical_timeseries() {
     let y = std::fs::read(b.join("timeseries.csv")).unwrap();
     assert!(x.len() > 100_000, "a real timeseries ({} bytes)", x.len());
     assert!(x == y, "two runs of one scenario differ");
+}
+
+#[test]
+fn compare_gains_writes_a_table_a_csv_and_a_plot_falling_back_to_force_rmse() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write(
+        dir.path(),
+        "cg.toml",
+        r#"
+scenario = "press_5N_30deg"
+inclinations = [0.0, 45.0]
+rmse_metrics = ["no_such_column", "force_rmse"]
+periods_metric = "no_periods_either"
+[overrides]
+duration_s = 4.0
+settle_time_s = 1.0
+[gain_sets.good]
+"press.ki" = 5.0e-3
+[gain_sets.bad]
+"press.ki" = 0.2
+"#,
+    );
+    let c = sweep::compare_gains::load(&spec).unwrap();
+    assert_eq!(c.plan.cells.len(), 4);
+    let out = dir.path().join("out");
+    let r = sweep::compare_gains::run(&c, &out, Some(2), false).unwrap();
+    assert_eq!(r.rmse_metric, "force_rmse");
+    let rmse = |g: &str, d: f64| {
+        r.points
+            .iter()
+            .find(|p| p.gain_set == g && p.inclination_deg == d)
+            .unwrap()
+            .rmse
+    };
+    for d in [0.0, 45.0] {
+        assert!(rmse("bad", d) > 5.0 * rmse("good", d), "{:?}", r.points);
+    }
+    assert!(r.markdown.contains("| good |") && r.markdown.contains("45 deg"));
+    assert!(
+        r.markdown.contains("(-)"),
+        "periods shown as -: {}",
+        r.markdown
+    );
+    for f in [
+        "compare-gains.md",
+        "compare-gains.csv",
+        "rmse_vs_inclination.svg",
+    ] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let svg = std::fs::read_to_string(out.join("rmse_vs_inclination.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("good") && svg.contains("bad"));
 }

@@ -1,1 +1,516 @@
-//! Gain comparison across inclinations (in progress).
+//! Gain comparison across inclinations (`bench compare-gains`): named gain sets (dotted-path
+//! overrides) x surface conditions x inclinations, run as one sweep, reported as a
+//! Markdown table (rows: gain sets; columns: inclinations; cells: converged force RMSE with
+//! the periods to converge), a CSV and an SVG plot (RMSE against inclination, one line per
+//! gain set), under `results/compare-gains/`.
+//!
+//! ```toml
+//! description = "..."
+//! scenario = "press_10N_30deg"            # base scenario (name or path relative to this file)
+//! inclination_path = "surface.tilt_deg"   # the field the inclinations set
+//! inclinations = [0.0, 45.0, { deg = 90.0, scenario = "press_10N_90deg" }]
+//! rmse_metrics = ["converged_rmse", "force_rmse"]   # the first column present is used
+//! periods_metric = "periods_to_converge"            # "-" where absent
+//! [overrides]                              # every cell
+//! [surfaces.perceived]                     # surface conditions: name -> overrides
+//! [gain_sets.default]                      # gain sets: name -> overrides
+//! "press.kp" = 2.0e-4
+//! ```
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use super::spec::{check_paths, flatten, format_value, resolve_scenario, sanitize_id};
+use super::{Cell, Options, Plan, Table};
+use crate::scenario::Override;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SpecFile {
+    #[serde(default)]
+    description: String,
+    scenario: String,
+    #[serde(default = "default_inclination_path")]
+    inclination_path: String,
+    inclinations: Vec<toml::Value>,
+    #[serde(default = "default_rmse_metrics")]
+    rmse_metrics: Vec<String>,
+    #[serde(default = "default_periods_metric")]
+    periods_metric: String,
+    #[serde(default)]
+    overrides: toml::Table,
+    #[serde(default)]
+    surfaces: BTreeMap<String, toml::Table>,
+    gain_sets: BTreeMap<String, toml::Table>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct InclinationEntry {
+    deg: f64,
+    #[serde(default)]
+    scenario: Option<String>,
+    #[serde(default)]
+    overrides: toml::Table,
+}
+
+fn default_inclination_path() -> String {
+    "surface.tilt_deg".into()
+}
+fn default_rmse_metrics() -> Vec<String> {
+    vec!["converged_rmse".into(), "force_rmse".into()]
+}
+fn default_periods_metric() -> String {
+    "periods_to_converge".into()
+}
+
+/// A comparison to run: the sweep plan and how to read its summary.
+#[derive(Debug, Clone)]
+pub struct Comparison {
+    /// The cells (gain set x surface x inclination).
+    pub plan: Plan,
+    /// Gain set names, in order.
+    pub gain_sets: Vec<String>,
+    /// Surface condition names, in order.
+    pub surfaces: Vec<String>,
+    /// Inclinations (deg), in order.
+    pub inclinations: Vec<f64>,
+    /// RMSE columns, the first present is used.
+    pub rmse_metrics: Vec<String>,
+    /// Periods-to-converge column.
+    pub periods_metric: String,
+}
+
+/// The default spec, `scenarios/sweeps/compare-gains.toml`.
+pub fn default_spec() -> PathBuf {
+    crate::scenario::project_root()
+        .join("scenarios")
+        .join("sweeps")
+        .join("compare-gains.toml")
+}
+
+/// Reads a compare-gains spec. Errors name the file and the field.
+pub fn load(spec: &Path) -> Result<Comparison, String> {
+    let d = spec.display();
+    let text = std::fs::read_to_string(spec).map_err(|e| format!("{d}: {e}"))?;
+    let sf: SpecFile =
+        toml::from_str(&text).map_err(|e| format!("{d}: {}", e.to_string().trim_end()))?;
+    let dir = spec.parent().unwrap_or(Path::new("."));
+    let base = resolve_scenario(dir, &sf.scenario);
+    if !base.is_file() {
+        return Err(format!(
+            "{d}: field `scenario`: `{}` not found ({})",
+            sf.scenario,
+            base.display()
+        ));
+    }
+    if sf.gain_sets.is_empty() {
+        return Err(format!("{d}: field `gain_sets`: no gain set"));
+    }
+    if sf.inclinations.is_empty() {
+        return Err(format!("{d}: field `inclinations`: the list is empty"));
+    }
+    if sf.rmse_metrics.is_empty() {
+        return Err(format!("{d}: field `rmse_metrics`: the list is empty"));
+    }
+    let mut incl: Vec<(f64, PathBuf, Vec<Override>)> = Vec::new();
+    for (i, v) in sf.inclinations.iter().enumerate() {
+        let e = match v {
+            toml::Value::Float(f) => InclinationEntry {
+                deg: *f,
+                scenario: None,
+                overrides: toml::Table::new(),
+            },
+            toml::Value::Integer(n) => InclinationEntry {
+                deg: *n as f64,
+                scenario: None,
+                overrides: toml::Table::new(),
+            },
+            toml::Value::Table(_) => v.clone().try_into().map_err(|e: toml::de::Error| {
+                format!(
+                    "{d}: field `inclinations[{i}]`: {}",
+                    e.to_string().trim_end()
+                )
+            })?,
+            other => {
+                return Err(format!(
+                    "{d}: field `inclinations[{i}]`: expected a number or a table, got {other}"
+                ))
+            }
+        };
+        let file = match &e.scenario {
+            Some(s) => {
+                let f = resolve_scenario(dir, s);
+                if !f.is_file() {
+                    return Err(format!(
+                        "{d}: field `inclinations[{i}].scenario`: `{s}` not found ({})",
+                        f.display()
+                    ));
+                }
+                f
+            }
+            None => base.clone(),
+        };
+        let mut ov = Vec::new();
+        flatten(&e.overrides, "", &mut ov);
+        incl.push((e.deg, file, ov));
+    }
+    let mut surfaces = sf.surfaces.clone();
+    if surfaces.is_empty() {
+        surfaces.insert("perceived".into(), toml::Table::new());
+    }
+    let flat = |t: &toml::Table| {
+        let mut v = Vec::new();
+        flatten(t, "", &mut v);
+        v
+    };
+    let common = flat(&sf.overrides);
+    // Every path must exist in the scenarios used.
+    let mut files: Vec<&PathBuf> = incl.iter().map(|(_, f, _)| f).collect();
+    files.dedup();
+    for file in files {
+        let mut paths: Vec<(String, toml::Value, String)> = vec![(
+            sf.inclination_path.clone(),
+            toml::Value::Float(incl[0].0),
+            "inclination_path".into(),
+        )];
+        paths.extend(
+            common
+                .iter()
+                .map(|(p, v)| (p.clone(), v.clone(), format!("overrides.\"{p}\""))),
+        );
+        for (n, t) in &surfaces {
+            paths.extend(
+                flat(t)
+                    .into_iter()
+                    .map(|(p, v)| (p.clone(), v, format!("surfaces.{n}.\"{p}\""))),
+            );
+        }
+        for (n, t) in &sf.gain_sets {
+            paths.extend(
+                flat(t)
+                    .into_iter()
+                    .map(|(p, v)| (p.clone(), v, format!("gain_sets.{n}.\"{p}\""))),
+            );
+        }
+        check_paths(spec, file, &paths)?;
+    }
+    let label = base
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "scenario".into());
+    let mut cells = Vec::new();
+    for (g, gt) in &sf.gain_sets {
+        for (s, st) in &surfaces {
+            for (deg, file, own) in &incl {
+                let deg_v = toml::Value::Float(*deg);
+                let mut overrides = common.clone();
+                overrides.extend(flat(st));
+                overrides.extend(own.iter().cloned());
+                overrides.extend(flat(gt));
+                overrides.push((sf.inclination_path.clone(), deg_v.clone()));
+                let id = sanitize_id(&format!(
+                    "{g}__{s}__{}={}",
+                    sf.inclination_path,
+                    format_value(&deg_v)
+                ));
+                cells.push(Cell {
+                    index: cells.len(),
+                    id,
+                    scenario: file
+                        .file_stem()
+                        .map(|s| s.to_string_lossy().into_owned())
+                        .unwrap_or_else(|| label.clone()),
+                    file: file.clone(),
+                    params: vec![
+                        ("gain_set".into(), g.clone()),
+                        ("surface".into(), s.clone()),
+                        (sf.inclination_path.clone(), format_value(&deg_v)),
+                    ],
+                    overrides,
+                });
+            }
+        }
+    }
+    Ok(Comparison {
+        plan: Plan {
+            name: "compare-gains".into(),
+            description: sf.description,
+            param_columns: vec![
+                "gain_set".into(),
+                "surface".into(),
+                sf.inclination_path.clone(),
+            ],
+            cells,
+        },
+        gain_sets: sf.gain_sets.keys().cloned().collect(),
+        surfaces: surfaces.keys().cloned().collect(),
+        inclinations: incl.iter().map(|(d, _, _)| *d).collect(),
+        rmse_metrics: sf.rmse_metrics,
+        periods_metric: sf.periods_metric,
+    })
+}
+
+/// One point of the comparison.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Point {
+    /// Gain set.
+    pub gain_set: String,
+    /// Surface condition.
+    pub surface: String,
+    /// Inclination (deg).
+    pub inclination_deg: f64,
+    /// The RMSE (NaN when the cell failed or the column is empty).
+    pub rmse: f64,
+    /// Periods to converge, when the summary has the column.
+    pub periods: Option<String>,
+    /// `ok`, `failed` or `error`.
+    pub status: String,
+}
+
+/// What a comparison produced.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// The RMSE column used.
+    pub rmse_metric: String,
+    /// The points, in cell order.
+    pub points: Vec<Point>,
+    /// The Markdown table.
+    pub markdown: String,
+    /// Files written.
+    pub files: Vec<PathBuf>,
+}
+
+/// Runs the comparison (every cell, always fresh) into `out` and writes
+/// `compare-gains.md`, `compare-gains.csv` and `rmse_vs_inclination.svg` there.
+pub fn run(
+    c: &Comparison,
+    out: &Path,
+    jobs: Option<usize>,
+    progress: bool,
+) -> Result<Outcome, String> {
+    let mut opts = Options::new(out);
+    opts.force = true;
+    opts.jobs = jobs;
+    opts.progress = progress;
+    let report = super::run(&c.plan, &opts)?;
+    let t = &report.table;
+    // Per cell, the first RMSE column with a number (a column can be present but NaN for
+    // a task that does not define it, e.g. `converged_rmse` for pressing).
+    let finite = |r: usize, m: &str| {
+        t.get(r, m)
+            .and_then(|v| v.parse::<f64>().ok())
+            .filter(|v| v.is_finite())
+    };
+    let mut used: Vec<String> = Vec::new();
+    let mut points = Vec::new();
+    for (r, cell) in c.plan.cells.iter().enumerate() {
+        let status = t.get(r, "status").unwrap_or("missing").to_string();
+        let found = c
+            .rmse_metrics
+            .iter()
+            .find_map(|m| finite(r, m).map(|v| (m.clone(), v)));
+        let rmse = match (&found, status.as_str()) {
+            (Some((m, v)), "ok") => {
+                if !used.contains(m) {
+                    used.push(m.clone());
+                }
+                *v
+            }
+            _ => f64::NAN,
+        };
+        points.push(Point {
+            gain_set: cell.params[0].1.clone(),
+            surface: cell.params[1].1.clone(),
+            inclination_deg: cell.params[2].1.parse().unwrap_or(f64::NAN),
+            rmse,
+            periods: finite(r, &c.periods_metric).map(|v| format!("{v}")),
+            status,
+        });
+    }
+    let rmse_metric = if used.is_empty() {
+        c.rmse_metrics[0].clone()
+    } else {
+        used.join("/")
+    };
+    let markdown = markdown(c, &rmse_metric, &points);
+    let md = out.join("compare-gains.md");
+    super::table::write_atomic(&md, markdown.as_bytes())?;
+    let csv_file = out.join("compare-gains.csv");
+    let rows: Vec<Vec<String>> = points
+        .iter()
+        .map(|p| {
+            vec![
+                p.gain_set.clone(),
+                p.surface.clone(),
+                format!("{}", p.inclination_deg),
+                format!("{}", p.rmse),
+                p.periods.clone().unwrap_or_default(),
+                p.status.clone(),
+            ]
+        })
+        .collect();
+    Table {
+        header: [
+            "gain_set",
+            "surface",
+            "inclination_deg",
+            rmse_metric.as_str(),
+            c.periods_metric.as_str(),
+            "status",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect(),
+        rows,
+    }
+    .write_atomic(&csv_file)?;
+    let svg = out.join("rmse_vs_inclination.svg");
+    plot(c, &rmse_metric, &points, &svg)?;
+    Ok(Outcome {
+        rmse_metric,
+        points,
+        markdown,
+        files: vec![report.summary_file, md, csv_file, svg],
+    })
+}
+
+fn row_labels(c: &Comparison) -> Vec<(String, String, String)> {
+    let mut v = Vec::new();
+    for g in &c.gain_sets {
+        for s in &c.surfaces {
+            let label = if c.surfaces.len() > 1 {
+                format!("{g} ({s})")
+            } else {
+                g.clone()
+            };
+            v.push((g.clone(), s.clone(), label));
+        }
+    }
+    v
+}
+
+/// The Markdown table: rows gain sets (x surfaces), columns inclinations, cells
+/// `RMSE (periods)`.
+pub fn markdown(c: &Comparison, rmse_metric: &str, points: &[Point]) -> String {
+    let mut s = format!(
+        "{} (N) by inclination, with {} in parentheses (\"-\": not measured; \"fail\": the cell failed)\n\n| gain set |",
+        rmse_metric, c.periods_metric
+    );
+    for d in &c.inclinations {
+        s.push_str(&format!(" {d} deg |"));
+    }
+    s.push_str("\n|---|");
+    for _ in &c.inclinations {
+        s.push_str("---|");
+    }
+    s.push('\n');
+    for (g, surf, label) in row_labels(c) {
+        s.push_str(&format!("| {label} |"));
+        for d in &c.inclinations {
+            let p = points
+                .iter()
+                .find(|p| p.gain_set == g && p.surface == surf && p.inclination_deg == *d);
+            let cell = match p {
+                Some(p) if p.status != "ok" => format!("fail ({})", p.status),
+                Some(p) => format!(
+                    "{} ({})",
+                    short(p.rmse),
+                    p.periods.as_deref().unwrap_or("-")
+                ),
+                None => "?".into(),
+            };
+            s.push_str(&format!(" {cell} |"));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Three significant digits, in scientific notation below 0.01.
+fn short(v: f64) -> String {
+    if v.is_finite() && v.abs() < 0.01 && v != 0.0 {
+        format!("{v:.2e}")
+    } else {
+        format!("{v:.3}")
+    }
+}
+
+fn plot(c: &Comparison, rmse_metric: &str, points: &[Point], file: &Path) -> Result<(), String> {
+    use plotters::prelude::*;
+    let finite: Vec<f64> = points
+        .iter()
+        .map(|p| p.rmse)
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .collect();
+    let (lo, hi) = finite
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    let (lo, hi) = if lo.is_finite() {
+        (lo / 2.0, hi * 2.0)
+    } else {
+        (1e-4, 1.0)
+    };
+    let x0 = c.inclinations.iter().cloned().fold(f64::INFINITY, f64::min);
+    let x1 = c
+        .inclinations
+        .iter()
+        .cloned()
+        .fold(f64::NEG_INFINITY, f64::max);
+    let (x0, x1) = if x1 > x0 {
+        (x0, x1)
+    } else {
+        (x0 - 1.0, x0 + 1.0)
+    };
+    let tmp = file.with_extension("svg.tmp");
+    {
+        let root = SVGBackend::new(&tmp, (800, 500)).into_drawing_area();
+        let err = |e: &dyn std::fmt::Display| format!("{}: {e}", file.display());
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!("{rmse_metric} against inclination"),
+                ("sans-serif", 20),
+            )
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x0..x1, (lo..hi).log_scale())
+            .map_err(|e| err(&e))?;
+        chart
+            .configure_mesh()
+            .x_desc("inclination (deg)")
+            .y_desc(format!("{rmse_metric} (N)"))
+            .draw()
+            .map_err(|e| err(&e))?;
+        for (i, (g, surf, label)) in row_labels(c).into_iter().enumerate() {
+            let color = Palette99::pick(i).to_rgba();
+            let series: Vec<(f64, f64)> = points
+                .iter()
+                .filter(|p| {
+                    p.gain_set == g && p.surface == surf && p.rmse.is_finite() && p.rmse > 0.0
+                })
+                .map(|p| (p.inclination_deg, p.rmse))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(series, color.stroke_width(2)))
+                .map_err(|e| err(&e))?
+                .label(label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| err(&e))?;
+        root.present().map_err(|e| err(&e))?;
+    }
+    std::fs::rename(&tmp, file).map_err(|e| format!("{}: {e}", file.display()))
+}

@@ -84,10 +84,7 @@ pub fn merge(files: &[PathBuf]) -> Result<Table, String> {
         .map(|i| i.to_string())
         .collect();
     if !missing.is_empty() {
-        return Err(format!(
-            "missing shard(s) {} of {n}",
-            missing.join(", ")
-        ));
+        return Err(format!("missing shard(s) {} of {n}", missing.join(", ")));
     }
     let tables: Vec<(PathBuf, Table)> = shards
         .values()

@@ -203,16 +203,16 @@ pub fn compare(baseline: &Table, now: &Table, tolerances: &BTreeMap<String, Tole
                 });
             }
         }
-        for col in &now.header {
-            if !is_identity_column(col) && !is_wall_clock(col) && baseline.column(col).is_none() {
-                findings.push(Finding {
-                    cell: cell.clone(),
-                    metric: col.clone(),
-                    baseline: "(new metric)".into(),
-                    now: now.get(nr, col).unwrap_or("").to_string(),
-                    verdict: Verdict::New,
-                });
-            }
+    }
+    for col in &now.header {
+        if !is_identity_column(col) && !is_wall_clock(col) && baseline.column(col).is_none() {
+            findings.push(Finding {
+                cell: "(all cells)".into(),
+                metric: col.clone(),
+                baseline: "(new metric)".into(),
+                now: String::new(),
+                verdict: Verdict::New,
+            });
         }
     }
     for cell in ni.keys().filter(|c| !bi.contains_key(*c)) {
@@ -257,7 +257,8 @@ pub fn render(outcome: &Outcome) -> String {
     if outcome.findings.is_empty() {
         return String::new();
     }
-    let mut s = String::from("| cell | metric | baseline | now | verdict |\n|---|---|---|---|---|\n");
+    let mut s =
+        String::from("| cell | metric | baseline | now | verdict |\n|---|---|---|---|---|\n");
     for f in &outcome.findings {
         let v = match f.verdict {
             Verdict::Worse => "WORSE (fail)",
@@ -289,7 +290,11 @@ pub struct Paths {
 impl Paths {
     /// The committed baseline `results/baseline/`, its `suite.toml`, cells in
     /// `results/regress/`; `baseline`/`suite`/`out` replace them when given.
-    pub fn resolve(baseline: Option<PathBuf>, suite: Option<PathBuf>, out: Option<PathBuf>) -> Paths {
+    pub fn resolve(
+        baseline: Option<PathBuf>,
+        suite: Option<PathBuf>,
+        out: Option<PathBuf>,
+    ) -> Paths {
         let root = crate::scenario::project_root();
         let baseline = baseline.unwrap_or_else(|| root.join("results").join("baseline"));
         Paths {
@@ -303,7 +308,12 @@ impl Paths {
 /// Runs the suite and compares it with the baseline (`update`: rewrites the baseline's
 /// `summary.csv` instead, refused when a cell fails). Returns the outcome and a printable
 /// account; the gate passes when `outcome.failures() == 0`.
-pub fn run(paths: &Paths, update: bool, jobs: Option<usize>, progress: bool) -> Result<(Outcome, String), String> {
+pub fn run(
+    paths: &Paths,
+    update: bool,
+    jobs: Option<usize>,
+    progress: bool,
+) -> Result<(Outcome, String), String> {
     let plan = super::spec::load(&paths.suite)?;
     let tolerances = load_tolerances(&paths.baseline.join("tolerances.toml"))?;
     let baseline_file = paths.baseline.join("summary.csv");

@@ -139,7 +139,9 @@ pub fn sanitize_id(raw: &str) -> String {
 
 /// True when a scenario load error says a field path is wrong (not a value).
 pub(crate) fn is_path_error(msg: &str) -> bool {
-    msg.contains("unknown field") || msg.contains("is not a table") || msg.contains("empty field path")
+    msg.contains("unknown field")
+        || msg.contains("is not a table")
+        || msg.contains("empty field path")
 }
 
 /// Checks that each override path exists in the scenario `file` (loading it with that
@@ -260,10 +262,13 @@ pub fn load(spec: &Path) -> Result<Plan, String> {
             .iter()
             .map(|(p, v)| (p.clone(), v.clone(), format!("overrides.\"{p}\"")))
             .collect();
-        paths.extend(
-            own.iter()
-                .map(|(p, v)| (p.clone(), v.clone(), format!("scenarios[..].overrides.\"{p}\""))),
-        );
+        paths.extend(own.iter().map(|(p, v)| {
+            (
+                p.clone(),
+                v.clone(),
+                format!("scenarios[..].overrides.\"{p}\""),
+            )
+        }));
         paths.extend(
             axes.iter()
                 .map(|(p, vs)| (p.clone(), vs[0].clone(), format!("grid.\"{p}\""))),

@@ -46,7 +46,12 @@ impl Table {
             .collect();
         let mut out = Vec::new();
         for rec in r.records() {
-            out.push(rec.map_err(|e| e.to_string())?.iter().map(str::to_string).collect());
+            out.push(
+                rec.map_err(|e| e.to_string())?
+                    .iter()
+                    .map(str::to_string)
+                    .collect(),
+            );
         }
         Ok(Table { header, rows: out })
     }
@@ -89,7 +94,11 @@ impl Table {
             rows: self
                 .rows
                 .iter()
-                .map(|r| keep.iter().map(|&i| r.get(i).cloned().unwrap_or_default()).collect())
+                .map(|r| {
+                    keep.iter()
+                        .map(|&i| r.get(i).cloned().unwrap_or_default())
+                        .collect()
+                })
                 .collect(),
         }
     }

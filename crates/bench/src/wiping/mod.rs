@@ -26,18 +26,16 @@ use std::time::Instant;
 
 use cc_dmp::{
     transport, Demonstration, DiscreteDmp, DiscreteDmpConfig, ForceController, ForceInterpolator,
-    ForceRateEstimator, LeaderState, Lwpr, LwprConfig, OrientationRelationshipDmp, PeriodicDmp, PeriodicDmpConfig,
-    PointKinematics, QuaternionDmp, QuaternionDmpConfig, SpatialScaling, VirtualLeader,
-    VirtualLeaderConfig,
+    ForceRateEstimator, LeaderState, Lwpr, LwprConfig, OrientationRelationshipDmp, PeriodicDmp,
+    PeriodicDmpConfig, PointKinematics, QuaternionDmp, QuaternionDmpConfig, SpatialScaling,
+    VirtualLeader, VirtualLeaderConfig,
 };
 use control_loop::{
     CartesianImpedance, JointVector, LowPass, Observation, PoseTarget, Rates, Simulation,
     WristCompensation,
 };
 use indicatif::ProgressBar;
-use nalgebra::{
-    DMatrix, DVector, Isometry3, Point3, Translation3, Vector2, Vector3, Vector6,
-};
+use nalgebra::{DMatrix, DVector, Isometry3, Point3, Translation3, Vector2, Vector3, Vector6};
 
 use crate::metrics::{self, RunInfo};
 use crate::runner::{aligned_orientation, tilt_error_deg, RunOutput, TickRecord};
@@ -62,27 +60,40 @@ struct Learned {
 }
 
 fn learn_primitives(ls: &LoadedScenario, w: &WipingConfig) -> Result<Learned, String> {
-    let file = ls.demonstration.as_ref().expect("wiping scenarios resolve a demonstration");
-    let here = |e: String| format!("{} (demonstration of {}): {e}", file.display(), ls.file.display());
+    let file = ls
+        .demonstration
+        .as_ref()
+        .expect("wiping scenarios resolve a demonstration");
+    let here = |e: String| {
+        format!(
+            "{} (demonstration of {}): {e}",
+            file.display(),
+            ls.file.display()
+        )
+    };
     let demo = Demonstration::from_csv_path(file).map_err(|e| here(format!("{e:?}")))?;
-    let ex = pattern::extract(&demo, PERIOD_SEARCH_S.0, PERIOD_SEARCH_S.1).map_err(|e| here(e.to_string()))?;
+    let ex = pattern::extract(&demo, PERIOD_SEARCH_S.0, PERIOD_SEARCH_S.1)
+        .map_err(|e| here(e.to_string()))?;
     // The pattern lives in the surface plane; pressing is the coupling term's job.
     let mut in_plane = ex.normalised.positions().clone();
     in_plane.row_mut(2).fill(0.0);
     let pattern_demo = Demonstration::new(ex.normalised.times().to_vec(), in_plane)
         .map_err(|e| here(format!("{e:?}")))?;
-    let mut pattern = PeriodicDmp::from_demonstration(&pattern_demo, ex.period_s, PeriodicDmpConfig::default());
+    let mut pattern =
+        PeriodicDmp::from_demonstration(&pattern_demo, ex.period_s, PeriodicDmpConfig::default());
     pattern.set_period(w.period_s);
     pattern.set_amplitude(w.amplitude_m);
     let (vel, _) = pattern_demo.derivatives();
     let p0 = pattern_demo.positions().column(0);
     let time_scale = ex.period_s / w.period_s;
     let pattern_start = Vector3::new(p0[0], p0[1], 0.0) * w.amplitude_m;
-    let pattern_start_velocity = Vector3::new(vel[(0, 0)], vel[(1, 0)], 0.0) * (w.amplitude_m * time_scale);
+    let pattern_start_velocity =
+        Vector3::new(vel[(0, 0)], vel[(1, 0)], 0.0) * (w.amplitude_m * time_scale);
 
     let mut anchor_path: DMatrix<f64> = ex.anchor.clone();
     anchor_path.row_mut(2).fill(0.0);
-    let anchor_demo = Demonstration::new(demo.times().to_vec(), anchor_path).map_err(|e| here(format!("{e:?}")))?;
+    let anchor_demo = Demonstration::new(demo.times().to_vec(), anchor_path)
+        .map_err(|e| here(format!("{e:?}")))?;
     let config = DiscreteDmpConfig {
         scaling: SpatialScaling::DemoAmplitude,
         ..Default::default()
@@ -102,6 +113,8 @@ fn new_lwpr(w: &WipingConfig) -> Lwpr {
         LwprConfig {
             init_d: w.lwpr_init_d,
             norm_in: Some(vec![w.lwpr_input_range_m; 2]),
+            init_lambda: w.lwpr_init_lambda,
+            final_lambda: w.lwpr_final_lambda,
             ..Default::default()
         },
     )
@@ -111,11 +124,19 @@ fn force_controller(w: &WipingConfig, pass_duration: f64) -> ForceController {
     let estimator = if w.force_rate == "interpolated" {
         let r = w.lwpr_input_range_m;
         ForceRateEstimator::Interpolated {
-            interpolator: ForceInterpolator::on_grid(Vector2::new(-r, -r), Vector2::new(r, r), 21, 21, 1.0),
+            interpolator: ForceInterpolator::on_grid(
+                Vector2::new(-r, -r),
+                Vector2::new(r, r),
+                21,
+                21,
+                1.0,
+            ),
             pass_duration,
         }
     } else {
-        ForceRateEstimator::FilteredDifference { time_constant: 0.02 }
+        ForceRateEstimator::FilteredDifference {
+            time_constant: 0.02,
+        }
     };
     ForceController::new(w.k_c, w.k_f, w.d_f, w.force_target_n, estimator)
 }
@@ -125,7 +146,11 @@ fn vec3(v: nalgebra::DVectorView<'_, f64>) -> Vector3<f64> {
 }
 
 /// Runs every execution of a wiping scenario.
-pub fn run(ls: &LoadedScenario, w: &WipingConfig, progress: Option<&ProgressBar>) -> Result<RunOutput, String> {
+pub fn run(
+    ls: &LoadedScenario,
+    w: &WipingConfig,
+    progress: Option<&ProgressBar>,
+) -> Result<RunOutput, String> {
     let sc = &ls.scenario;
     let learned = learn_primitives(ls, w)?;
     let mut lwpr = match &ls.coupling_model_in {
@@ -140,7 +165,15 @@ pub fn run(ls: &LoadedScenario, w: &WipingConfig, progress: Option<&ProgressBar>
     let mut sim = Simulation::load(&ls.model, rates)?;
     let dt = sim.control_dt();
     let approach_ticks = (sc.scene.approach_time_s / dt).round() as usize;
-    let wiping_ticks = (w.periods as f64 * w.period_s / dt).round() as usize;
+    // One touch-down period (period 0) before the counted periods.
+    let oscillations = w.periods + 1;
+    let wiping_ticks = (oscillations as f64 * w.period_s / dt).round() as usize;
+    // Metres of normal offset per unit of coupling at steady state: the follower's
+    // acceleration gains scale_C * C (eq. 4), the attractor answers with K / tau^2 per metre.
+    let tau = w.period_s / std::f64::consts::TAU;
+    let metres_per_coupling =
+        w.coupling_scale * tau * tau / learned.pattern.config().gains.stiffness;
+    let touchdown_rate = w.touchdown_speed_m_s / metres_per_coupling;
     let mut records = Vec::with_capacity(w.executions * (approach_ticks + wiping_ticks));
     let comp = WristCompensation {
         tool_mass: sim.ids().tool_mass,
@@ -178,11 +211,13 @@ pub fn run(ls: &LoadedScenario, w: &WipingConfig, progress: Option<&ProgressBar>
         let (pose0, _, _) = perceived(&obs);
         let mut leader_dmp = VirtualLeader::new(pose0, VirtualLeaderConfig::default());
         let start_pose = obs.tcp;
-        let relative = pose0.rotation.inverse() * aligned_orientation(&start_pose.rotation, &(pose0.rotation * Vector3::z()));
+        let relative = pose0.rotation.inverse()
+            * aligned_orientation(&start_pose.rotation, &(pose0.rotation * Vector3::z()));
         // The orientation-relationship DMP: q_tool = q_leader * q_rel, q_rel attracted to the
         // pad-against-the-surface relation (the demonstration has no orientation, so its
         // forcing term is zero).
-        let mut orientation = OrientationRelationshipDmp::new(QuaternionDmp::new(QuaternionDmpConfig::default()));
+        let mut orientation =
+            OrientationRelationshipDmp::new(QuaternionDmp::new(QuaternionDmpConfig::default()));
         orientation
             .relative_mut()
             .reset(&relative, &Vector3::zeros(), &relative);
@@ -190,7 +225,7 @@ pub fn run(ls: &LoadedScenario, w: &WipingConfig, progress: Option<&ProgressBar>
         let path_start = DVector::from_vec(vec![w.path_start_m[0], w.path_start_m[1], 0.0]);
         let path_end = DVector::from_vec(vec![w.path_end_m[0], w.path_end_m[1], 0.0]);
         anchor.reset(&path_start, &DVector::zeros(3), &path_end);
-        anchor.set_tau(w.periods as f64 * w.period_s);
+        anchor.set_tau(oscillations as f64 * w.period_s);
         let mut pattern = learned.pattern.clone();
         let hover = Vector3::new(0.0, 0.0, w.hover_m);
         pattern.reset(
@@ -204,6 +239,7 @@ pub fn run(ls: &LoadedScenario, w: &WipingConfig, progress: Option<&ProgressBar>
         let mut filter = LowPass::new(sc.wrist.lowpass_hz, dt);
         let use_learned = lwpr.as_ref().is_some_and(|m| m.num_receptive_fields() > 0);
         let mut period: u32 = 0;
+        let mut last_coupling = 0.0;
         let mut last_phase = pattern.phase();
         let mut last_point = Point3::origin();
         let mut contact_seen = false;
@@ -221,21 +257,23 @@ pub fn run(ls: &LoadedScenario, w: &WipingConfig, progress: Option<&ProgressBar>
             let normal = leader.pose.rotation * Vector3::z();
             let force_sensor = comp.normal_force(&obs.wrist_force, &obs.wrist_frame, &normal);
             let force_filtered = filter.update(force_sensor);
-            let tool_leader = leader.pose.inverse_transform_point(&Point3::from(obs.tcp.translation.vector));
+            let tool_leader = leader
+                .pose
+                .inverse_transform_point(&Point3::from(obs.tcp.translation.vector));
             let u = Vector2::new(tool_leader.x, tool_leader.y);
 
             let (target, coupling, predicted, desired) = if tick < approach_ticks {
                 // Approach: from the start pose to above the pattern's first point.
                 let s = min_jerk((tick + 1) as f64 / approach_ticks as f64);
                 let above = leader.pose * Point3::from(start_local);
-                let rot = start_pose.rotation.slerp(&(leader.pose.rotation * relative), s);
+                let rot = start_pose
+                    .rotation
+                    .slerp(&(leader.pose.rotation * relative), s);
                 let pos = start_pose.translation.vector.lerp(&above.coords, s);
-                let target = PoseTarget::at_rest(Isometry3::from_parts(Translation3::from(pos), rot));
+                let target =
+                    PoseTarget::at_rest(Isometry3::from_parts(Translation3::from(pos), rot));
                 (target, f64::NAN, f64::NAN, start_local)
             } else {
-                if period == 0 {
-                    period = 1;
-                }
                 // Eq. 5/6: learned coupling at u plus the force controller's correction.
                 let predicted = match (&lwpr, use_learned) {
                     (Some(m), true) => {
@@ -246,7 +284,19 @@ pub fn run(ls: &LoadedScenario, w: &WipingConfig, progress: Option<&ProgressBar>
                     _ => 0.0,
                 };
                 let delta = force_ctrl.update(force_filtered, &u, dt);
-                let coupling = predicted + delta;
+                let mut coupling = predicted + delta;
+                if period == 0 {
+                    // Touch-down: C may change no faster than the touch-down speed allows;
+                    // the controller's state follows the limited value (no wind-up).
+                    let max_step = touchdown_rate * dt;
+                    let limited =
+                        coupling.clamp(last_coupling - max_step, last_coupling + max_step);
+                    if limited != coupling {
+                        coupling = limited;
+                        force_ctrl.set_coupling(coupling - predicted);
+                    }
+                }
+                last_coupling = coupling;
                 // Eq. 4 in the leader frame: C along the inward normal.
                 pattern.step_with_coupling(dt, &[0.0, 0.0, -coupling], w.coupling_scale);
                 anchor.step(dt);
@@ -258,7 +308,11 @@ pub fn run(ls: &LoadedScenario, w: &WipingConfig, progress: Option<&ProgressBar>
                 let mut v = [0.0; 3];
                 anchor.velocity_into(&mut v);
                 let anchor_frame = LeaderState {
-                    pose: Isometry3::translation(anchor.position()[0], anchor.position()[1], anchor.position()[2]),
+                    pose: Isometry3::translation(
+                        anchor.position()[0],
+                        anchor.position()[1],
+                        anchor.position()[2],
+                    ),
                     linear_velocity: Vector3::from(v),
                     angular_velocity: Vector3::zeros(),
                     linear_acceleration: vec3(anchor.acceleration().rows(0, 3)),
@@ -277,9 +331,9 @@ pub fn run(ls: &LoadedScenario, w: &WipingConfig, progress: Option<&ProgressBar>
                 let rot = rel.follower_orientation(&leader.pose.rotation);
                 let mut twist = Vector6::zeros();
                 twist.fixed_rows_mut::<3>(0).copy_from(&world.velocity);
-                twist
-                    .fixed_rows_mut::<3>(3)
-                    .copy_from(&rel.follower_angular_velocity(&leader.pose.rotation, &leader.angular_velocity));
+                twist.fixed_rows_mut::<3>(3).copy_from(
+                    &rel.follower_angular_velocity(&leader.pose.rotation, &leader.angular_velocity),
+                );
                 let mut accel = Vector6::zeros();
                 accel.fixed_rows_mut::<3>(0).copy_from(&world.acceleration);
                 let target = PoseTarget {
@@ -295,9 +349,20 @@ pub fn run(ls: &LoadedScenario, w: &WipingConfig, progress: Option<&ProgressBar>
             };
             controller_impedance.torques_into(&obs, &target, &mut tau);
             let clipped = sim.apply_torques(&tau);
+            if clipped > 0 && std::env::var_os("WIPE_DEBUG").is_some() {
+                eprintln!(
+                    "t={:.3} q={:.2?} tau={:.1?}",
+                    obs.time,
+                    obs.q.as_slice(),
+                    tau.as_slice()
+                );
+            }
             let contact_local = truth.point_in_surface();
-            let tool_true = truth.surface_pose.inverse_transform_point(&Point3::from(obs.tcp.translation.vector));
-            let path_error = Vector2::new(tool_leader.x - desired.x, tool_leader.y - desired.y).norm() * 1e3;
+            let tool_true = truth
+                .surface_pose
+                .inverse_transform_point(&Point3::from(obs.tcp.translation.vector));
+            let path_error =
+                Vector2::new(tool_leader.x - desired.x, tool_leader.y - desired.y).norm() * 1e3;
             records.push(TickRecord {
                 execution: execution as u32,
                 period,
@@ -320,6 +385,11 @@ pub fn run(ls: &LoadedScenario, w: &WipingConfig, progress: Option<&ProgressBar>
                 desired_z: desired.z,
                 path_error_mm: if period > 0 { path_error } else { f64::NAN },
                 tilt_error_deg: tilt_error_deg(&obs.tcp.rotation, &truth.surface_pose),
+                surface_height: if truth.in_contact {
+                    leader.pose.inverse_transform_point(&truth.point).z
+                } else {
+                    f64::NAN
+                },
                 torque_clipped: clipped as u8,
             });
             if let Some(pb) = progress {
@@ -350,6 +420,25 @@ pub fn run(ls: &LoadedScenario, w: &WipingConfig, progress: Option<&ProgressBar>
                 lwpr_input[1] = u.y;
                 m.update(&lwpr_input, *c);
             }
+            if std::env::var_os("WIPE_DEBUG").is_some() {
+                let (mut se, mut sv, mut mean) = (0.0, 0.0, 0.0);
+                for (_, c) in &samples {
+                    mean += c / samples.len() as f64;
+                }
+                for (u, c) in &samples {
+                    lwpr_input[0] = u.x;
+                    lwpr_input[1] = u.y;
+                    se += (m.predict(&lwpr_input) - c).powi(2);
+                    sv += (c - mean).powi(2);
+                }
+                eprintln!(
+                    "execution {execution}: {} samples, {} RFs, fit RMS {:.3}, target SD {:.3}",
+                    samples.len(),
+                    m.num_receptive_fields(),
+                    (se / samples.len() as f64).sqrt(),
+                    (sv / samples.len() as f64).sqrt()
+                );
+            }
         }
     }
     let wall_time = wall.elapsed().as_secs_f64();
@@ -366,7 +455,10 @@ pub fn run(ls: &LoadedScenario, w: &WipingConfig, progress: Option<&ProgressBar>
     );
     let periods = metrics::periods(&records);
     let coupling_model = match (&lwpr, w.save_coupling_model) {
-        (Some(m), true) => Some(m.to_json().map_err(|e| format!("saving the coupling model: {e:?}"))?),
+        (Some(m), true) => Some(
+            m.to_json()
+                .map_err(|e| format!("saving the coupling model: {e:?}"))?,
+        ),
         _ => None,
     };
     Ok(RunOutput {

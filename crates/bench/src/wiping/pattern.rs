@@ -52,7 +52,10 @@ pub fn extract(
     max_period_s: f64,
 ) -> Result<PatternExtraction, PatternError> {
     if demo.dims() != 3 {
-        return Err(PatternError(format!("the demonstration has {} columns after t, expected x,y,z", demo.dims())));
+        return Err(PatternError(format!(
+            "the demonstration has {} columns after t, expected x,y,z",
+            demo.dims()
+        )));
     }
     let t = demo.times();
     let n = t.len();
@@ -78,7 +81,9 @@ pub fn extract(
     let lag_min = (min_period_s / dt).floor().max(1.0) as usize;
     let lag_max = ((max_period_s / dt).ceil() as usize).min(n / 2);
     if lag_min >= lag_max {
-        return Err(PatternError("the demonstration is too short for the period range".into()));
+        return Err(PatternError(
+            "the demonstration is too short for the period range".into(),
+        ));
     }
     let corr = |lag: usize| -> f64 {
         let mut s = 0.0;
@@ -111,13 +116,18 @@ pub fn extract(
         let (a, b) = (pattern[(0, k)], pattern[(0, k + 1)]);
         if a < 0.0 && b >= 0.0 {
             let tc = t[k] + (t[k + 1] - t[k]) * (-a / (b - a));
-            if crossings.last().is_none_or(|&last: &f64| tc - last > 0.5 * rough_period) {
+            if crossings
+                .last()
+                .is_none_or(|&last: &f64| tc - last > 0.5 * rough_period)
+            {
                 crossings.push(tc);
             }
         }
     }
     if crossings.len() < 2 {
-        return Err(PatternError("fewer than one complete period in the demonstration".into()));
+        return Err(PatternError(
+            "fewer than one complete period in the demonstration".into(),
+        ));
     }
     let periods: Vec<(f64, f64)> = crossings.windows(2).map(|w| (w[0], w[1])).collect();
     let period_s = periods.iter().map(|(a, b)| b - a).sum::<f64>() / periods.len() as f64;
@@ -154,8 +164,8 @@ pub fn extract(
         }
     }
     let data = DMatrix::from_fn(3, cols.len(), |r, c| cols[c][r]);
-    let normalised =
-        Demonstration::new(times, data).map_err(|e| PatternError(format!("normalised pattern: {e:?}")))?;
+    let normalised = Demonstration::new(times, data)
+        .map_err(|e| PatternError(format!("normalised pattern: {e:?}")))?;
     Ok(PatternExtraction {
         period_s,
         periods,
@@ -199,7 +209,11 @@ mod tests {
         let times: Vec<f64> = (0..800).map(|k| k as f64 * 0.01).collect();
         let demo = Demonstration::from_fn(times, 3, |t| {
             let w = std::f64::consts::TAU / period;
-            nalgebra::DVector::from_vec(vec![0.005 * t + radius * (w * t).cos(), radius * (w * t).sin(), 0.0])
+            nalgebra::DVector::from_vec(vec![
+                0.005 * t + radius * (w * t).cos(),
+                radius * (w * t).sin(),
+                0.0,
+            ])
         })
         .unwrap();
         let ex = extract(&demo, 0.3, 3.0).unwrap();
@@ -210,7 +224,8 @@ mod tests {
         assert!(ex.periods.len() >= 7, "{} periods", ex.periods.len());
         // Normalised: unit RMS radius.
         let pos = ex.normalised.positions();
-        let rms = (pos.row(0).map(|x| x * x).sum() + pos.row(1).map(|x| x * x).sum()) / pos.ncols() as f64;
+        let rms = (pos.row(0).map(|x| x * x).sum() + pos.row(1).map(|x| x * x).sum())
+            / pos.ncols() as f64;
         assert_relative_eq!(rms.sqrt(), 1.0, max_relative = 2e-2);
     }
 
@@ -220,11 +235,22 @@ mod tests {
         let demo = Demonstration::from_csv_path(&file).unwrap();
         let ex = extract(&demo, 0.3, 3.0).unwrap();
         // Generated at 1.1 Hz +- 8 % per period: the mean period is within that band.
-        assert!(ex.period_s > 1.0 / (1.1 * 1.08) && ex.period_s < 1.0 / (1.1 * 0.92), "{}", ex.period_s);
+        assert!(
+            ex.period_s > 1.0 / (1.1 * 1.08) && ex.period_s < 1.0 / (1.1 * 0.92),
+            "{}",
+            ex.period_s
+        );
         // Semi-axes 4.5 and 3.5 cm with +-12 % jitter: RMS radius about 4 cm.
-        assert!(ex.mean_amplitude > 0.033 && ex.mean_amplitude < 0.047, "{}", ex.mean_amplitude);
+        assert!(
+            ex.mean_amplitude > 0.033 && ex.mean_amplitude < 0.047,
+            "{}",
+            ex.mean_amplitude
+        );
         let spread = ex.amplitudes.iter().cloned().fold(f64::MIN, f64::max)
             - ex.amplitudes.iter().cloned().fold(f64::MAX, f64::min);
-        assert!(spread > 0.001, "the amplitude profile shows the human variation");
+        assert!(
+            spread > 0.001,
+            "the amplitude profile shows the human variation"
+        );
     }
 }

@@ -9,7 +9,12 @@ use crate::metrics::PeriodRow;
 use crate::runner::TickRecord;
 
 /// Draws the run into an SVG file.
-pub fn draw(path: &Path, title: &str, records: &[TickRecord], periods: &[PeriodRow]) -> Result<(), String> {
+pub fn draw(
+    path: &Path,
+    title: &str,
+    records: &[TickRecord],
+    periods: &[PeriodRow],
+) -> Result<(), String> {
     let err = |e: String| format!("{}: {e}", path.display());
     // One time axis across executions.
     let mut time = Vec::with_capacity(records.len());
@@ -49,7 +54,9 @@ pub fn draw(path: &Path, title: &str, records: &[TickRecord], periods: &[PeriodR
 
     let root = SVGBackend::new(path, (1200, 960)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-    let root = root.titled(title, ("sans-serif", 22)).map_err(|e| err(e.to_string()))?;
+    let root = root
+        .titled(title, ("sans-serif", 22))
+        .map_err(|e| err(e.to_string()))?;
     let panels = root.split_evenly((3, 1));
 
     let boundary_style = BLACK.mix(0.25);
@@ -58,7 +65,10 @@ pub fn draw(path: &Path, title: &str, records: &[TickRecord], periods: &[PeriodR
             .margin(8)
             .x_label_area_size(30)
             .y_label_area_size(50)
-            .caption("normal force (MuJoCo contact, wrist sensor) and target", ("sans-serif", 16))
+            .caption(
+                "normal force (MuJoCo contact, wrist sensor) and target",
+                ("sans-serif", 16),
+            )
             .build_cartesian_2d(0.0..t_end, 0.0..f_max)
             .map_err(|e| err(e.to_string()))?;
         chart
@@ -74,12 +84,17 @@ pub fn draw(path: &Path, title: &str, records: &[TickRecord], periods: &[PeriodR
         }
         for &s in exec_starts.iter().skip(1) {
             chart
-                .draw_series(LineSeries::new([(s, 0.0), (s, f_max)], BLACK.stroke_width(2)))
+                .draw_series(LineSeries::new(
+                    [(s, 0.0), (s, f_max)],
+                    BLACK.stroke_width(2),
+                ))
                 .map_err(|e| err(e.to_string()))?;
         }
         chart
             .draw_series(LineSeries::new(
-                time.iter().zip(records).map(|(&t, r)| (t, r.force_sensor.clamp(0.0, f_max))),
+                time.iter()
+                    .zip(records)
+                    .map(|(&t, r)| (t, r.force_sensor.clamp(0.0, f_max))),
                 GREEN.mix(0.6),
             ))
             .map_err(|e| err(e.to_string()))?
@@ -87,14 +102,19 @@ pub fn draw(path: &Path, title: &str, records: &[TickRecord], periods: &[PeriodR
             .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], GREEN));
         chart
             .draw_series(LineSeries::new(
-                time.iter().zip(records).map(|(&t, r)| (t, r.force_contact.clamp(0.0, f_max))),
+                time.iter()
+                    .zip(records)
+                    .map(|(&t, r)| (t, r.force_contact.clamp(0.0, f_max))),
                 BLUE,
             ))
             .map_err(|e| err(e.to_string()))?
             .label("contact (MuJoCo)")
             .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLUE));
         chart
-            .draw_series(LineSeries::new([(0.0, target), (t_end, target)], RED.stroke_width(2)))
+            .draw_series(LineSeries::new(
+                [(0.0, target), (t_end, target)],
+                RED.stroke_width(2),
+            ))
             .map_err(|e| err(e.to_string()))?
             .label("target")
             .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], RED));
@@ -111,7 +131,10 @@ pub fn draw(path: &Path, title: &str, records: &[TickRecord], periods: &[PeriodR
             .margin(8)
             .x_label_area_size(30)
             .y_label_area_size(50)
-            .caption("coupling term C (eq. 4-6): total and learned (LWPR) part", ("sans-serif", 16))
+            .caption(
+                "coupling term C (eq. 4-6): total and learned (LWPR) part",
+                ("sans-serif", 16),
+            )
             .build_cartesian_2d(0.0..t_end, (c_lo - pad)..(c_hi + pad))
             .map_err(|e| err(e.to_string()))?;
         chart
@@ -128,7 +151,10 @@ pub fn draw(path: &Path, title: &str, records: &[TickRecord], periods: &[PeriodR
         let finite = |v: f64| v.is_finite();
         chart
             .draw_series(LineSeries::new(
-                time.iter().zip(records).filter(|(_, r)| finite(r.coupling)).map(|(&t, r)| (t, r.coupling)),
+                time.iter()
+                    .zip(records)
+                    .filter(|(_, r)| finite(r.coupling))
+                    .map(|(&t, r)| (t, r.coupling)),
                 BLUE,
             ))
             .map_err(|e| err(e.to_string()))?
@@ -164,7 +190,10 @@ pub fn draw(path: &Path, title: &str, records: &[TickRecord], periods: &[PeriodR
             .margin(8)
             .x_label_area_size(30)
             .y_label_area_size(50)
-            .caption("force RMSE per period (contact force); dashed: 10 % of the target", ("sans-serif", 16))
+            .caption(
+                "force RMSE per period (contact force); dashed: 10 % of the target",
+                ("sans-serif", 16),
+            )
             .build_cartesian_2d(0.5..n + 0.5, 0.0..r_max * 1.05)
             .map_err(|e| err(e.to_string()))?;
         chart
@@ -174,7 +203,10 @@ pub fn draw(path: &Path, title: &str, records: &[TickRecord], periods: &[PeriodR
             .draw()
             .map_err(|e| err(e.to_string()))?;
         chart
-            .draw_series(LineSeries::new([(0.5, 0.1 * target), (n + 0.5, 0.1 * target)], RED.mix(0.6)))
+            .draw_series(LineSeries::new(
+                [(0.5, 0.1 * target), (n + 0.5, 0.1 * target)],
+                RED.mix(0.6),
+            ))
             .map_err(|e| err(e.to_string()))?;
         let pts: Vec<(f64, f64)> = periods
             .iter()

@@ -1,9 +1,7 @@
-<!-- surface_curved.xml: a gently curved surface on the same rig as surface_plane.xml (tilt hinge +
-     normal slide), for the "unknown height profile" case: the top of a horizontal cylinder of
-     radius R = 0.4 m whose axis runs along the surface frame's y axis, 0.4 m below P. Its height
-     over the tangent plane at P is h(x) = sqrt(R^2 - x^2) - R (about -x^2 / 0.8 m: -1.1 mm at
-     x = 3 cm, -4.5 mm at 6 cm), independent of y. Included inside <worldbody> by
-     wiping_scene_curved.xml; see README.md. -->
+<!-- surface_bump.xml: the surface rig of surface_plane.xml (tilt hinge + normal slide) carrying the
+     height field `bump` (surface_bump_hfield.xml): a plane with a smooth 12 mm hill at P that the
+     controller does not know (the paper's "roughness" case). Included inside <worldbody> by
+     wiping_scene_bump.xml; see README.md. -->
 <mujoco>
     <!--
       Surface rig. Pivot P = (0.55, 0, 0.55) (world). Chosen by IK: the pad can reach a +-10 cm square
@@ -27,10 +25,9 @@
         <!-- 4 kg, box-like inertia of a 0.5 x 0.5 x 0.02 slab, COM put at P -->
         <inertial pos="0 0 0" mass="4.0" diaginertia="0.0835 0.0835 0.1667"/>
         <joint name="surface_shift" type="slide" axis="0 0 1" range="-0.05 0.05"/>
-        <!-- cylinder along y (quat turns its z axis onto y), top line through P -->
-        <geom name="surface_geom" type="cylinder" size="0.4 0.25" pos="0 0 -0.4"
-              quat="0.7071068 0.7071068 0 0"
-              contype="0" conaffinity="0" density="0" rgba="0.7 0.6 0.5 1"/>
+        <!-- the height field of surface_bump_hfield.xml: zero level through P, hill up to 12 mm -->
+        <geom name="surface_geom" type="hfield" hfield="bump" pos="0 0 0"
+              contype="0" conaffinity="0" density="0" rgba="0.6 0.55 0.7 1"/>
         <!-- z = outward normal, x = in-plane (world x at zero tilt), y = world y -->
         <site name="surface_frame" pos="0 0 0" quat="1 0 0 0" size="0.01" rgba="0 0 1 1" group="2"/>
       </body>

@@ -1,5 +1,5 @@
 <!--
-  wiping_scene_curved.xml : the main scene with a gently curved surface (surface_curved.xml)
+  wiping_scene_bump.xml : the main scene with a smooth unknown hill (surface_bump.xml)
   instead of the plane; otherwise identical to wiping_scene.xml. Main scene of the force-controlled wiping benchmark (MuJoCo 3.17.0).
   See README.md in this folder for the name contract, conventions and measured figures.
 -->
@@ -17,13 +17,14 @@
     <geom contype="0" conaffinity="0"/>
   </default>
 
+  <include file="surface_bump_hfield.xml"/>
   <include file="panda_arm.xml"/>
 
   <worldbody>
     <light name="top" pos="0.5 0 2.0" dir="0 0 -1" directional="true"/>
     <geom name="floor" type="plane" size="2 2 0.05" rgba="0.6 0.6 0.6 1" contype="0" conaffinity="0"/>
 
-    <include file="surface_curved.xml"/>
+    <include file="surface_bump.xml"/>
   </worldbody>
 
   <include file="scene_common.xml"/>
