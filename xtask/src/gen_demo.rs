@@ -159,7 +159,8 @@ pub fn run(seed: u64, path: Option<&Path>) -> Result<(), String> {
     std::fs::rename(&tmp, &path).map_err(|e| format!("{}: {e}", path.display()))?;
     println!("wrote {}", path.display());
     let bump_path = crate::project_root().join(bump::PATH);
-    std::fs::write(&bump_path, bump::generate()).map_err(|e| format!("{}: {e}", bump_path.display()))?;
+    std::fs::write(&bump_path, bump::generate())
+        .map_err(|e| format!("{}: {e}", bump_path.display()))?;
     println!("wrote {}", bump_path.display());
     Ok(())
 }

@@ -42,6 +42,10 @@ use std::path::Path;
 /// Activation below which an RF is not updated and, for prediction, ignored.
 const UPDATE_CUTOFF: f64 = 0.001;
 
+/// Input dimension up to which [`Lwpr::predict`] and [`Lwpr::predict_with_confidence`]
+/// use stack scratch space (no allocation).
+pub const PREDICT_STACK_DIM: usize = 8;
+
 /// Parameters of an [`Lwpr`] model (defaults as in the reference library).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LwprConfig {
@@ -468,8 +472,17 @@ impl Lwpr {
     fn predict_impl(&self, x: &DVector<f64>, with_confidence: bool) -> (f64, f64) {
         assert_eq!(x.len(), self.input_dim);
         let n = self.input_dim;
-        // One buffer per call: xn | xc | xmz | s | xres (n × n).
-        let mut buf = vec![0.0; 4 * n + n * n];
+        // Scratch: xn | xc | xmz | s | xres (n × n); on the stack up to PREDICT_STACK_DIM
+        // inputs, so a control loop can predict every tick without allocating.
+        let len = 4 * n + n * n;
+        let mut stack = [0.0; 4 * PREDICT_STACK_DIM + PREDICT_STACK_DIM * PREDICT_STACK_DIM];
+        let mut heap = Vec::new();
+        let buf: &mut [f64] = if n <= PREDICT_STACK_DIM {
+            &mut stack[..len]
+        } else {
+            heap.resize(len, 0.0);
+            &mut heap
+        };
         let (xn, rest) = buf.split_at_mut(n);
         let (xc, rest) = rest.split_at_mut(n);
         let (xmz, rest) = rest.split_at_mut(n);

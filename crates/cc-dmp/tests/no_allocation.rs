@@ -178,4 +178,12 @@ fn step_functions_do_not_allocate() {
     });
     assert_eq!(model.num_receptive_fields(), rfs);
     assert_eq!(n, 0, "Lwpr::update");
+    // Prediction (what a control loop calls every tick) allocates nothing either.
+    let mut y = 0.0;
+    let n = allocations(|| {
+        y += model.predict(&x);
+        y += model.predict_with_confidence(&x).0;
+    });
+    assert!(y.is_finite());
+    assert_eq!(n, 0, "Lwpr::predict");
 }

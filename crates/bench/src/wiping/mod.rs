@@ -349,14 +349,6 @@ pub fn run(
             };
             controller_impedance.torques_into(&obs, &target, &mut tau);
             let clipped = sim.apply_torques(&tau);
-            if clipped > 0 && std::env::var_os("WIPE_DEBUG").is_some() {
-                eprintln!(
-                    "t={:.3} q={:.2?} tau={:.1?}",
-                    obs.time,
-                    obs.q.as_slice(),
-                    tau.as_slice()
-                );
-            }
             let contact_local = truth.point_in_surface();
             let tool_true = truth
                 .surface_pose
@@ -419,25 +411,6 @@ pub fn run(
                 lwpr_input[0] = u.x;
                 lwpr_input[1] = u.y;
                 m.update(&lwpr_input, *c);
-            }
-            if std::env::var_os("WIPE_DEBUG").is_some() {
-                let (mut se, mut sv, mut mean) = (0.0, 0.0, 0.0);
-                for (_, c) in &samples {
-                    mean += c / samples.len() as f64;
-                }
-                for (u, c) in &samples {
-                    lwpr_input[0] = u.x;
-                    lwpr_input[1] = u.y;
-                    se += (m.predict(&lwpr_input) - c).powi(2);
-                    sv += (c - mean).powi(2);
-                }
-                eprintln!(
-                    "execution {execution}: {} samples, {} RFs, fit RMS {:.3}, target SD {:.3}",
-                    samples.len(),
-                    m.num_receptive_fields(),
-                    (se / samples.len() as f64).sqrt(),
-                    (sv / samples.len() as f64).sqrt()
-                );
             }
         }
     }

@@ -52,12 +52,12 @@ pub fn draw(
         .filter(|v| v.is_finite())
         .fold((0.0f64, 1e-6f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
 
-    let root = SVGBackend::new(path, (1200, 960)).into_drawing_area();
+    let root = SVGBackend::new(path, (1200, 1280)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
     let root = root
         .titled(title, ("sans-serif", 22))
         .map_err(|e| err(e.to_string()))?;
-    let panels = root.split_evenly((3, 1));
+    let panels = root.split_evenly((4, 1));
 
     let boundary_style = BLACK.mix(0.25);
     {
@@ -148,29 +148,32 @@ pub fn draw(
                 .draw_series(LineSeries::new([(b, c_lo), (b, c_hi)], boundary_style))
                 .map_err(|e| err(e.to_string()))?;
         }
-        let finite = |v: f64| v.is_finite();
-        chart
-            .draw_series(LineSeries::new(
-                time.iter()
-                    .zip(records)
-                    .filter(|(_, r)| finite(r.coupling))
-                    .map(|(&t, r)| (t, r.coupling)),
-                BLUE,
-            ))
-            .map_err(|e| err(e.to_string()))?
-            .label("C")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLUE));
-        chart
-            .draw_series(LineSeries::new(
-                time.iter()
-                    .zip(records)
-                    .filter(|(_, r)| finite(r.coupling_predicted))
-                    .map(|(&t, r)| (t, r.coupling_predicted)),
-                MAGENTA,
-            ))
-            .map_err(|e| err(e.to_string()))?
-            .label("learned C(u)")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], MAGENTA));
+        // One line per execution and quantity, so the gaps between executions stay gaps.
+        let mut first = true;
+        for exec in crate::metrics::split_executions(records) {
+            let start = exec.as_ptr() as usize - records.as_ptr() as usize;
+            let start = start / std::mem::size_of::<TickRecord>();
+            let t = &time[start..start + exec.len()];
+            for (learned, colour) in [(false, BLUE), (true, MAGENTA)] {
+                let pts = t.iter().zip(exec).filter_map(|(&t, r)| {
+                    let v = if learned {
+                        r.coupling_predicted
+                    } else {
+                        r.coupling
+                    };
+                    v.is_finite().then_some((t, v))
+                });
+                let series = chart
+                    .draw_series(LineSeries::new(pts, colour))
+                    .map_err(|e| err(e.to_string()))?;
+                if first {
+                    series
+                        .label(if learned { "learned C(u)" } else { "C" })
+                        .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour));
+                }
+            }
+            first = false;
+        }
         chart
             .configure_series_labels()
             .background_style(WHITE.mix(0.8))
@@ -218,6 +221,50 @@ pub fn draw(
             .map_err(|e| err(e.to_string()))?;
         chart
             .draw_series(pts.iter().map(|&p| Circle::new(p, 3, BLUE.filled())))
+            .map_err(|e| err(e.to_string()))?;
+    }
+    {
+        // The learned coupling against the true height of the contact point over the
+        // leader frame's plane, last execution: a surface that rises needs less pressing.
+        let last = crate::metrics::split_executions(records)
+            .last()
+            .copied()
+            .unwrap_or(&[]);
+        let pts: Vec<(f64, f64)> = last
+            .iter()
+            .step_by(5)
+            .filter(|r| {
+                r.period > 0 && r.surface_height.is_finite() && r.coupling_predicted.is_finite()
+            })
+            .map(|r| (r.surface_height * 1e3, r.coupling_predicted))
+            .collect();
+        let (h_lo, h_hi) = pts
+            .iter()
+            .fold((-1.0f64, 1.0f64), |(lo, hi), p| (lo.min(p.0), hi.max(p.0)));
+        let (y_lo, y_hi) = pts
+            .iter()
+            .fold((c_lo, c_hi), |(lo, hi), p| (lo.min(p.1), hi.max(p.1)));
+        let mut chart = ChartBuilder::on(&panels[3])
+            .margin(8)
+            .x_label_area_size(30)
+            .y_label_area_size(50)
+            .caption(
+                "learned C(u) against the surface height at the contact point (last execution)",
+                ("sans-serif", 16),
+            )
+            .build_cartesian_2d(h_lo..h_hi, y_lo..y_hi)
+            .map_err(|e| err(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .x_desc("height of the true surface over the leader frame's plane (mm)")
+            .y_desc("learned C (m/s^2)")
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        chart
+            .draw_series(
+                pts.iter()
+                    .map(|&p| Circle::new(p, 2, MAGENTA.mix(0.5).filled())),
+            )
             .map_err(|e| err(e.to_string()))?;
     }
     root.present().map_err(|e| err(e.to_string()))?;

@@ -1,0 +1,236 @@
+//! The wiping system's figures (issue 4), judged by MuJoCo's contact force. Each test runs
+//! the shipped scenario, some with fewer executions where learning is not what is tested.
+
+use std::path::PathBuf;
+
+use bench::runner::RunOutput;
+use bench::scenario::{self, Override};
+
+fn file(name: &str) -> PathBuf {
+    scenario::project_root()
+        .join("scenarios")
+        .join(format!("{name}.toml"))
+}
+
+fn run(name: &str, overrides: &[Override]) -> RunOutput {
+    let ls =
+        scenario::load_with_overrides(&file(name), overrides).unwrap_or_else(|e| panic!("{e}"));
+    let out = bench::runner::run(&ls, None).unwrap_or_else(|e| panic!("{e}"));
+    assert!(
+        out.summary.stopped_reason.is_empty(),
+        "{name}: {}",
+        out.summary.stopped_reason
+    );
+    out
+}
+
+fn set(path: &str, v: impl Into<toml::Value>) -> Override {
+    (path.to_string(), v.into())
+}
+
+/// Pearson correlation of two equally long series.
+fn correlation(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len() as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        sab += (x - ma) * (y - mb);
+        saa += (x - ma) * (x - ma);
+        sbb += (y - mb) * (y - mb);
+    }
+    sab / (saa * sbb).sqrt()
+}
+
+/// Perceived static surfaces: the issue's thresholds on the converged execution.
+#[test]
+fn perceived_static_surfaces_meet_the_force_path_and_tilt_figures() {
+    let mut failures = Vec::new();
+    for name in [
+        "wipe_flat",
+        "wipe_tilt_15deg",
+        "wipe_tilt_30deg",
+        "wipe_tilt_45deg",
+        "wipe_tilt_60deg",
+        "wipe_vertical",
+    ] {
+        let s = run(name, &[set("wiping.executions", 2)]).summary;
+        println!(
+            "{name}: converged {:.3} N, p95 {:.3} N, loss {:.4}, path {:.2} mm, tilt {:.2} deg",
+            s.converged_rmse,
+            s.force_p95_abs_err,
+            s.contact_loss_fraction,
+            s.path_rmse_mm,
+            s.tilt_error_deg
+        );
+        let ok = s.converged_rmse <= 0.25
+            && s.force_p95_abs_err <= 0.5
+            && s.contact_loss_fraction <= 0.01
+            && s.path_rmse_mm <= 2.0
+            && s.tilt_error_deg <= 2.0;
+        if !ok {
+            failures.push(format!("{name}: {s:?}"));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Rotating and translating surfaces: converged RMSE <= 0.5 N, path <= 3 mm.
+#[test]
+fn moving_surfaces_are_followed() {
+    for name in ["wipe_rotating", "wipe_translating"] {
+        let s = run(name, &[set("wiping.executions", 2)]).summary;
+        println!(
+            "{name}: converged {:.3} N, path {:.2} mm",
+            s.converged_rmse, s.path_rmse_mm
+        );
+        assert!(s.converged_rmse <= 0.5, "{name}: {s:?}");
+        assert!(s.path_rmse_mm <= 3.0, "{name}: {s:?}");
+        assert!(s.contact_loss_fraction <= 0.01, "{name}: {s:?}");
+    }
+}
+
+/// Unknown surfaces: the per-period RMSE falls across executions, the learned first period
+/// is at most 40 % of the cold one, and the learned coupling term falls where the surface
+/// rises (it presses less on the higher part, the paper's Fig. 5).
+#[test]
+fn unknown_surfaces_are_learned_and_the_coupling_follows_the_height() {
+    for name in [
+        "wipe_incline_10deg_unknown",
+        "wipe_incline_20deg_unknown",
+        "wipe_bump_unknown",
+    ] {
+        let out = run(name, &[]);
+        let s = &out.summary;
+        let mean_rmse = |e: u32| {
+            let rows: Vec<f64> = out
+                .periods
+                .iter()
+                .filter(|r| r.execution == e)
+                .map(|r| r.force_rmse)
+                .collect();
+            rows.iter().sum::<f64>() / rows.len() as f64
+        };
+        let last = (s.executions - 1) as u32;
+        let ratio = s.learned_first_period_rmse / s.first_period_rmse;
+        let ticks: Vec<_> = out
+            .records
+            .iter()
+            .filter(|r| r.execution == last && r.period > 0)
+            .filter(|r| r.surface_height.is_finite() && r.coupling_predicted.is_finite())
+            .collect();
+        let h: Vec<f64> = ticks.iter().map(|r| r.surface_height).collect();
+        let c: Vec<f64> = ticks.iter().map(|r| r.coupling_predicted).collect();
+        let corr = correlation(&h, &c);
+        println!(
+            "{name}: period RMSE {:.3} -> {:.3} N, first {:.3} -> learned first {:.3} N (ratio {ratio:.2}), corr(C, height) {corr:.3}",
+            mean_rmse(0),
+            mean_rmse(last),
+            s.first_period_rmse,
+            s.learned_first_period_rmse
+        );
+        assert!(
+            mean_rmse(last) < mean_rmse(0),
+            "{name}: the per-period RMSE must fall"
+        );
+        assert!(
+            ratio <= 0.4,
+            "{name}: learned first period {ratio:.2} of the cold one"
+        );
+        // Strongly negative: the coupling is a pressing depth, the height takes it away.
+        assert!(corr < -0.9, "{name}: correlation {corr:.3}");
+    }
+}
+
+/// The safety layer: a force limit barely above the target stops the run, and says why.
+#[test]
+fn the_force_limit_stops_the_run_and_records_why() {
+    let ls = scenario::load_with_overrides(
+        &file("wipe_incline_10deg_unknown"),
+        &[
+            set("wiping.force_limit_n", 5.5),
+            set("wiping.executions", 1),
+        ],
+    )
+    .unwrap();
+    let out = bench::runner::run(&ls, None).unwrap();
+    assert!(
+        out.summary.stopped_reason.contains("force limit"),
+        "{:?}",
+        out.summary.stopped_reason
+    );
+    let ticks = bench::runner::total_ticks(&ls) as usize;
+    assert!(out.records.len() < ticks, "the run stopped early");
+    let last = out.records.last().unwrap();
+    assert!(
+        last.force_sensor_filtered > 5.5,
+        "it stopped on the limit: {last:?}"
+    );
+}
+
+/// A learned coupling saved by one run starts the next one learned, from its first period.
+#[test]
+fn a_saved_coupling_model_starts_the_next_run_learned() {
+    let dir = tempfile::tempdir().unwrap();
+    let (results, _) = bench::run_loaded_and_write(
+        &scenario::load_with_overrides(
+            &file("wipe_incline_10deg_unknown"),
+            &[set("wiping.executions", 3)],
+        )
+        .unwrap(),
+        Some(&dir.path().join("train")),
+        None,
+    )
+    .unwrap();
+    let model = results.join("coupling_model.json");
+    assert!(model.is_file());
+    let cold = run(
+        "wipe_incline_10deg_unknown",
+        &[set("wiping.executions", 1), set("wiping.learn", false)],
+    );
+    let warm = run(
+        "wipe_incline_10deg_unknown",
+        &[
+            set("wiping.executions", 1),
+            set(
+                "wiping.coupling_model_in",
+                model.to_string_lossy().into_owned(),
+            ),
+        ],
+    );
+    let (c, w) = (
+        cold.summary.first_period_rmse,
+        warm.summary.first_period_rmse,
+    );
+    println!("first period: cold {c:.3} N, from the saved model {w:.3} N");
+    assert!(w <= 0.4 * c, "cold {c}, warm {w}");
+}
+
+/// The demonstration's loader names the file when it is malformed, before anything runs.
+#[test]
+fn a_malformed_demonstration_is_refused_with_its_file_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let demo = dir.path().join("demo.csv");
+    std::fs::write(&demo, "t,x,y,z\n0.0,0.0,0.0,0.0\n0.01,0.1,zero,0.0\n").unwrap();
+    let ls = scenario::load_with_overrides(
+        &file("wipe_flat"),
+        &[set(
+            "wiping.demonstration",
+            demo.to_string_lossy().into_owned(),
+        )],
+    )
+    .unwrap();
+    let err = bench::runner::run(&ls, None).err().expect("must fail");
+    assert!(err.contains("demo.csv"), "{err}");
+}
+
+/// Same scenario, same bytes: the wiping timeseries is deterministic.
+#[test]
+fn wiping_is_deterministic() {
+    let dir = tempfile::tempdir().unwrap();
+    let ls = scenario::load_with_overrides(&file("wipe_rotating"), &[set("wiping.executions", 1)])
+        .unwrap();
+    let (a, _) = bench::run_loaded_and_write(&ls, Some(&dir.path().join("a")), None).unwrap();
+    let (b, _) = bench::run_loaded_and_write(&ls, Some(&dir.path().join("b")), None).unwrap();
+    let read = |d: &std::path::Path| std::fs::read(d.join("timeseries.csv")).unwrap();
+    assert_eq!(read(&a), read(&b));
+}
