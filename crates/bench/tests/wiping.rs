@@ -219,7 +219,7 @@ fn a_malformed_demonstration_is_refused_with_its_file_named() {
         )],
     )
     .unwrap();
-    let err = bench::runner::run(&ls, None).err().expect("must fail");
+    let err = bench::runner::run(&ls, None).expect_err("must fail");
     assert!(err.contains("demo.csv"), "{err}");
 }
 

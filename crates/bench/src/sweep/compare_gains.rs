@@ -13,6 +13,9 @@
 //! periods_metric = "periods_to_converge"            # "-" where absent
 //! [overrides]                              # every cell
 //! [surfaces.perceived]                     # surface conditions: name -> overrides
+//! [surfaces.unknown]
+//! max_inclination_deg = 20.0               # reserved key: skip steeper inclinations
+//! "surface.perceived" = false
 //! [gain_sets.default]                      # gain sets: name -> overrides
 //! "press.kp" = 2.0e-4
 //! ```
@@ -161,6 +164,17 @@ pub fn load(spec: &Path) -> Result<Comparison, String> {
     if surfaces.is_empty() {
         surfaces.insert("perceived".into(), toml::Table::new());
     }
+    // `max_inclination_deg` in a surface table limits the inclinations it is run at (an
+    // unknown surface far steeper than the trained one is not a meaningful experiment).
+    let mut max_incl: BTreeMap<String, f64> = BTreeMap::new();
+    for (n, t) in surfaces.iter_mut() {
+        if let Some(v) = t.remove("max_inclination_deg") {
+            let m = v.as_float().or_else(|| v.as_integer().map(|i| i as f64)).ok_or_else(|| {
+                format!("{d}: field `surfaces.{n}.max_inclination_deg` must be a number")
+            })?;
+            max_incl.insert(n.clone(), m);
+        }
+    }
     let flat = |t: &toml::Table| {
         let mut v = Vec::new();
         flatten(t, "", &mut v);
@@ -205,6 +219,9 @@ pub fn load(spec: &Path) -> Result<Comparison, String> {
     for (g, gt) in &sf.gain_sets {
         for (s, st) in &surfaces {
             for (deg, file, own) in &incl {
+                if max_incl.get(s).is_some_and(|m| deg > m) {
+                    continue;
+                }
                 let deg_v = toml::Value::Float(*deg);
                 let mut overrides = common.clone();
                 overrides.extend(flat(st));
@@ -396,7 +413,7 @@ fn row_labels(c: &Comparison) -> Vec<(String, String, String)> {
 /// `RMSE (periods)`.
 pub fn markdown(c: &Comparison, rmse_metric: &str, points: &[Point]) -> String {
     let mut s = format!(
-        "{} (N) by inclination, with {} in parentheses (\"-\": not measured; \"fail\": the cell failed)\n\n| gain set |",
+        "{} (N) by inclination, with {} in parentheses (\"-\": not measured; \"fail\": the cell failed; \"n/a\": not run)\n\n| gain set |",
         rmse_metric, c.periods_metric
     );
     for d in &c.inclinations {
@@ -420,7 +437,7 @@ pub fn markdown(c: &Comparison, rmse_metric: &str, points: &[Point]) -> String {
                     short(p.rmse),
                     p.periods.as_deref().unwrap_or("-")
                 ),
-                None => "?".into(),
+                None => "n/a".into(),
             };
             s.push_str(&format!(" {cell} |"));
         }
