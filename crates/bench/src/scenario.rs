@@ -625,6 +625,17 @@ mod tests {
         assert!(err.contains("control_hz"), "{err}");
     }
 
+    /// The example of the README's "Writing a scenario" is a valid scenario.
+    #[test]
+    fn the_readme_example_parses() {
+        let readme = std::fs::read_to_string(project_root().join("README.md")).unwrap();
+        let section = &readme[readme.find("## Writing a scenario").expect("section")..];
+        let start = section.find("```toml\n").expect("a toml block") + 8;
+        let block = &section[start..start + section[start..].find("```").unwrap()];
+        let s = parse(block).unwrap_or_else(|e| panic!("README example: {e}"));
+        assert!(s.wiping.is_some());
+    }
+
     #[test]
     fn every_shipped_scenario_parses() {
         let dir = project_root().join("scenarios");

@@ -18,15 +18,20 @@ thread_local! {
     static COUNT: Cell<usize> = const { Cell::new(0) };
 }
 
+// SAFETY: every call is forwarded to the system allocator; the counter only reads and
+// writes thread-local cells, which never allocate.
 unsafe impl GlobalAlloc for CountingAllocator {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         if COUNTING.with(|c| c.get()) {
             COUNT.with(|c| c.set(c.get() + 1));
         }
+        // SAFETY: forwards the caller's layout unchanged to the system allocator, whose
+        // contract is the one GlobalAlloc::alloc promises the caller.
         unsafe { System.alloc(layout) }
     }
 
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: `ptr` came from `alloc` above (i.e. from System) with this `layout`.
         unsafe { System.dealloc(ptr, layout) }
     }
 }

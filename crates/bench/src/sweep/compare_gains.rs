@@ -169,9 +169,12 @@ pub fn load(spec: &Path) -> Result<Comparison, String> {
     let mut max_incl: BTreeMap<String, f64> = BTreeMap::new();
     for (n, t) in surfaces.iter_mut() {
         if let Some(v) = t.remove("max_inclination_deg") {
-            let m = v.as_float().or_else(|| v.as_integer().map(|i| i as f64)).ok_or_else(|| {
-                format!("{d}: field `surfaces.{n}.max_inclination_deg` must be a number")
-            })?;
+            let m = v
+                .as_float()
+                .or_else(|| v.as_integer().map(|i| i as f64))
+                .ok_or_else(|| {
+                    format!("{d}: field `surfaces.{n}.max_inclination_deg` must be a number")
+                })?;
             max_incl.insert(n.clone(), m);
         }
     }

@@ -104,9 +104,19 @@ pub fn extract(
     let mut anchor = DMatrix::zeros(3, n);
     for k in 0..n {
         let (lo, hi) = (k.saturating_sub(half), (k + half).min(n - 1));
+        // Trapezoidal weights (half weight at both ends) so that a full window spans
+        // exactly one period and averages a sampled sinusoid of that period to zero.
+        let weight = |i: usize| {
+            if (i == lo || i == hi) && hi > lo {
+                0.5
+            } else {
+                1.0
+            }
+        };
+        let total: f64 = (lo..=hi).map(weight).sum();
         for axis in 0..3 {
-            let sum: f64 = (lo..=hi).map(|i| pos[(axis, i)]).sum();
-            anchor[(axis, k)] = sum / (hi - lo + 1) as f64;
+            let sum: f64 = (lo..=hi).map(|i| weight(i) * pos[(axis, i)]).sum();
+            anchor[(axis, k)] = sum / total;
         }
     }
     // 3. Pattern, period boundaries (upward zero crossings of x, interpolated), amplitude.
