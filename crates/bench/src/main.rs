@@ -172,6 +172,26 @@ fn main() -> ExitCode {
                         "  wrist sensor vs MuJoCo contact force: RMS difference {:.4} N",
                         s.sensor_vs_contact_rmse
                     );
+                    if s.first_period_rmse.is_finite() {
+                        println!(
+                            "  wiping, {} executions: first period {:.3} N cold, {:.3} N learned; converged (last 3 periods) {:.3} N, p95 |error| {:.3} N",
+                            s.executions,
+                            s.first_period_rmse,
+                            s.learned_first_period_rmse,
+                            s.converged_rmse,
+                            s.force_p95_abs_err
+                        );
+                        println!(
+                            "  periods to converge {}, path RMSE {:.2} mm, pad tilt error {:.2} deg",
+                            if s.periods_to_converge.is_finite() {
+                                format!("{}", s.periods_to_converge)
+                            } else {
+                                "- (never under 10 % for three periods)".into()
+                            },
+                            s.path_rmse_mm,
+                            s.tilt_error_deg
+                        );
+                    }
                     println!(
                         "  {} physics steps, {:.2} s simulated in {:.2} s",
                         s.steps, s.sim_time_s, s.wall_time_s
