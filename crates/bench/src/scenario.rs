@@ -378,6 +378,11 @@ pub type Override = (String, toml::Value);
 /// parent is not a table, or a field the scenario does not know, is an error naming it.
 pub fn load_with_overrides(file: &Path, overrides: &[Override]) -> Result<LoadedScenario, String> {
     let text = std::fs::read_to_string(file).map_err(|e| format!("{}: {e}", file.display()))?;
+    if overrides.is_empty() {
+        // Straight from the text, so errors carry the line and column.
+        let scenario = parse(&text).map_err(|e| format!("{}: {e}", file.display()))?;
+        return resolved(file, scenario);
+    }
     let mut value: toml::Table = toml::from_str(&text)
         .map_err(|e| format!("{}: {}", file.display(), e.to_string().trim_end()))?;
     for (path, v) in overrides {
@@ -388,15 +393,16 @@ pub fn load_with_overrides(file: &Path, overrides: &[Override]) -> Result<Loaded
             .try_into()
             .map_err(|e: toml::de::Error| {
                 let msg = e.to_string().trim_end().to_string();
-                if overrides.is_empty() {
-                    format!("{}: {msg}", file.display())
-                } else {
-                    format!("{} (with overrides): {msg}", file.display())
-                }
+                format!("{} (with overrides): {msg}", file.display())
             })?;
     scenario
         .validate()
         .map_err(|e| format!("{}: {e}", file.display()))?;
+    resolved(file, scenario)
+}
+
+/// Resolves the paths of a parsed scenario relative to its file.
+fn resolved(file: &Path, scenario: Scenario) -> Result<LoadedScenario, String> {
     let dir = file.parent().unwrap_or(Path::new("."));
     let model = match &scenario.scene.model {
         Some(m) => dir.join(m),
