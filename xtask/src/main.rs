@@ -4,13 +4,9 @@
 //! fetch the library first (see [`mujoco`]) and then run cargo with the environment
 //! the MuJoCo-linked crates need.
 
-mod compare_gains;
+mod forward;
 mod gen_demo;
-mod merge;
 mod mujoco;
-mod regress;
-mod run_scenario;
-mod sweep;
 mod test;
 
 use std::path::{Path, PathBuf};
@@ -33,64 +29,45 @@ enum Cmd {
     /// Fetch MuJoCo 3.17.0 (from the official `mujoco` wheel on PyPI) unless
     /// MUJOCO_DYNAMIC_LINK_DIR is set, and print the library folder.
     Setup,
-    /// Run one scenario (release build) and write results/NAME/.
+    /// Run one scenario (release build) and write results/NAME/:
+    /// `run-scenario [NAME|PATH] [--out DIR]`; without NAME, the default scenario.
+    #[command(disable_help_flag = true)]
     RunScenario {
-        /// Scenario name (scenarios/NAME.toml) or a path to a TOML file.
-        /// Without it, the default scenario runs.
-        scenario: Option<String>,
-        /// Write the results into this folder instead of results/NAME/.
-        #[arg(long)]
-        out: Option<PathBuf>,
+        /// Arguments of `bench run` (see `cargo xtask run-scenario --help`).
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
     },
     /// The project's test command: fmt check, clippy, all tests, then the regression gate.
     Test,
-    /// Run a sweep (scenarios/sweeps/NAME.toml or a path) in parallel; writes
-    /// results/sweeps/NAME/ (summary.csv, cells/). Finished cells are kept unless --force.
+    /// Run a sweep in parallel: `sweep SPEC [--force] [--shard I/N] [--jobs N] [--out DIR]`
+    /// (SPEC: a name under scenarios/sweeps/ or a path); writes results/sweeps/NAME/.
+    #[command(disable_help_flag = true)]
     Sweep {
-        /// Sweep spec: a name under scenarios/sweeps/ or a path.
-        spec: String,
-        /// Redo cells that are already finished.
-        #[arg(long)]
-        force: bool,
-        /// Run only slice I of N (I counts from 0), e.g. --shard 0/4.
-        #[arg(long)]
-        shard: Option<String>,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        jobs: Option<usize>,
-        /// Results folder (default results/sweeps/NAME/).
-        #[arg(long)]
-        out: Option<PathBuf>,
+        /// Arguments of `bench sweep` (see `cargo xtask sweep --help`).
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
     },
-    /// Join the shard summaries (summary.shard-I-of-N.csv) of a sharded sweep.
+    /// Join the shard summaries of a sharded sweep: `merge INPUTS... [--out FILE]`.
+    #[command(disable_help_flag = true)]
     Merge {
-        /// Shard files, folders holding them, or a sweep name (results/sweeps/NAME/).
-        #[arg(required = true)]
-        inputs: Vec<String>,
-        /// Output file (default: summary.csv in the one folder given).
-        #[arg(long)]
-        out: Option<PathBuf>,
+        /// Arguments of `bench merge` (see `cargo xtask merge --help`).
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
     },
-    /// The regression gate: the suite against results/baseline/ under its tolerances.
+    /// The regression gate: `regress [--update] [--baseline DIR] [--suite FILE]`.
+    #[command(disable_help_flag = true)]
     Regress {
-        /// Rewrite the baseline from this run (only when asked).
-        #[arg(long)]
-        update: bool,
-        /// Baseline folder (default results/baseline/).
-        #[arg(long)]
-        baseline: Option<PathBuf>,
-        /// Suite file (default BASELINE/suite.toml).
-        #[arg(long)]
-        suite: Option<PathBuf>,
+        /// Arguments of `bench regress` (see `cargo xtask regress --help`).
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
     },
-    /// Compare gain sets across inclinations (scenarios/sweeps/compare-gains.toml):
-    /// Markdown table, CSV and SVG plot under results/compare-gains/.
+    /// Compare gain sets across inclinations: `compare-gains [SPEC] [--out DIR]`; writes
+    /// a Markdown table, a CSV and an SVG plot under results/compare-gains/.
+    #[command(disable_help_flag = true)]
     CompareGains {
-        /// Spec file (default scenarios/sweeps/compare-gains.toml).
-        spec: Option<String>,
-        /// Output folder (default results/compare-gains/).
-        #[arg(long)]
-        out: Option<PathBuf>,
+        /// Arguments of `bench compare-gains` (see `cargo xtask compare-gains --help`).
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
     },
     /// Write the shipped human-like wiping demonstration (deterministic for a seed).
     GenDemo {
@@ -107,24 +84,12 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Cmd::Setup => mujoco::ensure().map(|dir| println!("{}", dir.display())),
-        Cmd::RunScenario { scenario, out } => {
-            run_scenario::run(scenario.as_deref(), out.as_deref())
-        }
+        Cmd::RunScenario { args } => forward::run("run", &args),
         Cmd::Test => test::run(),
-        Cmd::Sweep {
-            spec,
-            force,
-            shard,
-            jobs,
-            out,
-        } => sweep::run(&spec, force, shard.as_deref(), jobs, out.as_deref()),
-        Cmd::Merge { inputs, out } => merge::run(&inputs, out.as_deref()),
-        Cmd::Regress {
-            update,
-            baseline,
-            suite,
-        } => regress::run(update, baseline.as_deref(), suite.as_deref()),
-        Cmd::CompareGains { spec, out } => compare_gains::run(spec.as_deref(), out.as_deref()),
+        Cmd::Sweep { args } => forward::run("sweep", &args),
+        Cmd::Merge { args } => forward::run("merge", &args),
+        Cmd::Regress { args } => forward::run("regress", &args),
+        Cmd::CompareGains { args } => forward::run("compare-gains", &args),
         Cmd::GenDemo { seed, out } => gen_demo::run(seed, out.as_deref()),
     };
     match result {

@@ -23,6 +23,6 @@ pub fn run() -> Result<(), String> {
         crate::cargo(&dir).args(["test", "--workspace", "--release"]),
         "cargo test",
     )?;
-    crate::regress::run(false, None, None)?;
+    crate::forward::run("regress", &[])?;
     Ok(())
 }

@@ -147,6 +147,26 @@ fn main() -> ExitCode {
         Cmd::Run { scenario, out } => {
             let arg = scenario.unwrap_or_else(|| bench::DEFAULT_SCENARIO.to_string());
             let file = bench::scenario::resolve(&arg);
+            if !file.is_file() {
+                let dir = bench::scenario::project_root().join("scenarios");
+                let mut names: Vec<String> = std::fs::read_dir(&dir)
+                    .map(|d| {
+                        d.filter_map(|e| e.ok())
+                            .map(|e| e.path())
+                            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+                            .filter_map(|p| Some(p.file_stem()?.to_string_lossy().into_owned()))
+                            .collect()
+                    })
+                    .unwrap_or_default();
+                names.sort();
+                eprintln!(
+                    "error: no scenario `{arg}` ({} does not exist); the scenarios under {}: {}",
+                    file.display(),
+                    dir.display(),
+                    names.join(", ")
+                );
+                return ExitCode::FAILURE;
+            }
             let pb = ProgressBar::new(0);
             pb.set_style(
                 ProgressStyle::with_template("{msg} [{bar:40}] {percent}% sim, eta {eta}")
