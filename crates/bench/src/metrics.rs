@@ -2,8 +2,10 @@
 //! with a `_sensor` twin from the wrist reading the controller sees.
 //!
 //! The *metric window* of an execution runs from its first contact plus the scenario's
-//! settle time to its end. Per-period figures (wiping) use every tick of the period after
-//! the execution's first contact, so the first period shows the cold-start transient.
+//! settle time to its end. Per-period figures (wiping) use every tick of a counted period
+//! (1, 2, ...; period 0 is the approach and the touch-down) after the execution's first
+//! contact, so the first counted period of a cold execution shows how far the force
+//! controller alone is from the target on a surface it has not learned.
 
 use serde::Serialize;
 
@@ -58,8 +60,9 @@ pub struct Summary {
     pub force_p95_abs_err: f64,
     /// Its wrist-sensor twin (N).
     pub force_p95_abs_err_sensor: f64,
-    /// First period (counted 1, 2, ... across all executions) after which the period RMSE
-    /// stays under 10 % of the target for three periods; NaN when it never does.
+    /// The first period, counted 1, 2, ... across all executions' counted periods, that
+    /// starts three consecutive periods whose RMSE is under 10 % of the target; NaN when
+    /// there is none.
     pub periods_to_converge: f64,
     /// RMS tangential distance between the tool and the pattern in the leader frame over
     /// the wiping ticks after first contact of the last execution (mm).
@@ -363,6 +366,100 @@ pub fn summarize(records: &[TickRecord], info: RunInfo<'_>) -> Summary {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Two executions of four counted periods, 10 ticks each, after a touch-down period;
+    /// the contact force error of each period is a known constant.
+    fn synthetic(errors: [[f64; 4]; 2]) -> Vec<TickRecord> {
+        let mut out = Vec::new();
+        for (e, errs) in errors.iter().enumerate() {
+            let mut t = 0.0;
+            for period in 0..=4u32 {
+                for k in 0..10 {
+                    // No contact in the first half of the touch-down period.
+                    let touching = period > 0 || k >= 5;
+                    let err = if period == 0 {
+                        -4.0
+                    } else {
+                        errs[period as usize - 1]
+                    };
+                    out.push(TickRecord {
+                        execution: e as u32,
+                        period,
+                        t,
+                        force_target: 5.0,
+                        force_sensor: 5.0 + err + 0.1,
+                        force_sensor_filtered: 5.0 + err + 0.1,
+                        force_contact: if touching { 5.0 + err } else { 0.0 },
+                        in_contact: touching as u8,
+                        contact_x: 0.0,
+                        contact_y: 0.0,
+                        tool_x: 0.0,
+                        tool_y: 0.0,
+                        tool_z: 0.0,
+                        target_depth: f64::NAN,
+                        coupling: 1.0 + period as f64,
+                        coupling_predicted: 0.0,
+                        desired_x: 0.0,
+                        desired_y: 0.0,
+                        desired_z: 0.0,
+                        path_error_mm: 2.0,
+                        tilt_error_deg: 1.0,
+                        surface_height: 0.0,
+                        torque_clipped: 0,
+                    });
+                    t += 0.1;
+                }
+            }
+        }
+        out
+    }
+
+    fn info() -> RunInfo<'static> {
+        RunInfo {
+            scenario: "synthetic",
+            settle_time_s: 0.0,
+            steps: 0,
+            sim_time_s: 0.0,
+            wall_time_s: 0.0,
+            stopped_reason: String::new(),
+        }
+    }
+
+    #[test]
+    fn period_figures_follow_their_definitions() {
+        let records = synthetic([[2.0, 1.0, 0.4, 0.3], [0.6, 0.2, -0.3, 0.1]]);
+        let rows = periods(&records);
+        assert_eq!(rows.len(), 8, "counted periods only, both executions");
+        assert_eq!((rows[0].execution, rows[0].period), (0, 1));
+        assert!((rows[0].force_rmse - 2.0).abs() < 1e-12);
+        assert!((rows[0].force_rmse_sensor - 2.1).abs() < 1e-12);
+        assert!((rows[6].force_mae - 0.3).abs() < 1e-12);
+        assert!((rows[3].coupling_mean - 5.0).abs() < 1e-12);
+        let s = summarize(&records, info());
+        assert_eq!(s.executions, 2);
+        assert!((s.first_period_rmse - 2.0).abs() < 1e-12);
+        assert!((s.learned_first_period_rmse - 0.6).abs() < 1e-12);
+        assert!((s.last_period_rmse - 0.1).abs() < 1e-12);
+        // Last three periods of the last execution: errors 0.2, -0.3, 0.1, 10 ticks each.
+        let converged = ((0.04 + 0.09 + 0.01) / 3.0f64).sqrt();
+        assert!((s.converged_rmse - converged).abs() < 1e-12);
+        assert!((s.force_p95_abs_err - 0.3).abs() < 1e-12);
+        // Under 0.5 N: periods 3, 4 (exec 0), then 2, 3, 4 of exec 1 (counted 6..8) are;
+        // period 5 (exec 1, period 1: 0.6 N) is not. The first run of three starts at 6.
+        assert_eq!(s.periods_to_converge, 6.0);
+        assert!((s.path_rmse_mm - 2.0).abs() < 1e-12);
+        assert!((s.tilt_error_deg - 1.0).abs() < 1e-12);
+        // The touch-down's first five ticks have no contact and come before first contact.
+        assert_eq!(s.contact_loss_fraction, 0.0);
+        assert!((s.first_contact_s - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_run_that_never_converges_says_so() {
+        let s = summarize(&synthetic([[2.0; 4], [1.0; 4]]), info());
+        assert!(s.periods_to_converge.is_nan());
+        assert!(s.stopped_reason.is_empty());
+    }
 
     #[test]
     fn quantile_is_nearest_rank() {

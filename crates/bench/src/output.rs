@@ -51,11 +51,24 @@ impl Staging {
     /// Moves the staging folder into place, replacing an older `dest`.
     pub fn commit(self) -> Result<PathBuf, String> {
         let old = self.staging.with_extension("old");
+        if old.exists() {
+            // Left by a commit interrupted between its two renames: recover it.
+            if self.dest.exists() {
+                let _ = fs::remove_dir_all(&old);
+            } else {
+                let _ = fs::rename(&old, &self.dest);
+            }
+        }
         if self.dest.exists() {
             fs::rename(&self.dest, &old).map_err(|e| format!("{}: {e}", self.dest.display()))?;
         }
-        fs::rename(&self.staging, &self.dest)
-            .map_err(|e| format!("{}: {e}", self.dest.display()))?;
+        if let Err(e) = fs::rename(&self.staging, &self.dest) {
+            // Put the earlier results back where they were.
+            if old.exists() {
+                let _ = fs::rename(&old, &self.dest);
+            }
+            return Err(format!("{}: {e}", self.dest.display()));
+        }
         let _ = fs::remove_dir_all(&old);
         Ok(self.dest.clone())
     }

@@ -57,7 +57,8 @@ pub struct TickRecord {
     pub desired_x: f64,
     /// Desired position, y (m).
     pub desired_y: f64,
-    /// Desired position, z (m; along the believed normal, before the coupling's offset).
+    /// Desired position, z (m; along the believed normal, the pattern's state including the
+    /// coupling's offset: negative when pressing).
     pub desired_z: f64,
     /// Tangential distance between the tool and the desired position in the leader frame (mm).
     pub path_error_mm: f64,

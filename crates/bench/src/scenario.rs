@@ -420,6 +420,23 @@ fn resolved(file: &Path, scenario: Scenario) -> Result<LoadedScenario, String> {
         .wiping
         .as_ref()
         .and_then(|w| w.coupling_model_in.as_ref().map(|m| dir.join(m)));
+    // Files the scenario names must exist before anything runs.
+    let must_exist = [
+        (Some(&model), "scene.model"),
+        (demonstration.as_ref(), "wiping.demonstration"),
+        (coupling_model_in.as_ref(), "wiping.coupling_model_in"),
+    ];
+    for (path, field) in must_exist {
+        if let Some(p) = path {
+            if !p.is_file() {
+                return Err(format!(
+                    "{}: field `{field}`: {} does not exist",
+                    file.display(),
+                    p.display()
+                ));
+            }
+        }
+    }
     Ok(LoadedScenario {
         name,
         file: file.to_path_buf(),

@@ -310,6 +310,8 @@ pub enum LwprIoError {
     Io(std::io::Error),
     /// (De)serialisation error.
     Json(serde_json::Error),
+    /// The JSON parsed but describes an inconsistent model (what is wrong).
+    Invalid(String),
 }
 
 impl std::fmt::Display for LwprIoError {
@@ -317,6 +319,7 @@ impl std::fmt::Display for LwprIoError {
         match self {
             Self::Io(e) => write!(f, "io: {e}"),
             Self::Json(e) => write!(f, "json: {e}"),
+            Self::Invalid(what) => write!(f, "inconsistent model: {what}"),
         }
     }
 }
@@ -549,9 +552,49 @@ impl Lwpr {
         serde_json::to_string(self).map_err(LwprIoError::Json)
     }
 
-    /// Deserialises a model from JSON.
+    /// The sizes a saved model must agree on (an edited or foreign file may not).
+    fn check_consistency(&self) -> Result<(), String> {
+        let n = self.input_dim;
+        if n == 0 {
+            return Err("input_dim is 0".into());
+        }
+        if let Some(norm) = &self.config.norm_in {
+            if norm.len() != n {
+                return Err(format!("norm_in has {} entries for {n} inputs", norm.len()));
+            }
+        }
+        for (i, rf) in self.rfs.iter().enumerate() {
+            let square = [&rf.m, &rf.d, &rf.alpha, &rf.b, &rf.h];
+            let bad = rf.c.len() != n
+                || rf.mean_x.len() != n
+                || rf.var_x.len() != n
+                || square.iter().any(|v| v.len() != n * n)
+                || rf.n_reg == 0
+                || rf.u.len() < rf.n_reg * n
+                || rf.p.len() < rf.n_reg * n
+                || [
+                    &rf.beta,
+                    &rf.sss2,
+                    &rf.sum_w,
+                    &rf.sum_e_cv2,
+                    &rf.n_data,
+                    &rf.lambda,
+                    &rf.s,
+                ]
+                .iter()
+                .any(|v| v.len() < rf.n_reg);
+            if bad {
+                return Err(format!("receptive field {i} does not match input_dim {n}"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Deserialises a model from JSON, refusing one whose sizes disagree
+    /// ([`LwprIoError::Invalid`]).
     pub fn from_json(text: &str) -> Result<Self, LwprIoError> {
         let mut model: Self = serde_json::from_str(text).map_err(LwprIoError::Json)?;
+        model.check_consistency().map_err(LwprIoError::Invalid)?;
         model.scratch.ensure(model.input_dim);
         Ok(model)
     }

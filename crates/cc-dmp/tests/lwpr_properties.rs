@@ -119,3 +119,21 @@ fn save_json_and_load_json_files() {
     assert_eq!(loaded.predict(&probe), model.predict(&probe));
     assert_eq!(loaded.num_receptive_fields(), model.num_receptive_fields());
 }
+
+/// A saved model whose sizes were edited is refused, not run into an index panic.
+#[test]
+fn an_inconsistent_saved_model_is_refused() {
+    let mut model = Lwpr::new(2, LwprConfig::default());
+    for k in 0..200 {
+        let x = nalgebra::DVector::from_vec(vec![(k as f64 * 0.37).sin(), (k as f64 * 0.73).cos()]);
+        model.update(&x, x[0] + x[1]);
+    }
+    let json = model.to_json().unwrap();
+    assert!(Lwpr::from_json(&json).is_ok());
+    let edited = json.replacen("\"input_dim\":2", "\"input_dim\":3", 1);
+    assert_ne!(edited, json, "the edit must apply");
+    match Lwpr::from_json(&edited) {
+        Err(cc_dmp::LwprIoError::Invalid(what)) => assert!(what.contains("input_dim"), "{what}"),
+        other => panic!("expected Invalid, got {:?}", other.map(|m| m.input_dim())),
+    }
+}

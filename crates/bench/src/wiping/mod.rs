@@ -71,7 +71,7 @@ fn learn_primitives(ls: &LoadedScenario, w: &WipingConfig) -> Result<Learned, St
             ls.file.display()
         )
     };
-    let demo = Demonstration::from_csv_path(file).map_err(|e| here(format!("{e:?}")))?;
+    let demo = Demonstration::from_csv_path(file).map_err(|e| here(format!("{e}")))?;
     let ex = pattern::extract(&demo, PERIOD_SEARCH_S.0, PERIOD_SEARCH_S.1)
         .map_err(|e| here(e.to_string()))?;
     // The pattern lives in the surface plane; pressing is the coupling term's job.
@@ -154,7 +154,23 @@ pub fn run(
     let sc = &ls.scenario;
     let learned = learn_primitives(ls, w)?;
     let mut lwpr = match &ls.coupling_model_in {
-        Some(f) => Some(Lwpr::load_json(f).map_err(|e| format!("{}: {e:?}", f.display()))?),
+        Some(f) => {
+            let here = |e: String| {
+                format!(
+                    "{}: field `wiping.coupling_model_in`: {}: {e}",
+                    ls.file.display(),
+                    f.display()
+                )
+            };
+            let model = Lwpr::load_json(f).map_err(|e| here(e.to_string()))?;
+            if model.input_dim() != 2 {
+                return Err(here(format!(
+                    "a coupling model has 2 inputs (the contact position), this one has {}",
+                    model.input_dim()
+                )));
+            }
+            Some(model)
+        }
         None if w.learn => Some(new_lwpr(w)),
         None => None,
     };
@@ -228,6 +244,11 @@ pub fn run(
         anchor.set_tau(oscillations as f64 * w.period_s);
         let mut pattern = learned.pattern.clone();
         let hover = Vector3::new(0.0, 0.0, w.hover_m);
+        // The pattern's normal attractor starts at the hover height and comes down to the
+        // believed surface at the touch-down speed, so the pad meets the surface, known or
+        // not, no faster than that.
+        let mut pattern_anchor = DVector::from_vec(vec![0.0, 0.0, w.hover_m]);
+        pattern.set_anchor(&pattern_anchor);
         pattern.reset(
             &DVector::from_column_slice((learned.pattern_start + hover).as_slice()),
             &DVector::from_column_slice(learned.pattern_start_velocity.as_slice()),
@@ -239,10 +260,13 @@ pub fn run(
         let mut filter = LowPass::new(sc.wrist.lowpass_hz, dt);
         let use_learned = lwpr.as_ref().is_some_and(|m| m.num_receptive_fields() > 0);
         let mut period: u32 = 0;
+        // C starts from zero in every execution and, in the touch-down period, changes
+        // no faster than the touch-down rate (the learned value is reached that way).
         let mut last_coupling = 0.0;
         let mut last_phase = pattern.phase();
         let mut last_point = Point3::origin();
-        let mut contact_seen = false;
+        // Contact as the controller knows it: from the wrist force, never from MuJoCo.
+        let mut contact_felt = false;
         samples.clear();
 
         for tick in 0..approach_ticks + wiping_ticks {
@@ -251,12 +275,14 @@ pub fn run(
             sim.observe(&mut obs);
             let truth = sim.contact_truth(last_point);
             last_point = truth.point;
-            contact_seen |= truth.in_contact;
             let (pose, linvel, angvel) = perceived(&obs);
             let leader = *leader_dmp.step(dt, &pose, &linvel, &angvel);
             let normal = leader.pose.rotation * Vector3::z();
             let force_sensor = comp.normal_force(&obs.wrist_force, &obs.wrist_frame, &normal);
             let force_filtered = filter.update(force_sensor);
+            contact_felt |= force_filtered > 0.2 * w.force_target_n;
+            // The period this tick belongs to (the phase at its start).
+            let tick_period = period;
             let tool_leader = leader
                 .pose
                 .inverse_transform_point(&Point3::from(obs.tcp.translation.vector));
@@ -285,7 +311,7 @@ pub fn run(
                 };
                 let delta = force_ctrl.update(force_filtered, &u, dt);
                 let mut coupling = predicted + delta;
-                if period == 0 {
+                if tick_period == 0 {
                     // Touch-down: C may change no faster than the touch-down speed allows;
                     // the controller's state follows the limited value (no wind-up).
                     let max_step = touchdown_rate * dt;
@@ -297,6 +323,10 @@ pub fn run(
                     }
                 }
                 last_coupling = coupling;
+                if pattern_anchor[2] > 0.0 {
+                    pattern_anchor[2] = (pattern_anchor[2] - w.touchdown_speed_m_s * dt).max(0.0);
+                    pattern.set_anchor(&pattern_anchor);
+                }
                 // Eq. 4 in the leader frame: C along the inward normal.
                 pattern.step_with_coupling(dt, &[0.0, 0.0, -coupling], w.coupling_scale);
                 anchor.step(dt);
@@ -342,7 +372,9 @@ pub fn run(
                     acceleration: accel,
                     wrench: Vector6::zeros(),
                 };
-                if contact_seen && tick % TRAIN_EVERY == 0 {
+                // Train on the counted periods only: in the touch-down period C is still
+                // rising toward the surface's value.
+                if contact_felt && tick_period >= 1 && tick % TRAIN_EVERY == 0 {
                     samples.push((u, coupling));
                 }
                 (target, coupling, predicted, local.position)
@@ -357,7 +389,7 @@ pub fn run(
                 Vector2::new(tool_leader.x - desired.x, tool_leader.y - desired.y).norm() * 1e3;
             records.push(TickRecord {
                 execution: execution as u32,
-                period,
+                period: tick_period,
                 t: obs.time,
                 force_target: w.force_target_n,
                 force_sensor,
@@ -392,7 +424,7 @@ pub fn run(
                     "force limit {limit:.1} N exceeded (wrist sensor {force_filtered:.1} N) at t={:.3} s of execution {execution}",
                     obs.time
                 );
-                steps += (tick + 1) * sim.substeps();
+                steps += tick * sim.substeps();
                 sim_time += sim.time();
                 break 'executions;
             }
