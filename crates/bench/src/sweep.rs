@@ -6,7 +6,8 @@
 //! writes each cell's results folder `OUT/cells/CELL/` through
 //! [`crate::run_loaded_and_write`] (atomic: a staging folder renamed into place) and then
 //! rebuilds `OUT/summary.csv` (one row per cell) from the cells' own `summary.csv` files,
-//! atomically. A cell is finished when `OUT/cells/CELL/summary.csv` exists, so a sweep run
+//! atomically. A cell is finished when `OUT/cells/CELL/summary.csv` exists and its
+//! `inputs.toml` matches the cell's scenario text and overrides, so a sweep run
 //! again after an interruption only runs the missing cells.
 //!
 //! The summary columns are `cell_index`, `cell`, `scenario`, the varied parameters, every
@@ -178,7 +179,15 @@ fn run_cell(cell: &Cell, cells_dir: &Path) -> Outcome {
     let work = || -> Result<(), String> {
         let mut ls = scenario::load_with_overrides(&cell.file, &cell.overrides)?;
         ls.name = cell.scenario.clone();
-        crate::run_loaded_and_write(&ls, Some(&cells_dir.join(&cell.id)), None)?;
+        let inputs = cell_inputs(cell)?;
+        let dir = cells_dir.join(&cell.id);
+        crate::run_loaded_and_write(&ls, Some(&dir), None)?;
+        // Recorded after the results are in place: an interruption in between only means
+        // the cell runs again.
+        let tmp = dir.join(format!(".{CELL_INPUTS}.partial"));
+        std::fs::write(&tmp, inputs).map_err(|e| format!("{}: {e}", tmp.display()))?;
+        std::fs::rename(&tmp, dir.join(CELL_INPUTS))
+            .map_err(|e| format!("{}: {e}", dir.display()))?;
         Ok(())
     };
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)) {
@@ -207,9 +216,32 @@ fn remove_stale_staging(cells_dir: &Path, id: &str) {
     }
 }
 
-/// Whether a cell's results folder is complete.
-pub fn is_finished(cells_dir: &Path, id: &str) -> bool {
-    cells_dir.join(id).join("summary.csv").is_file()
+/// The file in a cell's folder recording what the cell was computed from.
+pub const CELL_INPUTS: &str = "inputs.toml";
+
+/// What a cell is computed from: its scenario file's text and its overrides (the model
+/// and demonstration files it names are not included).
+fn cell_inputs(cell: &Cell) -> Result<String, String> {
+    let text =
+        std::fs::read_to_string(&cell.file).map_err(|e| format!("{}: {e}", cell.file.display()))?;
+    let mut s = format!(
+        "# The scenario file and overrides this cell was computed from.\n{text}\n# overrides\n"
+    );
+    for (path, value) in &cell.overrides {
+        s.push_str(&format!("# {path} = {value}\n"));
+    }
+    Ok(s)
+}
+
+/// Whether a cell's results folder is complete and was computed from the cell's current
+/// inputs (a cell whose scenario file or overrides changed since is run again).
+pub fn is_finished(cells_dir: &Path, cell: &Cell) -> bool {
+    let dir = cells_dir.join(&cell.id);
+    if !dir.join("summary.csv").is_file() {
+        return false;
+    }
+    let recorded = std::fs::read_to_string(dir.join(CELL_INPUTS)).ok();
+    matches!((recorded, cell_inputs(cell)), (Some(r), Ok(now)) if r == now)
 }
 
 /// Runs the plan's cells (those of `opts.shard`) that are not finished (all with
@@ -229,7 +261,7 @@ pub fn run(plan: &Plan, opts: &Options) -> Result<Report, String> {
         .copied()
         .filter(|c| {
             remove_stale_staging(&cells_dir, &c.id);
-            opts.force || !is_finished(&cells_dir, &c.id)
+            opts.force || !is_finished(&cells_dir, c)
         })
         .collect();
 

@@ -431,3 +431,40 @@ settle_time_s = 1.0
     let svg = std::fs::read_to_string(out.join("rmse_vs_inclination.svg")).unwrap();
     assert!(svg.contains("<svg") && svg.contains("good") && svg.contains("bad"));
 }
+
+/// A finished cell whose scenario file changed since is not taken as finished.
+#[test]
+fn a_cell_whose_scenario_changed_is_run_again() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = bench::scenario::project_root();
+    let original = std::fs::read_to_string(root.join("scenarios/press_5N_0deg.toml")).unwrap();
+    let scenario = write(dir.path(), "mine.toml", &original);
+    let spec = write(
+        dir.path(),
+        "spec.toml",
+        &format!(
+            "description = \"edited scenario\"\nscenarios = [\"{}\", \"press_5N_30deg\"]\n[overrides]\nduration_s = 3.0\n[grid]\n\"press.ki\" = [5.0e-3, 1.0e-2]\n",
+            scenario.display()
+        ),
+    );
+    let out = dir.path().join("out");
+    let opts = sweep::Options::new(&out);
+    let plan = sweep::spec::load(&spec).unwrap();
+    assert_eq!(sweep::run(&plan, &opts).unwrap().ran, 4);
+    assert_eq!(
+        sweep::run(&plan, &opts).unwrap().skipped,
+        4,
+        "nothing changed"
+    );
+    std::fs::write(
+        &scenario,
+        original.replace("force_target_n = 5.0", "force_target_n = 6.0"),
+    )
+    .unwrap();
+    let again = sweep::run(&plan, &opts).unwrap();
+    assert_eq!(
+        (again.ran, again.skipped),
+        (2, 2),
+        "only the edited scenario's cells run"
+    );
+}
