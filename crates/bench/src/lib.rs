@@ -4,7 +4,7 @@
 //! - [`runner`]: runs a scenario on [`control_loop::Simulation`], recording every tick.
 //! - [`metrics`]: the summary, from MuJoCo's ground-truth contact force.
 //! - [`output`]: atomic results folders (`timeseries.csv`, `summary.csv`, and for
-//!   wiping `periods.csv`, `plot.svg`, `coupling_model.json`).
+//!   wiping `periods.csv`, `plot.svg`, `coupling_model.json`, `demonstration.csv`).
 //! - [`wiping`]: the force-adaptive wiping system (two-layer CC-DMP, eq. 6, LWPR).
 
 #![warn(missing_docs)]
@@ -60,6 +60,9 @@ pub fn run_loaded_and_write(
             &result.records,
             &result.periods,
         )?;
+    }
+    if !result.demonstration.is_empty() {
+        output::write_csv(&staging.file("demonstration.csv"), &result.demonstration)?;
     }
     if let Some(model) = &result.coupling_model {
         let f = staging.file("coupling_model.json");

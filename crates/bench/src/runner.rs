@@ -82,6 +82,24 @@ pub struct RunOutput {
     pub periods: Vec<metrics::PeriodRow>,
     /// The learned coupling model as LWPR JSON (wiping with learning).
     pub coupling_model: Option<String>,
+    /// The periods found in the demonstration (wiping; empty for press).
+    pub demonstration: Vec<DemoPeriod>,
+}
+
+/// One period of the demonstration, as written to `demonstration.csv`: what
+/// [`crate::wiping::pattern::extract`] found (the amplitude profile of the human motion).
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct DemoPeriod {
+    /// Period number (1-based).
+    pub period: u32,
+    /// Start (s, demonstration time).
+    pub start_s: f64,
+    /// End (s).
+    pub end_s: f64,
+    /// Duration (s).
+    pub duration_s: f64,
+    /// RMS radius of the pattern in this period (m).
+    pub amplitude_m: f64,
 }
 
 /// Minimum-jerk blend 0 -> 1 over `s` in [0, 1].
@@ -257,5 +275,6 @@ fn run_press(
         summary,
         periods: Vec::new(),
         coupling_model: None,
+        demonstration: Vec::new(),
     })
 }

@@ -53,6 +53,7 @@ fn min_jerk(s: f64) -> f64 {
 
 /// The primitives learned once from the demonstration.
 struct Learned {
+    demonstration: Vec<crate::runner::DemoPeriod>,
     pattern: PeriodicDmp,
     pattern_start: Vector3<f64>,
     pattern_start_velocity: Vector3<f64>,
@@ -99,7 +100,23 @@ fn learn_primitives(ls: &LoadedScenario, w: &WipingConfig) -> Result<Learned, St
         ..Default::default()
     };
     let anchor = DiscreteDmp::from_demonstration(&anchor_demo, config);
+    let demonstration = ex
+        .periods
+        .iter()
+        .zip(&ex.amplitudes)
+        .enumerate()
+        .map(
+            |(i, (&(start, end), &amplitude))| crate::runner::DemoPeriod {
+                period: i as u32 + 1,
+                start_s: start,
+                end_s: end,
+                duration_s: end - start,
+                amplitude_m: amplitude,
+            },
+        )
+        .collect();
     Ok(Learned {
+        demonstration,
         pattern,
         pattern_start,
         pattern_start_velocity,
@@ -471,5 +488,6 @@ pub fn run(
         summary,
         periods,
         coupling_model,
+        demonstration: learned.demonstration,
     })
 }
