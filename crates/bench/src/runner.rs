@@ -7,7 +7,8 @@
 use std::time::Instant;
 
 use control_loop::{
-    CartesianImpedance, LowPass, Observation, PoseTarget, Rates, Simulation, WristCompensation,
+    CartesianImpedance, ContactTruth, LowPass, Observation, PoseTarget, Rates, Simulation,
+    WristCompensation,
 };
 use indicatif::ProgressBar;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
@@ -108,6 +109,83 @@ fn min_jerk(s: f64) -> f64 {
     s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
 }
 
+/// The approach: the pose at fraction `s` (0..1, minimum jerk) of the way from `start` to
+/// `end_position` with orientation `end_rotation` (position lerp, orientation slerp).
+pub(crate) fn approach_pose(
+    start: &Isometry3<f64>,
+    end_position: &Point3<f64>,
+    end_rotation: &UnitQuaternion<f64>,
+    s: f64,
+) -> Isometry3<f64> {
+    let s = min_jerk(s);
+    let pos = start.translation.vector.lerp(&end_position.coords, s);
+    Isometry3::from_parts(
+        Translation3::from(pos),
+        start.rotation.slerp(end_rotation, s),
+    )
+}
+
+/// Loads the scenario's scene at its rates, with the tool-weight compensation of its wrist.
+pub(crate) fn load_simulation(
+    ls: &LoadedScenario,
+) -> Result<(Simulation, WristCompensation), String> {
+    let rates = Rates {
+        physics_hz: ls.scenario.scene.physics_hz,
+        control_hz: ls.scenario.scene.control_hz,
+    };
+    let sim = Simulation::load(&ls.model, rates)?;
+    let comp = WristCompensation {
+        tool_mass: sim.ids().tool_mass,
+        gravity: Vector3::new(0.0, 0.0, -9.81),
+    };
+    Ok((sim, comp))
+}
+
+impl TickRecord {
+    /// A tick's measured part: the wrist's normal force and everything read from the
+    /// ground truth (contact force and point, the tool in the true surface frame, the pad's
+    /// tilt); the task's own columns are NaN (0 for execution and period) for the caller
+    /// to fill in.
+    pub(crate) fn measured(
+        obs: &Observation,
+        truth: &ContactTruth,
+        force_target: f64,
+        force_sensor: f64,
+        force_sensor_filtered: f64,
+        torque_clipped: usize,
+    ) -> TickRecord {
+        let contact = truth.point_in_surface();
+        let tool = truth
+            .surface_pose
+            .inverse_transform_point(&Point3::from(obs.tcp.translation.vector));
+        TickRecord {
+            execution: 0,
+            period: 0,
+            t: obs.time,
+            force_target,
+            force_sensor,
+            force_sensor_filtered,
+            force_contact: truth.normal_force,
+            in_contact: truth.in_contact as u8,
+            contact_x: contact.x,
+            contact_y: contact.y,
+            tool_x: tool.x,
+            tool_y: tool.y,
+            tool_z: tool.z,
+            target_depth: f64::NAN,
+            coupling: f64::NAN,
+            coupling_predicted: f64::NAN,
+            desired_x: f64::NAN,
+            desired_y: f64::NAN,
+            desired_z: f64::NAN,
+            path_error_mm: f64::NAN,
+            tilt_error_deg: tilt_error_deg(&obs.tcp.rotation, &truth.surface_pose),
+            surface_height: f64::NAN,
+            torque_clipped: torque_clipped as u8,
+        }
+    }
+}
+
 /// Runs the scenario (press or wiping). `progress`, when given, advances once per
 /// control tick.
 pub fn run(ls: &LoadedScenario, progress: Option<&ProgressBar>) -> Result<RunOutput, String> {
@@ -156,11 +234,7 @@ fn run_press(
     progress: Option<&ProgressBar>,
 ) -> Result<RunOutput, String> {
     let sc = &ls.scenario;
-    let rates = Rates {
-        physics_hz: sc.scene.physics_hz,
-        control_hz: sc.scene.control_hz,
-    };
-    let mut sim = Simulation::load(&ls.model, rates)?;
+    let (mut sim, comp) = load_simulation(ls)?;
     if let Some(q) = sc.scene.initial_q {
         sim.set_arm_posture(&q.into());
     }
@@ -172,10 +246,6 @@ fn run_press(
     let mut obs = Observation::default();
     sim.observe(&mut obs);
 
-    let comp = WristCompensation {
-        tool_mass: sim.ids().tool_mass,
-        gravity: Vector3::new(0.0, 0.0, -9.81),
-    };
     // Orientation relationship to the surface: the pad's axis against the normal.
     let start_pose = obs.tcp;
     let rel_rotation = obs.surface.pose.rotation.inverse()
@@ -203,12 +273,14 @@ fn run_press(
         let target_rotation = obs.surface.pose.rotation * rel_rotation;
         let depth;
         let target = if t < sc.scene.approach_time_s {
-            let s = min_jerk(t / sc.scene.approach_time_s.max(1e-9));
             let above = obs.surface.pose * Point3::new(cx, cy, p.start_height_m);
-            let pos = start_pose.translation.vector.lerp(&above.coords, s);
-            let rot = start_pose.rotation.slerp(&target_rotation, s);
             depth = -p.start_height_m;
-            Isometry3::from_parts(Translation3::from(pos), rot)
+            approach_pose(
+                &start_pose,
+                &above,
+                &target_rotation,
+                t / sc.scene.approach_time_s.max(1e-9),
+            )
         } else {
             // PI force loop along the normal (rate-limited), moving the target into the surface.
             let error = p.force_target_n - force_filtered;
@@ -221,34 +293,16 @@ fn run_press(
         controller.torques_into(&obs, &PoseTarget::at_rest(target), &mut tau);
         let clipped = sim.apply_torques(&tau);
 
-        let contact_local = truth.point_in_surface();
-        let tool_local = truth
-            .surface_pose
-            .inverse_transform_point(&Point3::from(obs.tcp.translation.vector));
         records.push(TickRecord {
-            execution: 0,
-            period: 0,
-            t,
-            force_target: p.force_target_n,
-            force_sensor,
-            force_sensor_filtered: force_filtered,
-            force_contact: truth.normal_force,
-            in_contact: truth.in_contact as u8,
-            contact_x: contact_local.x,
-            contact_y: contact_local.y,
-            tool_x: tool_local.x,
-            tool_y: tool_local.y,
-            tool_z: tool_local.z,
             target_depth: depth,
-            coupling: f64::NAN,
-            coupling_predicted: f64::NAN,
-            desired_x: f64::NAN,
-            desired_y: f64::NAN,
-            desired_z: f64::NAN,
-            path_error_mm: f64::NAN,
-            tilt_error_deg: tilt_error_deg(&obs.tcp.rotation, &truth.surface_pose),
-            surface_height: f64::NAN,
-            torque_clipped: clipped as u8,
+            ..TickRecord::measured(
+                &obs,
+                &truth,
+                p.force_target_n,
+                force_sensor,
+                force_filtered,
+                clipped,
+            )
         });
         if let Some(pb) = progress {
             pb.inc(1);

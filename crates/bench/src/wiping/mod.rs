@@ -30,26 +30,18 @@ use cc_dmp::{
     PeriodicDmpConfig, PointKinematics, QuaternionDmp, QuaternionDmpConfig, SpatialScaling,
     VirtualLeader, VirtualLeaderConfig,
 };
-use control_loop::{
-    CartesianImpedance, JointVector, LowPass, Observation, PoseTarget, Rates, Simulation,
-    WristCompensation,
-};
+use control_loop::{CartesianImpedance, JointVector, LowPass, Observation, PoseTarget};
 use indicatif::ProgressBar;
 use nalgebra::{DMatrix, DVector, Isometry3, Point3, Translation3, Vector2, Vector3, Vector6};
 
 use crate::metrics::{self, RunInfo};
-use crate::runner::{aligned_orientation, tilt_error_deg, RunOutput, TickRecord};
+use crate::runner::{aligned_orientation, approach_pose, load_simulation, RunOutput, TickRecord};
 use crate::scenario::{LoadedScenario, WipingConfig};
 
 /// Shortest and longest demonstration period searched for (s).
 const PERIOD_SEARCH_S: (f64, f64) = (0.3, 3.0);
 /// LWPR trains on every this-many control ticks (decorrelates the samples).
 const TRAIN_EVERY: usize = 5;
-
-fn min_jerk(s: f64) -> f64 {
-    let s = s.clamp(0.0, 1.0);
-    s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
-}
 
 /// The primitives learned once from the demonstration.
 struct Learned {
@@ -191,11 +183,7 @@ pub fn run(
         None if w.learn => Some(new_lwpr(w)),
         None => None,
     };
-    let rates = Rates {
-        physics_hz: sc.scene.physics_hz,
-        control_hz: sc.scene.control_hz,
-    };
-    let mut sim = Simulation::load(&ls.model, rates)?;
+    let (mut sim, comp) = load_simulation(ls)?;
     let dt = sim.control_dt();
     let approach_ticks = (sc.scene.approach_time_s / dt).round() as usize;
     // One touch-down period (period 0) before the counted periods.
@@ -208,10 +196,6 @@ pub fn run(
         w.coupling_scale * tau * tau / learned.pattern.config().gains.stiffness;
     let touchdown_rate = w.touchdown_speed_m_s / metres_per_coupling;
     let mut records = Vec::with_capacity(w.executions * (approach_ticks + wiping_ticks));
-    let comp = WristCompensation {
-        tool_mass: sim.ids().tool_mass,
-        gravity: Vector3::new(0.0, 0.0, -9.81),
-    };
     let limit = w.force_limit();
     let mut obs = Observation::default();
     let mut tau = JointVector::zeros();
@@ -307,14 +291,13 @@ pub fn run(
 
             let (target, coupling, predicted, desired) = if tick < approach_ticks {
                 // Approach: from the start pose to above the pattern's first point.
-                let s = min_jerk((tick + 1) as f64 / approach_ticks as f64);
                 let above = leader.pose * Point3::from(start_local);
-                let rot = start_pose
-                    .rotation
-                    .slerp(&(leader.pose.rotation * relative), s);
-                let pos = start_pose.translation.vector.lerp(&above.coords, s);
-                let target =
-                    PoseTarget::at_rest(Isometry3::from_parts(Translation3::from(pos), rot));
+                let target = PoseTarget::at_rest(approach_pose(
+                    &start_pose,
+                    &above,
+                    &(leader.pose.rotation * relative),
+                    (tick + 1) as f64 / approach_ticks as f64,
+                ));
                 (target, f64::NAN, f64::NAN, start_local)
             } else {
                 // Eq. 5/6: learned coupling at u plus the force controller's correction.
@@ -354,11 +337,11 @@ pub fn run(
                 last_phase = pattern.phase();
                 let mut v = [0.0; 3];
                 anchor.velocity_into(&mut v);
+                let anchor_position = vec3(anchor.position());
                 let anchor_frame = LeaderState {
-                    pose: Isometry3::translation(
-                        anchor.position()[0],
-                        anchor.position()[1],
-                        anchor.position()[2],
+                    pose: Isometry3::from_parts(
+                        Translation3::from(anchor_position),
+                        Default::default(),
                     ),
                     linear_velocity: Vector3::from(v),
                     angular_velocity: Vector3::zeros(),
@@ -374,12 +357,12 @@ pub fn run(
                 let local = transport(&anchor_frame, &pattern_kin);
                 let world = transport(&leader, &local);
                 orientation.step(dt);
-                let rel = &orientation;
-                let rot = rel.follower_orientation(&leader.pose.rotation);
+                let rot = orientation.follower_orientation(&leader.pose.rotation);
                 let mut twist = Vector6::zeros();
                 twist.fixed_rows_mut::<3>(0).copy_from(&world.velocity);
                 twist.fixed_rows_mut::<3>(3).copy_from(
-                    &rel.follower_angular_velocity(&leader.pose.rotation, &leader.angular_velocity),
+                    &orientation
+                        .follower_angular_velocity(&leader.pose.rotation, &leader.angular_velocity),
                 );
                 let mut accel = Vector6::zeros();
                 accel.fixed_rows_mut::<3>(0).copy_from(&world.acceleration);
@@ -398,40 +381,34 @@ pub fn run(
             };
             controller_impedance.torques_into(&obs, &target, &mut tau);
             let clipped = sim.apply_torques(&tau);
-            let contact_local = truth.point_in_surface();
-            let tool_true = truth
-                .surface_pose
-                .inverse_transform_point(&Point3::from(obs.tcp.translation.vector));
             let path_error =
                 Vector2::new(tool_leader.x - desired.x, tool_leader.y - desired.y).norm() * 1e3;
             records.push(TickRecord {
                 execution: execution as u32,
                 period: tick_period,
-                t: obs.time,
-                force_target: w.force_target_n,
-                force_sensor,
-                force_sensor_filtered: force_filtered,
-                force_contact: truth.normal_force,
-                in_contact: truth.in_contact as u8,
-                contact_x: contact_local.x,
-                contact_y: contact_local.y,
-                tool_x: tool_true.x,
-                tool_y: tool_true.y,
-                tool_z: tool_true.z,
-                target_depth: f64::NAN,
                 coupling,
                 coupling_predicted: predicted,
                 desired_x: desired.x,
                 desired_y: desired.y,
                 desired_z: desired.z,
-                path_error_mm: if period > 0 { path_error } else { f64::NAN },
-                tilt_error_deg: tilt_error_deg(&obs.tcp.rotation, &truth.surface_pose),
+                path_error_mm: if tick_period > 0 {
+                    path_error
+                } else {
+                    f64::NAN
+                },
                 surface_height: if truth.in_contact {
                     leader.pose.inverse_transform_point(&truth.point).z
                 } else {
                     f64::NAN
                 },
-                torque_clipped: clipped as u8,
+                ..TickRecord::measured(
+                    &obs,
+                    &truth,
+                    w.force_target_n,
+                    force_sensor,
+                    force_filtered,
+                    clipped,
+                )
             });
             if let Some(pb) = progress {
                 pb.inc(1);
