@@ -1,20 +1,30 @@
-//! The benchmark harness: scenario files, the runner, metrics and CSV output.
+//! The benchmark harness: scenario files, the episode driver, metrics and CSV output.
 //!
 //! - [`scenario`]: `scenarios/*.toml` (serde, unknown fields rejected with file and field).
-//! - [`runner`]: runs a scenario on [`control_loop::Simulation`], recording every tick.
-//! - [`metrics`]: the summary, from MuJoCo's ground-truth contact force.
+//! - [`methods`]: the controller a scenario asks for (press, or a wiping method).
+//! - [`episode`]: the episode driver, generic over the controller: observe, tick, apply,
+//!   record with the ground truth, stop checks, advance.
+//! - [`runner`]: one scenario end to end (simulation, controller, driver, metrics).
+//! - [`record`]: the per-tick record; [`metrics`]: the summary, from MuJoCo's ground-truth
+//!   contact force; [`plot`]: `plot.svg`.
 //! - [`output`]: atomic results folders (`timeseries.csv`, `summary.csv`, and for
 //!   wiping `periods.csv`, `plot.svg`, `coupling_model.json`, `demonstration.csv`).
-//! - [`wiping`]: the force-adaptive wiping system (two-layer CC-DMP, eq. 6, LWPR).
+//! - [`sweep`]: sweeps, shards, merge, the regression gate, gain comparison.
 
 #![warn(missing_docs)]
 
+pub mod episode;
+pub mod error;
+pub mod methods;
 pub mod metrics;
 pub mod output;
+pub mod plot;
+pub mod record;
 pub mod runner;
 pub mod scenario;
 pub mod sweep;
-pub mod wiping;
+
+pub use error::Error;
 
 use std::path::{Path, PathBuf};
 
@@ -27,7 +37,7 @@ pub fn run_and_write(
     file: &Path,
     out: Option<&Path>,
     progress: Option<&indicatif::ProgressBar>,
-) -> Result<(PathBuf, metrics::Summary), String> {
+) -> Result<(PathBuf, metrics::Summary), Error> {
     let ls = scenario::load(file)?;
     run_loaded_and_write(&ls, out, progress)
 }
@@ -37,7 +47,7 @@ pub fn run_loaded_and_write(
     ls: &scenario::LoadedScenario,
     out: Option<&Path>,
     progress: Option<&indicatif::ProgressBar>,
-) -> Result<(PathBuf, metrics::Summary), String> {
+) -> Result<(PathBuf, metrics::Summary), Error> {
     let out = out
         .map(Path::to_path_buf)
         .unwrap_or_else(|| scenario::project_root().join("results").join(&ls.name));
@@ -54,7 +64,7 @@ pub fn run_loaded_and_write(
     )?;
     if !result.periods.is_empty() {
         output::write_csv(&staging.file("periods.csv"), &result.periods)?;
-        wiping::plot::draw(
+        plot::draw(
             &staging.file("plot.svg"),
             &ls.name,
             &result.records,
@@ -66,7 +76,7 @@ pub fn run_loaded_and_write(
     }
     if let Some(model) = &result.coupling_model {
         let f = staging.file("coupling_model.json");
-        std::fs::write(&f, model).map_err(|e| format!("{}: {e}", f.display()))?;
+        std::fs::write(&f, model).map_err(|e| Error::output(&f, e))?;
     }
     let dir = staging.commit()?;
     Ok((dir, result.summary))

@@ -9,7 +9,7 @@
 
 use serde::Serialize;
 
-use crate::runner::TickRecord;
+use crate::record::TickRecord;
 
 /// One run's summary, as written to `summary.csv` (one header, one row). Wiping-only
 /// columns are NaN for a press scenario.

@@ -9,14 +9,15 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
+use crate::error::{Error, Result};
+
 /// Writes `rows` as CSV with a header into `path`.
-pub fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<(), String> {
-    let mut w = csv::Writer::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+pub fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<()> {
+    let mut w = csv::Writer::from_path(path).map_err(|e| Error::output(path, e))?;
     for r in rows {
-        w.serialize(r)
-            .map_err(|e| format!("{}: {e}", path.display()))?;
+        w.serialize(r).map_err(|e| Error::output(path, e))?;
     }
-    w.flush().map_err(|e| format!("{}: {e}", path.display()))
+    w.flush().map_err(|e| Error::output(path, e))
 }
 
 /// A results folder being written.
@@ -27,16 +28,16 @@ pub struct Staging {
 
 impl Staging {
     /// Starts writing the folder `dest` (created with its parents at commit).
-    pub fn new(dest: &Path) -> Result<Staging, String> {
+    pub fn new(dest: &Path) -> Result<Staging> {
         let parent = dest.parent().unwrap_or(Path::new("."));
-        fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
+        fs::create_dir_all(parent).map_err(|e| Error::output(parent, e))?;
         let name = dest
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| "results".into());
         let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
         let _ = fs::remove_dir_all(&staging);
-        fs::create_dir_all(&staging).map_err(|e| format!("{}: {e}", staging.display()))?;
+        fs::create_dir_all(&staging).map_err(|e| Error::output(&staging, e))?;
         Ok(Staging {
             staging,
             dest: dest.to_path_buf(),
@@ -49,7 +50,7 @@ impl Staging {
     }
 
     /// Moves the staging folder into place, replacing an older `dest`.
-    pub fn commit(self) -> Result<PathBuf, String> {
+    pub fn commit(self) -> Result<PathBuf> {
         let old = self.staging.with_extension("old");
         if old.exists() {
             // Left by a commit interrupted between its two renames: recover it.
@@ -60,14 +61,14 @@ impl Staging {
             }
         }
         if self.dest.exists() {
-            fs::rename(&self.dest, &old).map_err(|e| format!("{}: {e}", self.dest.display()))?;
+            fs::rename(&self.dest, &old).map_err(|e| Error::output(&self.dest, e))?;
         }
         if let Err(e) = fs::rename(&self.staging, &self.dest) {
             // Put the earlier results back where they were.
             if old.exists() {
                 let _ = fs::rename(&old, &self.dest);
             }
-            return Err(format!("{}: {e}", self.dest.display()));
+            return Err(Error::output(&self.dest, e));
         }
         let _ = fs::remove_dir_all(&old);
         Ok(self.dest.clone())

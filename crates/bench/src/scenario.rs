@@ -8,6 +8,21 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
+pub use controllers::wiping::{ForceRate, Method, WipingConfig};
+pub use controllers::PressConfig;
+
+use crate::error::Error;
+
+/// The task a scenario runs: exactly one of its `[press]` and `[wiping]` tables (checked
+/// by [`Scenario::validate`]).
+#[derive(Debug, Clone, Copy)]
+pub enum Task<'a> {
+    /// Press on one point with a PI force loop.
+    Press(&'a PressConfig),
+    /// The force-adaptive wiping task.
+    Wiping(&'a WipingConfig),
+}
+
 /// A scenario: what scene, which surface, which task, which gains.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -135,145 +150,7 @@ impl SurfaceConfig {
     }
 }
 
-/// Press the pad on one point of the surface at a target force with a PI loop along
-/// the normal (the loop moves the impedance target into the surface).
-#[derive(Debug, Clone, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct PressConfig {
-    /// Target normal force F_g (N). Typical 2-30.
-    pub force_target_n: f64,
-    /// Contact point in the surface frame (m), x and y.
-    #[serde(default)]
-    pub contact_point_m: [f64; 2],
-    /// Height above the surface where the approach ends and the force loop starts (m).
-    #[serde(default = "default_start_height")]
-    pub start_height_m: f64,
-    /// Proportional gain of the force loop (m/N).
-    #[serde(default = "default_kp")]
-    pub kp: f64,
-    /// Integral gain of the force loop (m/(N s)).
-    #[serde(default = "default_ki")]
-    pub ki: f64,
-    /// Fastest the loop may move the target along the normal (m/s).
-    #[serde(default = "default_max_speed")]
-    pub max_speed_m_s: f64,
-}
-
-fn default_start_height() -> f64 {
-    0.02
-}
-fn default_kp() -> f64 {
-    2.0e-4
-}
-fn default_ki() -> f64 {
-    5.0e-3
-}
-fn default_max_speed() -> f64 {
-    0.03
-}
-
-/// The force-adaptive wiping task: a two-layer CC-DMP in the surface (leader) frame, a
-/// discrete setting-point motion across the surface carrying the periodic pattern learned
-/// from a demonstration, and the coupling term along the normal adjusted by the force
-/// controller of eq. 6 and learned over the contact position by LWPR across executions.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields, default)]
-pub struct WipingConfig {
-    /// Target normal force F_g (N). Typical 2-20.
-    pub force_target_n: f64,
-    /// Safety limit on the wrist sensor's normal force (N): above it the execution stops
-    /// and the reason is recorded, as a real robot's safety layer would. Default 4 F_g.
-    pub force_limit_n: Option<f64>,
-    /// Demonstration CSV `t,x,y,z` (s, m), relative to the scenario file; default the
-    /// shipped `scenarios/demos/wiping_circles.csv`.
-    pub demonstration: Option<PathBuf>,
-    /// Executions (the first cold, the later ones start from the learned coupling).
-    pub executions: usize,
-    /// Counted wiping periods per execution, after the touch-down period (period 0) in
-    /// which the pad comes into contact.
-    pub periods: usize,
-    /// Period of the pattern when executed (s); the demonstration's is time-scaled to it.
-    pub period_s: f64,
-    /// RMS radius of the pattern when executed (m); the demonstration's amplitude is
-    /// rescaled to it.
-    pub amplitude_m: f64,
-    /// Start of the setting-point path in the surface frame (m).
-    pub path_start_m: [f64; 2],
-    /// End of the setting-point path in the surface frame (m).
-    pub path_end_m: [f64; 2],
-    /// Height above the (believed) surface where each execution starts (m).
-    pub hover_m: f64,
-    /// During the touch-down period (period 0, before the counted periods) the coupling
-    /// term may move the tool toward the surface no faster than this (m/s).
-    pub touchdown_speed_m_s: f64,
-    /// k_C of eq. 6: coupling change per unit of controller output.
-    pub k_c: f64,
-    /// k_F of eq. 6: proportional gain on the force error.
-    pub k_f: f64,
-    /// d_F of eq. 6: derivative gain on the force rate (s).
-    pub d_f: f64,
-    /// How dF of eq. 6 is estimated: "filtered" (filtered finite difference) or
-    /// "interpolated" (2-D radial-basis interpolation over contact positions).
-    pub force_rate: String,
-    /// scale_C^L of eq. 4 (per execution; 1 by default).
-    pub coupling_scale: f64,
-    /// Learn the coupling term with LWPR across executions.
-    pub learn: bool,
-    /// LWPR's initial distance metric (in inputs normalised by `lwpr_input_range_m`).
-    pub lwpr_init_d: f64,
-    /// Half-width of the contact-position range LWPR normalises its input by (m).
-    pub lwpr_input_range_m: f64,
-    /// LWPR's initial forgetting factor (the reference library's default is 0.999; the
-    /// coupling's targets change from one execution to the next as it improves, so older
-    /// data should fade faster).
-    pub lwpr_init_lambda: f64,
-    /// LWPR's final forgetting factor (reference default 0.99999).
-    pub lwpr_final_lambda: f64,
-    /// Load a learned coupling model (LWPR JSON, relative to the scenario file) before the
-    /// first execution.
-    pub coupling_model_in: Option<PathBuf>,
-    /// Save the learned coupling model into the results folder (`coupling_model.json`).
-    pub save_coupling_model: bool,
-}
-
-impl Default for WipingConfig {
-    fn default() -> Self {
-        WipingConfig {
-            force_target_n: 5.0,
-            force_limit_n: None,
-            demonstration: None,
-            executions: 4,
-            periods: 6,
-            period_s: 2.0,
-            amplitude_m: 0.025,
-            path_start_m: [-0.04, 0.0],
-            path_end_m: [0.04, 0.0],
-            hover_m: 0.01,
-            touchdown_speed_m_s: 0.02,
-            k_c: 0.02,
-            k_f: 1.0,
-            d_f: 0.05,
-            force_rate: "filtered".into(),
-            coupling_scale: 1.0,
-            learn: true,
-            lwpr_init_d: 25.0,
-            lwpr_input_range_m: 0.1,
-            lwpr_init_lambda: 0.95,
-            lwpr_final_lambda: 0.99,
-            coupling_model_in: None,
-            save_coupling_model: true,
-        }
-    }
-}
-
-impl WipingConfig {
-    /// The force limit (N).
-    pub fn force_limit(&self) -> f64 {
-        self.force_limit_n.unwrap_or(4.0 * self.force_target_n)
-    }
-}
-
-/// Cartesian impedance gains (see `control_loop::ImpedanceGains`).
+/// Cartesian impedance gains (see `controllers::ImpedanceGains`).
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct ImpedanceConfig {
@@ -291,7 +168,7 @@ pub struct ImpedanceConfig {
 
 impl Default for ImpedanceConfig {
     fn default() -> Self {
-        let g = control_loop::ImpedanceGains::default();
+        let g = controllers::ImpedanceGains::default();
         ImpedanceConfig {
             translational_stiffness: g.translational_stiffness,
             rotational_stiffness: g.rotational_stiffness,
@@ -304,8 +181,8 @@ impl Default for ImpedanceConfig {
 
 impl ImpedanceConfig {
     /// As controller gains.
-    pub fn gains(&self) -> control_loop::ImpedanceGains {
-        control_loop::ImpedanceGains {
+    pub fn gains(&self) -> controllers::ImpedanceGains {
+        controllers::ImpedanceGains {
             translational_stiffness: self.translational_stiffness,
             rotational_stiffness: self.rotational_stiffness,
             damping_ratio: self.damping_ratio,
@@ -365,7 +242,7 @@ pub fn resolve(arg: &str) -> PathBuf {
 }
 
 /// Reads, parses and checks a scenario file. Errors name the file (and the field).
-pub fn load(file: &Path) -> Result<LoadedScenario, String> {
+pub fn load(file: &Path) -> Result<LoadedScenario, Error> {
     load_with_overrides(file, &[])
 }
 
@@ -376,33 +253,41 @@ pub type Override = (String, toml::Value);
 /// As [`load`], with fields replaced (or added) by `overrides` before the scenario is
 /// checked, so an override is validated like a field written in the file. A path whose
 /// parent is not a table, or a field the scenario does not know, is an error naming it.
-pub fn load_with_overrides(file: &Path, overrides: &[Override]) -> Result<LoadedScenario, String> {
-    let text = std::fs::read_to_string(file).map_err(|e| format!("{}: {e}", file.display()))?;
+pub fn load_with_overrides(file: &Path, overrides: &[Override]) -> Result<LoadedScenario, Error> {
+    let here = |message: String| Error::Scenario {
+        file: file.to_path_buf(),
+        message,
+    };
+    let text = std::fs::read_to_string(file).map_err(|e| here(e.to_string()))?;
     if overrides.is_empty() {
         // Straight from the text, so errors carry the line and column.
-        let scenario = parse(&text).map_err(|e| format!("{}: {e}", file.display()))?;
+        let scenario = parse(&text).map_err(here)?;
         return resolved(file, scenario);
     }
-    let mut value: toml::Table = toml::from_str(&text)
-        .map_err(|e| format!("{}: {}", file.display(), e.to_string().trim_end()))?;
+    let mut value: toml::Table =
+        toml::from_str(&text).map_err(|e| here(e.to_string().trim_end().to_string()))?;
     for (path, v) in overrides {
-        set_path(&mut value, path, v.clone()).map_err(|e| format!("{}: {e}", file.display()))?;
+        set_path(&mut value, path, v.clone()).map_err(|message| Error::FieldPath {
+            file: file.to_path_buf(),
+            message,
+        })?;
     }
     let scenario: Scenario =
         toml::Value::Table(value)
             .try_into()
             .map_err(|e: toml::de::Error| {
                 let msg = e.to_string().trim_end().to_string();
-                format!("{} (with overrides): {msg}", file.display())
+                Error::Scenario {
+                    file: file.to_path_buf(),
+                    message: format!("with overrides: {msg}"),
+                }
             })?;
-    scenario
-        .validate()
-        .map_err(|e| format!("{}: {e}", file.display()))?;
+    scenario.validate().map_err(here)?;
     resolved(file, scenario)
 }
 
 /// Resolves the paths of a parsed scenario relative to its file.
-fn resolved(file: &Path, scenario: Scenario) -> Result<LoadedScenario, String> {
+fn resolved(file: &Path, scenario: Scenario) -> Result<LoadedScenario, Error> {
     let dir = file.parent().unwrap_or(Path::new("."));
     let model = match &scenario.scene.model {
         Some(m) => dir.join(m),
@@ -429,11 +314,12 @@ fn resolved(file: &Path, scenario: Scenario) -> Result<LoadedScenario, String> {
     for (path, field) in must_exist {
         if let Some(p) = path {
             if !p.is_file() {
-                return Err(format!(
-                    "{}: field `{field}`: {} does not exist",
-                    file.display(),
-                    p.display()
-                ));
+                return Err(Error::Input {
+                    scenario: file.to_path_buf(),
+                    field,
+                    path: p.clone(),
+                    message: "does not exist".into(),
+                });
             }
         }
     }
@@ -475,6 +361,16 @@ pub fn parse(text: &str) -> Result<Scenario, String> {
 }
 
 impl Scenario {
+    /// The task. Panics on a scenario that has not passed [`Scenario::validate`] (every
+    /// scenario that [`load`] returns has).
+    pub fn task(&self) -> Task<'_> {
+        match (&self.press, &self.wiping) {
+            (Some(p), None) => Task::Press(p),
+            (None, Some(w)) => Task::Wiping(w),
+            _ => panic!("a validated scenario has exactly one task table"),
+        }
+    }
+
     /// Checks values that parse but make no sense; the message names the field.
     pub fn validate(&self) -> Result<(), String> {
         let positive = |v: f64, field: &str| {
@@ -563,12 +459,6 @@ impl Scenario {
                     return Err(format!("field `{field}` must be in (0, 1] (got {v})"));
                 }
             }
-            if w.force_rate != "filtered" && w.force_rate != "interpolated" {
-                return Err(format!(
-                    "field `wiping.force_rate` must be \"filtered\" or \"interpolated\" (got \"{}\")",
-                    w.force_rate
-                ));
-            }
         }
         for (v, field) in [
             (
@@ -634,10 +524,12 @@ mod tests {
         assert_eq!(ls.scenario.surface.tilt_deg, 45.0);
         let err = load_with_overrides(&file, &ov("surface.tilt_degs", toml::Value::Float(45.0)))
             .unwrap_err();
-        assert!(err.contains("tilt_degs"), "{err}");
+        assert!(err.is_field_path(), "{err}");
+        assert!(err.to_string().contains("tilt_degs"), "{err}");
         let err = load_with_overrides(&file, &ov("press.force_target_n", toml::Value::Float(-1.0)))
             .unwrap_err();
-        assert!(err.contains("press.force_target_n"), "{err}");
+        assert!(!err.is_field_path(), "{err}");
+        assert!(err.to_string().contains("press.force_target_n"), "{err}");
         let _ = std::fs::remove_dir_all(dir);
     }
 

@@ -177,11 +177,12 @@ enum Outcome {
 
 fn run_cell(cell: &Cell, cells_dir: &Path) -> Outcome {
     let work = || -> Result<(), String> {
-        let mut ls = scenario::load_with_overrides(&cell.file, &cell.overrides)?;
+        let mut ls = scenario::load_with_overrides(&cell.file, &cell.overrides)
+            .map_err(|e| e.to_string())?;
         ls.name = cell.scenario.clone();
         let inputs = cell_inputs(cell)?;
         let dir = cells_dir.join(&cell.id);
-        crate::run_loaded_and_write(&ls, Some(&dir), None)?;
+        crate::run_loaded_and_write(&ls, Some(&dir), None).map_err(|e| e.to_string())?;
         // Recorded after the results are in place: an interruption in between only means
         // the cell runs again.
         let tmp = dir.join(format!(".{CELL_INPUTS}.partial"));

@@ -78,7 +78,8 @@ fn an_existing_results_folder_survives_a_failed_run() {
     let file = dir.path().join("bad.toml");
     std::fs::write(&file, "duration_s = -1.0\n[press]\nforce_target_n = 5.0\n").unwrap();
     let err = bench::run_and_write(&file, Some(&out), None).unwrap_err();
-    assert!(err.contains("duration_s"), "{err}");
+    assert!(matches!(err, bench::Error::Scenario { .. }), "{err}");
+    assert!(err.to_string().contains("duration_s"), "{err}");
     assert_eq!(
         std::fs::read_to_string(out.join("summary.csv")).unwrap(),
         "earlier results\n"

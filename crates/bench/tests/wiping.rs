@@ -220,7 +220,17 @@ fn a_malformed_demonstration_is_refused_with_its_file_named() {
     )
     .unwrap();
     let err = bench::runner::run(&ls, None).expect_err("must fail");
-    assert!(err.contains("demo.csv"), "{err}");
+    assert!(
+        matches!(
+            err,
+            bench::Error::Input {
+                field: "wiping.demonstration",
+                ..
+            }
+        ),
+        "{err}"
+    );
+    assert!(err.to_string().contains("demo.csv"), "{err}");
 }
 
 /// Same scenario, same bytes: the wiping timeseries is deterministic.

@@ -205,6 +205,82 @@ impl<P: LocalPrimitive> CcDmp<P> {
     }
 }
 
+/// The two-layer CC-DMP of the wiping system (Sec. V-B): a discrete *setting-point* DMP
+/// moves an anchor frame across the leader's surface (the hand's slow motion), and the
+/// periodic *pattern* is a CC-DMP follower of that anchor frame (eq. 3 with the anchor as
+/// its leader: a frame that translates with the setting point and does not rotate). The
+/// result, in the leader (surface) frame, is carried into the world by [`transport`]
+/// through the surface leader. The coupling term acts on the pattern (eq. 4), in the
+/// leader frame (the anchor frame has the leader's axes).
+#[derive(Debug, Clone)]
+pub struct TwoLayerCcDmp<P: LocalPrimitive> {
+    setting_point: DiscreteDmp,
+    pattern: CcDmp<P>,
+}
+
+impl<P: LocalPrimitive> TwoLayerCcDmp<P> {
+    /// A setting-point DMP (3-D, in the leader frame) carrying `pattern` (3-D, in the
+    /// anchor frame), both already reset to their start states.
+    pub fn new(setting_point: DiscreteDmp, pattern: P) -> Self {
+        let anchor = anchor_frame(&setting_point);
+        Self {
+            setting_point,
+            pattern: CcDmp::new(pattern, anchor),
+        }
+    }
+
+    /// Advances both layers by `dt` seconds, the pattern with coupling C (leader frame,
+    /// scaled by [`TwoLayerCcDmp::set_coupling_scale`]), and returns the pattern's
+    /// kinematics in the leader frame. Allocation-free.
+    pub fn step(&mut self, dt: f64, coupling: &Vector3<f64>) -> PointKinematics {
+        self.setting_point.step(dt);
+        let anchor = anchor_frame(&self.setting_point);
+        self.pattern.step(dt, &anchor, coupling)
+    }
+
+    /// The pattern's kinematics in the leader frame (setting point plus pattern).
+    pub fn local(&self) -> PointKinematics {
+        self.pattern.world()
+    }
+
+    /// The pattern's world kinematics for the surface leader `leader` (eq. 3).
+    pub fn world(&self, leader: &LeaderState) -> PointKinematics {
+        transport(leader, &self.local())
+    }
+
+    /// scale_C of eq. 4 for the pattern's coupling.
+    pub fn set_coupling_scale(&mut self, scale: f64) {
+        self.pattern.coupling_scale = scale;
+    }
+
+    /// The setting-point DMP.
+    pub fn setting_point(&self) -> &DiscreteDmp {
+        &self.setting_point
+    }
+
+    /// The pattern primitive (e.g. to read its phase).
+    pub fn pattern(&self) -> &P {
+        self.pattern.follower()
+    }
+
+    /// The pattern primitive, mutable (amplitude, period, anchor while running).
+    pub fn pattern_mut(&mut self) -> &mut P {
+        self.pattern.follower_mut()
+    }
+}
+
+/// The anchor frame of a setting point: its kinematics as a translating leader.
+fn anchor_frame(setting_point: &DiscreteDmp) -> LeaderState {
+    let k = setting_point.local_kinematics();
+    LeaderState {
+        pose: Isometry3::from_parts(Translation3::from(k.position), UnitQuaternion::identity()),
+        linear_velocity: k.velocity,
+        angular_velocity: Vector3::zeros(),
+        linear_acceleration: k.acceleration,
+        angular_acceleration: Vector3::zeros(),
+    }
+}
+
 /// Configuration of a [`VirtualLeader`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct VirtualLeaderConfig {

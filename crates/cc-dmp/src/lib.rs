@@ -45,7 +45,7 @@ pub mod periodic;
 
 pub use canonical::{DecayingPhase, GaussianBasis, PhaseOscillator, VonMisesBasis};
 pub use ccdmp::{
-    transport, CcDmp, LeaderState, LocalPrimitive, PointKinematics, VirtualLeader,
+    transport, CcDmp, LeaderState, LocalPrimitive, PointKinematics, TwoLayerCcDmp, VirtualLeader,
     VirtualLeaderConfig,
 };
 pub use coupling::KernelCoupling;

@@ -2,6 +2,9 @@
 //! made on this thread while each step runs. (One test in this binary, so nothing else
 //! allocates concurrently on the counted thread.)
 
+// The counting allocator is the only `unsafe` outside control-loop's FFI module.
+#![allow(unsafe_code)]
+
 use cc_dmp::{
     CcDmp, Demonstration, DiscreteDmp, DiscreteDmpConfig, ForceController, ForceInterpolator,
     ForceRateEstimator, Integrator, KernelCoupling, LeaderState, Lwpr, LwprConfig, PeriodicDmp,

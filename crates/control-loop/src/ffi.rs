@@ -4,6 +4,10 @@
 //! allocation-free site Jacobian (`MjData::jac_site` returns two fresh `Vec`s per call,
 //! which the control loop must not do at 500 Hz).
 
+// The one place of the product where `unsafe` is allowed (`unsafe_code` is denied
+// workspace-wide in Cargo.toml).
+#![allow(unsafe_code)]
+
 use mujoco_rs::mujoco_c;
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_model::traits::ModelType;

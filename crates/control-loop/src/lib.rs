@@ -11,31 +11,17 @@
 //!   control period (physics and control rates are separate). Ground truth
 //!   ([`sim::ContactTruth`], from MuJoCo's own contact forces) is read separately,
 //!   for the metrics only.
-//! - [`wrist`]: wrist force processing: tool-weight compensation, low-pass filter,
-//!   normal force in the surface frame.
-//! - [`impedance`]: Cartesian impedance controller with gravity/Coriolis compensation
-//!   and null-space posture control.
+//!
+//! The observation and command types, the impedance law and the wrist processing belong
+//! to the robot side and live in the MuJoCo-free crate `controllers`.
 //! - [`ffi`]: the one small module with `unsafe`.
 
 #![warn(missing_docs)]
 
 pub mod ffi;
-pub mod impedance;
 pub mod scene;
 pub mod sim;
-pub mod wrist;
 
-/// Number of arm joints.
-pub const ARM_DOF: usize = 7;
-
-/// Joint-space vector of the arm (rad, rad/s or N m depending on use).
-pub type JointVector = nalgebra::SVector<f64, ARM_DOF>;
-/// Tool-centre-point Jacobian: rows 0-2 linear, rows 3-5 angular, one column per arm joint.
-pub type Jacobian = nalgebra::SMatrix<f64, 6, ARM_DOF>;
-/// Joint-space mass matrix of the arm (kg m^2).
-pub type MassMatrix = nalgebra::SMatrix<f64, ARM_DOF, ARM_DOF>;
-
-pub use impedance::{CartesianImpedance, ImpedanceGains, PoseTarget};
+pub use controllers::{JointVector, Observation, SurfaceEstimate, ARM_DOF};
 pub use scene::{Scene, SceneError, SceneNames};
-pub use sim::{ContactTruth, Observation, Rates, SimError, Simulation, SurfaceEstimate};
-pub use wrist::{LowPass, WristCompensation};
+pub use sim::{ContactTruth, LoadError, Rates, SimError, Simulation};

@@ -12,12 +12,12 @@ use std::fmt;
 
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_model::traits::ModelType;
-use nalgebra::{
-    Isometry3, Matrix3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3, Vector6,
-};
+use nalgebra::{Isometry3, Matrix3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
-use crate::scene::{Scene, SceneIds};
-use crate::{ffi, Jacobian, JointVector, MassMatrix, ARM_DOF};
+use controllers::{JointVector, Observation, SurfaceEstimate, ARM_DOF};
+
+use crate::ffi;
+use crate::scene::{Scene, SceneError, SceneIds};
 
 /// Physics and control rates.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,90 +40,16 @@ impl Default for Rates {
 
 impl Rates {
     /// Physics steps per control period, or an error when the rates do not divide.
-    pub fn substeps(&self) -> Result<usize, String> {
+    pub fn substeps(&self) -> Result<usize, LoadError> {
         if !(self.physics_hz > 0.0 && self.control_hz > 0.0) {
-            return Err("rates must be positive".into());
+            return Err(LoadError::Rates(*self));
         }
         let n = self.physics_hz / self.control_hz;
         let rounded = n.round();
         if rounded < 1.0 || (n - rounded).abs() > 1e-9 {
-            return Err(format!(
-                "control_hz ({}) must divide physics_hz ({})",
-                self.control_hz, self.physics_hz
-            ));
+            return Err(LoadError::Rates(*self));
         }
         Ok(rounded as usize)
-    }
-}
-
-/// The surface pose and velocity as the scene's frame sensors report them
-/// (the controller's perception of the leader, `R_G^L` of eq. 3 comes from `pose`).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SurfaceEstimate {
-    /// Surface frame in the world: origin on the surface, z = outward normal.
-    pub pose: Isometry3<f64>,
-    /// Linear velocity of the frame origin, world (m/s).
-    pub linvel: Vector3<f64>,
-    /// Angular velocity, world (rad/s).
-    pub angvel: Vector3<f64>,
-}
-
-impl SurfaceEstimate {
-    /// The outward normal in the world.
-    pub fn normal(&self) -> Vector3<f64> {
-        self.pose.rotation * Vector3::z()
-    }
-}
-
-/// What the controller knows at one control tick.
-#[derive(Debug, Clone)]
-pub struct Observation {
-    /// Simulation time (s).
-    pub time: f64,
-    /// Joint positions (rad).
-    pub q: JointVector,
-    /// Joint velocities (rad/s).
-    pub dq: JointVector,
-    /// Tool-centre-point pose in the world.
-    pub tcp: Isometry3<f64>,
-    /// Tool-centre-point twist in the world: linear (m/s) then angular (rad/s).
-    pub tcp_twist: Vector6<f64>,
-    /// Tool-centre-point Jacobian (world frame).
-    pub jacobian: Jacobian,
-    /// Joint-space mass matrix.
-    pub mass: MassMatrix,
-    /// Gravity, Coriolis and centrifugal joint torques (`qfrc_bias`, N m).
-    pub bias: JointVector,
-    /// Wrist force reading in the sensor frame (N), raw.
-    pub wrist_force: Vector3<f64>,
-    /// Wrist torque reading in the sensor frame (N m), raw.
-    pub wrist_torque: Vector3<f64>,
-    /// Orientation of the wrist sensor frame in the world (from the arm's kinematics).
-    pub wrist_frame: UnitQuaternion<f64>,
-    /// The perceived surface.
-    pub surface: SurfaceEstimate,
-}
-
-impl Default for Observation {
-    fn default() -> Self {
-        Observation {
-            time: 0.0,
-            q: JointVector::zeros(),
-            dq: JointVector::zeros(),
-            tcp: Isometry3::identity(),
-            tcp_twist: Vector6::zeros(),
-            jacobian: Jacobian::zeros(),
-            mass: MassMatrix::identity(),
-            bias: JointVector::zeros(),
-            wrist_force: Vector3::zeros(),
-            wrist_torque: Vector3::zeros(),
-            wrist_frame: UnitQuaternion::identity(),
-            surface: SurfaceEstimate {
-                pose: Isometry3::identity(),
-                linvel: Vector3::zeros(),
-                angvel: Vector3::zeros(),
-            },
-        }
     }
 }
 
@@ -150,6 +76,27 @@ impl ContactTruth {
     pub fn point_in_surface(&self) -> Point3<f64> {
         self.surface_pose.inverse_transform_point(&self.point)
     }
+}
+
+/// Why a simulation could not be set up.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    /// The scene did not load or lacks a name of the contract.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// The rates are not positive, or the control rate does not divide the physics rate.
+    #[error("control_hz ({}) must be positive and divide physics_hz ({})", .0.control_hz, .0.physics_hz)]
+    Rates(Rates),
+    /// The model's timestep is not the physics rate's.
+    #[error("{file}: the model's timestep is {timestep} s but physics_hz is {physics_hz} (load the scene with Scene::load(file, Some(1.0 / physics_hz)))")]
+    Timestep {
+        /// The scene file.
+        file: std::path::PathBuf,
+        /// The model's timestep (s).
+        timestep: f64,
+        /// The requested physics rate (Hz).
+        physics_hz: f64,
+    },
 }
 
 /// A problem MuJoCo reported during a step.
@@ -207,22 +154,22 @@ pub struct Simulation {
 
 impl Simulation {
     /// Loads `file` with timestep `1 / rates.physics_hz` and wraps it.
-    pub fn load(file: &std::path::Path, rates: Rates) -> Result<Simulation, String> {
-        let scene = Scene::load(file, Some(1.0 / rates.physics_hz)).map_err(|e| e.to_string())?;
+    pub fn load(file: &std::path::Path, rates: Rates) -> Result<Simulation, LoadError> {
+        let scene = Scene::load(file, Some(1.0 / rates.physics_hz))?;
         Simulation::new(scene, rates)
     }
 
     /// Wraps a scene whose timestep is `1 / rates.physics_hz`, resets it to the home
     /// keyframe and computes the forward dynamics once.
-    pub fn new(scene: Scene, rates: Rates) -> Result<Simulation, String> {
+    pub fn new(scene: Scene, rates: Rates) -> Result<Simulation, LoadError> {
         let substeps = rates.substeps()?;
         let timestep = scene.model().opt().timestep;
         if (timestep * rates.physics_hz - 1.0).abs() > 1e-9 {
-            return Err(format!(
-                "{}: the model's timestep is {timestep} s but physics_hz is {} (load the scene with Scene::load(file, Some(1.0 / physics_hz)))",
-                scene.file.display(),
-                rates.physics_hz
-            ));
+            return Err(LoadError::Timestep {
+                file: scene.file.clone(),
+                timestep,
+                physics_hz: rates.physics_hz,
+            });
         }
         let nv = scene.model().ffi().nv as usize;
         let mut sim = Simulation {
@@ -350,6 +297,7 @@ impl Simulation {
             ),
             linvel: vec3(s, ids.surface_linvel),
             angvel: vec3(s, ids.surface_angvel),
+            stamp: obs.time,
         };
     }
 

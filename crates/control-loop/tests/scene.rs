@@ -3,7 +3,8 @@
 use std::path::{Path, PathBuf};
 
 use approx::assert_relative_eq;
-use control_loop::{Observation, Rates, Scene, SceneError, Simulation, WristCompensation};
+use control_loop::{Observation, Rates, Scene, SceneError, Simulation};
+use controllers::WristCompensation;
 use nalgebra::Vector3;
 
 fn models() -> PathBuf {
@@ -111,7 +112,7 @@ fn control_rate_must_divide_physics_rate() {
     assert!(Simulation::load(&scene_file(), rates).is_err());
 }
 
-/// The sign convention of `control_loop::wrist::SENSOR_SIGN`: with the arm held still
+/// The sign convention of `controllers::wrist::SENSOR_SIGN`: with the arm held still
 /// in its home posture and the pad free, the wrist reading rotated into the world is the
 /// weight of everything below the sensor, and the compensated external force vanishes.
 #[test]
@@ -139,7 +140,7 @@ fn wrist_reading_at_rest_is_tool_weight() {
     // tool's acceleration (m a) enters the reading; 2 mN bounds a = 7 mm/s^2 at 0.3 kg.
     assert_relative_eq!(
         reading_world,
-        control_loop::wrist::SENSOR_SIGN * m * g,
+        controllers::wrist::SENSOR_SIGN * m * g,
         epsilon = 2e-3
     );
     let comp = WristCompensation {
@@ -159,7 +160,7 @@ fn wrist_reading_at_rest_is_tool_weight() {
 /// onto the surface with a plain impedance target 1 cm below it.
 #[test]
 fn contact_truth_matches_the_contact_sensor() {
-    use control_loop::{CartesianImpedance, ImpedanceGains, PoseTarget};
+    use controllers::{CartesianImpedance, ImpedanceGains, PoseTarget};
     use mujoco_rs::prelude::*;
     use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
 

@@ -137,13 +137,6 @@ pub fn sanitize_id(raw: &str) -> String {
     s
 }
 
-/// True when a scenario load error says a field path is wrong (not a value).
-pub(crate) fn is_path_error(msg: &str) -> bool {
-    msg.contains("unknown field")
-        || msg.contains("is not a table")
-        || msg.contains("empty field path")
-}
-
 /// Checks that each override path exists in the scenario `file` (loading it with that
 /// override alone); `field` names where the path was written, for the error.
 pub(crate) fn check_paths(
@@ -152,13 +145,13 @@ pub(crate) fn check_paths(
     paths: &[(String, toml::Value, String)],
 ) -> Result<(), String> {
     if let Err(e) = scenario::load(file) {
-        if is_path_error(&e) {
+        if e.is_field_path() {
             return Err(format!("{}: {e}", spec.display()));
         }
     }
     for (path, value, field) in paths {
         if let Err(e) = scenario::load_with_overrides(file, &[(path.clone(), value.clone())]) {
-            if is_path_error(&e) {
+            if e.is_field_path() {
                 return Err(format!(
                     "{}: field `{field}`: `{path}` is not a field of scenario {}: {e}",
                     spec.display(),

@@ -35,14 +35,9 @@ pub struct PatternExtraction {
 }
 
 /// Why a demonstration holds no usable periodic pattern.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
 pub struct PatternError(pub String);
-
-impl std::fmt::Display for PatternError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
 
 /// Splits `demo` (3-D: x, y in the surface plane, z along the normal) into anchor,
 /// periods and a normalised pattern. `min_period_s` and `max_period_s` bound the search.
@@ -241,7 +236,8 @@ mod tests {
 
     #[test]
     fn the_shipped_demonstration_has_its_documented_period() {
-        let file = crate::scenario::project_root().join("scenarios/demos/wiping_circles.csv");
+        let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../scenarios/demos/wiping_circles.csv");
         let demo = Demonstration::from_csv_path(&file).unwrap();
         let ex = extract(&demo, 0.3, 3.0).unwrap();
         // Generated at 1.1 Hz +- 8 % per period: the mean period is within that band.

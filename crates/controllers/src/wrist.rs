@@ -12,7 +12,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 /// the flange: `R * reading = SENSOR_SIGN * (force of tool on flange)`. MuJoCo reports
 /// the force the parent (flange) exerts on the child (tool), so the sign is -1: a tool
 /// hanging at rest reads its weight pointing *up* in the world. Checked against the
-/// engine by the test `wrist_reading_at_rest_is_tool_weight`.
+/// engine by control-loop's test `wrist_reading_at_rest_is_tool_weight`.
 pub const SENSOR_SIGN: f64 = -1.0;
 
 /// Tool-weight compensation of the wrist force reading.
@@ -25,6 +25,14 @@ pub struct WristCompensation {
 }
 
 impl WristCompensation {
+    /// The compensation for the tool the robot carries.
+    pub fn from_robot(robot: &crate::RobotInfo) -> WristCompensation {
+        WristCompensation {
+            tool_mass: robot.tool_mass,
+            gravity: robot.gravity,
+        }
+    }
+
     /// The force the environment exerts on the tool, world frame (N), from the raw reading
     /// in the sensor frame and the sensor frame's orientation.
     ///

@@ -6,7 +6,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use crate::metrics::PeriodRow;
-use crate::runner::TickRecord;
+use crate::record::TickRecord;
 
 /// Draws the run into an SVG file.
 pub fn draw(
@@ -14,8 +14,8 @@ pub fn draw(
     title: &str,
     records: &[TickRecord],
     periods: &[PeriodRow],
-) -> Result<(), String> {
-    let err = |e: String| format!("{}: {e}", path.display());
+) -> crate::error::Result<()> {
+    let err = |e: String| crate::Error::output(path, e);
     // One time axis across executions.
     let mut time = Vec::with_capacity(records.len());
     let (mut offset, mut last_t, mut last_exec) = (0.0, 0.0, u32::MAX);

@@ -9,8 +9,7 @@
 
 use nalgebra::{Isometry3, Matrix6, Vector6};
 
-use crate::sim::Observation;
-use crate::{JointVector, MassMatrix};
+use crate::{JointVector, MassMatrix, Observation};
 
 /// Gains of the impedance controller. `Default` suits a Panda-like arm pressing with a
 /// compliant pad at 5-20 N.

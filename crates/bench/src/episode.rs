@@ -1,0 +1,176 @@
+//! The episode driver: one loop, generic over the controller, shared by every task and
+//! method.
+//!
+//! For each execution: reset the simulated world (arm posture, surface placement), let the
+//! controller [`reset`](Controller::reset) from the first observation, then per control
+//! tick: move the surface rig, observe, apply the perception model (an unperceived surface
+//! stays where it was seen during training), [`tick`](Controller::tick) the controller,
+//! apply its torques, record the tick with the ground truth, check the safety limit, and
+//! advance the physics. After an execution that ran to its end the controller's
+//! [`end_execution`](Controller::end_execution) hook runs (learning).
+
+use std::time::Instant;
+
+use control_loop::{Observation, Simulation, SurfaceEstimate};
+use controllers::{Command, Controller, ControllerError};
+use indicatif::ProgressBar;
+use nalgebra::Point3;
+
+use crate::record::TickRecord;
+use crate::scenario::SurfaceConfig;
+
+/// What the driver runs: how many executions of how many ticks, from which posture, on
+/// which surface, under which safety limit.
+#[derive(Debug, Clone)]
+pub struct EpisodePlan<'a> {
+    /// Executions (each starts from the same initial state).
+    pub executions: usize,
+    /// Control ticks per execution.
+    pub ticks_per_execution: usize,
+    /// Start posture of the arm (rad); the model's `home` keyframe when `None`.
+    pub initial_q: Option<[f64; 7]>,
+    /// The surface rig's placement and motion, and whether the controller perceives it.
+    pub surface: &'a SurfaceConfig,
+    /// Target normal force (N), written into every record.
+    pub force_target: f64,
+    /// The safety layer: stop when the controller's filtered wrist force exceeds this (N).
+    pub force_limit: Option<f64>,
+}
+
+/// What an episode produced.
+#[derive(Debug, Clone)]
+pub struct Episode {
+    /// Every control tick of every execution.
+    pub records: Vec<TickRecord>,
+    /// Physics steps taken.
+    pub steps: usize,
+    /// Simulated time over all executions (s).
+    pub sim_time_s: f64,
+    /// Wall-clock time of the loop (s).
+    pub wall_time_s: f64,
+    /// Why the episode stopped early; empty when it ran to its end.
+    pub stopped_reason: String,
+}
+
+/// Runs `controller` on `sim` as `plan` says.
+pub fn run<C: Controller + ?Sized>(
+    sim: &mut Simulation,
+    controller: &mut C,
+    plan: &EpisodePlan<'_>,
+    progress: Option<&ProgressBar>,
+) -> Result<Episode, ControllerError> {
+    let mut episode = Episode {
+        records: Vec::with_capacity(plan.executions * plan.ticks_per_execution),
+        steps: 0,
+        sim_time_s: 0.0,
+        wall_time_s: 0.0,
+        stopped_reason: String::new(),
+    };
+    let wall = Instant::now();
+    let mut obs = Observation::default();
+    let mut command = Command::default();
+    for execution in 0..plan.executions {
+        let trained = start_execution(sim, plan, &mut obs);
+        let perceive = |obs: &mut Observation| {
+            if let Some(pose) = trained {
+                obs.surface = SurfaceEstimate::at_rest(pose, 0.0);
+            }
+        };
+        perceive(&mut obs);
+        controller.reset(execution, &obs)?;
+        let ran = run_execution(
+            sim,
+            controller,
+            plan,
+            execution,
+            (&mut obs, &mut command),
+            &perceive,
+            &mut episode,
+            progress,
+        );
+        episode.sim_time_s += sim.time();
+        if !ran {
+            break;
+        }
+        controller.end_execution()?;
+    }
+    episode.wall_time_s = wall.elapsed().as_secs_f64();
+    Ok(episode)
+}
+
+/// Resets the world for an execution and observes it. Returns the surface pose seen during
+/// training when the controller does not perceive the surface.
+fn start_execution(
+    sim: &mut Simulation,
+    plan: &EpisodePlan<'_>,
+    obs: &mut Observation,
+) -> Option<nalgebra::Isometry3<f64>> {
+    let s = plan.surface;
+    sim.reset();
+    if let Some(q) = plan.initial_q {
+        sim.set_arm_posture(&q.into());
+    }
+    // What the controller saw of the surface while the motion was trained.
+    sim.place_surface(s.trained_tilt_deg.to_radians(), 0.0);
+    sim.observe(obs);
+    let trained_pose = obs.surface.pose;
+    let (tilt0, shift0, _, _) = s.motion_at(0.0);
+    sim.place_surface(tilt0, shift0);
+    sim.observe(obs);
+    (!s.perceived).then_some(trained_pose)
+}
+
+/// The control loop of one execution. Returns false when it stopped early (the reason is
+/// in `episode.stopped_reason`).
+#[allow(clippy::too_many_arguments)]
+fn run_execution<C: Controller + ?Sized>(
+    sim: &mut Simulation,
+    controller: &mut C,
+    plan: &EpisodePlan<'_>,
+    execution: usize,
+    (obs, command): (&mut Observation, &mut Command),
+    perceive: &dyn Fn(&mut Observation),
+    episode: &mut Episode,
+    progress: Option<&ProgressBar>,
+) -> bool {
+    let dt = sim.control_dt();
+    let mut last_point = Point3::origin();
+    for tick in 0..plan.ticks_per_execution {
+        let (tilt, shift, _, _) = plan.surface.motion_at(tick as f64 * dt);
+        sim.set_surface_servo(tilt, shift);
+        sim.observe(obs);
+        perceive(obs);
+        let truth = sim.contact_truth(last_point);
+        last_point = truth.point;
+        controller.tick(obs, command);
+        let clipped = sim.apply_torques(&command.torques);
+        let telemetry = controller.telemetry();
+        episode.records.push(TickRecord::new(
+            execution as u32,
+            obs,
+            &truth,
+            telemetry,
+            plan.force_target,
+            clipped,
+        ));
+        if let Some(pb) = progress {
+            pb.inc(1);
+        }
+        let force = telemetry.normal_force_filtered;
+        if let Some(limit) = plan.force_limit.filter(|&l| force > l) {
+            episode.stopped_reason = format!(
+                "force limit {limit:.1} N exceeded (wrist sensor {force:.1} N) at t={:.3} s of execution {execution}",
+                obs.time
+            );
+            episode.steps += tick * sim.substeps();
+            return false;
+        }
+        if let Err(e) = sim.advance() {
+            episode.stopped_reason = format!("{e} (execution {execution})");
+            episode.steps += (tick + 1) * sim.substeps();
+            return false;
+        }
+    }
+    episode.steps += plan.ticks_per_execution * sim.substeps();
+    true
+}

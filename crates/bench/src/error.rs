@@ -1,0 +1,88 @@
+//! The runner's errors. Each names the file (and the field) it is about.
+
+use std::path::PathBuf;
+
+/// Why a scenario could not be run or its results written.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The scenario file is unreadable, does not parse, or holds a value out of range; the
+    /// message names the field (and the line where the file was parsed directly).
+    #[error("{}: {message}", file.display())]
+    Scenario {
+        /// The scenario file.
+        file: PathBuf,
+        /// What is wrong, naming the field.
+        message: String,
+    },
+    /// A dotted field path (of an override) that does not lead to a field.
+    #[error("{}: {message}", file.display())]
+    FieldPath {
+        /// The scenario file.
+        file: PathBuf,
+        /// What is wrong with the path.
+        message: String,
+    },
+    /// A file a scenario field names is missing or unusable.
+    #[error("{}: field `{field}`: {}: {message}", scenario.display(), path.display())]
+    Input {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// The field that names the file (`wiping.demonstration`, ...).
+        field: &'static str,
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// The scene could not be loaded at the scenario's rates.
+    #[error("{}: {source}", scenario.display())]
+    Simulation {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// The simulator's error.
+        #[source]
+        source: control_loop::LoadError,
+    },
+    /// The controller refused to start or to learn.
+    #[error("{}: {source}", scenario.display())]
+    Controller {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// The controller's error.
+        #[source]
+        source: controllers::ControllerError,
+    },
+    /// A results file or folder could not be written.
+    #[error("{}: {message}", path.display())]
+    Output {
+        /// The file or folder.
+        path: PathBuf,
+        /// What failed.
+        message: String,
+    },
+}
+
+impl Error {
+    /// Whether the error says a field path is wrong (a field the scenario does not know),
+    /// rather than a value.
+    pub fn is_field_path(&self) -> bool {
+        match self {
+            Error::FieldPath { .. } => true,
+            // serde's message for a field that `deny_unknown_fields` refuses; toml's error
+            // type carries no kind to match on.
+            Error::Scenario { message, .. } => message.contains("unknown field"),
+            _ => false,
+        }
+    }
+
+    /// An output error at `path`.
+    pub fn output(path: impl Into<PathBuf>, e: impl std::fmt::Display) -> Error {
+        Error::Output {
+            path: path.into(),
+            message: e.to_string(),
+        }
+    }
+}
+
+/// The runner's result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;

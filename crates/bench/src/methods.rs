@@ -1,0 +1,117 @@
+//! Builds the controller a scenario asks for: the press controller, or the wiping method
+//! of `wiping.method` with the primitives learned from the scenario's demonstration and,
+//! when given, the learned state of an earlier run (`wiping.coupling_model_in`).
+
+use std::path::Path;
+
+use cc_dmp::Demonstration;
+use controllers::wiping::{
+    ccdmp, CcDmpWiping, Method, WipingConfig, WipingPrimitives, WipingSetup,
+};
+use controllers::{Controller, PressConfig, PressController, RobotInfo};
+
+use crate::error::{Error, Result};
+use crate::record::DemoPeriod;
+use crate::scenario::LoadedScenario;
+
+/// The press task's controller.
+pub fn press(ls: &LoadedScenario, p: &PressConfig, robot: RobotInfo) -> PressController {
+    let sc = &ls.scenario;
+    PressController::new(
+        p.clone(),
+        sc.impedance.gains(),
+        sc.scene.approach_time_s,
+        sc.wrist.lowpass_hz,
+        robot,
+    )
+}
+
+/// A wiping method's controller and the periods found in the demonstration.
+pub struct WipingController {
+    /// The controller.
+    pub controller: Box<dyn Controller + Send>,
+    /// What the demonstration held (for `demonstration.csv`).
+    pub demonstration: Vec<DemoPeriod>,
+    /// Control ticks per execution (approach, touch-down period, counted periods).
+    pub ticks_per_execution: usize,
+}
+
+/// The wiping method `w.method` for the scenario.
+pub fn wiping(ls: &LoadedScenario, w: &WipingConfig, robot: RobotInfo) -> Result<WipingController> {
+    let sc = &ls.scenario;
+    let primitives = learn_primitives(ls, w)?;
+    let demonstration = primitives
+        .demonstration
+        .iter()
+        .enumerate()
+        .map(|(i, d)| DemoPeriod {
+            period: i as u32 + 1,
+            start_s: d.start_s,
+            end_s: d.end_s,
+            duration_s: d.end_s - d.start_s,
+            amplitude_m: d.amplitude_m,
+        })
+        .collect();
+    let setup = WipingSetup {
+        config: w.clone(),
+        impedance: sc.impedance.gains(),
+        approach_time_s: sc.scene.approach_time_s,
+        lowpass_hz: sc.wrist.lowpass_hz,
+        robot,
+        primitives,
+    };
+    let ticks_per_execution = setup.approach_ticks() + setup.wiping_ticks();
+    let learned = ls
+        .coupling_model_in
+        .as_deref()
+        .map(|f| read_learned(ls, f))
+        .transpose()?;
+    let model_error = |path: &Path, e: controllers::ControllerError| Error::Input {
+        scenario: ls.file.clone(),
+        field: "wiping.coupling_model_in",
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let controller: Box<dyn Controller + Send> = match w.method {
+        Method::CcdmpLwpr => {
+            let model = match &learned {
+                Some((path, text)) => {
+                    Some(ccdmp::coupling_model_from_json(text).map_err(|e| model_error(path, e))?)
+                }
+                None => None,
+            };
+            Box::new(CcDmpWiping::new(setup, model, w.learn))
+        }
+    };
+    Ok(WipingController {
+        controller,
+        demonstration,
+        ticks_per_execution,
+    })
+}
+
+fn read_learned<'a>(ls: &LoadedScenario, file: &'a Path) -> Result<(&'a Path, String)> {
+    std::fs::read_to_string(file)
+        .map(|text| (file, text))
+        .map_err(|e| Error::Input {
+            scenario: ls.file.clone(),
+            field: "wiping.coupling_model_in",
+            path: file.to_path_buf(),
+            message: e.to_string(),
+        })
+}
+
+fn learn_primitives(ls: &LoadedScenario, w: &WipingConfig) -> Result<WipingPrimitives> {
+    let file = ls
+        .demonstration
+        .as_ref()
+        .expect("wiping scenarios resolve a demonstration");
+    let here = |message: String| Error::Input {
+        scenario: ls.file.clone(),
+        field: "wiping.demonstration",
+        path: file.clone(),
+        message,
+    };
+    let demo = Demonstration::from_csv_path(file).map_err(|e| here(e.to_string()))?;
+    WipingPrimitives::learn(&demo, w.period_s, w.amplitude_m).map_err(|e| here(e.to_string()))
+}

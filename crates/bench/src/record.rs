@@ -1,0 +1,150 @@
+//! What the benchmark records: one row per control tick (`timeseries.csv`) and the
+//! demonstration's periods (`demonstration.csv`). A tick's record joins what the robot
+//! measured, what the controller reported ([`Telemetry`]) and the ground truth, which only
+//! the metrics read.
+
+use control_loop::{ContactTruth, Observation};
+use controllers::Telemetry;
+use nalgebra::{Point3, UnitQuaternion, Vector2, Vector3};
+use serde::Serialize;
+
+/// One control tick, as written to `timeseries.csv`.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct TickRecord {
+    /// Execution (0-based; always 0 for a press scenario).
+    pub execution: u32,
+    /// Wiping period within the execution: 0 during the approach and the touch-down
+    /// period, then 1, 2, ... (always 0 for press).
+    pub period: u32,
+    /// Simulation time since the start of the execution (s).
+    pub t: f64,
+    /// Target normal force F_g (N).
+    pub force_target: f64,
+    /// Normal force from the gravity-compensated wrist sensor, unfiltered (N).
+    pub force_sensor: f64,
+    /// The same, low-pass filtered: what the force loop uses (N).
+    pub force_sensor_filtered: f64,
+    /// Ground-truth normal contact force between pad and surface, from MuJoCo (N).
+    pub force_contact: f64,
+    /// 1 when the pad touches the surface (ground truth), else 0.
+    pub in_contact: u8,
+    /// Contact point in the surface frame, x (m); the last contact point when not in contact.
+    pub contact_x: f64,
+    /// Contact point in the surface frame, y (m).
+    pub contact_y: f64,
+    /// Tool-centre point in the true surface frame, x (m).
+    pub tool_x: f64,
+    /// Tool-centre point in the true surface frame, y (m).
+    pub tool_y: f64,
+    /// Tool-centre point in the true surface frame, z (m; negative below the surface).
+    pub tool_z: f64,
+    /// Depth of the impedance target below the perceived surface set by the force loop (m).
+    pub target_depth: f64,
+    /// Coupling term C of eq. 4 along the normal, pressing positive (m/s^2; NaN for press):
+    /// the learned prediction plus the force controller's correction (eq. 6).
+    pub coupling: f64,
+    /// The learned part of C: LWPR's prediction at the contact position (m/s^2).
+    pub coupling_predicted: f64,
+    /// Desired position of the pattern in the leader frame, x (m; NaN for press).
+    pub desired_x: f64,
+    /// Desired position, y (m).
+    pub desired_y: f64,
+    /// Desired position, z (m; along the believed normal, the pattern's state including the
+    /// coupling's offset: negative when pressing).
+    pub desired_z: f64,
+    /// Tangential distance between the tool and the desired position in the leader frame (mm).
+    pub path_error_mm: f64,
+    /// Angle between the pad's axis and the true surface normal (deg).
+    pub tilt_error_deg: f64,
+    /// Height of the true contact point above the leader frame's plane (m; NaN without
+    /// contact or for press): the height profile the coupling term has to learn over u.
+    pub surface_height: f64,
+    /// Number of joints whose torque was clipped at its limit this tick.
+    pub torque_clipped: u8,
+}
+
+/// One period of the demonstration, as written to `demonstration.csv`: what
+/// `controllers::wiping::pattern::extract` found (the amplitude profile of the human motion).
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct DemoPeriod {
+    /// Period number (1-based).
+    pub period: u32,
+    /// Start (s, demonstration time).
+    pub start_s: f64,
+    /// End (s).
+    pub end_s: f64,
+    /// Duration (s).
+    pub duration_s: f64,
+    /// RMS radius of the pattern in this period (m).
+    pub amplitude_m: f64,
+}
+
+impl TickRecord {
+    /// A tick's record: the robot's measurement, the controller's telemetry and the
+    /// ground truth (contact force and point, the tool in the true surface frame, the pad's
+    /// tilt). The path error (tangential, in the controller's surface frame) counts from
+    /// period 1; the surface height is the true contact point over the controller's
+    /// surface plane.
+    pub fn new(
+        execution: u32,
+        obs: &Observation,
+        truth: &ContactTruth,
+        telemetry: &Telemetry,
+        force_target: f64,
+        torque_clipped: usize,
+    ) -> TickRecord {
+        let contact = truth.point_in_surface();
+        let tcp = Point3::from(obs.tcp.translation.vector);
+        let tool = truth.surface_pose.inverse_transform_point(&tcp);
+        let d = &telemetry.desired;
+        let (path_error_mm, surface_height) = match &telemetry.surface_frame {
+            Some(frame) => {
+                let tool_leader = frame.inverse_transform_point(&tcp);
+                let path = if telemetry.period > 0 {
+                    Vector2::new(tool_leader.x - d.x, tool_leader.y - d.y).norm() * 1e3
+                } else {
+                    f64::NAN
+                };
+                let height = if truth.in_contact {
+                    frame.inverse_transform_point(&truth.point).z
+                } else {
+                    f64::NAN
+                };
+                (path, height)
+            }
+            None => (f64::NAN, f64::NAN),
+        };
+        TickRecord {
+            execution,
+            period: telemetry.period,
+            t: obs.time,
+            force_target,
+            force_sensor: telemetry.normal_force,
+            force_sensor_filtered: telemetry.normal_force_filtered,
+            force_contact: truth.normal_force,
+            in_contact: truth.in_contact as u8,
+            contact_x: contact.x,
+            contact_y: contact.y,
+            tool_x: tool.x,
+            tool_y: tool.y,
+            tool_z: tool.z,
+            target_depth: telemetry.target_depth,
+            coupling: telemetry.coupling,
+            coupling_predicted: telemetry.coupling_predicted,
+            desired_x: d.x,
+            desired_y: d.y,
+            desired_z: d.z,
+            path_error_mm,
+            tilt_error_deg: tilt_error_deg(&obs.tcp.rotation, &truth.surface_pose),
+            surface_height,
+            torque_clipped: torque_clipped as u8,
+        }
+    }
+}
+
+/// Angle between the pad's axis (tool z) and the inward true surface normal (deg).
+pub fn tilt_error_deg(tool: &UnitQuaternion<f64>, surface: &nalgebra::Isometry3<f64>) -> f64 {
+    let axis = tool * Vector3::z();
+    let inward = -(surface.rotation * Vector3::z());
+    axis.dot(&inward).clamp(-1.0, 1.0).acos().to_degrees()
+}

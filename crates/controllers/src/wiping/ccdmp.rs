@@ -1,0 +1,359 @@
+//! The paper's wiping system (section V) as a controller: `ccdmp_lwpr` (with learning
+//! across executions) and `ccdmp` (the same without it).
+//!
+//! - **Leader**: the perceived surface, through a [`VirtualLeader`] (a leader DMP with zero
+//!   forcing term pulled by a PD toward the perceived pose, end of section III-B).
+//! - **Two-layer CC-DMP** ([`TwoLayerCcDmp`]) in the leader frame: the setting-point DMP
+//!   moves the pattern's anchor across the surface, the periodic pattern rides on it, and
+//!   both are carried into the world by the leader's motion (eq. 3). The
+//!   orientation-relationship DMP keeps the pad's axis against the surface normal
+//!   (`q_tool = q_leader * q_rel`).
+//! - **Force adaptation**: the coupling term `C` acts along the leader frame's normal (eq. 4,
+//!   pressing positive). Each tick the force controller of eq. 6 corrects it from the
+//!   gravity-compensated wrist force; [`Lwpr`] learns `C` over the contact position `u` (the
+//!   tool's x, y in the leader frame) after each execution, and the next execution starts
+//!   from the learned `C(u)` (eq. 5's role): `C_t = C_learned(u_t) + delta_t`.
+//! - **Touch-down** (period 0): the pattern's normal attractor comes down from the hover
+//!   height at the touch-down speed, and `C` may change no faster than that speed allows.
+
+use cc_dmp::{
+    ForceController, ForceInterpolator, ForceRateEstimator, Lwpr, LwprConfig,
+    OrientationRelationshipDmp, PeriodicDmp, QuaternionDmp, QuaternionDmpConfig, TwoLayerCcDmp,
+    VirtualLeader, VirtualLeaderConfig,
+};
+use nalgebra::{
+    DVector, Isometry3, Point3, Translation3, UnitQuaternion, Vector2, Vector3, Vector6,
+};
+
+use super::{ForceRate, WipingConfig, WipingSetup};
+use crate::approach::{aligned_orientation, approach_pose};
+use crate::{
+    CartesianImpedance, Command, Controller, ControllerError, LowPass, Observation, PoseTarget,
+    Telemetry, WristCompensation,
+};
+
+/// LWPR trains on every this-many control ticks (decorrelates the samples).
+const TRAIN_EVERY: usize = 5;
+
+/// The LWPR model of the coupling over the contact position, configured from the task.
+pub fn new_lwpr(w: &WipingConfig) -> Lwpr {
+    Lwpr::new(
+        2,
+        LwprConfig {
+            init_d: w.lwpr_init_d,
+            norm_in: Some(vec![w.lwpr_input_range_m; 2]),
+            init_lambda: w.lwpr_init_lambda,
+            final_lambda: w.lwpr_final_lambda,
+            ..Default::default()
+        },
+    )
+}
+
+/// Reads a coupling model (LWPR JSON) saved by an earlier run.
+pub fn coupling_model_from_json(text: &str) -> Result<Lwpr, ControllerError> {
+    let model = Lwpr::from_json(text).map_err(|e| ControllerError::Model(e.to_string()))?;
+    if model.input_dim() != 2 {
+        return Err(ControllerError::Model(format!(
+            "a coupling model has 2 inputs (the contact position), this one has {}",
+            model.input_dim()
+        )));
+    }
+    Ok(model)
+}
+
+/// The force controller of eq. 6 for the task, with its dF estimator.
+pub fn force_controller(w: &WipingConfig) -> ForceController {
+    let estimator = match w.force_rate {
+        ForceRate::Interpolated => {
+            let r = w.lwpr_input_range_m;
+            ForceRateEstimator::Interpolated {
+                interpolator: ForceInterpolator::on_grid(
+                    Vector2::new(-r, -r),
+                    Vector2::new(r, r),
+                    21,
+                    21,
+                    1.0,
+                ),
+                pass_duration: w.period_s,
+            }
+        }
+        ForceRate::Filtered => ForceRateEstimator::FilteredDifference {
+            time_constant: 0.02,
+        },
+    };
+    ForceController::new(w.k_c, w.k_f, w.d_f, w.force_target_n, estimator)
+}
+
+/// One execution's state.
+#[derive(Debug, Clone)]
+struct Execution {
+    leader: VirtualLeader,
+    start_pose: Isometry3<f64>,
+    relative: UnitQuaternion<f64>,
+    orientation: OrientationRelationshipDmp,
+    motion: TwoLayerCcDmp<PeriodicDmp>,
+    /// The pattern's normal attractor (leader frame), coming down from the hover height.
+    pattern_anchor: DVector<f64>,
+    /// The pattern's first point above the surface (leader frame).
+    start_local: Vector3<f64>,
+    impedance: CartesianImpedance,
+    force: ForceController,
+    filter: LowPass,
+    use_learned: bool,
+    tick: usize,
+    period: u32,
+    last_coupling: f64,
+    last_phase: f64,
+    /// Contact as the controller knows it: from the wrist force.
+    contact_felt: bool,
+}
+
+/// The CC-DMP wiping controller (`ccdmp_lwpr`, or `ccdmp` without a model).
+#[derive(Debug, Clone)]
+pub struct CcDmpWiping {
+    setup: WipingSetup,
+    compensation: WristCompensation,
+    /// The learned coupling C(u); `None` for plain `ccdmp`.
+    model: Option<Lwpr>,
+    /// Whether the model learns after each execution.
+    learn: bool,
+    approach_ticks: usize,
+    /// Coupling change per second that moves the tool at the touch-down speed (m/s^3).
+    touchdown_rate: f64,
+    exec: Option<Execution>,
+    samples: Vec<(Vector2<f64>, f64)>,
+    lwpr_input: DVector<f64>,
+    telemetry: Telemetry,
+}
+
+impl CcDmpWiping {
+    /// The controller. `model` is a coupling learned before (it is refined when `learn`);
+    /// with `learn` and no model, learning starts from an empty LWPR.
+    pub fn new(setup: WipingSetup, model: Option<Lwpr>, learn: bool) -> CcDmpWiping {
+        let w = &setup.config;
+        let model = model.or_else(|| learn.then(|| new_lwpr(w)));
+        // Metres of normal offset per unit of coupling at steady state: the follower's
+        // acceleration gains scale_C * C (eq. 4), the attractor answers with K / tau^2 per
+        // metre.
+        let tau = w.period_s / std::f64::consts::TAU;
+        let stiffness = setup.primitives.pattern.config().gains.stiffness;
+        let metres_per_coupling = w.coupling_scale * tau * tau / stiffness;
+        let touchdown_rate = w.touchdown_speed_m_s / metres_per_coupling;
+        let samples = Vec::with_capacity(setup.wiping_ticks() / TRAIN_EVERY + 1);
+        CcDmpWiping {
+            compensation: WristCompensation::from_robot(&setup.robot),
+            approach_ticks: setup.approach_ticks(),
+            setup,
+            model,
+            learn,
+            touchdown_rate,
+            exec: None,
+            samples,
+            lwpr_input: DVector::zeros(2),
+            telemetry: Telemetry::default(),
+        }
+    }
+
+    fn start_execution(&self, obs: &Observation) -> Execution {
+        let w = &self.setup.config;
+        let p = &self.setup.primitives;
+        let pose0 = obs.surface.pose;
+        let leader = VirtualLeader::new(pose0, VirtualLeaderConfig::default());
+        let start_pose = obs.tcp;
+        let relative = pose0.rotation.inverse()
+            * aligned_orientation(&start_pose.rotation, &(pose0.rotation * Vector3::z()));
+        // The orientation-relationship DMP: q_tool = q_leader * q_rel, q_rel attracted to
+        // the pad-against-the-surface relation (the demonstration has no orientation, so
+        // its forcing term is zero).
+        let mut orientation =
+            OrientationRelationshipDmp::new(QuaternionDmp::new(QuaternionDmpConfig::default()));
+        orientation
+            .relative_mut()
+            .reset(&relative, &Vector3::zeros(), &relative);
+        let mut anchor = p.anchor.clone();
+        let path_start = DVector::from_vec(vec![w.path_start_m[0], w.path_start_m[1], 0.0]);
+        let path_end = DVector::from_vec(vec![w.path_end_m[0], w.path_end_m[1], 0.0]);
+        anchor.reset(&path_start, &DVector::zeros(3), &path_end);
+        anchor.set_tau(self.setup.oscillations() as f64 * w.period_s);
+        let mut pattern = p.pattern.clone();
+        let hover = Vector3::new(0.0, 0.0, w.hover_m);
+        // The pattern's normal attractor starts at the hover height and comes down to the
+        // believed surface at the touch-down speed, so the pad meets the surface, known or
+        // not, no faster than that.
+        let pattern_anchor = DVector::from_vec(vec![0.0, 0.0, w.hover_m]);
+        pattern.set_anchor(&pattern_anchor);
+        pattern.reset(
+            &DVector::from_column_slice((p.pattern_start + hover).as_slice()),
+            &DVector::from_column_slice(p.pattern_start_velocity.as_slice()),
+            0.0,
+        );
+        let start_local = Vector3::new(path_start[0], path_start[1], 0.0) + p.pattern_start + hover;
+        let last_phase = pattern.phase();
+        let mut motion = TwoLayerCcDmp::new(anchor, pattern);
+        motion.set_coupling_scale(w.coupling_scale);
+        Execution {
+            leader,
+            start_pose,
+            relative,
+            orientation,
+            motion,
+            pattern_anchor,
+            start_local,
+            impedance: CartesianImpedance::new(self.setup.impedance, obs.q),
+            force: force_controller(w),
+            filter: LowPass::new(self.setup.lowpass_hz, self.setup.robot.control_dt),
+            use_learned: self
+                .model
+                .as_ref()
+                .is_some_and(|m| m.num_receptive_fields() > 0),
+            tick: 0,
+            period: 0,
+            last_coupling: 0.0,
+            last_phase,
+            contact_felt: false,
+        }
+    }
+}
+
+impl Controller for CcDmpWiping {
+    fn reset(&mut self, _execution: usize, obs: &Observation) -> Result<(), ControllerError> {
+        self.exec = Some(self.start_execution(obs));
+        self.samples.clear();
+        self.telemetry = Telemetry::default();
+        Ok(())
+    }
+
+    fn tick(&mut self, obs: &Observation, command: &mut Command) {
+        let Some(ex) = self.exec.as_mut() else {
+            return;
+        };
+        let w = &self.setup.config;
+        let dt = self.setup.robot.control_dt;
+        let s = &obs.surface;
+        let leader = *ex.leader.step(dt, &s.pose, &s.linvel, &s.angvel);
+        let normal = leader.pose.rotation * Vector3::z();
+        let force = self
+            .compensation
+            .normal_force(&obs.wrist_force, &obs.wrist_frame, &normal);
+        let filtered = ex.filter.update(force);
+        ex.contact_felt |= filtered > 0.2 * w.force_target_n;
+        // The period this tick belongs to (the phase at its start).
+        let tick_period = ex.period;
+        let tool = leader
+            .pose
+            .inverse_transform_point(&Point3::from(obs.tcp.translation.vector));
+        let u = Vector2::new(tool.x, tool.y);
+        let tick = ex.tick;
+        ex.tick += 1;
+
+        let (target, coupling, predicted, desired) = if tick < self.approach_ticks {
+            // Approach: from the start pose to above the pattern's first point.
+            let above = leader.pose * Point3::from(ex.start_local);
+            let target = PoseTarget::at_rest(approach_pose(
+                &ex.start_pose,
+                &above,
+                &(leader.pose.rotation * ex.relative),
+                (tick + 1) as f64 / self.approach_ticks as f64,
+            ));
+            (target, f64::NAN, f64::NAN, ex.start_local)
+        } else {
+            // Eq. 5/6: learned coupling at u plus the force controller's correction.
+            let predicted = match (&self.model, ex.use_learned) {
+                (Some(m), true) => {
+                    self.lwpr_input[0] = u.x;
+                    self.lwpr_input[1] = u.y;
+                    m.predict(&self.lwpr_input)
+                }
+                _ => 0.0,
+            };
+            let delta = ex.force.update(filtered, &u, dt);
+            let mut coupling = predicted + delta;
+            if tick_period == 0 {
+                // Touch-down: C may change no faster than the touch-down speed allows; the
+                // controller's state follows the limited value (no wind-up).
+                let max_step = self.touchdown_rate * dt;
+                let limited =
+                    coupling.clamp(ex.last_coupling - max_step, ex.last_coupling + max_step);
+                if limited != coupling {
+                    coupling = limited;
+                    ex.force.set_coupling(coupling - predicted);
+                }
+            }
+            ex.last_coupling = coupling;
+            if ex.pattern_anchor[2] > 0.0 {
+                ex.pattern_anchor[2] = (ex.pattern_anchor[2] - w.touchdown_speed_m_s * dt).max(0.0);
+                ex.motion.pattern_mut().set_anchor(&ex.pattern_anchor);
+            }
+            // Eq. 4 in the leader frame: C along the inward normal.
+            let local = ex.motion.step(dt, &Vector3::new(0.0, 0.0, -coupling));
+            let phase = ex.motion.pattern().phase();
+            if phase < ex.last_phase - std::f64::consts::PI {
+                ex.period += 1;
+                ex.force.end_pass();
+            }
+            ex.last_phase = phase;
+            let world = cc_dmp::transport(&leader, &local);
+            ex.orientation.step(dt);
+            let rot = ex.orientation.follower_orientation(&leader.pose.rotation);
+            let mut twist = Vector6::zeros();
+            twist.fixed_rows_mut::<3>(0).copy_from(&world.velocity);
+            twist.fixed_rows_mut::<3>(3).copy_from(
+                &ex.orientation
+                    .follower_angular_velocity(&leader.pose.rotation, &leader.angular_velocity),
+            );
+            let mut accel = Vector6::zeros();
+            accel.fixed_rows_mut::<3>(0).copy_from(&world.acceleration);
+            let target = PoseTarget {
+                pose: Isometry3::from_parts(Translation3::from(world.position), rot),
+                twist,
+                acceleration: accel,
+                wrench: Vector6::zeros(),
+            };
+            // Train on the counted periods only: in the touch-down period C is still
+            // rising toward the surface's value.
+            if ex.contact_felt && tick_period >= 1 && tick % TRAIN_EVERY == 0 {
+                self.samples.push((u, coupling));
+            }
+            (target, coupling, predicted, local.position)
+        };
+        ex.impedance
+            .torques_into(obs, &target, &mut command.torques);
+        self.telemetry = Telemetry {
+            period: tick_period,
+            phase: ex.last_phase,
+            normal_force: force,
+            normal_force_filtered: filtered,
+            coupling,
+            coupling_predicted: predicted,
+            desired,
+            target_depth: f64::NAN,
+            surface_frame: Some(leader.pose),
+        };
+    }
+
+    fn end_execution(&mut self) -> Result<(), ControllerError> {
+        // Learn the coupling over the contact position from this execution (Sec. IV-B).
+        if let (Some(m), true) = (self.model.as_mut(), self.learn) {
+            for (u, c) in &self.samples {
+                self.lwpr_input[0] = u.x;
+                self.lwpr_input[1] = u.y;
+                m.update(&self.lwpr_input, *c);
+            }
+        }
+        Ok(())
+    }
+
+    fn telemetry(&self) -> &Telemetry {
+        &self.telemetry
+    }
+
+    fn learned_state(&self) -> Result<Option<String>, ControllerError> {
+        match (&self.model, self.setup.config.save_coupling_model) {
+            (Some(m), true) => m
+                .to_json()
+                .map(Some)
+                .map_err(|e| ControllerError::Model(format!("saving the coupling model: {e}"))),
+            _ => Ok(None),
+        }
+    }
+}

@@ -1,0 +1,149 @@
+//! The `[wiping]` table of a scenario: the task, the method that performs it, and the
+//! method's parameters.
+
+use std::path::PathBuf;
+
+use serde::Deserialize;
+
+/// How dF of eq. 6 is estimated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ForceRate {
+    /// A filtered finite difference of the force over time (time constant 20 ms).
+    Filtered,
+    /// The paper's 2-D radial-basis interpolation of force over contact positions: dF is
+    /// the change against the force interpolated at the same contact position in the
+    /// previous pass (the same point is not revisited within a pass).
+    Interpolated,
+}
+
+/// The method that performs the wiping task. All run on the same arm, scenes, sensors and
+/// metrics; see each controller's documentation for its reference and parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, PartialOrd, Ord, Hash)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// The paper's method: two-layer CC-DMP on the surface leader, eq. 6 force control, the
+    /// coupling learned over the contact position by LWPR across executions.
+    CcdmpLwpr,
+}
+
+impl Method {
+    /// Every method, in the order of the report.
+    pub const ALL: [Method; 1] = [Method::CcdmpLwpr];
+
+    /// The name used in scenario files and results (`ccdmp_lwpr`, ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::CcdmpLwpr => "ccdmp_lwpr",
+        }
+    }
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The force-adaptive wiping task: a two-layer CC-DMP in the surface (leader) frame, a
+/// discrete setting-point motion across the surface carrying the periodic pattern learned
+/// from a demonstration, and the coupling term along the normal adjusted by the force
+/// controller of eq. 6 and learned over the contact position by LWPR across executions.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct WipingConfig {
+    /// The method that wipes (see [`Method`]); the paper's by default.
+    pub method: Method,
+    /// Target normal force F_g (N). Typical 2-20.
+    pub force_target_n: f64,
+    /// Safety limit on the wrist sensor's normal force (N): above it the execution stops
+    /// and the reason is recorded, as a real robot's safety layer would. Default 4 F_g.
+    pub force_limit_n: Option<f64>,
+    /// Demonstration CSV `t,x,y,z` (s, m), relative to the scenario file; default the
+    /// shipped `scenarios/demos/wiping_circles.csv`.
+    pub demonstration: Option<PathBuf>,
+    /// Executions (the first cold, the later ones start from the learned coupling).
+    pub executions: usize,
+    /// Counted wiping periods per execution, after the touch-down period (period 0) in
+    /// which the pad comes into contact.
+    pub periods: usize,
+    /// Period of the pattern when executed (s); the demonstration's is time-scaled to it.
+    pub period_s: f64,
+    /// RMS radius of the pattern when executed (m); the demonstration's amplitude is
+    /// rescaled to it.
+    pub amplitude_m: f64,
+    /// Start of the setting-point path in the surface frame (m).
+    pub path_start_m: [f64; 2],
+    /// End of the setting-point path in the surface frame (m).
+    pub path_end_m: [f64; 2],
+    /// Height above the (believed) surface where each execution starts (m).
+    pub hover_m: f64,
+    /// During the touch-down period (period 0, before the counted periods) the coupling
+    /// term may move the tool toward the surface no faster than this (m/s).
+    pub touchdown_speed_m_s: f64,
+    /// k_C of eq. 6: coupling change per unit of controller output.
+    pub k_c: f64,
+    /// k_F of eq. 6: proportional gain on the force error.
+    pub k_f: f64,
+    /// d_F of eq. 6: derivative gain on the force rate (s).
+    pub d_f: f64,
+    /// How dF of eq. 6 is estimated.
+    pub force_rate: ForceRate,
+    /// scale_C^L of eq. 4 (per execution; 1 by default).
+    pub coupling_scale: f64,
+    /// Learn the coupling term with LWPR across executions.
+    pub learn: bool,
+    /// LWPR's initial distance metric (in inputs normalised by `lwpr_input_range_m`).
+    pub lwpr_init_d: f64,
+    /// Half-width of the contact-position range LWPR normalises its input by (m).
+    pub lwpr_input_range_m: f64,
+    /// LWPR's initial forgetting factor (the reference library's default is 0.999; the
+    /// coupling's targets change from one execution to the next as it improves, so older
+    /// data should fade faster).
+    pub lwpr_init_lambda: f64,
+    /// LWPR's final forgetting factor (reference default 0.99999).
+    pub lwpr_final_lambda: f64,
+    /// Load a learned coupling model (LWPR JSON, relative to the scenario file) before the
+    /// first execution.
+    pub coupling_model_in: Option<PathBuf>,
+    /// Save the learned coupling model into the results folder (`coupling_model.json`).
+    pub save_coupling_model: bool,
+}
+
+impl Default for WipingConfig {
+    fn default() -> Self {
+        WipingConfig {
+            method: Method::CcdmpLwpr,
+            force_target_n: 5.0,
+            force_limit_n: None,
+            demonstration: None,
+            executions: 4,
+            periods: 6,
+            period_s: 2.0,
+            amplitude_m: 0.025,
+            path_start_m: [-0.04, 0.0],
+            path_end_m: [0.04, 0.0],
+            hover_m: 0.01,
+            touchdown_speed_m_s: 0.02,
+            k_c: 0.02,
+            k_f: 1.0,
+            d_f: 0.05,
+            force_rate: ForceRate::Filtered,
+            coupling_scale: 1.0,
+            learn: true,
+            lwpr_init_d: 25.0,
+            lwpr_input_range_m: 0.1,
+            lwpr_init_lambda: 0.95,
+            lwpr_final_lambda: 0.99,
+            coupling_model_in: None,
+            save_coupling_model: true,
+        }
+    }
+}
+
+impl WipingConfig {
+    /// The force limit (N).
+    pub fn force_limit(&self) -> f64 {
+        self.force_limit_n.unwrap_or(4.0 * self.force_target_n)
+    }
+}

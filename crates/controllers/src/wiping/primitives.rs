@@ -1,0 +1,100 @@
+//! The movement primitives every wiping method learns once from the demonstration: the
+//! periodic pattern (eq. 1, von Mises basis) and the setting-point motion (eq. 1-2,
+//! discrete), both in the surface plane.
+
+use cc_dmp::{
+    Demonstration, DiscreteDmp, DiscreteDmpConfig, PeriodicDmp, PeriodicDmpConfig, SpatialScaling,
+};
+use nalgebra::{DMatrix, Vector3};
+
+use super::pattern;
+use crate::ControllerError;
+
+/// Shortest and longest demonstration period searched for (s).
+pub const PERIOD_SEARCH_S: (f64, f64) = (0.3, 3.0);
+
+/// One period found in the demonstration (the amplitude profile of the human motion).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DemoPeriod {
+    /// Start (s, demonstration time).
+    pub start_s: f64,
+    /// End (s).
+    pub end_s: f64,
+    /// RMS radius of the pattern in this period (m).
+    pub amplitude_m: f64,
+}
+
+/// The primitives learned from one demonstration, scaled to an execution period and
+/// amplitude.
+#[derive(Debug, Clone)]
+pub struct WipingPrimitives {
+    /// The periods found in the demonstration.
+    pub demonstration: Vec<DemoPeriod>,
+    /// The demonstration's mean period (s).
+    pub demonstrated_period_s: f64,
+    /// The periodic pattern, in the surface plane (z = 0), at the execution period and
+    /// amplitude.
+    pub pattern: PeriodicDmp,
+    /// The pattern's first point (m, surface frame).
+    pub pattern_start: Vector3<f64>,
+    /// The pattern's velocity at its first point (m/s).
+    pub pattern_start_velocity: Vector3<f64>,
+    /// The setting-point DMP learned from the demonstration's anchor motion.
+    pub anchor: DiscreteDmp,
+}
+
+impl WipingPrimitives {
+    /// Learns the primitives from `demo` (CSV `t,x,y,z`, x and y in the surface plane) and
+    /// scales the pattern to `period_s` (s) and RMS radius `amplitude_m` (m).
+    pub fn learn(
+        demo: &Demonstration,
+        period_s: f64,
+        amplitude_m: f64,
+    ) -> Result<WipingPrimitives, ControllerError> {
+        let ex = pattern::extract(demo, PERIOD_SEARCH_S.0, PERIOD_SEARCH_S.1)?;
+        // The pattern lives in the surface plane; pressing is the coupling term's job.
+        let mut in_plane = ex.normalised.positions().clone();
+        in_plane.row_mut(2).fill(0.0);
+        let pattern_demo = Demonstration::new(ex.normalised.times().to_vec(), in_plane)?;
+        let mut pattern = PeriodicDmp::from_demonstration(
+            &pattern_demo,
+            ex.period_s,
+            PeriodicDmpConfig::default(),
+        );
+        pattern.set_period(period_s);
+        pattern.set_amplitude(amplitude_m);
+        let (vel, _) = pattern_demo.derivatives();
+        let p0 = pattern_demo.positions().column(0);
+        let time_scale = ex.period_s / period_s;
+        let pattern_start = Vector3::new(p0[0], p0[1], 0.0) * amplitude_m;
+        let pattern_start_velocity =
+            Vector3::new(vel[(0, 0)], vel[(1, 0)], 0.0) * (amplitude_m * time_scale);
+
+        let mut anchor_path: DMatrix<f64> = ex.anchor.clone();
+        anchor_path.row_mut(2).fill(0.0);
+        let anchor_demo = Demonstration::new(demo.times().to_vec(), anchor_path)?;
+        let config = DiscreteDmpConfig {
+            scaling: SpatialScaling::DemoAmplitude,
+            ..Default::default()
+        };
+        let anchor = DiscreteDmp::from_demonstration(&anchor_demo, config);
+        let demonstration = ex
+            .periods
+            .iter()
+            .zip(&ex.amplitudes)
+            .map(|(&(start_s, end_s), &amplitude_m)| DemoPeriod {
+                start_s,
+                end_s,
+                amplitude_m,
+            })
+            .collect();
+        Ok(WipingPrimitives {
+            demonstration,
+            demonstrated_period_s: ex.period_s,
+            pattern,
+            pattern_start,
+            pattern_start_velocity,
+            anchor,
+        })
+    }
+}
