@@ -69,6 +69,14 @@ enum Cmd {
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         args: Vec<String>,
     },
+    /// Every wiping method on every shipped wiping scenario and the transfer cases:
+    /// `report [--out DIR] [--force] [--jobs N]`; writes results/report/.
+    #[command(disable_help_flag = true)]
+    Report {
+        /// Arguments of `bench report` (see `cargo xtask report --help`).
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
     /// Write the shipped human-like wiping demonstration (deterministic for a seed).
     GenDemo {
         /// Seed of the jitter and noise.
@@ -90,6 +98,7 @@ fn main() -> ExitCode {
         Cmd::Merge { args } => forward::run("merge", &args),
         Cmd::Regress { args } => forward::run("regress", &args),
         Cmd::CompareGains { args } => forward::run("compare-gains", &args),
+        Cmd::Report { args } => forward::run("report", &args),
         Cmd::GenDemo { seed, out } => gen_demo::run(seed, out.as_deref()),
     };
     match result {

@@ -10,6 +10,8 @@
 //! - [`output`]: atomic results folders (`timeseries.csv`, `summary.csv`, and for
 //!   wiping `periods.csv`, `plot.svg`, `coupling_model.json`, `demonstration.csv`).
 //! - [`sweep`]: sweeps, shards, merge, the regression gate, gain comparison.
+//! - [`report`], [`report_text`]: every method on every case, the transfer cases, and the
+//!   paper's claims (`report.md`).
 
 #![warn(missing_docs)]
 
@@ -20,6 +22,8 @@ pub mod metrics;
 pub mod output;
 pub mod plot;
 pub mod record;
+pub mod report;
+pub mod report_text;
 pub mod runner;
 pub mod scenario;
 pub mod sweep;

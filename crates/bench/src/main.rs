@@ -75,6 +75,19 @@ enum Cmd {
         jobs: Option<usize>,
     },
     /// Compare gain sets across inclinations: Markdown table, CSV and SVG plot.
+    /// Every wiping method on every shipped wiping scenario and the transfer cases; writes
+    /// results/report/report.md, summary.csv and SVG plots.
+    Report {
+        /// Output folder (default results/report/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Redo finished cells.
+        #[arg(long)]
+        force: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
     CompareGains {
         /// Spec (default scenarios/sweeps/compare-gains.toml).
         spec: Option<PathBuf>,
@@ -98,6 +111,30 @@ fn main() -> ExitCode {
             out,
         } => sweep_cmd(&spec, force, shard, jobs, out),
         Cmd::Merge { inputs, out } => merge_cmd(&inputs, out),
+        Cmd::Report { out, force, jobs } => {
+            let out = out.unwrap_or_else(|| bench::scenario::project_root().join("results/report"));
+            match bench::report::run(&out, force, jobs) {
+                Ok(r) => {
+                    println!("{}", r.markdown);
+                    for f in &r.files {
+                        println!("  wrote {}", f.display());
+                    }
+                    for (id, why) in &r.failed {
+                        eprintln!("  failed: {id}: {why}");
+                    }
+                    println!("report: {:.1} s", r.wall_s);
+                    if r.failed.is_empty() {
+                        ExitCode::SUCCESS
+                    } else {
+                        ExitCode::FAILURE
+                    }
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
         Cmd::CompareGains { spec, out, jobs } => {
             use bench::sweep::compare_gains as cg;
             let spec = spec.unwrap_or_else(cg::default_spec);

@@ -6,7 +6,8 @@ use std::path::Path;
 
 use cc_dmp::Demonstration;
 use controllers::wiping::{
-    ccdmp, CcDmpWiping, Method, WipingConfig, WipingPrimitives, WipingSetup,
+    ccdmp, memory, CcDmpWiping, CouplingMemory, Method, PhaseTable, WipingConfig, WipingPrimitives,
+    WipingSetup, WorldDmpForce,
 };
 use controllers::{Controller, PressConfig, PressController, RobotInfo};
 
@@ -74,14 +75,44 @@ pub fn wiping(ls: &LoadedScenario, w: &WipingConfig, robot: RobotInfo) -> Result
     };
     let controller: Box<dyn Controller + Send> = match w.method {
         Method::CcdmpLwpr => {
-            let model = match &learned {
-                Some((path, text)) => {
-                    Some(ccdmp::coupling_model_from_json(text).map_err(|e| model_error(path, e))?)
-                }
-                None => None,
+            let memory = match &learned {
+                Some((path, text)) => CouplingMemory::Lwpr {
+                    model: ccdmp::coupling_model_from_json(text)
+                        .map_err(|e| model_error(path, e))?,
+                    learn: w.learn,
+                },
+                None if w.learn => CouplingMemory::Lwpr {
+                    model: ccdmp::new_lwpr(w),
+                    learn: true,
+                },
+                None => CouplingMemory::Cold,
             };
-            Box::new(CcDmpWiping::new(setup, model, w.learn))
+            Box::new(CcDmpWiping::new(setup, memory))
         }
+        Method::Ccdmp => Box::new(CcDmpWiping::new(setup, CouplingMemory::Cold)),
+        Method::PhaseIlc => {
+            let table = match &learned {
+                Some((path, text)) => {
+                    memory::phase_table_from_json(text).map_err(|e| model_error(path, e))?
+                }
+                None => PhaseTable::new(
+                    w.ilc_bins_per_period,
+                    w.ilc_gain,
+                    w.ilc_smoothing_bins,
+                    setup.oscillations(),
+                ),
+            };
+            let memory = CouplingMemory::Phase {
+                table,
+                learn: w.learn,
+            };
+            Box::new(CcDmpWiping::new(setup, memory))
+        }
+        Method::FixedOffset => {
+            let coupling = w.fixed_offset_depth_m / setup.metres_per_coupling();
+            Box::new(CcDmpWiping::new(setup, CouplingMemory::Fixed { coupling }))
+        }
+        Method::WorldDmpForce => Box::new(WorldDmpForce::new(setup)),
     };
     Ok(WipingController {
         controller,

@@ -69,6 +69,15 @@ pub struct Summary {
     pub path_rmse_mm: f64,
     /// RMS angle between the pad's axis and the true surface normal over the same ticks (deg).
     pub tilt_error_deg: f64,
+    /// As `path_rmse_mm`, with the tool in the *true* surface frame: the path drawn on the
+    /// surface, which a controller that does not follow a moving surface gets wrong even
+    /// when it tracks its own belief (mm).
+    pub surface_path_rmse_mm: f64,
+    /// Peak contact force in the touch-down period (period 0) of the first execution (N):
+    /// the approach end, the first contact and the first oscillation.
+    pub touchdown_force_max: f64,
+    /// The same in the last execution (N): the touch-down after learning.
+    pub learned_touchdown_force_max: f64,
     /// Physics steps taken.
     pub steps: usize,
     /// Simulated time (s), all executions.
@@ -202,6 +211,14 @@ pub struct RunInfo<'a> {
     pub wall_time_s: f64,
     /// Why the run stopped early, or empty.
     pub stopped_reason: String,
+}
+
+/// Peak contact force over an execution's touch-down period (period 0), N.
+fn touchdown_peak(exec: &[TickRecord]) -> f64 {
+    exec.iter()
+        .filter(|r| r.period == 0)
+        .map(|r| r.force_contact)
+        .fold(0.0, f64::max)
 }
 
 /// Computes the summary of `records`.
@@ -356,6 +373,17 @@ pub fn summarize(records: &[TickRecord], info: RunInfo<'_>) -> Summary {
         }
         .iter()
         .map(|r| r.tilt_error_deg)),
+        surface_path_rmse_mm: if wiping {
+            rms(wiping_last.iter().map(|r| r.surface_path_error_mm))
+        } else {
+            nan
+        },
+        touchdown_force_max: if wiping {
+            touchdown_peak(execs.first().copied().unwrap_or(&[]))
+        } else {
+            nan
+        },
+        learned_touchdown_force_max: if wiping { touchdown_peak(last) } else { nan },
         steps: info.steps,
         sim_time_s: info.sim_time_s,
         wall_time_s: info.wall_time_s,
@@ -403,6 +431,7 @@ mod tests {
                         desired_y: 0.0,
                         desired_z: 0.0,
                         path_error_mm: 2.0,
+                        surface_path_error_mm: 2.0,
                         tilt_error_deg: 1.0,
                         surface_height: 0.0,
                         torque_clipped: 0,

@@ -54,6 +54,10 @@ pub struct TickRecord {
     pub desired_z: f64,
     /// Tangential distance between the tool and the desired position in the leader frame (mm).
     pub path_error_mm: f64,
+    /// Tangential distance between the tool in the *true* surface frame and the desired
+    /// position (mm, from period 1): the path as drawn on the surface, whatever the
+    /// controller believes.
+    pub surface_path_error_mm: f64,
     /// Angle between the pad's axis and the true surface normal (deg).
     pub tilt_error_deg: f64,
     /// Height of the true contact point above the leader frame's plane (m; NaN without
@@ -135,6 +139,11 @@ impl TickRecord {
             desired_y: d.y,
             desired_z: d.z,
             path_error_mm,
+            surface_path_error_mm: if telemetry.period > 0 {
+                Vector2::new(tool.x - d.x, tool.y - d.y).norm() * 1e3
+            } else {
+                f64::NAN
+            },
             tilt_error_deg: tilt_error_deg(&obs.tcp.rotation, &truth.surface_pose),
             surface_height,
             torque_clipped: torque_clipped as u8,

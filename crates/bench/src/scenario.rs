@@ -451,7 +451,14 @@ impl Scenario {
             positive(w.coupling_scale, "wiping.coupling_scale")?;
             positive(w.lwpr_init_d, "wiping.lwpr_init_d")?;
             positive(w.lwpr_input_range_m, "wiping.lwpr_input_range_m")?;
+            if w.ilc_bins_per_period == 0 {
+                return Err("field `wiping.ilc_bins_per_period` must be at least 1".into());
+            }
+            non_negative(w.world_kp_m_per_n, "wiping.world_kp_m_per_n")?;
+            non_negative(w.world_ki_m_per_ns, "wiping.world_ki_m_per_ns")?;
+            non_negative(w.fixed_offset_depth_m, "wiping.fixed_offset_depth_m")?;
             for (v, field) in [
+                (w.ilc_gain, "wiping.ilc_gain"),
                 (w.lwpr_init_lambda, "wiping.lwpr_init_lambda"),
                 (w.lwpr_final_lambda, "wiping.lwpr_final_lambda"),
             ] {

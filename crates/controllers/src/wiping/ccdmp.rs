@@ -25,6 +25,7 @@ use nalgebra::{
     DVector, Isometry3, Point3, Translation3, UnitQuaternion, Vector2, Vector3, Vector6,
 };
 
+use super::memory::{CouplingMemory, CouplingSample};
 use super::{ForceRate, WipingConfig, WipingSetup};
 use crate::approach::{aligned_orientation, approach_pose};
 use crate::{
@@ -99,7 +100,8 @@ struct Execution {
     impedance: CartesianImpedance,
     force: ForceController,
     filter: LowPass,
-    use_learned: bool,
+    /// Whether the memory has a value to start from.
+    use_memory: bool,
     tick: usize,
     period: u32,
     last_coupling: f64,
@@ -108,44 +110,34 @@ struct Execution {
     contact_felt: bool,
 }
 
-/// The CC-DMP wiping controller (`ccdmp_lwpr`, or `ccdmp` without a model).
+/// The CC-DMP wiping controller: `ccdmp_lwpr`, `ccdmp`, `phase_ilc` or `fixed_offset`,
+/// by its [`CouplingMemory`].
 #[derive(Debug, Clone)]
 pub struct CcDmpWiping {
     setup: WipingSetup,
     compensation: WristCompensation,
-    /// The learned coupling C(u); `None` for plain `ccdmp`.
-    model: Option<Lwpr>,
-    /// Whether the model learns after each execution.
-    learn: bool,
+    /// What it keeps of the coupling between executions.
+    memory: CouplingMemory,
     approach_ticks: usize,
     /// Coupling change per second that moves the tool at the touch-down speed (m/s^3).
     touchdown_rate: f64,
     exec: Option<Execution>,
-    samples: Vec<(Vector2<f64>, f64)>,
+    samples: Vec<CouplingSample>,
     lwpr_input: DVector<f64>,
     telemetry: Telemetry,
 }
 
 impl CcDmpWiping {
-    /// The controller. `model` is a coupling learned before (it is refined when `learn`);
-    /// with `learn` and no model, learning starts from an empty LWPR.
-    pub fn new(setup: WipingSetup, model: Option<Lwpr>, learn: bool) -> CcDmpWiping {
+    /// The controller with its coupling memory.
+    pub fn new(setup: WipingSetup, memory: CouplingMemory) -> CcDmpWiping {
         let w = &setup.config;
-        let model = model.or_else(|| learn.then(|| new_lwpr(w)));
-        // Metres of normal offset per unit of coupling at steady state: the follower's
-        // acceleration gains scale_C * C (eq. 4), the attractor answers with K / tau^2 per
-        // metre.
-        let tau = w.period_s / std::f64::consts::TAU;
-        let stiffness = setup.primitives.pattern.config().gains.stiffness;
-        let metres_per_coupling = w.coupling_scale * tau * tau / stiffness;
-        let touchdown_rate = w.touchdown_speed_m_s / metres_per_coupling;
+        let touchdown_rate = w.touchdown_speed_m_s / setup.metres_per_coupling();
         let samples = Vec::with_capacity(setup.wiping_ticks() / TRAIN_EVERY + 1);
         CcDmpWiping {
             compensation: WristCompensation::from_robot(&setup.robot),
             approach_ticks: setup.approach_ticks(),
             setup,
-            model,
-            learn,
+            memory,
             touchdown_rate,
             exec: None,
             samples,
@@ -202,10 +194,7 @@ impl CcDmpWiping {
             impedance: CartesianImpedance::new(self.setup.impedance, obs.q),
             force: force_controller(w),
             filter: LowPass::new(self.setup.lowpass_hz, self.setup.robot.control_dt),
-            use_learned: self
-                .model
-                .as_ref()
-                .is_some_and(|m| m.num_receptive_fields() > 0),
+            use_memory: self.memory.is_ready(),
             tick: 0,
             period: 0,
             last_coupling: 0.0,
@@ -258,15 +247,17 @@ impl Controller for CcDmpWiping {
             (target, f64::NAN, f64::NAN, ex.start_local)
         } else {
             // Eq. 5/6: learned coupling at u plus the force controller's correction.
-            let predicted = match (&self.model, ex.use_learned) {
-                (Some(m), true) => {
-                    self.lwpr_input[0] = u.x;
-                    self.lwpr_input[1] = u.y;
-                    m.predict(&self.lwpr_input)
-                }
-                _ => 0.0,
+            let phase_index = self.memory.phase_index(tick_period, ex.last_phase);
+            let predicted = if ex.use_memory {
+                self.memory.predict(&u, phase_index, &mut self.lwpr_input)
+            } else {
+                0.0
             };
-            let delta = ex.force.update(filtered, &u, dt);
+            let delta = if self.memory.has_feedback() {
+                ex.force.update(filtered, &u, dt)
+            } else {
+                0.0
+            };
             let mut coupling = predicted + delta;
             if tick_period == 0 {
                 // Touch-down: C may change no faster than the touch-down speed allows; the
@@ -312,7 +303,11 @@ impl Controller for CcDmpWiping {
             // Train on the counted periods only: in the touch-down period C is still
             // rising toward the surface's value.
             if ex.contact_felt && tick_period >= 1 && tick % TRAIN_EVERY == 0 {
-                self.samples.push((u, coupling));
+                self.samples.push(CouplingSample {
+                    contact: u,
+                    phase_index,
+                    coupling,
+                });
             }
             (target, coupling, predicted, local.position)
         };
@@ -332,14 +327,8 @@ impl Controller for CcDmpWiping {
     }
 
     fn end_execution(&mut self) -> Result<(), ControllerError> {
-        // Learn the coupling over the contact position from this execution (Sec. IV-B).
-        if let (Some(m), true) = (self.model.as_mut(), self.learn) {
-            for (u, c) in &self.samples {
-                self.lwpr_input[0] = u.x;
-                self.lwpr_input[1] = u.y;
-                m.update(&self.lwpr_input, *c);
-            }
-        }
+        // Learn the coupling from this execution (Sec. IV-B for LWPR).
+        self.memory.learn(&self.samples);
         Ok(())
     }
 
@@ -348,12 +337,10 @@ impl Controller for CcDmpWiping {
     }
 
     fn learned_state(&self) -> Result<Option<String>, ControllerError> {
-        match (&self.model, self.setup.config.save_coupling_model) {
-            (Some(m), true) => m
-                .to_json()
-                .map(Some)
-                .map_err(|e| ControllerError::Model(format!("saving the coupling model: {e}"))),
-            _ => Ok(None),
+        if self.setup.config.save_coupling_model {
+            self.memory.to_json()
+        } else {
+            Ok(None)
         }
     }
 }

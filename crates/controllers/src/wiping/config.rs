@@ -25,16 +25,38 @@ pub enum Method {
     /// The paper's method: two-layer CC-DMP on the surface leader, eq. 6 force control, the
     /// coupling learned over the contact position by LWPR across executions.
     CcdmpLwpr,
+    /// The same CC-DMP with eq. 6 and no learning across executions: every execution
+    /// starts cold.
+    Ccdmp,
+    /// The pattern and the setting-point motion as world-frame DMPs placed once on the
+    /// surface perceived at the start, with a PI force loop along that initial normal.
+    WorldDmpForce,
+    /// The CC-DMP with the coupling learned over the pattern's phase across executions by
+    /// iterative learning control (Gams, Nemec, Ijspeert and Ude, IEEE T-RO 2014).
+    PhaseIlc,
+    /// The CC-DMP pattern pressed a fixed, calibrated depth into the believed surface; no
+    /// force feedback.
+    FixedOffset,
 }
 
 impl Method {
     /// Every method, in the order of the report.
-    pub const ALL: [Method; 1] = [Method::CcdmpLwpr];
+    pub const ALL: [Method; 5] = [
+        Method::CcdmpLwpr,
+        Method::Ccdmp,
+        Method::WorldDmpForce,
+        Method::PhaseIlc,
+        Method::FixedOffset,
+    ];
 
     /// The name used in scenario files and results (`ccdmp_lwpr`, ...).
     pub fn name(self) -> &'static str {
         match self {
             Method::CcdmpLwpr => "ccdmp_lwpr",
+            Method::Ccdmp => "ccdmp",
+            Method::WorldDmpForce => "world_dmp_force",
+            Method::PhaseIlc => "phase_ilc",
+            Method::FixedOffset => "fixed_offset",
         }
     }
 }
@@ -108,6 +130,20 @@ pub struct WipingConfig {
     pub coupling_model_in: Option<PathBuf>,
     /// Save the learned coupling model into the results folder (`coupling_model.json`).
     pub save_coupling_model: bool,
+    /// `phase_ilc`: phase bins per period of the pattern's coupling table.
+    pub ilc_bins_per_period: usize,
+    /// `phase_ilc`: learning gain L of the ILC update (0-1; 1 takes the last execution's
+    /// applied coupling).
+    pub ilc_gain: f64,
+    /// `phase_ilc`: half-width of the zero-phase moving average Q (bins).
+    pub ilc_smoothing_bins: usize,
+    /// `world_dmp_force`: proportional gain of the PI force loop (m/N).
+    pub world_kp_m_per_n: f64,
+    /// `world_dmp_force`: integral gain of the PI force loop (m/(N s)).
+    pub world_ki_m_per_ns: f64,
+    /// `fixed_offset`: depth the pattern is pressed into the believed surface (m),
+    /// calibrated once so that the perceived flat plane gives the target force.
+    pub fixed_offset_depth_m: f64,
 }
 
 impl Default for WipingConfig {
@@ -137,6 +173,12 @@ impl Default for WipingConfig {
             lwpr_final_lambda: 0.99,
             coupling_model_in: None,
             save_coupling_model: true,
+            ilc_bins_per_period: 50,
+            ilc_gain: 1.0,
+            ilc_smoothing_bins: 2,
+            world_kp_m_per_n: 2.0e-3,
+            world_ki_m_per_ns: 0.08,
+            fixed_offset_depth_m: 0.0065,
         }
     }
 }

@@ -7,12 +7,16 @@
 
 pub mod ccdmp;
 pub mod config;
+pub mod memory;
 pub mod pattern;
 pub mod primitives;
+pub mod world_dmp;
 
 pub use ccdmp::CcDmpWiping;
 pub use config::{ForceRate, Method, WipingConfig};
+pub use memory::{CouplingMemory, PhaseTable};
 pub use primitives::{DemoPeriod, WipingPrimitives};
+pub use world_dmp::WorldDmpForce;
 
 use crate::{ImpedanceGains, RobotInfo};
 
@@ -43,6 +47,16 @@ impl WipingSetup {
     /// Oscillations per execution: the touch-down period plus the counted periods.
     pub fn oscillations(&self) -> usize {
         self.config.periods + 1
+    }
+
+    /// Metres of normal offset per unit of coupling at steady state (m per m/s^2): the
+    /// pattern's acceleration gains `scale_C * C` (eq. 4), its attractor answers with
+    /// `K / tau^2` per metre, `tau = period / 2 pi`.
+    pub fn metres_per_coupling(&self) -> f64 {
+        let w = &self.config;
+        let tau = w.period_s / std::f64::consts::TAU;
+        let stiffness = self.primitives.pattern.config().gains.stiffness;
+        w.coupling_scale * tau * tau / stiffness
     }
 
     /// Control ticks of the wiping part of an execution (touch-down and counted periods).

@@ -1,0 +1,308 @@
+//! The report's text and plot, written from the joined summary table of [`crate::report`].
+//! Every verdict is computed from the numbers in the table.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use controllers::wiping::Method;
+
+use crate::sweep::Table;
+
+/// The metrics of the method-by-case table: (column, heading).
+pub const TABLE_METRICS: [(&str, &str); 8] = [
+    ("converged_rmse", "converged RMSE (N)"),
+    ("force_p95_abs_err", "p95 error (N)"),
+    ("touchdown_force_max", "touch-down peak (N)"),
+    ("first_period_rmse", "first period (N)"),
+    ("learned_first_period_rmse", "learned first period (N)"),
+    ("periods_to_converge", "periods to converge"),
+    ("surface_path_rmse_mm", "path on the surface (mm)"),
+    ("contact_loss_fraction", "contact loss"),
+];
+
+/// The status of `method` on `case` (`ok`, `failed`: stopped early, `error`).
+fn status<'a>(t: &'a Table, method: &str, case: &str) -> &'a str {
+    (0..t.rows.len())
+        .find(|&r| t.get(r, "method") == Some(method) && t.get(r, "case") == Some(case))
+        .and_then(|r| t.get(r, "status"))
+        .unwrap_or("missing")
+}
+
+/// A metric of `method` on `case` (NaN when absent or the cell failed).
+fn value(t: &Table, method: &str, case: &str, column: &str) -> f64 {
+    (0..t.rows.len())
+        .find(|&r| t.get(r, "method") == Some(method) && t.get(r, "case") == Some(case))
+        .filter(|&r| t.get(r, "status") == Some("ok"))
+        .and_then(|r| t.get(r, column))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(f64::NAN)
+}
+
+fn cases(t: &Table) -> Vec<String> {
+    let mut v: Vec<String> = Vec::new();
+    for r in 0..t.rows.len() {
+        let c = t.get(r, "case").unwrap_or("").to_string();
+        if !v.contains(&c) {
+            v.push(c);
+        }
+    }
+    v
+}
+
+fn fmt(v: f64) -> String {
+    if v.is_nan() {
+        "-".into()
+    } else if v.abs() >= 100.0 {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.3}")
+    }
+}
+
+const METHOD_NOTES: &str = "\
+- `ccdmp_lwpr`: the paper's method: two-layer CC-DMP on the surface leader, eq. 6 force control (`k_c` 0.02, `k_f` 1, `d_f` 0.05 s), the coupling learned over the contact position by LWPR after every execution.
+- `ccdmp`: the same without learning: every execution starts cold.
+- `world_dmp_force`: the same pattern and setting-point DMPs in the world frame, placed once on the surface as perceived at the start of each execution, with a PI force loop along that initial normal (`world_kp_m_per_n` 2e-3 m/N, `world_ki_m_per_ns` 0.08 m/(N s), rate-limited to the touch-down speed).
+- `phase_ilc`: the CC-DMP with the coupling learned over the pattern's phase (period count and phase bin) by iterative learning control across executions, after Gams, Nemec, Ijspeert and Ude, IEEE T-RO 2014 (`ilc_bins_per_period` 50, `ilc_gain` 1, `ilc_smoothing_bins` 2); eq. 6 runs online as its feedback.
+- `fixed_offset`: the CC-DMP pattern pressed `fixed_offset_depth_m` = 6.5 mm into the believed surface, no force feedback.
+
+The baselines' own parameters were tuned once, on the perceived flat plane (`wipe_flat`), and are used unchanged everywhere.
+";
+
+const WINDOWS: &str = "\
+Every force figure is MuJoCo's contact force between the pad and the surface. Windows: *converged RMSE* and *p95 error*: the last three periods of the last execution; *touch-down peak*: the peak contact force in period 0 of the first execution (approach end, first contact, first oscillation); *first period*: period 1 of the first execution (cold); *learned first period*: period 1 of the last execution; *periods to converge*: the first period, counted across executions, that starts three periods under 10 % of the target; *path on the surface*: the tool in the true surface frame against the pattern, counted periods of the last execution; *contact loss*: share of ticks out of contact after the settle time. A cell marked `failed` stopped early (for example on the force limit of 4 times the target); its figures are left out, and it counts against its method in the verdicts. Sensing is ideal (no sensor noise model yet).
+";
+
+/// The Markdown report.
+pub fn markdown(t: &Table, wall_s: f64) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# Methods on the wiping benchmark\n");
+    let _ = writeln!(
+        s,
+        "Written by `cargo xtask report` (this run: {wall_s:.0} s on this machine, finished cells reused).\n\n{WINDOWS}\n## Methods\n\n{METHOD_NOTES}"
+    );
+    let _ = writeln!(s, "## Every method on every case\n");
+    let _ = write!(s, "| case | method |");
+    for (_, h) in TABLE_METRICS {
+        let _ = write!(s, " {h} |");
+    }
+    let _ = write!(s, "\n|---|---|");
+    for _ in TABLE_METRICS {
+        let _ = write!(s, "---|");
+    }
+    s.push('\n');
+    for case in cases(t).iter().filter(|c| !c.starts_with("transfer_")) {
+        for m in Method::ALL {
+            let _ = write!(s, "| {case} | {m} |");
+            match status(t, m.name(), case) {
+                "ok" => {
+                    for (col, _) in TABLE_METRICS {
+                        let _ = write!(s, " {} |", fmt(value(t, m.name(), case, col)));
+                    }
+                }
+                other => {
+                    let _ = write!(s, " {other}: see the cell's `stopped_reason` |");
+                    for _ in 1..TABLE_METRICS.len() {
+                        s.push_str(" |");
+                    }
+                }
+            }
+            s.push('\n');
+        }
+    }
+    s.push_str(&transfer_table(t));
+    s.push_str(&claims(t));
+    s
+}
+
+fn transfer_table(t: &Table) -> String {
+    let mut s = String::from(
+        "\n## Transfer: learned on the unknown 10 degree incline, run on a changed task\n\n\
+         One execution from the learned state against one cold execution of the same case; \
+         first-period RMSE (N). Methods that learn nothing start cold in both.\n\n\
+         | case | method | cold first period | learned first period | learned / cold |\n|---|---|---|---|---|\n",
+    );
+    for case in cases(t)
+        .iter()
+        .filter(|c| c.starts_with("transfer_") && !c.ends_with("_cold"))
+    {
+        for m in Method::ALL {
+            let cold = value(t, m.name(), &format!("{case}_cold"), "first_period_rmse");
+            let warm = value(t, m.name(), case, "first_period_rmse");
+            let st = |c: &str| match status(t, m.name(), c) {
+                "ok" => String::new(),
+                other => format!(" ({other})"),
+            };
+            let _ = writeln!(
+                s,
+                "| {case} | {m} | {}{} | {}{} | {} |",
+                fmt(cold),
+                st(&format!("{case}_cold")),
+                fmt(warm),
+                st(case),
+                fmt(warm / cold)
+            );
+        }
+    }
+    s
+}
+
+fn verdict(holds: bool) -> &'static str {
+    if holds {
+        "**holds**"
+    } else {
+        "**does not hold**"
+    }
+}
+
+fn claims(t: &Table) -> String {
+    let v = |m: Method, c: &str, col: &str| value(t, m.name(), c, col);
+    let mut s = String::from("\n## The paper's claims\n\n");
+    // (1) Moving surfaces.
+    let _ = writeln!(s, "### 1. CC-DMP keeps force and path on rotating and moving surfaces (against `world_dmp_force`)\n\n| case | method | converged RMSE (N) | path on the surface (mm) |\n|---|---|---|---|");
+    let mut holds = true;
+    for c in ["wipe_rotating", "wipe_translating"] {
+        for m in [Method::CcdmpLwpr, Method::WorldDmpForce] {
+            let _ = writeln!(
+                s,
+                "| {c} | {m} | {} | {} |",
+                fmt(v(m, c, "converged_rmse")),
+                fmt(v(m, c, "surface_path_rmse_mm"))
+            );
+        }
+        holds &= v(Method::CcdmpLwpr, c, "converged_rmse")
+            < v(Method::WorldDmpForce, c, "converged_rmse")
+            && v(Method::CcdmpLwpr, c, "surface_path_rmse_mm")
+                < v(Method::WorldDmpForce, c, "surface_path_rmse_mm");
+    }
+    let _ = writeln!(
+        s,
+        "\nVerdict: {} (criterion: both the converged force RMSE and the path on the surface lower for `ccdmp_lwpr` on both moving surfaces).\n",
+        verdict(holds)
+    );
+    // (2) Right force from the first period after learning.
+    let _ = writeln!(s, "### 2. After learning, the same surface is wiped at the right force from the first period (against `ccdmp`)\n\n| case | `ccdmp_lwpr` learned first period (N) | `ccdmp` learned first period (N) | `ccdmp_lwpr` learned touch-down peak (N) |\n|---|---|---|---|");
+    let mut holds = true;
+    for c in [
+        "wipe_incline_10deg_unknown",
+        "wipe_incline_20deg_unknown",
+        "wipe_bump_unknown",
+    ] {
+        let (a, b) = (
+            v(Method::CcdmpLwpr, c, "learned_first_period_rmse"),
+            v(Method::Ccdmp, c, "learned_first_period_rmse"),
+        );
+        let _ = writeln!(
+            s,
+            "| {c} | {} | {} | {} |",
+            fmt(a),
+            fmt(b),
+            fmt(v(Method::CcdmpLwpr, c, "learned_touchdown_force_max"))
+        );
+        holds &= a <= 0.5 * b;
+    }
+    let _ = writeln!(s, "\nVerdict: {} (criterion: the learned first period at most half of the cold method's, on every unknown surface).\n", verdict(holds));
+    // (3) Transfer.
+    let _ = writeln!(s, "### 3. A coupling learned over the contact position transfers to a new path, speed and amplitude where a phase-indexed one does not (against `phase_ilc`)\n\n| case | `ccdmp_lwpr` learned / cold | `phase_ilc` learned / cold | better |\n|---|---|---|---|");
+    let mut wins = 0;
+    let mut n = 0;
+    for case in cases(t)
+        .iter()
+        .filter(|c| c.starts_with("transfer_") && !c.ends_with("_cold"))
+    {
+        let ratio = |m: Method| {
+            v(m, case, "first_period_rmse") / v(m, &format!("{case}_cold"), "first_period_rmse")
+        };
+        let (a, b) = (ratio(Method::CcdmpLwpr), ratio(Method::PhaseIlc));
+        let better = if a < b { "ccdmp_lwpr" } else { "phase_ilc" };
+        wins += usize::from(a < b);
+        n += 1;
+        let _ = writeln!(s, "| {case} | {} | {} | {better} |", fmt(a), fmt(b));
+    }
+    let _ = writeln!(
+        s,
+        "\nVerdict: {} (`ccdmp_lwpr` transfers better on {wins} of {n} cases).\n",
+        verdict(n > 0 && wins == n)
+    );
+    // (4) Force control alone is not enough on an unknown surface.
+    let _ = writeln!(s, "### 4. The force controller is needed on an unknown surface (against `fixed_offset`)\n\n| case | `ccdmp_lwpr` converged RMSE (N) | `fixed_offset` converged RMSE (N) |\n|---|---|---|");
+    let mut holds = true;
+    for c in [
+        "wipe_incline_10deg_unknown",
+        "wipe_incline_20deg_unknown",
+        "wipe_bump_unknown",
+    ] {
+        let (a, b) = (
+            v(Method::CcdmpLwpr, c, "converged_rmse"),
+            v(Method::FixedOffset, c, "converged_rmse"),
+        );
+        let _ = writeln!(s, "| {c} | {} | {} |", fmt(a), fmt(b));
+        holds &= a < b || b.is_nan();
+    }
+    let _ = writeln!(s, "\nVerdict: {} (`fixed_offset` worse on every unknown surface; a failed cell counts as worse).", verdict(holds));
+    s
+}
+
+/// `metric` of every method across the (non-transfer) cases, log scale.
+pub fn plot(t: &Table, metric: &str, file: &Path) -> Result<(), String> {
+    use plotters::prelude::*;
+    let names: Vec<String> = cases(t)
+        .into_iter()
+        .filter(|c| !c.starts_with("transfer_"))
+        .collect();
+    let err = |e: &dyn std::fmt::Display| format!("{}: {e}", file.display());
+    let tmp = file.with_extension("svg.tmp");
+    {
+        let root = SVGBackend::new(&tmp, (1000, 520)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        let n = names.len().max(1);
+        let mut chart = ChartBuilder::on(&root)
+            .caption(format!("{metric} by case and method"), ("sans-serif", 20))
+            .margin(15)
+            .x_label_area_size(120)
+            .y_label_area_size(70)
+            .build_cartesian_2d(-0.5..(n as f64 - 0.5), (0.005f64..20.0).log_scale())
+            .map_err(|e| err(&e))?;
+        chart
+            .configure_mesh()
+            .x_labels(n)
+            .x_label_formatter(&|x| {
+                let i = x.round();
+                if (x - i).abs() < 1e-6 && i >= 0.0 {
+                    names.get(i as usize).cloned().unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            })
+            .x_label_style(
+                ("sans-serif", 11)
+                    .into_font()
+                    .transform(FontTransform::Rotate90),
+            )
+            .y_desc(format!("{metric} (N)"))
+            .draw()
+            .map_err(|e| err(&e))?;
+        for (k, m) in Method::ALL.iter().enumerate() {
+            let color = Palette99::pick(k).to_rgba();
+            let pts: Vec<(f64, f64)> = names
+                .iter()
+                .enumerate()
+                .map(|(i, c)| (i as f64, value(t, m.name(), c, metric)))
+                .filter(|(_, y)| y.is_finite() && *y > 0.0)
+                .collect();
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
+                .map_err(|e| err(&e))?
+                .label(m.name())
+                .legend(move |(x, y)| Circle::new((x, y), 4, color.filled()));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| err(&e))?;
+        root.present().map_err(|e| err(&e))?;
+    }
+    std::fs::rename(&tmp, file).map_err(|e| err(&e))
+}

@@ -1,0 +1,173 @@
+//! `world_dmp_force`: what a user gets without the CC-DMP. The same periodic pattern and
+//! setting-point motion as ordinary DMPs in the world frame, placed once on the surface as
+//! perceived at the start of each execution (no leader updates while it moves), with a
+//! PI force loop along that initial normal (the foundation's press loop, rate-limited to
+//! the touch-down speed so the pad meets the surface as gently as the CC-DMP's does).
+//!
+//! Parameters (`wiping.world_kp_m_per_n`, `wiping.world_ki_m_per_ns`): tuned once on the
+//! perceived flat plane (`wipe_flat`) and used unchanged everywhere; see the README.
+
+use cc_dmp::{PeriodicDmp, TwoLayerCcDmp};
+use nalgebra::{DVector, Isometry3, Point3, Translation3, UnitQuaternion, Vector3, Vector6};
+
+use super::WipingSetup;
+use crate::approach::{aligned_orientation, approach_pose};
+use crate::{
+    CartesianImpedance, Command, Controller, ControllerError, LowPass, Observation, PoseTarget,
+    Telemetry, WristCompensation,
+};
+
+/// One execution's state.
+#[derive(Debug, Clone)]
+struct Execution {
+    /// The surface frame as perceived at the start, fixed for the execution.
+    frame: Isometry3<f64>,
+    start_pose: Isometry3<f64>,
+    rotation: UnitQuaternion<f64>,
+    motion: TwoLayerCcDmp<PeriodicDmp>,
+    start_local: Vector3<f64>,
+    impedance: CartesianImpedance,
+    filter: LowPass,
+    /// The PI loop's integral depth below the initial surface (m; negative above it).
+    integral_depth: f64,
+    tick: usize,
+    period: u32,
+    last_phase: f64,
+}
+
+/// The world-frame DMP with a PI force loop (`world_dmp_force`).
+#[derive(Debug, Clone)]
+pub struct WorldDmpForce {
+    setup: WipingSetup,
+    compensation: WristCompensation,
+    approach_ticks: usize,
+    exec: Option<Execution>,
+    telemetry: Telemetry,
+}
+
+impl WorldDmpForce {
+    /// The controller.
+    pub fn new(setup: WipingSetup) -> WorldDmpForce {
+        WorldDmpForce {
+            compensation: WristCompensation::from_robot(&setup.robot),
+            approach_ticks: setup.approach_ticks(),
+            setup,
+            exec: None,
+            telemetry: Telemetry::default(),
+        }
+    }
+
+    fn start_execution(&self, obs: &Observation) -> Execution {
+        let w = &self.setup.config;
+        let p = &self.setup.primitives;
+        let frame = obs.surface.pose;
+        let rotation = aligned_orientation(&obs.tcp.rotation, &(frame.rotation * Vector3::z()));
+        let mut anchor = p.anchor.clone();
+        let path_start = DVector::from_vec(vec![w.path_start_m[0], w.path_start_m[1], 0.0]);
+        let path_end = DVector::from_vec(vec![w.path_end_m[0], w.path_end_m[1], 0.0]);
+        anchor.reset(&path_start, &DVector::zeros(3), &path_end);
+        anchor.set_tau(self.setup.oscillations() as f64 * w.period_s);
+        let mut pattern = p.pattern.clone();
+        pattern.set_anchor(&DVector::zeros(3));
+        pattern.reset(
+            &DVector::from_column_slice(p.pattern_start.as_slice()),
+            &DVector::from_column_slice(p.pattern_start_velocity.as_slice()),
+            0.0,
+        );
+        let last_phase = pattern.phase();
+        let start_local = Vector3::new(path_start[0], path_start[1], w.hover_m) + p.pattern_start;
+        Execution {
+            frame,
+            start_pose: obs.tcp,
+            rotation,
+            motion: TwoLayerCcDmp::new(anchor, pattern),
+            start_local,
+            impedance: CartesianImpedance::new(self.setup.impedance, obs.q),
+            filter: LowPass::new(self.setup.lowpass_hz, self.setup.robot.control_dt),
+            integral_depth: -w.hover_m,
+            tick: 0,
+            period: 0,
+            last_phase,
+        }
+    }
+}
+
+impl Controller for WorldDmpForce {
+    fn reset(&mut self, _execution: usize, obs: &Observation) -> Result<(), ControllerError> {
+        self.exec = Some(self.start_execution(obs));
+        self.telemetry = Telemetry::default();
+        Ok(())
+    }
+
+    fn tick(&mut self, obs: &Observation, command: &mut Command) {
+        let Some(ex) = self.exec.as_mut() else {
+            return;
+        };
+        let w = &self.setup.config;
+        let dt = self.setup.robot.control_dt;
+        let normal = ex.frame.rotation * Vector3::z();
+        let force = self
+            .compensation
+            .normal_force(&obs.wrist_force, &obs.wrist_frame, &normal);
+        let filtered = ex.filter.update(force);
+        let tick_period = ex.period;
+        let tick = ex.tick;
+        ex.tick += 1;
+        let (target, desired, depth) = if tick < self.approach_ticks {
+            let above = ex.frame * Point3::from(ex.start_local);
+            let pose = approach_pose(
+                &ex.start_pose,
+                &above,
+                &ex.rotation,
+                (tick + 1) as f64 / self.approach_ticks as f64,
+            );
+            (PoseTarget::at_rest(pose), ex.start_local, -w.hover_m)
+        } else {
+            // PI force loop along the initial normal, rate-limited to the touch-down speed.
+            let error = w.force_target_n - filtered;
+            let limit = w.touchdown_speed_m_s;
+            let rate = (w.world_ki_m_per_ns * error).clamp(-limit, limit);
+            ex.integral_depth += rate * dt;
+            let depth = ex.integral_depth + w.world_kp_m_per_n * error;
+            let local = ex.motion.step(dt, &Vector3::zeros());
+            let phase = ex.motion.pattern().phase();
+            if phase < ex.last_phase - std::f64::consts::PI {
+                ex.period += 1;
+            }
+            ex.last_phase = phase;
+            let r = ex.frame.rotation;
+            let position = ex.frame * Point3::from(local.position - Vector3::z() * depth);
+            let mut twist = Vector6::zeros();
+            twist
+                .fixed_rows_mut::<3>(0)
+                .copy_from(&(r * local.velocity));
+            let mut accel = Vector6::zeros();
+            accel
+                .fixed_rows_mut::<3>(0)
+                .copy_from(&(r * local.acceleration));
+            let target = PoseTarget {
+                pose: Isometry3::from_parts(Translation3::from(position.coords), ex.rotation),
+                twist,
+                acceleration: accel,
+                wrench: Vector6::zeros(),
+            };
+            (target, local.position - Vector3::z() * depth, depth)
+        };
+        ex.impedance
+            .torques_into(obs, &target, &mut command.torques);
+        self.telemetry = Telemetry {
+            period: tick_period,
+            phase: ex.last_phase,
+            normal_force: force,
+            normal_force_filtered: filtered,
+            desired,
+            target_depth: depth,
+            surface_frame: Some(ex.frame),
+            ..Telemetry::default()
+        };
+    }
+
+    fn telemetry(&self) -> &Telemetry {
+        &self.telemetry
+    }
+}
