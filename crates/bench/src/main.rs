@@ -1,6 +1,6 @@
 //! `bench`: the scenario runner (usually started through `cargo xtask run-scenario`).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -111,164 +111,192 @@ fn main() -> ExitCode {
             out,
         } => sweep_cmd(&spec, force, shard, jobs, out),
         Cmd::Merge { inputs, out } => merge_cmd(&inputs, out),
-        Cmd::Report { out, force, jobs } => {
-            let out = out.unwrap_or_else(|| bench::scenario::project_root().join("results/report"));
-            match bench::report::run(&out, force, jobs) {
-                Ok(r) => {
-                    println!("{}", r.markdown);
-                    for f in &r.files {
-                        println!("  wrote {}", f.display());
-                    }
-                    for (id, why) in &r.failed {
-                        eprintln!("  failed: {id}: {why}");
-                    }
-                    println!("report: {:.1} s", r.wall_s);
-                    if r.failed.is_empty() {
-                        ExitCode::SUCCESS
-                    } else {
-                        ExitCode::FAILURE
-                    }
-                }
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    ExitCode::FAILURE
-                }
-            }
-        }
-        Cmd::CompareGains { spec, out, jobs } => {
-            use bench::sweep::compare_gains as cg;
-            let spec = spec.unwrap_or_else(cg::default_spec);
-            let out = out.unwrap_or_else(|| {
-                bench::scenario::project_root()
-                    .join("results")
-                    .join("compare-gains")
-            });
-            match cg::load(&spec).and_then(|c| cg::run(&c, &out, jobs, true)) {
-                Ok(r) => {
-                    println!("{}", r.markdown);
-                    for f in &r.files {
-                        println!("  wrote {}", f.display());
-                    }
-                    ExitCode::SUCCESS
-                }
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    ExitCode::FAILURE
-                }
-            }
-        }
+        Cmd::Report { out, force, jobs } => report_cmd(out, force, jobs),
+        Cmd::CompareGains { spec, out, jobs } => compare_gains_cmd(spec, out, jobs),
         Cmd::Regress {
             update,
             baseline,
             suite,
             out,
             jobs,
-        } => {
-            let paths = bench::sweep::regress::Paths::resolve(baseline, suite, out);
-            match bench::sweep::regress::run(&paths, update, jobs, true) {
-                Ok((outcome, text)) => {
-                    print!("{text}");
-                    if outcome.failures() == 0 {
-                        ExitCode::SUCCESS
-                    } else {
-                        eprintln!("regression gate FAILED: {} failure(s)", outcome.failures());
-                        ExitCode::FAILURE
-                    }
-                }
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    ExitCode::FAILURE
-                }
+        } => regress_cmd(update, baseline, suite, out, jobs),
+        Cmd::Run { scenario, out } => run_cmd(scenario, out),
+    }
+}
+
+/// `bench report`: runs the report and prints it with the files written.
+fn report_cmd(out: Option<PathBuf>, force: bool, jobs: Option<usize>) -> ExitCode {
+    let out = out.unwrap_or_else(|| bench::scenario::project_root().join("results/report"));
+    match bench::report::run(&out, force, jobs) {
+        Ok(r) => {
+            println!("{}", r.markdown);
+            for f in &r.files {
+                println!("  wrote {}", f.display());
+            }
+            for (id, why) in &r.failed {
+                eprintln!("  failed: {id}: {why}");
+            }
+            println!("report: {:.1} s", r.wall_s);
+            if r.failed.is_empty() {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
             }
         }
-        Cmd::Run { scenario, out } => {
-            let arg = scenario.unwrap_or_else(|| bench::DEFAULT_SCENARIO.to_string());
-            let file = bench::scenario::resolve(&arg);
-            if !file.is_file() {
-                let dir = bench::scenario::project_root().join("scenarios");
-                let mut names: Vec<String> = std::fs::read_dir(&dir)
-                    .map(|d| {
-                        d.filter_map(|e| e.ok())
-                            .map(|e| e.path())
-                            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-                            .filter_map(|p| Some(p.file_stem()?.to_string_lossy().into_owned()))
-                            .collect()
-                    })
-                    .unwrap_or_default();
-                names.sort();
-                eprintln!(
-                    "error: no scenario `{arg}` ({} does not exist); the scenarios under {}: {}",
-                    file.display(),
-                    dir.display(),
-                    names.join(", ")
-                );
-                return ExitCode::FAILURE;
-            }
-            let pb = ProgressBar::new(0);
-            pb.set_style(
-                ProgressStyle::with_template("{msg} [{bar:40}] {percent}% sim, eta {eta}")
-                    .expect("valid template")
-                    .progress_chars("=> "),
-            );
-            match bench::run_and_write(&file, out.as_deref(), Some(&pb)) {
-                Ok((dir, s)) => {
-                    pb.finish_and_clear();
-                    println!("scenario {}: {}", s.scenario, file.display());
-                    println!(
-                        "  force target {:.2} N, steady-state contact force {:.3} N (error {:+.3} N)",
-                        s.force_target, s.force_final_mean, s.steady_state_error
-                    );
-                    println!(
-                        "  force RMSE {:.3} N (contact) / {:.3} N (wrist sensor), max {:.2} N, contact lost {:.1}% of the time",
-                        s.force_rmse,
-                        s.force_rmse_sensor,
-                        s.force_max,
-                        100.0 * s.contact_loss_fraction
-                    );
-                    println!(
-                        "  wrist sensor vs MuJoCo contact force: RMS difference {:.4} N",
-                        s.sensor_vs_contact_rmse
-                    );
-                    if s.first_period_rmse.is_finite() {
-                        println!(
-                            "  wiping, {} executions: first period {:.3} N cold, {:.3} N learned; converged (last 3 periods) {:.3} N, p95 |error| {:.3} N",
-                            s.executions,
-                            s.first_period_rmse,
-                            s.learned_first_period_rmse,
-                            s.converged_rmse,
-                            s.force_p95_abs_err
-                        );
-                        println!(
-                            "  periods to converge {}, path RMSE {:.2} mm, pad tilt error {:.2} deg",
-                            if s.periods_to_converge.is_finite() {
-                                format!("{}", s.periods_to_converge)
-                            } else {
-                                "- (never under 10 % for three periods)".into()
-                            },
-                            s.path_rmse_mm,
-                            s.tilt_error_deg
-                        );
-                    }
-                    println!(
-                        "  {} physics steps, {:.2} s simulated in {:.2} s",
-                        s.steps, s.sim_time_s, s.wall_time_s
-                    );
-                    println!("  results: {}", dir.display());
-                    if s.stopped_reason.is_empty() {
-                        ExitCode::SUCCESS
-                    } else {
-                        eprintln!("stopped early: {}", s.stopped_reason);
-                        ExitCode::FAILURE
-                    }
-                }
-                Err(e) => {
-                    pb.finish_and_clear();
-                    eprintln!("error: {e}");
-                    ExitCode::FAILURE
-                }
-            }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
         }
     }
+}
+
+/// `bench compare-gains`: runs the comparison and prints its table.
+fn compare_gains_cmd(spec: Option<PathBuf>, out: Option<PathBuf>, jobs: Option<usize>) -> ExitCode {
+    use bench::sweep::compare_gains as cg;
+    let spec = spec.unwrap_or_else(cg::default_spec);
+    let out = out.unwrap_or_else(|| {
+        bench::scenario::project_root()
+            .join("results")
+            .join("compare-gains")
+    });
+    match cg::load(&spec).and_then(|c| cg::run(&c, &out, jobs, true)) {
+        Ok(r) => {
+            println!("{}", r.markdown);
+            for f in &r.files {
+                println!("  wrote {}", f.display());
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// `bench regress`: runs the regression gate (or updates the baseline).
+fn regress_cmd(
+    update: bool,
+    baseline: Option<PathBuf>,
+    suite: Option<PathBuf>,
+    out: Option<PathBuf>,
+    jobs: Option<usize>,
+) -> ExitCode {
+    let paths = bench::sweep::regress::Paths::resolve(baseline, suite, out);
+    match bench::sweep::regress::run(&paths, update, jobs, true) {
+        Ok((outcome, text)) => {
+            print!("{text}");
+            if outcome.failures() == 0 {
+                ExitCode::SUCCESS
+            } else {
+                eprintln!("regression gate FAILED: {} failure(s)", outcome.failures());
+                ExitCode::FAILURE
+            }
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// `bench run`: runs one scenario with a progress bar and prints its summary.
+fn run_cmd(scenario: Option<String>, out: Option<PathBuf>) -> ExitCode {
+    let arg = scenario.unwrap_or_else(|| bench::DEFAULT_SCENARIO.to_string());
+    let file = bench::scenario::resolve(&arg);
+    if !file.is_file() {
+        return no_such_scenario(&arg, &file);
+    }
+    let pb = ProgressBar::new(0);
+    pb.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {percent}% sim, eta {eta}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    match bench::run_and_write(&file, out.as_deref(), Some(&pb)) {
+        Ok((dir, s)) => {
+            pb.finish_and_clear();
+            print_summary(&file, &dir, &s);
+            if s.stopped_reason.is_empty() {
+                ExitCode::SUCCESS
+            } else {
+                eprintln!("stopped early: {}", s.stopped_reason);
+                ExitCode::FAILURE
+            }
+        }
+        Err(e) => {
+            pb.finish_and_clear();
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Says that scenario `arg` (resolved to `file`) does not exist, listing the shipped ones.
+fn no_such_scenario(arg: &str, file: &Path) -> ExitCode {
+    let dir = bench::scenario::project_root().join("scenarios");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .map(|e| e.path())
+                .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+                .filter_map(|p| Some(p.file_stem()?.to_string_lossy().into_owned()))
+                .collect()
+        })
+        .unwrap_or_default();
+    names.sort();
+    eprintln!(
+        "error: no scenario `{arg}` ({} does not exist); the scenarios under {}: {}",
+        file.display(),
+        dir.display(),
+        names.join(", ")
+    );
+    ExitCode::FAILURE
+}
+
+/// Prints the summary of a finished `bench run` (results in `dir`).
+fn print_summary(file: &Path, dir: &Path, s: &bench::metrics::Summary) {
+    println!("scenario {}: {}", s.scenario, file.display());
+    println!(
+        "  force target {:.2} N, steady-state contact force {:.3} N (error {:+.3} N)",
+        s.force_target, s.force_final_mean, s.steady_state_error
+    );
+    println!(
+        "  force RMSE {:.3} N (contact) / {:.3} N (wrist sensor), max {:.2} N, contact lost {:.1}% of the time",
+        s.force_rmse,
+        s.force_rmse_sensor,
+        s.force_max,
+        100.0 * s.contact_loss_fraction
+    );
+    println!(
+        "  wrist sensor vs MuJoCo contact force: RMS difference {:.4} N",
+        s.sensor_vs_contact_rmse
+    );
+    if s.first_period_rmse.is_finite() {
+        println!(
+            "  wiping, {} executions: first period {:.3} N cold, {:.3} N learned; converged (last 3 periods) {:.3} N, p95 |error| {:.3} N",
+            s.executions,
+            s.first_period_rmse,
+            s.learned_first_period_rmse,
+            s.converged_rmse,
+            s.force_p95_abs_err
+        );
+        println!(
+            "  periods to converge {}, path RMSE {:.2} mm, pad tilt error {:.2} deg",
+            if s.periods_to_converge.is_finite() {
+                format!("{}", s.periods_to_converge)
+            } else {
+                "- (never under 10 % for three periods)".into()
+            },
+            s.path_rmse_mm,
+            s.tilt_error_deg
+        );
+    }
+    println!(
+        "  {} physics steps, {:.2} s simulated in {:.2} s",
+        s.steps, s.sim_time_s, s.wall_time_s
+    );
+    println!("  results: {}", dir.display());
 }
 
 fn sweep_cmd(

@@ -225,19 +225,7 @@ fn touchdown_peak(exec: &[TickRecord]) -> f64 {
 pub fn summarize(records: &[TickRecord], info: RunInfo<'_>) -> Summary {
     let target = records.first().map_or(f64::NAN, |r| r.force_target);
     let execs = split_executions(records);
-    let mut window: Vec<&TickRecord> = Vec::new();
-    let mut first_contact_s = f64::NAN;
-    let mut metrics_from_s = f64::NAN;
-    for (e, exec) in execs.iter().enumerate() {
-        if let Some(first) = exec.iter().find(|r| r.in_contact == 1) {
-            let from = first.t + info.settle_time_s;
-            if e == 0 {
-                first_contact_s = first.t;
-                metrics_from_s = from;
-            }
-            window.extend(exec.iter().filter(|r| r.t >= from));
-        }
-    }
+    let (window, first_contact_s, metrics_from_s) = metric_window(&execs, info.settle_time_s);
     let last = execs.last().copied().unwrap_or(&[]);
     let end = last.last().map_or(0.0, |r| r.t);
     let final_mean = mean(
@@ -252,41 +240,12 @@ pub fn summarize(records: &[TickRecord], info: RunInfo<'_>) -> Summary {
     }
 
     // Wiping: periods.
-    let rows = periods(records);
     let wiping = records.iter().any(|r| r.period > 0);
     let nan = f64::NAN;
-    let last_exec = execs.len().saturating_sub(1) as u32;
-    let find = |e: u32, p: u32| rows.iter().find(|r| r.execution == e && r.period == p);
-    let last_periods: Vec<u32> = rows
-        .iter()
-        .filter(|r| r.execution == last_exec)
-        .map(|r| r.period)
-        .collect();
-    let max_last = last_periods.iter().copied().max().unwrap_or(0);
-    let converged: Vec<&TickRecord> = after_first_contact(last)
-        .iter()
-        .filter(|r| r.period > 0 && r.period + 3 > max_last)
-        .collect();
-    let wiping_last: Vec<&TickRecord> = after_first_contact(last)
-        .iter()
-        .filter(|r| r.period > 0)
-        .collect();
-    // The first period (1-based, across executions) that starts three periods in a row
-    // under 10 % of the target.
-    let periods_to_converge = {
-        let ok: Vec<bool> = rows.iter().map(|r| r.force_rmse < 0.1 * target).collect();
-        ok.windows(3)
-            .position(|w| w.iter().all(|&b| b))
-            .map_or(nan, |i| (i + 1) as f64)
-    };
-    let pick = |r: Option<&PeriodRow>, sensor: bool| {
-        r.map_or(nan, |r| {
-            if sensor {
-                r.force_rmse_sensor
-            } else {
-                r.force_rmse
-            }
-        })
+    let w = if wiping {
+        wiping_figures(records, &execs, target)
+    } else {
+        WipingFigures::nan()
     };
 
     Summary {
@@ -306,88 +265,170 @@ pub fn summarize(records: &[TickRecord], info: RunInfo<'_>) -> Summary {
         first_contact_s,
         metrics_from_s,
         executions: execs.len(),
-        first_period_rmse: if wiping { pick(find(0, 1), false) } else { nan },
-        first_period_rmse_sensor: if wiping { pick(find(0, 1), true) } else { nan },
-        learned_first_period_rmse: if wiping {
-            pick(find(last_exec, 1), false)
+        first_period_rmse: w.first_period_rmse,
+        first_period_rmse_sensor: w.first_period_rmse_sensor,
+        learned_first_period_rmse: w.learned_first_period_rmse,
+        learned_first_period_rmse_sensor: w.learned_first_period_rmse_sensor,
+        last_period_rmse: w.last_period_rmse,
+        last_period_rmse_sensor: w.last_period_rmse_sensor,
+        converged_rmse: w.converged_rmse,
+        converged_rmse_sensor: w.converged_rmse_sensor,
+        force_p95_abs_err: w.force_p95_abs_err,
+        force_p95_abs_err_sensor: w.force_p95_abs_err_sensor,
+        periods_to_converge: w.periods_to_converge,
+        path_rmse_mm: w.path_rmse_mm,
+        tilt_error_deg: if wiping {
+            w.tilt_error_deg
         } else {
-            nan
+            rms(window.iter().map(|r| r.tilt_error_deg))
         },
-        learned_first_period_rmse_sensor: if wiping {
-            pick(find(last_exec, 1), true)
-        } else {
-            nan
-        },
-        last_period_rmse: if wiping {
-            pick(find(last_exec, max_last), false)
-        } else {
-            nan
-        },
-        last_period_rmse_sensor: if wiping {
-            pick(find(last_exec, max_last), true)
-        } else {
-            nan
-        },
-        converged_rmse: if wiping {
-            rms(converged.iter().map(|r| r.force_contact - r.force_target))
-        } else {
-            nan
-        },
-        converged_rmse_sensor: if wiping {
-            rms(converged.iter().map(|r| r.force_sensor - r.force_target))
-        } else {
-            nan
-        },
-        force_p95_abs_err: if wiping {
-            quantile(
-                converged
-                    .iter()
-                    .map(|r| (r.force_contact - r.force_target).abs())
-                    .collect(),
-                0.95,
-            )
-        } else {
-            nan
-        },
-        force_p95_abs_err_sensor: if wiping {
-            quantile(
-                converged
-                    .iter()
-                    .map(|r| (r.force_sensor - r.force_target).abs())
-                    .collect(),
-                0.95,
-            )
-        } else {
-            nan
-        },
-        periods_to_converge: if wiping { periods_to_converge } else { nan },
-        path_rmse_mm: if wiping {
-            rms(wiping_last.iter().map(|r| r.path_error_mm))
-        } else {
-            nan
-        },
-        tilt_error_deg: rms(if wiping {
-            wiping_last.clone()
-        } else {
-            window.clone()
-        }
-        .iter()
-        .map(|r| r.tilt_error_deg)),
-        surface_path_rmse_mm: if wiping {
-            rms(wiping_last.iter().map(|r| r.surface_path_error_mm))
-        } else {
-            nan
-        },
-        touchdown_force_max: if wiping {
-            touchdown_peak(execs.first().copied().unwrap_or(&[]))
-        } else {
-            nan
-        },
-        learned_touchdown_force_max: if wiping { touchdown_peak(last) } else { nan },
+        surface_path_rmse_mm: w.surface_path_rmse_mm,
+        touchdown_force_max: w.touchdown_force_max,
+        learned_touchdown_force_max: w.learned_touchdown_force_max,
         steps: info.steps,
         sim_time_s: info.sim_time_s,
         wall_time_s: info.wall_time_s,
         stopped_reason,
+    }
+}
+
+/// The metric windows of all executions (each from its first contact plus
+/// `settle_time_s` on), with the first execution's first-contact time and window start
+/// (NaN when it never touched).
+fn metric_window<'a>(
+    execs: &[&'a [TickRecord]],
+    settle_time_s: f64,
+) -> (Vec<&'a TickRecord>, f64, f64) {
+    let mut window: Vec<&TickRecord> = Vec::new();
+    let mut first_contact_s = f64::NAN;
+    let mut metrics_from_s = f64::NAN;
+    for (e, exec) in execs.iter().enumerate() {
+        if let Some(first) = exec.iter().find(|r| r.in_contact == 1) {
+            let from = first.t + settle_time_s;
+            if e == 0 {
+                first_contact_s = first.t;
+                metrics_from_s = from;
+            }
+            window.extend(exec.iter().filter(|r| r.t >= from));
+        }
+    }
+    (window, first_contact_s, metrics_from_s)
+}
+
+/// The wiping-only columns of a [`Summary`], and the tilt error over the last
+/// execution's wiping ticks.
+struct WipingFigures {
+    first_period_rmse: f64,
+    first_period_rmse_sensor: f64,
+    learned_first_period_rmse: f64,
+    learned_first_period_rmse_sensor: f64,
+    last_period_rmse: f64,
+    last_period_rmse_sensor: f64,
+    converged_rmse: f64,
+    converged_rmse_sensor: f64,
+    force_p95_abs_err: f64,
+    force_p95_abs_err_sensor: f64,
+    periods_to_converge: f64,
+    path_rmse_mm: f64,
+    tilt_error_deg: f64,
+    surface_path_rmse_mm: f64,
+    touchdown_force_max: f64,
+    learned_touchdown_force_max: f64,
+}
+
+impl WipingFigures {
+    /// Every figure NaN: what a press run reports.
+    fn nan() -> Self {
+        let nan = f64::NAN;
+        WipingFigures {
+            first_period_rmse: nan,
+            first_period_rmse_sensor: nan,
+            learned_first_period_rmse: nan,
+            learned_first_period_rmse_sensor: nan,
+            last_period_rmse: nan,
+            last_period_rmse_sensor: nan,
+            converged_rmse: nan,
+            converged_rmse_sensor: nan,
+            force_p95_abs_err: nan,
+            force_p95_abs_err_sensor: nan,
+            periods_to_converge: nan,
+            path_rmse_mm: nan,
+            tilt_error_deg: nan,
+            surface_path_rmse_mm: nan,
+            touchdown_force_max: nan,
+            learned_touchdown_force_max: nan,
+        }
+    }
+}
+
+/// The first period (1-based, across executions) that starts three periods in a row
+/// under 10 % of the target; NaN when there is none.
+fn periods_to_converge(rows: &[PeriodRow], target: f64) -> f64 {
+    let ok: Vec<bool> = rows.iter().map(|r| r.force_rmse < 0.1 * target).collect();
+    ok.windows(3)
+        .position(|w| w.iter().all(|&b| b))
+        .map_or(f64::NAN, |i| (i + 1) as f64)
+}
+
+/// The wiping-only figures of a wiping run (`execs` split from `records`).
+fn wiping_figures(records: &[TickRecord], execs: &[&[TickRecord]], target: f64) -> WipingFigures {
+    let rows = periods(records);
+    let nan = f64::NAN;
+    let last = execs.last().copied().unwrap_or(&[]);
+    let last_exec = execs.len().saturating_sub(1) as u32;
+    let find = |e: u32, p: u32| rows.iter().find(|r| r.execution == e && r.period == p);
+    let last_periods: Vec<u32> = rows
+        .iter()
+        .filter(|r| r.execution == last_exec)
+        .map(|r| r.period)
+        .collect();
+    let max_last = last_periods.iter().copied().max().unwrap_or(0);
+    let converged: Vec<&TickRecord> = after_first_contact(last)
+        .iter()
+        .filter(|r| r.period > 0 && r.period + 3 > max_last)
+        .collect();
+    let wiping_last: Vec<&TickRecord> = after_first_contact(last)
+        .iter()
+        .filter(|r| r.period > 0)
+        .collect();
+    let pick = |r: Option<&PeriodRow>, sensor: bool| {
+        r.map_or(nan, |r| {
+            if sensor {
+                r.force_rmse_sensor
+            } else {
+                r.force_rmse
+            }
+        })
+    };
+    WipingFigures {
+        first_period_rmse: pick(find(0, 1), false),
+        first_period_rmse_sensor: pick(find(0, 1), true),
+        learned_first_period_rmse: pick(find(last_exec, 1), false),
+        learned_first_period_rmse_sensor: pick(find(last_exec, 1), true),
+        last_period_rmse: pick(find(last_exec, max_last), false),
+        last_period_rmse_sensor: pick(find(last_exec, max_last), true),
+        converged_rmse: rms(converged.iter().map(|r| r.force_contact - r.force_target)),
+        converged_rmse_sensor: rms(converged.iter().map(|r| r.force_sensor - r.force_target)),
+        force_p95_abs_err: quantile(
+            converged
+                .iter()
+                .map(|r| (r.force_contact - r.force_target).abs())
+                .collect(),
+            0.95,
+        ),
+        force_p95_abs_err_sensor: quantile(
+            converged
+                .iter()
+                .map(|r| (r.force_sensor - r.force_target).abs())
+                .collect(),
+            0.95,
+        ),
+        periods_to_converge: periods_to_converge(&rows, target),
+        path_rmse_mm: rms(wiping_last.iter().map(|r| r.path_error_mm)),
+        tilt_error_deg: rms(wiping_last.iter().map(|r| r.tilt_error_deg)),
+        surface_path_rmse_mm: rms(wiping_last.iter().map(|r| r.surface_path_error_mm)),
+        touchdown_force_max: touchdown_peak(execs.first().copied().unwrap_or(&[])),
+        learned_touchdown_force_max: touchdown_peak(last),
     }
 }
 

@@ -3,10 +3,38 @@
 
 use std::path::Path;
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::metrics::PeriodRow;
 use crate::record::TickRecord;
+
+/// A panel of the figure.
+type Panel<'a> = DrawingArea<SVGBackend<'a>, Shift>;
+
+/// One time axis across executions, with the period and execution boundaries on it.
+struct Timeline {
+    /// Time of every record (s).
+    time: Vec<f64>,
+    /// Where the period changes within an execution (s).
+    boundaries: Vec<f64>,
+    /// Start of every execution (s).
+    exec_starts: Vec<f64>,
+}
+
+/// The ranges the panels share.
+struct Ranges {
+    /// End of the time axis (s).
+    t_end: f64,
+    /// Target force (N).
+    target: f64,
+    /// Top of the force axis (N).
+    f_max: f64,
+    /// Smallest coupling term (m/s^2).
+    c_lo: f64,
+    /// Largest coupling term (m/s^2).
+    c_hi: f64,
+}
 
 /// Draws the run into an SVG file.
 pub fn draw(
@@ -15,8 +43,27 @@ pub fn draw(
     records: &[TickRecord],
     periods: &[PeriodRow],
 ) -> crate::error::Result<()> {
-    let err = |e: String| crate::Error::output(path, e);
-    // One time axis across executions.
+    let err = |e: String| crate::error::Error::output(path, e);
+    let tl = timeline(records);
+    let ranges = axis_ranges(records, &tl.time);
+
+    let root = SVGBackend::new(path, (1200, 1280)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    let root = root
+        .titled(title, ("sans-serif", 22))
+        .map_err(|e| err(e.to_string()))?;
+    let panels = root.split_evenly((4, 1));
+
+    draw_force(&panels[0], path, records, &tl, &ranges)?;
+    draw_coupling(&panels[1], path, records, &tl, &ranges)?;
+    draw_period_rmse(&panels[2], path, periods, ranges.target)?;
+    draw_coupling_vs_height(&panels[3], path, records, &ranges)?;
+    root.present().map_err(|e| err(e.to_string()))?;
+    Ok(())
+}
+
+/// Lays the executions end to end on one time axis.
+fn timeline(records: &[TickRecord]) -> Timeline {
     let mut time = Vec::with_capacity(records.len());
     let (mut offset, mut last_t, mut last_exec) = (0.0, 0.0, u32::MAX);
     let mut boundaries = Vec::new();
@@ -38,6 +85,15 @@ pub fn draw(
         last_t = r.t;
         time.push(offset + r.t);
     }
+    Timeline {
+        time,
+        boundaries,
+        exec_starts,
+    }
+}
+
+/// The axis ranges from the records and their times on the [`Timeline`].
+fn axis_ranges(records: &[TickRecord], time: &[f64]) -> Ranges {
     let t_end = time.last().copied().unwrap_or(1.0).max(1e-3);
     let target = records.first().map_or(0.0, |r| r.force_target);
     let f_max = records
@@ -51,222 +107,270 @@ pub fn draw(
         .flat_map(|r| [r.coupling, r.coupling_predicted])
         .filter(|v| v.is_finite())
         .fold((0.0f64, 1e-6f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    Ranges {
+        t_end,
+        target,
+        f_max,
+        c_lo,
+        c_hi,
+    }
+}
 
-    let root = SVGBackend::new(path, (1200, 1280)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-    let root = root
-        .titled(title, ("sans-serif", 22))
-        .map_err(|e| err(e.to_string()))?;
-    let panels = root.split_evenly((4, 1));
-
+/// Panel 1: the contact and wrist-sensor normal force against the target.
+fn draw_force(
+    area: &Panel<'_>,
+    path: &Path,
+    records: &[TickRecord],
+    tl: &Timeline,
+    ranges: &Ranges,
+) -> crate::error::Result<()> {
+    let err = |e: String| crate::error::Error::output(path, e);
+    let Ranges {
+        t_end,
+        target,
+        f_max,
+        ..
+    } = *ranges;
+    let (time, boundaries, exec_starts) = (&tl.time, &tl.boundaries, &tl.exec_starts);
     let boundary_style = BLACK.mix(0.25);
-    {
-        let mut chart = ChartBuilder::on(&panels[0])
-            .margin(8)
-            .x_label_area_size(30)
-            .y_label_area_size(50)
-            .caption(
-                "normal force (MuJoCo contact, wrist sensor) and target",
-                ("sans-serif", 16),
-            )
-            .build_cartesian_2d(0.0..t_end, 0.0..f_max)
-            .map_err(|e| err(e.to_string()))?;
+    let mut chart = ChartBuilder::on(area)
+        .margin(8)
+        .x_label_area_size(30)
+        .y_label_area_size(50)
+        .caption(
+            "normal force (MuJoCo contact, wrist sensor) and target",
+            ("sans-serif", 16),
+        )
+        .build_cartesian_2d(0.0..t_end, 0.0..f_max)
+        .map_err(|e| err(e.to_string()))?;
+    chart
+        .configure_mesh()
+        .x_desc("time across executions (s)")
+        .y_desc("force (N)")
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    for &b in boundaries {
         chart
-            .configure_mesh()
-            .x_desc("time across executions (s)")
-            .y_desc("force (N)")
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
-        for &b in &boundaries {
-            chart
-                .draw_series(LineSeries::new([(b, 0.0), (b, f_max)], boundary_style))
-                .map_err(|e| err(e.to_string()))?;
-        }
-        for &s in exec_starts.iter().skip(1) {
-            chart
-                .draw_series(LineSeries::new(
-                    [(s, 0.0), (s, f_max)],
-                    BLACK.stroke_width(2),
-                ))
-                .map_err(|e| err(e.to_string()))?;
-        }
-        chart
-            .draw_series(LineSeries::new(
-                time.iter()
-                    .zip(records)
-                    .map(|(&t, r)| (t, r.force_sensor.clamp(0.0, f_max))),
-                GREEN.mix(0.6),
-            ))
-            .map_err(|e| err(e.to_string()))?
-            .label("wrist sensor")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], GREEN));
-        chart
-            .draw_series(LineSeries::new(
-                time.iter()
-                    .zip(records)
-                    .map(|(&t, r)| (t, r.force_contact.clamp(0.0, f_max))),
-                BLUE,
-            ))
-            .map_err(|e| err(e.to_string()))?
-            .label("contact (MuJoCo)")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLUE));
-        chart
-            .draw_series(LineSeries::new(
-                [(0.0, target), (t_end, target)],
-                RED.stroke_width(2),
-            ))
-            .map_err(|e| err(e.to_string()))?
-            .label("target")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], RED));
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
+            .draw_series(LineSeries::new([(b, 0.0), (b, f_max)], boundary_style))
             .map_err(|e| err(e.to_string()))?;
     }
-    {
-        let pad = 0.05 * (c_hi - c_lo);
-        let mut chart = ChartBuilder::on(&panels[1])
-            .margin(8)
-            .x_label_area_size(30)
-            .y_label_area_size(50)
-            .caption(
-                "coupling term C (eq. 4-6): total and learned (LWPR) part",
-                ("sans-serif", 16),
-            )
-            .build_cartesian_2d(0.0..t_end, (c_lo - pad)..(c_hi + pad))
-            .map_err(|e| err(e.to_string()))?;
+    for &s in exec_starts.iter().skip(1) {
         chart
-            .configure_mesh()
-            .x_desc("time across executions (s)")
-            .y_desc("C (m/s^2)")
-            .draw()
+            .draw_series(LineSeries::new(
+                [(s, 0.0), (s, f_max)],
+                BLACK.stroke_width(2),
+            ))
             .map_err(|e| err(e.to_string()))?;
-        for &b in &boundaries {
-            chart
-                .draw_series(LineSeries::new([(b, c_lo), (b, c_hi)], boundary_style))
+    }
+    chart
+        .draw_series(LineSeries::new(
+            time.iter()
+                .zip(records)
+                .map(|(&t, r)| (t, r.force_sensor.clamp(0.0, f_max))),
+            GREEN.mix(0.6),
+        ))
+        .map_err(|e| err(e.to_string()))?
+        .label("wrist sensor")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], GREEN));
+    chart
+        .draw_series(LineSeries::new(
+            time.iter()
+                .zip(records)
+                .map(|(&t, r)| (t, r.force_contact.clamp(0.0, f_max))),
+            BLUE,
+        ))
+        .map_err(|e| err(e.to_string()))?
+        .label("contact (MuJoCo)")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLUE));
+    chart
+        .draw_series(LineSeries::new(
+            [(0.0, target), (t_end, target)],
+            RED.stroke_width(2),
+        ))
+        .map_err(|e| err(e.to_string()))?
+        .label("target")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], RED));
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    Ok(())
+}
+
+/// Panel 2: the coupling term and its learned part, one line per execution.
+fn draw_coupling(
+    area: &Panel<'_>,
+    path: &Path,
+    records: &[TickRecord],
+    tl: &Timeline,
+    ranges: &Ranges,
+) -> crate::error::Result<()> {
+    let err = |e: String| crate::error::Error::output(path, e);
+    let Ranges {
+        t_end, c_lo, c_hi, ..
+    } = *ranges;
+    let (time, boundaries) = (&tl.time, &tl.boundaries);
+    let boundary_style = BLACK.mix(0.25);
+    let pad = 0.05 * (c_hi - c_lo);
+    let mut chart = ChartBuilder::on(area)
+        .margin(8)
+        .x_label_area_size(30)
+        .y_label_area_size(50)
+        .caption(
+            "coupling term C (eq. 4-6): total and learned (LWPR) part",
+            ("sans-serif", 16),
+        )
+        .build_cartesian_2d(0.0..t_end, (c_lo - pad)..(c_hi + pad))
+        .map_err(|e| err(e.to_string()))?;
+    chart
+        .configure_mesh()
+        .x_desc("time across executions (s)")
+        .y_desc("C (m/s^2)")
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    for &b in boundaries {
+        chart
+            .draw_series(LineSeries::new([(b, c_lo), (b, c_hi)], boundary_style))
+            .map_err(|e| err(e.to_string()))?;
+    }
+    // One line per execution and quantity, so the gaps between executions stay gaps.
+    let mut first = true;
+    for exec in crate::metrics::split_executions(records) {
+        let start = exec.as_ptr() as usize - records.as_ptr() as usize;
+        let start = start / std::mem::size_of::<TickRecord>();
+        let t = &time[start..start + exec.len()];
+        for (learned, colour) in [(false, BLUE), (true, MAGENTA)] {
+            let pts = t.iter().zip(exec).filter_map(|(&t, r)| {
+                let v = if learned {
+                    r.coupling_predicted
+                } else {
+                    r.coupling
+                };
+                v.is_finite().then_some((t, v))
+            });
+            let series = chart
+                .draw_series(LineSeries::new(pts, colour))
                 .map_err(|e| err(e.to_string()))?;
-        }
-        // One line per execution and quantity, so the gaps between executions stay gaps.
-        let mut first = true;
-        for exec in crate::metrics::split_executions(records) {
-            let start = exec.as_ptr() as usize - records.as_ptr() as usize;
-            let start = start / std::mem::size_of::<TickRecord>();
-            let t = &time[start..start + exec.len()];
-            for (learned, colour) in [(false, BLUE), (true, MAGENTA)] {
-                let pts = t.iter().zip(exec).filter_map(|(&t, r)| {
-                    let v = if learned {
-                        r.coupling_predicted
-                    } else {
-                        r.coupling
-                    };
-                    v.is_finite().then_some((t, v))
-                });
-                let series = chart
-                    .draw_series(LineSeries::new(pts, colour))
-                    .map_err(|e| err(e.to_string()))?;
-                if first {
-                    series
-                        .label(if learned { "learned C(u)" } else { "C" })
-                        .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour));
-                }
+            if first {
+                series
+                    .label(if learned { "learned C(u)" } else { "C" })
+                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour));
             }
-            first = false;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
+        first = false;
     }
-    {
-        let n = periods.len().max(1) as f64;
-        let r_max = periods
-            .iter()
-            .map(|p| p.force_rmse)
-            .filter(|v| v.is_finite())
-            .fold(0.2 * target, f64::max)
-            .min(2.0 * target);
-        let mut chart = ChartBuilder::on(&panels[2])
-            .margin(8)
-            .x_label_area_size(30)
-            .y_label_area_size(50)
-            .caption(
-                "force RMSE per period (contact force); dashed: 10 % of the target",
-                ("sans-serif", 16),
-            )
-            .build_cartesian_2d(0.5..n + 0.5, 0.0..r_max * 1.05)
-            .map_err(|e| err(e.to_string()))?;
-        chart
-            .configure_mesh()
-            .x_desc("period (across executions)")
-            .y_desc("RMSE (N)")
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
-        chart
-            .draw_series(LineSeries::new(
-                [(0.5, 0.1 * target), (n + 0.5, 0.1 * target)],
-                RED.mix(0.6),
-            ))
-            .map_err(|e| err(e.to_string()))?;
-        let pts: Vec<(f64, f64)> = periods
-            .iter()
-            .enumerate()
-            .map(|(i, p)| ((i + 1) as f64, p.force_rmse.min(r_max)))
-            .collect();
-        chart
-            .draw_series(LineSeries::new(pts.clone(), BLUE))
-            .map_err(|e| err(e.to_string()))?;
-        chart
-            .draw_series(pts.iter().map(|&p| Circle::new(p, 3, BLUE.filled())))
-            .map_err(|e| err(e.to_string()))?;
-    }
-    {
-        // The learned coupling against the true height of the contact point over the
-        // leader frame's plane, last execution: a surface that rises needs less pressing.
-        let last = crate::metrics::split_executions(records)
-            .last()
-            .copied()
-            .unwrap_or(&[]);
-        let pts: Vec<(f64, f64)> = last
-            .iter()
-            .step_by(5)
-            .filter(|r| {
-                r.period > 0 && r.surface_height.is_finite() && r.coupling_predicted.is_finite()
-            })
-            .map(|r| (r.surface_height * 1e3, r.coupling_predicted))
-            .collect();
-        let (h_lo, h_hi) = pts
-            .iter()
-            .fold((-1.0f64, 1.0f64), |(lo, hi), p| (lo.min(p.0), hi.max(p.0)));
-        let (y_lo, y_hi) = pts
-            .iter()
-            .fold((c_lo, c_hi), |(lo, hi), p| (lo.min(p.1), hi.max(p.1)));
-        let mut chart = ChartBuilder::on(&panels[3])
-            .margin(8)
-            .x_label_area_size(30)
-            .y_label_area_size(50)
-            .caption(
-                "learned C(u) against the surface height at the contact point (last execution)",
-                ("sans-serif", 16),
-            )
-            .build_cartesian_2d(h_lo..h_hi, y_lo..y_hi)
-            .map_err(|e| err(e.to_string()))?;
-        chart
-            .configure_mesh()
-            .x_desc("height of the true surface over the leader frame's plane (mm)")
-            .y_desc("learned C (m/s^2)")
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
-        chart
-            .draw_series(
-                pts.iter()
-                    .map(|&p| Circle::new(p, 2, MAGENTA.mix(0.5).filled())),
-            )
-            .map_err(|e| err(e.to_string()))?;
-    }
-    root.present().map_err(|e| err(e.to_string()))?;
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    Ok(())
+}
+
+/// Panel 3: the force RMSE of every period, with a line at 10 % of the target.
+fn draw_period_rmse(
+    area: &Panel<'_>,
+    path: &Path,
+    periods: &[PeriodRow],
+    target: f64,
+) -> crate::error::Result<()> {
+    let err = |e: String| crate::error::Error::output(path, e);
+    let n = periods.len().max(1) as f64;
+    let r_max = periods
+        .iter()
+        .map(|p| p.force_rmse)
+        .filter(|v| v.is_finite())
+        .fold(0.2 * target, f64::max)
+        .min(2.0 * target);
+    let mut chart = ChartBuilder::on(area)
+        .margin(8)
+        .x_label_area_size(30)
+        .y_label_area_size(50)
+        .caption(
+            "force RMSE per period (contact force); dashed: 10 % of the target",
+            ("sans-serif", 16),
+        )
+        .build_cartesian_2d(0.5..n + 0.5, 0.0..r_max * 1.05)
+        .map_err(|e| err(e.to_string()))?;
+    chart
+        .configure_mesh()
+        .x_desc("period (across executions)")
+        .y_desc("RMSE (N)")
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    chart
+        .draw_series(LineSeries::new(
+            [(0.5, 0.1 * target), (n + 0.5, 0.1 * target)],
+            RED.mix(0.6),
+        ))
+        .map_err(|e| err(e.to_string()))?;
+    let pts: Vec<(f64, f64)> = periods
+        .iter()
+        .enumerate()
+        .map(|(i, p)| ((i + 1) as f64, p.force_rmse.min(r_max)))
+        .collect();
+    chart
+        .draw_series(LineSeries::new(pts.clone(), BLUE))
+        .map_err(|e| err(e.to_string()))?;
+    chart
+        .draw_series(pts.iter().map(|&p| Circle::new(p, 3, BLUE.filled())))
+        .map_err(|e| err(e.to_string()))?;
+    Ok(())
+}
+
+/// Panel 4: the learned coupling against the surface height at the contact point.
+fn draw_coupling_vs_height(
+    area: &Panel<'_>,
+    path: &Path,
+    records: &[TickRecord],
+    ranges: &Ranges,
+) -> crate::error::Result<()> {
+    let err = |e: String| crate::error::Error::output(path, e);
+    let Ranges { c_lo, c_hi, .. } = *ranges;
+    // The learned coupling against the true height of the contact point over the
+    // leader frame's plane, last execution: a surface that rises needs less pressing.
+    let last = crate::metrics::split_executions(records)
+        .last()
+        .copied()
+        .unwrap_or(&[]);
+    let pts: Vec<(f64, f64)> = last
+        .iter()
+        .step_by(5)
+        .filter(|r| {
+            r.period > 0 && r.surface_height.is_finite() && r.coupling_predicted.is_finite()
+        })
+        .map(|r| (r.surface_height * 1e3, r.coupling_predicted))
+        .collect();
+    let (h_lo, h_hi) = pts
+        .iter()
+        .fold((-1.0f64, 1.0f64), |(lo, hi), p| (lo.min(p.0), hi.max(p.0)));
+    let (y_lo, y_hi) = pts
+        .iter()
+        .fold((c_lo, c_hi), |(lo, hi), p| (lo.min(p.1), hi.max(p.1)));
+    let mut chart = ChartBuilder::on(area)
+        .margin(8)
+        .x_label_area_size(30)
+        .y_label_area_size(50)
+        .caption(
+            "learned C(u) against the surface height at the contact point (last execution)",
+            ("sans-serif", 16),
+        )
+        .build_cartesian_2d(h_lo..h_hi, y_lo..y_hi)
+        .map_err(|e| err(e.to_string()))?;
+    chart
+        .configure_mesh()
+        .x_desc("height of the true surface over the leader frame's plane (mm)")
+        .y_desc("learned C (m/s^2)")
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    chart
+        .draw_series(
+            pts.iter()
+                .map(|&p| Circle::new(p, 2, MAGENTA.mix(0.5).filled())),
+        )
+        .map_err(|e| err(e.to_string()))?;
     Ok(())
 }

@@ -29,8 +29,8 @@ pub struct RunOutput {
     pub demonstration: Vec<DemoPeriod>,
 }
 
-/// Loads the scenario's scene at its rates.
-fn load_simulation(ls: &LoadedScenario) -> Result<(Simulation, RobotInfo)> {
+/// Loads the scenario's scene at its rates, and the robot facts a controller is built with.
+pub fn load_simulation(ls: &LoadedScenario) -> Result<(Simulation, RobotInfo)> {
     let rates = Rates {
         physics_hz: ls.scenario.scene.physics_hz,
         control_hz: ls.scenario.scene.control_hz,

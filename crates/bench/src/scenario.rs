@@ -373,24 +373,6 @@ impl Scenario {
 
     /// Checks values that parse but make no sense; the message names the field.
     pub fn validate(&self) -> Result<(), String> {
-        let positive = |v: f64, field: &str| {
-            if v > 0.0 && v.is_finite() {
-                Ok(())
-            } else {
-                Err(format!(
-                    "field `{field}` must be a positive number (got {v})"
-                ))
-            }
-        };
-        let non_negative = |v: f64, field: &str| {
-            if v >= 0.0 && v.is_finite() {
-                Ok(())
-            } else {
-                Err(format!(
-                    "field `{field}` must be zero or positive (got {v})"
-                ))
-            }
-        };
         match (&self.press, &self.wiping) {
             (Some(_), Some(_)) => {
                 return Err("give either a [press] or a [wiping] table, not both".into())
@@ -420,52 +402,10 @@ impl Scenario {
             ));
         }
         if let Some(p) = &self.press {
-            positive(p.force_target_n, "press.force_target_n")?;
-            non_negative(p.start_height_m, "press.start_height_m")?;
-            non_negative(p.kp, "press.kp")?;
-            non_negative(p.ki, "press.ki")?;
-            positive(p.max_speed_m_s, "press.max_speed_m_s")?;
+            validate_press(p)?;
         }
         if let Some(w) = &self.wiping {
-            positive(w.force_target_n, "wiping.force_target_n")?;
-            if let Some(l) = w.force_limit_n {
-                if !(l > w.force_target_n && l.is_finite()) {
-                    return Err(format!(
-                        "field `wiping.force_limit_n` must exceed the target force (got {l})"
-                    ));
-                }
-            }
-            if w.executions == 0 {
-                return Err("field `wiping.executions` must be at least 1".into());
-            }
-            if w.periods < 3 {
-                return Err("field `wiping.periods` must be at least 3 (the converged RMSE uses the last three)".into());
-            }
-            positive(w.period_s, "wiping.period_s")?;
-            positive(w.amplitude_m, "wiping.amplitude_m")?;
-            non_negative(w.hover_m, "wiping.hover_m")?;
-            positive(w.touchdown_speed_m_s, "wiping.touchdown_speed_m_s")?;
-            non_negative(w.k_c, "wiping.k_c")?;
-            non_negative(w.k_f, "wiping.k_f")?;
-            non_negative(w.d_f, "wiping.d_f")?;
-            positive(w.coupling_scale, "wiping.coupling_scale")?;
-            positive(w.lwpr_init_d, "wiping.lwpr_init_d")?;
-            positive(w.lwpr_input_range_m, "wiping.lwpr_input_range_m")?;
-            if w.ilc_bins_per_period == 0 {
-                return Err("field `wiping.ilc_bins_per_period` must be at least 1".into());
-            }
-            non_negative(w.world_kp_m_per_n, "wiping.world_kp_m_per_n")?;
-            non_negative(w.world_ki_m_per_ns, "wiping.world_ki_m_per_ns")?;
-            non_negative(w.fixed_offset_depth_m, "wiping.fixed_offset_depth_m")?;
-            for (v, field) in [
-                (w.ilc_gain, "wiping.ilc_gain"),
-                (w.lwpr_init_lambda, "wiping.lwpr_init_lambda"),
-                (w.lwpr_final_lambda, "wiping.lwpr_final_lambda"),
-            ] {
-                if !(v > 0.0 && v <= 1.0) {
-                    return Err(format!("field `{field}` must be in (0, 1] (got {v})"));
-                }
-            }
+            validate_wiping(w)?;
         }
         for (v, field) in [
             (
@@ -493,6 +433,85 @@ impl Scenario {
         non_negative(self.wrist.lowpass_hz, "wrist.lowpass_hz")?;
         Ok(())
     }
+}
+
+/// `Ok` when `v` is a positive finite number, else an error naming `field`.
+fn positive(v: f64, field: &str) -> Result<(), String> {
+    if v > 0.0 && v.is_finite() {
+        Ok(())
+    } else {
+        Err(format!(
+            "field `{field}` must be a positive number (got {v})"
+        ))
+    }
+}
+
+/// `Ok` when `v` is zero or a positive finite number, else an error naming `field`.
+fn non_negative(v: f64, field: &str) -> Result<(), String> {
+    if v >= 0.0 && v.is_finite() {
+        Ok(())
+    } else {
+        Err(format!(
+            "field `{field}` must be zero or positive (got {v})"
+        ))
+    }
+}
+
+/// Checks the `[press]` table's values (part of [`Scenario::validate`]).
+fn validate_press(p: &PressConfig) -> Result<(), String> {
+    positive(p.force_target_n, "press.force_target_n")?;
+    non_negative(p.start_height_m, "press.start_height_m")?;
+    non_negative(p.kp, "press.kp")?;
+    non_negative(p.ki, "press.ki")?;
+    positive(p.max_speed_m_s, "press.max_speed_m_s")?;
+    Ok(())
+}
+
+/// Checks the `[wiping]` table's values (part of [`Scenario::validate`]).
+fn validate_wiping(w: &WipingConfig) -> Result<(), String> {
+    positive(w.force_target_n, "wiping.force_target_n")?;
+    if let Some(l) = w.force_limit_n {
+        if !(l > w.force_target_n && l.is_finite()) {
+            return Err(format!(
+                "field `wiping.force_limit_n` must exceed the target force (got {l})"
+            ));
+        }
+    }
+    if w.executions == 0 {
+        return Err("field `wiping.executions` must be at least 1".into());
+    }
+    if w.periods < 3 {
+        return Err(
+            "field `wiping.periods` must be at least 3 (the converged RMSE uses the last three)"
+                .into(),
+        );
+    }
+    positive(w.period_s, "wiping.period_s")?;
+    positive(w.amplitude_m, "wiping.amplitude_m")?;
+    non_negative(w.hover_m, "wiping.hover_m")?;
+    positive(w.touchdown_speed_m_s, "wiping.touchdown_speed_m_s")?;
+    non_negative(w.k_c, "wiping.k_c")?;
+    non_negative(w.k_f, "wiping.k_f")?;
+    non_negative(w.d_f, "wiping.d_f")?;
+    positive(w.coupling_scale, "wiping.coupling_scale")?;
+    positive(w.lwpr_init_d, "wiping.lwpr_init_d")?;
+    positive(w.lwpr_input_range_m, "wiping.lwpr_input_range_m")?;
+    if w.ilc_bins_per_period == 0 {
+        return Err("field `wiping.ilc_bins_per_period` must be at least 1".into());
+    }
+    non_negative(w.world_kp_m_per_n, "wiping.world_kp_m_per_n")?;
+    non_negative(w.world_ki_m_per_ns, "wiping.world_ki_m_per_ns")?;
+    non_negative(w.fixed_offset_depth_m, "wiping.fixed_offset_depth_m")?;
+    for (v, field) in [
+        (w.ilc_gain, "wiping.ilc_gain"),
+        (w.lwpr_init_lambda, "wiping.lwpr_init_lambda"),
+        (w.lwpr_final_lambda, "wiping.lwpr_final_lambda"),
+    ] {
+        if !(v > 0.0 && v <= 1.0) {
+            return Err(format!("field `{field}` must be in (0, 1] (got {v})"));
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

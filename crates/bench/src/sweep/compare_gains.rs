@@ -102,158 +102,23 @@ pub fn load(spec: &Path) -> Result<Comparison, String> {
         toml::from_str(&text).map_err(|e| format!("{d}: {}", e.to_string().trim_end()))?;
     let dir = spec.parent().unwrap_or(Path::new("."));
     let base = resolve_scenario(dir, &sf.scenario);
-    if !base.is_file() {
-        return Err(format!(
-            "{d}: field `scenario`: `{}` not found ({})",
-            sf.scenario,
-            base.display()
-        ));
-    }
-    if sf.gain_sets.is_empty() {
-        return Err(format!("{d}: field `gain_sets`: no gain set"));
-    }
-    if sf.inclinations.is_empty() {
-        return Err(format!("{d}: field `inclinations`: the list is empty"));
-    }
-    if sf.rmse_metrics.is_empty() {
-        return Err(format!("{d}: field `rmse_metrics`: the list is empty"));
-    }
-    let mut incl: Vec<(f64, PathBuf, Vec<Override>)> = Vec::new();
-    for (i, v) in sf.inclinations.iter().enumerate() {
-        let e = match v {
-            toml::Value::Float(f) => InclinationEntry {
-                deg: *f,
-                scenario: None,
-                overrides: toml::Table::new(),
-            },
-            toml::Value::Integer(n) => InclinationEntry {
-                deg: *n as f64,
-                scenario: None,
-                overrides: toml::Table::new(),
-            },
-            toml::Value::Table(_) => v.clone().try_into().map_err(|e: toml::de::Error| {
-                format!(
-                    "{d}: field `inclinations[{i}]`: {}",
-                    e.to_string().trim_end()
-                )
-            })?,
-            other => {
-                return Err(format!(
-                    "{d}: field `inclinations[{i}]`: expected a number or a table, got {other}"
-                ))
-            }
-        };
-        let file = match &e.scenario {
-            Some(s) => {
-                let f = resolve_scenario(dir, s);
-                if !f.is_file() {
-                    return Err(format!(
-                        "{d}: field `inclinations[{i}].scenario`: `{s}` not found ({})",
-                        f.display()
-                    ));
-                }
-                f
-            }
-            None => base.clone(),
-        };
-        let mut ov = Vec::new();
-        flatten(&e.overrides, "", &mut ov);
-        incl.push((e.deg, file, ov));
-    }
+    check_fields(spec, &sf, &base)?;
+    let incl = inclinations(spec, dir, &sf.inclinations, &base)?;
     let mut surfaces = sf.surfaces.clone();
     if surfaces.is_empty() {
         surfaces.insert("perceived".into(), toml::Table::new());
     }
     // `max_inclination_deg` in a surface table limits the inclinations it is run at (an
     // unknown surface far steeper than the trained one is not a meaningful experiment).
-    let mut max_incl: BTreeMap<String, f64> = BTreeMap::new();
-    for (n, t) in surfaces.iter_mut() {
-        if let Some(v) = t.remove("max_inclination_deg") {
-            let m = v
-                .as_float()
-                .or_else(|| v.as_integer().map(|i| i as f64))
-                .ok_or_else(|| {
-                    format!("{d}: field `surfaces.{n}.max_inclination_deg` must be a number")
-                })?;
-            max_incl.insert(n.clone(), m);
-        }
-    }
-    let flat = |t: &toml::Table| {
-        let mut v = Vec::new();
-        flatten(t, "", &mut v);
-        v
-    };
+    let max_incl = take_max_inclinations(spec, &mut surfaces)?;
     let common = flat(&sf.overrides);
     // Every path must exist in the scenarios used.
-    let mut files: Vec<&PathBuf> = incl.iter().map(|(_, f, _)| f).collect();
-    files.dedup();
-    for file in files {
-        let mut paths: Vec<(String, toml::Value, String)> = vec![(
-            sf.inclination_path.clone(),
-            toml::Value::Float(incl[0].0),
-            "inclination_path".into(),
-        )];
-        paths.extend(
-            common
-                .iter()
-                .map(|(p, v)| (p.clone(), v.clone(), format!("overrides.\"{p}\""))),
-        );
-        for (n, t) in &surfaces {
-            paths.extend(
-                flat(t)
-                    .into_iter()
-                    .map(|(p, v)| (p.clone(), v, format!("surfaces.{n}.\"{p}\""))),
-            );
-        }
-        for (n, t) in &sf.gain_sets {
-            paths.extend(
-                flat(t)
-                    .into_iter()
-                    .map(|(p, v)| (p.clone(), v, format!("gain_sets.{n}.\"{p}\""))),
-            );
-        }
-        check_paths(spec, file, &paths)?;
-    }
+    check_all_paths(spec, &sf, &incl, &common, &surfaces)?;
     let label = base
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "scenario".into());
-    let mut cells = Vec::new();
-    for (g, gt) in &sf.gain_sets {
-        for (s, st) in &surfaces {
-            for (deg, file, own) in &incl {
-                if max_incl.get(s).is_some_and(|m| deg > m) {
-                    continue;
-                }
-                let deg_v = toml::Value::Float(*deg);
-                let mut overrides = common.clone();
-                overrides.extend(flat(st));
-                overrides.extend(own.iter().cloned());
-                overrides.extend(flat(gt));
-                overrides.push((sf.inclination_path.clone(), deg_v.clone()));
-                let id = sanitize_id(&format!(
-                    "{g}__{s}__{}={}",
-                    sf.inclination_path,
-                    format_value(&deg_v)
-                ));
-                cells.push(Cell {
-                    index: cells.len(),
-                    id,
-                    scenario: file
-                        .file_stem()
-                        .map(|s| s.to_string_lossy().into_owned())
-                        .unwrap_or_else(|| label.clone()),
-                    file: file.clone(),
-                    params: vec![
-                        ("gain_set".into(), g.clone()),
-                        ("surface".into(), s.clone()),
-                        (sf.inclination_path.clone(), format_value(&deg_v)),
-                    ],
-                    overrides,
-                });
-            }
-        }
-    }
+    let cells = build_cells(&sf, &surfaces, &max_incl, &incl, &common, &label);
     Ok(Comparison {
         plan: Plan {
             name: "compare-gains".into(),
@@ -271,6 +136,208 @@ pub fn load(spec: &Path) -> Result<Comparison, String> {
         rmse_metrics: sf.rmse_metrics,
         periods_metric: sf.periods_metric,
     })
+}
+
+/// An inclination of the spec: degrees, the scenario file run at it and its own overrides.
+type Inclination = (f64, PathBuf, Vec<Override>);
+
+/// The overrides of a table, flattened to dotted paths.
+fn flat(t: &toml::Table) -> Vec<Override> {
+    let mut v = Vec::new();
+    flatten(t, "", &mut v);
+    v
+}
+
+/// Checks that the base scenario exists and that the lists are not empty.
+fn check_fields(spec: &Path, sf: &SpecFile, base: &Path) -> Result<(), String> {
+    let d = spec.display();
+    if !base.is_file() {
+        return Err(format!(
+            "{d}: field `scenario`: `{}` not found ({})",
+            sf.scenario,
+            base.display()
+        ));
+    }
+    if sf.gain_sets.is_empty() {
+        return Err(format!("{d}: field `gain_sets`: no gain set"));
+    }
+    if sf.inclinations.is_empty() {
+        return Err(format!("{d}: field `inclinations`: the list is empty"));
+    }
+    if sf.rmse_metrics.is_empty() {
+        return Err(format!("{d}: field `rmse_metrics`: the list is empty"));
+    }
+    Ok(())
+}
+
+/// Reads the `inclinations` list: a number (the base scenario) or a table with `deg` and
+/// optionally its own `scenario` and `overrides`.
+fn inclinations(
+    spec: &Path,
+    dir: &Path,
+    list: &[toml::Value],
+    base: &Path,
+) -> Result<Vec<Inclination>, String> {
+    let d = spec.display();
+    let mut incl: Vec<Inclination> = Vec::new();
+    for (i, v) in list.iter().enumerate() {
+        let e = inclination_entry(spec, i, v)?;
+        let file = match &e.scenario {
+            Some(s) => {
+                let f = resolve_scenario(dir, s);
+                if !f.is_file() {
+                    return Err(format!(
+                        "{d}: field `inclinations[{i}].scenario`: `{s}` not found ({})",
+                        f.display()
+                    ));
+                }
+                f
+            }
+            None => base.to_path_buf(),
+        };
+        let mut ov = Vec::new();
+        flatten(&e.overrides, "", &mut ov);
+        incl.push((e.deg, file, ov));
+    }
+    Ok(incl)
+}
+
+/// Parses entry `i` of the `inclinations` list.
+fn inclination_entry(spec: &Path, i: usize, v: &toml::Value) -> Result<InclinationEntry, String> {
+    let d = spec.display();
+    match v {
+        toml::Value::Float(f) => Ok(InclinationEntry {
+            deg: *f,
+            scenario: None,
+            overrides: toml::Table::new(),
+        }),
+        toml::Value::Integer(n) => Ok(InclinationEntry {
+            deg: *n as f64,
+            scenario: None,
+            overrides: toml::Table::new(),
+        }),
+        toml::Value::Table(_) => v.clone().try_into().map_err(|e: toml::de::Error| {
+            format!(
+                "{d}: field `inclinations[{i}]`: {}",
+                e.to_string().trim_end()
+            )
+        }),
+        other => Err(format!(
+            "{d}: field `inclinations[{i}]`: expected a number or a table, got {other}"
+        )),
+    }
+}
+
+/// Removes the reserved `max_inclination_deg` key from every surface table and returns
+/// the limits by surface name.
+fn take_max_inclinations(
+    spec: &Path,
+    surfaces: &mut BTreeMap<String, toml::Table>,
+) -> Result<BTreeMap<String, f64>, String> {
+    let d = spec.display();
+    let mut max_incl: BTreeMap<String, f64> = BTreeMap::new();
+    for (n, t) in surfaces.iter_mut() {
+        if let Some(v) = t.remove("max_inclination_deg") {
+            let m = v
+                .as_float()
+                .or_else(|| v.as_integer().map(|i| i as f64))
+                .ok_or_else(|| {
+                    format!("{d}: field `surfaces.{n}.max_inclination_deg` must be a number")
+                })?;
+            max_incl.insert(n.clone(), m);
+        }
+    }
+    Ok(max_incl)
+}
+
+/// Checks that every overridden path (and the inclination path) exists in each scenario
+/// the inclinations use.
+fn check_all_paths(
+    spec: &Path,
+    sf: &SpecFile,
+    incl: &[Inclination],
+    common: &[Override],
+    surfaces: &BTreeMap<String, toml::Table>,
+) -> Result<(), String> {
+    let mut files: Vec<&PathBuf> = incl.iter().map(|(_, f, _)| f).collect();
+    files.dedup();
+    for file in files {
+        let mut paths: Vec<(String, toml::Value, String)> = vec![(
+            sf.inclination_path.clone(),
+            toml::Value::Float(incl[0].0),
+            "inclination_path".into(),
+        )];
+        paths.extend(
+            common
+                .iter()
+                .map(|(p, v)| (p.clone(), v.clone(), format!("overrides.\"{p}\""))),
+        );
+        for (n, t) in surfaces {
+            paths.extend(
+                flat(t)
+                    .into_iter()
+                    .map(|(p, v)| (p.clone(), v, format!("surfaces.{n}.\"{p}\""))),
+            );
+        }
+        for (n, t) in &sf.gain_sets {
+            paths.extend(
+                flat(t)
+                    .into_iter()
+                    .map(|(p, v)| (p.clone(), v, format!("gain_sets.{n}.\"{p}\""))),
+            );
+        }
+        check_paths(spec, file, &paths)?;
+    }
+    Ok(())
+}
+
+/// The cells: gain set x surface x inclination, skipping inclinations steeper than a
+/// surface's `max_inclination_deg`.
+fn build_cells(
+    sf: &SpecFile,
+    surfaces: &BTreeMap<String, toml::Table>,
+    max_incl: &BTreeMap<String, f64>,
+    incl: &[Inclination],
+    common: &[Override],
+    label: &str,
+) -> Vec<Cell> {
+    let mut cells = Vec::new();
+    for (g, gt) in &sf.gain_sets {
+        for (s, st) in surfaces {
+            for (deg, file, own) in incl {
+                if max_incl.get(s).is_some_and(|m| deg > m) {
+                    continue;
+                }
+                let deg_v = toml::Value::Float(*deg);
+                let mut overrides = common.to_vec();
+                overrides.extend(flat(st));
+                overrides.extend(own.iter().cloned());
+                overrides.extend(flat(gt));
+                overrides.push((sf.inclination_path.clone(), deg_v.clone()));
+                let id = sanitize_id(&format!(
+                    "{g}__{s}__{}={}",
+                    sf.inclination_path,
+                    format_value(&deg_v)
+                ));
+                cells.push(Cell {
+                    index: cells.len(),
+                    id,
+                    scenario: file
+                        .file_stem()
+                        .map(|s| s.to_string_lossy().into_owned())
+                        .unwrap_or_else(|| label.to_string()),
+                    file: file.clone(),
+                    params: vec![
+                        ("gain_set".into(), g.clone()),
+                        ("surface".into(), s.clone()),
+                        (sf.inclination_path.clone(), format_value(&deg_v)),
+                    ],
+                    overrides,
+                });
+            }
+        }
+    }
+    cells
 }
 
 /// One point of the comparison.
