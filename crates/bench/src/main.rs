@@ -74,7 +74,6 @@ enum Cmd {
         #[arg(long)]
         jobs: Option<usize>,
     },
-    /// Compare gain sets across inclinations: Markdown table, CSV and SVG plot.
     /// Every wiping method on every shipped wiping scenario and the transfer cases; writes
     /// results/report/report.md, summary.csv and SVG plots.
     Report {
@@ -88,6 +87,7 @@ enum Cmd {
         #[arg(long)]
         jobs: Option<usize>,
     },
+    /// Compare gain sets across inclinations: Markdown table, CSV and SVG plot.
     CompareGains {
         /// Spec (default scenarios/sweeps/compare-gains.toml).
         spec: Option<PathBuf>,

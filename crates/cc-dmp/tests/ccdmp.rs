@@ -5,8 +5,9 @@
 use approx::assert_abs_diff_eq;
 use cc_dmp::orientation::exp_map;
 use cc_dmp::{
-    CcDmp, Demonstration, DiscreteDmp, DiscreteDmpConfig, KernelCoupling, LeaderState, PeriodicDmp,
-    PeriodicDmpConfig, VirtualLeader, VirtualLeaderConfig,
+    CcDmp, Demonstration, DiscreteDmp, DiscreteDmpConfig, KernelCoupling, LeaderState,
+    LocalPrimitive, PeriodicDmp, PeriodicDmpConfig, TwoLayerCcDmp, VirtualLeader,
+    VirtualLeaderConfig,
 };
 use nalgebra::{DVector, Isometry3, Translation3, UnitQuaternion, Vector3};
 use std::f64::consts::TAU;
@@ -209,4 +210,44 @@ fn coupling_is_invariant_to_execution_speed() {
         let kick = with_c.local().acceleration - without_c.local().acceleration;
         assert_abs_diff_eq!(kick, c * 0.7, epsilon = 1e-9);
     }
+}
+
+/// The two-layer CC-DMP: the pattern rides on a translating, non-rotating anchor frame, so
+/// its leader-frame kinematics are exactly the setting point's plus the pattern's own
+/// (eq. 3 with R = I, omega = 0), the coupling acts on the pattern only, and the world
+/// kinematics are their transport through the surface leader.
+#[test]
+fn two_layer_ccdmp_is_setting_point_plus_pattern() {
+    let mut setting_point = reach_follower();
+    let mut pattern = wiping_follower(0.8);
+    let mut two = TwoLayerCcDmp::new(setting_point.clone(), pattern.clone());
+    two.set_coupling_scale(2.0);
+    let coupling = Vector3::new(0.0, 0.0, -3.0);
+    let leader = LeaderState {
+        pose: Isometry3::from_parts(
+            Translation3::new(0.5, -0.2, 0.3),
+            UnitQuaternion::from_euler_angles(0.3, -0.4, 0.2),
+        ),
+        angular_velocity: Vector3::new(0.2, -0.1, 0.3),
+        linear_velocity: Vector3::new(0.05, 0.0, -0.02),
+        ..LeaderState::default()
+    };
+    for _ in 0..500 {
+        let local = two.step(0.002, &coupling);
+        setting_point.step(0.002);
+        pattern.step_local(0.002, &coupling, 2.0);
+        let (a, b) = (setting_point.local_kinematics(), pattern.local_kinematics());
+        // Exact up to the rounding of one addition.
+        assert_abs_diff_eq!(local.position, a.position + b.position, epsilon = 1e-15);
+        assert_abs_diff_eq!(local.velocity, a.velocity + b.velocity, epsilon = 1e-14);
+        assert_abs_diff_eq!(
+            local.acceleration,
+            a.acceleration + b.acceleration,
+            epsilon = 1e-12
+        );
+        let world = two.world(&leader);
+        let expected = cc_dmp::transport(&leader, &local);
+        assert_eq!(world, expected);
+    }
+    assert_abs_diff_eq!(two.pattern().phase(), pattern.phase(), epsilon = 1e-15);
 }

@@ -148,7 +148,6 @@ impl CcDmpWiping {
 
     fn start_execution(&self, obs: &Observation) -> Execution {
         let w = &self.setup.config;
-        let p = &self.setup.primitives;
         let pose0 = obs.surface.pose;
         let leader = VirtualLeader::new(pose0, VirtualLeaderConfig::default());
         let start_pose = obs.tcp;
@@ -162,27 +161,13 @@ impl CcDmpWiping {
         orientation
             .relative_mut()
             .reset(&relative, &Vector3::zeros(), &relative);
-        let mut anchor = p.anchor.clone();
-        let path_start = DVector::from_vec(vec![w.path_start_m[0], w.path_start_m[1], 0.0]);
-        let path_end = DVector::from_vec(vec![w.path_end_m[0], w.path_end_m[1], 0.0]);
-        anchor.reset(&path_start, &DVector::zeros(3), &path_end);
-        anchor.set_tau(self.setup.oscillations() as f64 * w.period_s);
-        let mut pattern = p.pattern.clone();
-        let hover = Vector3::new(0.0, 0.0, w.hover_m);
         // The pattern's normal attractor starts at the hover height and comes down to the
         // believed surface at the touch-down speed, so the pad meets the surface, known or
         // not, no faster than that.
+        let motion = self.setup.motion(w.hover_m);
         let pattern_anchor = DVector::from_vec(vec![0.0, 0.0, w.hover_m]);
-        pattern.set_anchor(&pattern_anchor);
-        pattern.reset(
-            &DVector::from_column_slice((p.pattern_start + hover).as_slice()),
-            &DVector::from_column_slice(p.pattern_start_velocity.as_slice()),
-            0.0,
-        );
-        let start_local = Vector3::new(path_start[0], path_start[1], 0.0) + p.pattern_start + hover;
-        let last_phase = pattern.phase();
-        let mut motion = TwoLayerCcDmp::new(anchor, pattern);
-        motion.set_coupling_scale(w.coupling_scale);
+        let start_local = self.setup.approach_end();
+        let last_phase = motion.pattern().phase();
         Execution {
             leader,
             start_pose,

@@ -18,6 +18,9 @@ pub use memory::{CouplingMemory, PhaseTable};
 pub use primitives::{DemoPeriod, WipingPrimitives};
 pub use world_dmp::WorldDmpForce;
 
+use cc_dmp::{PeriodicDmp, TwoLayerCcDmp};
+use nalgebra::{DVector, Vector3};
+
 use crate::{ImpedanceGains, RobotInfo};
 
 /// What every wiping controller is built from: the task, the arm's impedance, the wrist
@@ -57,6 +60,39 @@ impl WipingSetup {
         let tau = w.period_s / std::f64::consts::TAU;
         let stiffness = self.primitives.pattern.config().gains.stiffness;
         w.coupling_scale * tau * tau / stiffness
+    }
+
+    /// The two-layer motion of one execution, in the surface frame: the setting-point DMP
+    /// from `path_start_m` to `path_end_m` over the whole execution, carrying the pattern
+    /// whose normal attractor and first point sit `pattern_height_m` above the surface.
+    pub fn motion(&self, pattern_height_m: f64) -> TwoLayerCcDmp<PeriodicDmp> {
+        let w = &self.config;
+        let p = &self.primitives;
+        let mut anchor = p.anchor.clone();
+        let path_start = DVector::from_vec(vec![w.path_start_m[0], w.path_start_m[1], 0.0]);
+        let path_end = DVector::from_vec(vec![w.path_end_m[0], w.path_end_m[1], 0.0]);
+        anchor.reset(&path_start, &DVector::zeros(3), &path_end);
+        anchor.set_tau(self.oscillations() as f64 * w.period_s);
+        let mut pattern = p.pattern.clone();
+        let height = Vector3::new(0.0, 0.0, pattern_height_m);
+        pattern.set_anchor(&DVector::from_column_slice(height.as_slice()));
+        pattern.reset(
+            &DVector::from_column_slice((p.pattern_start + height).as_slice()),
+            &DVector::from_column_slice(p.pattern_start_velocity.as_slice()),
+            0.0,
+        );
+        let mut motion = TwoLayerCcDmp::new(anchor, pattern);
+        motion.set_coupling_scale(w.coupling_scale);
+        motion
+    }
+
+    /// Where the approach ends, in the surface frame: above the pattern's first point at
+    /// the hover height.
+    pub fn approach_end(&self) -> Vector3<f64> {
+        let w = &self.config;
+        Vector3::new(w.path_start_m[0], w.path_start_m[1], 0.0)
+            + self.primitives.pattern_start
+            + Vector3::new(0.0, 0.0, w.hover_m)
     }
 
     /// Control ticks of the wiping part of an execution (touch-down and counted periods).

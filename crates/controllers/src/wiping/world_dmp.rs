@@ -8,7 +8,7 @@
 //! perceived flat plane (`wipe_flat`) and used unchanged everywhere; see the README.
 
 use cc_dmp::{PeriodicDmp, TwoLayerCcDmp};
-use nalgebra::{DVector, Isometry3, Point3, Translation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3, Vector6};
 
 use super::WipingSetup;
 use crate::approach::{aligned_orientation, approach_pose};
@@ -59,28 +59,17 @@ impl WorldDmpForce {
 
     fn start_execution(&self, obs: &Observation) -> Execution {
         let w = &self.setup.config;
-        let p = &self.setup.primitives;
         let frame = obs.surface.pose;
         let rotation = aligned_orientation(&obs.tcp.rotation, &(frame.rotation * Vector3::z()));
-        let mut anchor = p.anchor.clone();
-        let path_start = DVector::from_vec(vec![w.path_start_m[0], w.path_start_m[1], 0.0]);
-        let path_end = DVector::from_vec(vec![w.path_end_m[0], w.path_end_m[1], 0.0]);
-        anchor.reset(&path_start, &DVector::zeros(3), &path_end);
-        anchor.set_tau(self.setup.oscillations() as f64 * w.period_s);
-        let mut pattern = p.pattern.clone();
-        pattern.set_anchor(&DVector::zeros(3));
-        pattern.reset(
-            &DVector::from_column_slice(p.pattern_start.as_slice()),
-            &DVector::from_column_slice(p.pattern_start_velocity.as_slice()),
-            0.0,
-        );
-        let last_phase = pattern.phase();
-        let start_local = Vector3::new(path_start[0], path_start[1], w.hover_m) + p.pattern_start;
+        // The pattern on the surface; the PI loop's depth starts at the hover height.
+        let motion = self.setup.motion(0.0);
+        let last_phase = motion.pattern().phase();
+        let start_local = self.setup.approach_end();
         Execution {
             frame,
             start_pose: obs.tcp,
             rotation,
-            motion: TwoLayerCcDmp::new(anchor, pattern),
+            motion,
             start_local,
             impedance: CartesianImpedance::new(self.setup.impedance, obs.q),
             filter: LowPass::new(self.setup.lowpass_hz, self.setup.robot.control_dt),

@@ -1,0 +1,151 @@
+//! Nothing allocates in the control loop: every wiping method's `tick` (approach,
+//! touch-down, counted periods with their period changes and training samples, and a
+//! second execution that predicts from what the first one learned) and the press
+//! controller's allocate nothing. Counted by a global allocator on this thread.
+
+#[path = "../../cc-dmp/tests/support/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::allocations;
+
+use cc_dmp::Demonstration;
+use controllers::wiping::{
+    ccdmp, CcDmpWiping, CouplingMemory, PhaseTable, WipingConfig, WipingPrimitives, WipingSetup,
+    WorldDmpForce,
+};
+use controllers::{
+    Command, Controller, ImpedanceGains, Observation, PressConfig, PressController, RobotInfo,
+};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+
+fn robot() -> RobotInfo {
+    RobotInfo {
+        control_dt: 0.002,
+        tool_mass: 0.4,
+        gravity: Vector3::new(0.0, 0.0, -9.81),
+    }
+}
+
+fn setup() -> WipingSetup {
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios/demos/wiping_circles.csv");
+    let demo = Demonstration::from_csv_path(file).unwrap();
+    let config = WipingConfig::default();
+    WipingSetup {
+        primitives: WipingPrimitives::learn(&demo, config.period_s, config.amplitude_m).unwrap(),
+        config,
+        impedance: ImpedanceGains::default(),
+        approach_time_s: 1.5,
+        lowpass_hz: 50.0,
+        robot: robot(),
+    }
+}
+
+/// An observation of a pad pressing on a horizontal surface with `force` N (the wrist
+/// reading includes the tool's weight, as a real one does).
+fn observation(t: f64, force: f64) -> Observation {
+    let m = robot().tool_mass;
+    Observation {
+        time: t,
+        tcp: Isometry3::from_parts(
+            Translation3::new(0.5 + 0.01 * t.sin(), 0.01 * t.cos(), 0.3),
+            UnitQuaternion::from_euler_angles(std::f64::consts::PI, 0.0, 0.0),
+        ),
+        wrist_force: Vector3::new(0.0, 0.0, 9.81 * m - force),
+        ..Observation::default()
+    }
+}
+
+/// Allocations made by `ticks` ticks of two executions (learning in between).
+fn tick_allocations(c: &mut dyn Controller, ticks: usize) -> usize {
+    let mut command = Command::default();
+    let mut total = 0;
+    for execution in 0..2 {
+        c.reset(execution, &observation(0.0, 0.0)).unwrap();
+        let obs: Vec<Observation> = (0..ticks)
+            .map(|k| {
+                let t = k as f64 * 0.002;
+                observation(t, 5.0 + (3.0 * t).sin())
+            })
+            .collect();
+        total += allocations(|| {
+            for o in &obs {
+                c.tick(o, &mut command);
+            }
+        });
+        c.end_execution().unwrap();
+    }
+    total
+}
+
+#[test]
+fn no_controller_allocates_in_its_tick() {
+    // The counter works.
+    assert_eq!(allocations(|| drop(std::hint::black_box(vec![1u8; 16]))), 1);
+    let s = setup();
+    // Approach (750 ticks), the touch-down period and two counted periods.
+    let ticks = s.approach_ticks() + 3 * 1000;
+    let w = &s.config;
+    let table = PhaseTable::new(
+        w.ilc_bins_per_period,
+        w.ilc_gain,
+        w.ilc_smoothing_bins,
+        s.oscillations(),
+    );
+    let coupling = w.fixed_offset_depth_m / s.metres_per_coupling();
+    let mut controllers: Vec<(&str, Box<dyn Controller>)> = vec![
+        (
+            "ccdmp_lwpr",
+            Box::new(CcDmpWiping::new(
+                s.clone(),
+                CouplingMemory::Lwpr {
+                    model: ccdmp::new_lwpr(w),
+                    learn: true,
+                },
+            )),
+        ),
+        (
+            "ccdmp",
+            Box::new(CcDmpWiping::new(s.clone(), CouplingMemory::Cold)),
+        ),
+        (
+            "phase_ilc",
+            Box::new(CcDmpWiping::new(
+                s.clone(),
+                CouplingMemory::Phase { table, learn: true },
+            )),
+        ),
+        (
+            "fixed_offset",
+            Box::new(CcDmpWiping::new(
+                s.clone(),
+                CouplingMemory::Fixed { coupling },
+            )),
+        ),
+        ("world_dmp_force", Box::new(WorldDmpForce::new(s.clone()))),
+        (
+            "press",
+            Box::new(PressController::new(
+                PressConfig {
+                    force_target_n: 5.0,
+                    contact_point_m: [0.0, 0.0],
+                    start_height_m: 0.02,
+                    kp: 2e-4,
+                    ki: 5e-3,
+                    max_speed_m_s: 0.03,
+                },
+                ImpedanceGains::default(),
+                1.5,
+                50.0,
+                robot(),
+            )),
+        ),
+    ];
+    for (name, c) in controllers.iter_mut() {
+        assert_eq!(tick_allocations(c.as_mut(), ticks), 0, "{name}");
+        // The ticks reached the counted periods (so training samples were taken).
+        assert!(c.telemetry().period >= 2 || *name == "press", "{name}");
+    }
+    // Learning happened: the second execution of ccdmp_lwpr predicts a coupling.
+    let lwpr = controllers[0].1.telemetry();
+    assert!(lwpr.coupling_predicted.abs() > 0.0, "{lwpr:?}");
+}
