@@ -5,11 +5,11 @@
 //! runner's own help for that command.
 
 /// Runs `bench SUBCOMMAND ARGS...` through `cargo run --release`.
-pub fn run(subcommand: &str, args: &[String]) -> Result<(), String> {
+pub fn run(subcommand: &str, args: &[String]) -> anyhow::Result<()> {
     let dir = crate::mujoco::ensure()?;
     let mut cmd = crate::cargo(&dir);
     // Stay in the caller's folder (cargo finds the workspace from there).
-    cmd.current_dir(std::env::current_dir().map_err(|e| e.to_string())?);
+    cmd.current_dir(std::env::current_dir()?);
     cmd.args([
         "run",
         "--quiet",

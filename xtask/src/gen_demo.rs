@@ -147,20 +147,20 @@ pub mod bump {
 }
 
 /// Writes the demonstration to `path` (default [`DEFAULT_PATH`] under the root).
-pub fn run(seed: u64, path: Option<&Path>) -> Result<(), String> {
+pub fn run(seed: u64, path: Option<&Path>) -> anyhow::Result<()> {
     let path: PathBuf = path
         .map(Path::to_path_buf)
         .unwrap_or_else(|| crate::project_root().join(DEFAULT_PATH));
     if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
     }
     let tmp = path.with_extension("csv.partial");
-    std::fs::write(&tmp, generate(seed)).map_err(|e| format!("{}: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, &path).map_err(|e| format!("{}: {e}", path.display()))?;
+    std::fs::write(&tmp, generate(seed)).map_err(|e| anyhow::anyhow!("{}: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, &path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     println!("wrote {}", path.display());
     let bump_path = crate::project_root().join(bump::PATH);
     std::fs::write(&bump_path, bump::generate())
-        .map_err(|e| format!("{}: {e}", bump_path.display()))?;
+        .map_err(|e| anyhow::anyhow!("{}: {e}", bump_path.display()))?;
     println!("wrote {}", bump_path.display());
     Ok(())
 }

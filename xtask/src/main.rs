@@ -104,7 +104,7 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(msg) => {
-            eprintln!("error: {msg}");
+            eprintln!("error: {msg:#}");
             ExitCode::FAILURE
         }
     }
@@ -129,13 +129,13 @@ pub fn cargo(mujoco_dir: &Path) -> Command {
 }
 
 /// Runs a command, turning a non-zero exit into an error that names it.
-pub fn run_checked(cmd: &mut Command, what: &str) -> Result<(), String> {
+pub fn run_checked(cmd: &mut Command, what: &str) -> anyhow::Result<()> {
     let status = cmd
         .status()
-        .map_err(|e| format!("could not start {what}: {e}"))?;
+        .map_err(|e| anyhow::anyhow!("could not start {what}: {e}"))?;
     if status.success() {
         Ok(())
     } else {
-        Err(format!("{what} failed ({status})"))
+        Err(anyhow::anyhow!("{what} failed ({status})"))
     }
 }

@@ -17,7 +17,7 @@ const LIB_IN_WHEEL: &str = "mujoco/libmujoco.so.3.17.0";
 const SONAME: &str = "libmujoco.so.3.17.0";
 
 /// The folder holding `libmujoco.so`, fetching the library first if needed.
-pub fn ensure() -> Result<PathBuf, String> {
+pub fn ensure() -> anyhow::Result<PathBuf> {
     let default_dir = crate::project_root()
         .join("target")
         .join(format!("mujoco-{VERSION}"))
@@ -29,13 +29,13 @@ pub fn ensure() -> Result<PathBuf, String> {
     if let Some(dir) = user_dir {
         let dir = PathBuf::from(dir);
         if !dir.is_absolute() {
-            return Err(format!(
+            return Err(anyhow::anyhow!(
                 "MUJOCO_DYNAMIC_LINK_DIR must be an absolute path (got {})",
                 dir.display()
             ));
         }
         if !dir.join("libmujoco.so").exists() {
-            return Err(format!(
+            return Err(anyhow::anyhow!(
                 "MUJOCO_DYNAMIC_LINK_DIR={} holds no libmujoco.so; point it at a folder with \
                  MuJoCo {VERSION}'s libmujoco.so, or unset it to let `cargo xtask setup` fetch one",
                 dir.display()
@@ -62,9 +62,9 @@ pub fn apply_env(cmd: &mut Command, dir: &Path) {
     cmd.env("LD_LIBRARY_PATH", ld);
 }
 
-fn fetch_into(dir: &Path) -> Result<(), String> {
+fn fetch_into(dir: &Path) -> anyhow::Result<()> {
     if !(cfg!(target_os = "linux") && cfg!(target_arch = "x86_64")) {
-        return Err(format!(
+        return Err(anyhow::anyhow!(
             "automatic MuJoCo setup supports Linux x86_64 only; install MuJoCo {VERSION} and set \
              MUJOCO_DYNAMIC_LINK_DIR to the folder holding libmujoco.so"
         ));
@@ -73,7 +73,8 @@ fn fetch_into(dir: &Path) -> Result<(), String> {
     let parent = dir.parent().expect("lib folder has a parent");
     let staging = parent.with_file_name(format!("mujoco-{VERSION}.partial-{}", std::process::id()));
     let _ = fs::remove_dir_all(&staging);
-    fs::create_dir_all(staging.join("wheel")).map_err(|e| format!("{}: {e}", staging.display()))?;
+    fs::create_dir_all(staging.join("wheel"))
+        .map_err(|e| anyhow::anyhow!("{}: {e}", staging.display()))?;
     eprintln!("Fetching MuJoCo {VERSION} (the official `mujoco` wheel from PyPI) ...");
     let status = Command::new(&python)
         .args([
@@ -97,22 +98,21 @@ fn fetch_into(dir: &Path) -> Result<(), String> {
         .arg(staging.join("wheel"))
         .arg(format!("mujoco=={VERSION}"))
         .status()
-        .map_err(|e| format!("could not run `{python} -m pip`: {e}"))?;
+        .map_err(|e| anyhow::anyhow!("could not run `{python} -m pip`: {e}"))?;
     if !status.success() {
         let _ = fs::remove_dir_all(&staging);
-        return Err(format!(
+        return Err(anyhow::anyhow!(
             "`{python} -m pip download mujoco=={VERSION}` failed ({status}). Check that PyPI is \
              reachable, or install MuJoCo {VERSION} yourself and set MUJOCO_DYNAMIC_LINK_DIR to \
              the folder holding libmujoco.so"
         ));
     }
-    let wheel = fs::read_dir(staging.join("wheel"))
-        .map_err(|e| e.to_string())?
+    let wheel = fs::read_dir(staging.join("wheel"))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .find(|p| p.extension().is_some_and(|x| x == "whl"))
-        .ok_or("pip reported success but left no .whl file")?;
+        .ok_or_else(|| anyhow::anyhow!("pip reported success but left no .whl file"))?;
     let lib_dir = staging.join("lib");
-    fs::create_dir_all(&lib_dir).map_err(|e| e.to_string())?;
+    fs::create_dir_all(&lib_dir)?;
     // A wheel is a zip archive; Python (needed for pip anyway) unpacks the one member.
     let status = Command::new(&python)
         .args([
@@ -123,24 +123,24 @@ fn fetch_into(dir: &Path) -> Result<(), String> {
         .arg(LIB_IN_WHEEL)
         .arg(lib_dir.join(SONAME))
         .status()
-        .map_err(|e| format!("could not run {python}: {e}"))?;
+        .map_err(|e| anyhow::anyhow!("could not run {python}: {e}"))?;
     if !status.success() {
         let _ = fs::remove_dir_all(&staging);
-        return Err(format!(
+        return Err(anyhow::anyhow!(
             "could not unpack {LIB_IN_WHEEL} from {}",
             wheel.display()
         ));
     }
-    std::os::unix::fs::symlink(SONAME, lib_dir.join("libmujoco.so")).map_err(|e| e.to_string())?;
+    std::os::unix::fs::symlink(SONAME, lib_dir.join("libmujoco.so"))?;
     let _ = fs::remove_dir_all(staging.join("wheel"));
     // Move into place in one rename so an interrupted fetch never looks complete.
     let _ = fs::remove_dir_all(parent);
-    fs::rename(&staging, parent).map_err(|e| format!("{}: {e}", parent.display()))?;
+    fs::rename(&staging, parent).map_err(|e| anyhow::anyhow!("{}: {e}", parent.display()))?;
     eprintln!("MuJoCo {VERSION} is in {}", dir.display());
     Ok(())
 }
 
-fn find_python() -> Result<String, String> {
+fn find_python() -> anyhow::Result<String> {
     for candidate in ["python3", "python"] {
         let ok = Command::new(candidate)
             .args(["-m", "pip", "--version"])
@@ -150,7 +150,7 @@ fn find_python() -> Result<String, String> {
             return Ok(candidate.to_string());
         }
     }
-    Err(format!(
+    Err(anyhow::anyhow!(
         "MuJoCo {VERSION} is fetched with pip, but neither `python3 -m pip` nor `python -m pip` \
          works here. Install Python 3 with pip (Debian: `apt-get install python3-pip`), or install \
          MuJoCo {VERSION} yourself and set MUJOCO_DYNAMIC_LINK_DIR to the folder holding libmujoco.so"

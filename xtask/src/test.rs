@@ -2,7 +2,7 @@
 //! every test of the workspace (MuJoCo fetched first, so a fresh clone passes), then the
 //! regression gate (`cargo xtask regress`), so every change is gated on force error.
 
-pub fn run() -> Result<(), String> {
+pub fn run() -> anyhow::Result<()> {
     let dir = crate::mujoco::ensure()?;
     crate::run_checked(
         crate::cargo(&dir).args(["fmt", "--all", "--", "--check"]),

@@ -16,7 +16,7 @@ use std::time::Instant;
 use controllers::wiping::Method;
 
 use crate::scenario::{self, Override};
-use crate::sweep::{self, Cell, Options, Plan, Table};
+use crate::sweep::{self, Cell, CellStatus, Options, Plan, SweepError, Table};
 
 /// The scenario transfer cases learn on.
 pub const TRANSFER_SOURCE: &str = "wipe_incline_10deg_unknown";
@@ -59,10 +59,10 @@ fn transfer_cases() -> Vec<(&'static str, Vec<Override>)> {
 }
 
 /// The shipped wiping scenarios (`scenarios/wipe_*.toml`), sorted.
-pub fn shipped_wiping_scenarios() -> Result<Vec<(String, PathBuf)>, String> {
+pub fn shipped_wiping_scenarios() -> Result<Vec<(String, PathBuf)>, SweepError> {
     let dir = scenario::project_root().join("scenarios");
     let mut v: Vec<(String, PathBuf)> = std::fs::read_dir(&dir)
-        .map_err(|e| format!("{}: {e}", dir.display()))?
+        .map_err(|e| SweepError::io(&dir, e))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter_map(|p| {
             let name = p.file_stem()?.to_str()?.to_string();
@@ -155,14 +155,17 @@ pub struct Outcome {
 }
 
 /// Runs the report into `out`.
-pub fn run(out: &Path, force: bool, jobs: Option<usize>) -> Result<Outcome, String> {
+pub fn run(out: &Path, force: bool, jobs: Option<usize>) -> Result<Outcome, SweepError> {
     let start = Instant::now();
     let scenarios = shipped_wiping_scenarios()?;
     let source = scenarios
         .iter()
         .find(|(n, _)| n == TRANSFER_SOURCE)
         .map(|(_, f)| f.clone())
-        .ok_or_else(|| format!("the transfer source scenario {TRANSFER_SOURCE} is missing"))?;
+        .ok_or_else(|| SweepError::Io {
+            path: scenario::project_root().join("scenarios"),
+            message: format!("the transfer source scenario {TRANSFER_SOURCE} is missing"),
+        })?;
     let mut opts = Options::new(out.join("stage-scenarios"));
     opts.force = force;
     opts.jobs = jobs;
@@ -182,7 +185,7 @@ pub fn run(out: &Path, force: bool, jobs: Option<usize>) -> Result<Outcome, Stri
     // Cells that could not run at all; a run stopped early (`failed`, e.g. on the force
     // limit) is a result of its method and reported in the tables.
     let failed = (0..table.rows.len())
-        .filter(|&r| table.get(r, "status") == Some("error"))
+        .filter(|&r| table.status(r) == CellStatus::Error)
         .map(|r| {
             let id = format!(
                 "{}__{}",

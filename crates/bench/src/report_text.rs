@@ -6,7 +6,7 @@ use std::path::Path;
 
 use controllers::wiping::Method;
 
-use crate::sweep::Table;
+use crate::sweep::{CellStatus, SweepError, Table};
 
 /// The metrics of the method-by-case table: (column, heading).
 pub const TABLE_METRICS: [(&str, &str); 8] = [
@@ -20,19 +20,28 @@ pub const TABLE_METRICS: [(&str, &str); 8] = [
     ("contact_loss_fraction", "contact loss"),
 ];
 
-/// The status of `method` on `case` (`ok`, `failed`: stopped early, `error`).
-fn status<'a>(t: &'a Table, method: &str, case: &str) -> &'a str {
+/// The row of `method` on `case`.
+fn row(t: &Table, method: &str, case: &str) -> Option<usize> {
     (0..t.rows.len())
         .find(|&r| t.get(r, "method") == Some(method) && t.get(r, "case") == Some(case))
-        .and_then(|r| t.get(r, "status"))
-        .unwrap_or("missing")
+}
+
+/// How `method` on `case` ended.
+fn status(t: &Table, method: &str, case: &str) -> CellStatus {
+    row(t, method, case).map_or(CellStatus::Missing, |r| t.status(r))
+}
+
+/// Why `method` on `case` stopped or could not run (empty when it completed).
+fn reason<'a>(t: &'a Table, method: &str, case: &str) -> &'a str {
+    row(t, method, case)
+        .and_then(|r| t.get(r, "error"))
+        .unwrap_or("")
 }
 
 /// A metric of `method` on `case` (NaN when absent or the cell failed).
 fn value(t: &Table, method: &str, case: &str, column: &str) -> f64 {
-    (0..t.rows.len())
-        .find(|&r| t.get(r, "method") == Some(method) && t.get(r, "case") == Some(case))
-        .filter(|&r| t.get(r, "status") == Some("ok"))
+    row(t, method, case)
+        .filter(|&r| t.status(r) == CellStatus::Ok)
         .and_then(|r| t.get(r, column))
         .and_then(|v| v.parse().ok())
         .unwrap_or(f64::NAN)
@@ -95,13 +104,13 @@ pub fn markdown(t: &Table, wall_s: f64) -> String {
         for m in Method::ALL {
             let _ = write!(s, "| {case} | {m} |");
             match status(t, m.name(), case) {
-                "ok" => {
+                CellStatus::Ok => {
                     for (col, _) in TABLE_METRICS {
                         let _ = write!(s, " {} |", fmt(value(t, m.name(), case, col)));
                     }
                 }
                 other => {
-                    let _ = write!(s, " {other}: see the cell's `stopped_reason` |");
+                    let _ = write!(s, " {other}: {} |", reason(t, m.name(), case));
                     for _ in 1..TABLE_METRICS.len() {
                         s.push_str(" |");
                     }
@@ -130,7 +139,7 @@ fn transfer_table(t: &Table) -> String {
             let cold = value(t, m.name(), &format!("{case}_cold"), "first_period_rmse");
             let warm = value(t, m.name(), case, "first_period_rmse");
             let st = |c: &str| match status(t, m.name(), c) {
-                "ok" => String::new(),
+                CellStatus::Ok => String::new(),
                 other => format!(" ({other})"),
             };
             let _ = writeln!(
@@ -244,13 +253,13 @@ fn claims(t: &Table) -> String {
 }
 
 /// `metric` of every method across the (non-transfer) cases, log scale.
-pub fn plot(t: &Table, metric: &str, file: &Path) -> Result<(), String> {
+pub fn plot(t: &Table, metric: &str, file: &Path) -> Result<(), SweepError> {
     use plotters::prelude::*;
     let names: Vec<String> = cases(t)
         .into_iter()
         .filter(|c| !c.starts_with("transfer_"))
         .collect();
-    let err = |e: &dyn std::fmt::Display| format!("{}: {e}", file.display());
+    let err = |e: &dyn std::fmt::Display| SweepError::io(file, e);
     let tmp = file.with_extension("svg.tmp");
     {
         let root = SVGBackend::new(&tmp, (1000, 520)).into_drawing_area();

@@ -19,6 +19,7 @@
 //! `summary.shard-I-of-N.csv` instead; [`merge`] joins the shards' files.
 
 pub mod compare_gains;
+pub mod error;
 pub mod merge;
 pub mod regress;
 pub mod spec;
@@ -33,12 +34,57 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 
 use crate::scenario::{self, Override};
+pub use error::SweepError;
 pub use table::Table;
 
 /// The columns every sweep summary starts with.
 pub const LEAD_COLUMNS: [&str; 3] = ["cell_index", "cell", "scenario"];
 /// The columns every sweep summary ends with.
 pub const TAIL_COLUMNS: [&str; 2] = ["status", "error"];
+
+/// How a cell ended: the summary's `status` column.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum CellStatus {
+    /// The run completed.
+    Ok,
+    /// The run stopped early (force limit, unstable simulation, no contact): a result,
+    /// with its reason in the `error` column.
+    Failed,
+    /// The cell could not run (its scenario was refused, or the runner failed).
+    Error,
+    /// The cell has no results (not run, e.g. in another shard).
+    Missing,
+}
+
+impl CellStatus {
+    /// The word written in the `status` column.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            CellStatus::Ok => "ok",
+            CellStatus::Failed => "failed",
+            CellStatus::Error => "error",
+            CellStatus::Missing => "missing",
+        }
+    }
+
+    /// Reads a `status` column's word.
+    pub fn parse(word: &str) -> Option<CellStatus> {
+        [
+            CellStatus::Ok,
+            CellStatus::Failed,
+            CellStatus::Error,
+            CellStatus::Missing,
+        ]
+        .into_iter()
+        .find(|s| s.as_str() == word)
+    }
+}
+
+impl std::fmt::Display for CellStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
 
 /// One cell of a sweep: a scenario file run with overrides.
 #[derive(Debug, Clone, PartialEq)]
@@ -80,23 +126,23 @@ pub struct Shard {
 }
 
 impl std::str::FromStr for Shard {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Shard, String> {
-        let (i, n) = s
-            .split_once('/')
-            .ok_or_else(|| format!("--shard `{s}`: expected I/N, e.g. 0/4"))?;
+    type Err = SweepError;
+    fn from_str(s: &str) -> Result<Shard, SweepError> {
+        let (i, n) = s.split_once('/').ok_or_else(|| {
+            SweepError::Argument(format!("--shard `{s}`: expected I/N, e.g. 0/4"))
+        })?;
         let index: usize = i
             .trim()
             .parse()
-            .map_err(|_| format!("--shard `{s}`: I is not a number"))?;
+            .map_err(|_| SweepError::Argument(format!("--shard `{s}`: I is not a number")))?;
         let count: usize = n
             .trim()
             .parse()
-            .map_err(|_| format!("--shard `{s}`: N is not a number"))?;
+            .map_err(|_| SweepError::Argument(format!("--shard `{s}`: N is not a number")))?;
         if count == 0 || index >= count {
-            return Err(format!(
+            return Err(SweepError::Argument(format!(
                 "--shard `{s}`: need 0 <= I < N (shards count from 0)"
-            ));
+            )));
         }
         Ok(Shard { index, count })
     }
@@ -176,24 +222,22 @@ enum Outcome {
 }
 
 fn run_cell(cell: &Cell, cells_dir: &Path) -> Outcome {
-    let work = || -> Result<(), String> {
-        let mut ls = scenario::load_with_overrides(&cell.file, &cell.overrides)
-            .map_err(|e| e.to_string())?;
+    let work = || -> Result<(), SweepError> {
+        let mut ls = scenario::load_with_overrides(&cell.file, &cell.overrides)?;
         ls.name = cell.scenario.clone();
         let inputs = cell_inputs(cell)?;
         let dir = cells_dir.join(&cell.id);
-        crate::run_loaded_and_write(&ls, Some(&dir), None).map_err(|e| e.to_string())?;
+        crate::run_loaded_and_write(&ls, Some(&dir), None)?;
         // Recorded after the results are in place: an interruption in between only means
         // the cell runs again.
         let tmp = dir.join(format!(".{CELL_INPUTS}.partial"));
-        std::fs::write(&tmp, inputs).map_err(|e| format!("{}: {e}", tmp.display()))?;
-        std::fs::rename(&tmp, dir.join(CELL_INPUTS))
-            .map_err(|e| format!("{}: {e}", dir.display()))?;
+        std::fs::write(&tmp, inputs).map_err(|e| SweepError::io(&tmp, e))?;
+        std::fs::rename(&tmp, dir.join(CELL_INPUTS)).map_err(|e| SweepError::io(&dir, e))?;
         Ok(())
     };
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)) {
         Ok(Ok(())) => Outcome::Done,
-        Ok(Err(e)) => Outcome::Error(e),
+        Ok(Err(e)) => Outcome::Error(e.to_string()),
         Err(p) => {
             let msg = p
                 .downcast_ref::<String>()
@@ -222,9 +266,8 @@ pub const CELL_INPUTS: &str = "inputs.toml";
 
 /// What a cell is computed from: its scenario file's text and its overrides (the model
 /// and demonstration files it names are not included).
-fn cell_inputs(cell: &Cell) -> Result<String, String> {
-    let text =
-        std::fs::read_to_string(&cell.file).map_err(|e| format!("{}: {e}", cell.file.display()))?;
+fn cell_inputs(cell: &Cell) -> Result<String, SweepError> {
+    let text = std::fs::read_to_string(&cell.file).map_err(|e| SweepError::io(&cell.file, e))?;
     let mut s = format!(
         "# The scenario file and overrides this cell was computed from.\n{text}\n# overrides\n"
     );
@@ -248,7 +291,7 @@ pub fn is_finished(cells_dir: &Path, cell: &Cell) -> bool {
 /// Runs the plan's cells (those of `opts.shard`) that are not finished (all with
 /// `opts.force`), then writes the summary. Failed cells are recorded, not fatal: see
 /// [`Report::failed`]. An error here means the sweep itself could not be done.
-pub fn run(plan: &Plan, opts: &Options) -> Result<Report, String> {
+pub fn run(plan: &Plan, opts: &Options) -> Result<Report, SweepError> {
     let start = Instant::now();
     let cells: Vec<&Cell> = plan
         .cells
@@ -256,7 +299,7 @@ pub fn run(plan: &Plan, opts: &Options) -> Result<Report, String> {
         .filter(|c| opts.shard.is_none_or(|s| s.contains(c.index)))
         .collect();
     let cells_dir = opts.out.join("cells");
-    std::fs::create_dir_all(&cells_dir).map_err(|e| format!("{}: {e}", cells_dir.display()))?;
+    std::fs::create_dir_all(&cells_dir).map_err(|e| SweepError::io(&cells_dir, e))?;
     let todo: Vec<&Cell> = cells
         .iter()
         .copied()
@@ -289,7 +332,7 @@ pub fn run(plan: &Plan, opts: &Options) -> Result<Report, String> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.max(1))
         .build()
-        .map_err(|e| format!("thread pool: {e}"))?;
+        .map_err(|e| SweepError::Pool(e.to_string()))?;
     let outcomes: Vec<(String, Outcome)> = pool.install(|| {
         todo.par_iter()
             .map(|c| {
@@ -344,7 +387,7 @@ fn summary_failure(cells_dir: &Path, id: &str) -> Option<String> {
 /// The failed rows of a sweep summary: (cell id, reason).
 pub fn failures(table: &Table) -> Vec<(String, String)> {
     (0..table.rows.len())
-        .filter(|&r| table.get(r, "status") != Some("ok"))
+        .filter(|&r| table.status(r) != CellStatus::Ok)
         .map(|r| {
             (
                 table.get(r, "cell").unwrap_or("?").to_string(),
@@ -360,7 +403,7 @@ fn build_table(
     cells: &[&Cell],
     cells_dir: &Path,
     errors: &HashMap<String, String>,
-) -> Result<Table, String> {
+) -> Result<Table, SweepError> {
     let lead: Vec<String> = LEAD_COLUMNS
         .iter()
         .map(|s| s.to_string())
@@ -405,23 +448,23 @@ fn build_table(
         let (status, error) = match (t, errors.get(&c.id)) {
             (_, Some(e)) => {
                 row.extend(metric_cols.iter().map(|_| String::new()));
-                ("error".to_string(), e.clone())
+                (CellStatus::Error, e.clone())
             }
             (Some(t), None) => {
                 for m in &metric_cols {
                     row.push(t.get(0, m).unwrap_or("").to_string());
                 }
                 match t.get(0, "stopped_reason") {
-                    Some(r) if !r.is_empty() => ("failed".into(), r.to_string()),
-                    _ => ("ok".into(), String::new()),
+                    Some(r) if !r.is_empty() => (CellStatus::Failed, r.to_string()),
+                    _ => (CellStatus::Ok, String::new()),
                 }
             }
             (None, None) => {
                 row.extend(metric_cols.iter().map(|_| String::new()));
-                ("missing".into(), "not run".into())
+                (CellStatus::Missing, "not run".into())
             }
         };
-        row.push(status);
+        row.push(status.as_str().to_string());
         row.push(error);
         rows.push(row);
     }

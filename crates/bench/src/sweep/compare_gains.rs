@@ -26,7 +26,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use super::spec::{check_paths, flatten, format_value, resolve_scenario, sanitize_id};
-use super::{Cell, Options, Plan, Table};
+use super::{Cell, CellStatus, Options, Plan, SweepError, Table};
 use crate::scenario::Override;
 
 #[derive(Debug, Deserialize)]
@@ -95,11 +95,10 @@ pub fn default_spec() -> PathBuf {
 }
 
 /// Reads a compare-gains spec. Errors name the file and the field.
-pub fn load(spec: &Path) -> Result<Comparison, String> {
-    let d = spec.display();
-    let text = std::fs::read_to_string(spec).map_err(|e| format!("{d}: {e}"))?;
+pub fn load(spec: &Path) -> Result<Comparison, SweepError> {
+    let text = std::fs::read_to_string(spec).map_err(|e| SweepError::io(spec, e))?;
     let sf: SpecFile =
-        toml::from_str(&text).map_err(|e| format!("{d}: {}", e.to_string().trim_end()))?;
+        toml::from_str(&text).map_err(|e| SweepError::spec(spec, e.to_string().trim_end()))?;
     let dir = spec.parent().unwrap_or(Path::new("."));
     let base = resolve_scenario(dir, &sf.scenario);
     check_fields(spec, &sf, &base)?;
@@ -149,23 +148,31 @@ fn flat(t: &toml::Table) -> Vec<Override> {
 }
 
 /// Checks that the base scenario exists and that the lists are not empty.
-fn check_fields(spec: &Path, sf: &SpecFile, base: &Path) -> Result<(), String> {
-    let d = spec.display();
+fn check_fields(spec: &Path, sf: &SpecFile, base: &Path) -> Result<(), SweepError> {
     if !base.is_file() {
-        return Err(format!(
-            "{d}: field `scenario`: `{}` not found ({})",
-            sf.scenario,
-            base.display()
+        return Err(SweepError::spec(
+            spec,
+            format!(
+                "field `scenario`: `{}` not found ({})",
+                sf.scenario,
+                base.display()
+            ),
         ));
     }
     if sf.gain_sets.is_empty() {
-        return Err(format!("{d}: field `gain_sets`: no gain set"));
+        return Err(SweepError::spec(spec, "field `gain_sets`: no gain set"));
     }
     if sf.inclinations.is_empty() {
-        return Err(format!("{d}: field `inclinations`: the list is empty"));
+        return Err(SweepError::spec(
+            spec,
+            "field `inclinations`: the list is empty",
+        ));
     }
     if sf.rmse_metrics.is_empty() {
-        return Err(format!("{d}: field `rmse_metrics`: the list is empty"));
+        return Err(SweepError::spec(
+            spec,
+            "field `rmse_metrics`: the list is empty",
+        ));
     }
     Ok(())
 }
@@ -177,8 +184,7 @@ fn inclinations(
     dir: &Path,
     list: &[toml::Value],
     base: &Path,
-) -> Result<Vec<Inclination>, String> {
-    let d = spec.display();
+) -> Result<Vec<Inclination>, SweepError> {
     let mut incl: Vec<Inclination> = Vec::new();
     for (i, v) in list.iter().enumerate() {
         let e = inclination_entry(spec, i, v)?;
@@ -186,9 +192,12 @@ fn inclinations(
             Some(s) => {
                 let f = resolve_scenario(dir, s);
                 if !f.is_file() {
-                    return Err(format!(
-                        "{d}: field `inclinations[{i}].scenario`: `{s}` not found ({})",
-                        f.display()
+                    return Err(SweepError::spec(
+                        spec,
+                        format!(
+                            "field `inclinations[{i}].scenario`: `{s}` not found ({})",
+                            f.display()
+                        ),
                     ));
                 }
                 f
@@ -203,8 +212,11 @@ fn inclinations(
 }
 
 /// Parses entry `i` of the `inclinations` list.
-fn inclination_entry(spec: &Path, i: usize, v: &toml::Value) -> Result<InclinationEntry, String> {
-    let d = spec.display();
+fn inclination_entry(
+    spec: &Path,
+    i: usize,
+    v: &toml::Value,
+) -> Result<InclinationEntry, SweepError> {
     match v {
         toml::Value::Float(f) => Ok(InclinationEntry {
             deg: *f,
@@ -217,13 +229,14 @@ fn inclination_entry(spec: &Path, i: usize, v: &toml::Value) -> Result<Inclinati
             overrides: toml::Table::new(),
         }),
         toml::Value::Table(_) => v.clone().try_into().map_err(|e: toml::de::Error| {
-            format!(
-                "{d}: field `inclinations[{i}]`: {}",
-                e.to_string().trim_end()
+            SweepError::spec(
+                spec,
+                format!("field `inclinations[{i}]`: {}", e.to_string().trim_end()),
             )
         }),
-        other => Err(format!(
-            "{d}: field `inclinations[{i}]`: expected a number or a table, got {other}"
+        other => Err(SweepError::spec(
+            spec,
+            format!("field `inclinations[{i}]`: expected a number or a table, got {other}"),
         )),
     }
 }
@@ -233,8 +246,7 @@ fn inclination_entry(spec: &Path, i: usize, v: &toml::Value) -> Result<Inclinati
 fn take_max_inclinations(
     spec: &Path,
     surfaces: &mut BTreeMap<String, toml::Table>,
-) -> Result<BTreeMap<String, f64>, String> {
-    let d = spec.display();
+) -> Result<BTreeMap<String, f64>, SweepError> {
     let mut max_incl: BTreeMap<String, f64> = BTreeMap::new();
     for (n, t) in surfaces.iter_mut() {
         if let Some(v) = t.remove("max_inclination_deg") {
@@ -242,7 +254,10 @@ fn take_max_inclinations(
                 .as_float()
                 .or_else(|| v.as_integer().map(|i| i as f64))
                 .ok_or_else(|| {
-                    format!("{d}: field `surfaces.{n}.max_inclination_deg` must be a number")
+                    SweepError::spec(
+                        spec,
+                        format!("field `surfaces.{n}.max_inclination_deg` must be a number"),
+                    )
                 })?;
             max_incl.insert(n.clone(), m);
         }
@@ -258,7 +273,7 @@ fn check_all_paths(
     incl: &[Inclination],
     common: &[Override],
     surfaces: &BTreeMap<String, toml::Table>,
-) -> Result<(), String> {
+) -> Result<(), SweepError> {
     let mut files: Vec<&PathBuf> = incl.iter().map(|(_, f, _)| f).collect();
     files.dedup();
     for file in files {
@@ -353,8 +368,8 @@ pub struct Point {
     pub rmse: f64,
     /// Periods to converge, when the summary has the column.
     pub periods: Option<String>,
-    /// `ok`, `failed` or `error`.
-    pub status: String,
+    /// How the cell ended.
+    pub status: CellStatus,
 }
 
 /// What a comparison produced.
@@ -377,7 +392,7 @@ pub fn run(
     out: &Path,
     jobs: Option<usize>,
     progress: bool,
-) -> Result<Outcome, String> {
+) -> Result<Outcome, SweepError> {
     let mut opts = Options::new(out);
     opts.force = true;
     opts.jobs = jobs;
@@ -394,13 +409,13 @@ pub fn run(
     let mut used: Vec<String> = Vec::new();
     let mut points = Vec::new();
     for (r, cell) in c.plan.cells.iter().enumerate() {
-        let status = t.get(r, "status").unwrap_or("missing").to_string();
+        let status = t.status(r);
         let found = c
             .rmse_metrics
             .iter()
             .find_map(|m| finite(r, m).map(|v| (m.clone(), v)));
-        let rmse = match (&found, status.as_str()) {
-            (Some((m, v)), "ok") => {
+        let rmse = match (&found, status) {
+            (Some((m, v)), CellStatus::Ok) => {
                 if !used.contains(m) {
                     used.push(m.clone());
                 }
@@ -435,7 +450,7 @@ pub fn run(
                 format!("{}", p.inclination_deg),
                 format!("{}", p.rmse),
                 p.periods.clone().unwrap_or_default(),
-                p.status.clone(),
+                p.status.to_string(),
             ]
         })
         .collect();
@@ -501,7 +516,7 @@ pub fn markdown(c: &Comparison, rmse_metric: &str, points: &[Point]) -> String {
                 .iter()
                 .find(|p| p.gain_set == g && p.surface == surf && p.inclination_deg == *d);
             let cell = match p {
-                Some(p) if p.status != "ok" => format!("fail ({})", p.status),
+                Some(p) if p.status != CellStatus::Ok => format!("fail ({})", p.status),
                 Some(p) => format!(
                     "{} ({})",
                     short(p.rmse),
@@ -525,7 +540,12 @@ fn short(v: f64) -> String {
     }
 }
 
-fn plot(c: &Comparison, rmse_metric: &str, points: &[Point], file: &Path) -> Result<(), String> {
+fn plot(
+    c: &Comparison,
+    rmse_metric: &str,
+    points: &[Point],
+    file: &Path,
+) -> Result<(), SweepError> {
     use plotters::prelude::*;
     let finite: Vec<f64> = points
         .iter()
@@ -556,7 +576,7 @@ fn plot(c: &Comparison, rmse_metric: &str, points: &[Point], file: &Path) -> Res
     let tmp = file.with_extension("svg.tmp");
     {
         let root = SVGBackend::new(&tmp, (800, 500)).into_drawing_area();
-        let err = |e: &dyn std::fmt::Display| format!("{}: {e}", file.display());
+        let err = |e: &dyn std::fmt::Display| SweepError::io(file, e);
         root.fill(&WHITE).map_err(|e| err(&e))?;
         let mut chart = ChartBuilder::on(&root)
             .caption(
@@ -599,5 +619,5 @@ fn plot(c: &Comparison, rmse_metric: &str, points: &[Point], file: &Path) -> Res
             .map_err(|e| err(&e))?;
         root.present().map_err(|e| err(&e))?;
     }
-    std::fs::rename(&tmp, file).map_err(|e| format!("{}: {e}", file.display()))
+    std::fs::rename(&tmp, file).map_err(|e| SweepError::io(file, e))
 }

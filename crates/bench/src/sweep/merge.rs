@@ -4,7 +4,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use super::{Table, TAIL_COLUMNS};
+use super::{SweepError, Table, TAIL_COLUMNS};
 
 /// Parses `summary.shard-I-of-N.csv` into (I, N).
 pub fn parse_shard_name(name: &str) -> Option<(usize, usize)> {
@@ -15,12 +15,12 @@ pub fn parse_shard_name(name: &str) -> Option<(usize, usize)> {
 
 /// The shard files of `inputs`: each a shard summary file, or a folder whose
 /// `summary.shard-*.csv` files are taken.
-pub fn shard_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
+pub fn shard_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, SweepError> {
     let mut files = Vec::new();
     for p in inputs {
         if p.is_dir() {
             let mut found: Vec<PathBuf> = std::fs::read_dir(p)
-                .map_err(|e| format!("{}: {e}", p.display()))?
+                .map_err(|e| SweepError::io(p, e))?
                 .flatten()
                 .map(|e| e.path())
                 .filter(|f| {
@@ -30,9 +30,9 @@ pub fn shard_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
                 })
                 .collect();
             if found.is_empty() {
-                return Err(format!(
-                    "{}: no summary.shard-I-of-N.csv files in this folder",
-                    p.display()
+                return Err(SweepError::io(
+                    p,
+                    "no summary.shard-I-of-N.csv files in this folder",
                 ));
             }
             found.sort();
@@ -40,7 +40,7 @@ pub fn shard_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
         } else if p.is_file() {
             files.push(p.clone());
         } else {
-            return Err(format!("{}: no such file or folder", p.display()));
+            return Err(SweepError::io(p, "no such file or folder"));
         }
     }
     Ok(files)
@@ -49,33 +49,32 @@ pub fn shard_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
 /// Merges shard summaries: checks that the shards are all there (each I of one N, once),
 /// that no cell appears twice, and returns the rows in cell order with the columns'
 /// union (the runner's columns in the order first seen, `status`/`error` last).
-pub fn merge(files: &[PathBuf]) -> Result<Table, String> {
+pub fn merge(files: &[PathBuf]) -> Result<Table, SweepError> {
     if files.is_empty() {
-        return Err("nothing to merge".into());
+        return Err(SweepError::Shards("nothing to merge".into()));
     }
     let mut shards: BTreeMap<usize, &Path> = BTreeMap::new();
     let mut count = None;
     for f in files {
         let name = f.file_name().and_then(|n| n.to_str()).unwrap_or("");
         let (i, n) = parse_shard_name(name).ok_or_else(|| {
-            format!(
-                "{}: not a shard summary (expected summary.shard-I-of-N.csv)",
-                f.display()
-            )
+            SweepError::io(f, "not a shard summary (expected summary.shard-I-of-N.csv)")
         })?;
         if *count.get_or_insert(n) != n {
-            return Err(format!(
-                "{}: shard of {n}, but other files are shards of {}",
-                f.display(),
-                count.unwrap_or(0)
+            return Err(SweepError::io(
+                f,
+                format!(
+                    "shard of {n}, but other files are shards of {}",
+                    count.unwrap_or(0)
+                ),
             ));
         }
         if let Some(prev) = shards.insert(i, f) {
-            return Err(format!(
+            return Err(SweepError::Shards(format!(
                 "shard {i} given twice: {} and {}",
                 prev.display(),
                 f.display()
-            ));
+            )));
         }
     }
     let n = count.unwrap_or(0);
@@ -84,7 +83,10 @@ pub fn merge(files: &[PathBuf]) -> Result<Table, String> {
         .map(|i| i.to_string())
         .collect();
     if !missing.is_empty() {
-        return Err(format!("missing shard(s) {} of {n}", missing.join(", ")));
+        return Err(SweepError::Shards(format!(
+            "missing shard(s) {} of {n}",
+            missing.join(", ")
+        )));
     }
     let tables: Vec<(PathBuf, Table)> = shards
         .values()
@@ -93,7 +95,7 @@ pub fn merge(files: &[PathBuf]) -> Result<Table, String> {
     let mut header: Vec<String> = Vec::new();
     for (f, t) in &tables {
         if t.column("cell_index").is_none() || t.column("cell").is_none() {
-            return Err(format!("{}: no `cell_index`/`cell` column", f.display()));
+            return Err(SweepError::io(f, "no `cell_index`/`cell` column"));
         }
         for h in &t.header {
             if !TAIL_COLUMNS.contains(&h.as_str()) && !header.contains(h) {
@@ -108,17 +110,14 @@ pub fn merge(files: &[PathBuf]) -> Result<Table, String> {
             let idx: usize = t
                 .get(r, "cell_index")
                 .and_then(|s| s.parse().ok())
-                .ok_or_else(|| format!("{}: row {}: bad cell_index", f.display(), r + 1))?;
+                .ok_or_else(|| SweepError::io(f, format!("row {}: bad cell_index", r + 1)))?;
             let row: Vec<String> = header
                 .iter()
                 .map(|h| t.get(r, h).unwrap_or("").to_string())
                 .collect();
             let id = t.get(r, "cell").unwrap_or("").to_string();
             if let Some((other, _)) = rows.insert(idx, (id.clone(), row)) {
-                return Err(format!(
-                    "{}: cell {idx} ({id}) also in another shard ({other}): shards of different sweeps?",
-                    f.display()
-                ));
+                return Err(SweepError::io(f, format!("cell {idx} ({id}) also in another shard ({other}): shards of different sweeps?")));
             }
         }
     }

@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use super::{table::is_wall_clock, Options, Table, LEAD_COLUMNS, TAIL_COLUMNS};
+use super::{table::is_wall_clock, Options, SweepError, Table, LEAD_COLUMNS, TAIL_COLUMNS};
 
 /// Which way a metric is better.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -59,16 +59,16 @@ impl Tolerance {
 }
 
 /// Reads `tolerances.toml` (metric name -> tolerance). Errors name the file and field.
-pub fn load_tolerances(file: &Path) -> Result<BTreeMap<String, Tolerance>, String> {
-    let text = std::fs::read_to_string(file).map_err(|e| format!("{}: {e}", file.display()))?;
-    let t: BTreeMap<String, Tolerance> = toml::from_str(&text)
-        .map_err(|e| format!("{}: {}", file.display(), e.to_string().trim_end()))?;
+pub fn load_tolerances(file: &Path) -> Result<BTreeMap<String, Tolerance>, SweepError> {
+    let text = std::fs::read_to_string(file).map_err(|e| SweepError::io(file, e))?;
+    let t: BTreeMap<String, Tolerance> =
+        toml::from_str(&text).map_err(|e| SweepError::spec(file, e.to_string().trim_end()))?;
     for (m, tol) in &t {
         for (name, v) in [("abs", tol.abs), ("rel", tol.rel)] {
             if v.is_some_and(|v| !(v >= 0.0 && v.is_finite())) {
-                return Err(format!(
-                    "{}: field `{m}.{name}` must be zero or positive",
-                    file.display()
+                return Err(SweepError::spec(
+                    file,
+                    format!("field `{m}.{name}` must be zero or positive"),
                 ));
             }
         }
@@ -163,8 +163,8 @@ pub fn compare(baseline: &Table, now: &Table, tolerances: &BTreeMap<String, Tole
             });
             continue;
         };
-        let status = now.get(nr, "status").unwrap_or("");
-        if status != "ok" {
+        let status = now.status(nr);
+        if status != super::CellStatus::Ok {
             findings.push(Finding {
                 cell: cell.clone(),
                 metric: "status".into(),
@@ -313,7 +313,7 @@ pub fn run(
     update: bool,
     jobs: Option<usize>,
     progress: bool,
-) -> Result<(Outcome, String), String> {
+) -> Result<(Outcome, String), SweepError> {
     let plan = super::spec::load(&paths.suite)?;
     let tolerances = load_tolerances(&paths.baseline.join("tolerances.toml"))?;
     let baseline_file = paths.baseline.join("summary.csv");
@@ -321,7 +321,10 @@ pub fn run(
         None
     } else {
         Some(Table::read(&baseline_file).map_err(|e| {
-            format!("{e} (no baseline yet? create it with `cargo xtask regress --update`)")
+            SweepError::io(
+                &baseline_file,
+                format!("{e} (no baseline yet? create it with `cargo xtask regress --update`)"),
+            )
         })?)
     };
     let mut opts = Options::new(&paths.out);
@@ -337,11 +340,10 @@ pub fn run(
                 .iter()
                 .map(|(id, why)| format!("{id}: {why}"))
                 .collect();
-            return Err(format!(
-                "not updating {}: cells fail:\n  {}",
-                baseline_file.display(),
-                list.join("\n  ")
-            ));
+            return Err(SweepError::Io {
+                path: baseline_file.clone(),
+                message: format!("not updating: cells fail:\n  {}", list.join("\n  ")),
+            });
         }
         now.write_atomic(&baseline_file)?;
         let text = format!(

@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use super::{Cell, Plan};
+use super::{Cell, Plan, SweepError};
 use crate::scenario::{self, Override};
 
 #[derive(Debug, Deserialize)]
@@ -143,19 +143,21 @@ pub(crate) fn check_paths(
     spec: &Path,
     file: &Path,
     paths: &[(String, toml::Value, String)],
-) -> Result<(), String> {
+) -> Result<(), SweepError> {
     if let Err(e) = scenario::load(file) {
         if e.is_field_path() {
-            return Err(format!("{}: {e}", spec.display()));
+            return Err(SweepError::spec(spec, e.to_string()));
         }
     }
     for (path, value, field) in paths {
         if let Err(e) = scenario::load_with_overrides(file, &[(path.clone(), value.clone())]) {
             if e.is_field_path() {
-                return Err(format!(
-                    "{}: field `{field}`: `{path}` is not a field of scenario {}: {e}",
-                    spec.display(),
-                    file.display()
+                return Err(SweepError::spec(
+                    spec,
+                    format!(
+                        "field `{field}`: `{path}` is not a field of scenario {}: {e}",
+                        file.display()
+                    ),
                 ));
             }
         }
@@ -167,7 +169,7 @@ pub(crate) fn check_paths(
 pub(crate) fn parse_scenarios(
     spec: &Path,
     values: &[toml::Value],
-) -> Result<Vec<(PathBuf, String, Vec<Override>)>, String> {
+) -> Result<Vec<(PathBuf, String, Vec<Override>)>, SweepError> {
     let dir = spec.parent().unwrap_or(Path::new("."));
     let mut out = Vec::new();
     for (i, v) in values.iter().enumerate() {
@@ -178,26 +180,29 @@ pub(crate) fn parse_scenarios(
                 overrides: toml::Table::new(),
             },
             toml::Value::Table(_) => v.clone().try_into().map_err(|e: toml::de::Error| {
-                format!(
-                    "{}: field `scenarios[{i}]`: {}",
-                    spec.display(),
-                    e.to_string().trim_end()
+                SweepError::spec(
+                    spec,
+                    format!("field `scenarios[{i}]`: {}", e.to_string().trim_end()),
                 )
             })?,
             other => {
-                return Err(format!(
-                    "{}: field `scenarios[{i}]`: expected a scenario name or a table, got {other}",
-                    spec.display()
+                return Err(SweepError::spec(
+                    spec,
+                    format!(
+                        "field `scenarios[{i}]`: expected a scenario name or a table, got {other}"
+                    ),
                 ))
             }
         };
         let file = resolve_scenario(dir, &entry.name);
         if !file.is_file() {
-            return Err(format!(
-                "{}: field `scenarios[{i}]`: scenario `{}` not found ({})",
-                spec.display(),
-                entry.name,
-                file.display()
+            return Err(SweepError::spec(
+                spec,
+                format!(
+                    "field `scenarios[{i}]`: scenario `{}` not found ({})",
+                    entry.name,
+                    file.display()
+                ),
             ));
         }
         let label = entry.label.unwrap_or_else(|| {
@@ -215,14 +220,14 @@ pub(crate) fn parse_scenarios(
 /// Reads a sweep spec and expands it into its cells (in a fixed order: scenarios in the
 /// order written, then the grid's cartesian product with paths sorted, the last fastest).
 /// Errors name the file and the field; nothing is written.
-pub fn load(spec: &Path) -> Result<Plan, String> {
-    let text = std::fs::read_to_string(spec).map_err(|e| format!("{}: {e}", spec.display()))?;
-    let sf: SpecFile = toml::from_str(&text)
-        .map_err(|e| format!("{}: {}", spec.display(), e.to_string().trim_end()))?;
+pub fn load(spec: &Path) -> Result<Plan, SweepError> {
+    let text = std::fs::read_to_string(spec).map_err(|e| SweepError::io(spec, e))?;
+    let sf: SpecFile =
+        toml::from_str(&text).map_err(|e| SweepError::spec(spec, e.to_string().trim_end()))?;
     if sf.scenarios.is_empty() {
-        return Err(format!(
-            "{}: field `scenarios`: the list is empty",
-            spec.display()
+        return Err(SweepError::spec(
+            spec,
+            "field `scenarios`: the list is empty",
         ));
     }
     let scenarios = parse_scenarios(spec, &sf.scenarios)?;
@@ -237,15 +242,15 @@ pub fn load(spec: &Path) -> Result<Plan, String> {
         match v {
             toml::Value::Array(a) if !a.is_empty() => axes.push((path.clone(), a.clone())),
             toml::Value::Array(_) => {
-                return Err(format!(
-                    "{}: field `grid.\"{path}\"`: the list of values is empty",
-                    spec.display()
+                return Err(SweepError::spec(
+                    spec,
+                    format!("field `grid.\"{path}\"`: the list of values is empty"),
                 ))
             }
             other => {
-                return Err(format!(
-                    "{}: field `grid.\"{path}\"`: expected a list of values, got {other}",
-                    spec.display()
+                return Err(SweepError::spec(
+                    spec,
+                    format!("field `grid.\"{path}\"`: expected a list of values, got {other}"),
                 ))
             }
         }
@@ -308,12 +313,10 @@ pub fn load(spec: &Path) -> Result<Plan, String> {
     let mut seen = BTreeMap::new();
     for c in &cells {
         if let Some(prev) = seen.insert(c.id.clone(), c.index) {
-            return Err(format!(
-                "{}: cells {prev} and {} have the same id `{}` (a scenario listed twice? give one a `label`)",
-                spec.display(),
+            return Err(SweepError::io(spec, format!("cells {prev} and {} have the same id `{}` (a scenario listed twice? give one a `label`)",
                 c.index,
                 c.id
-            ));
+            )));
         }
     }
     Ok(Plan {

@@ -1,6 +1,7 @@
 //! A CSV table with columns known only at run time (a sweep's `summary.csv`), read and
 //! written without naming the runner's summary fields.
 
+use super::SweepError;
 use std::path::Path;
 
 /// A CSV table: one header, rows of strings of the same length.
@@ -14,46 +15,54 @@ pub struct Table {
 
 impl Table {
     /// Reads a CSV file with a header. Errors name the file.
-    pub fn read(path: &Path) -> Result<Table, String> {
-        let mut r = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    pub fn read(path: &Path) -> Result<Table, SweepError> {
+        let mut r = csv::Reader::from_path(path).map_err(|e| SweepError::io(path, e))?;
         let header: Vec<String> = r
             .headers()
-            .map_err(|e| format!("{}: {e}", path.display()))?
+            .map_err(|e| SweepError::io(path, e))?
             .iter()
             .map(str::to_string)
             .collect();
         let mut rows = Vec::new();
         for rec in r.records() {
-            let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;
+            let rec = rec.map_err(|e| SweepError::io(path, e))?;
             rows.push(rec.iter().map(str::to_string).collect());
         }
         Ok(Table { header, rows })
     }
 
     /// The table of `rows` serialized through serde (one column per field).
-    pub fn from_serialize<T: serde::Serialize>(rows: &[T]) -> Result<Table, String> {
+    pub fn from_serialize<T: serde::Serialize>(rows: &[T]) -> Result<Table, SweepError> {
         let mut w = csv::Writer::from_writer(Vec::new());
         for r in rows {
-            w.serialize(r).map_err(|e| e.to_string())?;
+            w.serialize(r).map_err(|e| SweepError::Csv(e.to_string()))?;
         }
-        let bytes = w.into_inner().map_err(|e| e.to_string())?;
+        let bytes = w.into_inner().map_err(|e| SweepError::Csv(e.to_string()))?;
         let mut r = csv::Reader::from_reader(bytes.as_slice());
         let header = r
             .headers()
-            .map_err(|e| e.to_string())?
+            .map_err(|e| SweepError::Csv(e.to_string()))?
             .iter()
             .map(str::to_string)
             .collect();
         let mut out = Vec::new();
         for rec in r.records() {
             out.push(
-                rec.map_err(|e| e.to_string())?
+                rec.map_err(|e| SweepError::Csv(e.to_string()))?
                     .iter()
                     .map(str::to_string)
                     .collect(),
             );
         }
         Ok(Table { header, rows: out })
+    }
+
+    /// The `status` of row `row` (a sweep summary's); [`super::CellStatus::Missing`] when
+    /// the column or the row is absent or holds an unknown word.
+    pub fn status(&self, row: usize) -> super::CellStatus {
+        self.get(row, "status")
+            .and_then(super::CellStatus::parse)
+            .unwrap_or(super::CellStatus::Missing)
     }
 
     /// Index of column `name`.
@@ -69,18 +78,20 @@ impl Table {
     }
 
     /// The table as CSV text.
-    pub fn to_csv(&self) -> Result<Vec<u8>, String> {
+    pub fn to_csv(&self) -> Result<Vec<u8>, SweepError> {
         let mut w = csv::Writer::from_writer(Vec::new());
-        w.write_record(&self.header).map_err(|e| e.to_string())?;
+        w.write_record(&self.header)
+            .map_err(|e| SweepError::Csv(e.to_string()))?;
         for r in &self.rows {
-            w.write_record(r).map_err(|e| e.to_string())?;
+            w.write_record(r)
+                .map_err(|e| SweepError::Csv(e.to_string()))?;
         }
-        w.into_inner().map_err(|e| e.to_string())
+        w.into_inner().map_err(|e| SweepError::Csv(e.to_string()))
     }
 
     /// Writes the table to `path` atomically: a temporary file beside it, renamed into
     /// place, so `path` is either the old file or the complete new one.
-    pub fn write_atomic(&self, path: &Path) -> Result<(), String> {
+    pub fn write_atomic(&self, path: &Path) -> Result<(), SweepError> {
         write_atomic(path, &self.to_csv()?)
     }
 
@@ -111,17 +122,17 @@ pub fn is_wall_clock(column: &str) -> bool {
 }
 
 /// Writes `bytes` to `path` through a temporary file and a rename (parents created).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
     let parent = path.parent().unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
+    std::fs::create_dir_all(parent).map_err(|e| SweepError::io(parent, e))?;
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "file".into());
     let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
-    std::fs::write(&tmp, bytes).map_err(|e| format!("{}: {e}", tmp.display()))?;
+    std::fs::write(&tmp, bytes).map_err(|e| SweepError::io(&tmp, e))?;
     std::fs::rename(&tmp, path).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
-        format!("{}: {e}", path.display())
+        SweepError::io(path, e)
     })
 }
