@@ -13,20 +13,43 @@ pub use controllers::PressConfig;
 
 use crate::error::Error;
 
-/// The task a scenario runs: exactly one of its `[press]` and `[wiping]` tables (checked
-/// by [`Scenario::validate`]).
-#[derive(Debug, Clone, Copy)]
-pub enum Task<'a> {
-    /// Press on one point with a PI force loop.
-    Press(&'a PressConfig),
-    /// The force-adaptive wiping task.
-    Wiping(&'a WipingConfig),
+/// The task a scenario runs: its `[press]` or its `[wiping]` table (exactly one).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Task {
+    /// Press on one point with a PI force loop (the foundation's task).
+    Press(PressConfig),
+    /// The force-adaptive wiping task (the paper's section V).
+    Wiping(WipingConfig),
 }
 
 /// A scenario: what scene, which surface, which task, which gains.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
+#[serde(try_from = "ScenarioFile")]
 pub struct Scenario {
+    /// One line saying what the scenario shows.
+    pub description: String,
+    /// Simulated duration of the run (s). For wiping, the duration of one execution
+    /// (approach plus periods) is computed and this field is ignored.
+    pub duration_s: f64,
+    /// Metrics start this long after the first contact (s), so the initial transient
+    /// does not count. Typical 1-3 s.
+    pub settle_time_s: f64,
+    /// Scene and rates.
+    pub scene: SceneConfig,
+    /// Surface placement.
+    pub surface: SurfaceConfig,
+    /// The task.
+    pub task: Task,
+    /// Arm impedance gains.
+    pub impedance: ImpedanceConfig,
+    /// Wrist force processing.
+    pub wrist: WristConfig,
+}
+
+/// A scenario file as written: the task is one of two optional tables.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+struct ScenarioFile {
     /// One line saying what the scenario shows.
     #[serde(default)]
     pub description: String,
@@ -55,6 +78,30 @@ pub struct Scenario {
     /// Wrist force processing.
     #[serde(default)]
     pub wrist: WristConfig,
+}
+
+impl TryFrom<ScenarioFile> for Scenario {
+    type Error = String;
+    fn try_from(f: ScenarioFile) -> Result<Scenario, String> {
+        let task = match (f.press, f.wiping) {
+            (Some(p), None) => Task::Press(p),
+            (None, Some(w)) => Task::Wiping(w),
+            (Some(_), Some(_)) => {
+                return Err("give either a [press] or a [wiping] table, not both".into())
+            }
+            (None, None) => return Err("missing the task: a [press] or a [wiping] table".into()),
+        };
+        Ok(Scenario {
+            description: f.description,
+            duration_s: f.duration_s,
+            settle_time_s: f.settle_time_s,
+            scene: f.scene,
+            surface: f.surface,
+            task,
+            impedance: f.impedance,
+            wrist: f.wrist,
+        })
+    }
 }
 
 fn default_settle() -> f64 {
@@ -297,13 +344,12 @@ fn resolved(file: &Path, scenario: Scenario) -> Result<LoadedScenario, Error> {
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "scenario".into());
-    let demonstration = scenario.wiping.as_ref().map(|w| match &w.demonstration {
+    let demonstration = scenario.wiping().map(|w| match &w.demonstration {
         Some(d) => dir.join(d),
         None => project_root().join("scenarios/demos/wiping_circles.csv"),
     });
     let coupling_model_in = scenario
-        .wiping
-        .as_ref()
+        .wiping()
         .and_then(|w| w.coupling_model_in.as_ref().map(|m| dir.join(m)));
     // Files the scenario names must exist before anything runs.
     let must_exist = [
@@ -361,29 +407,24 @@ pub fn parse(text: &str) -> Result<Scenario, String> {
 }
 
 impl Scenario {
-    /// The task. Panics on a scenario that has not passed [`Scenario::validate`] (every
-    /// scenario that [`load`] returns has).
-    pub fn task(&self) -> Task<'_> {
-        match (&self.press, &self.wiping) {
-            (Some(p), None) => Task::Press(p),
-            (None, Some(w)) => Task::Wiping(w),
-            _ => panic!("a validated scenario has exactly one task table"),
+    /// The task.
+    pub fn task(&self) -> &Task {
+        &self.task
+    }
+
+    /// The wiping table, for a wiping scenario.
+    pub fn wiping(&self) -> Option<&WipingConfig> {
+        match &self.task {
+            Task::Wiping(w) => Some(w),
+            Task::Press(_) => None,
         }
     }
 
     /// Checks values that parse but make no sense; the message names the field.
     pub fn validate(&self) -> Result<(), String> {
-        match (&self.press, &self.wiping) {
-            (Some(_), Some(_)) => {
-                return Err("give either a [press] or a [wiping] table, not both".into())
-            }
-            (None, None) => return Err("missing the task: a [press] or a [wiping] table".into()),
-            _ => {}
-        }
-        if self.press.is_some() {
-            positive(self.duration_s, "duration_s")?;
-        } else {
-            non_negative(self.duration_s, "duration_s")?;
+        match &self.task {
+            Task::Press(_) => positive(self.duration_s, "duration_s")?,
+            Task::Wiping(_) => non_negative(self.duration_s, "duration_s")?,
         }
         non_negative(self.settle_time_s, "settle_time_s")?;
         positive(self.scene.physics_hz, "scene.physics_hz")?;
@@ -401,11 +442,9 @@ impl Scenario {
                 self.surface.tilt_deg
             ));
         }
-        if let Some(p) = &self.press {
-            validate_press(p)?;
-        }
-        if let Some(w) = &self.wiping {
-            validate_wiping(w)?;
+        match &self.task {
+            Task::Press(p) => validate_press(p)?,
+            Task::Wiping(w) => validate_wiping(w)?,
         }
         for (v, field) in [
             (
@@ -524,7 +563,19 @@ mod tests {
     fn minimal_scenario_gets_defaults() {
         let s = parse(MINIMAL).unwrap();
         assert_eq!(s.scene.physics_hz, 1000.0);
-        assert_eq!(s.press.unwrap().contact_point_m, [0.0, 0.0]);
+        match s.task {
+            Task::Press(p) => assert_eq!(p.contact_point_m, [0.0, 0.0]),
+            Task::Wiping(_) => panic!("a press scenario"),
+        }
+    }
+
+    #[test]
+    fn a_scenario_has_exactly_one_task() {
+        let none = parse("duration_s = 3.0\n").unwrap_err();
+        assert!(none.contains("missing the task"), "{none}");
+        let both =
+            parse("duration_s = 3.0\n[press]\nforce_target_n = 5.0\n[wiping]\n").unwrap_err();
+        assert!(both.contains("not both"), "{both}");
     }
 
     #[test]
@@ -574,7 +625,7 @@ mod tests {
         let start = section.find("```toml\n").expect("a toml block") + 8;
         let block = &section[start..start + section[start..].find("```").unwrap()];
         let s = parse(block).unwrap_or_else(|e| panic!("README example: {e}"));
-        assert!(s.wiping.is_some());
+        assert!(s.wiping().is_some());
     }
 
     #[test]
