@@ -14,6 +14,8 @@ pub use controllers::PressConfig;
 use crate::error::Error;
 
 /// The task a scenario runs: its `[press]` or its `[wiping]` table (exactly one).
+// One per scenario, read once: the variants' sizes do not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 pub enum Task {
     /// Press on one point with a PI force loop (the foundation's task).
