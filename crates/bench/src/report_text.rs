@@ -245,10 +245,16 @@ fn claims(t: &Table) -> String {
             v(Method::CcdmpLwpr, c, "converged_rmse"),
             v(Method::FixedOffset, c, "converged_rmse"),
         );
-        let _ = writeln!(s, "| {c} | {} | {} |", fmt(a), fmt(b));
-        holds &= a < b || b.is_nan();
+        let stopped = status(t, Method::FixedOffset.name(), c) == CellStatus::Failed;
+        let shown = if stopped {
+            format!("stopped: {}", reason(t, Method::FixedOffset.name(), c))
+        } else {
+            fmt(b)
+        };
+        let _ = writeln!(s, "| {c} | {} | {shown} |", fmt(a));
+        holds &= a < b || (stopped && a.is_finite());
     }
-    let _ = writeln!(s, "\nVerdict: {} (`fixed_offset` worse on every unknown surface; a failed cell counts as worse).", verdict(holds));
+    let _ = writeln!(s, "\nVerdict: {} (criterion: `fixed_offset` worse on every unknown surface; a run it had to stop, e.g. on the force limit, counts as worse).", verdict(holds));
     s
 }
 
@@ -314,4 +320,74 @@ pub fn plot(t: &Table, metric: &str, file: &Path) -> Result<(), SweepError> {
         root.present().map_err(|e| err(&e))?;
     }
     std::fs::rename(&tmp, file).map_err(|e| err(&e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A joined table with `converged_rmse` and `learned_first_period_rmse` per method on
+    /// the unknown surfaces.
+    fn table(lwpr_learned: f64, fixed_status: &str) -> Table {
+        let header = [
+            "method",
+            "case",
+            "status",
+            "error",
+            "converged_rmse",
+            "learned_first_period_rmse",
+        ];
+        let mut rows = Vec::new();
+        for case in [
+            "wipe_incline_10deg_unknown",
+            "wipe_incline_20deg_unknown",
+            "wipe_bump_unknown",
+        ] {
+            for m in Method::ALL {
+                let (status, learned) = match m {
+                    Method::CcdmpLwpr => ("ok", lwpr_learned),
+                    Method::FixedOffset => (fixed_status, 2.0),
+                    _ => ("ok", 1.0),
+                };
+                rows.push(
+                    [
+                        m.name(),
+                        case,
+                        status,
+                        "force limit",
+                        "0.3",
+                        &learned.to_string(),
+                    ]
+                    .map(String::from)
+                    .to_vec(),
+                );
+            }
+        }
+        Table {
+            header: header.map(String::from).to_vec(),
+            rows,
+        }
+    }
+
+    fn verdict_of(md: &str, claim: &str) -> bool {
+        let section = &md[md.find(claim).expect("the claim is in the report")..];
+        let line = section.lines().find(|l| l.starts_with("Verdict")).unwrap();
+        line.contains("**holds**")
+    }
+
+    #[test]
+    fn verdicts_follow_the_numbers() {
+        // Learned first period 0.2 against the cold method's 1.0: claim 2 holds.
+        let md = markdown(&table(0.2, "ok"), 0.0);
+        assert!(verdict_of(&md, "### 2."), "{md}");
+        // 0.6 against 1.0 is not "at most half": it does not.
+        let md = markdown(&table(0.6, "ok"), 0.0);
+        assert!(!verdict_of(&md, "### 2."), "{md}");
+        // Claim 4: equal converged RMSE (0.3 both) does not hold; a fixed_offset that was
+        // stopped by the force limit counts as worse, and its reason is shown.
+        assert!(!verdict_of(&markdown(&table(0.2, "ok"), 0.0), "### 4."));
+        let md = markdown(&table(0.2, "failed"), 0.0);
+        assert!(verdict_of(&md, "### 4."), "{md}");
+        assert!(md.contains("stopped: force limit"), "{md}");
+    }
 }
