@@ -105,7 +105,7 @@ pub struct PeriodRow {
     pub force_max_abs_err: f64,
     /// Fraction of the period's ticks without contact.
     pub contact_loss_fraction: f64,
-    /// Mean coupling term over the period (m/s^2).
+    /// Mean coupling term over the period (K·m).
     pub coupling_mean: f64,
 }
 

@@ -30,9 +30,9 @@ struct Ranges {
     target: f64,
     /// Top of the force axis (N).
     f_max: f64,
-    /// Smallest coupling term (m/s^2).
+    /// Smallest coupling term (K·m).
     c_lo: f64,
-    /// Largest coupling term (m/s^2).
+    /// Largest coupling term (K·m).
     c_hi: f64,
 }
 
@@ -227,7 +227,7 @@ fn draw_coupling(
     chart
         .configure_mesh()
         .x_desc("time across executions (s)")
-        .y_desc("C (m/s^2)")
+        .y_desc("C (K·m)")
         .draw()
         .map_err(|e| err(e.to_string()))?;
     for &b in boundaries {
@@ -363,7 +363,7 @@ fn draw_coupling_vs_height(
     chart
         .configure_mesh()
         .x_desc("height of the true surface over the leader frame's plane (mm)")
-        .y_desc("learned C (m/s^2)")
+        .y_desc("learned C (K·m)")
         .draw()
         .map_err(|e| err(e.to_string()))?;
     chart

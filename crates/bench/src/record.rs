@@ -40,10 +40,10 @@ pub struct TickRecord {
     pub tool_z: f64,
     /// Depth of the impedance target below the perceived surface set by the force loop (m).
     pub target_depth: f64,
-    /// Coupling term C of eq. 4 along the normal, pressing positive (m/s^2; NaN for press):
+    /// Coupling term C of eq. 4 along the normal, pressing positive (K·m; NaN for press):
     /// the learned prediction plus the force controller's correction (eq. 6).
     pub coupling: f64,
-    /// The learned part of C: LWPR's prediction at the contact position (m/s^2).
+    /// The learned part of C: LWPR's prediction at the contact position (K·m).
     pub coupling_predicted: f64,
     /// Desired position of the pattern in the leader frame, x (m; NaN for press).
     pub desired_x: f64,

@@ -2,10 +2,33 @@
 //! leader's local frame, carried into the world frame through the leader's motion; and the
 //! virtual leader of Sec. III-B.
 //!
-//! The follower integrates its local equation (eq. 4 expressed in the leader frame: multiplying
-//! eq. 4 by R_G^L⁻¹ leaves `τ · scale_C · C` added to the local acceleration term `τ ÿ_L`, so the
-//! coupling contributes `scale_C · C` to ÿ_L whatever τ is; C is given in the leader frame) and the world kinematics follow from rigid-body transport with the leader's pose
-//! (p_L, R), angular velocity ω and angular acceleration ω̇:
+//! The follower integrates its local equation (eq. 4 expressed in the leader frame by
+//! multiplying it with R_G^L⁻¹; C is given in the leader frame) and the world kinematics follow
+//! from rigid-body transport with the leader's pose (p_L, R), angular velocity ω and angular
+//! acceleration ω̇ (below).
+//!
+//! **Why the coupling does not depend on τ (eq. 4).** The paper puts a multiplier τ on the
+//! coupling so that "the change of execution speed will not affect the value of the coupling
+//! term, because it only depends on the local environment": the same C(u) must do the same
+//! thing to the motion at any speed. What C does along the surface normal is set a pressing
+//! offset. In the scaled-velocity form every primitive integrates,
+//!
+//! ```text
+//! τ v̇ = K (g − y) − D v + s·f + X,      τ ẏ = v
+//! ```
+//!
+//! a constant term X settles (v̇ = v = 0 along a direction where f averages out) at
+//! `y − g = X / K`. So the offset is independent of τ exactly when X is: we add
+//! `X = scale_C · C`, and a constant C presses `scale_C · C / K` (m, with K dimensionless:
+//! C = 1 is 1 cm at K = 100) at any period. In time units this is `ÿ = … + scale_C · C / τ²`:
+//! the coupling is time-scaled like the attractor it acts against, which is what the paper's
+//! τ multiplier (on the τ-scaled acceleration term) expresses. The alternative of adding
+//! `scale_C · C` to ÿ itself (X = τ² scale_C C) makes the offset `τ² scale_C C / K`, so a
+//! coupling learned at a 2 s period would press (1.4/2)² = 0.49 times as deep at 1.4 s; the test
+//! `tests/ccdmp.rs::a_constant_coupling_presses_the_same_depth_at_any_speed` checks the
+//! offset at τ and 1.5 τ against `scale_C · C / K`.
+//!
+//! The transport:
 //!
 //! ```text
 //! p_w = p_L + R y_L
@@ -88,7 +111,8 @@ pub fn transport(leader: &LeaderState, local: &PointKinematics) -> PointKinemati
 /// A 3-D primitive that can serve as a CC-DMP follower in the leader frame.
 pub trait LocalPrimitive {
     /// Advances by `dt` seconds with local coupling C (leader frame) scaled by scale_C
-    /// (eq. 4: `τ·scale_C·C` added to `τ ÿ_L`). Must not allocate.
+    /// (eq. 4: `scale_C·C` added to the scaled-velocity equation `τ v̇`, see the module docs).
+    /// Must not allocate.
     fn step_local(&mut self, dt: f64, coupling: &Vector3<f64>, coupling_scale: f64);
     /// Current local position, velocity and acceleration (leader frame).
     fn local_kinematics(&self) -> PointKinematics;

@@ -8,7 +8,8 @@
 //!
 //! C depends on u only — not on time, phase or τ — which is what makes the coupling of eq. 4
 //! invariant to the execution speed. It enters a CC-DMP through
-//! [`crate::CcDmp::step`] (as `τ · scale_C · C` in the local equation). The value can equally
+//! [`crate::CcDmp::step`] (as `scale_C · C` in the local scaled-velocity equation, so its effect does not depend on
+//! τ either; see [`crate::ccdmp`]). The value can equally
 //! come from elsewhere (e.g. an [`crate::Lwpr`] model refined by the
 //! [`crate::ForceController`]): `CcDmp::step` takes the value, not the model.
 

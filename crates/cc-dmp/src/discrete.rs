@@ -3,7 +3,7 @@
 //! State (y, v) with v = τ ẏ and the decaying phase x:
 //!
 //! ```text
-//! τ v̇ = K (g − y) + D (τ ġ − v) + scale ⊙ f(x) + τ² · scale_C · C     (eq. 1/2, eq. 4 local form)
+//! τ v̇ = K (g − y) + D (τ ġ − v) + scale ⊙ f(x) + scale_C · C     (eq. 1/2, eq. 4 local form)
 //! τ ẏ = v
 //! τ ẋ = −α_x x
 //! f_j(x) = x · Σ_i ψ_i(x) w_ij / Σ_i ψ_i(x)
@@ -11,10 +11,8 @@
 //!
 //! `τ ġ` is eq. 2's goal-velocity term written in the scaled velocity of eq. 1 (ġ in units/s),
 //! so a moving goal is tracked without lag. The last term is the coupling of eq. 4 in the
-//! follower's local frame (see [`crate::ccdmp`]): eq. 4 adds `τ · scale_C · C` to the
-//! acceleration term `τ ÿ`, i.e. the coupling contributes exactly `scale_C · C` to ÿ whatever τ
-//! is (written `τ² · scale_C · C` in the scaled-velocity form above). It is zero for
-//! [`DiscreteDmp::step`].
+//! follower's local frame: a constant C settles at `scale_C · C / K` from the attractor whatever
+//! τ is (derived in [`crate::ccdmp`]). It is zero for [`DiscreteDmp::step`].
 
 use crate::canonical::{
     forcing_term_into, locally_weighted_regression, quadrature_weights, DecayingPhase,
@@ -146,7 +144,7 @@ struct Dynamics<'a> {
     goal: &'a DVector<f64>,
     goal_velocity: &'a DVector<f64>,
     scale: &'a DVector<f64>,
-    /// Coupling term τ²·scale_C·C of the scaled-velocity equation (already multiplied).
+    /// Coupling term scale_C·C of the scaled-velocity equation (already multiplied).
     coupling: &'a DVector<f64>,
 }
 
@@ -366,11 +364,11 @@ impl DiscreteDmp {
     }
 
     /// Advances by `dt` seconds with a local coupling term C (eq. 4/5 in the DMP's own frame):
-    /// `τ·scale_C·C` is added to `τ ÿ` (eq. 4), so ÿ gains `scale_C·C` independently of τ.
-    /// Allocation-free.
+    /// `scale_C·C` is added to `τ v̇` (eq. 4), so a constant C offsets the attractor by
+    /// `scale_C·C/K` independently of τ. Allocation-free.
     pub fn step_with_coupling(&mut self, dt: f64, coupling: &[f64], coupling_scale: f64) {
         for j in 0..self.dims() {
-            self.coupling[j] = self.tau * self.tau * coupling_scale * coupling[j];
+            self.coupling[j] = coupling_scale * coupling[j];
         }
         self.integrate(dt);
     }

@@ -17,9 +17,11 @@
 //!
 //! Conventions: SI units (m, s, rad, N); the scaled velocity v = τ ẏ of eq. 1; every primitive
 //! keeps its phase inside the integrated state; step functions never allocate (buffers are
-//! preallocated at construction). The coupling enters each primitive as eq. 4 prescribes:
-//! `τ·scale_C·C` on the acceleration term `τ ÿ`, i.e. the follower's acceleration gains exactly
-//! `scale_C·C` whatever τ is, with C given in the leader (e.g. surface) frame.
+//! preallocated at construction). The coupling enters each primitive so that, as eq. 4 requires,
+//! a change of execution speed does not change what a value of C does: `scale_C·C` is added to
+//! the scaled-velocity equation `τ v̇`, so a constant C settles at the offset `scale_C·C/K`
+//! from the attractor whatever τ is (derived in [`ccdmp`]), with C given in the leader (e.g.
+//! surface) frame.
 //!
 //! A wiping system assembles these as: a [`PeriodicDmp`] learned from a demonstration
 //! ([`Demonstration::from_csv_path`]) running in the surface frame inside a [`CcDmp`] whose

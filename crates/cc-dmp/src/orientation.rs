@@ -5,7 +5,7 @@
 //! angular velocity:
 //!
 //! ```text
-//! τ η̇ = K log(g q⁻¹) + D (τ ω_g − η) + f(x) + τ² · scale_C · C
+//! τ η̇ = K log(g q⁻¹) + D (τ ω_g − η) + f(x) + scale_C · C
 //! q̇  = ½ ω ∗ q
 //! τ ẋ = −α_x x
 //! ```
@@ -273,10 +273,11 @@ impl QuaternionDmp {
         self.integrate(dt);
     }
 
-    /// Advances by `dt` with a coupling term C (rad/s²): ω̇ gains `scale_C·C` independently of τ
-    /// (eq. 4 form). Allocation-free.
+    /// Advances by `dt` with a coupling term C (rad): `scale_C·C` is added to `τ η̇`, so a
+    /// constant C rotates the attractor by `scale_C·C/K` independently of τ (eq. 4 form, see
+    /// [`crate::ccdmp`]). Allocation-free.
     pub fn step_with_coupling(&mut self, dt: f64, coupling: &Vector3<f64>, coupling_scale: f64) {
-        self.coupling = self.tau * self.tau * coupling_scale * coupling;
+        self.coupling = coupling_scale * coupling;
         self.integrate(dt);
     }
 

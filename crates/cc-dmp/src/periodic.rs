@@ -2,7 +2,7 @@
 //! pattern generator of Sec. V.
 //!
 //! ```text
-//! τ v̇ = K (g − y) − D v + r · f(φ) + τ² · scale_C · C      (eq. 1 with a periodic phase, eq. 4)
+//! τ v̇ = K (g − y) − D v + r · f(φ) + scale_C · C          (eq. 1 with a periodic phase, eq. 4)
 //! τ ẏ = v
 //! τ φ̇ = 1                                                   τ = 1/Ω, period T = 2π/Ω
 //! f_j(φ) = Σ_i ψ_i(φ) w_ij / Σ_i ψ_i(φ),   ψ_i(φ) = exp(h (cos(φ − c_i) − 1))
@@ -10,8 +10,8 @@
 //!
 //! g is the anchor (set point) the pattern oscillates around, r the amplitude factor relative
 //! to the demonstration (the spatial `scale` of eq. 1) and Ω the angular frequency (rad/s);
-//! all three may change while running. The coupling term adds `scale_C · C` to ÿ independently
-//! of τ (eq. 4's `τ · scale_C · C` on the acceleration term `τ ÿ`).
+//! all three may change while running. A constant coupling term moves the oscillation's centre
+//! by `scale_C · C / K` whatever the frequency (eq. 4; derived in [`crate::ccdmp`]).
 
 use crate::canonical::{
     forcing_term_into, locally_weighted_regression, quadrature_weights, PhaseOscillator,
@@ -212,12 +212,12 @@ impl PeriodicDmp {
         self.integrate(dt);
     }
 
-    /// Advances by `dt` seconds with a local coupling term C: `τ·scale_C·C` is added to `τ ÿ`
-    /// (eq. 4 in the local frame), so ÿ gains `scale_C·C` whatever the frequency.
-    /// Allocation-free.
+    /// Advances by `dt` seconds with a local coupling term C: `scale_C·C` is added to `τ v̇`
+    /// (eq. 4 in the local frame), so a constant C offsets the oscillation by `scale_C·C/K`
+    /// whatever the frequency. Allocation-free.
     pub fn step_with_coupling(&mut self, dt: f64, coupling: &[f64], coupling_scale: f64) {
         for j in 0..self.dims() {
-            self.coupling[j] = self.tau * self.tau * coupling_scale * coupling[j];
+            self.coupling[j] = coupling_scale * coupling[j];
         }
         self.integrate(dt);
     }

@@ -197,9 +197,10 @@ fn coupling_is_invariant_to_execution_speed() {
         fast.step(1e-3, &leader, &Vector3::from(c_fast));
         slow.step(2e-3, &leader, &Vector3::from(c_slow));
     }
-    // The coupling's contribution to the follower acceleration is scale_C·C at any τ (eq. 4):
-    // a zero-length step re-evaluates ÿ at the same state with and without C; the difference
-    // is scale_C·C for both speeds, up to rounding (1e-9 m/s²).
+    // The coupling's contribution to the follower acceleration is time-scaled like the
+    // attractor (eq. 4, module docs of `ccdmp`): a zero-length step re-evaluates ÿ at the same
+    // state with and without C; the difference is scale_C·C/τ² for both speeds, up to rounding
+    // (1e-9 m/s²).
     let c = Vector3::new(0.0, 0.0, -3.0);
     for run in [&fast, &slow] {
         let mut with_c = run.clone();
@@ -208,8 +209,46 @@ fn coupling_is_invariant_to_execution_speed() {
         with_c.step(0.0, &leader, &c);
         without_c.step(0.0, &leader, &Vector3::zeros());
         let kick = with_c.local().acceleration - without_c.local().acceleration;
-        assert_abs_diff_eq!(kick, c * 0.7, epsilon = 1e-9);
+        let tau = run.follower().period() / TAU;
+        assert_abs_diff_eq!(kick, c * 0.7 / (tau * tau), epsilon = 1e-9);
     }
+}
+
+/// Eq. 4's speed invariance where it matters for pressing: a constant coupling C along the
+/// normal moves the pattern's mean height by `scale_C·C/K` (the closed form derived in the
+/// `ccdmp` module docs), the same at period T and 1.5 T. Measured as the mean over the last
+/// period of the normal coordinate with C minus without C (the pattern's own z averages
+/// out); 2 % is the bound, the linear system meets it to integration error.
+#[test]
+fn a_constant_coupling_presses_the_same_depth_at_any_speed() {
+    let (c, scale) = (-1.3, 0.8);
+    let depth_at = |period: f64| {
+        let mean_z = |coupling: f64| {
+            let mut dmp = wiping_follower(period);
+            let dt = period / 500.0;
+            for _ in 0..500 * 15 {
+                dmp.step_with_coupling(dt, &[0.0, 0.0, coupling], scale);
+            }
+            let mut sum = 0.0;
+            for _ in 0..500 {
+                dmp.step_with_coupling(dt, &[0.0, 0.0, coupling], scale);
+                sum += dmp.position()[2];
+            }
+            sum / 500.0
+        };
+        mean_z(c) - mean_z(0.0)
+    };
+    let stiffness = wiping_follower(1.0).config().gains.stiffness;
+    let closed_form = scale * c / stiffness;
+    for period in [1.0, 1.5] {
+        let depth = depth_at(period);
+        assert!(
+            ((depth - closed_form) / closed_form).abs() < 0.02,
+            "period {period} s: depth {depth} m, closed form {closed_form} m"
+        );
+    }
+    let (d1, d15) = (depth_at(1.0), depth_at(1.5));
+    assert!(((d15 - d1) / d1).abs() < 0.02, "{d1} m at T, {d15} m at 1.5 T");
 }
 
 /// The two-layer CC-DMP: the pattern rides on a translating, non-rotating anchor frame, so

@@ -15,7 +15,7 @@ pub struct RobotInfo {
     pub control_dt: f64,
     /// Mass below the wrist sensor (kg): the tool and the pad. Typically 0.2-1 kg.
     pub tool_mass: f64,
-    /// Gravity in the world (m/s^2), usually (0, 0, -9.81).
+    /// Gravity in the world (K·m), usually (0, 0, -9.81).
     pub gravity: Vector3<f64>,
 }
 
@@ -32,10 +32,10 @@ pub struct Telemetry {
     pub normal_force: f64,
     /// The same, filtered: what the force loop uses, and what the safety layer checks (N).
     pub normal_force_filtered: f64,
-    /// Coupling term C of eq. 4 along the normal, pressing positive (m/s^2), or the
+    /// Coupling term C of eq. 4 along the normal, pressing positive (K·m), or the
     /// method's own normal correction expressed the same way.
     pub coupling: f64,
-    /// The learned part of `coupling` (m/s^2).
+    /// The learned part of `coupling` (K·m).
     pub coupling_predicted: f64,
     /// Desired position of the pattern in the controller's surface frame (m).
     pub desired: Vector3<f64>,

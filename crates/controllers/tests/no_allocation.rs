@@ -98,7 +98,7 @@ fn no_controller_allocates_in_its_tick() {
             Box::new(CcDmpWiping::new(
                 s.clone(),
                 CouplingMemory::Lwpr {
-                    model: ccdmp::new_lwpr(w),
+                    model: ccdmp::new_lwpr(&s),
                     learn: true,
                 },
             )),

@@ -36,13 +36,18 @@ use crate::{
 /// LWPR trains on every this-many control ticks (decorrelates the samples).
 const TRAIN_EVERY: usize = 5;
 
-/// The LWPR model of the coupling over the contact position, configured from the task.
-pub fn new_lwpr(w: &WipingConfig) -> Lwpr {
+/// The LWPR model of the coupling over the contact position, configured from the task. Its
+/// output is normalised to millimetres of pressing depth (`norm_out` = the coupling that
+/// presses 1 mm, eq. 4), so the model's numbers (and its distance-metric learning, whose
+/// gradient scales with the squared output) do not depend on the attractor's gains.
+pub fn new_lwpr(setup: &WipingSetup) -> Lwpr {
+    let w = &setup.config;
     Lwpr::new(
         2,
         LwprConfig {
             init_d: w.lwpr_init_d,
             norm_in: Some(vec![w.lwpr_input_range_m; 2]),
+            norm_out: 1e-3 / setup.metres_per_coupling(),
             init_lambda: w.lwpr_init_lambda,
             final_lambda: w.lwpr_final_lambda,
             ..Default::default()
@@ -119,7 +124,7 @@ pub struct CcDmpWiping {
     /// What it keeps of the coupling between executions.
     memory: CouplingMemory,
     approach_ticks: usize,
-    /// Coupling change per second that moves the tool at the touch-down speed (m/s^3).
+    /// Coupling change per second that moves the tool at the touch-down speed (K·m/s).
     touchdown_rate: f64,
     exec: Option<Execution>,
     samples: Vec<CouplingSample>,

@@ -103,7 +103,9 @@ pub struct WipingConfig {
     /// During the touch-down period (period 0, before the counted periods) the coupling
     /// term may move the tool toward the surface no faster than this (m/s).
     pub touchdown_speed_m_s: f64,
-    /// k_C of eq. 6: coupling change per unit of controller output.
+    /// k_C of eq. 6: coupling change per unit of controller output per tick (K·m per N):
+    /// at K = 100 the default 0.002 moves the pressing depth 20 µm per tick per newton of
+    /// error, at any period.
     pub k_c: f64,
     /// k_F of eq. 6: proportional gain on the force error.
     pub k_f: f64,
@@ -161,7 +163,7 @@ impl Default for WipingConfig {
             path_end_m: [0.04, 0.0],
             hover_m: 0.01,
             touchdown_speed_m_s: 0.02,
-            k_c: 0.02,
+            k_c: 0.002,
             k_f: 1.0,
             d_f: 0.05,
             force_rate: ForceRate::Filtered,

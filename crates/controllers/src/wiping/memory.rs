@@ -16,7 +16,7 @@ pub struct CouplingSample {
     pub contact: Vector2<f64>,
     /// Index of the pattern's phase over the execution (see [`PhaseTable::index`]).
     pub phase_index: usize,
-    /// The coupling term applied (m/s^2): the learned part plus eq. 6's correction.
+    /// The coupling term applied (K·m): the learned part plus eq. 6's correction.
     pub coupling: f64,
 }
 
@@ -37,7 +37,7 @@ pub struct PhaseTable {
     pub gain: f64,
     /// Half-width of the moving average Q (bins).
     pub smoothing_bins: usize,
-    /// The learned coupling (m/s^2) per index; NaN where nothing was learned yet.
+    /// The learned coupling (K·m) per index; NaN where nothing was learned yet.
     pub values: Vec<f64>,
 }
 
@@ -148,7 +148,7 @@ pub enum CouplingMemory {
     },
     /// A fixed coupling and no force feedback (`fixed_offset`).
     Fixed {
-        /// The coupling term (m/s^2) that presses the calibrated depth.
+        /// The coupling term (K·m) that presses the calibrated depth.
         coupling: f64,
     },
 }

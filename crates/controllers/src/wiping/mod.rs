@@ -52,14 +52,13 @@ impl WipingSetup {
         self.config.periods + 1
     }
 
-    /// Metres of normal offset per unit of coupling at steady state (m per m/s^2): the
-    /// pattern's acceleration gains `scale_C * C` (eq. 4), its attractor answers with
-    /// `K / tau^2` per metre, `tau = period / 2 pi`.
+    /// Metres of normal offset per unit of coupling at steady state (m per K·m): eq. 4 adds
+    /// `scale_C * C` to the pattern's scaled-velocity equation, whose attractor answers with
+    /// `K` per metre, so the offset is `scale_C * C / K` whatever the period (derived in
+    /// `cc_dmp::ccdmp`).
     pub fn metres_per_coupling(&self) -> f64 {
-        let w = &self.config;
-        let tau = w.period_s / std::f64::consts::TAU;
         let stiffness = self.primitives.pattern.config().gains.stiffness;
-        w.coupling_scale * tau * tau / stiffness
+        self.config.coupling_scale / stiffness
     }
 
     /// The two-layer motion of one execution, in the surface frame: the setting-point DMP
