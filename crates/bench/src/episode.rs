@@ -3,15 +3,17 @@
 //!
 //! For each execution: reset the simulated world (arm posture, surface placement), let the
 //! controller [`reset`](Controller::reset) from the first observation, then per control
-//! tick: move the surface rig, observe, apply the perception model (an unperceived surface
-//! stays where it was seen during training), [`tick`](Controller::tick) the controller,
-//! apply its torques, record the tick with the ground truth, check the safety limit, and
-//! advance the physics. After an execution that ran to its end the controller's
+//! tick: move the surface rig, observe, pass the observation through the sensor models
+//! ([`Sensors`]: wrist noise, bias, drift, latency; the tracker's noise, rate and latency;
+//! encoder resolution), apply the perception model (an unperceived surface stays where it
+//! was seen during training), [`tick`](Controller::tick) the controller, send its torques
+//! over the fieldbus ([`CommandDelay`]), record the tick with the ground truth, check the
+//! safety limit, and advance the physics. After an execution that ran to its end the controller's
 //! [`end_execution`](Controller::end_execution) hook runs (learning).
 
 use std::time::Instant;
 
-use control_loop::{Observation, Simulation, SurfaceEstimate};
+use control_loop::{CommandDelay, Observation, SensingConfig, Sensors, Simulation, SurfaceEstimate};
 use controllers::{Command, Controller, ControllerError};
 use indicatif::ProgressBar;
 use nalgebra::Point3;
@@ -35,6 +37,14 @@ pub struct EpisodePlan<'a> {
     pub force_target: f64,
     /// The safety layer: stop when the controller's filtered wrist force exceeds this (N).
     pub force_limit: Option<f64>,
+    /// The sensor models and the fieldbus delay.
+    pub sensing: &'a SensingConfig,
+}
+
+/// The simulated robot's hardware between the physics and the controller.
+struct Hardware {
+    sensors: Sensors,
+    bus: CommandDelay,
 }
 
 /// What an episode produced.
@@ -69,8 +79,12 @@ pub fn run<C: Controller + ?Sized>(
     let wall = Instant::now();
     let mut obs = Observation::default();
     let mut command = Command::default();
+    let mut hw = Hardware {
+        sensors: Sensors::new(*plan.sensing, sim.control_dt()),
+        bus: CommandDelay::new(plan.sensing.command_delay_ticks),
+    };
     for execution in 0..plan.executions {
-        let trained = start_execution(sim, plan, &mut obs);
+        let trained = start_execution(sim, plan, &mut hw, &mut obs);
         let perceive = |obs: &mut Observation| {
             if let Some(pose) = trained {
                 obs.surface = SurfaceEstimate::at_rest(pose, 0.0);
@@ -83,7 +97,7 @@ pub fn run<C: Controller + ?Sized>(
             controller,
             plan,
             execution,
-            (&mut obs, &mut command),
+            (&mut hw, &mut obs, &mut command),
             &perceive,
             &mut episode,
             progress,
@@ -103,6 +117,7 @@ pub fn run<C: Controller + ?Sized>(
 fn start_execution(
     sim: &mut Simulation,
     plan: &EpisodePlan<'_>,
+    hw: &mut Hardware,
     obs: &mut Observation,
 ) -> Option<nalgebra::Isometry3<f64>> {
     let s = plan.surface;
@@ -117,6 +132,10 @@ fn start_execution(
     let (tilt0, shift0, _, _) = s.motion_at(0.0);
     sim.place_surface(tilt0, shift0);
     sim.observe(obs);
+    // The motors hold the arm against gravity until the first command arrives.
+    hw.bus.start_execution(&obs.bias);
+    hw.sensors.start_execution(obs);
+    hw.sensors.measure(obs);
     (!s.perceived).then_some(trained_pose)
 }
 
@@ -128,7 +147,7 @@ fn run_execution<C: Controller + ?Sized>(
     controller: &mut C,
     plan: &EpisodePlan<'_>,
     execution: usize,
-    (obs, command): (&mut Observation, &mut Command),
+    (hw, obs, command): (&mut Hardware, &mut Observation, &mut Command),
     perceive: &dyn Fn(&mut Observation),
     episode: &mut Episode,
     progress: Option<&ProgressBar>,
@@ -139,11 +158,12 @@ fn run_execution<C: Controller + ?Sized>(
         let (tilt, shift, _, _) = plan.surface.motion_at(tick as f64 * dt);
         sim.set_surface_servo(tilt, shift);
         sim.observe(obs);
+        hw.sensors.measure(obs);
         perceive(obs);
         let truth = sim.contact_truth(last_point);
         last_point = truth.point;
         controller.tick(obs, command);
-        let clipped = sim.apply_torques(&command.torques);
+        let clipped = sim.apply_torques(&hw.bus.send(&command.torques));
         let telemetry = controller.telemetry();
         episode.records.push(TickRecord::new(
             execution as u32,

@@ -8,6 +8,12 @@ use controllers::Telemetry;
 use nalgebra::{Point3, UnitQuaternion, Vector2, Vector3};
 use serde::Serialize;
 
+/// The pad is in contact when MuJoCo's normal contact force is at least this fraction of
+/// the target force (5 %: 0.25 N at 5 N, above the realistic wrist sensor's noise, below
+/// any force that does work on the surface). Contact loss, first contact and the metric
+/// windows all count from it.
+pub const CONTACT_FRACTION: f64 = 0.05;
+
 /// One control tick, as written to `timeseries.csv`.
 #[derive(Debug, Clone, Copy, Serialize, PartialEq)]
 pub struct TickRecord {
@@ -26,7 +32,8 @@ pub struct TickRecord {
     pub force_sensor_filtered: f64,
     /// Ground-truth normal contact force between pad and surface, from MuJoCo (N).
     pub force_contact: f64,
-    /// 1 when the pad touches the surface (ground truth), else 0.
+    /// 1 when MuJoCo's normal contact force is at least [`CONTACT_FRACTION`] of the
+    /// target, else 0.
     pub in_contact: u8,
     /// Contact point in the surface frame, x (m); the last contact point when not in contact.
     pub contact_x: f64,
@@ -98,7 +105,7 @@ impl TickRecord {
         torque_clipped: usize,
     ) -> TickRecord {
         let contact = truth.point_in_surface();
-        let tcp = Point3::from(obs.tcp.translation.vector);
+        let tcp = Point3::from(truth.tool_pose.translation.vector);
         let tool = truth.surface_pose.inverse_transform_point(&tcp);
         let d = &telemetry.desired;
         let (path_error_mm, surface_height) = match &telemetry.surface_frame {
@@ -109,7 +116,7 @@ impl TickRecord {
                 } else {
                     f64::NAN
                 };
-                let height = if truth.in_contact {
+                let height = if truth.normal_force >= CONTACT_FRACTION * force_target {
                     frame.inverse_transform_point(&truth.point).z
                 } else {
                     f64::NAN
@@ -126,7 +133,7 @@ impl TickRecord {
             force_sensor: telemetry.normal_force,
             force_sensor_filtered: telemetry.normal_force_filtered,
             force_contact: truth.normal_force,
-            in_contact: truth.in_contact as u8,
+            in_contact: (truth.normal_force >= CONTACT_FRACTION * force_target) as u8,
             contact_x: contact.x,
             contact_y: contact.y,
             tool_x: tool.x,
@@ -144,7 +151,7 @@ impl TickRecord {
             } else {
                 f64::NAN
             },
-            tilt_error_deg: tilt_error_deg(&obs.tcp.rotation, &truth.surface_pose),
+            tilt_error_deg: tilt_error_deg(&truth.tool_pose.rotation, &truth.surface_pose),
             surface_height,
             torque_clipped: torque_clipped as u8,
         }

@@ -63,6 +63,7 @@ pub fn run(ls: &LoadedScenario, progress: Option<&ProgressBar>) -> Result<RunOut
         surface: &sc.surface,
         force_target: 0.0,
         force_limit: None,
+        sensing: &sc.sensing,
     };
     let (ep, learned, demonstration) = match sc.task() {
         Task::Press(p) => {

@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 pub use controllers::wiping::{ForceRate, Method, WipingConfig};
+pub use control_loop::SensingConfig;
 pub use controllers::PressConfig;
 
 use crate::error::Error;
@@ -46,6 +47,9 @@ pub struct Scenario {
     pub impedance: ImpedanceConfig,
     /// Wrist force processing.
     pub wrist: WristConfig,
+    /// The robot's sensor models and fieldbus delay (`[sensing]`: a preset, realistic by
+    /// default, with any field overridden).
+    pub sensing: SensingConfig,
 }
 
 /// A scenario file as written: the task is one of two optional tables.
@@ -80,6 +84,10 @@ struct ScenarioFile {
     /// Wrist force processing.
     #[serde(default)]
     pub wrist: WristConfig,
+    /// `[sensing]`: `preset = "realistic"` (default) or `"ideal"`, then any field of
+    /// [`SensingConfig`] to override the preset's.
+    #[serde(default)]
+    pub sensing: toml::Table,
 }
 
 impl TryFrom<ScenarioFile> for Scenario {
@@ -102,7 +110,52 @@ impl TryFrom<ScenarioFile> for Scenario {
             task,
             impedance: f.impedance,
             wrist: f.wrist,
+            sensing: sensing_from(f.sensing)?,
         })
+    }
+}
+
+/// The sensor preset a `[sensing]` table starts from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SensingPreset {
+    /// [`SensingConfig::realistic`]: the default.
+    Realistic,
+    /// [`SensingConfig::ideal`]: the exact observation (the reference column).
+    Ideal,
+}
+
+/// The `[sensing]` table: its preset, with the table's other fields laid over it (nested
+/// tables field by field), then checked; unknown fields are refused with their name.
+fn sensing_from(mut table: toml::Table) -> Result<SensingConfig, String> {
+    let preset = match table.remove("preset") {
+        None => SensingPreset::Realistic,
+        Some(v) => v
+            .try_into()
+            .map_err(|e| format!("sensing.preset: {e} (realistic or ideal)"))?,
+    };
+    let base = match preset {
+        SensingPreset::Realistic => SensingConfig::realistic(),
+        SensingPreset::Ideal => SensingConfig::ideal(),
+    };
+    let mut merged = toml::Table::try_from(base).map_err(|e| format!("sensing: {e}"))?;
+    overlay(&mut merged, table);
+    let config: SensingConfig = toml::Value::Table(merged)
+        .try_into()
+        .map_err(|e| format!("sensing: {}", e.to_string().trim_end()))?;
+    config.validate().map_err(|e| format!("sensing.{e}"))?;
+    Ok(config)
+}
+
+/// Lays `top` over `base`: tables merge key by key, anything else replaces.
+fn overlay(base: &mut toml::Table, top: toml::Table) {
+    for (key, value) in top {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(t)) => overlay(b, t),
+            (_, v) => {
+                base.insert(key, v);
+            }
+        }
     }
 }
 
@@ -119,7 +172,8 @@ pub struct SceneConfig {
     pub model: Option<PathBuf>,
     /// Physics rate (Hz); the MuJoCo timestep is its inverse.
     pub physics_hz: f64,
-    /// Control rate (Hz); must divide `physics_hz`.
+    /// Control rate (Hz); must divide `physics_hz`. Default 1000, a Franka's FCI rate (the
+    /// realistic sensing applies each command one such tick late).
     pub control_hz: f64,
     /// Start posture of the arm's seven joints (rad); the model's `home` keyframe when absent.
     pub initial_q: Option<[f64; 7]>,
@@ -132,7 +186,7 @@ impl Default for SceneConfig {
         SceneConfig {
             model: None,
             physics_hz: 1000.0,
-            control_hz: 500.0,
+            control_hz: 1000.0,
             initial_q: None,
             approach_time_s: 1.5,
         }

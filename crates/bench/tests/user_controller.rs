@@ -128,6 +128,7 @@ fn a_users_controller_runs_through_the_driver_and_is_judged_by_contact_force() {
         surface: &ls.scenario.surface,
         force_target: 5.0,
         force_limit: Some(20.0),
+        sensing: &ls.scenario.sensing,
     };
     let ep = episode::run(&mut sim, &mut controller, &plan, None).unwrap();
     assert!(ep.stopped_reason.is_empty(), "{}", ep.stopped_reason);

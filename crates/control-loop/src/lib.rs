@@ -14,14 +14,20 @@
 //!
 //! The observation and command types, the impedance law and the wrist processing belong
 //! to the robot side and live in the MuJoCo-free crate `controllers`.
+//! - [`sensors`]: what the robot's sensors and fieldbus do to the truth: wrist noise, bias,
+//!   drift, resolution, rate and latency; the tracker's noise, rate and latency; encoder
+//!   resolution; the command applied a tick late. Seeded; [`SensingConfig::ideal`] is the
+//!   exact observation.
 //! - [`ffi`]: the one small module with `unsafe`.
 
 #![warn(missing_docs)]
 
 pub mod ffi;
 pub mod scene;
+pub mod sensors;
 pub mod sim;
 
 pub use controllers::{JointVector, Observation, SurfaceEstimate, ARM_DOF};
 pub use scene::{Scene, SceneError, SceneNames};
+pub use sensors::{CommandDelay, SensingConfig, Sensors};
 pub use sim::{ContactTruth, LoadError, Rates, SimError, Simulation};

@@ -33,7 +33,7 @@ impl Default for Rates {
     fn default() -> Self {
         Rates {
             physics_hz: 1000.0,
-            control_hz: 500.0,
+            control_hz: 1000.0,
         }
     }
 }
@@ -69,6 +69,9 @@ pub struct ContactTruth {
     pub point: Point3<f64>,
     /// The true surface frame (site pose), world.
     pub surface_pose: Isometry3<f64>,
+    /// The true tool-centre-point pose, world (the controller sees it through the
+    /// encoders).
+    pub tool_pose: Isometry3<f64>,
 }
 
 impl ContactTruth {
@@ -389,6 +392,7 @@ impl Simulation {
                 last_point
             },
             surface_pose,
+            tool_pose: site_pose(data, ids.tcp_site),
         }
     }
 }

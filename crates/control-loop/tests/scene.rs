@@ -146,6 +146,7 @@ fn wrist_reading_at_rest_is_tool_weight() {
     let comp = WristCompensation {
         tool_mass: m,
         gravity: g,
+        bias: Vector3::zeros(),
     };
     assert!(
         comp.external_force(&obs.wrist_force, &obs.wrist_frame)

@@ -39,4 +39,4 @@ pub use error::ControllerError;
 pub use impedance::{CartesianImpedance, ImpedanceGains, PoseTarget};
 pub use observation::{Command, Observation, SurfaceEstimate};
 pub use press::{PressConfig, PressController};
-pub use wrist::{LowPass, WristCompensation};
+pub use wrist::{LowPass, Tare, WristCompensation};

@@ -6,7 +6,7 @@ use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
 use serde::Deserialize;
 
 use crate::approach::{aligned_orientation, approach_pose};
-use crate::{
+use crate::{Tare, 
     CartesianImpedance, Command, Controller, ControllerError, ImpedanceGains, LowPass, Observation,
     PoseTarget, RobotInfo, Telemetry, WristCompensation,
 };
@@ -59,6 +59,7 @@ pub struct PressController {
     compensation: WristCompensation,
     impedance: CartesianImpedance,
     filter: LowPass,
+    tare: Tare,
     start_pose: Isometry3<f64>,
     rel_rotation: UnitQuaternion<f64>,
     integral_depth: f64,
@@ -79,6 +80,7 @@ impl PressController {
             compensation: WristCompensation::from_robot(&robot),
             impedance: CartesianImpedance::new(impedance_gains, Default::default()),
             filter: LowPass::new(lowpass_hz, robot.control_dt),
+            tare: Tare::default(),
             integral_depth: -config.start_height_m,
             config,
             impedance_gains,
@@ -109,6 +111,14 @@ impl Controller for PressController {
         let p = &self.config;
         let dt = self.robot.control_dt;
         let normal = obs.surface.normal();
+        let dt_ticks = |t: f64| (t / dt).round() as usize;
+        self.tare.track(
+            &mut self.compensation,
+            dt_ticks(obs.time),
+            dt_ticks(self.approach_time_s),
+            &obs.wrist_force,
+            &obs.wrist_frame,
+        );
         let force = self
             .compensation
             .normal_force(&obs.wrist_force, &obs.wrist_frame, &normal);

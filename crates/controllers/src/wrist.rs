@@ -4,7 +4,10 @@
 //! (the site's body) and the flange, in the site frame. That reading contains the weight
 //! of everything below the sensor (tool and pad), so the external force is recovered by
 //! rotating the reading into the world and removing the tool's weight, which depends on
-//! the pose ([`WristCompensation`]). [`LowPass`] is an optional first-order filter.
+//! the pose ([`WristCompensation`]). A real sensor's zero is off after mounting and
+//! drifts, so the compensation also removes a bias measured in free air just before
+//! contact ([`Tare`], what a robot programmer does with an F/T sensor's "bias" command).
+//! [`LowPass`] is an optional first-order filter.
 
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -22,6 +25,9 @@ pub struct WristCompensation {
     pub tool_mass: f64,
     /// Gravity in the world (m/s^2), usually (0, 0, -9.81).
     pub gravity: Vector3<f64>,
+    /// The sensor's zero offset, sensor frame (N), subtracted from every reading; set by
+    /// [`Tare`], zero until then.
+    pub bias: Vector3<f64>,
 }
 
 impl WristCompensation {
@@ -30,7 +36,14 @@ impl WristCompensation {
         WristCompensation {
             tool_mass: robot.tool_mass,
             gravity: robot.gravity,
+            bias: Vector3::zeros(),
         }
+    }
+
+    /// What a bias-free sensor reads in free air in `frame` (sensor frame, N): the tool's
+    /// weight.
+    pub fn free_air_reading(&self, frame: &UnitQuaternion<f64>) -> Vector3<f64> {
+        SENSOR_SIGN * (frame.inverse() * (self.tool_mass * self.gravity))
     }
 
     /// The force the environment exerts on the tool, world frame (N), from the raw reading
@@ -45,7 +58,7 @@ impl WristCompensation {
         reading: &Vector3<f64>,
         frame: &UnitQuaternion<f64>,
     ) -> Vector3<f64> {
-        SENSOR_SIGN * (frame * reading) - self.tool_mass * self.gravity
+        SENSOR_SIGN * (frame * (reading - self.bias)) - self.tool_mass * self.gravity
     }
 
     /// Normal force on the surface (N, positive when the tool presses on it): the
@@ -57,6 +70,45 @@ impl WristCompensation {
         surface_normal: &Vector3<f64>,
     ) -> f64 {
         self.external_force(reading, frame).dot(surface_normal)
+    }
+}
+
+/// Taring in free air: over the last [`Tare::TICKS`] control ticks before contact can
+/// happen (the end of the approach, the tool slow and clear of the surface) the readings
+/// minus the tool's expected weight are averaged, and that average becomes the
+/// compensation's bias. The inertial force of the tool decelerating at the end of the
+/// approach is below a millinewton here, far under any sensor's noise.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Tare {
+    sum: Vector3<f64>,
+    count: usize,
+}
+
+impl Tare {
+    /// Ticks averaged (0.1 s at 1 kHz: the noise of the mean is a tenth of a reading's).
+    pub const TICKS: usize = 100;
+
+    /// Feeds the reading of control tick `tick` of an execution whose approach (free air)
+    /// lasts `approach_ticks`; at the first tick after the approach the average becomes
+    /// `compensation.bias`. Readings outside the window are ignored. Allocates nothing.
+    pub fn track(
+        &mut self,
+        compensation: &mut WristCompensation,
+        tick: usize,
+        approach_ticks: usize,
+        reading: &Vector3<f64>,
+        frame: &UnitQuaternion<f64>,
+    ) {
+        if tick == 0 {
+            *self = Tare::default();
+        }
+        let window = Tare::TICKS.min(approach_ticks / 2);
+        if tick + window >= approach_ticks && tick < approach_ticks {
+            self.sum += reading - compensation.free_air_reading(frame);
+            self.count += 1;
+        } else if tick == approach_ticks && self.count > 0 {
+            compensation.bias = self.sum / self.count as f64;
+        }
     }
 }
 
@@ -122,6 +174,7 @@ mod tests {
         let comp = WristCompensation {
             tool_mass: 0.3,
             gravity: Vector3::new(0.0, 0.0, -9.81),
+            bias: Vector3::zeros(),
         };
         for angle in [0.0, 0.5, 1.0, std::f64::consts::FRAC_PI_2, 2.5] {
             let frame = UnitQuaternion::from_euler_angles(angle, 0.3 * angle, -angle);

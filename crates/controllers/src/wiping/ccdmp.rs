@@ -30,7 +30,7 @@ use super::{ForceRate, WipingConfig, WipingSetup};
 use crate::approach::{aligned_orientation, approach_pose};
 use crate::{
     CartesianImpedance, Command, Controller, ControllerError, LowPass, Observation, PoseTarget,
-    Telemetry, WristCompensation,
+    Tare, Telemetry, WristCompensation,
 };
 
 /// LWPR trains on every this-many control ticks (decorrelates the samples).
@@ -121,6 +121,7 @@ struct Execution {
 pub struct CcDmpWiping {
     setup: WipingSetup,
     compensation: WristCompensation,
+    tare: Tare,
     /// What it keeps of the coupling between executions.
     memory: CouplingMemory,
     approach_ticks: usize,
@@ -140,6 +141,7 @@ impl CcDmpWiping {
         let samples = Vec::with_capacity(setup.wiping_ticks() / TRAIN_EVERY + 1);
         CcDmpWiping {
             compensation: WristCompensation::from_robot(&setup.robot),
+            tare: Tare::default(),
             approach_ticks: setup.approach_ticks(),
             setup,
             memory,
@@ -211,6 +213,13 @@ impl Controller for CcDmpWiping {
         let s = &obs.surface;
         let leader = *ex.leader.step(dt, &s.pose, &s.linvel, &s.angvel);
         let normal = leader.pose.rotation * Vector3::z();
+        self.tare.track(
+            &mut self.compensation,
+            ex.tick,
+            self.approach_ticks,
+            &obs.wrist_force,
+            &obs.wrist_frame,
+        );
         let force = self
             .compensation
             .normal_force(&obs.wrist_force, &obs.wrist_frame, &normal);

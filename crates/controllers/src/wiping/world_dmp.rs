@@ -14,7 +14,7 @@ use super::WipingSetup;
 use crate::approach::{aligned_orientation, approach_pose};
 use crate::{
     CartesianImpedance, Command, Controller, ControllerError, LowPass, Observation, PoseTarget,
-    Telemetry, WristCompensation,
+    Tare, Telemetry, WristCompensation,
 };
 
 /// One execution's state.
@@ -40,6 +40,7 @@ struct Execution {
 pub struct WorldDmpForce {
     setup: WipingSetup,
     compensation: WristCompensation,
+    tare: Tare,
     approach_ticks: usize,
     exec: Option<Execution>,
     telemetry: Telemetry,
@@ -50,6 +51,7 @@ impl WorldDmpForce {
     pub fn new(setup: WipingSetup) -> WorldDmpForce {
         WorldDmpForce {
             compensation: WristCompensation::from_robot(&setup.robot),
+            tare: Tare::default(),
             approach_ticks: setup.approach_ticks(),
             setup,
             exec: None,
@@ -95,6 +97,13 @@ impl Controller for WorldDmpForce {
         let w = &self.setup.config;
         let dt = self.setup.robot.control_dt;
         let normal = ex.frame.rotation * Vector3::z();
+        self.tare.track(
+            &mut self.compensation,
+            ex.tick,
+            self.approach_ticks,
+            &obs.wrist_force,
+            &obs.wrist_frame,
+        );
         let force = self
             .compensation
             .normal_force(&obs.wrist_force, &obs.wrist_frame, &normal);

@@ -1,0 +1,640 @@
+//! What the simulated robot's sensors and fieldbus do to the truth before the controller
+//! sees it, and to the command before the motors apply it.
+//!
+//! [`Simulation::observe`](crate::Simulation::observe) reads MuJoCo exactly; a real robot
+//! does not. [`Sensors`] turns that exact observation into a measured one, seeded and
+//! reproducible:
+//!
+//! - **wrist force/torque** ([`WristSensorModel`]): sampled at its own rate and held,
+//!   delivered `latency_ms` late, with a per-run bias (an untared sensor; controllers tare
+//!   it in free air before contact), a random-walk drift, Gaussian noise and quantisation;
+//! - **perceived surface pose** ([`PerceptionModel`]): a tracker at `rate_hz`, `latency_ms`
+//!   late, with position and orientation noise; its velocity is a finite difference over
+//!   the last `velocity_window` samples, as a tracker's driver computes it;
+//! - **joint encoders** ([`EncoderModel`]): positions quantised to the resolution, the
+//!   tool pose moved to first order by the Jacobian times the quantisation error (the
+//!   forward kinematics of the measured angles);
+//! - **the command** ([`CommandDelay`]): applied `command_delay_ticks` control ticks late,
+//!   as over a real fieldbus.
+//!
+//! Latencies are counted in control ticks (rounded to the nearest). [`SensingConfig::ideal`]
+//! is the exact observation; [`SensingConfig::realistic`] is the default of every scenario,
+//! its numbers stated field by field.
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+
+use crate::{JointVector, Observation, SurfaceEstimate, ARM_DOF};
+
+/// The wrist force/torque sensor. The realistic numbers are those of an ATI Mini45
+/// (calibration SI-145-5) read through ATI's Net F/T box: its specification table gives a
+/// resolution of 1/16 N in force and 1/752 N m in torque, and the Net F/T streams at up to
+/// 7000 Hz over UDP. Bias and drift are not datasheet figures: they are stated assumptions
+/// (an untared sensor is off by about a newton after mounting; thermal drift of the order
+/// of 0.1 N per minute).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WristSensorModel {
+    /// Gaussian white noise per force axis (N, standard deviation). Realistic: 1/16 N, the
+    /// datasheet's resolution taken as its noise level.
+    pub noise_force_n: f64,
+    /// Gaussian white noise per torque axis (N m, standard deviation). Realistic: 1/752.
+    pub noise_torque_nm: f64,
+    /// Per-axis force offset drawn once per run (N, standard deviation): the sensor's zero
+    /// before taring. Realistic: 1 N.
+    pub bias_force_n: f64,
+    /// Per-axis torque offset drawn once per run (N m, standard deviation). Realistic: 0.02.
+    pub bias_torque_nm: f64,
+    /// Random-walk drift of the force zero per axis (N per square-root second). Realistic:
+    /// 0.01 (0.08 N standard deviation after a minute).
+    pub drift_force_n_per_sqrt_s: f64,
+    /// Random-walk drift of the torque zero per axis (N m per square-root second).
+    /// Realistic: 2e-4.
+    pub drift_torque_nm_per_sqrt_s: f64,
+    /// Quantisation step of the force reading (N; 0 = none). Realistic: 1/16.
+    pub resolution_force_n: f64,
+    /// Quantisation step of the torque reading (N m; 0 = none). Realistic: 1/752.
+    pub resolution_torque_nm: f64,
+    /// Sample rate (Hz): a new reading every `1 / rate_hz`, held in between. At or above the
+    /// control rate every tick gets a fresh one. Realistic: 7000.
+    pub rate_hz: f64,
+    /// Age of a reading when the controller gets it (ms). Realistic: 1 (UDP transport and
+    /// buffering of the Net F/T: one 1 kHz control tick).
+    pub latency_ms: f64,
+}
+
+/// The perception of the surface pose. The realistic numbers are those of a marker-based
+/// motion-capture system (OptiTrack Prime 13 class: sub-millimetre marker accuracy, so a
+/// rigid body of markers a few centimetres apart is good to about 0.3 mm and 0.2 degrees)
+/// streamed at 100 Hz with 10 ms end-to-end latency.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PerceptionModel {
+    /// Gaussian position noise per axis (mm, standard deviation). Realistic: 0.3.
+    pub noise_mm: f64,
+    /// Gaussian orientation noise per axis (degrees, standard deviation). Realistic: 0.2.
+    pub noise_deg: f64,
+    /// Update rate of the tracker (Hz); the last pose is held in between. Realistic: 100.
+    pub rate_hz: f64,
+    /// Age of a pose when the controller gets it (ms). Realistic: 10.
+    pub latency_ms: f64,
+    /// Samples spanned by the finite difference that estimates the surface's velocity
+    /// (at least 1). Realistic: 5 (50 ms at 100 Hz).
+    pub velocity_window: usize,
+}
+
+/// The joint encoders.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EncoderModel {
+    /// Quantisation step of the joint angles (rad; 0 = exact). Realistic: 2 pi / 2^19, a
+    /// 19-bit absolute encoder on the joint.
+    pub resolution_rad: f64,
+}
+
+/// Every sensor model of the simulated robot, and the fieldbus delay of the command.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensingConfig {
+    /// Seed of every random draw (bias, drift, noise); the same seed gives the same run.
+    pub seed: u64,
+    /// The wrist force/torque sensor.
+    pub wrist: WristSensorModel,
+    /// The perception of the surface pose.
+    pub perception: PerceptionModel,
+    /// The joint encoders.
+    pub encoders: EncoderModel,
+    /// Control ticks between computing a torque command and the motors applying it.
+    /// Realistic: 1, as over a real fieldbus (a Franka's FCI applies a command in the next
+    /// 1 kHz cycle; the scenarios' default control rate is that 1 kHz).
+    pub command_delay_ticks: usize,
+}
+
+impl SensingConfig {
+    /// The exact observation, applied at once: what the simulator knows.
+    pub fn ideal() -> SensingConfig {
+        SensingConfig {
+            seed: 1,
+            wrist: WristSensorModel {
+                noise_force_n: 0.0,
+                noise_torque_nm: 0.0,
+                bias_force_n: 0.0,
+                bias_torque_nm: 0.0,
+                drift_force_n_per_sqrt_s: 0.0,
+                drift_torque_nm_per_sqrt_s: 0.0,
+                resolution_force_n: 0.0,
+                resolution_torque_nm: 0.0,
+                rate_hz: f64::INFINITY,
+                latency_ms: 0.0,
+            },
+            perception: PerceptionModel {
+                noise_mm: 0.0,
+                noise_deg: 0.0,
+                rate_hz: f64::INFINITY,
+                latency_ms: 0.0,
+                velocity_window: 1,
+            },
+            encoders: EncoderModel {
+                resolution_rad: 0.0,
+            },
+            command_delay_ticks: 0,
+        }
+    }
+
+    /// The realistic default (see each model's documentation for where the numbers come
+    /// from).
+    pub fn realistic() -> SensingConfig {
+        SensingConfig {
+            seed: 1,
+            wrist: WristSensorModel {
+                noise_force_n: 1.0 / 16.0,
+                noise_torque_nm: 1.0 / 752.0,
+                bias_force_n: 1.0,
+                bias_torque_nm: 0.02,
+                drift_force_n_per_sqrt_s: 0.01,
+                drift_torque_nm_per_sqrt_s: 2e-4,
+                resolution_force_n: 1.0 / 16.0,
+                resolution_torque_nm: 1.0 / 752.0,
+                rate_hz: 7000.0,
+                latency_ms: 1.0,
+            },
+            perception: PerceptionModel {
+                noise_mm: 0.3,
+                noise_deg: 0.2,
+                rate_hz: 100.0,
+                latency_ms: 10.0,
+                velocity_window: 5,
+            },
+            encoders: EncoderModel {
+                resolution_rad: std::f64::consts::TAU / f64::from(1u32 << 19),
+            },
+            command_delay_ticks: 1,
+        }
+    }
+
+    /// Checks every field; the error names it (`wrist.noise_force_n must be ...`).
+    pub fn validate(&self) -> Result<(), String> {
+        let w = &self.wrist;
+        let p = &self.perception;
+        for (v, name) in [
+            (w.noise_force_n, "wrist.noise_force_n"),
+            (w.noise_torque_nm, "wrist.noise_torque_nm"),
+            (w.bias_force_n, "wrist.bias_force_n"),
+            (w.bias_torque_nm, "wrist.bias_torque_nm"),
+            (w.drift_force_n_per_sqrt_s, "wrist.drift_force_n_per_sqrt_s"),
+            (w.drift_torque_nm_per_sqrt_s, "wrist.drift_torque_nm_per_sqrt_s"),
+            (w.resolution_force_n, "wrist.resolution_force_n"),
+            (w.resolution_torque_nm, "wrist.resolution_torque_nm"),
+            (w.latency_ms, "wrist.latency_ms"),
+            (p.noise_mm, "perception.noise_mm"),
+            (p.noise_deg, "perception.noise_deg"),
+            (p.latency_ms, "perception.latency_ms"),
+            (self.encoders.resolution_rad, "encoders.resolution_rad"),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("{name} must be finite and >= 0, got {v}"));
+            }
+        }
+        for (v, name) in [(w.rate_hz, "wrist.rate_hz"), (p.rate_hz, "perception.rate_hz")] {
+            if v.is_nan() || v <= 0.0 {
+                return Err(format!("{name} must be > 0 (inf = every tick), got {v}"));
+            }
+        }
+        if p.velocity_window == 0 {
+            return Err("perception.velocity_window must be at least 1".into());
+        }
+        if w.latency_ms > 1000.0 || p.latency_ms > 1000.0 {
+            return Err("a latency above 1000 ms is not a sensor".into());
+        }
+        if self.command_delay_ticks > 100 {
+            return Err(format!(
+                "command_delay_ticks must be at most 100, got {}",
+                self.command_delay_ticks
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A fixed-capacity history of the last values, newest last; never allocates after
+/// construction.
+#[derive(Debug, Clone)]
+struct History<T: Copy> {
+    values: Vec<T>,
+    next: usize,
+}
+
+impl<T: Copy> History<T> {
+    fn new(capacity: usize, fill: T) -> History<T> {
+        History {
+            values: vec![fill; capacity.max(1)],
+            next: 0,
+        }
+    }
+
+    fn fill(&mut self, value: T) {
+        self.values.fill(value);
+    }
+
+    fn push(&mut self, value: T) {
+        self.values[self.next] = value;
+        self.next = (self.next + 1) % self.values.len();
+    }
+
+    /// The value pushed `age` pushes ago (0 = the newest); clamps to the oldest kept.
+    fn ago(&self, age: usize) -> T {
+        let n = self.values.len();
+        let age = age.min(n - 1);
+        self.values[(self.next + n - 1 - age) % n]
+    }
+}
+
+fn quantise(x: f64, step: f64) -> f64 {
+    if step > 0.0 {
+        (x / step).round() * step
+    } else {
+        x
+    }
+}
+
+fn ticks(latency_ms: f64, dt: f64) -> usize {
+    (latency_ms * 1e-3 / dt).round() as usize
+}
+
+/// One wrist reading: force and torque in the sensor frame, and when it was taken.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct WristSample {
+    time: f64,
+    force: Vector3<f64>,
+    torque: Vector3<f64>,
+}
+
+/// One tracker sample of the surface.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct PoseSample {
+    time: f64,
+    pose: Isometry3<f64>,
+}
+
+/// The sensor chain's state: seeded random source, bias and drift, the histories that
+/// carry the latencies, the held samples. Built once per run; [`Sensors::start_execution`]
+/// flushes the histories when the world is reset.
+#[derive(Debug, Clone)]
+pub struct Sensors {
+    config: SensingConfig,
+    dt: f64,
+    rng: ChaCha8Rng,
+    force_bias: Vector3<f64>,
+    torque_bias: Vector3<f64>,
+    force_drift: Vector3<f64>,
+    torque_drift: Vector3<f64>,
+    wrist_truth: History<WristSample>,
+    wrist_held: WristSample,
+    wrist_next_sample: f64,
+    wrist_latency: usize,
+    pose_truth: History<PoseSample>,
+    pose_samples: History<PoseSample>,
+    pose_next_sample: f64,
+    pose_latency: usize,
+    perceived: SurfaceEstimate,
+}
+
+impl Sensors {
+    /// The sensors of a robot controlled every `control_dt` seconds.
+    pub fn new(config: SensingConfig, control_dt: f64) -> Sensors {
+        let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+        let w = &config.wrist;
+        let force_bias = gaussian3(&mut rng) * w.bias_force_n;
+        let torque_bias = gaussian3(&mut rng) * w.bias_torque_nm;
+        let wrist_latency = ticks(w.latency_ms, control_dt);
+        let pose_latency = ticks(config.perception.latency_ms, control_dt);
+        let blank_wrist = WristSample {
+            time: f64::NEG_INFINITY,
+            force: Vector3::zeros(),
+            torque: Vector3::zeros(),
+        };
+        let blank_pose = PoseSample {
+            time: f64::NEG_INFINITY,
+            pose: Isometry3::identity(),
+        };
+        Sensors {
+            dt: control_dt,
+            rng,
+            force_bias,
+            torque_bias,
+            force_drift: Vector3::zeros(),
+            torque_drift: Vector3::zeros(),
+            wrist_truth: History::new(wrist_latency + 1, blank_wrist),
+            wrist_held: blank_wrist,
+            wrist_next_sample: f64::NEG_INFINITY,
+            wrist_latency,
+            pose_truth: History::new(pose_latency + 1, blank_pose),
+            pose_samples: History::new(config.perception.velocity_window + 1, blank_pose),
+            pose_next_sample: f64::NEG_INFINITY,
+            pose_latency,
+            perceived: SurfaceEstimate::at_rest(Isometry3::identity(), 0.0),
+            config,
+        }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SensingConfig {
+        &self.config
+    }
+
+    /// After the world was reset: the sensors see the new state as if it had always been
+    /// there (no stale readings of the previous execution). Bias and drift carry on.
+    pub fn start_execution(&mut self, truth: &Observation) {
+        let w = WristSample {
+            time: truth.time,
+            force: truth.wrist_force,
+            torque: truth.wrist_torque,
+        };
+        self.wrist_truth.fill(w);
+        self.wrist_next_sample = f64::NEG_INFINITY;
+        let p = PoseSample {
+            time: truth.time,
+            pose: truth.surface.pose,
+        };
+        self.pose_truth.fill(p);
+        self.pose_samples.fill(p);
+        self.pose_next_sample = f64::NEG_INFINITY;
+        self.perceived = truth.surface;
+        self.measure_wrist(w);
+        self.sample_pose(p);
+    }
+
+    /// Turns the exact observation `obs` into what the sensors report this tick. Call once
+    /// per control tick, after [`Simulation::observe`](crate::Simulation::observe).
+    /// Allocates nothing.
+    pub fn measure(&mut self, obs: &mut Observation) {
+        self.drift();
+        self.wrist_truth.push(WristSample {
+            time: obs.time,
+            force: obs.wrist_force,
+            torque: obs.wrist_torque,
+        });
+        let arrived = self.wrist_truth.ago(self.wrist_latency);
+        if arrived.time >= self.wrist_next_sample - 1e-9 {
+            self.measure_wrist(arrived);
+        }
+        obs.wrist_force = self.wrist_held.force;
+        obs.wrist_torque = self.wrist_held.torque;
+
+        self.pose_truth.push(PoseSample {
+            time: obs.time,
+            pose: obs.surface.pose,
+        });
+        let arrived = self.pose_truth.ago(self.pose_latency);
+        if arrived.time >= self.pose_next_sample - 1e-9 {
+            self.sample_pose(arrived);
+        }
+        if self.is_perception_exact() {
+            self.perceived = obs.surface;
+        }
+        obs.surface = self.perceived;
+
+        let r = self.config.encoders.resolution_rad;
+        if r > 0.0 {
+            let mut dq = JointVector::zeros();
+            for i in 0..ARM_DOF {
+                let measured = quantise(obs.q[i], r);
+                dq[i] = measured - obs.q[i];
+                obs.q[i] = measured;
+            }
+            // Forward kinematics of the measured angles, to first order (the error is at
+            // most r/2 per joint, so the neglected term is of order r^2).
+            let twist = obs.jacobian * dq;
+            let dp = Vector3::new(twist[0], twist[1], twist[2]);
+            let dr = Vector3::new(twist[3], twist[4], twist[5]);
+            obs.tcp = Isometry3::from_parts(
+                Translation3::from(obs.tcp.translation.vector + dp),
+                UnitQuaternion::from_scaled_axis(dr) * obs.tcp.rotation,
+            );
+        }
+    }
+
+    fn is_perception_exact(&self) -> bool {
+        let p = &self.config.perception;
+        self.pose_latency == 0 && p.noise_mm == 0.0 && p.noise_deg == 0.0 && p.rate_hz.is_infinite()
+    }
+
+    fn drift(&mut self) {
+        let w = self.config.wrist;
+        let s = self.dt.sqrt();
+        if w.drift_force_n_per_sqrt_s > 0.0 {
+            self.force_drift += gaussian3(&mut self.rng) * (w.drift_force_n_per_sqrt_s * s);
+        }
+        if w.drift_torque_nm_per_sqrt_s > 0.0 {
+            self.torque_drift += gaussian3(&mut self.rng) * (w.drift_torque_nm_per_sqrt_s * s);
+        }
+    }
+
+    fn measure_wrist(&mut self, truth: WristSample) {
+        let w = self.config.wrist;
+        let noise_f = gaussian3(&mut self.rng) * w.noise_force_n;
+        let noise_t = gaussian3(&mut self.rng) * w.noise_torque_nm;
+        let f = truth.force + self.force_bias + self.force_drift + noise_f;
+        let t = truth.torque + self.torque_bias + self.torque_drift + noise_t;
+        self.wrist_held = WristSample {
+            time: truth.time,
+            force: f.map(|x| quantise(x, w.resolution_force_n)),
+            torque: t.map(|x| quantise(x, w.resolution_torque_nm)),
+        };
+        self.wrist_next_sample = next_sample(truth.time, w.rate_hz);
+    }
+
+    fn sample_pose(&mut self, truth: PoseSample) {
+        let p = self.config.perception;
+        let dp = gaussian3(&mut self.rng) * (p.noise_mm * 1e-3);
+        let dr = gaussian3(&mut self.rng) * p.noise_deg.to_radians();
+        let pose = Isometry3::from_parts(
+            Translation3::from(truth.pose.translation.vector + dp),
+            UnitQuaternion::from_scaled_axis(dr) * truth.pose.rotation,
+        );
+        self.pose_samples.push(PoseSample {
+            time: truth.time,
+            pose,
+        });
+        let oldest = self.pose_samples.ago(p.velocity_window);
+        let span = truth.time - oldest.time;
+        let (linvel, angvel) = if span > 1e-9 && span.is_finite() {
+            let dv = (pose.translation.vector - oldest.pose.translation.vector) / span;
+            let dw = (pose.rotation * oldest.pose.rotation.inverse()).scaled_axis() / span;
+            (dv, dw)
+        } else {
+            (Vector3::zeros(), Vector3::zeros())
+        };
+        self.perceived = SurfaceEstimate {
+            pose,
+            linvel,
+            angvel,
+            stamp: truth.time,
+        };
+        self.pose_next_sample = next_sample(truth.time, p.rate_hz);
+    }
+}
+
+fn next_sample(time: f64, rate_hz: f64) -> f64 {
+    if rate_hz.is_infinite() {
+        f64::NEG_INFINITY
+    } else {
+        time + 1.0 / rate_hz
+    }
+}
+
+fn gaussian3(rng: &mut ChaCha8Rng) -> Vector3<f64> {
+    let mut g = || -> f64 { StandardNormal.sample(rng) };
+    Vector3::new(g(), g(), g())
+}
+
+/// The fieldbus: a torque command reaches the motors `command_delay_ticks` control ticks
+/// after the controller computed it (the motors hold the last applied one; zero torque
+/// before the first command arrives). Allocates nothing after construction.
+#[derive(Debug, Clone)]
+pub struct CommandDelay {
+    queue: History<JointVector>,
+    delay: usize,
+}
+
+impl CommandDelay {
+    /// A fieldbus with `delay_ticks` ticks of delay.
+    pub fn new(delay_ticks: usize) -> CommandDelay {
+        CommandDelay {
+            queue: History::new(delay_ticks + 1, JointVector::zeros()),
+            delay: delay_ticks,
+        }
+    }
+
+    /// Forgets the commands in flight (the world was reset): the motors start from
+    /// `holding`.
+    pub fn start_execution(&mut self, holding: &JointVector) {
+        self.queue.fill(*holding);
+    }
+
+    /// Sends `command`; returns what the motors apply this tick.
+    pub fn send(&mut self, command: &JointVector) -> JointVector {
+        self.queue.push(*command);
+        self.queue.ago(self.delay)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn obs_at(time: f64, fz: f64) -> Observation {
+        Observation {
+            time,
+            wrist_force: Vector3::new(0.0, 0.0, fz),
+            ..Observation::default()
+        }
+    }
+
+    #[test]
+    fn ideal_sensing_is_the_identity() {
+        let mut s = Sensors::new(SensingConfig::ideal(), 0.002);
+        let mut o = obs_at(0.0, 3.0);
+        s.start_execution(&o);
+        for k in 1..50 {
+            o = obs_at(k as f64 * 0.002, 3.0 + k as f64);
+            o.q[2] = 0.123456789;
+            let before = o.clone();
+            s.measure(&mut o);
+            assert_eq!(o.wrist_force, before.wrist_force);
+            assert_eq!(o.q, before.q);
+            assert_eq!(o.surface, before.surface);
+        }
+    }
+
+    #[test]
+    fn latency_delays_by_whole_ticks_and_rate_holds_samples() {
+        let mut cfg = SensingConfig::ideal();
+        cfg.wrist.latency_ms = 6.0; // 3 ticks at 500 Hz
+        let mut s = Sensors::new(cfg, 0.002);
+        s.start_execution(&obs_at(0.0, 0.0));
+        let mut seen = Vec::new();
+        for k in 1..=10 {
+            let mut o = obs_at(k as f64 * 0.002, k as f64);
+            s.measure(&mut o);
+            seen.push(o.wrist_force.z);
+        }
+        assert_eq!(seen, vec![0.0, 0.0, 0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
+
+        let mut cfg = SensingConfig::ideal();
+        cfg.wrist.rate_hz = 125.0; // a new sample every 4 ticks
+        let mut s = Sensors::new(cfg, 0.002);
+        s.start_execution(&obs_at(0.0, 0.0));
+        let seen: Vec<f64> = (1..=9)
+            .map(|k| {
+                let mut o = obs_at(k as f64 * 0.002, k as f64);
+                s.measure(&mut o);
+                o.wrist_force.z
+            })
+            .collect();
+        assert_eq!(seen, vec![0.0, 0.0, 0.0, 4.0, 4.0, 4.0, 4.0, 8.0, 8.0]);
+    }
+
+    #[test]
+    fn noise_has_its_standard_deviation_and_the_seed_reproduces_it() {
+        let mut cfg = SensingConfig::ideal();
+        cfg.wrist.noise_force_n = 0.5;
+        let run = |seed: u64| {
+            let mut c = cfg;
+            c.seed = seed;
+            let mut s = Sensors::new(c, 0.002);
+            s.start_execution(&obs_at(0.0, 0.0));
+            (1..=20_000)
+                .map(|k| {
+                    let mut o = obs_at(k as f64 * 0.002, 2.0);
+                    s.measure(&mut o);
+                    o.wrist_force.z
+                })
+                .collect::<Vec<f64>>()
+        };
+        let a = run(7);
+        assert_eq!(a, run(7), "the same seed gives the same readings");
+        assert_ne!(a, run(8));
+        let mean = a.iter().sum::<f64>() / a.len() as f64;
+        let sd = (a.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / a.len() as f64).sqrt();
+        // 20 000 samples: the standard error of the mean is 0.0035 N, of the sd 0.0025 N;
+        // 5 standard errors.
+        assert!((mean - 2.0).abs() < 0.018, "mean {mean}");
+        assert!((sd - 0.5).abs() < 0.0125, "sd {sd}");
+    }
+
+    #[test]
+    fn resolution_quantises_and_the_fieldbus_delays() {
+        let mut cfg = SensingConfig::ideal();
+        cfg.wrist.resolution_force_n = 0.25;
+        let mut s = Sensors::new(cfg, 0.002);
+        s.start_execution(&obs_at(0.0, 0.0));
+        let mut o = obs_at(0.002, 1.13);
+        s.measure(&mut o);
+        assert_relative_eq!(o.wrist_force.z, 1.25, epsilon = 1e-12);
+
+        let mut bus = CommandDelay::new(1);
+        bus.start_execution(&JointVector::zeros());
+        let a = JointVector::repeat(1.0);
+        let b = JointVector::repeat(2.0);
+        assert_eq!(bus.send(&a), JointVector::zeros());
+        assert_eq!(bus.send(&b), a);
+        assert_eq!(CommandDelay::new(0).send(&b), b);
+    }
+
+    #[test]
+    fn presets_validate_and_bad_fields_are_named() {
+        SensingConfig::ideal().validate().unwrap();
+        SensingConfig::realistic().validate().unwrap();
+        let mut c = SensingConfig::realistic();
+        c.perception.rate_hz = 0.0;
+        assert!(c.validate().unwrap_err().contains("perception.rate_hz"));
+        let mut c = SensingConfig::realistic();
+        c.wrist.noise_force_n = -1.0;
+        assert!(c.validate().unwrap_err().contains("wrist.noise_force_n"));
+    }
+}
