@@ -12,28 +12,40 @@ fn scenario_file(name: &str) -> PathBuf {
         .join(format!("{name}.toml"))
 }
 
-/// Steady state within 0.05 N of the target, and the gravity-compensated wrist reading
-/// within 0.05 N RMS of the contact force, for every shipped press scenario.
+/// Under the realistic sensing the scenarios ship with: steady state within 0.1 N of the
+/// target (the figure) by MuJoCo's contact force, no contact lost, and the wrist
+/// reading within 0.15 N RMS of the contact force: the sensor's noise is 1/16 N, its
+/// quantisation adds 0.018 N, the tare leaves about 0.006 N and the drift since the tare
+/// (0.01 N per root second over the 3-4 s after it) up to 0.06 N at three standard
+/// deviations. Under ideal sensing, the reference column: the target within 0.05 N and the
+/// wrist reading within 0.05 N of physics (what remains is the tool's inertia and the
+/// pad's friction moment).
 #[test]
 fn press_scenarios_hold_the_target_and_the_wrist_agrees_with_physics() {
     let mut failures = Vec::new();
     for force in [5, 10, 20] {
         for tilt in [0, 30, 60, 90] {
             let name = format!("press_{force}N_{tilt}deg");
-            let ls = scenario::load(&scenario_file(&name)).unwrap();
-            let out = bench::runner::run(&ls, None).unwrap();
-            let s = &out.summary;
-            println!(
-                "{name}: steady error {:+.4} N, sensor-vs-contact RMS {:.4} N, contact loss {:.3}",
-                s.steady_state_error, s.sensor_vs_contact_rmse, s.contact_loss_fraction
-            );
-            if !s.stopped_reason.is_empty()
-                || s.steady_state_error.abs() > 0.05
-                || s.sensor_vs_contact_rmse.is_nan()
-                || s.sensor_vs_contact_rmse >= 0.05
-                || s.contact_loss_fraction > 0.0
+            let realistic = scenario::load(&scenario_file(&name)).unwrap();
+            let mut ideal = realistic.clone();
+            ideal.scenario.sensing = scenario::SensingConfig::ideal();
+            for (ls, sensing, steady_bound, sensor_bound) in
+                [(realistic, "realistic", 0.1, 0.15), (ideal, "ideal", 0.05, 0.05)]
             {
-                failures.push(format!("{name}: {s:?}"));
+                let out = bench::runner::run(&ls, None).unwrap();
+                let s = &out.summary;
+                println!(
+                    "{name} ({sensing}): steady error {:+.4} N, sensor-vs-contact RMS {:.4} N, contact loss {:.3}",
+                    s.steady_state_error, s.sensor_vs_contact_rmse, s.contact_loss_fraction
+                );
+                if !s.stopped_reason.is_empty()
+                    || s.steady_state_error.abs() > steady_bound
+                    || s.sensor_vs_contact_rmse.is_nan()
+                    || s.sensor_vs_contact_rmse >= sensor_bound
+                    || s.contact_loss_fraction > 0.0
+                {
+                    failures.push(format!("{name} ({sensing}): {s:?}"));
+                }
             }
         }
     }

@@ -3,6 +3,17 @@
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
+use crate::Tare;
+
+/// The fraction of the approach done after control tick `tick` (0-based) of an approach of
+/// `approach_ticks`: the arm holds its start pose while the wrist sensor is tared
+/// ([`Tare::window`]), then moves.
+pub fn approach_fraction(tick: usize, approach_ticks: usize) -> f64 {
+    let hold = Tare::window(approach_ticks);
+    let moving = approach_ticks.saturating_sub(hold).max(1);
+    (tick + 1).saturating_sub(hold) as f64 / moving as f64
+}
+
 /// Minimum-jerk blend 0 -> 1 over `s` in [0, 1].
 fn min_jerk(s: f64) -> f64 {
     let s = s.clamp(0.0, 1.0);

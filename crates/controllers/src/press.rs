@@ -5,7 +5,7 @@
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
 use serde::Deserialize;
 
-use crate::approach::{aligned_orientation, approach_pose};
+use crate::approach::{aligned_orientation, approach_fraction, approach_pose};
 use crate::{Tare, 
     CartesianImpedance, Command, Controller, ControllerError, ImpedanceGains, LowPass, Observation,
     PoseTarget, RobotInfo, Telemetry, WristCompensation,
@@ -134,7 +134,7 @@ impl Controller for PressController {
                 &self.start_pose,
                 &above,
                 &target_rotation,
-                t / self.approach_time_s.max(1e-9),
+                approach_fraction(dt_ticks(t), dt_ticks(self.approach_time_s)),
             )
         } else {
             // PI force loop along the normal (rate-limited), moving the target into the

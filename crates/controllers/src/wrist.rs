@@ -73,11 +73,11 @@ impl WristCompensation {
     }
 }
 
-/// Taring in free air: over the last [`Tare::TICKS`] control ticks before contact can
-/// happen (the end of the approach, the tool slow and clear of the surface) the readings
-/// minus the tool's expected weight are averaged, and that average becomes the
-/// compensation's bias. The inertial force of the tool decelerating at the end of the
-/// approach is below a millinewton here, far under any sensor's noise.
+/// Taring at rest in free air: over the first [`Tare::TICKS`] control ticks of an
+/// execution the arm holds its start pose (the approach waits for it, see
+/// [`crate::approach::approach_fraction`]), the readings minus the tool's expected weight
+/// are averaged, and that average becomes the compensation's bias: what a robot
+/// programmer does with an F/T sensor's "bias" command before moving to contact.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Tare {
     sum: Vector3<f64>,
@@ -88,9 +88,15 @@ impl Tare {
     /// Ticks averaged (0.1 s at 1 kHz: the noise of the mean is a tenth of a reading's).
     pub const TICKS: usize = 100;
 
-    /// Feeds the reading of control tick `tick` of an execution whose approach (free air)
-    /// lasts `approach_ticks`; at the first tick after the approach the average becomes
-    /// `compensation.bias`. Readings outside the window are ignored. Allocates nothing.
+    /// The ticks the arm holds still for the tare in an approach of `approach_ticks`
+    /// (at most half of it).
+    pub fn window(approach_ticks: usize) -> usize {
+        Tare::TICKS.min(approach_ticks / 2)
+    }
+
+    /// Feeds the reading of control tick `tick` of an execution whose approach lasts
+    /// `approach_ticks`; after the window the average becomes `compensation.bias`.
+    /// Allocates nothing.
     pub fn track(
         &mut self,
         compensation: &mut WristCompensation,
@@ -102,11 +108,11 @@ impl Tare {
         if tick == 0 {
             *self = Tare::default();
         }
-        let window = Tare::TICKS.min(approach_ticks / 2);
-        if tick + window >= approach_ticks && tick < approach_ticks {
+        let window = Tare::window(approach_ticks);
+        if tick < window {
             self.sum += reading - compensation.free_air_reading(frame);
             self.count += 1;
-        } else if tick == approach_ticks && self.count > 0 {
+        } else if tick == window && self.count > 0 {
             compensation.bias = self.sum / self.count as f64;
         }
     }

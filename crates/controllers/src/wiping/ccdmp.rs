@@ -27,7 +27,7 @@ use nalgebra::{
 
 use super::memory::{CouplingMemory, CouplingSample};
 use super::{ForceRate, WipingConfig, WipingSetup};
-use crate::approach::{aligned_orientation, approach_pose};
+use crate::approach::{aligned_orientation, approach_fraction, approach_pose};
 use crate::{
     CartesianImpedance, Command, Controller, ControllerError, LowPass, Observation, PoseTarget,
     Tare, Telemetry, WristCompensation,
@@ -241,7 +241,7 @@ impl Controller for CcDmpWiping {
                 &ex.start_pose,
                 &above,
                 &(leader.pose.rotation * ex.relative),
-                (tick + 1) as f64 / self.approach_ticks as f64,
+                approach_fraction(tick, self.approach_ticks),
             ));
             (target, f64::NAN, f64::NAN, ex.start_local)
         } else {

@@ -11,7 +11,7 @@ use cc_dmp::{PeriodicDmp, TwoLayerCcDmp};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3, Vector6};
 
 use super::WipingSetup;
-use crate::approach::{aligned_orientation, approach_pose};
+use crate::approach::{aligned_orientation, approach_fraction, approach_pose};
 use crate::{
     CartesianImpedance, Command, Controller, ControllerError, LowPass, Observation, PoseTarget,
     Tare, Telemetry, WristCompensation,
@@ -117,7 +117,7 @@ impl Controller for WorldDmpForce {
                 &ex.start_pose,
                 &above,
                 &ex.rotation,
-                (tick + 1) as f64 / self.approach_ticks as f64,
+                approach_fraction(tick, self.approach_ticks),
             );
             (PoseTarget::at_rest(pose), ex.start_local, -w.hover_m)
         } else {
