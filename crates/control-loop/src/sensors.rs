@@ -82,7 +82,8 @@ pub struct PerceptionModel {
     /// Age of a pose when the controller gets it (ms). Realistic: 10.
     pub latency_ms: f64,
     /// Samples spanned by the finite difference that estimates the surface's velocity
-    /// (at least 1). Realistic: 5 (50 ms at 100 Hz).
+    /// (at least 1). Realistic: 10 (100 ms at 100 Hz: the 0.3 mm noise differenced over
+    /// 100 ms is 4 mm/s; over one 10 ms sample it would be 42 mm/s).
     pub velocity_window: usize,
 }
 
@@ -166,7 +167,7 @@ impl SensingConfig {
                 noise_deg: 0.2,
                 rate_hz: 100.0,
                 latency_ms: 10.0,
-                velocity_window: 5,
+                velocity_window: 10,
             },
             encoders: EncoderModel {
                 resolution_rad: std::f64::consts::TAU / f64::from(1u32 << 19),

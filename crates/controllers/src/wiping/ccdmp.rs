@@ -33,8 +33,9 @@ use crate::{
     Tare, Telemetry, WristCompensation,
 };
 
-/// LWPR trains on every this-many control ticks (decorrelates the samples).
-const TRAIN_EVERY: usize = 5;
+/// LWPR trains on one sample per this many seconds (100 Hz: decorrelates the samples and
+/// keeps their number independent of the control rate).
+const TRAIN_PERIOD_S: f64 = 0.01;
 
 /// The LWPR model of the coupling over the contact position, configured from the task. Its
 /// output is normalised to millimetres of pressing depth (`norm_out` = the coupling that
@@ -109,7 +110,13 @@ struct Execution {
     use_memory: bool,
     tick: usize,
     period: u32,
-    last_coupling: f64,
+    /// Eq. 6's correction at the last tick (K·m).
+    last_delta: f64,
+    /// The remembered coupling applied at the last tick (K·m), ramping in during the
+    /// touch-down.
+    last_learned: f64,
+    /// Whether the ramp has caught up with the prediction.
+    learned_caught_up: bool,
     last_phase: f64,
     /// Contact as the controller knows it: from the wrist force.
     contact_felt: bool,
@@ -125,6 +132,8 @@ pub struct CcDmpWiping {
     /// What it keeps of the coupling between executions.
     memory: CouplingMemory,
     approach_ticks: usize,
+    /// Control ticks between two LWPR training samples.
+    train_every: usize,
     /// Coupling change per second that moves the tool at the touch-down speed (K·m/s).
     touchdown_rate: f64,
     exec: Option<Execution>,
@@ -138,11 +147,13 @@ impl CcDmpWiping {
     pub fn new(setup: WipingSetup, memory: CouplingMemory) -> CcDmpWiping {
         let w = &setup.config;
         let touchdown_rate = w.touchdown_speed_m_s / setup.metres_per_coupling();
-        let samples = Vec::with_capacity(setup.wiping_ticks() / TRAIN_EVERY + 1);
+        let train_every = ((TRAIN_PERIOD_S / setup.robot.control_dt).round() as usize).max(1);
+        let samples = Vec::with_capacity(setup.wiping_ticks() / train_every + 1);
         CcDmpWiping {
             compensation: WristCompensation::from_robot(&setup.robot),
             tare: Tare::default(),
             approach_ticks: setup.approach_ticks(),
+            train_every,
             setup,
             memory,
             touchdown_rate,
@@ -171,9 +182,9 @@ impl CcDmpWiping {
         // The pattern's normal attractor starts at the hover height and comes down to the
         // believed surface at the touch-down speed, so the pad meets the surface, known or
         // not, no faster than that.
+        let start_local = self.setup.approach_end();
         let motion = self.setup.motion(w.hover_m);
         let pattern_anchor = DVector::from_vec(vec![0.0, 0.0, w.hover_m]);
-        let start_local = self.setup.approach_end();
         let last_phase = motion.pattern().phase();
         Execution {
             leader,
@@ -189,7 +200,9 @@ impl CcDmpWiping {
             use_memory: self.memory.is_ready(),
             tick: 0,
             period: 0,
-            last_coupling: 0.0,
+            last_delta: 0.0,
+            last_learned: 0.0,
+            learned_caught_up: false,
             last_phase,
             contact_felt: false,
         }
@@ -252,26 +265,43 @@ impl Controller for CcDmpWiping {
             } else {
                 0.0
             };
-            let delta = if self.memory.has_feedback() {
+            let mut delta = if self.memory.has_feedback() {
                 ex.force.update(filtered, &u, dt)
             } else {
                 0.0
             };
-            let mut coupling = predicted + delta;
+            // Touch-down (period 0). The anchor comes down from the hover height at the
+            // touch-down speed. The remembered coupling ramps in at that speed too, until it
+            // has caught up with the prediction; from then on it follows the learned profile
+            // unlimited (pulling back is never limited). Eq. 6's correction may press only
+            // with what the descent and the ramp leave of one touch-down speed (pulling back
+            // is allowed at that speed), so it cannot wind up before contact, and the pad
+            // meets the surface at no more than the touch-down speed once the ramp is done.
+            // The controller's state follows the limited value.
+            let step = w.touchdown_speed_m_s * dt;
+            let descent = ex.pattern_anchor[2].min(step);
+            let full = self.touchdown_rate * dt;
+            let (learned, ramp) = if tick_period == 0 && !ex.learned_caught_up {
+                let learned = predicted.min(ex.last_learned + full);
+                ex.learned_caught_up = learned >= predicted;
+                (learned, (learned - ex.last_learned).max(0.0))
+            } else {
+                ex.learned_caught_up = true;
+                (predicted, 0.0)
+            };
+            ex.last_learned = learned;
             if tick_period == 0 {
-                // Touch-down: C may change no faster than the touch-down speed allows; the
-                // controller's state follows the limited value (no wind-up).
-                let max_step = self.touchdown_rate * dt;
-                let limited =
-                    coupling.clamp(ex.last_coupling - max_step, ex.last_coupling + max_step);
-                if limited != coupling {
-                    coupling = limited;
-                    ex.force.set_coupling(coupling - predicted);
+                let press = (full * (1.0 - descent / step) - ramp).max(0.0);
+                let limited = delta.clamp(ex.last_delta - full, ex.last_delta + press);
+                if limited != delta {
+                    delta = limited;
+                    ex.force.set_coupling(delta);
                 }
             }
-            ex.last_coupling = coupling;
-            if ex.pattern_anchor[2] > 0.0 {
-                ex.pattern_anchor[2] = (ex.pattern_anchor[2] - w.touchdown_speed_m_s * dt).max(0.0);
+            ex.last_delta = delta;
+            let coupling = learned + delta;
+            if descent > 0.0 {
+                ex.pattern_anchor[2] -= descent;
                 ex.motion.pattern_mut().set_anchor(&ex.pattern_anchor);
             }
             // Eq. 4 in the leader frame: C along the inward normal.
@@ -301,7 +331,7 @@ impl Controller for CcDmpWiping {
             };
             // Train on the counted periods only: in the touch-down period C is still
             // rising toward the surface's value.
-            if ex.contact_felt && tick_period >= 1 && tick % TRAIN_EVERY == 0 {
+            if ex.contact_felt && tick_period >= 1 && tick % self.train_every == 0 {
                 self.samples.push(CouplingSample {
                     contact: u,
                     phase_index,

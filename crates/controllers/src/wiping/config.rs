@@ -98,7 +98,12 @@ pub struct WipingConfig {
     pub path_start_m: [f64; 2],
     /// End of the setting-point path in the surface frame (m).
     pub path_end_m: [f64; 2],
-    /// Height above the (believed) surface where each execution starts (m).
+    /// Height above the (believed) surface where each execution starts (m). The default,
+    /// 2.5 cm, is one value for the whole class of task, known or not: the pattern's
+    /// amplitude (2.5 cm) times the steepest unknown incline the class covers (20 degrees)
+    /// is 9 mm of height change across one pattern circle, plus the 12 mm of the largest
+    /// unknown bump, rounded up; a surface anywhere in that range above the believed plane
+    /// is met during the touch-down, not during the approach.
     pub hover_m: f64,
     /// During the touch-down period (period 0, before the counted periods) the coupling
     /// term may move the tool toward the surface no faster than this (m/s).
@@ -117,15 +122,23 @@ pub struct WipingConfig {
     pub coupling_scale: f64,
     /// Learn the coupling term with LWPR across executions.
     pub learn: bool,
-    /// LWPR's initial distance metric (in inputs normalised by `lwpr_input_range_m`).
+    /// LWPR's initial distance metric (in inputs normalised by `lwpr_input_range_m`). The
+    /// default, 44, gives new receptive fields a width (sigma) of half the pad's radius,
+    /// 1.5 cm = 0.1 m / sqrt(44): the pad's 3 cm radius averages any finer feature of the
+    /// surface away, so the force over the contact position cannot vary faster. Narrower
+    /// fields where a surface needs them are LWPR's own distance-metric adaptation's job.
     pub lwpr_init_d: f64,
     /// Half-width of the contact-position range LWPR normalises its input by (m).
     pub lwpr_input_range_m: f64,
-    /// LWPR's initial forgetting factor (the reference library's default is 0.999; the
-    /// coupling's targets change from one execution to the next as it improves, so older
-    /// data should fade faster).
+    /// LWPR's initial forgetting factor (the reference library's default is 0.999). The
+    /// default, 0.99, remembers about 100 updates of a receptive field, a fraction of one
+    /// execution's visits to it (one sample per 10 ms while a 3 cm-wide field is under the
+    /// pad: several hundred), so the first execution's early, still-adapting values fade
+    /// within that execution.
     pub lwpr_init_lambda: f64,
-    /// LWPR's final forgetting factor (reference default 0.99999).
+    /// LWPR's final forgetting factor (reference default 0.99999). The default, 0.999,
+    /// remembers about one execution's visits (1000 updates): the coupling's targets change
+    /// from one execution to the next as it improves, so older executions fade.
     pub lwpr_final_lambda: f64,
     /// Load a learned coupling model (LWPR JSON, relative to the scenario file) before the
     /// first execution.
@@ -161,7 +174,7 @@ impl Default for WipingConfig {
             amplitude_m: 0.025,
             path_start_m: [-0.04, 0.0],
             path_end_m: [0.04, 0.0],
-            hover_m: 0.01,
+            hover_m: 0.025,
             touchdown_speed_m_s: 0.02,
             k_c: 0.002,
             k_f: 1.0,
@@ -169,10 +182,10 @@ impl Default for WipingConfig {
             force_rate: ForceRate::Filtered,
             coupling_scale: 1.0,
             learn: true,
-            lwpr_init_d: 25.0,
+            lwpr_init_d: 44.0,
             lwpr_input_range_m: 0.1,
-            lwpr_init_lambda: 0.95,
-            lwpr_final_lambda: 0.99,
+            lwpr_init_lambda: 0.99,
+            lwpr_final_lambda: 0.999,
             coupling_model_in: None,
             save_coupling_model: true,
             ilc_bins_per_period: 50,
