@@ -8,7 +8,7 @@
 //! - [`record`]: the per-tick record; [`metrics`]: the summary, from MuJoCo's ground-truth
 //!   contact force; [`plot`]: `plot.svg`.
 //! - [`output`]: atomic results folders (`timeseries.csv`, `summary.csv`, and for
-//!   wiping `periods.csv`, `plot.svg`, `coupling_model.json`, `demonstration.csv`).
+//!   wiping `periods.csv`, `executions.csv`, `plot.svg`, `coupling_model.json`, `demonstration.csv`).
 //! - [`sweep`]: sweeps, shards, merge, the regression gate, gain comparison.
 //! - [`report`], [`report_text`]: every method on every case, the transfer cases, and the
 //!   paper's claims (`report.md`).
@@ -68,6 +68,7 @@ pub fn run_loaded_and_write(
     )?;
     if !result.periods.is_empty() {
         output::write_csv(&staging.file("periods.csv"), &result.periods)?;
+        output::write_csv(&staging.file("executions.csv"), &result.executions)?;
         plot::draw(
             &staging.file("plot.svg"),
             &ls.name,

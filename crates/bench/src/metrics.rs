@@ -76,8 +76,18 @@ pub struct Summary {
     /// Peak contact force in the touch-down period (period 0) of the first execution (N):
     /// the approach end, the first contact and the first oscillation.
     pub touchdown_force_max: f64,
-    /// The same in the last execution (N): the touch-down after learning.
+    /// RMS contact-force error of the first execution from its first contact to the end
+    /// of its touch-down period (N; loss of contact counts as the full error).
+    pub touchdown_rmse: f64,
+    /// Time from the first execution's first contact until the error stays under 10 % of
+    /// the target for [`SETTLE_HOLD_S`] (s); NaN when it never does.
+    pub touchdown_settle_s: f64,
+    /// `touchdown_force_max` of the last execution (N): the touch-down after learning.
     pub learned_touchdown_force_max: f64,
+    /// `touchdown_rmse` of the last execution (N).
+    pub learned_touchdown_rmse: f64,
+    /// `touchdown_settle_s` of the last execution (s).
+    pub learned_touchdown_settle_s: f64,
     /// Physics steps taken.
     pub steps: usize,
     /// Simulated time (s), all executions.
@@ -213,12 +223,71 @@ pub struct RunInfo<'a> {
     pub stopped_reason: String,
 }
 
-/// Peak contact force over an execution's touch-down period (period 0), N.
-fn touchdown_peak(exec: &[TickRecord]) -> f64 {
-    exec.iter()
-        .filter(|r| r.period == 0)
-        .map(|r| r.force_contact)
-        .fold(0.0, f64::max)
+/// The settle time's hold: the error must stay under 10 % of the target this long (s), a
+/// quarter of the default 2 s period.
+pub const SETTLE_HOLD_S: f64 = 0.5;
+
+/// One execution's touch-down and periods, as written to `executions.csv`.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct ExecutionRow {
+    /// Execution (0-based).
+    pub execution: u32,
+    /// First contact (s since the execution started); NaN if none.
+    pub first_contact_s: f64,
+    /// Peak contact force in the touch-down period (period 0: the approach, the first
+    /// contact and one oscillation with eq. 6 running) (N).
+    pub touchdown_force_max: f64,
+    /// RMS contact-force error from the first contact to the end of period 0 (N).
+    pub touchdown_rmse: f64,
+    /// From the first contact until |error| stays under 10 % of the target for
+    /// [`SETTLE_HOLD_S`] (s); NaN when it never does.
+    pub touchdown_settle_s: f64,
+    /// Force RMSE of period 1, the first counted period (N).
+    pub first_period_rmse: f64,
+    /// Force RMSE over all counted periods (N).
+    pub periods_rmse: f64,
+}
+
+/// The touch-down figures of one execution (see [`ExecutionRow`]).
+pub fn execution_row(exec: &[TickRecord]) -> ExecutionRow {
+    let nan = f64::NAN;
+    let execution = exec.first().map_or(0, |r| r.execution);
+    let touching = after_first_contact(exec);
+    let err = |r: &TickRecord| r.force_contact - r.force_target;
+    let settle = touching.first().map_or(nan, |first| {
+        let band = |r: &TickRecord| err(r).abs() < 0.1 * r.force_target;
+        let mut start: Option<f64> = None;
+        for r in touching {
+            if !band(r) {
+                start = None;
+            } else if let Some(s) = start {
+                if r.t - s >= SETTLE_HOLD_S {
+                    return s - first.t;
+                }
+            } else {
+                start = Some(r.t);
+            }
+        }
+        nan
+    });
+    ExecutionRow {
+        execution,
+        first_contact_s: touching.first().map_or(nan, |r| r.t),
+        touchdown_force_max: exec
+            .iter()
+            .filter(|r| r.period == 0)
+            .map(|r| r.force_contact)
+            .fold(0.0, f64::max),
+        touchdown_rmse: rms(touching.iter().filter(|r| r.period == 0).map(err)),
+        touchdown_settle_s: settle,
+        first_period_rmse: rms(touching.iter().filter(|r| r.period == 1).map(err)),
+        periods_rmse: rms(touching.iter().filter(|r| r.period > 0).map(err)),
+    }
+}
+
+/// Per-execution rows of a wiping run.
+pub fn executions(records: &[TickRecord]) -> Vec<ExecutionRow> {
+    split_executions(records).into_iter().map(execution_row).collect()
 }
 
 /// Computes the summary of `records`.
@@ -284,7 +353,11 @@ pub fn summarize(records: &[TickRecord], info: RunInfo<'_>) -> Summary {
         },
         surface_path_rmse_mm: w.surface_path_rmse_mm,
         touchdown_force_max: w.touchdown_force_max,
+        touchdown_rmse: w.touchdown_rmse,
+        touchdown_settle_s: w.touchdown_settle_s,
         learned_touchdown_force_max: w.learned_touchdown_force_max,
+        learned_touchdown_rmse: w.learned_touchdown_rmse,
+        learned_touchdown_settle_s: w.learned_touchdown_settle_s,
         steps: info.steps,
         sim_time_s: info.sim_time_s,
         wall_time_s: info.wall_time_s,
@@ -333,7 +406,11 @@ struct WipingFigures {
     tilt_error_deg: f64,
     surface_path_rmse_mm: f64,
     touchdown_force_max: f64,
+    touchdown_rmse: f64,
+    touchdown_settle_s: f64,
     learned_touchdown_force_max: f64,
+    learned_touchdown_rmse: f64,
+    learned_touchdown_settle_s: f64,
 }
 
 impl WipingFigures {
@@ -356,7 +433,11 @@ impl WipingFigures {
             tilt_error_deg: nan,
             surface_path_rmse_mm: nan,
             touchdown_force_max: nan,
+            touchdown_rmse: nan,
+            touchdown_settle_s: nan,
             learned_touchdown_force_max: nan,
+            learned_touchdown_rmse: nan,
+            learned_touchdown_settle_s: nan,
         }
     }
 }
@@ -391,6 +472,8 @@ fn wiping_figures(records: &[TickRecord], execs: &[&[TickRecord]], target: f64) 
         .iter()
         .filter(|r| r.period > 0)
         .collect();
+    let first_td = execution_row(execs.first().copied().unwrap_or(&[]));
+    let last_td = execution_row(last);
     let pick = |r: Option<&PeriodRow>, sensor: bool| {
         r.map_or(nan, |r| {
             if sensor {
@@ -427,8 +510,12 @@ fn wiping_figures(records: &[TickRecord], execs: &[&[TickRecord]], target: f64) 
         path_rmse_mm: rms(wiping_last.iter().map(|r| r.path_error_mm)),
         tilt_error_deg: rms(wiping_last.iter().map(|r| r.tilt_error_deg)),
         surface_path_rmse_mm: rms(wiping_last.iter().map(|r| r.surface_path_error_mm)),
-        touchdown_force_max: touchdown_peak(execs.first().copied().unwrap_or(&[])),
-        learned_touchdown_force_max: touchdown_peak(last),
+        touchdown_force_max: first_td.touchdown_force_max,
+        touchdown_rmse: first_td.touchdown_rmse,
+        touchdown_settle_s: first_td.touchdown_settle_s,
+        learned_touchdown_force_max: last_td.touchdown_force_max,
+        learned_touchdown_rmse: last_td.touchdown_rmse,
+        learned_touchdown_settle_s: last_td.touchdown_settle_s,
     }
 }
 
@@ -522,6 +609,31 @@ mod tests {
         // The touch-down's first five ticks have no contact and come before first contact.
         assert_eq!(s.contact_loss_fraction, 0.0);
         assert!((s.first_contact_s - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn touchdown_figures_follow_their_definitions() {
+        let records = synthetic([[2.0, 1.0, 0.4, 0.3], [0.6, 0.2, -0.3, 0.1]]);
+        let rows = executions(&records);
+        assert_eq!(rows.len(), 2);
+        // Period 0: no contact for 5 ticks, then 1 N (error -4 N) for 5 ticks.
+        for r in &rows {
+            assert!((r.first_contact_s - 0.5).abs() < 1e-12);
+            assert!((r.touchdown_force_max - 1.0).abs() < 1e-12);
+            assert!((r.touchdown_rmse - 4.0).abs() < 1e-12);
+        }
+        // Within 0.5 N from period 3 (t = 3.0 s) in execution 0, from period 2 (t = 2.0 s)
+        // in execution 1; first contact at 0.5 s.
+        assert!((rows[0].touchdown_settle_s - 2.5).abs() < 1e-9);
+        assert!((rows[1].touchdown_settle_s - 1.5).abs() < 1e-9);
+        assert!((rows[1].first_period_rmse - 0.6).abs() < 1e-12);
+        let s = summarize(&records, info());
+        assert_eq!(s.touchdown_settle_s, rows[0].touchdown_settle_s);
+        assert_eq!(s.learned_touchdown_settle_s, rows[1].touchdown_settle_s);
+        assert_eq!(s.learned_touchdown_rmse, rows[1].touchdown_rmse);
+        // Never within the band: NaN.
+        let never = executions(&synthetic([[2.0; 4], [1.0; 4]]));
+        assert!(never[0].touchdown_settle_s.is_nan());
     }
 
     #[test]

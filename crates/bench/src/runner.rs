@@ -23,6 +23,8 @@ pub struct RunOutput {
     pub summary: Summary,
     /// Per-period figures (wiping; empty for press).
     pub periods: Vec<metrics::PeriodRow>,
+    /// Per-execution touch-down figures (wiping; empty for press).
+    pub executions: Vec<metrics::ExecutionRow>,
     /// What the controller learned (JSON: the LWPR coupling model of `ccdmp_lwpr`, ...).
     pub coupling_model: Option<String>,
     /// The periods found in the demonstration (wiping; empty for press).
@@ -97,14 +99,18 @@ pub fn run(ls: &LoadedScenario, progress: Option<&ProgressBar>) -> Result<RunOut
             stopped_reason: ep.stopped_reason,
         },
     );
-    let periods = match sc.task() {
-        Task::Press(_) => Vec::new(),
-        Task::Wiping(_) => metrics::periods(&ep.records),
+    let (periods, executions) = match sc.task() {
+        Task::Press(_) => (Vec::new(), Vec::new()),
+        Task::Wiping(_) => (
+            metrics::periods(&ep.records),
+            metrics::executions(&ep.records),
+        ),
     };
     Ok(RunOutput {
         records: ep.records,
         summary,
         periods,
+        executions,
         coupling_model: learned,
         demonstration,
     })
