@@ -13,7 +13,9 @@
 
 use std::time::Instant;
 
-use control_loop::{CommandDelay, Observation, SensingConfig, Sensors, Simulation, SurfaceEstimate};
+use control_loop::{
+    CommandDelay, Observation, SensingConfig, Sensors, Simulation, SurfaceEstimate,
+};
 use controllers::{Command, Controller, ControllerError};
 use indicatif::ProgressBar;
 use nalgebra::Point3;

@@ -287,7 +287,10 @@ pub fn execution_row(exec: &[TickRecord]) -> ExecutionRow {
 
 /// Per-execution rows of a wiping run.
 pub fn executions(records: &[TickRecord]) -> Vec<ExecutionRow> {
-    split_executions(records).into_iter().map(execution_row).collect()
+    split_executions(records)
+        .into_iter()
+        .map(execution_row)
+        .collect()
 }
 
 /// Computes the summary of `records`.

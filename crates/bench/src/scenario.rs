@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-pub use controllers::wiping::{ForceRate, Method, WipingConfig};
 pub use control_loop::SensingConfig;
+pub use controllers::wiping::{ForceRate, Method, WipingConfig};
 pub use controllers::PressConfig;
 
 use crate::error::Error;

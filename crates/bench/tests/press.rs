@@ -29,9 +29,10 @@ fn press_scenarios_hold_the_target_and_the_wrist_agrees_with_physics() {
             let realistic = scenario::load(&scenario_file(&name)).unwrap();
             let mut ideal = realistic.clone();
             ideal.scenario.sensing = scenario::SensingConfig::ideal();
-            for (ls, sensing, steady_bound, sensor_bound) in
-                [(realistic, "realistic", 0.1, 0.15), (ideal, "ideal", 0.05, 0.05)]
-            {
+            for (ls, sensing, steady_bound, sensor_bound) in [
+                (realistic, "realistic", 0.1, 0.15),
+                (ideal, "ideal", 0.05, 0.05),
+            ] {
                 let out = bench::runner::run(&ls, None).unwrap();
                 let s = &out.summary;
                 println!(

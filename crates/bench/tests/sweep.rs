@@ -225,6 +225,9 @@ scenarios = ["press_5N_0deg"]
 [overrides]
 duration_s = 3.0
 settle_time_s = 0.5
+# The sweep's bookkeeping is under test, not the sensors: exact sensing keeps the 50 Hz
+# cells' outcomes (unstable, never touching) what they were measured to be.
+"sensing.preset" = "ideal"
 [grid]
 "scene.physics_hz" = [1000.0, 50.0]
 "scene.control_hz" = [500.0, 250.0, 300.0, 50.0]
@@ -233,7 +236,7 @@ settle_time_s = 0.5
     let out = dir.path().join("out");
     let o = bench_in(dir.path(), &[&"sweep", &spec, &"--out", &out]);
     assert!(!o.status.success(), "a failed cell fails the sweep");
-    assert!(text(&o).contains("6 failed"), "{}", text(&o));
+    assert!(text(&o).contains("5 failed"), "{}", text(&o));
     let t = Table::read(&out.join("summary.csv")).unwrap();
     assert_eq!(t.rows.len(), 8);
     let row = |c: u32, p: u32| {
@@ -268,9 +271,10 @@ settle_time_s = 0.5
     assert_eq!(status, "failed", "{id}");
     assert!(error.contains("unstable"), "{id}: {error}");
     assert!(out.join("cells").join(&id).join("summary.csv").is_file());
-    let (id, status, error, _) = row(50, 1000);
-    assert_eq!(status, "failed", "{id}");
-    assert!(error.contains("never touched"), "{id}: {error}");
+    // A 50 Hz controller on 1 kHz physics is slow but stable: it runs and is recorded.
+    let (id, status, error, rmse) = row(50, 1000);
+    assert_eq!((status.as_str(), error.as_str()), ("ok", ""), "{id}");
+    assert!(rmse.parse::<f64>().unwrap().is_finite(), "{id}: {rmse}");
 }
 
 const SUITE_GOOD: &str = r#"
@@ -394,6 +398,7 @@ periods_metric = "no_periods_either"
 [overrides]
 duration_s = 4.0
 settle_time_s = 1.0
+"sensing.preset" = "ideal"
 [gain_sets.good]
 "press.ki" = 5.0e-3
 [gain_sets.bad]

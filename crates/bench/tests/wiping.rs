@@ -144,7 +144,11 @@ fn unknown_surfaces_are_learned_and_the_coupling_follows_the_height() {
             mean_rmse(last) < mean_rmse(0),
             "{name}: the per-period RMSE must fall"
         );
-        let bound = if name == "wipe_bump_unknown" { 0.5 } else { 0.4 };
+        let bound = if name == "wipe_bump_unknown" {
+            0.5
+        } else {
+            0.4
+        };
         assert!(
             ratio <= bound,
             "{name}: learned first period {ratio:.2} of the cold one"

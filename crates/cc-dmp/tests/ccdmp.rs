@@ -248,7 +248,10 @@ fn a_constant_coupling_presses_the_same_depth_at_any_speed() {
         );
     }
     let (d1, d15) = (depth_at(1.0), depth_at(1.5));
-    assert!(((d15 - d1) / d1).abs() < 0.02, "{d1} m at T, {d15} m at 1.5 T");
+    assert!(
+        ((d15 - d1) / d1).abs() < 0.02,
+        "{d1} m at T, {d15} m at 1.5 T"
+    );
 }
 
 /// The two-layer CC-DMP: the pattern rides on a translating, non-rotating anchor frame, so

@@ -186,7 +186,10 @@ impl SensingConfig {
             (w.bias_force_n, "wrist.bias_force_n"),
             (w.bias_torque_nm, "wrist.bias_torque_nm"),
             (w.drift_force_n_per_sqrt_s, "wrist.drift_force_n_per_sqrt_s"),
-            (w.drift_torque_nm_per_sqrt_s, "wrist.drift_torque_nm_per_sqrt_s"),
+            (
+                w.drift_torque_nm_per_sqrt_s,
+                "wrist.drift_torque_nm_per_sqrt_s",
+            ),
             (w.resolution_force_n, "wrist.resolution_force_n"),
             (w.resolution_torque_nm, "wrist.resolution_torque_nm"),
             (w.latency_ms, "wrist.latency_ms"),
@@ -199,7 +202,10 @@ impl SensingConfig {
                 return Err(format!("{name} must be finite and >= 0, got {v}"));
             }
         }
-        for (v, name) in [(w.rate_hz, "wrist.rate_hz"), (p.rate_hz, "perception.rate_hz")] {
+        for (v, name) in [
+            (w.rate_hz, "wrist.rate_hz"),
+            (p.rate_hz, "perception.rate_hz"),
+        ] {
             if v.is_nan() || v <= 0.0 {
                 return Err(format!("{name} must be > 0 (inf = every tick), got {v}"));
             }

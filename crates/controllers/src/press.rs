@@ -6,9 +6,9 @@ use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
 use serde::Deserialize;
 
 use crate::approach::{aligned_orientation, approach_fraction, approach_pose};
-use crate::{Tare, 
+use crate::{
     CartesianImpedance, Command, Controller, ControllerError, ImpedanceGains, LowPass, Observation,
-    PoseTarget, RobotInfo, Telemetry, WristCompensation,
+    PoseTarget, RobotInfo, Tare, Telemetry, WristCompensation,
 };
 
 /// The `[press]` table of a scenario.
