@@ -227,6 +227,54 @@ fn a_saved_coupling_model_starts_the_next_run_learned() {
     assert!(w <= 0.4 * c, "cold {c}, warm {w}");
 }
 
+/// Eq. 4's speed invariance in use: a coupling learned at the 2 s period of the default
+/// scenario, reused at 1.4 s and at 3 s, gives a first period at most 0.4 times the cold
+/// first period at that speed (the coupling presses the same depth at any period).
+#[test]
+fn a_coupling_learned_at_one_speed_serves_another() {
+    let dir = tempfile::tempdir().unwrap();
+    let (results, _) = bench::run_loaded_and_write(
+        &scenario::load(&file("wipe_incline_10deg_unknown")).unwrap(),
+        Some(&dir.path().join("train")),
+        None,
+    )
+    .unwrap();
+    let model = results.join("coupling_model.json");
+    for period in [1.4, 3.0] {
+        let cold = run(
+            "wipe_incline_10deg_unknown",
+            &[
+                set("wiping.executions", 1),
+                set("wiping.learn", false),
+                set("wiping.period_s", period),
+            ],
+        );
+        let warm = run(
+            "wipe_incline_10deg_unknown",
+            &[
+                set("wiping.executions", 1),
+                set("wiping.period_s", period),
+                set(
+                    "wiping.coupling_model_in",
+                    model.to_string_lossy().into_owned(),
+                ),
+            ],
+        );
+        let (c, w) = (
+            cold.summary.first_period_rmse,
+            warm.summary.first_period_rmse,
+        );
+        println!(
+            "period {period} s: first period cold {c:.3} N, learned at 2 s {w:.3} N (ratio {:.2})",
+            w / c
+        );
+        assert!(
+            w <= 0.4 * c,
+            "period {period} s: cold {c}, learned at 2 s {w}"
+        );
+    }
+}
+
 /// The demonstration's loader names the file when it is malformed, before anything runs.
 #[test]
 fn a_malformed_demonstration_is_refused_with_its_file_named() {
