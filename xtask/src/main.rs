@@ -77,6 +77,14 @@ enum Cmd {
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         args: Vec<String>,
     },
+    /// Every wiping method against the wrist sensor's noise and latency:
+    /// `robustness [SPEC] [--out DIR] [--force] [--jobs N]`; writes results/robustness/.
+    #[command(disable_help_flag = true)]
+    Robustness {
+        /// Arguments of `bench robustness` (see `cargo xtask robustness --help`).
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
     /// Write the shipped human-like wiping demonstration (deterministic for a seed).
     GenDemo {
         /// Seed of the jitter and noise.
@@ -99,6 +107,7 @@ fn main() -> ExitCode {
         Cmd::Regress { args } => forward::run("regress", &args),
         Cmd::CompareGains { args } => forward::run("compare-gains", &args),
         Cmd::Report { args } => forward::run("report", &args),
+        Cmd::Robustness { args } => forward::run("robustness", &args),
         Cmd::GenDemo { seed, out } => gen_demo::run(seed, out.as_deref()),
     };
     match result {

@@ -24,6 +24,7 @@ pub mod plot;
 pub mod record;
 pub mod report;
 pub mod report_text;
+pub mod robustness;
 pub mod runner;
 pub mod scenario;
 pub mod sweep;

@@ -87,6 +87,22 @@ enum Cmd {
         #[arg(long)]
         jobs: Option<usize>,
     },
+    /// Every wiping method against the wrist sensor's noise (0-1 N) and latency (0-20 ms):
+    /// runs scenarios/sweeps/robustness.toml, writes results/robustness/ (summary.csv,
+    /// robustness.md, robustness.svg).
+    Robustness {
+        /// Spec (default scenarios/sweeps/robustness.toml).
+        spec: Option<PathBuf>,
+        /// Output folder (default results/robustness/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Redo finished cells.
+        #[arg(long)]
+        force: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
     /// Compare gain sets across inclinations: Markdown table, CSV and SVG plot.
     CompareGains {
         /// Spec (default scenarios/sweeps/compare-gains.toml).
@@ -112,6 +128,12 @@ fn main() -> ExitCode {
         } => sweep_cmd(&spec, force, shard, jobs, out),
         Cmd::Merge { inputs, out } => merge_cmd(&inputs, out),
         Cmd::Report { out, force, jobs } => report_cmd(out, force, jobs),
+        Cmd::Robustness {
+            spec,
+            out,
+            force,
+            jobs,
+        } => robustness_cmd(spec, out, force, jobs),
         Cmd::CompareGains { spec, out, jobs } => compare_gains_cmd(spec, out, jobs),
         Cmd::Regress {
             update,
@@ -121,6 +143,30 @@ fn main() -> ExitCode {
             jobs,
         } => regress_cmd(update, baseline, suite, out, jobs),
         Cmd::Run { scenario, out } => run_cmd(scenario, out),
+    }
+}
+
+/// `bench robustness`: runs the robustness sweep and prints its table.
+fn robustness_cmd(
+    spec: Option<PathBuf>,
+    out: Option<PathBuf>,
+    force: bool,
+    jobs: Option<usize>,
+) -> ExitCode {
+    let spec = spec.unwrap_or_else(bench::robustness::default_spec);
+    let out = out.unwrap_or_else(|| bench::scenario::project_root().join("results/robustness"));
+    match bench::robustness::run(&spec, &out, force, jobs) {
+        Ok(r) => {
+            println!("{}", r.markdown);
+            for f in &r.files {
+                println!("  wrote {}", f.display());
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
     }
 }
 
