@@ -9,6 +9,10 @@
 //! nothing and start cold) with (a) the setting-point path reversed, (b) the path shifted
 //! 2 cm sideways, (c) the period 1.5 times faster, (d) the amplitude 1.5 times larger. The
 //! same case is also run cold (`*_cold`, no learned state) for the ratio.
+//!
+//! Every cell runs under the realistic sensing the scenarios ship with; a third stage
+//! repeats every method on every scenario under ideal sensing (`*_ideal` cases), the
+//! reference column.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -21,10 +25,12 @@ use crate::sweep::{self, Cell, CellStatus, Options, Plan, SweepError, Table};
 /// The scenario transfer cases learn on.
 pub const TRANSFER_SOURCE: &str = "wipe_incline_10deg_unknown";
 
-/// One transfer case: its name and the overrides that change the task.
-fn transfer_cases() -> Vec<(&'static str, Vec<Override>)> {
+pub use crate::report_text::IDEAL_SUFFIX;
+
+/// One transfer case: its name and the overrides that change the task `w` (the source
+/// scenario's `[wiping]` table).
+fn transfer_cases(w: &scenario::WipingConfig) -> Vec<(&'static str, Vec<Override>)> {
     let arr = |a: [f64; 2]| toml::Value::Array(a.iter().map(|&v| toml::Value::Float(v)).collect());
-    let w = scenario::WipingConfig::default();
     let (s, e) = (w.path_start_m, w.path_end_m);
     vec![
         (
@@ -90,26 +96,38 @@ fn cell(index: usize, method: Method, case: &str, scenario: &str, file: &Path) -
     }
 }
 
-/// Stage 1: every method on every shipped wiping scenario.
-pub fn scenario_plan(scenarios: &[(String, PathBuf)]) -> Plan {
+/// Stage 1: every method on every shipped wiping scenario; with `ideal`, the same under
+/// ideal sensing (cases `NAME_ideal`, stage 3).
+pub fn scenario_plan(scenarios: &[(String, PathBuf)], ideal: bool) -> Plan {
     let mut cells = Vec::new();
     for (name, file) in scenarios {
         for m in Method::ALL {
-            cells.push(cell(cells.len(), m, name, name, file));
+            let case = if ideal {
+                format!("{name}{IDEAL_SUFFIX}")
+            } else {
+                name.clone()
+            };
+            let mut c = cell(cells.len(), m, &case, name, file);
+            if ideal {
+                c.overrides
+                    .push(("sensing.preset".into(), toml::Value::String("ideal".into())));
+            }
+            cells.push(c);
         }
     }
     Plan {
-        name: "report".into(),
+        name: if ideal { "report-ideal" } else { "report" }.into(),
         description: "every wiping method on every shipped wiping scenario".into(),
         param_columns: vec!["method".into(), "case".into()],
         cells,
     }
 }
 
-/// Stage 2: the transfer cases, warm (from stage 1's learned state) and cold.
-pub fn transfer_plan(source: &Path, cells_dir: &Path) -> Plan {
+/// Stage 2: the transfer cases, warm (from stage 1's learned state) and cold, of the
+/// source scenario `source` whose `[wiping]` table is `w`.
+pub fn transfer_plan(source: &Path, w: &scenario::WipingConfig, cells_dir: &Path) -> Plan {
     let mut cells = Vec::new();
-    for (case, overrides) in transfer_cases() {
+    for (case, overrides) in transfer_cases(w) {
         for m in Method::ALL {
             for warm in [true, false] {
                 let name = if warm {
@@ -170,11 +188,25 @@ pub fn run(out: &Path, force: bool, jobs: Option<usize>) -> Result<Outcome, Swee
     opts.force = force;
     opts.jobs = jobs;
     opts.progress = true;
-    let first = sweep::run(&scenario_plan(&scenarios), &opts)?;
+    let source_wiping = scenario::load(&source)
+        .map_err(|e| SweepError::Io {
+            path: source.clone(),
+            message: e.to_string(),
+        })?
+        .scenario
+        .wiping()
+        .cloned()
+        .ok_or_else(|| SweepError::Io {
+            path: source.clone(),
+            message: "the transfer source is not a wiping scenario".into(),
+        })?;
+    let first = sweep::run(&scenario_plan(&scenarios, false), &opts)?;
     let cells_dir = opts.out.join("cells");
     opts.out = out.join("stage-transfer");
-    let second = sweep::run(&transfer_plan(&source, &cells_dir), &opts)?;
-    let table = joined(&first.table, &second.table);
+    let second = sweep::run(&transfer_plan(&source, &source_wiping, &cells_dir), &opts)?;
+    opts.out = out.join("stage-ideal");
+    let third = sweep::run(&scenario_plan(&scenarios, true), &opts)?;
+    let table = joined(&[&first.table, &second.table, &third.table]);
     let summary = out.join("summary.csv");
     table.write_atomic(&summary)?;
     let markdown = crate::report_text::markdown(&table, start.elapsed().as_secs_f64());
@@ -205,17 +237,18 @@ pub fn run(out: &Path, force: bool, jobs: Option<usize>) -> Result<Outcome, Swee
 
 /// The two stages' summaries as one table: `method`, `case`, `scenario`, then the
 /// runner's summary columns and the status.
-fn joined(a: &Table, b: &Table) -> Table {
+fn joined(tables: &[&Table]) -> Table {
     let skip = ["cell_index", "cell", "method", "case", "scenario"];
     let mut header: Vec<String> = vec!["method".into(), "case".into(), "scenario".into()];
     header.extend(
-        a.header
+        tables[0]
+            .header
             .iter()
             .filter(|h| !skip.contains(&h.as_str()))
             .cloned(),
     );
     let mut rows = Vec::new();
-    for t in [a, b] {
+    for t in tables {
         for r in 0..t.rows.len() {
             rows.push(
                 header

@@ -8,11 +8,16 @@ use controllers::wiping::Method;
 
 use crate::sweep::{CellStatus, SweepError, Table};
 
+/// The suffix of the ideal-sensing reference cases (`wipe_flat_ideal`, ...).
+pub const IDEAL_SUFFIX: &str = "_ideal";
+
 /// The metrics of the method-by-case table: (column, heading).
-pub const TABLE_METRICS: [(&str, &str); 8] = [
+pub const TABLE_METRICS: [(&str, &str); 10] = [
     ("converged_rmse", "converged RMSE (N)"),
     ("force_p95_abs_err", "p95 error (N)"),
     ("touchdown_force_max", "touch-down peak (N)"),
+    ("learned_touchdown_force_max", "learned touch-down peak (N)"),
+    ("learned_touchdown_settle_s", "learned settle (s)"),
     ("first_period_rmse", "first period (N)"),
     ("learned_first_period_rmse", "learned first period (N)"),
     ("periods_to_converge", "periods to converge"),
@@ -69,17 +74,17 @@ fn fmt(v: f64) -> String {
 }
 
 const METHOD_NOTES: &str = "\
-- `ccdmp_lwpr`: the paper's method: two-layer CC-DMP on the surface leader, eq. 6 force control (`k_c` 0.02, `k_f` 1, `d_f` 0.05 s), the coupling learned over the contact position by LWPR after every execution.
+- `ccdmp_lwpr`: the paper's method: two-layer CC-DMP on the surface leader, eq. 6 force control (`k_c` 0.002 K·m per N per tick, `k_f` 1, `d_f` 0.05 s), the coupling learned over the contact position by LWPR after every execution (initial receptive-field width half the pad's radius, forgetting 0.99 to 0.999; one configuration for every scenario).
 - `ccdmp`: the same without learning: every execution starts cold.
 - `world_dmp_force`: the same pattern and setting-point DMPs in the world frame, placed once on the surface as perceived at the start of each execution, with a PI force loop along that initial normal (`world_kp_m_per_n` 2e-3 m/N, `world_ki_m_per_ns` 0.08 m/(N s), rate-limited to the touch-down speed).
 - `phase_ilc`: the CC-DMP with the coupling learned over the pattern's phase (period count and phase bin) by iterative learning control across executions, after Gams, Nemec, Ijspeert and Ude, IEEE T-RO 2014 (`ilc_bins_per_period` 50, `ilc_gain` 1, `ilc_smoothing_bins` 2); eq. 6 runs online as its feedback.
 - `fixed_offset`: the CC-DMP pattern pressed `fixed_offset_depth_m` = 6.5 mm into the believed surface, no force feedback.
 
-The baselines' own parameters were tuned once, on the perceived flat plane (`wipe_flat`), and are used unchanged everywhere.
+The baselines' own parameters were tuned once, on the perceived flat plane (`wipe_flat`) under realistic sensing at 1 kHz (`scenarios/sweeps/tune_*.toml`), and are used unchanged everywhere; `k_c` of the paper's method is kept at its earlier value although 0.004 is 6 % better on that plane (see the README).
 ";
 
 const WINDOWS: &str = "\
-Every force figure is MuJoCo's contact force between the pad and the surface. Windows: *converged RMSE* and *p95 error*: the last three periods of the last execution; *touch-down peak*: the peak contact force in period 0 of the first execution (approach end, first contact, first oscillation); *first period*: period 1 of the first execution (cold); *learned first period*: period 1 of the last execution; *periods to converge*: the first period, counted across executions, that starts three periods under 10 % of the target; *path on the surface*: the tool in the true surface frame against the pattern, counted periods of the last execution; *contact loss*: share of ticks out of contact after the settle time. A cell marked `failed` stopped early (for example on the force limit of 4 times the target); its figures are left out, and it counts against its method in the verdicts. Sensing is ideal (no sensor noise model yet).
+Every force figure is MuJoCo's contact force between the pad and the surface. Windows: *converged RMSE* and *p95 error*: the last three periods of the last execution; *touch-down peak*: the peak contact force in period 0 (approach end, first contact, first oscillation) of the first execution, *learned touch-down peak* the same of the last; *learned settle*: from the last execution's first contact until the error stays within 10 % of the target for 0.5 s; *first period*: period 1 of the first execution (cold); *learned first period*: period 1 of the last execution; *periods to converge*: the first period, counted across executions, that starts three periods under 10 % of the target; *path on the surface*: the tool in the true surface frame against the pattern, counted periods of the last execution; *contact loss*: share of ticks out of contact after the settle time. A cell marked `failed` stopped early (for example on the force limit of 4 times the target); its figures are left out, and it counts against its method in the verdicts. Sensing is the realistic preset the scenarios ship with (wrist sensor, tracker, encoders and fieldbus delay; see the README); the last table repeats the converged RMSE under ideal sensing as a reference.
 ";
 
 /// The Markdown report.
@@ -100,7 +105,7 @@ pub fn markdown(t: &Table, wall_s: f64) -> String {
         let _ = write!(s, "---|");
     }
     s.push('\n');
-    for case in cases(t).iter().filter(|c| !c.starts_with("transfer_")) {
+    for case in cases(t).iter().filter(|c| is_scenario_case(c)) {
         for m in Method::ALL {
             let _ = write!(s, "| {case} | {m} |");
             match status(t, m.name(), case) {
@@ -121,6 +126,44 @@ pub fn markdown(t: &Table, wall_s: f64) -> String {
     }
     s.push_str(&transfer_table(t));
     s.push_str(&claims(t));
+    s.push_str(&ideal_table(t));
+    s
+}
+
+/// A shipped scenario's case (not a transfer case, not an ideal-sensing reference).
+fn is_scenario_case(c: &str) -> bool {
+    !c.starts_with("transfer_") && !c.ends_with(IDEAL_SUFFIX)
+}
+
+/// Converged RMSE per case and method, realistic beside ideal sensing.
+fn ideal_table(t: &Table) -> String {
+    let mut s = String::from(
+        "
+## Reference: ideal sensing
+
+Converged RMSE (N) under the realistic sensing of every table above, and under ideal sensing (exact wrist force, surface pose and joint angles, no command delay).
+
+| case |",
+    );
+    for m in Method::ALL {
+        let _ = write!(s, " {m} realistic | {m} ideal |");
+    }
+    s.push_str("
+|---|");
+    s.push_str(&"---|---|".repeat(Method::ALL.len()));
+    s.push('\n');
+    for case in cases(t).iter().filter(|c| is_scenario_case(c)) {
+        let _ = write!(s, "| {case} |");
+        let ideal = format!("{case}{}", IDEAL_SUFFIX);
+        for m in Method::ALL {
+            let shown = |c: &str| match status(t, m.name(), c) {
+                CellStatus::Ok => fmt(value(t, m.name(), c, "converged_rmse")),
+                other => other.to_string(),
+            };
+            let _ = write!(s, " {} | {} |", shown(case), shown(&ideal));
+        }
+        s.push('\n');
+    }
     s
 }
 
@@ -263,7 +306,7 @@ pub fn plot(t: &Table, metric: &str, file: &Path) -> Result<(), SweepError> {
     use plotters::prelude::*;
     let names: Vec<String> = cases(t)
         .into_iter()
-        .filter(|c| !c.starts_with("transfer_"))
+        .filter(|c| is_scenario_case(c))
         .collect();
     let err = |e: &dyn std::fmt::Display| SweepError::io(file, e);
     let tmp = file.with_extension("svg.tmp");

@@ -17,7 +17,8 @@ fn scenario_file(name: &str) -> PathBuf {
 /// reading within 0.15 N RMS of the contact force: the sensor's noise is 1/16 N, its
 /// quantisation adds 0.018 N, the tare leaves about 0.006 N and the drift since the tare
 /// (0.01 N per root second over the 3-4 s after it) up to 0.06 N at three standard
-/// deviations. Under ideal sensing, the reference column: the target within 0.05 N and the
+/// deviations; and at least 0.04 N, so the sensor model is in the loop (its noise alone is
+/// 0.0625 N). Under ideal sensing, the reference column: the target within 0.05 N and the
 /// wrist reading within 0.05 N of physics (what remains is the tool's inertia and the
 /// pad's friction moment).
 #[test]
@@ -29,9 +30,9 @@ fn press_scenarios_hold_the_target_and_the_wrist_agrees_with_physics() {
             let realistic = scenario::load(&scenario_file(&name)).unwrap();
             let mut ideal = realistic.clone();
             ideal.scenario.sensing = scenario::SensingConfig::ideal();
-            for (ls, sensing, steady_bound, sensor_bound) in [
-                (realistic, "realistic", 0.1, 0.15),
-                (ideal, "ideal", 0.05, 0.05),
+            for (ls, sensing, steady_bound, (sensor_min, sensor_max)) in [
+                (realistic, "realistic", 0.1, (0.04, 0.15)),
+                (ideal, "ideal", 0.05, (0.0, 0.05)),
             ] {
                 let out = bench::runner::run(&ls, None).unwrap();
                 let s = &out.summary;
@@ -42,7 +43,8 @@ fn press_scenarios_hold_the_target_and_the_wrist_agrees_with_physics() {
                 if !s.stopped_reason.is_empty()
                     || s.steady_state_error.abs() > steady_bound
                     || s.sensor_vs_contact_rmse.is_nan()
-                    || s.sensor_vs_contact_rmse >= sensor_bound
+                    || s.sensor_vs_contact_rmse >= sensor_max
+                    || s.sensor_vs_contact_rmse < sensor_min
                     || s.contact_loss_fraction > 0.0
                 {
                     failures.push(format!("{name} ({sensing}): {s:?}"));

@@ -275,6 +275,29 @@ fn a_coupling_learned_at_one_speed_serves_another() {
     }
 }
 
+/// The robustness sweep's hardest corner for the paper's method: wrist noise of 1 N (16
+/// times the realistic sensor's) and 20 ms of wrist latency on the default scenario. The
+/// run stays stable (no force-limit stop, no unstable simulation, contact kept) and the
+/// converged RMSE stays under 0.5 N, the moving-surface figure (0.42 N measured with four
+/// executions, `cargo xtask robustness`).
+#[test]
+fn the_paper_method_stays_stable_under_heavy_wrist_noise_and_latency() {
+    let out = run(
+        "wipe_incline_10deg_unknown",
+        &[
+            set("sensing.wrist.noise_force_n", 1.0),
+            set("sensing.wrist.latency_ms", 20.0),
+        ],
+    );
+    let s = &out.summary;
+    println!(
+        "1 N noise, 20 ms latency: converged {:.3} N, contact loss {:.4}",
+        s.converged_rmse, s.contact_loss_fraction
+    );
+    assert!(s.converged_rmse <= 0.5, "{s:?}");
+    assert!(s.contact_loss_fraction <= 0.01, "{s:?}");
+}
+
 /// The demonstration's loader names the file when it is malformed, before anything runs.
 #[test]
 fn a_malformed_demonstration_is_refused_with_its_file_named() {
