@@ -148,8 +148,10 @@ Converged RMSE (N) under the realistic sensing of every table above, and under i
     for m in Method::ALL {
         let _ = write!(s, " {m} realistic | {m} ideal |");
     }
-    s.push_str("
-|---|");
+    s.push_str(
+        "
+|---|",
+    );
     s.push_str(&"---|---|".repeat(Method::ALL.len()));
     s.push('\n');
     for case in cases(t).iter().filter(|c| is_scenario_case(c)) {
