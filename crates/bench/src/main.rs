@@ -155,10 +155,16 @@ fn robustness_cmd(
 ) -> ExitCode {
     let spec = spec.unwrap_or_else(bench::robustness::default_spec);
     let out = out.unwrap_or_else(|| bench::scenario::project_root().join("results/robustness"));
-    match bench::robustness::run(&spec, &out, force, jobs) {
-        Ok(r) => {
-            println!("{}", r.markdown);
-            for f in &r.files {
+    let r = bench::robustness::run(&spec, &out, force, jobs).map(|r| (r.markdown, r.files));
+    print_written(r)
+}
+
+/// Prints a command's Markdown and the files it wrote, or its error.
+fn print_written<E: std::fmt::Display>(r: Result<(String, Vec<PathBuf>), E>) -> ExitCode {
+    match r {
+        Ok((markdown, files)) => {
+            println!("{markdown}");
+            for f in &files {
                 println!("  wrote {}", f.display());
             }
             ExitCode::SUCCESS
@@ -205,19 +211,11 @@ fn compare_gains_cmd(spec: Option<PathBuf>, out: Option<PathBuf>, jobs: Option<u
             .join("results")
             .join("compare-gains")
     });
-    match cg::load(&spec).and_then(|c| cg::run(&c, &out, jobs, true)) {
-        Ok(r) => {
-            println!("{}", r.markdown);
-            for f in &r.files {
-                println!("  wrote {}", f.display());
-            }
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    print_written(
+        cg::load(&spec)
+            .and_then(|c| cg::run(&c, &out, jobs, true))
+            .map(|r| (r.markdown, r.files)),
+    )
 }
 
 /// `bench regress`: runs the regression gate (or updates the baseline).

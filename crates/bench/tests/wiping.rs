@@ -298,6 +298,34 @@ fn the_paper_method_stays_stable_under_heavy_wrist_noise_and_latency() {
     assert!(s.contact_loss_fraction <= 0.01, "{s:?}");
 }
 
+/// The default dF of eq. 6 is the better one: on every unknown surface, under the realistic
+/// sensing, the filtered difference gives a learned first period no worse than the
+/// paper's interpolation over contact positions (5 % margin for rounding-level ties: on
+/// the inclines they are within 0.01 N, on the bump the interpolation is 0.30 N against
+/// 0.22 N; `cargo xtask sweep force_rate` has the ideal-sensing column too).
+#[test]
+fn the_default_force_rate_is_the_better_one() {
+    for name in [
+        "wipe_incline_10deg_unknown",
+        "wipe_incline_20deg_unknown",
+        "wipe_bump_unknown",
+    ] {
+        let filtered = run(name, &[]).summary.learned_first_period_rmse;
+        let interpolated = run(name, &[set("wiping.force_rate", "interpolated")])
+            .summary
+            .learned_first_period_rmse;
+        println!("{name}: learned first period, filtered {filtered:.3} N, interpolated {interpolated:.3} N");
+        assert!(
+            filtered <= 1.05 * interpolated,
+            "{name}: {filtered} against {interpolated}"
+        );
+    }
+    assert_eq!(
+        scenario::WipingConfig::default().force_rate,
+        scenario::ForceRate::Filtered
+    );
+}
+
 /// The demonstration's loader names the file when it is malformed, before anything runs.
 #[test]
 fn a_malformed_demonstration_is_refused_with_its_file_named() {

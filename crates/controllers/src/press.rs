@@ -112,16 +112,13 @@ impl Controller for PressController {
         let dt = self.robot.control_dt;
         let normal = obs.surface.normal();
         let dt_ticks = |t: f64| (t / dt).round() as usize;
-        self.tare.track(
+        let force = self.tare.normal_force(
             &mut self.compensation,
-            dt_ticks(obs.time),
-            dt_ticks(self.approach_time_s),
+            (dt_ticks(obs.time), dt_ticks(self.approach_time_s)),
             &obs.wrist_force,
             &obs.wrist_frame,
+            &normal,
         );
-        let force = self
-            .compensation
-            .normal_force(&obs.wrist_force, &obs.wrist_frame, &normal);
         let filtered = self.filter.update(force);
         let (cx, cy) = (p.contact_point_m[0], p.contact_point_m[1]);
         let t = obs.time;

@@ -116,6 +116,20 @@ impl Tare {
             compensation.bias = self.sum / self.count as f64;
         }
     }
+
+    /// [`Tare::track`] with tick `tick`'s reading, then the normal force on the surface
+    /// along `surface_normal` (N) from the tared, compensated reading.
+    pub fn normal_force(
+        &mut self,
+        compensation: &mut WristCompensation,
+        (tick, approach_ticks): (usize, usize),
+        reading: &Vector3<f64>,
+        frame: &UnitQuaternion<f64>,
+        surface_normal: &Vector3<f64>,
+    ) -> f64 {
+        self.track(compensation, tick, approach_ticks, reading, frame);
+        compensation.normal_force(reading, frame, surface_normal)
+    }
 }
 
 /// First-order low-pass filter `y += alpha (x - y)`, `alpha = dt / (dt + 1 / (2 pi fc))`.

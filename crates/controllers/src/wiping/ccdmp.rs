@@ -226,16 +226,13 @@ impl Controller for CcDmpWiping {
         let s = &obs.surface;
         let leader = *ex.leader.step(dt, &s.pose, &s.linvel, &s.angvel);
         let normal = leader.pose.rotation * Vector3::z();
-        self.tare.track(
+        let force = self.tare.normal_force(
             &mut self.compensation,
-            ex.tick,
-            self.approach_ticks,
+            (ex.tick, self.approach_ticks),
             &obs.wrist_force,
             &obs.wrist_frame,
+            &normal,
         );
-        let force = self
-            .compensation
-            .normal_force(&obs.wrist_force, &obs.wrist_frame, &normal);
         let filtered = ex.filter.update(force);
         ex.contact_felt |= filtered > 0.2 * w.force_target_n;
         // The period this tick belongs to (the phase at its start).

@@ -97,16 +97,13 @@ impl Controller for WorldDmpForce {
         let w = &self.setup.config;
         let dt = self.setup.robot.control_dt;
         let normal = ex.frame.rotation * Vector3::z();
-        self.tare.track(
+        let force = self.tare.normal_force(
             &mut self.compensation,
-            ex.tick,
-            self.approach_ticks,
+            (ex.tick, self.approach_ticks),
             &obs.wrist_force,
             &obs.wrist_frame,
+            &normal,
         );
-        let force = self
-            .compensation
-            .normal_force(&obs.wrist_force, &obs.wrist_frame, &normal);
         let filtered = ex.filter.update(force);
         let tick_period = ex.period;
         let tick = ex.tick;
