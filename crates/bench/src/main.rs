@@ -155,8 +155,20 @@ fn robustness_cmd(
 ) -> ExitCode {
     let spec = spec.unwrap_or_else(bench::robustness::default_spec);
     let out = out.unwrap_or_else(|| bench::scenario::project_root().join("results/robustness"));
-    let r = bench::robustness::run(&spec, &out, force, jobs).map(|r| (r.markdown, r.files));
-    print_written(r)
+    match bench::robustness::run(&spec, &out, force, jobs) {
+        Ok(r) => {
+            for (id, why) in &r.failed {
+                eprintln!("  could not run: {id}: {why}");
+            }
+            let code = print_written(Ok::<_, String>((r.markdown, r.files)));
+            if r.failed.is_empty() {
+                code
+            } else {
+                ExitCode::FAILURE
+            }
+        }
+        Err(e) => print_written(Err::<(String, Vec<PathBuf>), _>(e)),
+    }
 }
 
 /// Prints a command's Markdown and the files it wrote, or its error.

@@ -203,6 +203,9 @@ pub struct Outcome {
     pub markdown: String,
     /// Files written.
     pub files: Vec<PathBuf>,
+    /// Cells that could not run at all (status `error`): id and reason. A run stopped by
+    /// the force limit is a result, shown in the table, not a failure of the command.
+    pub failed: Vec<(String, String)>,
 }
 
 /// Runs the robustness sweep of `spec` into `out` (finished cells are reused unless
@@ -219,7 +222,17 @@ pub fn run(
     opts.jobs = jobs;
     opts.progress = true;
     let report = sweep::run(&plan, &opts)?;
-    let pts = points(&report.table);
+    let t = &report.table;
+    let failed = (0..t.rows.len())
+        .filter(|&r| t.status(r) == CellStatus::Error)
+        .map(|r| {
+            (
+                t.get(r, "cell").unwrap_or("").to_string(),
+                t.get(r, "error").unwrap_or("").to_string(),
+            )
+        })
+        .collect();
+    let pts = points(t);
     let markdown = markdown(&pts);
     let md = out.join("robustness.md");
     sweep::table::write_atomic(&md, markdown.as_bytes())?;
@@ -228,6 +241,7 @@ pub fn run(
     Ok(Outcome {
         markdown,
         files: vec![out.join("summary.csv"), md, svg],
+        failed,
     })
 }
 
