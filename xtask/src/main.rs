@@ -87,10 +87,14 @@ enum Cmd {
     },
     /// Write the shipped human-like wiping demonstration (deterministic for a seed).
     GenDemo {
+        /// The wiping pattern.
+        #[arg(long, value_enum, default_value = "circle")]
+        shape: gen_demo::Shape,
         /// Seed of the jitter and noise.
         #[arg(long, default_value_t = gen_demo::DEFAULT_SEED)]
         seed: u64,
-        /// Output CSV (default scenarios/demos/wiping_circles.csv).
+        /// Output CSV (default scenarios/demos/wiping_circles.csv, wiping_stroke.csv,
+        /// wiping_figure8.csv or wiping_spiral.csv).
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -108,7 +112,7 @@ fn main() -> ExitCode {
         Cmd::CompareGains { args } => forward::run("compare-gains", &args),
         Cmd::Report { args } => forward::run("report", &args),
         Cmd::Robustness { args } => forward::run("robustness", &args),
-        Cmd::GenDemo { seed, out } => gen_demo::run(seed, out.as_deref()),
+        Cmd::GenDemo { shape, seed, out } => gen_demo::run(shape, seed, out.as_deref()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

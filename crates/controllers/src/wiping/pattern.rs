@@ -5,11 +5,15 @@
 //! an amplitude that vary from period to period (the paper, section V-B, after its
 //! reference [10]). [`extract`] separates them:
 //!
-//! 1. the dominant period `T` from the first peak of the autocorrelation of the
-//!    detrended in-plane motion;
+//! 1. the dominant period `T` from the autocorrelation of the detrended in-plane motion:
+//!    the first local maximum at least [`PEAK_FRACTION`] as high as the highest one (a
+//!    jittered motion's peaks at 2T, 3T are about as high as the one at T, and the
+//!    highest of them is a matter of chance);
 //! 2. the anchor as a centred moving average over one period `T`;
 //! 3. the pattern as demonstration minus anchor; period boundaries at the upward zero
-//!    crossings of its x component; the amplitude profile as each period's RMS radius;
+//!    crossings of its in-plane axis (x or y) with the larger variance, so that a
+//!    back-and-forth stroke along either is split once per stroke; the amplitude profile
+//!    as each period's RMS radius;
 //! 4. a clean pattern for learning: each complete period rescaled to unit amplitude and
 //!    time-warped onto the mean period, concatenated.
 
@@ -33,6 +37,10 @@ pub struct PatternExtraction {
     /// a 3-D demonstration to learn the periodic DMP from.
     pub normalised: Demonstration,
 }
+
+/// A local maximum of the autocorrelation is the period when it is at least this fraction
+/// of the highest one in the search range and no earlier one is.
+pub const PEAK_FRACTION: f64 = 0.8;
 
 /// Why a demonstration holds no usable periodic pattern.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -88,9 +96,13 @@ pub fn extract(
         s / (n - lag) as f64
     };
     let values: Vec<f64> = (lag_min..=lag_max).map(corr).collect();
-    let best = (1..values.len() - 1)
+    let peaks: Vec<usize> = (1..values.len() - 1)
         .filter(|&i| values[i] >= values[i - 1] && values[i] >= values[i + 1] && values[i] > 0.0)
-        .max_by(|&a, &b| values[a].total_cmp(&values[b]))
+        .collect();
+    let highest = peaks.iter().map(|&i| values[i]).fold(0.0, f64::max);
+    let best = peaks
+        .into_iter()
+        .find(|&i| values[i] >= PEAK_FRACTION * highest)
         .ok_or_else(|| PatternError("no periodic motion found in the demonstration".into()))?;
     let rough_period = (lag_min + best) as f64 * dt;
 
@@ -114,11 +126,14 @@ pub fn extract(
             anchor[(axis, k)] = sum / total;
         }
     }
-    // 3. Pattern, period boundaries (upward zero crossings of x, interpolated), amplitude.
+    // 3. Pattern, period boundaries (upward zero crossings of the in-plane axis with the
+    // larger variance, interpolated), amplitude.
     let pattern = pos - &anchor;
+    let variance = |axis: usize| pattern.row(axis).iter().map(|v| v * v).sum::<f64>();
+    let split = if variance(1) > variance(0) { 1 } else { 0 };
     let mut crossings = Vec::new();
     for k in half..n.saturating_sub(half + 1) {
-        let (a, b) = (pattern[(0, k)], pattern[(0, k + 1)]);
+        let (a, b) = (pattern[(split, k)], pattern[(split, k + 1)]);
         if a < 0.0 && b >= 0.0 {
             let tc = t[k] + (t[k + 1] - t[k]) * (-a / (b - a));
             if crossings
