@@ -137,9 +137,9 @@ pub struct Generated {
     pub true_period_s: f64,
 }
 
-/// The shipped demonstration of `shape` as CSV text.
-pub fn generate(shape: Shape, seed: u64) -> String {
-    generate_with(shape, seed, shape.default_jitter()).csv
+/// The shipped demonstration of `shape` (its default jitter).
+pub fn generate(shape: Shape, seed: u64) -> Generated {
+    generate_with(shape, seed, shape.default_jitter())
 }
 
 /// A demonstration of `shape` with `jitter`.
@@ -260,20 +260,33 @@ pub mod bump {
     }
 }
 
-/// Writes the demonstration of `shape` to `path` (default [`Shape::default_path`] under
-/// the root), and the bump's height field.
-pub fn run(shape: Shape, seed: u64, path: Option<&Path>) -> anyhow::Result<()> {
-    let path: PathBuf = path
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| crate::project_root().join(shape.default_path()));
-    if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
+/// Writes the demonstration of `shape` (every shape when `None`) to `path` (default
+/// [`Shape::default_path`] under the root; `path` needs a shape), and the bump's height
+/// field.
+pub fn run(shape: Option<Shape>, seed: u64, path: Option<&Path>) -> anyhow::Result<()> {
+    let shapes = match (shape, path) {
+        (Some(s), _) => vec![s],
+        (None, None) => Shape::ALL.to_vec(),
+        (None, Some(_)) => anyhow::bail!("--out writes one demonstration: name its --shape"),
+    };
+    for shape in shapes {
+        let path: PathBuf = path
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| crate::project_root().join(shape.default_path()));
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
+        }
+        let g = generate(shape, seed);
+        let tmp = path.with_extension("csv.partial");
+        std::fs::write(&tmp, &g.csv).map_err(|e| anyhow::anyhow!("{}: {e}", tmp.display()))?;
+        std::fs::rename(&tmp, &path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        println!(
+            "wrote {} (true mean period {:.3} s)",
+            path.display(),
+            g.true_period_s
+        );
     }
-    let tmp = path.with_extension("csv.partial");
-    std::fs::write(&tmp, generate(shape, seed))
-        .map_err(|e| anyhow::anyhow!("{}: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, &path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-    println!("wrote {}", path.display());
     let bump_path = crate::project_root().join(bump::PATH);
     std::fs::write(&bump_path, bump::generate())
         .map_err(|e| anyhow::anyhow!("{}: {e}", bump_path.display()))?;
@@ -288,8 +301,8 @@ mod tests {
     #[test]
     fn same_seed_same_bytes_other_seed_other_bytes() {
         for shape in Shape::ALL {
-            assert_eq!(generate(shape, 3), generate(shape, 3));
-            assert_ne!(generate(shape, 3), generate(shape, 4));
+            assert_eq!(generate(shape, 3).csv, generate(shape, 3).csv);
+            assert_ne!(generate(shape, 3).csv, generate(shape, 4).csv);
         }
     }
 
@@ -355,7 +368,7 @@ mod tests {
                 .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             assert_eq!(
                 shipped,
-                generate(shape, DEFAULT_SEED),
+                generate(shape, DEFAULT_SEED).csv,
                 "regenerate with `cargo xtask gen-demo --shape {shape:?}`"
             );
         }

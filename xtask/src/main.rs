@@ -87,9 +87,9 @@ enum Cmd {
     },
     /// Write the shipped human-like wiping demonstration (deterministic for a seed).
     GenDemo {
-        /// The wiping pattern.
-        #[arg(long, value_enum, default_value = "circle")]
-        shape: gen_demo::Shape,
+        /// The wiping pattern (default: every shipped demonstration).
+        #[arg(long, value_enum)]
+        shape: Option<gen_demo::Shape>,
         /// Seed of the jitter and noise.
         #[arg(long, default_value_t = gen_demo::DEFAULT_SEED)]
         seed: u64,
