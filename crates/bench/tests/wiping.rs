@@ -54,6 +54,9 @@ fn perceived_static_surfaces_meet_the_force_path_and_tilt_figures() {
         "wipe_tilt_45deg",
         "wipe_tilt_60deg",
         "wipe_vertical",
+        "wipe_flat_stroke",
+        "wipe_flat_figure8",
+        "wipe_flat_spiral",
     ] {
         let s = run(name, &[set("wiping.executions", 2)]).summary;
         println!(
