@@ -274,8 +274,7 @@ pub fn run(shape: Option<Shape>, seed: u64, path: Option<&Path>) -> anyhow::Resu
             .map(Path::to_path_buf)
             .unwrap_or_else(|| crate::project_root().join(shape.default_path()));
         if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir)
-                .map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
+            std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
         }
         let g = generate(shape, seed);
         let tmp = path.with_extension("csv.partial");

@@ -85,6 +85,14 @@ enum Cmd {
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         args: Vec<String>,
     },
+    /// The friction model against the timestep: `convergence [SPEC] [--out DIR] [--force]`;
+    /// writes results/convergence/.
+    #[command(disable_help_flag = true)]
+    Convergence {
+        /// Arguments of `bench convergence` (see `cargo xtask convergence --help`).
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
     /// Write the shipped human-like wiping demonstration (deterministic for a seed).
     GenDemo {
         /// The wiping pattern (default: every shipped demonstration).
@@ -112,6 +120,7 @@ fn main() -> ExitCode {
         Cmd::CompareGains { args } => forward::run("compare-gains", &args),
         Cmd::Report { args } => forward::run("report", &args),
         Cmd::Robustness { args } => forward::run("robustness", &args),
+        Cmd::Convergence { args } => forward::run("convergence", &args),
         Cmd::GenDemo { shape, seed, out } => gen_demo::run(shape, seed, out.as_deref()),
     };
     match result {

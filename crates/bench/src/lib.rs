@@ -15,6 +15,7 @@
 
 #![warn(missing_docs)]
 
+pub mod convergence;
 pub mod episode;
 pub mod error;
 pub mod methods;

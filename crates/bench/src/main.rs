@@ -103,6 +103,21 @@ enum Cmd {
         #[arg(long)]
         jobs: Option<usize>,
     },
+    /// The friction model against the timestep: runs scenarios/sweeps/convergence.toml and
+    /// writes results/convergence/ (summary.csv, convergence.md).
+    Convergence {
+        /// Spec (default scenarios/sweeps/convergence.toml).
+        spec: Option<PathBuf>,
+        /// Output folder (default results/convergence/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Redo finished cells.
+        #[arg(long)]
+        force: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
     /// Compare gain sets across inclinations: Markdown table, CSV and SVG plot.
     CompareGains {
         /// Spec (default scenarios/sweeps/compare-gains.toml).
@@ -134,6 +149,17 @@ fn main() -> ExitCode {
             force,
             jobs,
         } => robustness_cmd(spec, out, force, jobs),
+        Cmd::Convergence {
+            spec,
+            out,
+            force,
+            jobs,
+        } => {
+            let spec = spec.unwrap_or_else(bench::convergence::default_spec);
+            let out =
+                out.unwrap_or_else(|| bench::scenario::project_root().join("results/convergence"));
+            print_written(bench::convergence::run(&spec, &out, force, jobs))
+        }
         Cmd::CompareGains { spec, out, jobs } => compare_gains_cmd(spec, out, jobs),
         Cmd::Regress {
             update,

@@ -37,9 +37,12 @@ pub fn load_simulation(ls: &LoadedScenario) -> Result<(Simulation, RobotInfo)> {
         physics_hz: ls.scenario.scene.physics_hz,
         control_hz: ls.scenario.scene.control_hz,
     };
-    let sim = Simulation::load(&ls.model, rates).map_err(|source| Error::Simulation {
-        scenario: ls.file.clone(),
-        source,
+    let overrides = ls.scenario.scene.model_overrides();
+    let sim = Simulation::load_with_overrides(&ls.model, rates, &overrides).map_err(|source| {
+        Error::Simulation {
+            scenario: ls.file.clone(),
+            source,
+        }
     })?;
     let robot = RobotInfo {
         control_dt: sim.control_dt(),

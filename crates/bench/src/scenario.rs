@@ -179,6 +179,26 @@ pub struct SceneConfig {
     pub initial_q: Option<[f64; 7]>,
     /// Seconds the arm takes to move from its start pose to above the contact point.
     pub approach_time_s: f64,
+    /// Sliding friction coefficient of the pad-surface contact (the scene's 0.3, a wet
+    /// sponge on a smooth surface, when absent). Typical 0.3-1.2.
+    pub friction: Option<f64>,
+    /// `solreffriction` of the pad-surface contact: time constant (s) and damping ratio
+    /// (the scene's `[0.2, 1.0]` when absent; MuJoCo's default is `[0.02, 1.0]`).
+    pub solreffriction: Option<[f64; 2]>,
+    /// Stiffness of the pad's spring (N/m; the scene's 2000, a sponge, when absent; 20000
+    /// is a brush).
+    pub pad_stiffness_n_per_m: Option<f64>,
+}
+
+impl SceneConfig {
+    /// The changes to the loaded model this table asks for.
+    pub fn model_overrides(&self) -> control_loop::ModelOverrides {
+        control_loop::ModelOverrides {
+            friction: self.friction,
+            solreffriction: self.solreffriction,
+            pad_stiffness_n_per_m: self.pad_stiffness_n_per_m,
+        }
+    }
 }
 
 impl Default for SceneConfig {
@@ -189,6 +209,9 @@ impl Default for SceneConfig {
             control_hz: 1000.0,
             initial_q: None,
             approach_time_s: 1.5,
+            friction: None,
+            solreffriction: None,
+            pad_stiffness_n_per_m: None,
         }
     }
 }
@@ -526,6 +549,16 @@ impl Scenario {
         )?;
         non_negative(self.impedance.damping_ratio, "impedance.damping_ratio")?;
         non_negative(self.wrist.lowpass_hz, "wrist.lowpass_hz")?;
+        if let Some(mu) = self.scene.friction {
+            positive(mu, "scene.friction")?;
+        }
+        if let Some([tc, zeta]) = self.scene.solreffriction {
+            positive(tc, "scene.solreffriction[0]")?;
+            positive(zeta, "scene.solreffriction[1]")?;
+        }
+        if let Some(k) = self.scene.pad_stiffness_n_per_m {
+            positive(k, "scene.pad_stiffness_n_per_m")?;
+        }
         Ok(())
     }
 }
@@ -671,6 +704,40 @@ mod tests {
         let err = parse("duration_s = 3.0\n[scene]\nphysics_hz = 1000.0\ncontrol_hz = 300.0\n[press]\nforce_target_n = 5.0\n")
             .unwrap_err();
         assert!(err.contains("control_hz"), "{err}");
+    }
+
+    #[test]
+    fn contact_and_sensing_fields_out_of_range_are_refused_with_their_names() {
+        let base = "[wiping]\nforce_target_n = 5.0\n";
+        for (extra, field) in [
+            ("[scene]\nfriction = -0.5\n", "scene.friction"),
+            (
+                "[scene]\nsolreffriction = [0.0, 1.0]\n",
+                "scene.solreffriction[0]",
+            ),
+            (
+                "[scene]\npad_stiffness_n_per_m = 0.0\n",
+                "scene.pad_stiffness_n_per_m",
+            ),
+            (
+                "[sensing]\nwrist.noise_force_n = -1.0\n",
+                "sensing.wrist.noise_force_n",
+            ),
+            ("[sensing]\npreset = \"perfect\"\n", "sensing.preset"),
+            ("[sensing]\nwrist.noise_forc_n = 1.0\n", "noise_forc_n"),
+        ] {
+            let err = parse(&format!("{base}{extra}")).unwrap_err();
+            assert!(err.contains(field), "{field}: {err}");
+        }
+        let ok = parse(&format!(
+            "{base}[sensing]\npreset = \"ideal\"\nwrist.latency_ms = 5.0\n"
+        ))
+        .unwrap();
+        assert_eq!(ok.sensing.wrist.latency_ms, 5.0);
+        assert_eq!(
+            ok.sensing.wrist.noise_force_n, 0.0,
+            "the rest of the ideal preset"
+        );
     }
 
     /// The example of the README's "Writing a scenario" is a valid scenario.

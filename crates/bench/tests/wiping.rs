@@ -79,6 +79,23 @@ fn perceived_static_surfaces_meet_the_force_path_and_tilt_figures() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
+/// Friction 0.8 and 1.2 and the stiff pad on the flat plane: converged RMSE at most 0.5 N
+/// (the figure for these worlds) and no contact lost. The path is printed, not
+/// bounded: at friction 0.8-1.2 the 4-6 N of sliding friction drag the tool 3-4 mm behind
+/// the pattern against the 1500 N/m impedance.
+#[test]
+fn friction_and_stiff_tool_scenarios_hold_the_force() {
+    for name in ["wipe_flat_mu08", "wipe_flat_mu12", "wipe_flat_brush"] {
+        let s = run(name, &[set("wiping.executions", 2)]).summary;
+        println!(
+            "{name}: converged {:.3} N, p95 {:.3} N, path {:.2} mm",
+            s.converged_rmse, s.force_p95_abs_err, s.path_rmse_mm
+        );
+        assert!(s.converged_rmse <= 0.5, "{name}: {s:?}");
+        assert!(s.contact_loss_fraction <= 0.01, "{name}: {s:?}");
+    }
+}
+
 /// Rotating and translating surfaces: converged RMSE <= 0.5 N, path <= 3 mm.
 #[test]
 fn moving_surfaces_are_followed() {

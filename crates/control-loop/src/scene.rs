@@ -181,6 +181,21 @@ pub struct SceneIds {
     pub home_key: usize,
 }
 
+/// Changes to the loaded model's physics, applied before the first step: the pad-surface
+/// contact pair's friction and frictional impedance, and the pad's spring. `None` keeps
+/// the MJCF's value.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ModelOverrides {
+    /// Sliding friction coefficient of the pad-surface pair (both tangential directions;
+    /// the MJCF's 0.3 is a wet sponge on a smooth surface).
+    pub friction: Option<f64>,
+    /// `solreffriction` of the pair: time constant (s) and damping ratio. The MJCF's
+    /// `0.2 1` is ten times softer than MuJoCo's default `0.02 1`.
+    pub solreffriction: Option<[f64; 2]>,
+    /// Stiffness of the pad's slide joint `pad_slide` (N/m; the MJCF's 2000 is a sponge).
+    pub pad_stiffness_n_per_m: Option<f64>,
+}
+
 /// A loaded scene: MuJoCo model and data plus the resolved indices.
 pub struct Scene {
     /// The MuJoCo data (it owns the model).
@@ -198,11 +213,29 @@ impl Scene {
         Self::load_with_names(file, timestep, &SceneNames::default())
     }
 
+    /// As [`Scene::load`], then `overrides` applied to the model.
+    pub fn load_with_overrides(
+        file: &Path,
+        timestep: Option<f64>,
+        overrides: &ModelOverrides,
+    ) -> Result<Scene, SceneError> {
+        Self::load_inner(file, timestep, &SceneNames::default(), overrides)
+    }
+
     /// As [`Scene::load`], with another set of names.
     pub fn load_with_names(
         file: &Path,
         timestep: Option<f64>,
         names: &SceneNames,
+    ) -> Result<Scene, SceneError> {
+        Self::load_inner(file, timestep, names, &ModelOverrides::default())
+    }
+
+    fn load_inner(
+        file: &Path,
+        timestep: Option<f64>,
+        names: &SceneNames,
+        overrides: &ModelOverrides,
     ) -> Result<Scene, SceneError> {
         if !file.is_file() {
             return Err(SceneError::Load {
@@ -218,6 +251,7 @@ impl Scene {
             model.opt_mut().timestep = dt;
         }
         let ids = resolve(&model, file, names)?;
+        apply_overrides(&mut model, file, &ids, overrides)?;
         let data = MjData::new(Box::new(model));
         Ok(Scene {
             data,
@@ -230,6 +264,45 @@ impl Scene {
     pub fn model(&self) -> &MjModel {
         self.data.model()
     }
+}
+
+/// Writes `o` into the model: the pair joining the pad and the surface geoms, and the joint
+/// `pad_slide`. A scene without them is refused when an override needs them.
+fn apply_overrides(
+    model: &mut MjModel,
+    file: &Path,
+    ids: &SceneIds,
+    o: &ModelOverrides,
+) -> Result<(), SceneError> {
+    let missing = |kind: &'static str, name: &str| SceneError::MissingName {
+        file: file.to_path_buf(),
+        kind,
+        name: name.to_string(),
+    };
+    if o.friction.is_some() || o.solreffriction.is_some() {
+        let (g1, g2) = (ids.pad_geom as i32, ids.surface_geom as i32);
+        let pair = (0..model.pair_geom1().len())
+            .find(|&i| {
+                let (a, b) = (model.pair_geom1()[i], model.pair_geom2()[i]);
+                (a, b) == (g1, g2) || (a, b) == (g2, g1)
+            })
+            .ok_or_else(|| missing("contact pair", "pad_geom/surface_geom"))?;
+        if let Some(mu) = o.friction {
+            let f = &mut model.pair_friction_mut()[pair];
+            f[0] = mu;
+            f[1] = mu;
+        }
+        if let Some(r) = o.solreffriction {
+            model.pair_solreffriction_mut()[pair] = r;
+        }
+    }
+    if let Some(k) = o.pad_stiffness_n_per_m {
+        let joint = model
+            .name_to_id(MjtObjBase::mjOBJ_JOINT, "pad_slide")
+            .ok_or_else(|| missing("joint", "pad_slide"))?;
+        model.jnt_stiffness_mut()[joint] = k;
+    }
+    Ok(())
 }
 
 fn resolve(model: &MjModel, file: &Path, names: &SceneNames) -> Result<SceneIds, SceneError> {

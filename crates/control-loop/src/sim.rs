@@ -158,7 +158,16 @@ pub struct Simulation {
 impl Simulation {
     /// Loads `file` with timestep `1 / rates.physics_hz` and wraps it.
     pub fn load(file: &std::path::Path, rates: Rates) -> Result<Simulation, LoadError> {
-        let scene = Scene::load(file, Some(1.0 / rates.physics_hz))?;
+        Self::load_with_overrides(file, rates, &Default::default())
+    }
+
+    /// As [`Simulation::load`], with the model's contact and pad changed by `overrides`.
+    pub fn load_with_overrides(
+        file: &std::path::Path,
+        rates: Rates,
+        overrides: &crate::scene::ModelOverrides,
+    ) -> Result<Simulation, LoadError> {
+        let scene = Scene::load_with_overrides(file, Some(1.0 / rates.physics_hz), overrides)?;
         Simulation::new(scene, rates)
     }
 
