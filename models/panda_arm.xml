@@ -39,8 +39,12 @@
         <joint armature="0.05" damping="0.2"/>
       </default>
     </default>
+    <!-- Link and tool-holder geoms collide with the surface and its rig (contype bit 2
+         against their conaffinity bit 2) and not with each other (conaffinity 0): a wrong
+         orientation that brings a link or the holder onto the surface is a real contact,
+         and the driver stops the run naming the geoms. -->
     <default class="visual">
-      <geom contype="0" conaffinity="0" group="1" density="0" rgba="0.92 0.92 0.95 1"/>
+      <geom contype="2" conaffinity="0" group="1" density="0" rgba="0.92 0.92 0.95 1"/>
       <default class="visual_dark">
         <geom rgba="0.25 0.25 0.28 1"/>
       </default>

@@ -27,7 +27,7 @@
         <joint name="surface_shift" type="slide" axis="0 0 1" range="-0.05 0.05"/>
         <!-- the height field of surface_bump_hfield.xml: zero level through P, hill up to 12 mm -->
         <geom name="surface_geom" type="hfield" hfield="bump" pos="0 0 0"
-              contype="0" conaffinity="0" density="0" rgba="0.6 0.55 0.7 1"/>
+              contype="0" conaffinity="2" density="0" rgba="0.6 0.55 0.7 1"/>
         <!-- z = outward normal, x = in-plane (world x at zero tilt), y = world y -->
         <site name="surface_frame" pos="0 0 0" quat="1 0 0 0" size="0.01" rgba="0 0 1 1" group="2"/>
       </body>

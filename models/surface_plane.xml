@@ -20,11 +20,13 @@
       <geom type="cylinder" size="0.015 0.3" quat="0.7071068 0.7071068 0 0" group="1"
             rgba="0.3 0.3 0.3 1" density="0"/>
       <body name="surface" pos="0 0 0" gravcomp="1">
-        <!-- 4 kg, box-like inertia of a 0.5 x 0.5 x 0.02 slab, COM put at P -->
+        <!-- 4 kg, box-like inertia of a 0.5 x 0.5 x 0.02 slab (the rig carries that board), COM put at P;
+             the colliding face is 0.3 x 0.3 m: a larger one rotated +-20 degrees sweeps its
+             edge into link4 (caught by the collision check) -->
         <inertial pos="0 0 0" mass="4.0" diaginertia="0.0835 0.0835 0.1667"/>
         <joint name="surface_shift" type="slide" axis="0 0 1" range="-0.05 0.05"/>
-        <geom name="surface_geom" type="box" size="0.25 0.25 0.01" pos="0 0 -0.01"
-              contype="0" conaffinity="0" density="0" rgba="0.55 0.7 0.55 1"/>
+        <geom name="surface_geom" type="box" size="0.15 0.15 0.01" pos="0 0 -0.01"
+              contype="0" conaffinity="2" density="0" rgba="0.55 0.7 0.55 1"/>
         <!-- z = outward normal, x = in-plane (world x at zero tilt), y = world y -->
         <site name="surface_frame" pos="0 0 0" quat="1 0 0 0" size="0.01" rgba="0 0 1 1" group="2"/>
       </body>

@@ -178,6 +178,16 @@ fn run_execution<C: Controller + ?Sized>(
         if let Some(pb) = progress {
             pb.inc(1);
         }
+        if let Some((toucher, surface)) = truth.collision {
+            episode.stopped_reason = format!(
+                "collision: {} touched {} at t={:.3} s of execution {execution} (only the pad may touch the surface)",
+                sim.geom_name(toucher),
+                sim.geom_name(surface),
+                obs.time
+            );
+            episode.steps += tick * sim.substeps();
+            return false;
+        }
         let force = telemetry.normal_force_filtered;
         if let Some(limit) = plan.force_limit.filter(|&l| force > l) {
             episode.stopped_reason = format!(

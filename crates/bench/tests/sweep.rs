@@ -236,7 +236,7 @@ settle_time_s = 0.5
     let out = dir.path().join("out");
     let o = bench_in(dir.path(), &[&"sweep", &spec, &"--out", &out]);
     assert!(!o.status.success(), "a failed cell fails the sweep");
-    assert!(text(&o).contains("5 failed"), "{}", text(&o));
+    assert!(text(&o).contains("6 failed"), "{}", text(&o));
     let t = Table::read(&out.join("summary.csv")).unwrap();
     assert_eq!(t.rows.len(), 8);
     let row = |c: u32, p: u32| {
@@ -267,14 +267,18 @@ settle_time_s = 0.5
             "{id}: no results folder"
         );
     }
-    let (id, status, error, _) = row(50, 50);
-    assert_eq!(status, "failed", "{id}");
-    assert!(error.contains("unstable"), "{id}: {error}");
-    assert!(out.join("cells").join(&id).join("summary.csv").is_file());
-    // A 50 Hz controller on 1 kHz physics is slow but stable: it runs and is recorded.
-    let (id, status, error, rmse) = row(50, 1000);
-    assert_eq!((status.as_str(), error.as_str()), ("ok", ""), "{id}");
-    assert!(rmse.parse::<f64>().unwrap().is_finite(), "{id}: {rmse}");
+    // A 50 Hz controller loses the arm: at 50 Hz physics it goes unstable and a link hits
+    // the surface first; at 1 kHz physics a link hits the surface. Both stop, recorded,
+    // with the reason.
+    for (c, p) in [(50, 50), (50, 1000)] {
+        let (id, status, error, _) = row(c, p);
+        assert_eq!(status, "failed", "{id}");
+        assert!(
+            error.contains("collision") || error.contains("unstable"),
+            "{id}: {error}"
+        );
+        assert!(out.join("cells").join(&id).join("summary.csv").is_file());
+    }
 }
 
 const SUITE_GOOD: &str = r#"

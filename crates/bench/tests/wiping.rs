@@ -346,6 +346,26 @@ fn the_default_force_rate_is_the_better_one() {
     );
 }
 
+/// Arm links and the tool holder collide with the surface: on a wall the controller
+/// believes horizontal, the wrist touches the wall during the approach, and the run stops
+/// naming what touched (MuJoCo's own contact between a link geom and the surface).
+#[test]
+fn a_link_touching_the_surface_stops_the_run_and_says_which() {
+    let ls = scenario::load(&file("wipe_wall_believed_flat")).unwrap();
+    let out = bench::runner::run(&ls, None).unwrap();
+    let why = &out.summary.stopped_reason;
+    println!("{why}");
+    assert!(why.starts_with("collision:"), "{why}");
+    assert!(
+        why.contains("link7") && why.contains("surface_geom"),
+        "{why}"
+    );
+    assert!(
+        !out.records.is_empty(),
+        "the ticks before the collision are recorded"
+    );
+}
+
 /// The demonstration's loader names the file when it is malformed, before anything runs.
 #[test]
 fn a_malformed_demonstration_is_refused_with_its_file_named() {

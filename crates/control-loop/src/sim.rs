@@ -72,6 +72,9 @@ pub struct ContactTruth {
     /// The true tool-centre-point pose, world (the controller sees it through the
     /// encoders).
     pub tool_pose: Isometry3<f64>,
+    /// A contact that is not the pad's with the surface: an arm link or the tool holder
+    /// touching the surface (geom ids: the toucher, then the surface). `None` normally.
+    pub collision: Option<(usize, usize)>,
 }
 
 impl ContactTruth {
@@ -356,6 +359,19 @@ impl Simulation {
         Ok(())
     }
 
+    /// The name of geom `id`, or `a geom of body NAME` when it has none (for messages).
+    pub fn geom_name(&self, id: usize) -> String {
+        let model = self.scene.model();
+        if let Some(name) = model.id_to_name(MjtObjBase::mjOBJ_GEOM, id) {
+            return name.to_string();
+        }
+        let body = model.geom_bodyid()[id] as usize;
+        let body = model
+            .id_to_name(MjtObjBase::mjOBJ_BODY, body)
+            .unwrap_or("(unnamed)");
+        format!("a geom of body {body}")
+    }
+
     /// Ground truth of the pad-surface contact (for metrics, never for the controller).
     pub fn contact_truth(&self, last_point: Point3<f64>) -> ContactTruth {
         let ids = &self.scene.ids;
@@ -366,12 +382,21 @@ impl Simulation {
         let mut weighted = Vector3::zeros();
         let mut weight = 0.0;
         let mut contacts = 0;
+        let mut collision = None;
         for (i, c) in data.contact().iter().enumerate() {
-            let pad_first =
-                c.geom[0] as usize == ids.pad_geom && c.geom[1] as usize == ids.surface_geom;
-            let pad_second =
-                c.geom[1] as usize == ids.pad_geom && c.geom[0] as usize == ids.surface_geom;
-            if !(pad_first || pad_second) || c.exclude != 0 || c.efc_address < 0 {
+            let (g0, g1) = (c.geom[0] as usize, c.geom[1] as usize);
+            let pad_first = g0 == ids.pad_geom && g1 == ids.surface_geom;
+            let pad_second = g1 == ids.pad_geom && g0 == ids.surface_geom;
+            if c.exclude != 0 || c.efc_address < 0 {
+                continue;
+            }
+            if !(pad_first || pad_second) {
+                // Only links and the holder collide besides the pad (models/panda_arm.xml).
+                collision = Some(if g1 == ids.surface_geom {
+                    (g0, g1)
+                } else {
+                    (g1, g0)
+                });
                 continue;
             }
             contacts += 1;
@@ -402,6 +427,7 @@ impl Simulation {
             },
             surface_pose,
             tool_pose: site_pose(data, ids.tcp_site),
+            collision,
         }
     }
 }
