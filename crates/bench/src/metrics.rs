@@ -73,6 +73,10 @@ pub struct Summary {
     /// surface, which a controller that does not follow a moving surface gets wrong even
     /// when it tracks its own belief (mm).
     pub surface_path_rmse_mm: f64,
+    /// Smallest manipulability of the arm (`sqrt(det(J J^T))`, see
+    /// [`crate::record::manipulability`]) over every tick of the run: how close the path
+    /// came to a singularity.
+    pub manipulability_min: f64,
     /// Peak contact force in the touch-down period (period 0) of the first execution (N):
     /// the approach end, the first contact and the first oscillation.
     pub touchdown_force_max: f64,
@@ -355,6 +359,10 @@ pub fn summarize(records: &[TickRecord], info: RunInfo<'_>) -> Summary {
             rms(window.iter().map(|r| r.tilt_error_deg))
         },
         surface_path_rmse_mm: w.surface_path_rmse_mm,
+        manipulability_min: records
+            .iter()
+            .map(|r| r.manipulability)
+            .fold(f64::NAN, f64::min),
         touchdown_force_max: w.touchdown_force_max,
         touchdown_rmse: w.touchdown_rmse,
         touchdown_settle_s: w.touchdown_settle_s,
@@ -566,6 +574,7 @@ mod tests {
                         tilt_error_deg: 1.0,
                         surface_height: 0.0,
                         torque_clipped: 0,
+                        manipulability: 0.05,
                     });
                     t += 0.1;
                 }

@@ -72,6 +72,17 @@ pub struct TickRecord {
     pub surface_height: f64,
     /// Number of joints whose torque was clipped at its limit this tick.
     pub torque_clipped: u8,
+    /// Yoshikawa's manipulability of the arm at the tool-centre point,
+    /// `sqrt(det(J J^T))` of the 6 x 7 Jacobian (m^3 rad^3 scale; 0 at a singularity).
+    pub manipulability: f64,
+}
+
+/// Yoshikawa's manipulability `sqrt(det(J J^T))` of a Jacobian.
+pub fn manipulability(jacobian: &controllers::Jacobian) -> f64 {
+    (jacobian * jacobian.transpose())
+        .determinant()
+        .max(0.0)
+        .sqrt()
 }
 
 /// One period of the demonstration, as written to `demonstration.csv`: what
@@ -154,6 +165,7 @@ impl TickRecord {
             tilt_error_deg: tilt_error_deg(&truth.tool_pose.rotation, &truth.surface_pose),
             surface_height,
             torque_clipped: torque_clipped as u8,
+            manipulability: manipulability(&obs.jacobian),
         }
     }
 }
