@@ -36,14 +36,13 @@ fn distinct(t: &Table, column: &str) -> Vec<String> {
 pub fn markdown(t: &Table) -> String {
     let rates = distinct(t, RATE);
     let mut s = String::from(
-        "# Friction model against the timestep\n\nConverged RMSE (N, MuJoCo's contact force, last three periods of the last execution) and contact loss on `wipe_flat`, realistic sensing, control at 1 kHz, by the pad-surface pair's `solreffriction` and the physics rate.\n\n| solreffriction |",
+        "# Friction model against the timestep\n\nConverged RMSE (N, MuJoCo's contact force, last three periods of the last execution) and contact loss on `wipe_flat`, realistic sensing, control at 1 kHz, by the pad-surface pair's `solreffriction` and the physics rate.\n\n",
     );
-    for r in &rates {
-        let _ = write!(s, " {r} Hz |");
-    }
-    s.push_str("\n|---|");
-    s.push_str(&"---|".repeat(rates.len()));
-    s.push('\n');
+    let columns: Vec<String> = rates.iter().map(|r| format!("{r} Hz")).collect();
+    s.push_str(&sweep::table::markdown_header(
+        &["solreffriction"],
+        &columns,
+    ));
     for imp in distinct(t, IMPEDANCE) {
         let _ = write!(s, "| {imp} |");
         for rate in &rates {

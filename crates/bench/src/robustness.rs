@@ -91,14 +91,13 @@ pub fn markdown(points: &[Point]) -> String {
     let noises = axis(points, |p| p.noise_n);
     let latencies = axis(points, |p| p.latency_ms);
     let mut s = String::from(
-        "# Robustness to the wrist sensor\n\nConverged RMSE (N, MuJoCo's contact force, last three periods of the last execution) on `wipe_incline_10deg_unknown`, by wrist noise (standard deviation) and latency; every other sensor as in the realistic preset. `stopped` means the run did not stay stable (force limit or unstable simulation).\n\n| method | latency (ms) |",
+        "# Robustness to the wrist sensor\n\nConverged RMSE (N, MuJoCo's contact force, last three periods of the last execution) on `wipe_incline_10deg_unknown`, by wrist noise (standard deviation) and latency; every other sensor as in the realistic preset. `stopped` means the run did not stay stable (force limit or unstable simulation).\n\n",
     );
-    for n in &noises {
-        let _ = write!(s, " noise {n} N |");
-    }
-    s.push_str("\n|---|---|");
-    s.push_str(&"---|".repeat(noises.len()));
-    s.push('\n');
+    let columns: Vec<String> = noises.iter().map(|n| format!("noise {n} N")).collect();
+    s.push_str(&sweep::table::markdown_header(
+        &["method", "latency (ms)"],
+        &columns,
+    ));
     for m in methods(points) {
         for l in &latencies {
             let _ = write!(s, "| {m} | {l} |");

@@ -136,3 +136,22 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
         SweepError::io(path, e)
     })
 }
+
+/// The header and separator rows of a Markdown table whose first columns are `keys` and
+/// whose other columns are `columns`, each row ending in a newline.
+pub fn markdown_header(keys: &[&str], columns: &[String]) -> String {
+    let mut s = String::from("|");
+    for k in keys
+        .iter()
+        .map(|k| k.to_string())
+        .chain(columns.iter().cloned())
+    {
+        s.push(' ');
+        s.push_str(&k);
+        s.push_str(" |");
+    }
+    s.push_str("\n|");
+    s.push_str(&"---|".repeat(keys.len() + columns.len()));
+    s.push('\n');
+    s
+}
