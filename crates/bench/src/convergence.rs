@@ -20,21 +20,9 @@ pub fn default_spec() -> PathBuf {
     crate::scenario::project_root().join("scenarios/sweeps/convergence.toml")
 }
 
-/// The distinct values of `column`, in the order they first appear.
-fn distinct(t: &Table, column: &str) -> Vec<String> {
-    let mut v: Vec<String> = Vec::new();
-    for r in 0..t.rows.len() {
-        let x = t.get(r, column).unwrap_or("").to_string();
-        if !v.contains(&x) {
-            v.push(x);
-        }
-    }
-    v
-}
-
 /// The table of a convergence sweep's summary.
 pub fn markdown(t: &Table) -> String {
-    let rates = distinct(t, RATE);
+    let rates = t.distinct(RATE);
     let mut s = String::from(
         "# Friction model against the timestep\n\nConverged RMSE (N, MuJoCo's contact force, last three periods of the last execution) and contact loss on `wipe_flat`, realistic sensing, control at 1 kHz, by the pad-surface pair's `solreffriction` and the physics rate.\n\n",
     );
@@ -43,7 +31,7 @@ pub fn markdown(t: &Table) -> String {
         &["solreffriction"],
         &columns,
     ));
-    for imp in distinct(t, IMPEDANCE) {
+    for imp in t.distinct(IMPEDANCE) {
         let _ = write!(s, "| {imp} |");
         for rate in &rates {
             let row = (0..t.rows.len()).find(|&r| {

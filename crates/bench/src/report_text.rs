@@ -53,14 +53,7 @@ fn value(t: &Table, method: &str, case: &str, column: &str) -> f64 {
 }
 
 fn cases(t: &Table) -> Vec<String> {
-    let mut v: Vec<String> = Vec::new();
-    for r in 0..t.rows.len() {
-        let c = t.get(r, "case").unwrap_or("").to_string();
-        if !v.contains(&c) {
-            v.push(c);
-        }
-    }
-    v
+    t.distinct("case")
 }
 
 fn fmt(v: f64) -> String {

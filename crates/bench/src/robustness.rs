@@ -77,13 +77,7 @@ fn axis(points: &[Point], f: impl Fn(&Point) -> f64) -> Vec<f64> {
 }
 
 fn methods(points: &[Point]) -> Vec<String> {
-    let mut v: Vec<String> = Vec::new();
-    for p in points {
-        if !v.contains(&p.method) {
-            v.push(p.method.clone());
-        }
-    }
-    v
+    sweep::table::distinct(points.iter().map(|p| p.method.clone()))
 }
 
 /// The Markdown table: one row per method and latency, one column per noise level.

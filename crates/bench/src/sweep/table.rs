@@ -155,3 +155,21 @@ pub fn markdown_header(keys: &[&str], columns: &[String]) -> String {
     s.push('\n');
     s
 }
+
+/// The distinct items, in the order they first appear.
+pub fn distinct<T: PartialEq>(items: impl IntoIterator<Item = T>) -> Vec<T> {
+    let mut v: Vec<T> = Vec::new();
+    for x in items {
+        if !v.contains(&x) {
+            v.push(x);
+        }
+    }
+    v
+}
+
+impl Table {
+    /// The distinct values of `column` (empty where absent), in row order.
+    pub fn distinct(&self, column: &str) -> Vec<String> {
+        distinct((0..self.rows.len()).map(|r| self.get(r, column).unwrap_or("").to_string()))
+    }
+}
