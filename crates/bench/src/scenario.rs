@@ -188,6 +188,10 @@ pub struct SceneConfig {
     /// Stiffness of the pad's spring (N/m; the scene's 2000, a sponge, when absent; 20000
     /// is a brush).
     pub pad_stiffness_n_per_m: Option<f64>,
+    /// Where the surface rig's hinge stands in the world (m, x y z; the scene's
+    /// `[0.55, 0.0, 0.55]` when absent). A fixture placement, chosen per class of task
+    /// (the rotating surfaces), never per surface. Each coordinate within -2..2 m.
+    pub rig_pivot_m: Option<[f64; 3]>,
 }
 
 impl SceneConfig {
@@ -197,6 +201,7 @@ impl SceneConfig {
             friction: self.friction,
             solreffriction: self.solreffriction,
             pad_stiffness_n_per_m: self.pad_stiffness_n_per_m,
+            rig_pivot_m: self.rig_pivot_m,
         }
     }
 }
@@ -212,6 +217,7 @@ impl Default for SceneConfig {
             friction: None,
             solreffriction: None,
             pad_stiffness_n_per_m: None,
+            rig_pivot_m: None,
         }
     }
 }
@@ -559,6 +565,13 @@ impl Scenario {
         if let Some(k) = self.scene.pad_stiffness_n_per_m {
             positive(k, "scene.pad_stiffness_n_per_m")?;
         }
+        if let Some(p) = self.scene.rig_pivot_m {
+            if !p.iter().all(|c| c.is_finite() && c.abs() <= 2.0) {
+                return Err(format!(
+                    "field `scene.rig_pivot_m` must have each coordinate within -2..2 m (got {p:?})"
+                ));
+            }
+        }
         Ok(())
     }
 }
@@ -718,6 +731,10 @@ mod tests {
             (
                 "[scene]\npad_stiffness_n_per_m = 0.0\n",
                 "scene.pad_stiffness_n_per_m",
+            ),
+            (
+                "[scene]\nrig_pivot_m = [0.5, 0.0, 9.0]\n",
+                "scene.rig_pivot_m",
             ),
             (
                 "[sensing]\nwrist.noise_force_n = -1.0\n",

@@ -96,17 +96,26 @@ fn friction_and_stiff_tool_scenarios_hold_the_force() {
     }
 }
 
-/// Rotating and translating surfaces: converged RMSE <= 0.5 N, path <= 3 mm.
+/// Rotating and translating surfaces: converged RMSE <= 0.5 N, path <= 3 mm; the fast and
+/// combined motions (+-30 degrees at 0.5 Hz, +-3 cm at 0.5 Hz, both at once): converged
+/// RMSE <= 0.8 N (issue 10's bounds). Their path error is reported, not bounded: at 0.5 Hz
+/// the virtual leader's lag behind the tracker shows in it (6-7 mm).
 #[test]
 fn moving_surfaces_are_followed() {
-    for name in ["wipe_rotating", "wipe_translating"] {
+    for (name, force, path) in [
+        ("wipe_rotating", 0.5, 3.0),
+        ("wipe_translating", 0.5, 3.0),
+        ("wipe_rotating_fast", 0.8, f64::INFINITY),
+        ("wipe_translating_fast", 0.8, f64::INFINITY),
+        ("wipe_rotating_translating", 0.8, f64::INFINITY),
+    ] {
         let s = run(name, &[set("wiping.executions", 2)]).summary;
         println!(
             "{name}: converged {:.3} N, path {:.2} mm",
             s.converged_rmse, s.path_rmse_mm
         );
-        assert!(s.converged_rmse <= 0.5, "{name}: {s:?}");
-        assert!(s.path_rmse_mm <= 3.0, "{name}: {s:?}");
+        assert!(s.converged_rmse <= force, "{name}: {s:?}");
+        assert!(s.path_rmse_mm <= path, "{name}: {s:?}");
         assert!(s.contact_loss_fraction <= 0.01, "{name}: {s:?}");
     }
 }

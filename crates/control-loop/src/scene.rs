@@ -194,6 +194,10 @@ pub struct ModelOverrides {
     pub solreffriction: Option<[f64; 2]>,
     /// Stiffness of the pad's slide joint `pad_slide` (N/m; the MJCF's 2000 is a sponge).
     pub pad_stiffness_n_per_m: Option<f64>,
+    /// Where the surface rig's hinge sits in the world (m): the position of the body
+    /// `surface_mount` (the MJCF's `0.55 0 0.55` when absent). Moving it is moving the
+    /// workpiece's fixture relative to the robot's base.
+    pub rig_pivot_m: Option<[f64; 3]>,
 }
 
 /// A loaded scene: MuJoCo model and data plus the resolved indices.
@@ -301,6 +305,12 @@ fn apply_overrides(
             .name_to_id(MjtObjBase::mjOBJ_JOINT, "pad_slide")
             .ok_or_else(|| missing("joint", "pad_slide"))?;
         model.jnt_stiffness_mut()[joint] = k;
+    }
+    if let Some(p) = o.rig_pivot_m {
+        let mount = model
+            .name_to_id(MjtObjBase::mjOBJ_BODY, "surface_mount")
+            .ok_or_else(|| missing("body", "surface_mount"))?;
+        model.body_pos_mut()[mount] = p;
     }
     Ok(())
 }
