@@ -1,5 +1,5 @@
 <!-- surface_cylinder.xml: the surface rig of surface_plane.xml (tilt hinge + normal slide) carrying the
-     height field `cylinder` (surface_cylinder_hfield.xml): a cylinder of radius 0.2 m, axis along y (an arm, a back), apex at P, that the
+     primitive surface_geom: a cylinder of radius 0.2 m, axis along y (an arm, a back), apex at P, that the
      controller does not know. Included inside <worldbody> by wiping_scene_cylinder.xml; see
      README.md. -->
 <mujoco>
@@ -25,8 +25,10 @@
         <!-- 4 kg, box-like inertia of a 0.5 x 0.5 x 0.02 slab, COM put at P -->
         <inertial pos="0 0 0" mass="4.0" diaginertia="0.0835 0.0835 0.1667"/>
         <joint name="surface_shift" type="slide" axis="0 0 1" range="-0.05 0.05"/>
-        <!-- the height field of surface_cylinder_hfield.xml, lowered so that its apex is at P -->
-        <geom name="surface_geom" type="hfield" hfield="cylinder" pos="0 0 -0.067712"
+        <!-- a cylinder of radius 0.2 m, axis along y (an arm, a back), apex at P: a MuJoCo primitive, so the pad touches it at one point with
+             the surface's own normal (a height field's prisms also pushed the pad sideways
+             through their walls: contact normals of (-0.7, 0.7, 0) carrying 5 N) -->
+        <geom name="surface_geom" type="cylinder" size="0.2 0.15" pos="0 0 -0.2" quat="0.7071068 0.7071068 0 0"
               contype="0" conaffinity="2" density="0" rgba="0.6 0.55 0.7 1"/>
         <!-- z = outward normal, x = in-plane (world x at zero tilt), y = world y -->
         <site name="surface_frame" pos="0 0 0" quat="1 0 0 0" size="0.01" rgba="0 0 1 1" group="2"/>

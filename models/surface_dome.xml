@@ -1,5 +1,5 @@
 <!-- surface_dome.xml: the surface rig of surface_plane.xml (tilt hinge + normal slide) carrying the
-     height field `dome` (surface_dome_hfield.xml): a spherical dome of radius 0.3 m, apex at P, that the
+     primitive surface_geom: a spherical dome of radius 0.3 m, apex at P, that the
      controller does not know. Included inside <worldbody> by wiping_scene_dome.xml; see
      README.md. -->
 <mujoco>
@@ -25,8 +25,10 @@
         <!-- 4 kg, box-like inertia of a 0.5 x 0.5 x 0.02 slab, COM put at P -->
         <inertial pos="0 0 0" mass="4.0" diaginertia="0.0835 0.0835 0.1667"/>
         <joint name="surface_shift" type="slide" axis="0 0 1" range="-0.05 0.05"/>
-        <!-- the height field of surface_dome_hfield.xml, lowered so that its apex is at P -->
-        <geom name="surface_geom" type="hfield" hfield="dome" pos="0 0 -0.087868"
+        <!-- a sphere of radius 0.3 m (a dome), apex at P: a MuJoCo primitive, so the pad touches it at one point with
+             the surface's own normal (a height field's prisms also pushed the pad sideways
+             through their walls: contact normals of (-0.7, 0.7, 0) carrying 5 N) -->
+        <geom name="surface_geom" type="sphere" size="0.3" pos="0 0 -0.3"
               contype="0" conaffinity="2" density="0" rgba="0.6 0.55 0.7 1"/>
         <!-- z = outward normal, x = in-plane (world x at zero tilt), y = world y -->
         <site name="surface_frame" pos="0 0 0" quat="1 0 0 0" size="0.01" rgba="0 0 1 1" group="2"/>

@@ -17,7 +17,6 @@
     <geom contype="0" conaffinity="0"/>
   </default>
 
-  <include file="surface_dome_hfield.xml"/>
   <include file="panda_arm.xml"/>
 
   <worldbody>

@@ -260,100 +260,6 @@ pub mod bump {
     }
 }
 
-/// Curved surfaces the controller does not know, as MuJoCo height fields with their apex at
-/// the surface frame's origin (the believed plane touches them there): a cylinder with its
-/// axis along y (an arm or a back) and a spherical dome.
-pub mod curved {
-    use std::fmt::Write as _;
-
-    /// Half-size of the height fields (m), as the bump's.
-    pub const HALF_SIZE_M: f64 = 0.15;
-    /// Grid points per side.
-    pub const SAMPLES: usize = 81;
-
-    /// One curved surface.
-    #[derive(Debug, Clone, Copy)]
-    pub struct Curved {
-        /// Asset name (`hfield`).
-        pub name: &'static str,
-        /// Output path, relative to the project root.
-        pub path: &'static str,
-        /// Radius of curvature (m).
-        pub radius_m: f64,
-        /// Whether it curves along y too (a dome) or only along x (a cylinder).
-        pub dome: bool,
-    }
-
-    /// The shipped curved surfaces: a cylinder of radius 0.2 m, a dome of radius 0.3 m.
-    pub const SURFACES: [Curved; 2] = [
-        Curved {
-            name: "cylinder",
-            path: "models/surface_cylinder_hfield.xml",
-            radius_m: 0.2,
-            dome: false,
-        },
-        Curved {
-            name: "dome",
-            path: "models/surface_dome_hfield.xml",
-            radius_m: 0.3,
-            dome: true,
-        },
-    ];
-
-    impl Curved {
-        /// Height over the surface frame's plane at (x, y) (m, 0 at the apex, negative
-        /// elsewhere).
-        pub fn height(&self, x: f64, y: f64) -> f64 {
-            let r2 = x * x + if self.dome { y * y } else { 0.0 };
-            (self.radius_m * self.radius_m - r2).sqrt() - self.radius_m
-        }
-
-        /// The drop from the apex to the lowest grid point (m): the height field's range.
-        pub fn depth_m(&self) -> f64 {
-            -self.height(HALF_SIZE_M, HALF_SIZE_M)
-        }
-
-        /// The MJCF text of the height field.
-        pub fn generate(&self) -> String {
-            let depth = self.depth_m();
-            let mut elevation = String::new();
-            for r in 0..SAMPLES {
-                let y = -HALF_SIZE_M + 2.0 * HALF_SIZE_M * r as f64 / (SAMPLES - 1) as f64;
-                elevation.push_str("\n      ");
-                for c in 0..SAMPLES {
-                    let x = -HALF_SIZE_M + 2.0 * HALF_SIZE_M * c as f64 / (SAMPLES - 1) as f64;
-                    let _ = write!(elevation, "{:.5} ", (self.height(x, y) + depth) / depth);
-                }
-            }
-            let what = if self.dome {
-                "a spherical dome"
-            } else {
-                "a cylinder with its axis along y"
-            };
-            format!(
-                r#"<!-- {file}: written by `cargo xtask gen-demo` (xtask/src/gen_demo.rs); do not edit.
-     An unknown curved surface: {what} of radius {r} m, apex at the surface frame's origin,
-     height h = sqrt({r}^2 - r^2) - {r} m over the frame's plane, sampled on a {n} x {n} grid over
-     +-{half} m ({d:.4} m deep at the corners). The geom sits {d:.4} m below the frame so that
-     the apex is at z = 0. -->
-<mujoco>
-  <asset>
-    <hfield name="{name}" nrow="{n}" ncol="{n}" size="{half} {half} {d:.6} 0.01" elevation="{elevation}
-    "/>
-  </asset>
-</mujoco>
-"#,
-                file = self.path.trim_start_matches("models/"),
-                r = self.radius_m,
-                n = SAMPLES,
-                half = HALF_SIZE_M,
-                d = depth,
-                name = self.name,
-            )
-        }
-    }
-}
-
 /// Writes the demonstration of `shape` (every shape when `None`) to `path` (default
 /// [`Shape::default_path`] under the root; `path` needs a shape), and the bump's height
 /// field.
@@ -384,12 +290,6 @@ pub fn run(shape: Option<Shape>, seed: u64, path: Option<&Path>) -> anyhow::Resu
     std::fs::write(&bump_path, bump::generate())
         .map_err(|e| anyhow::anyhow!("{}: {e}", bump_path.display()))?;
     println!("wrote {}", bump_path.display());
-    for c in curved::SURFACES {
-        let path = crate::project_root().join(c.path);
-        std::fs::write(&path, c.generate())
-            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-        println!("wrote {}", path.display());
-    }
     Ok(())
 }
 
@@ -460,18 +360,12 @@ mod tests {
     }
 
     #[test]
-    fn the_shipped_height_fields_are_the_generated_ones() {
-        for c in curved::SURFACES {
-            let shipped = std::fs::read_to_string(crate::project_root().join(c.path)).unwrap();
-            assert_eq!(
-                shipped,
-                c.generate(),
-                "regenerate with `cargo xtask gen-demo`"
-            );
-        }
-        assert!(
-            (curved::SURFACES[0].height(0.0, 0.1)).abs() < 1e-12,
-            "a cylinder along y"
+    fn the_shipped_height_field_is_the_generated_one() {
+        let shipped = std::fs::read_to_string(crate::project_root().join(bump::PATH)).unwrap();
+        assert_eq!(
+            shipped,
+            bump::generate(),
+            "regenerate with `cargo xtask gen-demo`"
         );
     }
 

@@ -44,10 +44,13 @@ pub fn load_simulation(ls: &LoadedScenario) -> Result<(Simulation, RobotInfo)> {
             source,
         }
     })?;
+    let (tool_com, tcp_offset) = sim.tool_geometry();
     let robot = RobotInfo {
         control_dt: sim.control_dt(),
         tool_mass: sim.ids().tool_mass,
         gravity: Vector3::new(0.0, 0.0, -9.81),
+        tool_com,
+        tcp_offset,
     };
     Ok((sim, robot))
 }

@@ -63,7 +63,10 @@ pub struct ContactTruth {
     pub contacts: usize,
     /// Net contact force on the pad, world frame (N).
     pub force_on_pad: Vector3<f64>,
-    /// Normal force: `force_on_pad` along the true surface normal (N, positive when pressing).
+    /// Normal force (N, positive when pressing): the sum of the contacts' normal forces,
+    /// each along the surface's own normal at its point (MuJoCo's contact frames), over the
+    /// contacts on the surface's face (not a height field's prism walls). On a plane it is
+    /// `force_on_pad` along the plane's normal.
     pub normal_force: f64,
     /// Force-weighted contact point, world (m); the last one when not in contact.
     pub point: Point3<f64>,
@@ -208,6 +211,21 @@ impl Simulation {
     /// Resolved indices.
     pub fn ids(&self) -> &SceneIds {
         &self.scene.ids
+    }
+
+    /// The tool's centre of mass and the tool-centre point, both in the wrist sensor's
+    /// frame (m), at the current state (the pad's spring at its present extension): the
+    /// facts a robot's tool configuration holds (a Franka's load `F_x_Cload`, `F_T_EE`).
+    pub fn tool_geometry(&self) -> (Vector3<f64>, Vector3<f64>) {
+        let ids = &self.scene.ids;
+        let data = &self.scene.data;
+        let sensor = site_pose(data, ids.wrist_site);
+        let com = Point3::from(vec3(&data.subtree_com()[ids.tool_body], 0));
+        let tcp = Point3::from(site_pose(data, ids.tcp_site).translation.vector);
+        (
+            sensor.inverse_transform_point(&com).coords,
+            sensor.inverse_transform_point(&tcp).coords,
+        )
     }
 
     /// Control period (s).
@@ -377,10 +395,11 @@ impl Simulation {
         let ids = &self.scene.ids;
         let data = &self.scene.data;
         let surface_pose = site_pose(data, ids.surface_site);
-        let normal = surface_pose.rotation * Vector3::z();
+        let frame_normal = surface_pose.rotation * Vector3::z();
         let mut force = Vector3::zeros();
         let mut weighted = Vector3::zeros();
         let mut weight = 0.0;
+        let mut normal_force = 0.0;
         let mut contacts = 0;
         let mut collision = None;
         for (i, c) in data.contact().iter().enumerate() {
@@ -409,11 +428,19 @@ impl Simulation {
             let on_second = frame.transpose() * Vector3::new(f[0], f[1], f[2]);
             let on_pad = if pad_second { on_second } else { -on_second };
             force += on_pad;
+            // Row 0 of the contact frame is the surface's own normal at that point (on a
+            // curved surface it differs from the surface frame's z): f[0] is the pressure
+            // there, friction excluded. A height field's prisms also touch the pad through
+            // their side walls (normals square to the frame's z, seen carrying 5 N) and push
+            // it sideways: those count in the net force, not as pressure.
+            let n_i = Vector3::new(c.frame[0], c.frame[1], c.frame[2]);
+            if n_i.dot(&frame_normal).abs() >= 0.5 {
+                normal_force += f[0];
+            }
             let w = f[0].abs();
             weighted += w * Vector3::new(c.pos[0], c.pos[1], c.pos[2]);
             weight += w;
         }
-        let normal_force = force.dot(&normal);
         let in_contact = weight > 1e-9;
         ContactTruth {
             in_contact,

@@ -119,8 +119,13 @@ fn control_rate_must_divide_physics_rate() {
 fn wrist_reading_at_rest_is_tool_weight() {
     let rates = Rates::default();
     let mut sim = Simulation::load(&scene_file(), rates).unwrap();
-    // Hold the arm by gravity compensation until the pad spring settles.
+    // The wrist turned 0.6 rad off the home posture, so the tool's weight has a moment.
     let mut obs = Observation::default();
+    sim.observe(&mut obs);
+    let mut q = obs.q;
+    q[5] += 0.6;
+    sim.set_arm_posture(&q);
+    // Hold the arm by gravity compensation until the pad spring settles.
     for _ in 0..500 {
         sim.observe(&mut obs);
         let tau = obs.bias - obs.dq * 5.0;
@@ -143,15 +148,32 @@ fn wrist_reading_at_rest_is_tool_weight() {
         controllers::wrist::SENSOR_SIGN * m * g,
         epsilon = 2e-3
     );
+    let (tool_com, tcp_offset) = sim.tool_geometry();
     let comp = WristCompensation {
         tool_mass: m,
         gravity: g,
         bias: Vector3::zeros(),
+        tool_com,
+        tcp_offset,
+        torque_bias: Vector3::zeros(),
     };
     assert!(
         comp.external_force(&obs.wrist_force, &obs.wrist_frame)
             .norm()
             < 2e-3
+    );
+    // The torque channels: the weight's moment about the sensor, from the tool's centre of
+    // mass, leaves no moment about the tcp. Tolerance 0.2 mN m: the 2 mN above times the
+    // 9 cm to the tcp, plus the pad's sag moving its centre of mass by a fraction of a mm.
+    let moment = comp.external_torque_at_tcp(&obs.wrist_force, &obs.wrist_torque, &obs.wrist_frame);
+    assert!(
+        moment.norm() < 2e-4,
+        "free-air moment about the tcp {moment:?} N m"
+    );
+    assert!(
+        obs.wrist_torque.norm() > 5e-3,
+        "the weight's moment must be in the reading (else the test proves nothing): {:?}",
+        obs.wrist_torque
     );
 }
 

@@ -15,8 +15,12 @@ pub struct RobotInfo {
     pub control_dt: f64,
     /// Mass below the wrist sensor (kg): the tool and the pad. Typically 0.2-1 kg.
     pub tool_mass: f64,
-    /// Gravity in the world (K·m), usually (0, 0, -9.81).
+    /// Gravity in the world (m/s^2), usually (0, 0, -9.81).
     pub gravity: Vector3<f64>,
+    /// Centre of mass of everything below the wrist sensor, in the sensor frame (m).
+    pub tool_com: Vector3<f64>,
+    /// The tool-centre point (the pad's face centre) in the wrist sensor's frame (m).
+    pub tcp_offset: Vector3<f64>,
 }
 
 /// What a controller exposes about its last tick, for the records and the safety layer.

@@ -10,11 +10,13 @@
 //!   execution, one tick, a hook between executions (learning), telemetry.
 //! - [`impedance`]: the Cartesian impedance law every method drives the arm with.
 //! - [`wrist`]: tool-weight compensation and the low-pass filter of the wrist force.
+//! - [`align`]: the pad's orientation following the surface, from the wrist torque.
 //! - [`press`]: the foundation's press task (PI force loop).
 //! - [`wiping`]: the wiping methods: the paper's CC-DMP with LWPR, and the baselines.
 
 #![warn(missing_docs)]
 
+pub mod align;
 pub mod approach;
 pub mod controller;
 pub mod error;

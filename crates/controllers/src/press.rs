@@ -115,8 +115,7 @@ impl Controller for PressController {
         let force = self.tare.normal_force(
             &mut self.compensation,
             (dt_ticks(obs.time), dt_ticks(self.approach_time_s)),
-            &obs.wrist_force,
-            &obs.wrist_frame,
+            obs,
             &normal,
         );
         let filtered = self.filter.update(force);

@@ -11,6 +11,8 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
+use crate::Observation;
+
 /// The sign that relates MuJoCo's `force` sensor reading to the force the tool exerts on
 /// the flange: `R * reading = SENSOR_SIGN * (force of tool on flange)`. MuJoCo reports
 /// the force the parent (flange) exerts on the child (tool), so the sign is -1: a tool
@@ -28,6 +30,14 @@ pub struct WristCompensation {
     /// The sensor's zero offset, sensor frame (N), subtracted from every reading; set by
     /// [`Tare`], zero until then.
     pub bias: Vector3<f64>,
+    /// Centre of mass of the tool and pad in the sensor frame (m); its weight's moment is
+    /// removed from the torque reading.
+    pub tool_com: Vector3<f64>,
+    /// The tool-centre point (the pad's face centre) in the sensor frame (m), about which
+    /// [`WristCompensation::external_torque_at_tcp`] reports the torque.
+    pub tcp_offset: Vector3<f64>,
+    /// The torque channels' zero offset, sensor frame (N m); set by [`Tare`].
+    pub torque_bias: Vector3<f64>,
 }
 
 impl WristCompensation {
@@ -37,7 +47,38 @@ impl WristCompensation {
             tool_mass: robot.tool_mass,
             gravity: robot.gravity,
             bias: Vector3::zeros(),
+            tool_com: robot.tool_com,
+            tcp_offset: robot.tcp_offset,
+            torque_bias: Vector3::zeros(),
         }
+    }
+
+    /// What a bias-free torque channel reads in free air in `frame` (sensor frame, N m):
+    /// the moment of the tool's weight about the sensor.
+    pub fn free_air_torque_reading(&self, frame: &UnitQuaternion<f64>) -> Vector3<f64> {
+        let moment = (frame * self.tool_com).cross(&(self.tool_mass * self.gravity));
+        SENSOR_SIGN * (frame.inverse() * moment)
+    }
+
+    /// The moment the environment exerts on the tool about the tool-centre point, world
+    /// frame (N m), from the raw force and torque readings (sensor frame).
+    ///
+    /// Moment balance about the sensor: `T_flange_on_tool + c x m g + T_env = 0` with `c`
+    /// the centre of mass; the reading in the world is `-SENSOR_SIGN * T_flange_on_tool`,
+    /// so `T_env = SENSOR_SIGN * R t - c x m g`; moved to the tool-centre point `p`:
+    /// `T_env - p x F_env`. A flat pad pressed at a point `r` off its centre with normal
+    /// force `F n` reads `r x F n` here: the tangential part says where the contact is.
+    pub fn external_torque_at_tcp(
+        &self,
+        force_reading: &Vector3<f64>,
+        torque_reading: &Vector3<f64>,
+        frame: &UnitQuaternion<f64>,
+    ) -> Vector3<f64> {
+        let weight = self.tool_mass * self.gravity;
+        let about_sensor = SENSOR_SIGN * (frame * (torque_reading - self.torque_bias))
+            - (frame * self.tool_com).cross(&weight);
+        let force = self.external_force(force_reading, frame);
+        about_sensor - (frame * self.tcp_offset).cross(&force)
     }
 
     /// What a bias-free sensor reads in free air in `frame` (sensor frame, N): the tool's
@@ -81,6 +122,7 @@ impl WristCompensation {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Tare {
     sum: Vector3<f64>,
+    torque_sum: Vector3<f64>,
     count: usize,
 }
 
@@ -94,41 +136,41 @@ impl Tare {
         Tare::TICKS.min(approach_ticks / 2)
     }
 
-    /// Feeds the reading of control tick `tick` of an execution whose approach lasts
-    /// `approach_ticks`; after the window the average becomes `compensation.bias`.
-    /// Allocates nothing.
+    /// Feeds the wrist readings of control tick `tick` of an execution whose approach
+    /// lasts `approach_ticks`; after the window the averages become `compensation.bias`
+    /// and `compensation.torque_bias`. Allocates nothing.
     pub fn track(
         &mut self,
         compensation: &mut WristCompensation,
-        tick: usize,
-        approach_ticks: usize,
-        reading: &Vector3<f64>,
-        frame: &UnitQuaternion<f64>,
+        (tick, approach_ticks): (usize, usize),
+        obs: &Observation,
     ) {
         if tick == 0 {
             *self = Tare::default();
         }
         let window = Tare::window(approach_ticks);
+        let frame = &obs.wrist_frame;
         if tick < window {
-            self.sum += reading - compensation.free_air_reading(frame);
+            self.sum += obs.wrist_force - compensation.free_air_reading(frame);
+            self.torque_sum += obs.wrist_torque - compensation.free_air_torque_reading(frame);
             self.count += 1;
         } else if tick == window && self.count > 0 {
             compensation.bias = self.sum / self.count as f64;
+            compensation.torque_bias = self.torque_sum / self.count as f64;
         }
     }
 
-    /// [`Tare::track`] with tick `tick`'s reading, then the normal force on the surface
+    /// [`Tare::track`] with tick `tick`'s readings, then the normal force on the surface
     /// along `surface_normal` (N) from the tared, compensated reading.
     pub fn normal_force(
         &mut self,
         compensation: &mut WristCompensation,
-        (tick, approach_ticks): (usize, usize),
-        reading: &Vector3<f64>,
-        frame: &UnitQuaternion<f64>,
+        ticks: (usize, usize),
+        obs: &Observation,
         surface_normal: &Vector3<f64>,
     ) -> f64 {
-        self.track(compensation, tick, approach_ticks, reading, frame);
-        compensation.normal_force(reading, frame, surface_normal)
+        self.track(compensation, ticks, obs);
+        compensation.normal_force(&obs.wrist_force, &obs.wrist_frame, surface_normal)
     }
 }
 
@@ -195,6 +237,9 @@ mod tests {
             tool_mass: 0.3,
             gravity: Vector3::new(0.0, 0.0, -9.81),
             bias: Vector3::zeros(),
+            tool_com: Vector3::new(0.004, -0.002, 0.05),
+            tcp_offset: Vector3::new(0.0, 0.0, 0.09),
+            torque_bias: Vector3::zeros(),
         };
         for angle in [0.0, 0.5, 1.0, std::f64::consts::FRAC_PI_2, 2.5] {
             let frame = UnitQuaternion::from_euler_angles(angle, 0.3 * angle, -angle);
@@ -202,6 +247,32 @@ mod tests {
             let reading = frame.inverse() * (SENSOR_SIGN * weight_world);
             let f = comp.external_force(&reading, &frame);
             assert_relative_eq!(f.norm(), 0.0, epsilon = 1e-12);
+            let t = comp.free_air_torque_reading(&frame);
+            let m = comp.external_torque_at_tcp(&reading, &t, &frame);
+            assert_relative_eq!(m.norm(), 0.0, epsilon = 1e-12);
         }
+    }
+
+    #[test]
+    fn a_press_off_the_pad_centre_reads_its_moment_about_the_tcp() {
+        // The tool hanging weightless (no gravity), pressed by 5 N along its axis at a
+        // point r off the face centre: the torque about the tcp is r x F (closed form).
+        let comp = WristCompensation {
+            tool_mass: 0.3,
+            gravity: Vector3::zeros(),
+            bias: Vector3::zeros(),
+            tool_com: Vector3::new(0.0, 0.0, 0.05),
+            tcp_offset: Vector3::new(0.0, 0.0, 0.09),
+            torque_bias: Vector3::zeros(),
+        };
+        let frame = UnitQuaternion::from_euler_angles(0.4, -0.2, 1.0);
+        let f_env = frame * Vector3::new(0.0, 0.0, -5.0);
+        let r = frame * Vector3::new(0.02, -0.01, 0.0);
+        let point = frame * comp.tcp_offset + r;
+        // The readings: what the flange exerts balances the environment (SENSOR_SIGN).
+        let force_reading = frame.inverse() * (SENSOR_SIGN * f_env);
+        let torque_reading = frame.inverse() * (SENSOR_SIGN * point.cross(&f_env));
+        let m = comp.external_torque_at_tcp(&force_reading, &torque_reading, &frame);
+        assert_relative_eq!(m, r.cross(&f_env), epsilon = 1e-12);
     }
 }

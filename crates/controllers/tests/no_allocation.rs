@@ -22,6 +22,8 @@ fn robot() -> RobotInfo {
         control_dt: 0.002,
         tool_mass: 0.4,
         gravity: Vector3::new(0.0, 0.0, -9.81),
+        tool_com: Vector3::new(0.0, 0.0, 0.05),
+        tcp_offset: Vector3::new(0.0, 0.0, 0.09),
     }
 }
 

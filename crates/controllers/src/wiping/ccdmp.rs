@@ -27,6 +27,7 @@ use nalgebra::{
 
 use super::memory::{CouplingMemory, CouplingSample};
 use super::{ForceRate, WipingConfig, WipingSetup};
+use crate::align::PadAlignment;
 use crate::approach::{aligned_orientation, approach_fraction, approach_pose};
 use crate::{
     CartesianImpedance, Command, Controller, ControllerError, LowPass, Observation, PoseTarget,
@@ -51,6 +52,7 @@ pub fn new_lwpr(setup: &WipingSetup) -> Lwpr {
             norm_out: 1e-3 / setup.metres_per_coupling(),
             init_lambda: w.lwpr_init_lambda,
             final_lambda: w.lwpr_final_lambda,
+            update_d: w.lwpr_update_d,
             ..Default::default()
         },
     )
@@ -120,6 +122,8 @@ struct Execution {
     last_phase: f64,
     /// Contact as the controller knows it: from the wrist force.
     contact_felt: bool,
+    /// The pad's orientation following the surface (wrist torque).
+    align: PadAlignment,
 }
 
 /// The CC-DMP wiping controller: `ccdmp_lwpr`, `ccdmp`, `phase_ilc` or `fixed_offset`,
@@ -139,6 +143,8 @@ pub struct CcDmpWiping {
     exec: Option<Execution>,
     samples: Vec<CouplingSample>,
     lwpr_input: DVector<f64>,
+    /// The mean pad alignment of the last execution (surface frame).
+    learned_alignment: UnitQuaternion<f64>,
     telemetry: Telemetry,
 }
 
@@ -160,6 +166,7 @@ impl CcDmpWiping {
             exec: None,
             samples,
             lwpr_input: DVector::zeros(2),
+            learned_alignment: UnitQuaternion::identity(),
             telemetry: Telemetry::default(),
         }
     }
@@ -205,6 +212,15 @@ impl CcDmpWiping {
             learned_caught_up: false,
             last_phase,
             contact_felt: false,
+            // A learned execution starts with the pad tilted as the last one settled on.
+            align: PadAlignment::starting_at(
+                w.alignment(),
+                if self.memory.is_ready() {
+                    self.learned_alignment
+                } else {
+                    UnitQuaternion::identity()
+                },
+            ),
         }
     }
 }
@@ -225,12 +241,14 @@ impl Controller for CcDmpWiping {
         let dt = self.setup.robot.control_dt;
         let s = &obs.surface;
         let leader = *ex.leader.step(dt, &s.pose, &s.linvel, &s.angvel);
-        let normal = leader.pose.rotation * Vector3::z();
+        // The force is measured along the pad's commanded axis: the believed normal turned
+        // by the alignment.
+        let pad_frame = leader.pose.rotation * ex.align.correction();
+        let normal = pad_frame * Vector3::z();
         let force = self.tare.normal_force(
             &mut self.compensation,
             (ex.tick, self.approach_ticks),
-            &obs.wrist_force,
-            &obs.wrist_frame,
+            obs,
             &normal,
         );
         let filtered = ex.filter.update(force);
@@ -310,13 +328,26 @@ impl Controller for CcDmpWiping {
             }
             ex.last_phase = phase;
             let world = cc_dmp::transport(&leader, &local);
+            let moment = self.compensation.external_torque_at_tcp(
+                &obs.wrist_force,
+                &obs.wrist_torque,
+                &obs.wrist_frame,
+            );
+            ex.align.update(
+                &moment,
+                &(obs.tcp.rotation * Vector3::z()),
+                &leader.pose.rotation,
+                (filtered, w.force_target_n),
+                dt,
+            );
+            let pad_frame = leader.pose.rotation * ex.align.correction();
             ex.orientation.step(dt);
-            let rot = ex.orientation.follower_orientation(&leader.pose.rotation);
+            let rot = ex.orientation.follower_orientation(&pad_frame);
             let mut twist = Vector6::zeros();
             twist.fixed_rows_mut::<3>(0).copy_from(&world.velocity);
             twist.fixed_rows_mut::<3>(3).copy_from(
                 &ex.orientation
-                    .follower_angular_velocity(&leader.pose.rotation, &leader.angular_velocity),
+                    .follower_angular_velocity(&pad_frame, &leader.angular_velocity),
             );
             let mut accel = Vector6::zeros();
             accel.fixed_rows_mut::<3>(0).copy_from(&world.acceleration);
@@ -355,6 +386,9 @@ impl Controller for CcDmpWiping {
     fn end_execution(&mut self) -> Result<(), ControllerError> {
         // Learn the coupling from this execution (Sec. IV-B for LWPR).
         self.memory.learn(&self.samples);
+        if let Some(ex) = &self.exec {
+            self.learned_alignment = ex.align.mean_correction();
+        }
         Ok(())
     }
 

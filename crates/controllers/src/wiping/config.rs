@@ -128,6 +128,14 @@ pub struct WipingConfig {
     /// surface away, so the force over the contact position cannot vary faster. Narrower
     /// fields where a surface needs them are LWPR's own distance-metric adaptation's job.
     pub lwpr_init_d: f64,
+    /// Whether LWPR adapts its receptive fields' distance metrics (the reference library's
+    /// `update_D`, on by default there). Off by default here: on the curved surfaces the
+    /// adaptation widened fields without bound along the path (a distance metric of 1e-33
+    /// after one execution on `wipe_cylinder_unknown`), so one field's linear model spanned
+    /// the whole surface and the prediction fitted the coupling worse than its mean. With
+    /// fixed widths the replayed coupling of the unknown surfaces is fitted as well or better
+    /// (the reference notes advise tuning `init_D` with it off).
+    pub lwpr_update_d: bool,
     /// Half-width of the contact-position range LWPR normalises its input by (m).
     pub lwpr_input_range_m: f64,
     /// LWPR's initial forgetting factor (the reference library's default is 0.999). The
@@ -145,6 +153,18 @@ pub struct WipingConfig {
     pub coupling_model_in: Option<PathBuf>,
     /// Save the learned coupling model into the results folder (`coupling_model.json`).
     pub save_coupling_model: bool,
+    /// Pad alignment (every CC-DMP method and `world_dmp_force`): turn rate of the pad per
+    /// metre of contact offset sensed from the wrist torque (rad/(s m); 0 keeps the pad
+    /// parallel to the believed surface). See `controllers::align`. Range 0-100. The
+    /// default, 5, was chosen once for the class of unknown surfaces (0, 5, 10 and 20
+    /// compared on the inclines, the bump, the cylinder and the dome together): it turns a
+    /// pad that touches at its rim at 0.15 rad/s, fast enough to settle on an unknown plane
+    /// within the first period, slow enough not to chase a hill narrower than the pad.
+    pub align_gain: f64,
+    /// The largest alignment correction (deg). Range 0-45.
+    pub align_limit_deg: f64,
+    /// Cutoff of the low-pass on the sensed moment (Hz). Range 0.1-50.
+    pub align_cutoff_hz: f64,
     /// `phase_ilc`: phase bins per period of the pattern's coupling table.
     pub ilc_bins_per_period: usize,
     /// `phase_ilc`: learning gain L of the ILC update (0-1; 1 takes the last execution's
@@ -183,11 +203,15 @@ impl Default for WipingConfig {
             coupling_scale: 1.0,
             learn: true,
             lwpr_init_d: 44.0,
+            lwpr_update_d: false,
             lwpr_input_range_m: 0.1,
             lwpr_init_lambda: 0.99,
             lwpr_final_lambda: 0.999,
             coupling_model_in: None,
             save_coupling_model: true,
+            align_gain: ALIGN_GAIN,
+            align_limit_deg: 30.0,
+            align_cutoff_hz: 5.0,
             ilc_bins_per_period: 50,
             ilc_gain: 1.0,
             ilc_smoothing_bins: 2,
@@ -198,7 +222,20 @@ impl Default for WipingConfig {
     }
 }
 
+/// The default pad-alignment gain (rad/(s m)).
+pub const ALIGN_GAIN: f64 = 5.0;
+
 impl WipingConfig {
+    /// The pad-alignment gains.
+    pub fn alignment(&self) -> crate::align::AlignmentGains {
+        crate::align::AlignmentGains {
+            gain: self.align_gain,
+            limit: self.align_limit_deg.to_radians(),
+            max_rate: 2.0,
+            moment_cutoff_hz: self.align_cutoff_hz,
+        }
+    }
+
     /// The force limit (N).
     pub fn force_limit(&self) -> f64 {
         self.force_limit_n.unwrap_or(4.0 * self.force_target_n)

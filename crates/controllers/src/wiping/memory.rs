@@ -124,10 +124,10 @@ impl PhaseTable {
     }
 }
 
-/// What a CC-DMP wiping method keeps of the coupling term between executions.
 // One memory per controller, held for the whole run: its size does not matter, and a Box
 // would only add an indirection to every tick's prediction.
 #[allow(clippy::large_enum_variant)]
+/// What a CC-DMP wiping method keeps of the coupling term between executions.
 #[derive(Debug, Clone)]
 pub enum CouplingMemory {
     /// Nothing: every execution starts cold (`ccdmp`).

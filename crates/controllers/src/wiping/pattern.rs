@@ -33,6 +33,10 @@ pub struct PatternExtraction {
     pub mean_amplitude: f64,
     /// The anchor (moving average) at each demonstration sample, 3 x N (m).
     pub anchor: DMatrix<f64>,
+    /// The first and last sample whose moving-average window is a full period: outside
+    /// them the window is cut by the demonstration's ends and the average is pulled toward
+    /// the pattern's first or last half period (by up to its radius).
+    pub anchor_span: (usize, usize),
     /// The complete periods, unit amplitude, each warped onto `period_s`, concatenated:
     /// a 3-D demonstration to learn the periodic DMP from.
     pub normalised: Demonstration,
@@ -192,6 +196,10 @@ pub fn extract(
         amplitudes,
         mean_amplitude,
         anchor,
+        anchor_span: (
+            half.min(n - 1),
+            n.saturating_sub(half + 1).max(half.min(n - 1)),
+        ),
         normalised,
     })
 }

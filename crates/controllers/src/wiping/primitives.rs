@@ -70,9 +70,16 @@ impl WipingPrimitives {
         let pattern_start_velocity =
             Vector3::new(vel[(0, 0)], vel[(1, 0)], 0.0) * (amplitude_m * time_scale);
 
-        let mut anchor_path: DMatrix<f64> = ex.anchor.clone();
+        // The setting-point motion from the anchor where its window is a full period: at
+        // the demonstration's ends the cut window pulls the average toward the first or last
+        // half circle, a jump of up to the pattern's radius that the DMP's spatial scaling
+        // would magnify into an overshoot of the path (measured: 4.5 cm past both ends).
+        let (lo, hi) = ex.anchor_span;
+        let mut anchor_path: DMatrix<f64> = ex.anchor.columns(lo, hi - lo + 1).into_owned();
         anchor_path.row_mut(2).fill(0.0);
-        let anchor_demo = Demonstration::new(demo.times().to_vec(), anchor_path)?;
+        let t0 = demo.times()[lo];
+        let anchor_times = demo.times()[lo..=hi].iter().map(|t| t - t0).collect();
+        let anchor_demo = Demonstration::new(anchor_times, anchor_path)?;
         let config = DiscreteDmpConfig {
             scaling: SpatialScaling::DemoAmplitude,
             ..Default::default()

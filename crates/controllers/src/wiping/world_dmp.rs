@@ -11,6 +11,7 @@ use cc_dmp::{PeriodicDmp, TwoLayerCcDmp};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3, Vector6};
 
 use super::WipingSetup;
+use crate::align::PadAlignment;
 use crate::approach::{aligned_orientation, approach_fraction, approach_pose};
 use crate::{
     CartesianImpedance, Command, Controller, ControllerError, LowPass, Observation, PoseTarget,
@@ -33,6 +34,8 @@ struct Execution {
     tick: usize,
     period: u32,
     last_phase: f64,
+    /// The pad's orientation following the surface (wrist torque).
+    align: PadAlignment,
 }
 
 /// The world-frame DMP with a PI force loop (`world_dmp_force`).
@@ -79,6 +82,7 @@ impl WorldDmpForce {
             tick: 0,
             period: 0,
             last_phase,
+            align: PadAlignment::new(w.alignment()),
         }
     }
 }
@@ -96,12 +100,12 @@ impl Controller for WorldDmpForce {
         };
         let w = &self.setup.config;
         let dt = self.setup.robot.control_dt;
-        let normal = ex.frame.rotation * Vector3::z();
+        // Along the pad's commanded axis: the initial normal turned by the alignment.
+        let normal = ex.frame.rotation * ex.align.correction() * Vector3::z();
         let force = self.tare.normal_force(
             &mut self.compensation,
             (ex.tick, self.approach_ticks),
-            &obs.wrist_force,
-            &obs.wrist_frame,
+            obs,
             &normal,
         );
         let filtered = ex.filter.update(force);
@@ -140,8 +144,21 @@ impl Controller for WorldDmpForce {
             accel
                 .fixed_rows_mut::<3>(0)
                 .copy_from(&(r * local.acceleration));
+            let moment = self.compensation.external_torque_at_tcp(
+                &obs.wrist_force,
+                &obs.wrist_torque,
+                &obs.wrist_frame,
+            );
+            ex.align.update(
+                &moment,
+                &(obs.tcp.rotation * Vector3::z()),
+                &r,
+                (filtered, w.force_target_n),
+                dt,
+            );
+            let rotation = r * ex.align.correction() * r.inverse() * ex.rotation;
             let target = PoseTarget {
-                pose: Isometry3::from_parts(Translation3::from(position.coords), ex.rotation),
+                pose: Isometry3::from_parts(Translation3::from(position.coords), rotation),
                 twist,
                 acceleration: accel,
                 wrench: Vector6::zeros(),
