@@ -67,9 +67,12 @@ impl WipingSetup {
     pub fn motion(&self, pattern_height_m: f64) -> TwoLayerCcDmp<PeriodicDmp> {
         let w = &self.config;
         let p = &self.primitives;
-        let mut anchor = p.anchor.clone();
         let path_start = DVector::from_vec(vec![w.path_start_m[0], w.path_start_m[1], 0.0]);
         let path_end = DVector::from_vec(vec![w.path_end_m[0], w.path_end_m[1], 0.0]);
+        let mut anchor = p.setting_point(
+            &Vector3::new(path_start[0], path_start[1], 0.0),
+            &Vector3::new(path_end[0], path_end[1], 0.0),
+        );
         anchor.reset(&path_start, &DVector::zeros(3), &path_end);
         anchor.set_tau(self.oscillations() as f64 * w.period_s);
         let mut pattern = p.pattern.clone();

@@ -39,8 +39,12 @@ pub struct WipingPrimitives {
     pub pattern_start: Vector3<f64>,
     /// The pattern's velocity at its first point (m/s).
     pub pattern_start_velocity: Vector3<f64>,
-    /// The setting-point DMP learned from the demonstration's anchor motion.
+    /// The setting-point DMP learned from the demonstration's anchor motion, as
+    /// demonstrated (for a path in the demonstration's own direction).
     pub anchor: DiscreteDmp,
+    /// The demonstration's anchor motion (z = 0), from which [`WipingPrimitives::setting_point`]
+    /// learns the DMP for a path in another direction.
+    pub anchor_demonstration: Demonstration,
 }
 
 impl WipingPrimitives {
@@ -80,11 +84,7 @@ impl WipingPrimitives {
         let t0 = demo.times()[lo];
         let anchor_times = demo.times()[lo..=hi].iter().map(|t| t - t0).collect();
         let anchor_demo = Demonstration::new(anchor_times, anchor_path)?;
-        let config = DiscreteDmpConfig {
-            scaling: SpatialScaling::DemoAmplitude,
-            ..Default::default()
-        };
-        let anchor = DiscreteDmp::from_demonstration(&anchor_demo, config);
+        let anchor = DiscreteDmp::from_demonstration(&anchor_demo, anchor_config());
         let demonstration = ex
             .periods
             .iter()
@@ -102,6 +102,48 @@ impl WipingPrimitives {
             pattern_start,
             pattern_start_velocity,
             anchor,
+            anchor_demonstration: anchor_demo,
         })
+    }
+
+    /// The setting-point DMP for a path from `start` to `end` (surface frame, m): the
+    /// demonstrated anchor motion turned in the surface plane so that its start-to-end
+    /// direction is the path's, then learned (the DMP's amplitude scaling stretches a
+    /// shape but cannot turn it: a path against the demonstrated drift would be pushed the
+    /// demonstrated way, measured 5 cm past the start of a reversed path). Learns once per
+    /// execution; allocates.
+    pub fn setting_point(&self, start: &Vector3<f64>, end: &Vector3<f64>) -> DiscreteDmp {
+        let pos = self.anchor_demonstration.positions();
+        let n = pos.ncols();
+        let demo_dir = Vector3::new(
+            pos[(0, n - 1)] - pos[(0, 0)],
+            pos[(1, n - 1)] - pos[(1, 0)],
+            0.0,
+        );
+        let path_dir = Vector3::new(end.x - start.x, end.y - start.y, 0.0);
+        if demo_dir.norm() < 1e-9 || path_dir.norm() < 1e-9 {
+            return self.anchor.clone();
+        }
+        let turn =
+            nalgebra::Rotation3::rotation_between(&demo_dir, &path_dir).unwrap_or_else(|| {
+                nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
+            });
+        let mut turned = pos.clone();
+        for k in 0..n {
+            let p = turn * Vector3::new(pos[(0, k)], pos[(1, k)], 0.0);
+            turned[(0, k)] = p.x;
+            turned[(1, k)] = p.y;
+        }
+        let demo = Demonstration::new(self.anchor_demonstration.times().to_vec(), turned)
+            .expect("a turned demonstration keeps its times");
+        DiscreteDmp::from_demonstration(&demo, anchor_config())
+    }
+}
+
+/// The setting-point DMP's configuration: one amplitude scale for the whole movement.
+fn anchor_config() -> DiscreteDmpConfig {
+    DiscreteDmpConfig {
+        scaling: SpatialScaling::DemoAmplitude,
+        ..Default::default()
     }
 }
