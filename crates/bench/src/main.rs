@@ -25,6 +25,10 @@ enum Cmd {
         /// Results folder (default results/NAME/).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Set one scenario field for this run, as if written in the file:
+        /// `--set wiping.k_c=0.05 --set surface.tilt_deg=25` (validated like the file).
+        #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = bench::scenario::parse_set)]
+        set: Vec<bench::scenario::Override>,
     },
     /// Run a sweep (scenarios/sweeps/NAME.toml or a path): every cell of its grid, in
     /// parallel; writes results/sweeps/NAME/ (summary.csv, cells/CELL/). Finished cells
@@ -44,6 +48,10 @@ enum Cmd {
         /// Results folder (default results/sweeps/NAME/).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Set one scenario field in every cell (a cell's own varied value wins), as if written in the file:
+        /// `--set wiping.k_c=0.05 --set surface.tilt_deg=25` (validated like the file).
+        #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = bench::scenario::parse_set)]
+        set: Vec<bench::scenario::Override>,
     },
     /// Join the shard summaries of a sharded sweep into one summary.csv.
     Merge {
@@ -86,6 +94,10 @@ enum Cmd {
         /// Worker threads (default: all cores).
         #[arg(long)]
         jobs: Option<usize>,
+        /// Set one scenario field in every cell, as if written in the file:
+        /// `--set wiping.k_c=0.05 --set surface.tilt_deg=25` (validated like the file).
+        #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = bench::scenario::parse_set)]
+        set: Vec<bench::scenario::Override>,
     },
     /// Every wiping method against the wrist sensor's noise (0-1 N) and latency (0-20 ms):
     /// runs scenarios/sweeps/robustness.toml, writes results/robustness/ (summary.csv,
@@ -140,9 +152,15 @@ fn main() -> ExitCode {
             shard,
             jobs,
             out,
-        } => sweep_cmd(&spec, force, shard, jobs, out),
+            set,
+        } => sweep_cmd(&spec, force, shard, jobs, out, &set),
         Cmd::Merge { inputs, out } => merge_cmd(&inputs, out),
-        Cmd::Report { out, force, jobs } => report_cmd(out, force, jobs),
+        Cmd::Report {
+            out,
+            force,
+            jobs,
+            set,
+        } => report_cmd(out, force, jobs, &set),
         Cmd::Robustness {
             spec,
             out,
@@ -168,7 +186,7 @@ fn main() -> ExitCode {
             out,
             jobs,
         } => regress_cmd(update, baseline, suite, out, jobs),
-        Cmd::Run { scenario, out } => run_cmd(scenario, out),
+        Cmd::Run { scenario, out, set } => run_cmd(scenario, out, &set),
     }
 }
 
@@ -215,9 +233,18 @@ fn print_written<E: std::fmt::Display>(r: Result<(String, Vec<PathBuf>), E>) -> 
 }
 
 /// `bench report`: runs the report and prints it with the files written.
-fn report_cmd(out: Option<PathBuf>, force: bool, jobs: Option<usize>) -> ExitCode {
+fn report_cmd(
+    out: Option<PathBuf>,
+    force: bool,
+    jobs: Option<usize>,
+    set: &[bench::scenario::Override],
+) -> ExitCode {
     let out = out.unwrap_or_else(|| bench::scenario::project_root().join("results/report"));
-    match bench::report::run(&out, force, jobs) {
+    if let Err(e) = check_set_on_shipped(set) {
+        eprintln!("error: {e}");
+        return ExitCode::FAILURE;
+    }
+    match bench::report::run(&out, force, jobs, set) {
         Ok(r) => {
             println!("{}", r.markdown);
             for f in &r.files {
@@ -283,19 +310,30 @@ fn regress_cmd(
 }
 
 /// `bench run`: runs one scenario with a progress bar and prints its summary.
-fn run_cmd(scenario: Option<String>, out: Option<PathBuf>) -> ExitCode {
+fn run_cmd(
+    scenario: Option<String>,
+    out: Option<PathBuf>,
+    set: &[bench::scenario::Override],
+) -> ExitCode {
     let arg = scenario.unwrap_or_else(|| bench::DEFAULT_SCENARIO.to_string());
     let file = bench::scenario::resolve(&arg);
     if !file.is_file() {
         return no_such_scenario(&arg, &file);
     }
+    let ls = match bench::scenario::load_with_overrides(&file, set) {
+        Ok(ls) => ls,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
     let pb = ProgressBar::new(0);
     pb.set_style(
         ProgressStyle::with_template("{msg} [{bar:40}] {percent}% sim, eta {eta}")
             .expect("valid template")
             .progress_chars("=> "),
     );
-    match bench::run_and_write(&file, out.as_deref(), Some(&pb)) {
+    match bench::run_loaded_and_write(&ls, out.as_deref(), Some(&pb)) {
         Ok((dir, s)) => {
             pb.finish_and_clear();
             print_summary(&file, &dir, &s);
@@ -312,6 +350,17 @@ fn run_cmd(scenario: Option<String>, out: Option<PathBuf>) -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// Refuses a `--set` that some shipped wiping scenario would reject, before the report runs.
+fn check_set_on_shipped(set: &[bench::scenario::Override]) -> Result<(), String> {
+    if set.is_empty() {
+        return Ok(());
+    }
+    for (_, file) in bench::report::shipped_wiping_scenarios().map_err(|e| e.to_string())? {
+        bench::scenario::load_with_overrides(&file, set).map_err(|e| e.to_string())?;
+    }
+    Ok(())
 }
 
 /// Says that scenario `arg` (resolved to `file`) does not exist, listing the shipped ones.
@@ -387,16 +436,26 @@ fn sweep_cmd(
     shard: Option<bench::sweep::Shard>,
     jobs: Option<usize>,
     out: Option<PathBuf>,
+    set: &[bench::scenario::Override],
 ) -> ExitCode {
     use bench::sweep;
     let file = sweep::spec::resolve(spec);
     let plan = match sweep::spec::load(&file) {
-        Ok(p) => p,
+        Ok(p) => p.with_base_overrides(set),
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::FAILURE;
         }
     };
+    // A bad --set is refused before any cell runs (and before anything is written).
+    if !set.is_empty() {
+        for cell in &plan.cells {
+            if let Err(e) = bench::scenario::load_with_overrides(&cell.file, &cell.overrides) {
+                eprintln!("error: cell {}: {e}", cell.id);
+                return ExitCode::FAILURE;
+            }
+        }
+    }
     let opts = sweep::Options {
         out: out.unwrap_or_else(|| sweep::default_out(&plan.name)),
         force,

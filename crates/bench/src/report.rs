@@ -172,8 +172,13 @@ pub struct Outcome {
     pub wall_s: f64,
 }
 
-/// Runs the report into `out`.
-pub fn run(out: &Path, force: bool, jobs: Option<usize>) -> Result<Outcome, SweepError> {
+/// Runs the report into `out`, with `base` (command-line `--set`s) applied to every cell.
+pub fn run(
+    out: &Path,
+    force: bool,
+    jobs: Option<usize>,
+    base: &[scenario::Override],
+) -> Result<Outcome, SweepError> {
     let start = Instant::now();
     let scenarios = shipped_wiping_scenarios()?;
     let source = scenarios
@@ -188,7 +193,7 @@ pub fn run(out: &Path, force: bool, jobs: Option<usize>) -> Result<Outcome, Swee
     opts.force = force;
     opts.jobs = jobs;
     opts.progress = true;
-    let source_wiping = scenario::load(&source)
+    let source_wiping = scenario::load_with_overrides(&source, base)
         .map_err(|e| SweepError::Io {
             path: source.clone(),
             message: e.to_string(),
@@ -200,12 +205,21 @@ pub fn run(out: &Path, force: bool, jobs: Option<usize>) -> Result<Outcome, Swee
             path: source.clone(),
             message: "the transfer source is not a wiping scenario".into(),
         })?;
-    let first = sweep::run(&scenario_plan(&scenarios, false), &opts)?;
+    let first = sweep::run(
+        &scenario_plan(&scenarios, false).with_base_overrides(base),
+        &opts,
+    )?;
     let cells_dir = opts.out.join("cells");
     opts.out = out.join("stage-transfer");
-    let second = sweep::run(&transfer_plan(&source, &source_wiping, &cells_dir), &opts)?;
+    let second = sweep::run(
+        &transfer_plan(&source, &source_wiping, &cells_dir).with_base_overrides(base),
+        &opts,
+    )?;
     opts.out = out.join("stage-ideal");
-    let third = sweep::run(&scenario_plan(&scenarios, true), &opts)?;
+    let third = sweep::run(
+        &scenario_plan(&scenarios, true).with_base_overrides(base),
+        &opts,
+    )?;
     let table = joined(&[&first.table, &second.table, &third.table]);
     let summary = out.join("summary.csv");
     table.write_atomic(&summary)?;

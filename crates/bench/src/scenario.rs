@@ -382,6 +382,36 @@ pub fn load(file: &Path) -> Result<LoadedScenario, Error> {
 /// (`press.force_target_n`, `surface.tilt_deg`) and its TOML value.
 pub type Override = (String, toml::Value);
 
+/// Parses a command-line `--set FIELD=VALUE`: VALUE is a TOML value (`0.05`, `true`,
+/// `[0.5, 0.0, 0.5]`, `"text"`), or a bare word taken as a string (`phase_ilc`).
+pub fn parse_set(arg: &str) -> Result<Override, String> {
+    let (key, value) = arg
+        .split_once('=')
+        .ok_or_else(|| format!("--set {arg}: expected FIELD=VALUE, e.g. wiping.k_c=0.05"))?;
+    let key = key.trim();
+    if key.is_empty() || key.split('.').any(|part| part.trim().is_empty()) {
+        return Err(format!(
+            "--set {arg}: the field path is empty or has an empty part"
+        ));
+    }
+    let value = value.trim();
+    let parsed = toml::from_str::<toml::Table>(&format!("v = {value}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"));
+    let value = match parsed {
+        Some(v) => v,
+        None if !value.is_empty()
+            && value
+                .chars()
+                .all(|c| c.is_alphanumeric() || "_-./".contains(c)) =>
+        {
+            toml::Value::String(value.to_string())
+        }
+        None => return Err(format!("--set {arg}: `{value}` is not a TOML value")),
+    };
+    Ok((key.to_string(), value))
+}
+
 /// As [`load`], with fields replaced (or added) by `overrides` before the scenario is
 /// checked, so an override is validated like a field written in the file. A path whose
 /// parent is not a table, or a field the scenario does not know, is an error naming it.
@@ -643,6 +673,17 @@ fn validate_wiping(w: &WipingConfig) -> Result<(), String> {
     non_negative(w.world_kp_m_per_n, "wiping.world_kp_m_per_n")?;
     non_negative(w.world_ki_m_per_ns, "wiping.world_ki_m_per_ns")?;
     non_negative(w.fixed_offset_depth_m, "wiping.fixed_offset_depth_m")?;
+    for (v, lo, hi, field) in [
+        (w.align_gain, 0.0, 100.0, "wiping.align_gain"),
+        (w.align_limit_deg, 0.0, 45.0, "wiping.align_limit_deg"),
+        (w.align_cutoff_hz, 0.1, 50.0, "wiping.align_cutoff_hz"),
+    ] {
+        if !(lo..=hi).contains(&v) {
+            return Err(format!(
+                "field `{field}` must be within {lo}..{hi} (got {v})"
+            ));
+        }
+    }
     for (v, field) in [
         (w.ilc_gain, "wiping.ilc_gain"),
         (w.lwpr_init_lambda, "wiping.lwpr_init_lambda"),
@@ -660,6 +701,21 @@ mod tests {
     use super::*;
 
     const MINIMAL: &str = "duration_s = 3.0\n[press]\nforce_target_n = 5.0\n";
+
+    #[test]
+    fn a_command_line_set_is_a_toml_value_or_a_bare_word() {
+        let (k, v) = parse_set("wiping.k_c=0.05").unwrap();
+        assert_eq!((k.as_str(), v), ("wiping.k_c", toml::Value::Float(0.05)));
+        let (_, v) = parse_set("scene.rig_pivot_m=[0.5, 0.0, 0.5]").unwrap();
+        assert!(matches!(v, toml::Value::Array(a) if a.len() == 3));
+        let (_, v) = parse_set("wiping.method=phase_ilc").unwrap();
+        assert_eq!(v, toml::Value::String("phase_ilc".into()));
+        let (_, v) = parse_set("wiping.learn=false").unwrap();
+        assert_eq!(v, toml::Value::Boolean(false));
+        for bad in ["wiping.k_c", "=1", "wiping..k_c=1", "wiping.k_c=[1,"] {
+            assert!(parse_set(bad).is_err(), "{bad}");
+        }
+    }
 
     #[test]
     fn minimal_scenario_gets_defaults() {

@@ -116,6 +116,21 @@ pub struct Plan {
     pub cells: Vec<Cell>,
 }
 
+impl Plan {
+    /// Applies `base` to every cell before the cell's own overrides (so a cell's varied
+    /// value wins over a command-line `--set` of the same field).
+    pub fn with_base_overrides(mut self, base: &[Override]) -> Plan {
+        if !base.is_empty() {
+            for cell in &mut self.cells {
+                let mut all = base.to_vec();
+                all.append(&mut cell.overrides);
+                cell.overrides = all;
+            }
+        }
+        self
+    }
+}
+
 /// One of N deterministic slices of a plan: the cells whose index is `index` mod `count`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Shard {

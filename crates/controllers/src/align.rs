@@ -77,6 +77,31 @@ impl PadAlignment {
         &self.correction
     }
 
+    /// One control tick from the robot's own readings: the moment about the tool-centre
+    /// point from the wrist (through `compensation`) and the pad's axis from the encoders;
+    /// see [`PadAlignment::update`].
+    pub fn track(
+        &mut self,
+        compensation: &crate::WristCompensation,
+        obs: &crate::Observation,
+        frame: &UnitQuaternion<f64>,
+        forces: (f64, f64),
+        dt: f64,
+    ) -> Vector3<f64> {
+        let moment = compensation.external_torque_at_tcp(
+            &obs.wrist_force,
+            &obs.wrist_torque,
+            &obs.wrist_frame,
+        );
+        self.update(
+            &moment,
+            &(obs.tcp.rotation * Vector3::z()),
+            frame,
+            forces,
+            dt,
+        )
+    }
+
     /// One control tick: `moment` about the tool-centre point (world, N m), the pad's axis
     /// `pad_axis` (world, unit), the surface frame's rotation, the filtered normal force
     /// and the target (N). Returns the turn rate applied (world, rad/s). Allocates nothing.

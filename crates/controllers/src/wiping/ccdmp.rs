@@ -328,14 +328,9 @@ impl Controller for CcDmpWiping {
             }
             ex.last_phase = phase;
             let world = cc_dmp::transport(&leader, &local);
-            let moment = self.compensation.external_torque_at_tcp(
-                &obs.wrist_force,
-                &obs.wrist_torque,
-                &obs.wrist_frame,
-            );
-            ex.align.update(
-                &moment,
-                &(obs.tcp.rotation * Vector3::z()),
+            ex.align.track(
+                &self.compensation,
+                obs,
                 &leader.pose.rotation,
                 (filtered, w.force_target_n),
                 dt,

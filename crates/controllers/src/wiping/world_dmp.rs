@@ -144,14 +144,9 @@ impl Controller for WorldDmpForce {
             accel
                 .fixed_rows_mut::<3>(0)
                 .copy_from(&(r * local.acceleration));
-            let moment = self.compensation.external_torque_at_tcp(
-                &obs.wrist_force,
-                &obs.wrist_torque,
-                &obs.wrist_frame,
-            );
-            ex.align.update(
-                &moment,
-                &(obs.tcp.rotation * Vector3::z()),
+            ex.align.track(
+                &self.compensation,
+                obs,
                 &r,
                 (filtered, w.force_target_n),
                 dt,
