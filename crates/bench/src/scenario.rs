@@ -32,10 +32,10 @@ pub struct Scenario {
     /// One line saying what the scenario shows.
     pub description: String,
     /// Simulated duration of the run (s). For wiping, the duration of one execution
-    /// (approach plus periods) is computed and this field is ignored.
+    /// (approach plus periods) is computed and this field is ignored. Range 0-3600 s (press: above 0).
     pub duration_s: f64,
     /// Metrics start this long after the first contact (s), so the initial transient
-    /// does not count. Typical 1-3 s.
+    /// does not count. Typical 1-3 s. Range 0-60 s.
     pub settle_time_s: f64,
     /// Scene and rates.
     pub scene: SceneConfig,
@@ -170,23 +170,23 @@ pub struct SceneConfig {
     /// MJCF scene, relative to the scenario file; the default is the project's
     /// `models/wiping_scene.xml`.
     pub model: Option<PathBuf>,
-    /// Physics rate (Hz); the MuJoCo timestep is its inverse.
+    /// Physics rate (Hz); the MuJoCo timestep is its inverse. Range 100-100 000 Hz.
     pub physics_hz: f64,
     /// Control rate (Hz); must divide `physics_hz`. Default 1000, a Franka's FCI rate (the
-    /// realistic sensing applies each command one such tick late).
+    /// realistic sensing applies each command one such tick late). Range 100-10 000 Hz, at most `physics_hz`.
     pub control_hz: f64,
     /// Start posture of the arm's seven joints (rad); the model's `home` keyframe when absent.
     pub initial_q: Option<[f64; 7]>,
-    /// Seconds the arm takes to move from its start pose to above the contact point.
+    /// Seconds the arm takes to move from its start pose to above the contact point. Range 0.3-30 s.
     pub approach_time_s: f64,
     /// Sliding friction coefficient of the pad-surface contact (the scene's 0.3, a wet
-    /// sponge on a smooth surface, when absent). Typical 0.3-1.2.
+    /// sponge on a smooth surface, when absent). Typical 0.3-1.2. Range 0-5.
     pub friction: Option<f64>,
     /// `solreffriction` of the pad-surface contact: time constant (s) and damping ratio
-    /// (the scene's `[0.2, 1.0]` when absent; MuJoCo's default is `[0.02, 1.0]`).
+    /// (the scene's `[0.2, 1.0]` when absent; MuJoCo's default is `[0.02, 1.0]`). Range both above 0.
     pub solreffriction: Option<[f64; 2]>,
     /// Stiffness of the pad's spring (N/m; the scene's 2000, a sponge, when absent; 20000
-    /// is a brush).
+    /// is a brush). Range 0-10^6 N/m.
     pub pad_stiffness_n_per_m: Option<f64>,
     /// Where the surface rig's hinge stands in the world (m, x y z; the scene's
     /// `[0.55, 0.0, 0.55]` when absent). A fixture placement, chosen per class of task
@@ -226,23 +226,23 @@ impl Default for SceneConfig {
 #[derive(Debug, Clone, Deserialize, PartialEq, Default)]
 #[serde(deny_unknown_fields)]
 pub struct SurfaceConfig {
-    /// Inclination about the world y axis (deg): 0 horizontal, 90 a vertical wall facing the arm.
+    /// Inclination about the world y axis (deg): 0 horizontal, 90 a vertical wall facing the arm. Range -100..100 deg.
     #[serde(default)]
     pub tilt_deg: f64,
-    /// Offset along the surface normal (m).
+    /// Offset along the surface normal (m). Range -0.05..0.05 m (the slide).
     #[serde(default)]
     pub shift_m: f64,
-    /// Rotation during the run: amplitude of a sinusoidal tilt about the same axis (deg).
+    /// Rotation during the run: amplitude of a sinusoidal tilt about the same axis (deg). Range 0-90 deg.
     #[serde(default)]
     pub tilt_amplitude_deg: f64,
-    /// Frequency of that rotation (Hz).
+    /// Frequency of that rotation (Hz). Range 0-5 Hz.
     #[serde(default)]
     pub tilt_frequency_hz: f64,
     /// Translation during the run: amplitude of a sinusoidal motion along the normal (m),
-    /// like a person's back breathing.
+    /// like a person's back breathing. Range 0-0.05 m.
     #[serde(default)]
     pub shift_amplitude_m: f64,
-    /// Frequency of that translation (Hz).
+    /// Frequency of that translation (Hz). Range 0-5 Hz.
     #[serde(default)]
     pub shift_frequency_hz: f64,
     /// Whether the controller perceives the surface (its leader frame follows the
@@ -251,7 +251,7 @@ pub struct SurfaceConfig {
     /// experiment, and the coupling term has to learn the difference.
     #[serde(default = "default_true")]
     pub perceived: bool,
-    /// Tilt of the surface the motion was trained on (deg), used when not perceived.
+    /// Tilt of the surface the motion was trained on (deg), used when not perceived. Range -100..100 deg.
     #[serde(default)]
     pub trained_tilt_deg: f64,
 }
@@ -286,15 +286,15 @@ impl SurfaceConfig {
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct ImpedanceConfig {
-    /// N/m.
+    /// N/m. Range 0-10 000 N/m.
     pub translational_stiffness: f64,
-    /// N m/rad.
+    /// N m/rad. Range 0-1000 N m/rad.
     pub rotational_stiffness: f64,
-    /// 1 = critical.
+    /// 1 = critical. Range 0-5.
     pub damping_ratio: f64,
-    /// N m/rad.
+    /// N m/rad. Range 0-1000.
     pub nullspace_stiffness: f64,
-    /// N m s/rad.
+    /// N m s/rad. Range 0-100.
     pub nullspace_damping: f64,
 }
 
@@ -328,7 +328,8 @@ impl ImpedanceConfig {
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct WristConfig {
-    /// Low-pass cutoff of the normal force the controller uses (Hz); 0 = no filter.
+    /// Low-pass cutoff of the normal force the controller uses (Hz); 0 = no filter. Range
+    /// 0-10 000 Hz.
     pub lowpass_hz: f64,
 }
 
@@ -602,9 +603,206 @@ impl Scenario {
                 ));
             }
         }
+        self.check_ranges()?;
+        self.check_cost()
+    }
+
+    /// The stated range of every numeric field (the same ranges as their docs in
+    /// `scenarios/README`-style tables: what the arm, the rig and the sensors can do).
+    fn check_ranges(&self) -> Result<(), String> {
+        let sc = &self.scene;
+        let su = &self.surface;
+        let mut checks: Vec<(f64, f64, f64, &str)> = vec![
+            (self.duration_s, 0.0, 3600.0, "duration_s"),
+            (self.settle_time_s, 0.0, 60.0, "settle_time_s"),
+            (sc.physics_hz, 100.0, 100_000.0, "scene.physics_hz"),
+            (sc.control_hz, 100.0, 10_000.0, "scene.control_hz"),
+            (sc.approach_time_s, 0.3, 30.0, "scene.approach_time_s"),
+            (su.shift_m, -0.05, 0.05, "surface.shift_m"),
+            (
+                su.tilt_amplitude_deg,
+                0.0,
+                90.0,
+                "surface.tilt_amplitude_deg",
+            ),
+            (su.tilt_frequency_hz, 0.0, 5.0, "surface.tilt_frequency_hz"),
+            (su.shift_amplitude_m, 0.0, 0.05, "surface.shift_amplitude_m"),
+            (
+                su.shift_frequency_hz,
+                0.0,
+                5.0,
+                "surface.shift_frequency_hz",
+            ),
+            (
+                su.trained_tilt_deg,
+                -100.0,
+                100.0,
+                "surface.trained_tilt_deg",
+            ),
+            (
+                self.impedance.translational_stiffness,
+                0.0,
+                10_000.0,
+                "impedance.translational_stiffness",
+            ),
+            (
+                self.impedance.rotational_stiffness,
+                0.0,
+                1000.0,
+                "impedance.rotational_stiffness",
+            ),
+            (
+                self.impedance.damping_ratio,
+                0.0,
+                5.0,
+                "impedance.damping_ratio",
+            ),
+            (
+                self.impedance.nullspace_stiffness,
+                0.0,
+                1000.0,
+                "impedance.nullspace_stiffness",
+            ),
+            (
+                self.impedance.nullspace_damping,
+                0.0,
+                100.0,
+                "impedance.nullspace_damping",
+            ),
+            (self.wrist.lowpass_hz, 0.0, 10_000.0, "wrist.lowpass_hz"),
+        ];
+        if let Some(mu) = sc.friction {
+            checks.push((mu, 0.0, 5.0, "scene.friction"));
+        }
+        if let Some(k) = sc.pad_stiffness_n_per_m {
+            checks.push((k, 0.0, 1e6, "scene.pad_stiffness_n_per_m"));
+        }
+        checks.extend(task_ranges(&self.task));
+        for (v, lo, hi, field) in checks {
+            if !(v.is_finite() && (lo..=hi).contains(&v)) {
+                return Err(format!(
+                    "field `{field}` must be within {lo}..{hi} (got {v})"
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Refuses a run too large for one machine before it starts: physics steps (time) and
+    /// recorded ticks (memory).
+    fn check_cost(&self) -> Result<(), String> {
+        let (seconds, fields) = match &self.task {
+            Task::Wiping(w) => (
+                w.executions as f64 * (self.scene.approach_time_s + (w.periods + 1) as f64 * w.period_s),
+                "wiping.executions x (scene.approach_time_s + (wiping.periods + 1) x wiping.period_s)",
+            ),
+            Task::Press(_) => (self.duration_s, "duration_s"),
+        };
+        let steps = seconds * self.scene.physics_hz;
+        if steps > MAX_PHYSICS_STEPS {
+            return Err(format!(
+                "the run is {seconds:.0} s of simulated time ({fields}) at scene.physics_hz = {}: {steps:.3e} physics steps, more than the limit of {MAX_PHYSICS_STEPS:.0e} (about 15 minutes on one core)",
+                self.scene.physics_hz
+            ));
+        }
+        let ticks = seconds * self.scene.control_hz;
+        if ticks > MAX_RECORDED_TICKS {
+            return Err(format!(
+                "the run records {ticks:.3e} control ticks ({fields} at scene.control_hz = {}), more than the limit of {MAX_RECORDED_TICKS:.0e}",
+                self.scene.control_hz
+            ));
+        }
         Ok(())
     }
 }
+
+/// The stated ranges of the task table's numeric fields: (value, lowest, highest, field).
+fn task_ranges(task: &Task) -> Vec<(f64, f64, f64, &'static str)> {
+    match task {
+        // The arm presses at most about 50 N through its joint torque limits.
+        Task::Press(p) => vec![
+            (p.force_target_n, 0.0, 50.0, "press.force_target_n"),
+            (
+                p.contact_point_m[0],
+                -0.15,
+                0.15,
+                "press.contact_point_m[0]",
+            ),
+            (
+                p.contact_point_m[1],
+                -0.15,
+                0.15,
+                "press.contact_point_m[1]",
+            ),
+            (p.start_height_m, 0.0, 0.2, "press.start_height_m"),
+            (p.kp, 0.0, 1.0, "press.kp"),
+            (p.ki, 0.0, 100.0, "press.ki"),
+            (p.max_speed_m_s, 0.0, 1.0, "press.max_speed_m_s"),
+        ],
+        Task::Wiping(w) => vec![
+            (w.force_target_n, 0.0, 50.0, "wiping.force_target_n"),
+            (
+                w.force_limit_n.unwrap_or(0.0),
+                0.0,
+                200.0,
+                "wiping.force_limit_n",
+            ),
+            (w.executions as f64, 1.0, 100.0, "wiping.executions"),
+            (w.periods as f64, 3.0, 10_000.0, "wiping.periods"),
+            (w.period_s, 0.2, 20.0, "wiping.period_s"),
+            (w.amplitude_m, 0.0, 0.1, "wiping.amplitude_m"),
+            (w.path_start_m[0], -0.15, 0.15, "wiping.path_start_m[0]"),
+            (w.path_start_m[1], -0.15, 0.15, "wiping.path_start_m[1]"),
+            (w.path_end_m[0], -0.15, 0.15, "wiping.path_end_m[0]"),
+            (w.path_end_m[1], -0.15, 0.15, "wiping.path_end_m[1]"),
+            (w.hover_m, 0.0, 0.1, "wiping.hover_m"),
+            (
+                w.touchdown_speed_m_s,
+                0.0,
+                0.5,
+                "wiping.touchdown_speed_m_s",
+            ),
+            (w.k_c, 0.0, 1.0, "wiping.k_c"),
+            (w.k_f, 0.0, 100.0, "wiping.k_f"),
+            (w.d_f, 0.0, 10.0, "wiping.d_f"),
+            (w.coupling_scale, 0.0, 100.0, "wiping.coupling_scale"),
+            (w.lwpr_init_d, 0.0, 1e5, "wiping.lwpr_init_d"),
+            (
+                w.lwpr_input_range_m,
+                0.001,
+                1.0,
+                "wiping.lwpr_input_range_m",
+            ),
+            (
+                w.ilc_bins_per_period as f64,
+                1.0,
+                10_000.0,
+                "wiping.ilc_bins_per_period",
+            ),
+            (
+                w.ilc_smoothing_bins as f64,
+                0.0,
+                1000.0,
+                "wiping.ilc_smoothing_bins",
+            ),
+            (w.world_kp_m_per_n, 0.0, 1.0, "wiping.world_kp_m_per_n"),
+            (w.world_ki_m_per_ns, 0.0, 10.0, "wiping.world_ki_m_per_ns"),
+            (
+                w.fixed_offset_depth_m,
+                0.0,
+                0.05,
+                "wiping.fixed_offset_depth_m",
+            ),
+        ],
+    }
+}
+
+/// The most physics steps one run may take: about 15 minutes at the harness's 55 000
+/// steps per second on one core of the development machine.
+pub const MAX_PHYSICS_STEPS: f64 = 5e7;
+
+/// The most control ticks one run may record (each tick is one row of `timeseries.csv`).
+pub const MAX_RECORDED_TICKS: f64 = 2e6;
 
 /// `Ok` when `v` is a positive finite number, else an error naming `field`.
 fn positive(v: f64, field: &str) -> Result<(), String> {

@@ -221,12 +221,10 @@ fn a_failing_cell_is_recorded_and_the_others_complete() {
         dir.path(),
         "failing.toml",
         r#"
-scenarios = ["press_5N_0deg"]
+scenarios = ["press_5N_0deg", "wipe_wall_believed_flat"]
 [overrides]
 duration_s = 3.0
 settle_time_s = 0.5
-# The sweep's bookkeeping is under test, not the sensors: exact sensing keeps the 50 Hz
-# cells' outcomes (unstable, never touching) what they were measured to be.
 "sensing.preset" = "ideal"
 [grid]
 "scene.physics_hz" = [1000.0, 50.0]
@@ -236,11 +234,11 @@ settle_time_s = 0.5
     let out = dir.path().join("out");
     let o = bench_in(dir.path(), &[&"sweep", &spec, &"--out", &out]);
     assert!(!o.status.success(), "a failed cell fails the sweep");
-    assert!(text(&o).contains("6 failed"), "{}", text(&o));
+    assert!(text(&o).contains("14 failed"), "{}", text(&o));
     let t = Table::read(&out.join("summary.csv")).unwrap();
-    assert_eq!(t.rows.len(), 8);
-    let row = |c: u32, p: u32| {
-        let id = format!("press_5N_0deg__scene.control_hz={c}__scene.physics_hz={p}");
+    assert_eq!(t.rows.len(), 16);
+    let cell = |name: &str, c: u32, p: u32| {
+        let id = format!("{name}__scene.control_hz={c}__scene.physics_hz={p}");
         let r = (0..t.rows.len())
             .find(|&r| t.get(r, "cell") == Some(id.as_str()))
             .unwrap_or_else(|| panic!("no row {id}: {t:?}"));
@@ -251,32 +249,42 @@ settle_time_s = 0.5
             t.get(r, "force_rmse").unwrap().to_string(),
         )
     };
+    let row = |c: u32, p: u32| cell("press_5N_0deg", c, p);
     for (c, p) in [(500, 1000), (250, 1000)] {
         let (id, status, error, rmse) = row(c, p);
         assert_eq!((status.as_str(), error.as_str()), ("ok", ""), "{id}");
         assert!(rmse.parse::<f64>().unwrap() < 1.0, "{id}: {rmse}");
         assert!(out.join("cells").join(&id).join("timeseries.csv").is_file());
     }
-    for (c, p) in [(300, 1000), (300, 50), (500, 50), (250, 50)] {
-        let (id, status, error, rmse) = row(c, p);
-        assert_eq!(status, "error", "{id}");
-        assert!(error.contains("control_hz"), "{id}: {error}");
-        assert!(rmse.is_empty());
-        assert!(
-            !out.join("cells").join(&id).exists(),
-            "{id}: no results folder"
-        );
+    // Refused before running: 300 Hz does not divide 1000 Hz; 50 Hz is below the control
+    // and physics rates' ranges (100 Hz at least).
+    for name in ["press_5N_0deg", "wipe_wall_believed_flat"] {
+        for (c, p) in [
+            (300, 1000),
+            (50, 1000),
+            (500, 50),
+            (250, 50),
+            (300, 50),
+            (50, 50),
+        ] {
+            let (id, status, error, rmse) = cell(name, c, p);
+            assert_eq!(status, "error", "{id}");
+            assert!(
+                error.contains("control_hz") || error.contains("physics_hz"),
+                "{id}: {error}"
+            );
+            assert!(rmse.is_empty());
+            assert!(
+                !out.join("cells").join(&id).exists(),
+                "{id}: no results folder"
+            );
+        }
     }
-    // A 50 Hz controller loses the arm: at 50 Hz physics it goes unstable and a link hits
-    // the surface first; at 1 kHz physics a link hits the surface. Both stop, recorded,
-    // with the reason.
-    for (c, p) in [(50, 50), (50, 1000)] {
-        let (id, status, error, _) = row(c, p);
+    // Ran and stopped: the wrist touches the wall believed flat; recorded with the reason.
+    for (c, p) in [(500, 1000), (250, 1000)] {
+        let (id, status, error, _) = cell("wipe_wall_believed_flat", c, p);
         assert_eq!(status, "failed", "{id}");
-        assert!(
-            error.contains("collision") || error.contains("unstable"),
-            "{id}: {error}"
-        );
+        assert!(error.contains("collision"), "{id}: {error}");
         assert!(out.join("cells").join(&id).join("summary.csv").is_file());
     }
 }

@@ -76,49 +76,49 @@ impl std::fmt::Display for Method {
 pub struct WipingConfig {
     /// The method that wipes (see [`Method`]); the paper's by default.
     pub method: Method,
-    /// Target normal force F_g (N). Typical 2-20.
+    /// Target normal force F_g (N). Typical 2-20. Range 0-50 N.
     pub force_target_n: f64,
     /// Safety limit on the wrist sensor's normal force (N): above it the execution stops
-    /// and the reason is recorded, as a real robot's safety layer would. Default 4 F_g.
+    /// and the reason is recorded, as a real robot's safety layer would. Default 4 F_g. Range above the target, at most 200 N.
     pub force_limit_n: Option<f64>,
     /// Demonstration CSV `t,x,y,z` (s, m), relative to the scenario file; default the
     /// shipped `scenarios/demos/wiping_circles.csv`.
     pub demonstration: Option<PathBuf>,
-    /// Executions (the first cold, the later ones start from the learned coupling).
+    /// Executions (the first cold, the later ones start from the learned coupling). Range 1-100.
     pub executions: usize,
     /// Counted wiping periods per execution, after the touch-down period (period 0) in
-    /// which the pad comes into contact.
+    /// which the pad comes into contact. Range 3-10 000.
     pub periods: usize,
-    /// Period of the pattern when executed (s); the demonstration's is time-scaled to it.
+    /// Period of the pattern when executed (s); the demonstration's is time-scaled to it. Range 0.2-20 s.
     pub period_s: f64,
     /// RMS radius of the pattern when executed (m); the demonstration's amplitude is
-    /// rescaled to it.
+    /// rescaled to it. Range 0-0.1 m.
     pub amplitude_m: f64,
-    /// Start of the setting-point path in the surface frame (m).
+    /// Start of the setting-point path in the surface frame (m). Range -0.15..0.15 m each.
     pub path_start_m: [f64; 2],
-    /// End of the setting-point path in the surface frame (m).
+    /// End of the setting-point path in the surface frame (m). Range -0.15..0.15 m each.
     pub path_end_m: [f64; 2],
     /// Height above the (believed) surface where each execution starts (m). The default,
     /// 2.5 cm, is one value for the whole class of task, known or not: the pattern's
     /// amplitude (2.5 cm) times the steepest unknown incline the class covers (20 degrees)
     /// is 9 mm of height change across one pattern circle, plus the 12 mm of the largest
     /// unknown bump, rounded up; a surface anywhere in that range above the believed plane
-    /// is met during the touch-down, not during the approach.
+    /// is met during the touch-down, not during the approach. Range 0-0.1 m.
     pub hover_m: f64,
     /// During the touch-down period (period 0, before the counted periods) the coupling
-    /// term may move the tool toward the surface no faster than this (m/s).
+    /// term may move the tool toward the surface no faster than this (m/s). Range 0-0.5 m/s.
     pub touchdown_speed_m_s: f64,
     /// k_C of eq. 6: coupling change per unit of controller output per tick (K·m per N):
     /// at K = 100 the default 0.002 moves the pressing depth 20 µm per tick per newton of
-    /// error, at any period.
+    /// error, at any period. Range 0-1.
     pub k_c: f64,
-    /// k_F of eq. 6: proportional gain on the force error.
+    /// k_F of eq. 6: proportional gain on the force error. Range 0-100.
     pub k_f: f64,
-    /// d_F of eq. 6: derivative gain on the force rate (s).
+    /// d_F of eq. 6: derivative gain on the force rate (s). Range 0-10 s.
     pub d_f: f64,
     /// How dF of eq. 6 is estimated.
     pub force_rate: ForceRate,
-    /// scale_C^L of eq. 4 (per execution; 1 by default).
+    /// scale_C^L of eq. 4 (per execution; 1 by default). Range 0-100.
     pub coupling_scale: f64,
     /// Learn the coupling term with LWPR across executions.
     pub learn: bool,
@@ -126,7 +126,7 @@ pub struct WipingConfig {
     /// default, 44, gives new receptive fields a width (sigma) of half the pad's radius,
     /// 1.5 cm = 0.1 m / sqrt(44): the pad's 3 cm radius averages any finer feature of the
     /// surface away, so the force over the contact position cannot vary faster. Narrower
-    /// fields where a surface needs them are LWPR's own distance-metric adaptation's job.
+    /// fields where a surface needs them are LWPR's own distance-metric adaptation's job. Range 0-10^5.
     pub lwpr_init_d: f64,
     /// Whether LWPR adapts its receptive fields' distance metrics (the reference library's
     /// `update_D`, on by default there). Off by default here: on the curved surfaces the
@@ -136,17 +136,17 @@ pub struct WipingConfig {
     /// fixed widths the replayed coupling of the unknown surfaces is fitted as well or better
     /// (the reference notes advise tuning `init_D` with it off).
     pub lwpr_update_d: bool,
-    /// Half-width of the contact-position range LWPR normalises its input by (m).
+    /// Half-width of the contact-position range LWPR normalises its input by (m). Range 0.001-1 m.
     pub lwpr_input_range_m: f64,
     /// LWPR's initial forgetting factor (the reference library's default is 0.999). The
     /// default, 0.99, remembers about 100 updates of a receptive field, a fraction of one
     /// execution's visits to it (one sample per 10 ms while a 3 cm-wide field is under the
     /// pad: several hundred), so the first execution's early, still-adapting values fade
-    /// within that execution.
+    /// within that execution. Range (0, 1].
     pub lwpr_init_lambda: f64,
     /// LWPR's final forgetting factor (reference default 0.99999). The default, 0.999,
     /// remembers about one execution's visits (1000 updates): the coupling's targets change
-    /// from one execution to the next as it improves, so older executions fade.
+    /// from one execution to the next as it improves, so older executions fade. Range (0, 1].
     pub lwpr_final_lambda: f64,
     /// Load a learned coupling model (LWPR JSON, relative to the scenario file) before the
     /// first execution.
@@ -165,19 +165,19 @@ pub struct WipingConfig {
     pub align_limit_deg: f64,
     /// Cutoff of the low-pass on the sensed moment (Hz). Range 0.1-50.
     pub align_cutoff_hz: f64,
-    /// `phase_ilc`: phase bins per period of the pattern's coupling table.
+    /// `phase_ilc`: phase bins per period of the pattern's coupling table. Range 1-10 000.
     pub ilc_bins_per_period: usize,
     /// `phase_ilc`: learning gain L of the ILC update (0-1; 1 takes the last execution's
-    /// applied coupling).
+    /// applied coupling). Range (0, 1].
     pub ilc_gain: f64,
-    /// `phase_ilc`: half-width of the zero-phase moving average Q (bins).
+    /// `phase_ilc`: half-width of the zero-phase moving average Q (bins). Range 0-1000.
     pub ilc_smoothing_bins: usize,
-    /// `world_dmp_force`: proportional gain of the PI force loop (m/N).
+    /// `world_dmp_force`: proportional gain of the PI force loop (m/N). Range 0-1 m/N.
     pub world_kp_m_per_n: f64,
-    /// `world_dmp_force`: integral gain of the PI force loop (m/(N s)).
+    /// `world_dmp_force`: integral gain of the PI force loop (m/(N s)). Range 0-10 m/(N s).
     pub world_ki_m_per_ns: f64,
     /// `fixed_offset`: depth the pattern is pressed into the believed surface (m),
-    /// calibrated once so that the perceived flat plane gives the target force.
+    /// calibrated once so that the perceived flat plane gives the target force. Range 0-0.05 m.
     pub fixed_offset_depth_m: f64,
 }
 
