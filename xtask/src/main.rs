@@ -39,6 +39,14 @@ enum Cmd {
     },
     /// The project's test command: fmt check, clippy, all tests, then the regression gate.
     Test,
+    /// How fast the harness is against a bare `mj_step` replay of the same run, the control
+    /// tick's cost by part, and a sweep's speedup: `bench [NAME] [--sweep-cells N]`.
+    #[command(disable_help_flag = true)]
+    Bench {
+        /// Arguments of `bench perf`.
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
     /// Run a sweep in parallel: `sweep SPEC [--force] [--shard I/N] [--jobs N] [--out DIR]`
     /// (SPEC: a name under scenarios/sweeps/ or a path); writes results/sweeps/NAME/.
     #[command(disable_help_flag = true)]
@@ -114,6 +122,7 @@ fn main() -> ExitCode {
         Cmd::Setup => mujoco::ensure().map(|dir| println!("{}", dir.display())),
         Cmd::RunScenario { args } => forward::run("run", &args),
         Cmd::Test => test::run(),
+        Cmd::Bench { args } => forward::run("perf", &args),
         Cmd::Sweep { args } => forward::run("sweep", &args),
         Cmd::Merge { args } => forward::run("merge", &args),
         Cmd::Regress { args } => forward::run("regress", &args),

@@ -64,12 +64,65 @@ pub struct Episode {
     pub stopped_reason: String,
 }
 
+/// The parts of one control tick, in order, as a [`Probe`] sees them end.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// The rig's servo targets, `observe`, the sensor models, the perception model.
+    Observe,
+    /// The controller's `tick`.
+    Controller,
+    /// The fieldbus delay and the torques written (clipped) into the actuators.
+    Torques,
+    /// The ground truth (contacts), the record, the progress bar and the safety checks.
+    Record,
+    /// The physics steps of one control period.
+    Physics,
+}
+
+impl Phase {
+    /// Every phase, in tick order.
+    pub const ALL: [Phase; 5] = [
+        Phase::Observe,
+        Phase::Controller,
+        Phase::Torques,
+        Phase::Record,
+        Phase::Physics,
+    ];
+}
+
+/// Watches the driver from outside without changing what it does (`cargo xtask bench`
+/// times the phases and records the controls to replay them). Every method does nothing by
+/// default, and `()` is the probe of a normal run, so a normal run pays nothing for it.
+pub trait Probe {
+    /// An execution's loop is about to start, from the simulation's present state.
+    fn execution_started(&mut self, _sim: &Simulation) {}
+    /// `phase` of the present tick has ended.
+    fn phase_ended(&mut self, _phase: Phase) {}
+    /// The tick's controls are written; the physics steps next.
+    fn controls_written(&mut self, _sim: &Simulation) {}
+    /// The execution's loop has ended (`ran`: to its end, not stopped).
+    fn execution_ended(&mut self, _sim: &Simulation, _ran: bool) {}
+}
+
+impl Probe for () {}
+
 /// Runs `controller` on `sim` as `plan` says.
 pub fn run<C: Controller + ?Sized>(
     sim: &mut Simulation,
     controller: &mut C,
     plan: &EpisodePlan<'_>,
     progress: Option<&ProgressBar>,
+) -> Result<Episode, ControllerError> {
+    run_probed(sim, controller, plan, progress, &mut ())
+}
+
+/// [`run`], watched by `probe`.
+pub fn run_probed<C: Controller + ?Sized, P: Probe>(
+    sim: &mut Simulation,
+    controller: &mut C,
+    plan: &EpisodePlan<'_>,
+    progress: Option<&ProgressBar>,
+    probe: &mut P,
 ) -> Result<Episode, ControllerError> {
     let mut episode = Episode {
         records: Vec::with_capacity(plan.executions * plan.ticks_per_execution),
@@ -94,6 +147,7 @@ pub fn run<C: Controller + ?Sized>(
         };
         perceive(&mut obs);
         controller.reset(execution, &obs)?;
+        probe.execution_started(sim);
         let ran = run_execution(
             sim,
             controller,
@@ -102,8 +156,9 @@ pub fn run<C: Controller + ?Sized>(
             (&mut hw, &mut obs, &mut command),
             &perceive,
             &mut episode,
-            progress,
+            (progress, &mut *probe),
         );
+        probe.execution_ended(sim, ran);
         episode.sim_time_s += sim.time();
         if !ran {
             break;
@@ -144,7 +199,7 @@ fn start_execution(
 /// The control loop of one execution. Returns false when it stopped early (the reason is
 /// in `episode.stopped_reason`).
 #[allow(clippy::too_many_arguments)]
-fn run_execution<C: Controller + ?Sized>(
+fn run_execution<C: Controller + ?Sized, P: Probe>(
     sim: &mut Simulation,
     controller: &mut C,
     plan: &EpisodePlan<'_>,
@@ -152,7 +207,7 @@ fn run_execution<C: Controller + ?Sized>(
     (hw, obs, command): (&mut Hardware, &mut Observation, &mut Command),
     perceive: &dyn Fn(&mut Observation),
     episode: &mut Episode,
-    progress: Option<&ProgressBar>,
+    (progress, probe): (Option<&ProgressBar>, &mut P),
 ) -> bool {
     let dt = sim.control_dt();
     let mut last_point = Point3::origin();
@@ -162,10 +217,15 @@ fn run_execution<C: Controller + ?Sized>(
         sim.observe(obs);
         hw.sensors.measure(obs);
         perceive(obs);
+        probe.phase_ended(Phase::Observe);
         let truth = sim.contact_truth(last_point);
         last_point = truth.point;
+        probe.phase_ended(Phase::Record);
         controller.tick(obs, command);
+        probe.phase_ended(Phase::Controller);
         let clipped = sim.apply_torques(&hw.bus.send(&command.torques));
+        probe.phase_ended(Phase::Torques);
+        probe.controls_written(sim);
         let telemetry = controller.telemetry();
         episode.records.push(TickRecord::new(
             execution as u32,
@@ -197,7 +257,10 @@ fn run_execution<C: Controller + ?Sized>(
             episode.steps += tick * sim.substeps();
             return false;
         }
-        if let Err(e) = sim.advance() {
+        probe.phase_ended(Phase::Record);
+        let advanced = sim.advance();
+        probe.phase_ended(Phase::Physics);
+        if let Err(e) = advanced {
             episode.stopped_reason = format!("{e} (execution {execution})");
             episode.steps += (tick + 1) * sim.substeps();
             return false;

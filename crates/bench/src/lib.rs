@@ -21,6 +21,7 @@ pub mod error;
 pub mod methods;
 pub mod metrics;
 pub mod output;
+pub mod perf;
 pub mod plot;
 pub mod record;
 pub mod report;

@@ -130,6 +130,16 @@ enum Cmd {
         #[arg(long)]
         jobs: Option<usize>,
     },
+    /// How fast the harness is: the scenario (default: the default scenario) timed tick by
+    /// tick, a bare `mj_step` replay of its controls, their ratio, and a sweep's speedup on
+    /// all cores against one.
+    Perf {
+        /// Scenario name or path.
+        scenario: Option<String>,
+        /// Cells of the speedup sweep (0: skip it).
+        #[arg(long, default_value_t = 4)]
+        sweep_cells: usize,
+    },
     /// Compare gain sets across inclinations: Markdown table, CSV and SVG plot.
     CompareGains {
         /// Spec (default scenarios/sweeps/compare-gains.toml).
@@ -187,6 +197,10 @@ fn main() -> ExitCode {
             jobs,
         } => regress_cmd(update, baseline, suite, out, jobs),
         Cmd::Run { scenario, out, set } => run_cmd(scenario, out, &set),
+        Cmd::Perf {
+            scenario,
+            sweep_cells,
+        } => perf_cmd(scenario, sweep_cells),
     }
 }
 
@@ -301,6 +315,34 @@ fn regress_cmd(
                 eprintln!("regression gate FAILED: {} failure(s)", outcome.failures());
                 ExitCode::FAILURE
             }
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// `bench perf`: the harness against bare MuJoCo.
+fn perf_cmd(scenario: Option<String>, sweep_cells: usize) -> ExitCode {
+    let arg = scenario.unwrap_or_else(|| bench::DEFAULT_SCENARIO.to_string());
+    let file = bench::scenario::resolve(&arg);
+    if !file.is_file() {
+        return no_such_scenario(&arg, &file);
+    }
+    let result = bench::scenario::load(&file)
+        .and_then(|ls| Ok((bench::perf::measure(&ls)?, ls)))
+        .map_err(|e| e.to_string())
+        .and_then(|(mut m, ls)| {
+            if sweep_cells > 0 {
+                m.sweep = Some(bench::perf::sweep_speedup(&ls, sweep_cells)?);
+            }
+            Ok(bench::perf::markdown(&ls.name, &m))
+        });
+    match result {
+        Ok(md) => {
+            println!("{md}");
+            ExitCode::SUCCESS
         }
         Err(e) => {
             eprintln!("error: {e}");

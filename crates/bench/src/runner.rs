@@ -58,6 +58,15 @@ pub fn load_simulation(ls: &LoadedScenario) -> Result<(Simulation, RobotInfo)> {
 /// Runs the scenario (press or wiping). `progress`, when given, advances once per
 /// control tick.
 pub fn run(ls: &LoadedScenario, progress: Option<&ProgressBar>) -> Result<RunOutput> {
+    run_probed(ls, progress, &mut ())
+}
+
+/// [`run`], with the episode driver watched by `probe` (see [`episode::Probe`]).
+pub fn run_probed<P: episode::Probe>(
+    ls: &LoadedScenario,
+    progress: Option<&ProgressBar>,
+    probe: &mut P,
+) -> Result<RunOutput> {
     let sc = &ls.scenario;
     let controller_error = |source| Error::Controller {
         scenario: ls.file.clone(),
@@ -78,7 +87,7 @@ pub fn run(ls: &LoadedScenario, progress: Option<&ProgressBar>) -> Result<RunOut
             let mut controller = methods::press(ls, p, robot);
             plan.ticks_per_execution = (sc.duration_s / sim.control_dt()).round() as usize;
             plan.force_target = p.force_target_n;
-            let ep = episode::run(&mut sim, &mut controller, &plan, progress)
+            let ep = episode::run_probed(&mut sim, &mut controller, &plan, progress, probe)
                 .map_err(controller_error)?;
             (ep, None, Vec::new())
         }
@@ -88,7 +97,7 @@ pub fn run(ls: &LoadedScenario, progress: Option<&ProgressBar>) -> Result<RunOut
             plan.ticks_per_execution = built.ticks_per_execution;
             plan.force_target = w.force_target_n;
             plan.force_limit = Some(w.force_limit());
-            let ep = episode::run(&mut sim, &mut built.controller, &plan, progress)
+            let ep = episode::run_probed(&mut sim, &mut built.controller, &plan, progress, probe)
                 .map_err(controller_error)?;
             let learned = built.controller.learned_state().map_err(controller_error)?;
             (ep, learned, built.demonstration)

@@ -91,8 +91,14 @@ impl GaussianBasis {
     /// Activation ψ_i(x).
     #[inline]
     pub fn activation(&self, i: usize, x: f64) -> f64 {
+        (-self.exponent(i, x)).exp()
+    }
+
+    /// −ln ψ_i(x) = h_i (x − c_i)² ≥ 0.
+    #[inline]
+    pub fn exponent(&self, i: usize, x: f64) -> f64 {
         let d = x - self.centres[i];
-        (-self.widths[i] * d * d).exp()
+        self.widths[i] * d * d
     }
 }
 
@@ -130,33 +136,67 @@ impl VonMisesBasis {
     /// Activation ψ_i(φ).
     #[inline]
     pub fn activation(&self, i: usize, phase: f64) -> f64 {
-        (self.concentration * ((phase - self.centres[i]).cos() - 1.0)).exp()
+        (-self.exponent(i, phase)).exp()
+    }
+
+    /// −ln ψ_i(φ) = h (1 − cos(φ − c_i)) ≥ 0.
+    #[inline]
+    pub fn exponent(&self, i: usize, phase: f64) -> f64 {
+        self.concentration * (1.0 - (phase - self.centres[i]).cos())
     }
 }
 
 /// Evaluates the normalised forcing term `f_j = ξ · Σ_i ψ_i w_ij / Σ_i ψ_i` (eq. 1) for all
-/// dimensions j into `out` without allocating. `activation(i)` gives ψ_i at the current phase
-/// and `regressor` is ξ (the phase x for discrete DMPs, 1 for periodic ones).
+/// dimensions j into `out` without allocating. `exponent(i)` gives −ln ψ_i at the current
+/// phase and `regressor` is ξ (the phase x for discrete DMPs, 1 for periodic ones).
+///
+/// The kernels are taken relative to the most active one, `ψ_i / ψ_max = exp(e_min − e_i)`
+/// (the common factor cancels in the normalised sum), and those below `e^-40` of it are
+/// left out: they change the sum by less than a float's resolution, and the `exp` of the
+/// far kernels, most of them at any phase, is spared. Far from every centre (a discrete
+/// DMP's phase near 0) this is also better conditioned than the plain sum of tiny numbers.
 #[inline]
 pub(crate) fn forcing_term_into(
     weights: &DMatrix<f64>,
     regressor: f64,
-    activation: impl Fn(usize) -> f64,
+    exponent: impl Fn(usize) -> f64,
     out: &mut [f64],
 ) {
+    const NEGLIGIBLE: f64 = 40.0;
+    const STACK: usize = 256;
     let dims = weights.ncols();
     for o in out.iter_mut().take(dims) {
         *o = 0.0;
     }
+    // A primitive learned from no motion (the orientation of a demonstration without one)
+    // has no forcing term: nothing to evaluate.
+    if weights.iter().all(|&w| w == 0.0) {
+        return;
+    }
+    let n = weights.nrows();
+    let mut buffer = [0.0; STACK];
+    let stored = n <= STACK;
+    let mut e_min = f64::INFINITY;
+    for i in 0..n {
+        let e = exponent(i);
+        if stored {
+            buffer[i] = e;
+        }
+        e_min = e_min.min(e);
+    }
     let mut sum = 0.0;
-    for i in 0..weights.nrows() {
-        let psi = activation(i);
+    for i in 0..n {
+        let d = if stored { buffer[i] } else { exponent(i) } - e_min;
+        if d > NEGLIGIBLE {
+            continue;
+        }
+        let psi = (-d).exp();
         sum += psi;
         for (j, o) in out.iter_mut().enumerate().take(dims) {
             *o += psi * weights[(i, j)];
         }
     }
-    let factor = if sum > 1e-300 { regressor / sum } else { 0.0 };
+    let factor = if sum > 0.0 { regressor / sum } else { 0.0 };
     for o in out.iter_mut().take(dims) {
         *o *= factor;
     }
@@ -234,7 +274,7 @@ mod tests {
         let weights = DMatrix::from_element(10, 2, 3.0);
         let mut out = [0.0; 2];
         for &x in &[1.0, 0.5, 0.01] {
-            forcing_term_into(&weights, x, |i| basis.activation(i, x), &mut out);
+            forcing_term_into(&weights, x, |i| basis.exponent(i, x), &mut out);
             assert_relative_eq!(out[0], 3.0 * x, epsilon = 1e-12);
             assert_relative_eq!(out[1], 3.0 * x, epsilon = 1e-12);
         }

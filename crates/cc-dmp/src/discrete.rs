@@ -155,7 +155,7 @@ impl Dynamics<'_> {
         let x = state[2 * n];
         let (dy, rest) = out.split_at_mut(n);
         let (dv, dx) = rest.split_at_mut(n);
-        forcing_term_into(self.weights, x, |i| self.basis.activation(i, x), dv);
+        forcing_term_into(self.weights, x, |i| self.basis.exponent(i, x), dv);
         for j in 0..n {
             let y = state[j];
             let v = state[n + j];
@@ -174,7 +174,7 @@ impl Dynamics<'_> {
     fn acceleration_into(&self, state: &[f64], out: &mut [f64]) {
         let n = self.goal.len();
         let x = state[2 * n];
-        forcing_term_into(self.weights, x, |i| self.basis.activation(i, x), out);
+        forcing_term_into(self.weights, x, |i| self.basis.exponent(i, x), out);
         for j in 0..n {
             let dv = (self.gains.stiffness * (self.goal[j] - state[j])
                 + self.gains.damping * (self.tau * self.goal_velocity[j] - state[n + j])
@@ -470,6 +470,6 @@ impl DiscreteDmp {
 
     /// Unscaled forcing term f(x) of eq. 1 at phase `x`, written into `out` (allocation-free).
     pub fn forcing_term_into(&self, x: f64, out: &mut [f64]) {
-        forcing_term_into(&self.weights, x, |i| self.basis.activation(i, x), out);
+        forcing_term_into(&self.weights, x, |i| self.basis.exponent(i, x), out);
     }
 }

@@ -104,7 +104,7 @@ impl Dynamics<'_> {
         let q = exp_map(xi) * self.step_start;
         let goal = exp_map(&(self.goal_angular_velocity * s)) * self.goal;
         let mut f = [0.0; 3];
-        forcing_term_into(self.weights, x, |i| self.basis.activation(i, x), &mut f);
+        forcing_term_into(self.weights, x, |i| self.basis.exponent(i, x), &mut f);
         self.gains.stiffness * log_map(&(goal * q.inverse()))
             + self.gains.damping * (self.tau * self.goal_angular_velocity - eta)
             + Vector3::from(f)

@@ -62,7 +62,7 @@ impl Dynamics<'_> {
     fn accel_terms(&self, state: &[f64], out: &mut [f64]) {
         let n = self.anchor.len();
         let phase = state[2 * n];
-        forcing_term_into(self.weights, 1.0, |i| self.basis.activation(i, phase), out);
+        forcing_term_into(self.weights, 1.0, |i| self.basis.exponent(i, phase), out);
         for j in 0..n {
             let tau_vdot = self.gains.stiffness * (self.anchor[j] - state[j])
                 - self.gains.damping * state[n + j]

@@ -350,6 +350,44 @@ impl Simulation {
         clipped
     }
 
+    /// The integration state (`mj_getState` with `mjSTATE_INTEGRATION`: time, positions,
+    /// velocities, actuator states, warm start, controls, applied forces): everything
+    /// `mj_step` reads, so restoring it replays the same trajectory bit for bit.
+    pub fn integration_state(&self) -> Box<[f64]> {
+        self.scene
+            .data
+            .state(mujoco_rs::wrappers::mj_data::MjtState::mjSTATE_INTEGRATION as u32)
+    }
+
+    /// Restores a state taken by [`Simulation::integration_state`] of this model.
+    pub fn set_integration_state(&mut self, state: &[f64]) {
+        self.scene
+            .data
+            .set_state(
+                state,
+                mujoco_rs::wrappers::mj_data::MjtState::mjSTATE_INTEGRATION as u32,
+            )
+            .expect("a state taken from this model has its size");
+    }
+
+    /// The actuator controls as they are now (motor torques, servo targets).
+    pub fn controls(&self) -> &[f64] {
+        self.scene.data.ctrl()
+    }
+
+    /// Sets every actuator control.
+    pub fn set_controls(&mut self, ctrl: &[f64]) {
+        self.scene.data.ctrl_mut().copy_from_slice(ctrl);
+    }
+
+    /// One control period of bare `mj_step`s: no checks, nothing else (the speed reference
+    /// of `cargo xtask bench`).
+    pub fn step_bare(&mut self) {
+        for _ in 0..self.substeps {
+            self.scene.data.step();
+        }
+    }
+
     /// Steps the physics for one control period with the current controls.
     /// Returns an error when MuJoCo warns of an unstable simulation.
     pub fn advance(&mut self) -> Result<(), SimError> {

@@ -1,0 +1,234 @@
+//! `cargo xtask bench`: how fast the harness is, against bare MuJoCo, in one run.
+//!
+//! 1. The harness runs a scenario (the default one unless named) with a [`Probe`] that
+//!    times each part of the control tick and records, per execution, the integration state
+//!    the loop started from, every tick's actuator controls and the state it ended in.
+//! 2. A fresh copy of the same model replays those controls with nothing but `mj_step`
+//!    from the same start states. MuJoCo is deterministic, so the replay follows the same
+//!    trajectory with the same contacts; its end states are compared with the harness's.
+//! 3. The ratio of the two speeds is the harness's overhead.
+//! 4. A small sweep runs on one worker and on all cores: the parallel speedup.
+
+use std::fmt::Write as _;
+use std::time::{Duration, Instant};
+
+use control_loop::Simulation;
+
+use crate::episode::{Phase, Probe};
+use crate::error::Result;
+use crate::scenario::LoadedScenario;
+
+/// One execution as the probe saw it.
+#[derive(Debug, Clone, Default)]
+struct ExecutionCapture {
+    start: Box<[f64]>,
+    /// Every tick's controls, `nu` per tick, concatenated.
+    controls: Vec<f64>,
+    end: Box<[f64]>,
+}
+
+/// The timing and replay probe.
+#[derive(Debug)]
+pub struct Capture {
+    phase_time: [Duration; 5],
+    last: Instant,
+    ticks: usize,
+    executions: Vec<ExecutionCapture>,
+}
+
+impl Default for Capture {
+    fn default() -> Self {
+        Capture {
+            phase_time: [Duration::ZERO; 5],
+            last: Instant::now(),
+            ticks: 0,
+            executions: Vec::new(),
+        }
+    }
+}
+
+impl Probe for Capture {
+    fn execution_started(&mut self, sim: &Simulation) {
+        self.executions.push(ExecutionCapture {
+            start: sim.integration_state(),
+            controls: Vec::with_capacity(1 << 20),
+            ..ExecutionCapture::default()
+        });
+        self.last = Instant::now();
+    }
+
+    fn phase_ended(&mut self, phase: Phase) {
+        let now = Instant::now();
+        let i = Phase::ALL.iter().position(|&p| p == phase).unwrap_or(0);
+        self.phase_time[i] += now - self.last;
+        if phase == Phase::Physics {
+            self.ticks += 1;
+        }
+        self.last = now;
+    }
+
+    fn controls_written(&mut self, sim: &Simulation) {
+        if let Some(e) = self.executions.last_mut() {
+            e.controls.extend_from_slice(sim.controls());
+        }
+        // The copy is the probe's cost, not the harness's.
+        self.last = Instant::now();
+    }
+
+    fn execution_ended(&mut self, sim: &Simulation, _ran: bool) {
+        if let Some(e) = self.executions.last_mut() {
+            e.end = sim.integration_state();
+        }
+    }
+}
+
+/// What `cargo xtask bench` measured.
+#[derive(Debug, Clone)]
+pub struct Measured {
+    /// Physics steps of the harness run.
+    pub steps: usize,
+    /// Simulated time (s).
+    pub sim_time_s: f64,
+    /// Wall time of the harness's loop (s).
+    pub harness_s: f64,
+    /// Wall time of the bare replay (s).
+    pub bare_s: f64,
+    /// Largest difference between the harness's and the replay's end states.
+    pub end_state_difference: f64,
+    /// Mean cost per control tick of each [`Phase`] (µs).
+    pub tick_us: [f64; 5],
+    /// Sweep wall time on one worker and on all cores (s), and the core count.
+    pub sweep: Option<(f64, f64, usize)>,
+}
+
+/// Runs the harness with the probe, then the bare replay.
+pub fn measure(ls: &LoadedScenario) -> Result<Measured> {
+    let mut capture = Capture::default();
+    let out = crate::runner::run_probed(ls, None, &mut capture)?;
+    let (mut sim, _) = crate::runner::load_simulation(ls)?;
+    let nu = sim.controls().len();
+    let mut worst: f64 = 0.0;
+    let start = Instant::now();
+    for e in &capture.executions {
+        sim.set_integration_state(&e.start);
+        for ctrl in e.controls.chunks_exact(nu) {
+            sim.set_controls(ctrl);
+            sim.step_bare();
+        }
+        let end = sim.integration_state();
+        worst = end
+            .iter()
+            .zip(e.end.iter())
+            .fold(worst, |w, (a, b)| w.max((a - b).abs()));
+    }
+    let bare_s = start.elapsed().as_secs_f64();
+    let ticks = capture.ticks.max(1) as f64;
+    let tick_us = capture.phase_time.map(|d| d.as_secs_f64() * 1e6 / ticks);
+    Ok(Measured {
+        steps: out.summary.steps,
+        sim_time_s: out.summary.sim_time_s,
+        harness_s: out.summary.wall_time_s,
+        bare_s,
+        end_state_difference: worst,
+        tick_us,
+        sweep: None,
+    })
+}
+
+/// The sweep speedup: `cells` copies of `ls`'s scenario (one short execution each) on one
+/// worker, then on every core, into a temporary folder.
+pub fn sweep_speedup(
+    ls: &LoadedScenario,
+    cells: usize,
+) -> std::result::Result<(f64, f64, usize), String> {
+    use crate::sweep::{Cell, Options, Plan};
+    let plan = Plan {
+        name: "bench".into(),
+        description: "cargo xtask bench: the sweep's speedup".into(),
+        param_columns: vec!["copy".into()],
+        cells: (0..cells)
+            .map(|i| Cell {
+                index: i,
+                id: format!("{}__copy={i}", ls.name),
+                scenario: ls.name.clone(),
+                file: ls.file.clone(),
+                params: vec![("copy".into(), i.to_string())],
+                overrides: vec![
+                    ("wiping.executions".into(), toml::Value::Integer(1)),
+                    ("wiping.periods".into(), toml::Value::Integer(3)),
+                ],
+            })
+            .collect(),
+    };
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let dir = tempfile_dir()?;
+    let time = |jobs: usize| -> std::result::Result<f64, String> {
+        let mut opts = Options::new(dir.join(format!("jobs{jobs}")));
+        opts.jobs = Some(jobs);
+        opts.force = true;
+        let t = Instant::now();
+        let r = crate::sweep::run(&plan, &opts).map_err(|e| e.to_string())?;
+        if !r.failed.is_empty() {
+            return Err(format!("{} sweep cell(s) failed", r.failed.len()));
+        }
+        Ok(t.elapsed().as_secs_f64())
+    };
+    let one = time(1)?;
+    let all = time(cores)?;
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok((one, all, cores))
+}
+
+fn tempfile_dir() -> std::result::Result<std::path::PathBuf, String> {
+    let dir = std::env::temp_dir().join(format!("bench-perf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    Ok(dir)
+}
+
+/// The Markdown the command prints.
+pub fn markdown(name: &str, m: &Measured) -> String {
+    let mut s = String::new();
+    let harness_rate = m.steps as f64 / m.harness_s;
+    let bare_rate = m.steps as f64 / m.bare_s;
+    let _ = writeln!(s, "# cargo xtask bench: `{name}`\n");
+    let _ = writeln!(
+        s,
+        "| | physics steps/s | real-time factor | wall (s) |\n|---|---|---|---|"
+    );
+    let _ = writeln!(
+        s,
+        "| harness (controller, sensors, records, checks) | {harness_rate:.0} | {:.1} | {:.3} |",
+        m.sim_time_s / m.harness_s,
+        m.harness_s
+    );
+    let _ = writeln!(
+        s,
+        "| bare `mj_step` replay of the same controls | {bare_rate:.0} | {:.1} | {:.3} |",
+        m.sim_time_s / m.bare_s,
+        m.bare_s
+    );
+    let _ = writeln!(
+        s,
+        "\n**Harness speed / bare speed: {:.2}** ({} physics steps; the replay's end states differ from the harness's by at most {:.1e}, so it ran the same trajectory).\n",
+        m.bare_s / m.harness_s,
+        m.steps,
+        m.end_state_difference
+    );
+    let total: f64 = m.tick_us.iter().sum();
+    let _ = writeln!(
+        s,
+        "| part of the control tick | µs | share |\n|---|---|---|"
+    );
+    for (phase, us) in Phase::ALL.iter().zip(m.tick_us) {
+        let _ = writeln!(s, "| {phase:?} | {us:.2} | {:.0} % |", 100.0 * us / total);
+    }
+    let _ = writeln!(s, "| total | {total:.2} | |");
+    if let Some((one, all, cores)) = m.sweep {
+        let _ = writeln!(
+            s,
+            "\nSweep of short copies: {one:.2} s on 1 worker, {all:.2} s on {cores}: speedup {:.2} on {cores} cores.",
+            one / all
+        );
+    }
+    s
+}
