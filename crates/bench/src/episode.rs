@@ -98,7 +98,8 @@ pub trait Probe {
     fn execution_started(&mut self, _sim: &Simulation) {}
     /// `phase` of the present tick has ended.
     fn phase_ended(&mut self, _phase: Phase) {}
-    /// The tick's controls are written; the physics steps next.
+    /// The tick's controls are written and the physics steps next (not called for a tick
+    /// the safety checks stopped).
     fn controls_written(&mut self, _sim: &Simulation) {}
     /// The execution's loop has ended (`ran`: to its end, not stopped).
     fn execution_ended(&mut self, _sim: &Simulation, _ran: bool) {}
@@ -225,7 +226,6 @@ fn run_execution<C: Controller + ?Sized, P: Probe>(
         probe.phase_ended(Phase::Controller);
         let clipped = sim.apply_torques(&hw.bus.send(&command.torques));
         probe.phase_ended(Phase::Torques);
-        probe.controls_written(sim);
         let telemetry = controller.telemetry();
         episode.records.push(TickRecord::new(
             execution as u32,
@@ -258,6 +258,8 @@ fn run_execution<C: Controller + ?Sized, P: Probe>(
             return false;
         }
         probe.phase_ended(Phase::Record);
+        // Only the controls that are stepped: a tick stopped above never reaches here.
+        probe.controls_written(sim);
         let advanced = sim.advance();
         probe.phase_ended(Phase::Physics);
         if let Err(e) = advanced {

@@ -334,7 +334,8 @@ fn perf_cmd(scenario: Option<String>, sweep_cells: usize) -> ExitCode {
         .and_then(|ls| Ok((bench::perf::measure(&ls)?, ls)))
         .map_err(|e| e.to_string())
         .and_then(|(mut m, ls)| {
-            if sweep_cells > 0 {
+            // The speedup sweep runs short wiping copies; a press scenario skips it.
+            if sweep_cells > 0 && ls.scenario.wiping().is_some() {
                 m.sweep = Some(bench::perf::sweep_speedup(&ls, sweep_cells)?);
             }
             Ok(bench::perf::markdown(&ls.name, &m))

@@ -268,7 +268,7 @@ impl Controller for CcDmpWiping {
             let target = PoseTarget::at_rest(approach_pose(
                 &ex.start_pose,
                 &above,
-                &(leader.pose.rotation * ex.relative),
+                &(leader.pose.rotation * ex.align.correction() * ex.relative),
                 approach_fraction(tick, self.approach_ticks),
             ));
             (target, f64::NAN, f64::NAN, ex.start_local)
