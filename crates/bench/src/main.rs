@@ -48,7 +48,7 @@ enum Cmd {
         /// Results folder (default results/sweeps/NAME/).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Set one scenario field in every cell (a cell's own varied value wins), as if written in the file:
+        /// Set one scenario field in every cell, as if written in the file (the spec's own overrides and varied values win):
         /// `--set wiping.k_c=0.05 --set surface.tilt_deg=25` (validated like the file).
         #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = bench::scenario::parse_set)]
         set: Vec<bench::scenario::Override>,

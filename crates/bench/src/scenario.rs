@@ -32,7 +32,7 @@ pub struct Scenario {
     /// One line saying what the scenario shows.
     pub description: String,
     /// Simulated duration of the run (s). For wiping, the duration of one execution
-    /// (approach plus periods) is computed and this field is ignored. Range 0-3600 s (press: above 0).
+    /// (approach plus periods) is computed and this field is ignored. Range 0-3600 s (press: (0, 3600]).
     pub duration_s: f64,
     /// Metrics start this long after the first contact (s), so the initial transient
     /// does not count. Typical 1-3 s. Range 0-60 s.
@@ -180,13 +180,13 @@ pub struct SceneConfig {
     /// Seconds the arm takes to move from its start pose to above the contact point. Range 0.3-30 s.
     pub approach_time_s: f64,
     /// Sliding friction coefficient of the pad-surface contact (the scene's 0.3, a wet
-    /// sponge on a smooth surface, when absent). Typical 0.3-1.2. Range 0-5.
+    /// sponge on a smooth surface, when absent). Typical 0.3-1.2. Range (0, 5].
     pub friction: Option<f64>,
     /// `solreffriction` of the pad-surface contact: time constant (s) and damping ratio
     /// (the scene's `[0.2, 1.0]` when absent; MuJoCo's default is `[0.02, 1.0]`). Range both above 0.
     pub solreffriction: Option<[f64; 2]>,
     /// Stiffness of the pad's spring (N/m; the scene's 2000, a sponge, when absent; 20000
-    /// is a brush). Range 0-10^6 N/m.
+    /// is a brush). Range (0, 10^6] N/m.
     pub pad_stiffness_n_per_m: Option<f64>,
     /// Where the surface rig's hinge stands in the world (m, x y z; the scene's
     /// `[0.55, 0.0, 0.55]` when absent). A fixture placement, chosen per class of task
@@ -286,9 +286,9 @@ impl SurfaceConfig {
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct ImpedanceConfig {
-    /// N/m. Range 0-10 000 N/m.
+    /// N/m. Range (0, 10 000] N/m.
     pub translational_stiffness: f64,
-    /// N m/rad. Range 0-1000 N m/rad.
+    /// N m/rad. Range (0, 1000] N m/rad.
     pub rotational_stiffness: f64,
     /// 1 = critical. Range 0-5.
     pub damping_ratio: f64,
@@ -607,8 +607,9 @@ impl Scenario {
         self.check_cost()
     }
 
-    /// The stated range of every numeric field (the same ranges as their docs in
-    /// `scenarios/README`-style tables: what the arm, the rig and the sensors can do).
+    /// The stated range of every numeric field (the same ranges as their docs: what the
+    /// arm, the rig and the sensors can do); the sensing fields are checked by
+    /// `SensingConfig::validate`.
     fn check_ranges(&self) -> Result<(), String> {
         let sc = &self.scene;
         let su = &self.surface;
@@ -673,6 +674,21 @@ impl Scenario {
         ];
         if let Some(mu) = sc.friction {
             checks.push((mu, 0.0, 5.0, "scene.friction"));
+        }
+        if let Some(q) = sc.initial_q {
+            // Beyond the Panda's widest joint range (+-2.9 rad): a posture no arm reaches.
+            const NAMES: [&str; 7] = [
+                "scene.initial_q[0]",
+                "scene.initial_q[1]",
+                "scene.initial_q[2]",
+                "scene.initial_q[3]",
+                "scene.initial_q[4]",
+                "scene.initial_q[5]",
+                "scene.initial_q[6]",
+            ];
+            for (v, name) in q.iter().zip(NAMES) {
+                checks.push((*v, -3.1, 3.8, name));
+            }
         }
         if let Some(k) = sc.pad_stiffness_n_per_m {
             checks.push((k, 0.0, 1e6, "scene.pad_stiffness_n_per_m"));
@@ -797,9 +813,10 @@ fn task_ranges(task: &Task) -> Vec<(f64, f64, f64, &'static str)> {
     }
 }
 
-/// The most physics steps one run may take: about 15 minutes at the harness's 55 000
-/// steps per second on one core of the development machine.
-pub const MAX_PHYSICS_STEPS: f64 = 5e7;
+/// The most physics steps one run may take: about 15 minutes at the harness's 24 000
+/// steps per second on the default scenario (`cargo xtask bench`, one core of the
+/// development machine).
+pub const MAX_PHYSICS_STEPS: f64 = 2e7;
 
 /// The most control ticks one run may record (each tick is one row of `timeseries.csv`).
 pub const MAX_RECORDED_TICKS: f64 = 2e6;
@@ -995,6 +1012,14 @@ mod tests {
                 "sensing.wrist.noise_force_n",
             ),
             ("[sensing]\npreset = \"perfect\"\n", "sensing.preset"),
+            (
+                "[sensing]\nperception.velocity_window = 1000000000000\n",
+                "perception.velocity_window",
+            ),
+            (
+                "[scene]\ninitial_q = [0.0, 0.0, 0.0, nan, 0.0, 0.0, 0.0]\n",
+                "initial_q[3]",
+            ),
             ("[sensing]\nwrist.noise_forc_n = 1.0\n", "noise_forc_n"),
         ] {
             let err = parse(&format!("{base}{extra}")).unwrap_err();

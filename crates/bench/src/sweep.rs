@@ -117,8 +117,9 @@ pub struct Plan {
 }
 
 impl Plan {
-    /// Applies `base` to every cell before the cell's own overrides (so a cell's varied
-    /// value wins over a command-line `--set` of the same field).
+    /// Applies `base` to every cell before the cell's own overrides (so the spec's fixed
+    /// overrides and a cell's varied values win over a command-line `--set` of the same
+    /// field).
     pub fn with_base_overrides(mut self, base: &[Override]) -> Plan {
         if !base.is_empty() {
             for cell in &mut self.cells {

@@ -236,8 +236,8 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 10_000, ..ProptestConfig::default() })]
 
     /// Loading never panics: a document is accepted or refused with a message, and an
-    /// accepted wiping scenario also builds its controller (the demonstration learned, the
-    /// primitives scaled) without panicking.
+    /// accepted scenario also builds its sensor models and its controller (the
+    /// demonstration learned, the primitives scaled) without panicking.
     #[test]
     fn no_scenario_document_panics_the_loader(text in any_document()) {
         let dir = tempfile::tempdir().unwrap();
@@ -252,6 +252,10 @@ proptest! {
                     tool_com: nalgebra::Vector3::new(0.0, 0.0, 0.05),
                     tcp_offset: nalgebra::Vector3::new(0.0, 0.0, 0.09),
                 };
+                // The sensor models and the fieldbus allocate their histories from the
+                // sensing fields.
+                let _ = control_loop::Sensors::new(ls.scenario.sensing, robot.control_dt);
+                let _ = control_loop::CommandDelay::new(ls.scenario.sensing.command_delay_ticks);
                 match ls.scenario.task() {
                     bench::scenario::Task::Wiping(w) => {
                         let _ = bench::methods::wiping(&ls, w, robot);

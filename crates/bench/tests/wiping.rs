@@ -136,8 +136,9 @@ fn moving_surfaces_are_followed() {
 ///   radius), so neither the coupling nor the pad's alignment can take the rim off it;
 /// - the cylinder and the dome: the cold first period is already low (0.32 and 0.29 N:
 ///   eq. 6 follows a smooth convex surface within the first period), the learned one is
-///   0.31 and 0.21 N (0.98, 0.71): learning gains little there, and the bound only guards
-///   against learning making it worse. Their coupling is not compared with the contact's
+///   0.21 and 0.21 N (0.67, 0.71; the cylinder's figure moved between 0.67 and 0.98 with
+///   changes that should not matter, so it is sensitive): learning gains little there, and
+///   the bound only guards against learning making it worse. Their coupling is not compared with the contact's
 ///   height: the pad tilts only about half the slope (7 of 14 degrees at 5 cm from the
 ///   cylinder's apex), so it touches nearer the apex than the tool-centre point and the
 ///   contact's height varies by 1-2 mm while the coupling follows the tool's position.

@@ -280,6 +280,48 @@ mod tests {
         }
     }
 
+    /// The relative evaluation (and its skip of kernels below e^-40 of the most active one)
+    /// gives the plain normalised sum `ξ Σψw / Σψ` of eq. 1 with uneven weights, on the
+    /// stack path (50 kernels) and the recomputing one (300 kernels), at phases near
+    /// centres, between them and far beyond the last one (x = 1e-4, where every plain ψ
+    /// underflows toward zero but their ratio is still defined).
+    #[test]
+    fn the_relative_forcing_term_is_the_plain_normalised_sum() {
+        for n in [50, 300] {
+            let basis = GaussianBasis::new(n, 4.0, 1.0);
+            let weights = DMatrix::from_fn(n, 2, |i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0);
+            let mut out = [0.0; 2];
+            for &x in &[1.0, 0.73, 0.3, 0.05, 0.0183] {
+                forcing_term_into(&weights, x, |i| basis.exponent(i, x), &mut out);
+                let psi: Vec<f64> = (0..n).map(|i| basis.activation(i, x)).collect();
+                let sum: f64 = psi.iter().sum();
+                for j in 0..2 {
+                    let plain: f64 = psi
+                        .iter()
+                        .enumerate()
+                        .map(|(i, p)| p * weights[(i, j)])
+                        .sum::<f64>();
+                    assert_relative_eq!(out[j], x * plain / sum, epsilon = 1e-9);
+                }
+            }
+            // Far beyond the last centre (exp(-4) = 0.018): the most active kernel is the
+            // last one, and the result is its weight (the others are e^-40 below it).
+            let x = 1e-4;
+            forcing_term_into(&weights, x, |i| basis.exponent(i, x), &mut out);
+            assert!(out.iter().all(|v| v.is_finite()));
+            assert_relative_eq!(out[0], x * weights[(n - 1, 0)], epsilon = 1e-3 * x);
+        }
+        let vm = VonMisesBasis::new(50, 125.0);
+        let weights = DMatrix::from_fn(50, 1, |i, _| (i as f64 * 0.37).sin());
+        let mut out = [0.0; 1];
+        for &phase in &[0.0, 0.31, 3.3, 6.2] {
+            forcing_term_into(&weights, 1.0, |i| vm.exponent(i, phase), &mut out);
+            let psi: Vec<f64> = (0..50).map(|i| vm.activation(i, phase)).collect();
+            let plain: f64 = psi.iter().zip(weights.iter()).map(|(p, w)| p * w).sum();
+            assert_relative_eq!(out[0], plain / psi.iter().sum::<f64>(), epsilon = 1e-9);
+        }
+    }
+
     #[test]
     fn von_mises_is_periodic() {
         let basis = VonMisesBasis::new(8, 20.0);

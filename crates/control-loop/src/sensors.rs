@@ -210,8 +210,11 @@ impl SensingConfig {
                 return Err(format!("{name} must be > 0 (inf = every tick), got {v}"));
             }
         }
-        if p.velocity_window == 0 {
-            return Err("perception.velocity_window must be at least 1".into());
+        if !(1..=1000).contains(&p.velocity_window) {
+            return Err(format!(
+                "perception.velocity_window must be within 1..1000 samples, got {}",
+                p.velocity_window
+            ));
         }
         if w.latency_ms > 1000.0 || p.latency_ms > 1000.0 {
             return Err("a latency above 1000 ms is not a sensor".into());

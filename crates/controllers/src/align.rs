@@ -145,39 +145,47 @@ impl PadAlignment {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use approx::assert_relative_eq;
 
     /// A flat pad on a plane tilted by `tilt` about y, pressed by 5 N: a rigid contact at
     /// the rim on the lower side of the pad's face (relative to the plane), so the moment is
-    /// `r x F n`. Turning along the moment must bring the pad's axis onto the plane's normal.
+    /// `r x F n` (its size constant until the face is parallel). Turning along the moment
+    /// must bring the pad's axis onto the plane's normal and keep it there: over the last
+    /// 0.5 s of 3 s, within the chatter of a bang-bang moment through the 5 Hz filter
+    /// (0.15 rad/s for a 32 ms lag: 5 mrad; bound 10 mrad).
     #[test]
-    fn the_correction_turns_the_pad_onto_a_tilted_plane() {
+    fn the_correction_turns_the_pad_onto_a_tilted_plane_and_stays() {
         let tilt = 0.2_f64;
         let normal = UnitQuaternion::from_euler_angles(0.0, tilt, 0.0) * Vector3::z();
         let mut a = PadAlignment::new(AlignmentGains {
-            gain: 20.0,
+            gain: 5.0,
             limit: 0.5,
-            max_rate: 1.0,
+            max_rate: 2.0,
             moment_cutoff_hz: 5.0,
         });
         let frame = UnitQuaternion::identity();
         let dt = 1e-3;
-        for _ in 0..2000 {
-            // Pad axis (out of the face toward the surface is -axis here: the axis is the
-            // believed outward normal turned by the correction).
+        let mut worst_late: f64 = 0.0;
+        for k in 0..3000 {
             let axis = a.correction() * Vector3::z();
-            let misalignment = axis.cross(&normal);
-            if misalignment.norm() < 1e-4 {
-                break;
+            let off = axis.cross(&normal).norm();
+            if k >= 2500 {
+                worst_late = worst_late.max(off);
             }
-            // The rim point that touches: toward the side where the plane is higher.
-            let toward = (normal - axis * axis.dot(&normal)).normalize();
-            let r = -toward * 0.03;
-            let moment = r.cross(&(normal * 5.0));
+            // The rim point that touches: toward the side where the plane is higher; none
+            // when the face is parallel (a flat contact: no moment).
+            let across = normal - axis * axis.dot(&normal);
+            let moment = if across.norm() > 1e-9 {
+                let r = -across.normalize() * 0.03;
+                r.cross(&(normal * 5.0))
+            } else {
+                Vector3::zeros()
+            };
             a.update(&moment, &axis, &frame, (5.0, 5.0), dt);
         }
-        let axis = a.correction() * Vector3::z();
-        assert_relative_eq!(axis, normal, epsilon = 2e-3);
+        assert!(
+            worst_late < 0.01,
+            "misalignment over the last 0.5 s: {worst_late} rad"
+        );
     }
 
     #[test]

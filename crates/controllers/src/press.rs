@@ -15,7 +15,7 @@ use crate::{
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct PressConfig {
-    /// Target normal force F_g (N). Typical 2-30. Range 0-50 N.
+    /// Target normal force F_g (N). Typical 2-30. Range (0, 50] N.
     pub force_target_n: f64,
     /// Contact point in the surface frame (m), x and y. Range -0.15..0.15 m each.
     #[serde(default)]
@@ -29,7 +29,7 @@ pub struct PressConfig {
     /// Integral gain of the force loop (m/(N s)). Range 0-100 m/(N s).
     #[serde(default = "default_ki")]
     pub ki: f64,
-    /// Fastest the loop may move the target along the normal (m/s). Range 0-1 m/s.
+    /// Fastest the loop may move the target along the normal (m/s). Range (0, 1] m/s.
     #[serde(default = "default_max_speed")]
     pub max_speed_m_s: f64,
 }

@@ -253,6 +253,41 @@ mod tests {
         }
     }
 
+    /// The full balance, closed form: the tool's weight acting at a centre of mass off the
+    /// axis and a contact force off the pad's centre at once, the flange holding both. The
+    /// readings are built from the flange's force and moment on the tool (not from the
+    /// compensation's own formulas); the moment about the tcp must be the contact's alone.
+    #[test]
+    fn weight_off_the_axis_and_a_contact_leave_only_the_contact_moment() {
+        let comp = WristCompensation {
+            tool_mass: 0.3,
+            gravity: Vector3::new(0.0, 0.0, -9.81),
+            bias: Vector3::zeros(),
+            tool_com: Vector3::new(0.01, -0.005, 0.05),
+            tcp_offset: Vector3::new(0.0, 0.0, 0.09),
+            torque_bias: Vector3::zeros(),
+        };
+        let frame = UnitQuaternion::from_euler_angles(2.8, 0.3, -0.7);
+        let weight = comp.tool_mass * comp.gravity;
+        let f_env = frame * Vector3::new(0.4, -0.2, -5.0);
+        let r = frame * Vector3::new(-0.012, 0.02, 0.0);
+        let contact_point = frame * comp.tcp_offset + r;
+        let com = frame * comp.tool_com;
+        // Static balance about the sensor: the flange's force and moment on the tool.
+        let f_flange = -(weight + f_env);
+        let t_flange = -(com.cross(&weight) + contact_point.cross(&f_env));
+        // The sensor reports what the flange exerts, as `-SENSOR_SIGN` times it in the world.
+        let force_reading = frame.inverse() * (-SENSOR_SIGN * f_flange);
+        let torque_reading = frame.inverse() * (-SENSOR_SIGN * t_flange);
+        assert_relative_eq!(
+            comp.external_force(&force_reading, &frame),
+            f_env,
+            epsilon = 1e-12
+        );
+        let m = comp.external_torque_at_tcp(&force_reading, &torque_reading, &frame);
+        assert_relative_eq!(m, r.cross(&f_env), epsilon = 1e-12);
+    }
+
     #[test]
     fn a_press_off_the_pad_centre_reads_its_moment_about_the_tcp() {
         // The tool hanging weightless (no gravity), pressed by 5 N along its axis at a

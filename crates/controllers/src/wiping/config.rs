@@ -76,7 +76,7 @@ impl std::fmt::Display for Method {
 pub struct WipingConfig {
     /// The method that wipes (see [`Method`]); the paper's by default.
     pub method: Method,
-    /// Target normal force F_g (N). Typical 2-20. Range 0-50 N.
+    /// Target normal force F_g (N). Typical 2-20. Range (0, 50] N.
     pub force_target_n: f64,
     /// Safety limit on the wrist sensor's normal force (N): above it the execution stops
     /// and the reason is recorded, as a real robot's safety layer would. Default 4 F_g. Range above the target, at most 200 N.
@@ -92,7 +92,7 @@ pub struct WipingConfig {
     /// Period of the pattern when executed (s); the demonstration's is time-scaled to it. Range 0.2-20 s.
     pub period_s: f64,
     /// RMS radius of the pattern when executed (m); the demonstration's amplitude is
-    /// rescaled to it. Range 0-0.1 m.
+    /// rescaled to it. Range (0, 0.1] m.
     pub amplitude_m: f64,
     /// Start of the setting-point path in the surface frame (m). Range -0.15..0.15 m each.
     pub path_start_m: [f64; 2],
@@ -106,7 +106,7 @@ pub struct WipingConfig {
     /// is met during the touch-down, not during the approach. Range 0-0.1 m.
     pub hover_m: f64,
     /// During the touch-down period (period 0, before the counted periods) the coupling
-    /// term may move the tool toward the surface no faster than this (m/s). Range 0-0.5 m/s.
+    /// term may move the tool toward the surface no faster than this (m/s). Range (0, 0.5] m/s.
     pub touchdown_speed_m_s: f64,
     /// k_C of eq. 6: coupling change per unit of controller output per tick (K·m per N):
     /// at K = 100 the default 0.002 moves the pressing depth 20 µm per tick per newton of
@@ -118,15 +118,15 @@ pub struct WipingConfig {
     pub d_f: f64,
     /// How dF of eq. 6 is estimated.
     pub force_rate: ForceRate,
-    /// scale_C^L of eq. 4 (per execution; 1 by default). Range 0-100.
+    /// scale_C^L of eq. 4 (per execution; 1 by default). Range (0, 100].
     pub coupling_scale: f64,
     /// Learn the coupling term with LWPR across executions.
     pub learn: bool,
     /// LWPR's initial distance metric (in inputs normalised by `lwpr_input_range_m`). The
     /// default, 44, gives new receptive fields a width (sigma) of half the pad's radius,
     /// 1.5 cm = 0.1 m / sqrt(44): the pad's 3 cm radius averages any finer feature of the
-    /// surface away, so the force over the contact position cannot vary faster. Narrower
-    /// fields where a surface needs them are LWPR's own distance-metric adaptation's job. Range 0-10^5.
+    /// surface away, so the force over the contact position cannot vary faster. The widths
+    /// stay fixed unless `lwpr_update_d` is on. Range (0, 10^5].
     pub lwpr_init_d: f64,
     /// Whether LWPR adapts its receptive fields' distance metrics (the reference library's
     /// `update_D`, on by default there). Off by default here: on the curved surfaces the
