@@ -64,7 +64,8 @@ pub struct Episode {
     pub stopped_reason: String,
 }
 
-/// The parts of one control tick, in order, as a [`Probe`] sees them end.
+/// The parts of one control tick, in order, as a [`Probe`] sees them end (`phase as
+/// usize` is its place in [`Phase::ALL`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Phase {
     /// The rig's servo targets, `observe`, the sensor models, the perception model.

@@ -59,8 +59,7 @@ impl Probe for Capture {
 
     fn phase_ended(&mut self, phase: Phase) {
         let now = Instant::now();
-        let i = Phase::ALL.iter().position(|&p| p == phase).unwrap_or(0);
-        self.phase_time[i] += now - self.last;
+        self.phase_time[phase as usize] += now - self.last;
         if phase == Phase::Physics {
             self.ticks += 1;
         }
@@ -231,4 +230,16 @@ pub fn markdown(name: &str, m: &Measured) -> String {
         );
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_phase_indexes_its_place_in_the_tick() {
+        for (i, p) in Phase::ALL.iter().enumerate() {
+            assert_eq!(*p as usize, i, "{p:?}");
+        }
+    }
 }

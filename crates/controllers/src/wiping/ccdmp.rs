@@ -126,6 +126,45 @@ struct Execution {
     align: PadAlignment,
 }
 
+impl Execution {
+    /// The coupling applied this tick: the remembered one (`predicted`) plus eq. 6's
+    /// correction (`delta`), limited during the touch-down (period 0). The anchor comes down
+    /// from the hover height at the touch-down speed (`descent` of one tick's `step`). The
+    /// remembered coupling ramps in at that speed too (`full` per tick), until it has caught
+    /// up with the prediction; from then on it follows the learned profile unlimited
+    /// (pulling back is never limited). Eq. 6's correction may press only with what the
+    /// descent and the ramp leave of one touch-down speed (pulling back is allowed at that
+    /// speed), so it cannot wind up before contact, and the pad meets the surface at no more
+    /// than the touch-down speed once the ramp is done. The force controller's state follows
+    /// the limited value.
+    fn touchdown_limited_coupling(
+        &mut self,
+        (predicted, mut delta): (f64, f64),
+        (descent, step, full): (f64, f64, f64),
+        tick_period: u32,
+    ) -> f64 {
+        let (learned, ramp) = if tick_period == 0 && !self.learned_caught_up {
+            let learned = predicted.min(self.last_learned + full);
+            self.learned_caught_up = learned >= predicted;
+            (learned, (learned - self.last_learned).max(0.0))
+        } else {
+            self.learned_caught_up = true;
+            (predicted, 0.0)
+        };
+        self.last_learned = learned;
+        if tick_period == 0 {
+            let press = (full * (1.0 - descent / step) - ramp).max(0.0);
+            let limited = delta.clamp(self.last_delta - full, self.last_delta + press);
+            if limited != delta {
+                delta = limited;
+                self.force.set_coupling(delta);
+            }
+        }
+        self.last_delta = delta;
+        learned + delta
+    }
+}
+
 /// The CC-DMP wiping controller: `ccdmp_lwpr`, `ccdmp`, `phase_ilc` or `fixed_offset`,
 /// by its [`CouplingMemory`].
 #[derive(Debug, Clone)]
@@ -280,41 +319,18 @@ impl Controller for CcDmpWiping {
             } else {
                 0.0
             };
-            let mut delta = if self.memory.has_feedback() {
+            let delta = if self.memory.has_feedback() {
                 ex.force.update(filtered, &u, dt)
             } else {
                 0.0
             };
-            // Touch-down (period 0). The anchor comes down from the hover height at the
-            // touch-down speed. The remembered coupling ramps in at that speed too, until it
-            // has caught up with the prediction; from then on it follows the learned profile
-            // unlimited (pulling back is never limited). Eq. 6's correction may press only
-            // with what the descent and the ramp leave of one touch-down speed (pulling back
-            // is allowed at that speed), so it cannot wind up before contact, and the pad
-            // meets the surface at no more than the touch-down speed once the ramp is done.
-            // The controller's state follows the limited value.
             let step = w.touchdown_speed_m_s * dt;
             let descent = ex.pattern_anchor[2].min(step);
-            let full = self.touchdown_rate * dt;
-            let (learned, ramp) = if tick_period == 0 && !ex.learned_caught_up {
-                let learned = predicted.min(ex.last_learned + full);
-                ex.learned_caught_up = learned >= predicted;
-                (learned, (learned - ex.last_learned).max(0.0))
-            } else {
-                ex.learned_caught_up = true;
-                (predicted, 0.0)
-            };
-            ex.last_learned = learned;
-            if tick_period == 0 {
-                let press = (full * (1.0 - descent / step) - ramp).max(0.0);
-                let limited = delta.clamp(ex.last_delta - full, ex.last_delta + press);
-                if limited != delta {
-                    delta = limited;
-                    ex.force.set_coupling(delta);
-                }
-            }
-            ex.last_delta = delta;
-            let coupling = learned + delta;
+            let coupling = ex.touchdown_limited_coupling(
+                (predicted, delta),
+                (descent, step, self.touchdown_rate * dt),
+                tick_period,
+            );
             if descent > 0.0 {
                 ex.pattern_anchor[2] -= descent;
                 ex.motion.pattern_mut().set_anchor(&ex.pattern_anchor);
