@@ -7,6 +7,9 @@
 mod forward;
 mod gen_demo;
 mod mujoco;
+mod render;
+mod slurm;
+mod system;
 mod test;
 
 use std::path::{Path, PathBuf};
@@ -101,6 +104,13 @@ enum Cmd {
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         args: Vec<String>,
     },
+    /// Draw a finished run with MuJoCo's renderer (headless) beside its force trace:
+    /// `render NAME|DIR [--fps F] [--width W] [--height H] [--still-at X]`; writes
+    /// render.gif, still.png and render.json into the results folder.
+    Render(render::RenderArgs),
+    /// Run the README's Slurm job array for real on a throwaway single-node Slurm (as
+    /// root; installs slurm-wlm and munge with apt): `slurm-check [--sweep S] [--shards N]`.
+    SlurmCheck(slurm::CheckArgs),
     /// Write the shipped human-like wiping demonstration (deterministic for a seed).
     GenDemo {
         /// The wiping pattern (default: every shipped demonstration).
@@ -130,6 +140,8 @@ fn main() -> ExitCode {
         Cmd::Report { args } => forward::run("report", &args),
         Cmd::Robustness { args } => forward::run("robustness", &args),
         Cmd::Convergence { args } => forward::run("convergence", &args),
+        Cmd::Render(args) => render::run(&args),
+        Cmd::SlurmCheck(args) => slurm::run(&args),
         Cmd::GenDemo { shape, seed, out } => gen_demo::run(shape, seed, out.as_deref()),
     };
     match result {

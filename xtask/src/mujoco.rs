@@ -140,7 +140,7 @@ fn fetch_into(dir: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn find_python() -> anyhow::Result<String> {
+pub(crate) fn find_python() -> anyhow::Result<String> {
     for candidate in ["python3", "python"] {
         let ok = Command::new(candidate)
             .args(["-m", "pip", "--version"])

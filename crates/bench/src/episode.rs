@@ -20,7 +20,7 @@ use controllers::{Command, Controller, ControllerError};
 use indicatif::ProgressBar;
 use nalgebra::Point3;
 
-use crate::record::TickRecord;
+use crate::record::{RecordSink, TickRecord};
 use crate::scenario::SurfaceConfig;
 
 /// What the driver runs: how many executions of how many ticks, from which posture, on
@@ -49,11 +49,11 @@ struct Hardware {
     bus: CommandDelay,
 }
 
-/// What an episode produced.
+/// What an episode measured besides its records (which went to the [`RecordSink`]).
 #[derive(Debug, Clone)]
 pub struct Episode {
-    /// Every control tick of every execution.
-    pub records: Vec<TickRecord>,
+    /// Control ticks recorded over all executions.
+    pub ticks: usize,
     /// Physics steps taken.
     pub steps: usize,
     /// Simulated time over all executions (s).
@@ -108,26 +108,29 @@ pub trait Probe {
 
 impl Probe for () {}
 
-/// Runs `controller` on `sim` as `plan` says.
-pub fn run<C: Controller + ?Sized>(
+/// Runs `controller` on `sim` as `plan` says, handing each tick's record to `sink` as it
+/// is made (a `Vec<TickRecord>` keeps them all).
+pub fn run<C: Controller + ?Sized, S: RecordSink>(
     sim: &mut Simulation,
     controller: &mut C,
     plan: &EpisodePlan<'_>,
     progress: Option<&ProgressBar>,
+    sink: &mut S,
 ) -> Result<Episode, ControllerError> {
-    run_probed(sim, controller, plan, progress, &mut ())
+    run_probed(sim, controller, plan, progress, &mut (), sink)
 }
 
 /// [`run`], watched by `probe`.
-pub fn run_probed<C: Controller + ?Sized, P: Probe>(
+pub fn run_probed<C: Controller + ?Sized, P: Probe, S: RecordSink>(
     sim: &mut Simulation,
     controller: &mut C,
     plan: &EpisodePlan<'_>,
     progress: Option<&ProgressBar>,
     probe: &mut P,
+    sink: &mut S,
 ) -> Result<Episode, ControllerError> {
     let mut episode = Episode {
-        records: Vec::with_capacity(plan.executions * plan.ticks_per_execution),
+        ticks: 0,
         steps: 0,
         sim_time_s: 0.0,
         wall_time_s: 0.0,
@@ -158,7 +161,7 @@ pub fn run_probed<C: Controller + ?Sized, P: Probe>(
             (&mut hw, &mut obs, &mut command),
             &perceive,
             &mut episode,
-            (progress, &mut *probe),
+            (progress, &mut *probe, &mut *sink),
         );
         probe.execution_ended(sim, ran);
         episode.sim_time_s += sim.time();
@@ -201,7 +204,7 @@ fn start_execution(
 /// The control loop of one execution. Returns false when it stopped early (the reason is
 /// in `episode.stopped_reason`).
 #[allow(clippy::too_many_arguments)]
-fn run_execution<C: Controller + ?Sized, P: Probe>(
+fn run_execution<C: Controller + ?Sized, P: Probe, S: RecordSink>(
     sim: &mut Simulation,
     controller: &mut C,
     plan: &EpisodePlan<'_>,
@@ -209,7 +212,7 @@ fn run_execution<C: Controller + ?Sized, P: Probe>(
     (hw, obs, command): (&mut Hardware, &mut Observation, &mut Command),
     perceive: &dyn Fn(&mut Observation),
     episode: &mut Episode,
-    (progress, probe): (Option<&ProgressBar>, &mut P),
+    (progress, probe, sink): (Option<&ProgressBar>, &mut P, &mut S),
 ) -> bool {
     let dt = sim.control_dt();
     let mut last_point = Point3::origin();
@@ -228,7 +231,7 @@ fn run_execution<C: Controller + ?Sized, P: Probe>(
         let clipped = sim.apply_torques(&hw.bus.send(&command.torques));
         probe.phase_ended(Phase::Torques);
         let telemetry = controller.telemetry();
-        episode.records.push(TickRecord::new(
+        sink.record(&TickRecord::new(
             execution as u32,
             obs,
             &truth,
@@ -236,6 +239,7 @@ fn run_execution<C: Controller + ?Sized, P: Probe>(
             plan.force_target,
             clipped,
         ));
+        episode.ticks += 1;
         if let Some(pb) = progress {
             pb.inc(1);
         }

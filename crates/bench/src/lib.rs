@@ -18,6 +18,7 @@
 pub mod convergence;
 pub mod episode;
 pub mod error;
+pub mod frames;
 pub mod methods;
 pub mod metrics;
 pub mod output;
@@ -62,9 +63,20 @@ pub fn run_loaded_and_write(
         pb.set_length(runner::total_ticks(ls));
         pb.set_message(ls.name.clone());
     }
-    let result = runner::run(ls, progress)?;
+    // The ticks stream into the staging folder's time series, the metrics and the plot's
+    // bounded buffer: memory does not grow with the run's length.
     let staging = output::Staging::new(&out)?;
-    output::write_csv(&staging.file("timeseries.csv"), &result.records)?;
+    let mut timeseries = output::TickCsv::create(&staging.file("timeseries.csv"))?;
+    let mut plotted = plot::PlotTicks::default();
+    let mut frames = frames::FrameCapture::create(staging.dir())?;
+    let result = runner::run_probed(
+        ls,
+        progress,
+        &mut frames,
+        &mut (&mut timeseries, &mut plotted),
+    )?;
+    timeseries.finish()?;
+    frames.finish()?;
     output::write_csv(
         &staging.file("summary.csv"),
         std::slice::from_ref(&result.summary),
@@ -75,7 +87,7 @@ pub fn run_loaded_and_write(
         plot::draw(
             &staging.file("plot.svg"),
             &ls.name,
-            &result.records,
+            plotted.ticks(),
             &result.periods,
         )?;
     }

@@ -470,6 +470,9 @@ fn print_summary(file: &Path, dir: &Path, s: &bench::metrics::Summary) {
         "  {} physics steps, {:.2} s simulated in {:.2} s",
         s.steps, s.sim_time_s, s.wall_time_s
     );
+    if let Some(kib) = bench::output::peak_memory_kib() {
+        println!("  peak memory {:.1} MB (resident)", kib as f64 / 1024.0);
+    }
     println!("  results: {}", dir.display());
 }
 

@@ -11,6 +11,10 @@ use serde::Serialize;
 
 use crate::record::TickRecord;
 
+mod accumulator;
+
+pub use accumulator::{Accumulator, RunMetrics};
+
 /// One run's summary, as written to `summary.csv` (one header, one row). Wiping-only
 /// columns are NaN for a press scenario.
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -159,43 +163,6 @@ pub fn quantile(mut values: Vec<f64>, q: f64) -> f64 {
     values[rank - 1]
 }
 
-/// Ticks of one execution from its first contact on.
-fn after_first_contact(records: &[TickRecord]) -> &[TickRecord] {
-    match records.iter().position(|r| r.in_contact == 1) {
-        Some(i) => &records[i..],
-        None => &records[records.len()..],
-    }
-}
-
-/// Per-period rows of a wiping run (ticks with `period > 0`, after each execution's
-/// first contact).
-pub fn periods(records: &[TickRecord]) -> Vec<PeriodRow> {
-    let mut rows = Vec::new();
-    for exec in split_executions(records) {
-        let ticks = after_first_contact(exec);
-        let max_period = ticks.iter().map(|r| r.period).max().unwrap_or(0);
-        for p in 1..=max_period {
-            let sel: Vec<&TickRecord> = ticks.iter().filter(|r| r.period == p).collect();
-            if sel.is_empty() {
-                continue;
-            }
-            let err = || sel.iter().map(|r| r.force_contact - r.force_target);
-            rows.push(PeriodRow {
-                execution: sel[0].execution,
-                period: p,
-                force_rmse: rms(err()),
-                force_rmse_sensor: rms(sel.iter().map(|r| r.force_sensor - r.force_target)),
-                force_mae: mean(err().map(f64::abs)),
-                force_max_abs_err: err().map(f64::abs).fold(0.0, f64::max),
-                contact_loss_fraction: sel.iter().filter(|r| r.in_contact == 0).count() as f64
-                    / sel.len() as f64,
-                coupling_mean: mean(sel.iter().map(|r| r.coupling)),
-            });
-        }
-    }
-    rows
-}
-
 /// Splits the records into executions (consecutive runs of the same `execution`).
 pub fn split_executions(records: &[TickRecord]) -> Vec<&[TickRecord]> {
     let mut out = Vec::new();
@@ -212,6 +179,7 @@ pub fn split_executions(records: &[TickRecord]) -> Vec<&[TickRecord]> {
 }
 
 /// What a run's loop measured besides the records.
+#[derive(Debug, Clone, Default)]
 pub struct RunInfo<'a> {
     /// Scenario name.
     pub scenario: &'a str,
@@ -250,153 +218,6 @@ pub struct ExecutionRow {
     pub first_period_rmse: f64,
     /// Force RMSE over all counted periods (N).
     pub periods_rmse: f64,
-}
-
-/// The touch-down figures of one execution (see [`ExecutionRow`]).
-pub fn execution_row(exec: &[TickRecord]) -> ExecutionRow {
-    let nan = f64::NAN;
-    let execution = exec.first().map_or(0, |r| r.execution);
-    let touching = after_first_contact(exec);
-    let err = |r: &TickRecord| r.force_contact - r.force_target;
-    let settle = touching.first().map_or(nan, |first| {
-        let band = |r: &TickRecord| err(r).abs() < 0.1 * r.force_target;
-        let mut start: Option<f64> = None;
-        for r in touching {
-            if !band(r) {
-                start = None;
-            } else if let Some(s) = start {
-                if r.t - s >= SETTLE_HOLD_S {
-                    return s - first.t;
-                }
-            } else {
-                start = Some(r.t);
-            }
-        }
-        nan
-    });
-    ExecutionRow {
-        execution,
-        first_contact_s: touching.first().map_or(nan, |r| r.t),
-        touchdown_force_max: exec
-            .iter()
-            .filter(|r| r.period == 0)
-            .map(|r| r.force_contact)
-            .fold(0.0, f64::max),
-        touchdown_rmse: rms(touching.iter().filter(|r| r.period == 0).map(err)),
-        touchdown_settle_s: settle,
-        first_period_rmse: rms(touching.iter().filter(|r| r.period == 1).map(err)),
-        periods_rmse: rms(touching.iter().filter(|r| r.period > 0).map(err)),
-    }
-}
-
-/// Per-execution rows of a wiping run.
-pub fn executions(records: &[TickRecord]) -> Vec<ExecutionRow> {
-    split_executions(records)
-        .into_iter()
-        .map(execution_row)
-        .collect()
-}
-
-/// Computes the summary of `records`.
-pub fn summarize(records: &[TickRecord], info: RunInfo<'_>) -> Summary {
-    let target = records.first().map_or(f64::NAN, |r| r.force_target);
-    let execs = split_executions(records);
-    let (window, first_contact_s, metrics_from_s) = metric_window(&execs, info.settle_time_s);
-    let last = execs.last().copied().unwrap_or(&[]);
-    let end = last.last().map_or(0.0, |r| r.t);
-    let final_mean = mean(
-        after_first_contact(last)
-            .iter()
-            .filter(|r| r.t > end - 1.0)
-            .map(|r| r.force_contact),
-    );
-    let mut stopped_reason = info.stopped_reason;
-    if first_contact_s.is_nan() && stopped_reason.is_empty() {
-        stopped_reason = "the pad never touched the surface".into();
-    }
-
-    // Wiping: periods.
-    let wiping = records.iter().any(|r| r.period > 0);
-    let nan = f64::NAN;
-    let w = if wiping {
-        wiping_figures(records, &execs, target)
-    } else {
-        WipingFigures::nan()
-    };
-
-    Summary {
-        scenario: info.scenario.to_string(),
-        force_target: target,
-        force_rmse: rms(window.iter().map(|r| r.force_contact - r.force_target)),
-        force_rmse_sensor: rms(window.iter().map(|r| r.force_sensor - r.force_target)),
-        force_final_mean: final_mean,
-        steady_state_error: final_mean - target,
-        force_max: records.iter().map(|r| r.force_contact).fold(0.0, f64::max),
-        contact_loss_fraction: if window.is_empty() {
-            nan
-        } else {
-            window.iter().filter(|r| r.in_contact == 0).count() as f64 / window.len() as f64
-        },
-        sensor_vs_contact_rmse: rms(window.iter().map(|r| r.force_sensor - r.force_contact)),
-        first_contact_s,
-        metrics_from_s,
-        executions: execs.len(),
-        first_period_rmse: w.first_period_rmse,
-        first_period_rmse_sensor: w.first_period_rmse_sensor,
-        learned_first_period_rmse: w.learned_first_period_rmse,
-        learned_first_period_rmse_sensor: w.learned_first_period_rmse_sensor,
-        last_period_rmse: w.last_period_rmse,
-        last_period_rmse_sensor: w.last_period_rmse_sensor,
-        converged_rmse: w.converged_rmse,
-        converged_rmse_sensor: w.converged_rmse_sensor,
-        force_p95_abs_err: w.force_p95_abs_err,
-        force_p95_abs_err_sensor: w.force_p95_abs_err_sensor,
-        periods_to_converge: w.periods_to_converge,
-        path_rmse_mm: w.path_rmse_mm,
-        tilt_error_deg: if wiping {
-            w.tilt_error_deg
-        } else {
-            rms(window.iter().map(|r| r.tilt_error_deg))
-        },
-        surface_path_rmse_mm: w.surface_path_rmse_mm,
-        manipulability_min: records
-            .iter()
-            .map(|r| r.manipulability)
-            .fold(f64::NAN, f64::min),
-        touchdown_force_max: w.touchdown_force_max,
-        touchdown_rmse: w.touchdown_rmse,
-        touchdown_settle_s: w.touchdown_settle_s,
-        learned_touchdown_force_max: w.learned_touchdown_force_max,
-        learned_touchdown_rmse: w.learned_touchdown_rmse,
-        learned_touchdown_settle_s: w.learned_touchdown_settle_s,
-        steps: info.steps,
-        sim_time_s: info.sim_time_s,
-        wall_time_s: info.wall_time_s,
-        stopped_reason,
-    }
-}
-
-/// The metric windows of all executions (each from its first contact plus
-/// `settle_time_s` on), with the first execution's first-contact time and window start
-/// (NaN when it never touched).
-fn metric_window<'a>(
-    execs: &[&'a [TickRecord]],
-    settle_time_s: f64,
-) -> (Vec<&'a TickRecord>, f64, f64) {
-    let mut window: Vec<&TickRecord> = Vec::new();
-    let mut first_contact_s = f64::NAN;
-    let mut metrics_from_s = f64::NAN;
-    for (e, exec) in execs.iter().enumerate() {
-        if let Some(first) = exec.iter().find(|r| r.in_contact == 1) {
-            let from = first.t + settle_time_s;
-            if e == 0 {
-                first_contact_s = first.t;
-                metrics_from_s = from;
-            }
-            window.extend(exec.iter().filter(|r| r.t >= from));
-        }
-    }
-    (window, first_contact_s, metrics_from_s)
 }
 
 /// The wiping-only columns of a [`Summary`], and the tilt error over the last
@@ -453,6 +274,32 @@ impl WipingFigures {
     }
 }
 
+/// The metrics of `records`, all at once (see [`Accumulator`] for a run's ticks as they
+/// come).
+pub fn compute(records: &[TickRecord], info: RunInfo<'_>) -> RunMetrics {
+    let mut acc = Accumulator::new(info.settle_time_s);
+    for r in records {
+        acc.push(r);
+    }
+    acc.finish(info)
+}
+
+/// The summary of `records`.
+pub fn summarize(records: &[TickRecord], info: RunInfo<'_>) -> Summary {
+    compute(records, info).summary
+}
+
+/// Per-period rows of a wiping run (ticks with `period > 0`, after each execution's
+/// first contact).
+pub fn periods(records: &[TickRecord]) -> Vec<PeriodRow> {
+    compute(records, RunInfo::default()).periods
+}
+
+/// Per-execution rows of a wiping run (the touch-down figures of each execution).
+pub fn executions(records: &[TickRecord]) -> Vec<ExecutionRow> {
+    compute(records, RunInfo::default()).executions
+}
+
 /// The first period (1-based, across executions) that starts three periods in a row
 /// under 10 % of the target; NaN when there is none.
 fn periods_to_converge(rows: &[PeriodRow], target: f64) -> f64 {
@@ -460,74 +307,6 @@ fn periods_to_converge(rows: &[PeriodRow], target: f64) -> f64 {
     ok.windows(3)
         .position(|w| w.iter().all(|&b| b))
         .map_or(f64::NAN, |i| (i + 1) as f64)
-}
-
-/// The wiping-only figures of a wiping run (`execs` split from `records`).
-fn wiping_figures(records: &[TickRecord], execs: &[&[TickRecord]], target: f64) -> WipingFigures {
-    let rows = periods(records);
-    let nan = f64::NAN;
-    let last = execs.last().copied().unwrap_or(&[]);
-    let last_exec = execs.len().saturating_sub(1) as u32;
-    let find = |e: u32, p: u32| rows.iter().find(|r| r.execution == e && r.period == p);
-    let last_periods: Vec<u32> = rows
-        .iter()
-        .filter(|r| r.execution == last_exec)
-        .map(|r| r.period)
-        .collect();
-    let max_last = last_periods.iter().copied().max().unwrap_or(0);
-    let converged: Vec<&TickRecord> = after_first_contact(last)
-        .iter()
-        .filter(|r| r.period > 0 && r.period + 3 > max_last)
-        .collect();
-    let wiping_last: Vec<&TickRecord> = after_first_contact(last)
-        .iter()
-        .filter(|r| r.period > 0)
-        .collect();
-    let first_td = execution_row(execs.first().copied().unwrap_or(&[]));
-    let last_td = execution_row(last);
-    let pick = |r: Option<&PeriodRow>, sensor: bool| {
-        r.map_or(nan, |r| {
-            if sensor {
-                r.force_rmse_sensor
-            } else {
-                r.force_rmse
-            }
-        })
-    };
-    WipingFigures {
-        first_period_rmse: pick(find(0, 1), false),
-        first_period_rmse_sensor: pick(find(0, 1), true),
-        learned_first_period_rmse: pick(find(last_exec, 1), false),
-        learned_first_period_rmse_sensor: pick(find(last_exec, 1), true),
-        last_period_rmse: pick(find(last_exec, max_last), false),
-        last_period_rmse_sensor: pick(find(last_exec, max_last), true),
-        converged_rmse: rms(converged.iter().map(|r| r.force_contact - r.force_target)),
-        converged_rmse_sensor: rms(converged.iter().map(|r| r.force_sensor - r.force_target)),
-        force_p95_abs_err: quantile(
-            converged
-                .iter()
-                .map(|r| (r.force_contact - r.force_target).abs())
-                .collect(),
-            0.95,
-        ),
-        force_p95_abs_err_sensor: quantile(
-            converged
-                .iter()
-                .map(|r| (r.force_sensor - r.force_target).abs())
-                .collect(),
-            0.95,
-        ),
-        periods_to_converge: periods_to_converge(&rows, target),
-        path_rmse_mm: rms(wiping_last.iter().map(|r| r.path_error_mm)),
-        tilt_error_deg: rms(wiping_last.iter().map(|r| r.tilt_error_deg)),
-        surface_path_rmse_mm: rms(wiping_last.iter().map(|r| r.surface_path_error_mm)),
-        touchdown_force_max: first_td.touchdown_force_max,
-        touchdown_rmse: first_td.touchdown_rmse,
-        touchdown_settle_s: first_td.touchdown_settle_s,
-        learned_touchdown_force_max: last_td.touchdown_force_max,
-        learned_touchdown_rmse: last_td.touchdown_rmse,
-        learned_touchdown_settle_s: last_td.touchdown_settle_s,
-    }
 }
 
 #[cfg(test)]

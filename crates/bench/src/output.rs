@@ -20,6 +20,54 @@ pub fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<()> {
     w.flush().map_err(|e| Error::output(path, e))
 }
 
+/// The process's peak resident memory so far (KiB: `VmHWM` of `/proc/self/status`);
+/// `None` where the kernel does not say (not Linux).
+pub fn peak_memory_kib() -> Option<u64> {
+    let status = fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+/// A run's ticks written to a CSV file as they come (`timeseries.csv`): the header, then
+/// one row per tick through an 8 KiB buffer, so the file never waits in memory. The first
+/// write error is kept and stops the writing; [`finish`](TickCsv::finish) returns it.
+pub struct TickCsv {
+    path: PathBuf,
+    writer: csv::Writer<fs::File>,
+    error: Option<Error>,
+}
+
+impl TickCsv {
+    /// Creates (truncates) `path`.
+    pub fn create(path: &Path) -> Result<TickCsv> {
+        Ok(TickCsv {
+            path: path.to_path_buf(),
+            writer: csv::Writer::from_path(path).map_err(|e| Error::output(path, e))?,
+            error: None,
+        })
+    }
+
+    /// Flushes the file; the first error met while writing, if any.
+    pub fn finish(mut self) -> Result<()> {
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        self.writer
+            .flush()
+            .map_err(|e| Error::output(&self.path, e))
+    }
+}
+
+impl crate::record::RecordSink for TickCsv {
+    fn record(&mut self, r: &crate::record::TickRecord) {
+        if self.error.is_none() {
+            if let Err(e) = self.writer.serialize(r) {
+                self.error = Some(Error::output(&self.path, e));
+            }
+        }
+    }
+}
+
 /// A results folder being written.
 pub struct Staging {
     staging: PathBuf,
@@ -42,6 +90,11 @@ impl Staging {
             staging,
             dest: dest.to_path_buf(),
         })
+    }
+
+    /// The staging folder itself.
+    pub fn dir(&self) -> &Path {
+        &self.staging
     }
 
     /// Path of a file inside the staging folder.

@@ -103,7 +103,17 @@ pub struct Measured {
 /// Runs the harness with the probe, then the bare replay.
 pub fn measure(ls: &LoadedScenario) -> Result<Measured> {
     let mut capture = Capture::default();
-    let out = crate::runner::run_probed(ls, None, &mut capture)?;
+    // The ticks go where a normal run sends them: the time series on disk and the plot's
+    // buffer (the file is thrown away).
+    let scratch = std::env::temp_dir().join(format!("bench-timeseries-{}.csv", std::process::id()));
+    let mut timeseries = crate::output::TickCsv::create(&scratch)?;
+    let mut plotted = crate::plot::PlotTicks::default();
+    let out =
+        crate::runner::run_probed(ls, None, &mut capture, &mut (&mut timeseries, &mut plotted));
+    let written = timeseries.finish();
+    let _ = std::fs::remove_file(&scratch);
+    let out = out?;
+    written?;
     let (mut sim, _) = crate::runner::load_simulation(ls)?;
     let nu = sim.controls().len();
     let mut worst: f64 = 0.0;

@@ -9,6 +9,98 @@ use plotters::prelude::*;
 use crate::metrics::PeriodRow;
 use crate::record::TickRecord;
 
+/// The plot draws at most this many ticks (3.6 MB of them): about 16 s at 1 kHz tick by
+/// tick, more than the figure's 1200 pixels can show; a longer run is thinned.
+pub const MAX_PLOTTED_TICKS: usize = 16_384;
+
+/// The ticks the plot draws, in memory bounded by [`MAX_PLOTTED_TICKS`] however long the
+/// run: every tick until the bound, then of each run of `stride` consecutive ticks the one
+/// whose contact force is farthest from the target (the stride doubles each time the
+/// bound is reached), so a force spike is never thinned away.
+#[derive(Debug, Clone)]
+pub struct PlotTicks {
+    kept: Vec<TickRecord>,
+    stride: usize,
+    /// The present run of ticks: its farthest tick and how many it has seen.
+    pending: Option<(TickRecord, usize)>,
+}
+
+impl Default for PlotTicks {
+    fn default() -> Self {
+        PlotTicks {
+            kept: Vec::with_capacity(MAX_PLOTTED_TICKS),
+            stride: 1,
+            pending: None,
+        }
+    }
+}
+
+/// How far a tick's contact force is from the target (N; NaN counts as nearest).
+fn force_deviation(r: &TickRecord) -> f64 {
+    let d = (r.force_contact - r.force_target).abs();
+    if d.is_nan() {
+        -1.0
+    } else {
+        d
+    }
+}
+
+/// The farther of two ticks from the target force (the earlier on a tie).
+fn farther(a: TickRecord, b: TickRecord) -> TickRecord {
+    if force_deviation(&b) > force_deviation(&a) {
+        b
+    } else {
+        a
+    }
+}
+
+impl PlotTicks {
+    /// The ticks kept, in order (the run so far).
+    pub fn ticks(&mut self) -> &[TickRecord] {
+        if let Some((r, _)) = self.pending.take() {
+            self.kept.push(r);
+        }
+        &self.kept
+    }
+
+    /// Every `stride`-th tick drawn: 1 until the run outgrew the bound.
+    pub fn stride(&self) -> usize {
+        self.stride
+    }
+
+    /// Halves the kept ticks (each pair to its farther tick) and doubles the stride.
+    fn thin(&mut self) {
+        let n = self.kept.len() / 2;
+        for i in 0..n {
+            self.kept[i] = farther(self.kept[2 * i], self.kept[2 * i + 1]);
+        }
+        if self.kept.len() % 2 == 1 {
+            self.kept[n] = self.kept[self.kept.len() - 1];
+            self.kept.truncate(n + 1);
+        } else {
+            self.kept.truncate(n);
+        }
+        self.stride *= 2;
+    }
+}
+
+impl crate::record::RecordSink for PlotTicks {
+    fn record(&mut self, r: &TickRecord) {
+        let (best, seen) = match self.pending.take() {
+            Some((best, seen)) => (farther(best, *r), seen + 1),
+            None => (*r, 1),
+        };
+        if seen < self.stride {
+            self.pending = Some((best, seen));
+            return;
+        }
+        if self.kept.len() == MAX_PLOTTED_TICKS {
+            self.thin();
+        }
+        self.kept.push(best);
+    }
+}
+
 /// A panel of the figure.
 type Panel<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 
@@ -373,4 +465,57 @@ fn draw_coupling_vs_height(
         )
         .map_err(|e| err(e.to_string()))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::record::RecordSink;
+
+    fn tick(i: usize, force: f64) -> TickRecord {
+        TickRecord {
+            t: i as f64 * 1e-3,
+            force_target: 5.0,
+            force_contact: force,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn a_short_run_is_drawn_tick_by_tick() {
+        let mut p = PlotTicks::default();
+        for i in 0..MAX_PLOTTED_TICKS {
+            p.record(&tick(i, 5.0));
+        }
+        assert_eq!(p.stride(), 1);
+        assert_eq!(p.ticks().len(), MAX_PLOTTED_TICKS);
+    }
+
+    /// Ten times the bound: the buffer stays within it, in order, and keeps a one-tick
+    /// spike wherever it falls.
+    #[test]
+    fn a_long_run_is_thinned_within_the_bound_and_keeps_its_spike() {
+        for spike in [0, 7, 77_777, 10 * MAX_PLOTTED_TICKS - 1] {
+            let mut p = PlotTicks::default();
+            for i in 0..10 * MAX_PLOTTED_TICKS {
+                p.record(&tick(
+                    i,
+                    if i == spike {
+                        50.0
+                    } else {
+                        5.0 + 1e-3 * (i % 3) as f64
+                    },
+                ));
+            }
+            assert_eq!(p.stride(), 16, "doubled until 10 x the bound fits");
+            let kept = p.ticks();
+            assert!(kept.len() <= MAX_PLOTTED_TICKS, "{}", kept.len());
+            assert!(kept.len() >= MAX_PLOTTED_TICKS / 2, "{}", kept.len());
+            assert!(kept.windows(2).all(|w| w[0].t < w[1].t), "in order");
+            assert!(
+                kept.iter().any(|r| r.force_contact == 50.0),
+                "the spike at tick {spike} is drawn"
+            );
+        }
+    }
 }

@@ -15,7 +15,7 @@ use serde::Serialize;
 pub const CONTACT_FRACTION: f64 = 0.05;
 
 /// One control tick, as written to `timeseries.csv`.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, Serialize, PartialEq)]
 pub struct TickRecord {
     /// Execution (0-based; always 0 for a press scenario).
     pub execution: u32,
@@ -75,6 +75,37 @@ pub struct TickRecord {
     /// Yoshikawa's manipulability of the arm at the tool-centre point,
     /// `sqrt(det(J J^T))` of the 6 x 7 Jacobian (m^3 rad^3 scale; 0 at a singularity).
     pub manipulability: f64,
+}
+
+/// Where the episode driver puts each tick's record as it is made: a results file, the
+/// metrics ([`crate::metrics::Accumulator`]), a bounded buffer for the plot, or (in tests
+/// and user code) a `Vec` of every tick. A pair records into both; `()` drops the ticks.
+pub trait RecordSink {
+    /// Takes the next tick's record.
+    fn record(&mut self, r: &TickRecord);
+}
+
+impl RecordSink for Vec<TickRecord> {
+    fn record(&mut self, r: &TickRecord) {
+        self.push(*r);
+    }
+}
+
+impl RecordSink for () {
+    fn record(&mut self, _r: &TickRecord) {}
+}
+
+impl<S: RecordSink + ?Sized> RecordSink for &mut S {
+    fn record(&mut self, r: &TickRecord) {
+        (**self).record(r);
+    }
+}
+
+impl<A: RecordSink, B: RecordSink> RecordSink for (A, B) {
+    fn record(&mut self, r: &TickRecord) {
+        self.0.record(r);
+        self.1.record(r);
+    }
 }
 
 /// Yoshikawa's manipulability `sqrt(det(J J^T))` of a Jacobian.

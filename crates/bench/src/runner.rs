@@ -1,6 +1,7 @@
 //! Runs one scenario: loads the simulated arm, builds the scenario's controller
 //! ([`crate::methods`]), hands both to the episode driver ([`crate::episode`]) and computes
-//! the metrics from the records.
+//! the metrics from the records as they come ([`metrics::Accumulator`]): a run keeps no
+//! tick in memory unless its caller's [`RecordSink`] does.
 
 use control_loop::{Rates, Simulation};
 use controllers::RobotInfo;
@@ -11,14 +12,14 @@ use crate::episode::{self, EpisodePlan};
 use crate::error::{Error, Result};
 use crate::methods;
 use crate::metrics::{self, Summary};
-use crate::record::{DemoPeriod, TickRecord};
+use crate::record::{DemoPeriod, RecordSink};
 use crate::scenario::{LoadedScenario, Task};
 
 /// A finished (or stopped) run.
 #[derive(Debug, Clone)]
 pub struct RunOutput {
-    /// Every control tick.
-    pub records: Vec<TickRecord>,
+    /// Control ticks recorded.
+    pub ticks: usize,
     /// The metrics.
     pub summary: Summary,
     /// Per-period figures (wiping; empty for press).
@@ -58,14 +59,25 @@ pub fn load_simulation(ls: &LoadedScenario) -> Result<(Simulation, RobotInfo)> {
 /// Runs the scenario (press or wiping). `progress`, when given, advances once per
 /// control tick.
 pub fn run(ls: &LoadedScenario, progress: Option<&ProgressBar>) -> Result<RunOutput> {
-    run_probed(ls, progress, &mut ())
+    run_probed(ls, progress, &mut (), &mut ())
 }
 
-/// [`run`], with the episode driver watched by `probe` (see [`episode::Probe`]).
-pub fn run_probed<P: episode::Probe>(
+/// [`run`], handing every tick's record to `sink` as well (a `Vec<TickRecord>` keeps
+/// them all; [`crate::run_loaded_and_write`] streams them to disk).
+pub fn run_recording<S: RecordSink>(
+    ls: &LoadedScenario,
+    progress: Option<&ProgressBar>,
+    sink: &mut S,
+) -> Result<RunOutput> {
+    run_probed(ls, progress, &mut (), sink)
+}
+
+/// [`run_recording`], with the episode driver watched by `probe` (see [`episode::Probe`]).
+pub fn run_probed<P: episode::Probe, S: RecordSink>(
     ls: &LoadedScenario,
     progress: Option<&ProgressBar>,
     probe: &mut P,
+    sink: &mut S,
 ) -> Result<RunOutput> {
     let sc = &ls.scenario;
     let controller_error = |source| Error::Controller {
@@ -82,13 +94,22 @@ pub fn run_probed<P: episode::Probe>(
         force_limit: None,
         sensing: &sc.sensing,
     };
+    let mut acc = metrics::Accumulator::new(sc.settle_time_s);
+    let mut sinks = (&mut acc, &mut *sink);
     let (ep, learned, demonstration) = match sc.task() {
         Task::Press(p) => {
             let mut controller = methods::press(ls, p, robot);
             plan.ticks_per_execution = (sc.duration_s / sim.control_dt()).round() as usize;
             plan.force_target = p.force_target_n;
-            let ep = episode::run_probed(&mut sim, &mut controller, &plan, progress, probe)
-                .map_err(controller_error)?;
+            let ep = episode::run_probed(
+                &mut sim,
+                &mut controller,
+                &plan,
+                progress,
+                probe,
+                &mut sinks,
+            )
+            .map_err(controller_error)?;
             (ep, None, Vec::new())
         }
         Task::Wiping(w) => {
@@ -97,33 +118,34 @@ pub fn run_probed<P: episode::Probe>(
             plan.ticks_per_execution = built.ticks_per_execution;
             plan.force_target = w.force_target_n;
             plan.force_limit = Some(w.force_limit());
-            let ep = episode::run_probed(&mut sim, &mut built.controller, &plan, progress, probe)
-                .map_err(controller_error)?;
+            let ep = episode::run_probed(
+                &mut sim,
+                &mut built.controller,
+                &plan,
+                progress,
+                probe,
+                &mut sinks,
+            )
+            .map_err(controller_error)?;
             let learned = built.controller.learned_state().map_err(controller_error)?;
             (ep, learned, built.demonstration)
         }
     };
-    let summary = metrics::summarize(
-        &ep.records,
-        metrics::RunInfo {
-            scenario: &ls.name,
-            settle_time_s: sc.settle_time_s,
-            steps: ep.steps,
-            sim_time_s: ep.sim_time_s,
-            wall_time_s: ep.wall_time_s,
-            stopped_reason: ep.stopped_reason,
-        },
-    );
+    let figures = acc.finish(metrics::RunInfo {
+        scenario: &ls.name,
+        settle_time_s: sc.settle_time_s,
+        steps: ep.steps,
+        sim_time_s: ep.sim_time_s,
+        wall_time_s: ep.wall_time_s,
+        stopped_reason: ep.stopped_reason,
+    });
     let (periods, executions) = match sc.task() {
         Task::Press(_) => (Vec::new(), Vec::new()),
-        Task::Wiping(_) => (
-            metrics::periods(&ep.records),
-            metrics::executions(&ep.records),
-        ),
+        Task::Wiping(_) => (figures.periods, figures.executions),
     };
     Ok(RunOutput {
-        records: ep.records,
-        summary,
+        ticks: ep.ticks,
+        summary: figures.summary,
         periods,
         executions,
         coupling_model: learned,

@@ -818,7 +818,9 @@ fn task_ranges(task: &Task) -> Vec<(f64, f64, f64, &'static str)> {
 /// development machine).
 pub const MAX_PHYSICS_STEPS: f64 = 2e7;
 
-/// The most control ticks one run may record (each tick is one row of `timeseries.csv`).
+/// The most control ticks one run may record: each tick is one row of `timeseries.csv`,
+/// about 390 bytes, so the limit is about 800 MB on disk (memory does not grow with it: the
+/// rows stream to the file).
 pub const MAX_RECORDED_TICKS: f64 = 2e6;
 
 /// `Ok` when `v` is a positive finite number, else an error naming `field`.

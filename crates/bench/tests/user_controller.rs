@@ -130,10 +130,12 @@ fn a_users_controller_runs_through_the_driver_and_is_judged_by_contact_force() {
         force_limit: Some(20.0),
         sensing: &ls.scenario.sensing,
     };
-    let ep = episode::run(&mut sim, &mut controller, &plan, None).unwrap();
+    let mut records = Vec::new();
+    let ep = episode::run(&mut sim, &mut controller, &plan, None, &mut records).unwrap();
     assert!(ep.stopped_reason.is_empty(), "{}", ep.stopped_reason);
+    assert_eq!(ep.ticks, records.len());
     let s = metrics::summarize(
-        &ep.records,
+        &records,
         metrics::RunInfo {
             scenario: "my_controller",
             settle_time_s: 2.0,

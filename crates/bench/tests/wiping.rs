@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 
+use bench::record::TickRecord;
 use bench::runner::RunOutput;
 use bench::scenario::{self, Override};
 
@@ -13,9 +14,18 @@ fn file(name: &str) -> PathBuf {
 }
 
 fn run(name: &str, overrides: &[Override]) -> RunOutput {
+    run_recording(name, overrides, &mut ())
+}
+
+/// [`run`], with every tick's record into `sink`.
+fn run_recording(
+    name: &str,
+    overrides: &[Override],
+    sink: &mut impl bench::record::RecordSink,
+) -> RunOutput {
     let ls =
         scenario::load_with_overrides(&file(name), overrides).unwrap_or_else(|e| panic!("{e}"));
-    let out = bench::runner::run(&ls, None).unwrap_or_else(|e| panic!("{e}"));
+    let out = bench::runner::run_recording(&ls, None, sink).unwrap_or_else(|e| panic!("{e}"));
     assert!(
         out.summary.stopped_reason.is_empty(),
         "{name}: {}",
@@ -151,7 +161,8 @@ fn unknown_surfaces_are_learned_and_the_coupling_follows_the_height() {
         ("wipe_cylinder_unknown", 1.1, 1.2, f64::INFINITY),
         ("wipe_dome_unknown", 1.1, 1.2, f64::INFINITY),
     ] {
-        let out = run(name, &[]);
+        let mut records: Vec<TickRecord> = Vec::new();
+        let out = run_recording(name, &[], &mut records);
         let s = &out.summary;
         let mean_rmse = |e: u32| {
             let rows: Vec<f64> = out
@@ -164,8 +175,7 @@ fn unknown_surfaces_are_learned_and_the_coupling_follows_the_height() {
         };
         let last = (s.executions - 1) as u32;
         let ratio = s.learned_first_period_rmse / s.first_period_rmse;
-        let ticks: Vec<_> = out
-            .records
+        let ticks: Vec<_> = records
             .iter()
             .filter(|r| r.execution == last && r.period > 0)
             .filter(|r| r.surface_height.is_finite() && r.coupling_predicted.is_finite())
@@ -211,15 +221,21 @@ fn the_force_limit_stops_the_run_and_records_why() {
         ],
     )
     .unwrap();
-    let out = bench::runner::run(&ls, None).unwrap();
+    let mut records: Vec<TickRecord> = Vec::new();
+    let out = bench::runner::run_recording(&ls, None, &mut records).unwrap();
     assert!(
         out.summary.stopped_reason.contains("force limit"),
         "{:?}",
         out.summary.stopped_reason
     );
     let ticks = bench::runner::total_ticks(&ls) as usize;
-    assert!(out.records.len() < ticks, "the run stopped early");
-    let last = out.records.last().unwrap();
+    assert!(records.len() < ticks, "the run stopped early");
+    assert_eq!(
+        out.ticks,
+        records.len(),
+        "every recorded tick reached the sink"
+    );
+    let last = records.last().unwrap();
     assert!(
         last.force_sensor_filtered > 5.5,
         "it stopped on the limit: {last:?}"
@@ -377,10 +393,7 @@ fn a_link_touching_the_surface_stops_the_run_and_says_which() {
         why.contains("link7") && why.contains("surface_geom"),
         "{why}"
     );
-    assert!(
-        !out.records.is_empty(),
-        "the ticks before the collision are recorded"
-    );
+    assert!(out.ticks > 0, "the ticks before the collision are recorded");
 }
 
 /// The demonstration's loader names the file when it is malformed, before anything runs.

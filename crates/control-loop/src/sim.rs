@@ -370,6 +370,29 @@ impl Simulation {
             .expect("a state taken from this model has its size");
     }
 
+    /// Every joint position of the model (`qpos`: the arm's joints, the pad's slide, the
+    /// rig's hinge and slide), what a renderer needs to draw the present instant again.
+    pub fn positions(&self) -> &[f64] {
+        self.scene.data.qpos()
+    }
+
+    /// Writes the compiled model, with its overrides applied, as MuJoCo's binary model
+    /// file (MJB, readable by the same MuJoCo version: `mj_loadModel`).
+    pub fn save_model(&self, path: &std::path::Path) -> std::io::Result<()> {
+        self.scene
+            .model()
+            .save_to_file(path)
+            .map_err(|e| std::io::Error::other(format!("{}: {e}", path.display())))?;
+        // `mj_saveModel` reports no write failure of its own.
+        match std::fs::metadata(path) {
+            Ok(m) if m.len() > 0 => Ok(()),
+            _ => Err(std::io::Error::other(format!(
+                "{}: MuJoCo wrote no model file",
+                path.display()
+            ))),
+        }
+    }
+
     /// The actuator controls as they are now (motor torques, servo targets).
     pub fn controls(&self) -> &[f64] {
         self.scene.data.ctrl()

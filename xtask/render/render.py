@@ -1,0 +1,289 @@
+"""Draws a finished run of the benchmark again with MuJoCo's own renderer (headless,
+OSMesa), beside its contact-force trace. Run by `cargo xtask render`, which installs what
+this needs; reads from the results folder:
+
+- scene.mjb: the compiled model the run used (its overrides applied);
+- frames.csv: execution, t, qpos0.. at 30 frames per simulated second;
+- timeseries.csv: execution, t, force_contact, force_target (the trace).
+
+Writes render.gif (the animation), still.png (one frame) and render.json (what was drawn,
+and per frame how many pixels show the pad and how much the picture varies, from
+MuJoCo's segmentation rendering and the frame's own pixels).
+"""
+
+import argparse
+import csv
+import io
+import json
+import os
+import sys
+import time
+
+os.environ.setdefault("MUJOCO_GL", "osmesa")
+os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+from PIL import Image, ImageDraw  # noqa: E402
+
+TRACE_WIDTH = 480
+BACKGROUND = (255, 255, 255)
+AXIS = (60, 60, 60)
+FORCE = (31, 119, 180)
+TARGET = (214, 39, 40)
+NOW = (44, 160, 44)
+
+
+def fail(message):
+    print(f"render: {message}", file=sys.stderr)
+    sys.exit(1)
+
+
+def read_frames(path):
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    if len(rows) < 2:
+        fail(f"{path}: no frames recorded")
+    header = rows[0]
+    if header[:2] != ["execution", "t"]:
+        fail(f"{path}: expected the columns execution, t, qpos0, ...; found {header[:3]}")
+    data = np.array([[float(v) for v in r] for r in rows[1:]])
+    return data[:, 0].astype(int), data[:, 1], data[:, 2:]
+
+
+def read_trace(path):
+    """Contact force and target against one time axis across executions."""
+    ex, t, f, target = [], [], [], []
+    with open(path, newline="") as fh:
+        reader = csv.DictReader(fh)
+        for name in ("execution", "t", "force_contact", "force_target"):
+            if name not in (reader.fieldnames or []):
+                fail(f"{path}: no column `{name}`")
+        for r in reader:
+            ex.append(int(r["execution"]))
+            t.append(float(r["t"]))
+            f.append(float(r["force_contact"]))
+            target.append(float(r["force_target"]))
+    return np.array(ex), np.array(t), np.array(f), np.array(target)
+
+
+def end_to_end(executions, times, ends):
+    """Times on one axis: each execution starts where the one before it ended."""
+    offsets = np.concatenate([[0.0], np.cumsum(ends)])[:-1]
+    return times + offsets[executions]
+
+
+def execution_ends(executions, times):
+    n = executions.max() + 1
+    return np.array([times[executions == e].max() if np.any(executions == e) else 0.0 for e in range(n)])
+
+
+def camera_for(model, data, frames_q):
+    """A fixed free camera looking at the middle between the surface frame and the pad,
+    far enough to show the arm; the same for every frame."""
+    surface = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "surface_frame")
+    tcp = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "tcp")
+    data.qpos[:] = frames_q[0]
+    mujoco.mj_forward(model, data)
+    points = [data.site_xpos[surface].copy()]
+    if tcp >= 0:
+        points.append(data.site_xpos[tcp].copy())
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    cam.lookat[:] = np.mean(points, axis=0)
+    cam.distance = 1.4
+    cam.azimuth = 140.0
+    cam.elevation = -20.0
+    return cam
+
+
+def draw_trace(size, t_all, f_all, target_all, now, f_max, t_end):
+    """The force trace up to `now`, the target, and a marker at `now`."""
+    w, h = size
+    img = Image.new("RGB", (w, h), BACKGROUND)
+    d = ImageDraw.Draw(img)
+    left, right, top, bottom = 50, w - 15, 30, h - 40
+    d.rectangle([left, top, right, bottom], outline=AXIS)
+
+    def xy(t, f):
+        x = left + (right - left) * (t / t_end if t_end > 0 else 0.0)
+        y = bottom - (bottom - top) * (f / f_max)
+        return x, y
+
+    for k in range(0, int(f_max) + 1, max(1, int(f_max // 5))):
+        _, y = xy(0.0, k)
+        d.line([left - 4, y, left, y], fill=AXIS)
+        d.text((left - 40, y - 6), f"{k} N", fill=AXIS)
+    d.text((left, bottom + 8), "0 s", fill=AXIS)
+    d.text((left + 60, bottom + 8), "MuJoCo contact force", fill=FORCE)
+    d.text((left + 200, bottom + 8), "target", fill=TARGET)
+    d.text((left + 250, bottom + 8), "now", fill=NOW)
+    d.text((right - 130, 8), "executions end to end", fill=AXIS)
+    d.text((right - 30, bottom + 8), f"{t_end:.0f} s", fill=AXIS)
+    shown = t_all <= now
+    if np.any(shown):
+        idx = np.nonzero(shown)[0]
+        step = max(1, len(idx) // (right - left))
+        # Each pixel column shows its largest force, so a spike is never dropped.
+        cols = [idx[i : i + step] for i in range(0, len(idx), step)]
+        pts = [xy(t_all[c[0]], max(0.0, min(f_max, f_all[c].max()))) for c in cols]
+        if len(pts) > 1:
+            d.line(pts, fill=FORCE, width=1)
+        tg = [xy(t_all[c[0]], target_all[c[0]]) for c in cols]
+        if len(tg) > 1:
+            d.line(tg, fill=TARGET, width=1)
+        i = idx[-1]
+        d.text((left + 5, 8), f"contact force {f_all[i]:.2f} N (target {target_all[i]:.1f} N)", fill=AXIS)
+    x, _ = xy(now, 0.0)
+    d.line([x, top, x, bottom], fill=NOW)
+    return img
+
+
+class GifStream:
+    """An animated GIF written frame by frame, so memory does not grow with the run (Pillow's
+    own multi-frame GIF writer keeps every frame until the end). Each frame is Pillow's
+    single-frame GIF of it, its colour table moved into the frame (a local table)."""
+
+    def __init__(self, path, size, delay_ms):
+        self.file = open(path, "wb")
+        self.delay = max(2, int(round(delay_ms / 10.0)))  # centiseconds
+        w, h = size
+        self.file.write(b"GIF89a" + w.to_bytes(2, "little") + h.to_bytes(2, "little") + bytes([0, 0, 0]))
+        # Loop for ever (the NETSCAPE2.0 application extension).
+        self.file.write(b"\x21\xff\x0bNETSCAPE2.0\x03\x01\x00\x00\x00")
+        self.frames = 0
+
+    def add(self, image):
+        buf = io.BytesIO()
+        image.save(buf, format="GIF")
+        data = buf.getvalue()
+        packed = data[10]
+        pos = 13
+        table = b""
+        if packed & 0x80:
+            n = 3 * (2 ** ((packed & 0x07) + 1))
+            table = data[pos : pos + n]
+            pos += n
+        while data[pos] == 0x21:  # extensions: skip their sub-blocks
+            pos += 2
+            while data[pos] != 0:
+                pos += data[pos] + 1
+            pos += 1
+        if data[pos] != 0x2C:
+            raise ValueError("unexpected GIF layout from Pillow")
+        descriptor = bytearray(data[pos : pos + 10])
+        if table:
+            descriptor[9] = (descriptor[9] & 0x40) | 0x80 | (packed & 0x07)
+        end = data.rindex(b"\x3b")
+        self.file.write(b"\x21\xf9\x04\x00" + self.delay.to_bytes(2, "little") + b"\x00\x00")
+        self.file.write(bytes(descriptor) + table + data[pos + 10 : end])
+        self.frames += 1
+
+    def close(self):
+        self.file.write(b"\x3b")
+        self.file.close()
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("results")
+    ap.add_argument("--fps", type=float, default=10.0)
+    ap.add_argument("--width", type=int, default=640)
+    ap.add_argument("--height", type=int, default=480)
+    ap.add_argument("--still-at", type=float, default=0.6, help="fraction of the run (0-1)")
+    args = ap.parse_args()
+    folder = args.results
+    for name in ("scene.mjb", "frames.csv", "timeseries.csv"):
+        if not os.path.isfile(os.path.join(folder, name)):
+            fail(f"{folder}: no {name} (a results folder of `cargo xtask run-scenario` has one)")
+    started = time.time()
+    model = mujoco.MjModel.from_binary_path(os.path.join(folder, "scene.mjb"))
+    data = mujoco.MjData(model)
+    f_ex, f_t, f_q = read_frames(os.path.join(folder, "frames.csv"))
+    if f_q.shape[1] != model.nq:
+        fail(f"frames.csv has {f_q.shape[1]} positions but scene.mjb's model has nq = {model.nq}")
+    s_ex, s_t, s_f, s_target = read_trace(os.path.join(folder, "timeseries.csv"))
+    ends = execution_ends(s_ex, s_t)
+    ends = np.maximum(ends, execution_ends(f_ex, f_t)[: len(ends)])
+    trace_t = end_to_end(s_ex, s_t, ends)
+    frame_t = end_to_end(f_ex, f_t, ends)
+    t_end = float(ends.sum())
+    finite = s_f[np.isfinite(s_f)]
+    f_max = max(2.0 * float(np.nanmax(s_target)), float(finite.max()) if len(finite) else 0.0) * 1.05
+
+    pad = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "pad_geom")
+    cam = camera_for(model, data, f_q)
+    model.vis.global_.offwidth = max(model.vis.global_.offwidth, args.width)
+    model.vis.global_.offheight = max(model.vis.global_.offheight, args.height)
+    renderer = mujoco.Renderer(model, args.height, args.width)
+    segmenter = mujoco.Renderer(model, args.height, args.width)
+    segmenter.enable_segmentation_rendering()
+
+    step = max(1, int(round(30.0 / args.fps)))
+    chosen = list(range(0, len(f_t), step))
+    still_index = chosen[min(len(chosen) - 1, int(args.still_at * len(chosen)))]
+    stats = []
+
+    def frames():
+        for i in chosen:
+            data.qpos[:] = f_q[i]
+            mujoco.mj_forward(model, data)
+            renderer.update_scene(data, camera=cam)
+            rgb = renderer.render()
+            segmenter.update_scene(data, camera=cam)
+            seg = segmenter.render()
+            pad_pixels = int(np.sum((seg[:, :, 0] == pad) & (seg[:, :, 1] == int(mujoco.mjtObj.mjOBJ_GEOM))))
+            stats.append(
+                {
+                    "execution": int(f_ex[i]),
+                    "t": float(f_t[i]),
+                    "pad_pixels": pad_pixels,
+                    "pixel_std": float(rgb.std()),
+                }
+            )
+            trace = draw_trace((TRACE_WIDTH, args.height), trace_t, s_f, s_target, frame_t[i], f_max, t_end)
+            img = Image.new("RGB", (args.width + TRACE_WIDTH, args.height), BACKGROUND)
+            img.paste(Image.fromarray(rgb), (0, 0))
+            img.paste(trace, (args.width, 0))
+            ImageDraw.Draw(img).text((8, 8), f"execution {f_ex[i]}  t = {f_t[i]:.2f} s", fill=(255, 255, 255))
+            if i == still_index:
+                still = os.path.join(folder, "still.png.partial")
+                img.save(still, format="PNG", optimize=True)
+                os.replace(still, os.path.join(folder, "still.png"))
+            yield img.quantize(colors=128, method=Image.Quantize.FASTOCTREE)
+
+    gif = os.path.join(folder, "render.gif")
+    partial = gif + ".partial"
+    stream = GifStream(partial, (args.width + TRACE_WIDTH, args.height), 1000.0 * step / 30.0)
+    try:
+        for img in frames():
+            stream.add(img)
+    finally:
+        stream.close()
+    with Image.open(partial) as check:
+        gif_frames = check.n_frames
+    os.replace(partial, gif)
+    summary = {
+        "frames": len(stats),
+        "gif_frames": gif_frames,
+        "fps": 30.0 / step,
+        "width": args.width + TRACE_WIDTH,
+        "height": args.height,
+        "still_t": float(f_t[still_index]),
+        "still_execution": int(f_ex[still_index]),
+        "pad_geom": int(pad),
+        "min_pad_pixels": min(s["pad_pixels"] for s in stats),
+        "min_pixel_std": min(s["pixel_std"] for s in stats),
+        "seconds": time.time() - started,
+        "per_frame": stats,
+    }
+    with open(os.path.join(folder, "render.json"), "w") as fh:
+        json.dump(summary, fh, indent=1)
+    print(
+        f"render: {len(stats)} frames at {30.0 / step:.0f} fps in {summary['seconds']:.1f} s; "
+        f"pad in view in every frame: {summary['min_pad_pixels']} pixels at least"
+    )
+
+
+if __name__ == "__main__":
+    main()
