@@ -279,6 +279,44 @@ pub fn check(sweep: &str, shards: usize) -> anyhow::Result<Checked> {
     }
 }
 
+/// The check on a sweep whose third cell (cell 2, so shard 2 of 4) asks for a force out
+/// of range: it must fail, naming shard 2 and the cell's error.
+pub fn check_failing_shard() -> anyhow::Result<()> {
+    let dir = std::env::temp_dir().join(format!("slurm-check-failing-{}", std::process::id()));
+    fs::create_dir_all(&dir)?;
+    let spec = dir.join("failing_shard.toml");
+    fs::write(
+        &spec,
+        "description = \"Four press cells; the third asks for a force out of range.\"\n\
+         scenarios = [\"press_10N_0deg\"]\n\n[grid]\n\
+         \"press.force_target_n\" = [5.0, 10.0, 1e9, 20.0]\n",
+    )?;
+    let outcome = check(&spec.display().to_string(), DEFAULT_SHARDS);
+    let _ = fs::remove_dir_all(&dir);
+    match outcome {
+        Ok(_) => Err(anyhow!("slurm-check passed a sweep whose shard 2 fails")),
+        Err(e) => {
+            let message = format!("{e:#}");
+            if message.contains("shard 2 of 4") && message.contains("press.force_target_n") {
+                println!("slurm-check: the failing shard was named, as it must be:\n{message}");
+                // The kept logs of a failure the check expected.
+                if let Some(kept) = message
+                    .split("kept in ")
+                    .nth(1)
+                    .and_then(|r| r.split(')').next())
+                {
+                    let _ = fs::remove_dir_all(kept);
+                }
+                Ok(())
+            } else {
+                Err(anyhow!(
+                    "slurm-check failed, but without naming shard 2: {message}"
+                ))
+            }
+        }
+    }
+}
+
 fn resolve_sweep(arg: &str) -> PathBuf {
     let p = PathBuf::from(arg);
     if p.is_file() || arg.ends_with(".toml") || arg.contains('/') {
@@ -343,6 +381,15 @@ fn run_cluster(
     wait_for(&[&job_id, &merge_id], &conf, &mut daemons)?;
     let shard_states = job_states(&job_id, &conf)?;
     report_shards(&shard_states, tmp, shards)?;
+    let sweep_dir = crate::project_root().join("results/sweeps").join(stem);
+    for shard in 0..shards {
+        let f = sweep_dir.join(format!("summary.shard-{shard}-of-{shards}.csv"));
+        let rows = fs::read_to_string(&f).map_or(0, |t| t.lines().count().saturating_sub(1));
+        println!(
+            "slurm-check: shard {shard}'s summary: {} ({rows} cells)",
+            f.display()
+        );
+    }
     let merged_state = job_states(&merge_id, &conf)?;
     if merged_state.iter().any(|s| s.state != "COMPLETED") {
         return Err(anyhow!(
@@ -351,11 +398,12 @@ fn run_cluster(
             tail(&tmp.join("logs/merge.out"))
         ));
     }
+    println!(
+        "slurm-check: merge job {merge_id}: {}",
+        tail(&tmp.join("logs/merge.out")).trim()
+    );
     drop(daemons);
-    let merged = crate::project_root()
-        .join("results/sweeps")
-        .join(stem)
-        .join("summary.csv");
+    let merged = sweep_dir.join("summary.csv");
     let unsharded = tmp.join("unsharded");
     println!("slurm-check: the unsharded sweep, for comparison");
     crate::forward::run(

@@ -1,6 +1,8 @@
 //! `cargo xtask test`: what CI runs. Format check, clippy with warnings denied, then
 //! every test of the workspace (MuJoCo fetched first, so a fresh clone passes), then the
-//! regression gate (`cargo xtask regress`), so every change is gated on force error.
+//! regression gate (`cargo xtask regress`), so every change is gated on force error, then
+//! `slurm-check` (the README's Slurm job array on a throwaway cluster, and a failing shard
+//! named) where the machine allows it.
 
 pub fn run() -> anyhow::Result<()> {
     let dir = crate::mujoco::ensure()?;
@@ -24,5 +26,13 @@ pub fn run() -> anyhow::Result<()> {
         "cargo test",
     )?;
     crate::forward::run("regress", &[])?;
+    // The README's Slurm job array, for real, where the machine allows (root, apt).
+    match crate::slurm::unavailable() {
+        Some(why) => println!("slurm-check: NOT RUN on this machine: {why}"),
+        None => {
+            crate::slurm::check(crate::slurm::DEFAULT_SWEEP, crate::slurm::DEFAULT_SHARDS)?;
+            crate::slurm::check_failing_shard()?;
+        }
+    }
     Ok(())
 }

@@ -7,6 +7,8 @@
 use std::fs::File;
 use std::path::{Path, PathBuf};
 
+use crate::output::CsvStream;
+
 use control_loop::Simulation;
 
 use crate::episode::Probe;
@@ -18,14 +20,14 @@ pub const FRAME_RATE_HZ: f64 = 30.0;
 /// Writes `scene.mjb` and `frames.csv` into a results folder being staged.
 pub struct FrameCapture {
     model_path: PathBuf,
-    frames_path: PathBuf,
-    writer: csv::Writer<File>,
+    frames: CsvStream,
     execution: usize,
     next_frame_s: f64,
     header_written: bool,
     model_saved: bool,
     /// One field's text, reused.
     field: String,
+    /// The model file's error, if writing it failed.
     error: Option<Error>,
 }
 
@@ -33,12 +35,9 @@ impl FrameCapture {
     /// Starts `frames.csv` in `folder` (`scene.mjb` is written when the first execution
     /// starts).
     pub fn create(folder: &Path) -> Result<FrameCapture> {
-        let frames_path = folder.join("frames.csv");
         Ok(FrameCapture {
             model_path: folder.join("scene.mjb"),
-            writer: csv::Writer::from_path(&frames_path)
-                .map_err(|e| Error::output(&frames_path, e))?,
-            frames_path,
+            frames: CsvStream::create(&folder.join("frames.csv"))?,
             execution: 0,
             next_frame_s: 0.0,
             header_written: false,
@@ -48,49 +47,44 @@ impl FrameCapture {
         })
     }
 
-    /// Flushes `frames.csv`; the first error met, if any.
+    /// Flushes `frames.csv`; the first error met (the model's or the frames'), if any.
     pub fn finish(mut self) -> Result<()> {
         if let Some(e) = self.error.take() {
             return Err(e);
         }
-        self.writer
-            .flush()
-            .map_err(|e| Error::output(&self.frames_path, e))
-    }
-
-    fn write_frame(&mut self, sim: &Simulation) -> std::result::Result<(), csv::Error> {
-        use std::fmt::Write;
-        let q = sim.positions();
-        if !self.header_written {
-            let mut header = vec!["execution".to_string(), "t".to_string()];
-            header.extend((0..q.len()).map(|i| format!("qpos{i}")));
-            self.writer.write_record(&header)?;
-            self.header_written = true;
-        }
-        let mut field = std::mem::take(&mut self.field);
-        let mut put = |w: &mut csv::Writer<File>, args: std::fmt::Arguments<'_>| {
-            field.clear();
-            let _ = field.write_fmt(args);
-            w.write_field(&field)
-        };
-        put(&mut self.writer, format_args!("{}", self.execution))?;
-        put(&mut self.writer, format_args!("{:.6}", sim.time()))?;
-        for v in q {
-            put(&mut self.writer, format_args!("{v:.9}"))?;
-        }
-        self.field = field;
-        self.writer.write_record(None::<&[u8]>)
+        self.frames.finish()
     }
 
     /// Writes the frame when the simulation has reached the next frame's time.
     fn maybe_frame(&mut self, sim: &Simulation) {
-        if self.error.is_some() || sim.time() + 1e-9 < self.next_frame_s {
+        if sim.time() + 1e-9 < self.next_frame_s {
             return;
         }
-        if let Err(e) = self.write_frame(sim) {
-            self.error = Some(Error::output(&self.frames_path, e));
-        }
         self.next_frame_s += 1.0 / FRAME_RATE_HZ;
+        let q = sim.positions();
+        let (execution, time) = (self.execution, sim.time());
+        let first = !self.header_written;
+        self.header_written = true;
+        let field = &mut self.field;
+        self.frames.write(|w| {
+            use std::fmt::Write;
+            if first {
+                let mut header = vec!["execution".to_string(), "t".to_string()];
+                header.extend((0..q.len()).map(|i| format!("qpos{i}")));
+                w.write_record(&header)?;
+            }
+            let mut put = |w: &mut csv::Writer<File>, args: std::fmt::Arguments<'_>| {
+                field.clear();
+                let _ = field.write_fmt(args);
+                w.write_field(&*field)
+            };
+            put(w, format_args!("{execution}"))?;
+            put(w, format_args!("{time:.6}"))?;
+            for v in q {
+                put(w, format_args!("{v:.9}"))?;
+            }
+            w.write_record(None::<&[u8]>)
+        });
     }
 }
 

@@ -28,23 +28,32 @@ pub fn peak_memory_kib() -> Option<u64> {
     line.split_whitespace().nth(1)?.parse().ok()
 }
 
-/// A run's ticks written to a CSV file as they come (`timeseries.csv`): the header, then
-/// one row per tick through an 8 KiB buffer, so the file never waits in memory. The first
-/// write error is kept and stops the writing; [`finish`](TickCsv::finish) returns it.
-pub struct TickCsv {
+/// A CSV file written row by row as a run goes, through an 8 KiB buffer, so it never
+/// waits in memory. The first write error is kept and stops the writing;
+/// [`finish`](CsvStream::finish) returns it.
+pub struct CsvStream {
     path: PathBuf,
     writer: csv::Writer<fs::File>,
     error: Option<Error>,
 }
 
-impl TickCsv {
+impl CsvStream {
     /// Creates (truncates) `path`.
-    pub fn create(path: &Path) -> Result<TickCsv> {
-        Ok(TickCsv {
+    pub fn create(path: &Path) -> Result<CsvStream> {
+        Ok(CsvStream {
             path: path.to_path_buf(),
             writer: csv::Writer::from_path(path).map_err(|e| Error::output(path, e))?,
             error: None,
         })
+    }
+
+    /// Writes with `f` unless an earlier write failed; keeps `f`'s error.
+    pub fn write(&mut self, f: impl FnOnce(&mut csv::Writer<fs::File>) -> csv::Result<()>) {
+        if self.error.is_none() {
+            if let Err(e) = f(&mut self.writer) {
+                self.error = Some(Error::output(&self.path, e));
+            }
+        }
     }
 
     /// Flushes the file; the first error met while writing, if any.
@@ -58,13 +67,24 @@ impl TickCsv {
     }
 }
 
+/// A run's ticks as `timeseries.csv`: the header, then one row per tick.
+pub struct TickCsv(CsvStream);
+
+impl TickCsv {
+    /// Creates (truncates) `path`.
+    pub fn create(path: &Path) -> Result<TickCsv> {
+        CsvStream::create(path).map(TickCsv)
+    }
+
+    /// Flushes the file; the first error met while writing, if any.
+    pub fn finish(self) -> Result<()> {
+        self.0.finish()
+    }
+}
+
 impl crate::record::RecordSink for TickCsv {
     fn record(&mut self, r: &crate::record::TickRecord) {
-        if self.error.is_none() {
-            if let Err(e) = self.writer.serialize(r) {
-                self.error = Some(Error::output(&self.path, e));
-            }
-        }
+        self.0.write(|w| w.serialize(r));
     }
 }
 
