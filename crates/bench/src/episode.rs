@@ -11,17 +11,40 @@
 //! safety limit, and advance the physics. After an execution that ran to its end the controller's
 //! [`end_execution`](Controller::end_execution) hook runs (learning).
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use control_loop::{
     CommandDelay, Observation, SensingConfig, Sensors, Simulation, SurfaceEstimate,
 };
-use controllers::{Command, Controller, ControllerError};
+use controllers::{Command, Controller, ControllerError, Telemetry};
 use indicatif::ProgressBar;
 use nalgebra::Point3;
 
 use crate::record::{RecordSink, TickRecord};
 use crate::scenario::SurfaceConfig;
+
+mod pipeline;
+
+/// Whether the driver may tick the controller on a second thread beside the physics.
+static PIPELINE: AtomicBool = AtomicBool::new(false);
+
+/// Lets the driver tick the controller on a second thread while the physics steps, where
+/// the fieldbus has a delay (the realistic sensing's one tick) and the machine has a second
+/// core ([`pipeline`]: the records are the same). The runner binary turns it on for a
+/// single run (`bench run`, `bench perf`); sweeps, whose cells already fill the cores, and
+/// library callers run sequentially unless they turn it on.
+pub fn set_pipelining(on: bool) {
+    PIPELINE.store(on, Ordering::Relaxed);
+}
+
+/// Whether this plan's executions run pipelined.
+pub fn pipelined(plan: &EpisodePlan<'_>) -> bool {
+    PIPELINE.load(Ordering::Relaxed)
+        && plan.sensing.command_delay_ticks >= 1
+        && rayon::current_thread_index().is_none()
+        && std::thread::available_parallelism().is_ok_and(|n| n.get() >= 2)
+}
 
 /// What the driver runs: how many executions of how many ticks, from which posture, on
 /// which surface, under which safety limit.
@@ -54,6 +77,8 @@ struct Hardware {
 pub struct Episode {
     /// Control ticks recorded over all executions.
     pub ticks: usize,
+    /// Whether the controller ticked beside the physics ([`set_pipelining`]).
+    pub pipelined: bool,
     /// Physics steps taken.
     pub steps: usize,
     /// Simulated time over all executions (s).
@@ -110,7 +135,7 @@ impl Probe for () {}
 
 /// Runs `controller` on `sim` as `plan` says, handing each tick's record to `sink` as it
 /// is made (a `Vec<TickRecord>` keeps them all).
-pub fn run<C: Controller + ?Sized, S: RecordSink>(
+pub fn run<C: Controller + ?Sized + Send, S: RecordSink + Send>(
     sim: &mut Simulation,
     controller: &mut C,
     plan: &EpisodePlan<'_>,
@@ -121,7 +146,7 @@ pub fn run<C: Controller + ?Sized, S: RecordSink>(
 }
 
 /// [`run`], watched by `probe`.
-pub fn run_probed<C: Controller + ?Sized, P: Probe, S: RecordSink>(
+pub fn run_probed<C: Controller + ?Sized + Send, P: Probe, S: RecordSink + Send>(
     sim: &mut Simulation,
     controller: &mut C,
     plan: &EpisodePlan<'_>,
@@ -131,6 +156,7 @@ pub fn run_probed<C: Controller + ?Sized, P: Probe, S: RecordSink>(
 ) -> Result<Episode, ControllerError> {
     let mut episode = Episode {
         ticks: 0,
+        pipelined: pipelined(plan),
         steps: 0,
         sim_time_s: 0.0,
         wall_time_s: 0.0,
@@ -153,7 +179,12 @@ pub fn run_probed<C: Controller + ?Sized, P: Probe, S: RecordSink>(
         perceive(&mut obs);
         controller.reset(execution, &obs)?;
         probe.execution_started(sim);
-        let ran = run_execution(
+        let run_one = if episode.pipelined {
+            pipeline::run_execution
+        } else {
+            run_execution
+        };
+        let ran = run_one(
             sim,
             controller,
             plan,
@@ -204,7 +235,7 @@ fn start_execution(
 /// The control loop of one execution. Returns false when it stopped early (the reason is
 /// in `episode.stopped_reason`).
 #[allow(clippy::too_many_arguments)]
-fn run_execution<C: Controller + ?Sized, P: Probe, S: RecordSink>(
+fn run_execution<C: Controller + ?Sized + Send, P: Probe, S: RecordSink + Send>(
     sim: &mut Simulation,
     controller: &mut C,
     plan: &EpisodePlan<'_>,
@@ -243,22 +274,8 @@ fn run_execution<C: Controller + ?Sized, P: Probe, S: RecordSink>(
         if let Some(pb) = progress {
             pb.inc(1);
         }
-        if let Some((toucher, surface)) = truth.collision {
-            episode.stopped_reason = format!(
-                "collision: {} touched {} at t={:.3} s of execution {execution} (only the pad may touch the surface)",
-                sim.geom_name(toucher),
-                sim.geom_name(surface),
-                obs.time
-            );
-            episode.steps += tick * sim.substeps();
-            return false;
-        }
-        let force = telemetry.normal_force_filtered;
-        if let Some(limit) = plan.force_limit.filter(|&l| force > l) {
-            episode.stopped_reason = format!(
-                "force limit {limit:.1} N exceeded (wrist sensor {force:.1} N) at t={:.3} s of execution {execution}",
-                obs.time
-            );
+        if let Some(reason) = stop_reason(sim, plan, execution, obs.time, &truth, telemetry) {
+            episode.stopped_reason = reason;
             episode.steps += tick * sim.substeps();
             return false;
         }
@@ -275,4 +292,29 @@ fn run_execution<C: Controller + ?Sized, P: Probe, S: RecordSink>(
     }
     episode.steps += plan.ticks_per_execution * sim.substeps();
     true
+}
+
+/// The safety checks of a tick: a link or the holder touching the surface, or the filtered
+/// wrist force over the limit. The reason to stop, if any.
+fn stop_reason(
+    sim: &Simulation,
+    plan: &EpisodePlan<'_>,
+    execution: usize,
+    time: f64,
+    truth: &control_loop::ContactTruth,
+    telemetry: &Telemetry,
+) -> Option<String> {
+    if let Some((toucher, surface)) = truth.collision {
+        return Some(format!(
+            "collision: {} touched {} at t={time:.3} s of execution {execution} (only the pad may touch the surface)",
+            sim.geom_name(toucher),
+            sim.geom_name(surface),
+        ));
+    }
+    let force = telemetry.normal_force_filtered;
+    plan.force_limit.filter(|&l| force > l).map(|limit| {
+        format!(
+            "force limit {limit:.1} N exceeded (wrist sensor {force:.1} N) at t={time:.3} s of execution {execution}"
+        )
+    })
 }

@@ -370,6 +370,8 @@ fn run_cmd(
             return ExitCode::FAILURE;
         }
     };
+    // One run: the controller may tick on the second core beside the physics.
+    bench::episode::set_pipelining(true);
     let pb = ProgressBar::new(0);
     pb.set_style(
         ProgressStyle::with_template("{msg} [{bar:40}] {percent}% sim, eta {eta}")

@@ -88,8 +88,11 @@ pub struct Measured {
     pub steps: usize,
     /// Simulated time (s).
     pub sim_time_s: f64,
-    /// Wall time of the harness's loop (s).
+    /// Wall time of the harness's loop, sequential (s).
     pub harness_s: f64,
+    /// Wall time of the pipelined harness (s), and whether its `timeseries.csv` is byte for
+    /// byte the sequential run's; `None` when the scenario has no fieldbus delay.
+    pub pipelined: Option<(f64, bool)>,
     /// Wall time of the bare replay (s).
     pub bare_s: f64,
     /// Largest difference between the harness's and the replay's end states.
@@ -100,20 +103,48 @@ pub struct Measured {
     pub sweep: Option<(f64, f64, usize)>,
 }
 
-/// Runs the harness with the probe, then the bare replay.
-pub fn measure(ls: &LoadedScenario) -> Result<Measured> {
-    let mut capture = Capture::default();
-    // The ticks go where a normal run sends them: the time series on disk and the plot's
-    // buffer (the file is thrown away).
-    let scratch = std::env::temp_dir().join(format!("bench-timeseries-{}.csv", std::process::id()));
-    let mut timeseries = crate::output::TickCsv::create(&scratch)?;
+/// One harness run of `ls` with `probe`, its ticks streamed as a normal run streams them
+/// (the time series into `timeseries`, which is kept for comparison, and the plot's buffer).
+fn harness_run<P: Probe>(
+    ls: &LoadedScenario,
+    probe: &mut P,
+    timeseries: &std::path::Path,
+) -> Result<crate::runner::RunOutput> {
+    let mut csv = crate::output::TickCsv::create(timeseries)?;
     let mut plotted = crate::plot::PlotTicks::default();
-    let out =
-        crate::runner::run_probed(ls, None, &mut capture, &mut (&mut timeseries, &mut plotted));
-    let written = timeseries.finish();
-    let _ = std::fs::remove_file(&scratch);
+    let out = crate::runner::run_probed(ls, None, probe, &mut (&mut csv, &mut plotted));
+    let written = csv.finish();
     let out = out?;
     written?;
+    Ok(out)
+}
+
+/// Runs the harness sequentially with the probe (the tick's parts), then pipelined where
+/// the scenario allows it (see [`crate::episode::set_pipelining`]), then the bare replay.
+pub fn measure(ls: &LoadedScenario) -> Result<Measured> {
+    let dir = std::env::temp_dir().join(format!("bench-perf-series-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| crate::error::Error::output(&dir, e))?;
+    let measured = measure_into(ls, &dir);
+    let _ = std::fs::remove_dir_all(&dir);
+    measured
+}
+
+fn measure_into(ls: &LoadedScenario, dir: &std::path::Path) -> Result<Measured> {
+    let mut capture = Capture::default();
+    crate::episode::set_pipelining(false);
+    let out = harness_run(ls, &mut capture, &dir.join("sequential.csv"))?;
+    let pipelines = ls.scenario.sensing.command_delay_ticks >= 1
+        && std::thread::available_parallelism().is_ok_and(|n| n.get() >= 2);
+    let pipelined = if pipelines {
+        crate::episode::set_pipelining(true);
+        let run = harness_run(ls, &mut (), &dir.join("pipelined.csv"));
+        crate::episode::set_pipelining(false);
+        let same = std::fs::read(dir.join("sequential.csv")).ok()
+            == std::fs::read(dir.join("pipelined.csv")).ok();
+        Some((run?.summary.wall_time_s, same))
+    } else {
+        None
+    };
     let (mut sim, _) = crate::runner::load_simulation(ls)?;
     let nu = sim.controls().len();
     let mut worst: f64 = 0.0;
@@ -137,6 +168,7 @@ pub fn measure(ls: &LoadedScenario) -> Result<Measured> {
         steps: out.summary.steps,
         sim_time_s: out.summary.sim_time_s,
         harness_s: out.summary.wall_time_s,
+        pipelined,
         bare_s,
         end_state_difference: worst,
         tick_us,
@@ -210,6 +242,14 @@ pub fn markdown(name: &str, m: &Measured) -> String {
         m.sim_time_s / m.harness_s,
         m.harness_s
     );
+    if let Some((p, _)) = m.pipelined {
+        let _ = writeln!(
+            s,
+            "| harness, controller beside the physics (2 threads) | {:.0} | {:.1} | {p:.3} |",
+            m.steps as f64 / p,
+            m.sim_time_s / p,
+        );
+    }
     let _ = writeln!(
         s,
         "| bare `mj_step` replay of the same controls | {bare_rate:.0} | {:.1} | {:.3} |",
@@ -218,8 +258,13 @@ pub fn markdown(name: &str, m: &Measured) -> String {
     );
     let _ = writeln!(
         s,
-        "\n**Harness speed / bare speed: {:.2}** ({} physics steps; the replay's end states differ from the harness's by at most {:.1e}, so it ran the same trajectory).\n",
+        "\n**Harness speed / bare speed: {:.2} sequential**{} ({} physics steps; the replay's end states differ from the harness's by at most {:.1e}, so it ran the same trajectory).\n",
         m.bare_s / m.harness_s,
+        m.pipelined.map_or(String::new(), |(p, same)| format!(
+            ", **{:.2} with the controller beside the physics** (its time series {} the sequential run's)",
+            m.bare_s / p,
+            if same { "byte for byte" } else { "DIFFERS from" }
+        )),
         m.steps,
         m.end_state_difference
     );

@@ -20,6 +20,9 @@ use crate::scenario::{LoadedScenario, Task};
 pub struct RunOutput {
     /// Control ticks recorded.
     pub ticks: usize,
+    /// Whether the controller ticked beside the physics (see
+    /// [`episode::set_pipelining`]).
+    pub pipelined: bool,
     /// The metrics.
     pub summary: Summary,
     /// Per-period figures (wiping; empty for press).
@@ -64,7 +67,7 @@ pub fn run(ls: &LoadedScenario, progress: Option<&ProgressBar>) -> Result<RunOut
 
 /// [`run`], handing every tick's record to `sink` as well (a `Vec<TickRecord>` keeps
 /// them all; [`crate::run_loaded_and_write`] streams them to disk).
-pub fn run_recording<S: RecordSink>(
+pub fn run_recording<S: RecordSink + Send>(
     ls: &LoadedScenario,
     progress: Option<&ProgressBar>,
     sink: &mut S,
@@ -73,7 +76,7 @@ pub fn run_recording<S: RecordSink>(
 }
 
 /// [`run_recording`], with the episode driver watched by `probe` (see [`episode::Probe`]).
-pub fn run_probed<P: episode::Probe, S: RecordSink>(
+pub fn run_probed<P: episode::Probe, S: RecordSink + Send>(
     ls: &LoadedScenario,
     progress: Option<&ProgressBar>,
     probe: &mut P,
@@ -145,6 +148,7 @@ pub fn run_probed<P: episode::Probe, S: RecordSink>(
     };
     Ok(RunOutput {
         ticks: ep.ticks,
+        pipelined: ep.pipelined,
         summary: figures.summary,
         periods,
         executions,

@@ -21,7 +21,7 @@ fn run(name: &str, overrides: &[Override]) -> RunOutput {
 fn run_recording(
     name: &str,
     overrides: &[Override],
-    sink: &mut impl bench::record::RecordSink,
+    sink: &mut (impl bench::record::RecordSink + Send),
 ) -> RunOutput {
     let ls =
         scenario::load_with_overrides(&file(name), overrides).unwrap_or_else(|e| panic!("{e}"));

@@ -525,6 +525,18 @@ impl CommandDelay {
         self.queue.fill(*holding);
     }
 
+    /// The fieldbus's delay (ticks).
+    pub fn delay_ticks(&self) -> usize {
+        self.delay
+    }
+
+    /// What the motors apply this tick, before this tick's command is known: what
+    /// [`send`](CommandDelay::send) will return. `None` without delay (the command applied is
+    /// the one being computed).
+    pub fn applied_next(&self) -> Option<JointVector> {
+        (self.delay >= 1).then(|| self.queue.ago(self.delay - 1))
+    }
+
     /// Sends `command`; returns what the motors apply this tick.
     pub fn send(&mut self, command: &JointVector) -> JointVector {
         self.queue.push(*command);
