@@ -427,24 +427,40 @@ pub fn load_with_overrides(file: &Path, overrides: &[Override]) -> Result<Loaded
         let scenario = parse(&text).map_err(here)?;
         return resolved(file, scenario);
     }
-    let mut value: toml::Table =
+    let base: toml::Table =
         toml::from_str(&text).map_err(|e| here(e.to_string().trim_end().to_string()))?;
-    for (path, v) in overrides {
-        set_path(&mut value, path, v.clone()).map_err(|message| Error::FieldPath {
-            file: file.to_path_buf(),
-            message,
-        })?;
-    }
-    let scenario: Scenario =
-        toml::Value::Table(value)
-            .try_into()
-            .map_err(|e: toml::de::Error| {
-                let msg = e.to_string().trim_end().to_string();
-                Error::Scenario {
-                    file: file.to_path_buf(),
-                    message: format!("with overrides: {msg}"),
-                }
+    let with = |overrides: &[Override]| -> Result<toml::Table, Error> {
+        let mut value = base.clone();
+        for (path, v) in overrides {
+            set_path(&mut value, path, v.clone()).map_err(|message| Error::FieldPath {
+                file: file.to_path_buf(),
+                message,
             })?;
+        }
+        Ok(value)
+    };
+    let decode = |table: toml::Table| -> Result<Scenario, String> {
+        toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| e.to_string().trim_end().to_string())
+    };
+    let scenario = match decode(with(overrides)?) {
+        Ok(s) => s,
+        Err(msg) => {
+            // Name the override that the schema refuses (a value decoded without its path
+            // says only what it expected).
+            let culprit = overrides.iter().find(|o| {
+                with(std::slice::from_ref(*o))
+                    .map(decode)
+                    .is_ok_and(|r| r.is_err())
+            });
+            let message = match culprit {
+                Some((path, v)) => format!("field `{path}` (set to {v}): {msg}"),
+                None => format!("with overrides: {msg}"),
+            };
+            return Err(here(message));
+        }
+    };
     scenario.validate().map_err(here)?;
     resolved(file, scenario)
 }

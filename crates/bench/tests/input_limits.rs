@@ -39,6 +39,10 @@ fn oversized_and_absurd_runs_are_refused_before_they_start() {
             "wiping.executions=100 wiping.periods=10000",
             "physics steps",
         ),
+        // A value of the wrong type, among valid overrides: the message names the field
+        // (a value decoded without its path once said only "expected f64").
+        ("wiping.periods=4 wiping.k_c=abc", "field `wiping.k_c`"),
+        ("wiping.periods=-3", "field `wiping.periods`"),
     ] {
         let (code, stderr, written) = run_with(set);
         println!("{set}: exit {code:?}: {}", stderr.trim());
