@@ -232,6 +232,22 @@ fn start_execution(
     (!s.perceived).then_some(trained_pose)
 }
 
+/// The start of a tick at `t` s into the execution: the rig's servo targets, the
+/// observation through the sensor models and the perception model.
+fn observe_tick(
+    sim: &mut Simulation,
+    plan: &EpisodePlan<'_>,
+    (hw, obs): (&mut Hardware, &mut Observation),
+    perceive: &dyn Fn(&mut Observation),
+    t: f64,
+) {
+    let (tilt, shift, _, _) = plan.surface.motion_at(t);
+    sim.set_surface_servo(tilt, shift);
+    sim.observe(obs);
+    hw.sensors.measure(obs);
+    perceive(obs);
+}
+
 /// The control loop of one execution. Returns false when it stopped early (the reason is
 /// in `episode.stopped_reason`).
 #[allow(clippy::too_many_arguments)]
@@ -248,11 +264,7 @@ fn run_execution<C: Controller + ?Sized + Send, P: Probe, S: RecordSink + Send>(
     let dt = sim.control_dt();
     let mut last_point = Point3::origin();
     for tick in 0..plan.ticks_per_execution {
-        let (tilt, shift, _, _) = plan.surface.motion_at(tick as f64 * dt);
-        sim.set_surface_servo(tilt, shift);
-        sim.observe(obs);
-        hw.sensors.measure(obs);
-        perceive(obs);
+        observe_tick(sim, plan, (hw, obs), perceive, tick as f64 * dt);
         probe.phase_ended(Phase::Observe);
         let truth = sim.contact_truth(last_point);
         last_point = truth.point;

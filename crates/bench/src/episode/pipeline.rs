@@ -20,7 +20,7 @@ use indicatif::ProgressBar;
 use nalgebra::Point3;
 
 use super::Episode;
-use super::{stop_reason, EpisodePlan, Hardware, Phase, Probe};
+use super::{observe_tick, stop_reason, EpisodePlan, Hardware, Phase, Probe};
 use crate::record::{RecordSink, TickRecord};
 
 /// Spins before a waiting thread yields the core (about 20 µs).
@@ -122,11 +122,7 @@ where
         let mut ran = true;
         for tick in 0..plan.ticks_per_execution {
             let n = tick as u64 + 1;
-            let (tilt, shift, _, _) = plan.surface.motion_at(tick as f64 * dt);
-            sim.set_surface_servo(tilt, shift);
-            sim.observe(obs);
-            hw.sensors.measure(obs);
-            perceive(obs);
+            observe_tick(sim, plan, (&mut *hw, &mut *obs), perceive, tick as f64 * dt);
             probe.phase_ended(Phase::Observe);
             let truth = sim.contact_truth(last_point);
             last_point = truth.point;
