@@ -44,6 +44,16 @@ struct Handoff {
     quit: AtomicBool,
 }
 
+/// Tells the worker to quit when dropped: at the loop's end, and also if the driver
+/// unwinds (else the scope would wait for a worker that waits for the driver).
+struct QuitOnDrop<'a>(&'a AtomicBool);
+
+impl Drop for QuitOnDrop<'_> {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Release);
+    }
+}
+
 fn wait_until(ready: impl Fn() -> bool) {
     let mut spins = 0u32;
     while !ready() {
@@ -117,6 +127,7 @@ where
                 h.done.store(seen, Ordering::Release);
             }
         });
+        let _quit = QuitOnDrop(&h.quit);
         let dt = sim.control_dt();
         let mut last_point = Point3::origin();
         let mut ran = true;
@@ -176,7 +187,6 @@ where
                 break;
             }
         }
-        h.quit.store(true, Ordering::Release);
         if ran {
             episode.steps += plan.ticks_per_execution * sim.substeps();
         }
