@@ -140,6 +140,11 @@ impl Drop for Daemons {
         // The last started first: slurmd, slurmctld, then munged.
         while let Some((name, mut child)) = self.started.pop() {
             let pid = child.id();
+            if matches!(child.try_wait(), Ok(Some(_))) {
+                // Already exited (and reaped): its pid may be another process's now.
+                eprintln!("slurm-check: {name} (pid {pid}) had already exited");
+                continue;
+            }
             let _ = Command::new("kill").arg(pid.to_string()).status();
             let deadline = Instant::now() + Duration::from_secs(10);
             let mut exited = false;
@@ -156,6 +161,40 @@ impl Drop for Daemons {
             }
             eprintln!("slurm-check: stopped {name} (pid {pid})");
         }
+    }
+}
+
+/// The jobs this check submitted, cancelled when dropped before they finished: a check
+/// that fails or times out must not leave shards running (and writing into the folder it
+/// then removes).
+struct Submitted<'a> {
+    ids: Vec<String>,
+    conf: &'a Path,
+    finished: bool,
+}
+
+impl Drop for Submitted<'_> {
+    fn drop(&mut self) {
+        if self.finished || self.ids.is_empty() {
+            return;
+        }
+        let _ = Command::new("scancel")
+            .args(&self.ids)
+            .env("SLURM_CONF", self.conf)
+            .status();
+        let deadline = Instant::now() + Duration::from_secs(30);
+        while Instant::now() < deadline {
+            let gone = Command::new("squeue")
+                .args(["-h", "-j", &self.ids.join(",")])
+                .env("SLURM_CONF", self.conf)
+                .output()
+                .is_ok_and(|o| o.status.success() && o.stdout.iter().all(u8::is_ascii_whitespace));
+            if gone {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(250));
+        }
+        eprintln!("slurm-check: cancelled jobs {}", self.ids.join(", "));
     }
 }
 
@@ -253,7 +292,8 @@ pub fn check(sweep: &str, shards: usize) -> anyhow::Result<Checked> {
             .map_or("sweep".into(), |s| s.to_string_lossy())
     );
     let spec = tmp.join(format!("{stem}.toml"));
-    fs::copy(&spec_src, &spec).with_context(|| spec_src.display().to_string())?;
+    let text = fs::read_to_string(&spec_src).with_context(|| spec_src.display().to_string())?;
+    fs::write(&spec, without_own_name(&text))?;
     let results = crate::project_root()
         .join("results")
         .join("sweeps")
@@ -317,6 +357,25 @@ pub fn check_failing_shard() -> anyhow::Result<()> {
     }
 }
 
+/// The spec without a top-level `name = ...` (its results folder would be that name, not
+/// the check's own).
+fn without_own_name(spec: &str) -> String {
+    let mut top_level = true;
+    let mut out = String::with_capacity(spec.len());
+    for line in spec.lines() {
+        let t = line.trim_start();
+        top_level &= !t.starts_with('[');
+        let is_name = t
+            .strip_prefix("name")
+            .is_some_and(|r| r.trim_start().starts_with('='));
+        if !(top_level && is_name) {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    out
+}
+
 fn resolve_sweep(arg: &str) -> PathBuf {
     let p = PathBuf::from(arg);
     if p.is_file() || arg.ends_with(".toml") || arg.contains('/') {
@@ -363,7 +422,15 @@ fn run_cluster(
         .arg("--output")
         .arg(tmp.join("logs/shard-%a.out"))
         .arg(&job_file);
+    // Declared after the daemons, so dropped before them: a failed check cancels its jobs
+    // while the cluster still runs.
+    let mut jobs = Submitted {
+        ids: Vec::new(),
+        conf: &conf,
+        finished: false,
+    };
     let job_id = submitted(&mut sbatch)?;
+    jobs.ids.push(job_id.clone());
     println!("slurm-check: job {job_id} submitted");
     let merge = merge.replace(DEFAULT_SWEEP, stem);
     let mut merge_cmd = Command::new("sbatch");
@@ -377,8 +444,10 @@ fn run_cluster(
         .arg(tmp.join("logs/merge.out"))
         .args(["--wrap", &merge]);
     let merge_id = submitted(&mut merge_cmd)?;
+    jobs.ids.push(merge_id.clone());
     println!("slurm-check: merge step `{merge}` submitted as job {merge_id}");
     wait_for(&[&job_id, &merge_id], &conf, &mut daemons)?;
+    jobs.finished = true;
     let shard_states = job_states(&job_id, &conf)?;
     report_shards(&shard_states, tmp, shards)?;
     let sweep_dir = crate::project_root().join("results/sweeps").join(stem);
@@ -549,7 +618,8 @@ fn wait_for(jobs: &[&str], conf: &Path, daemons: &mut Daemons) -> anyhow::Result
             .args(["-h", "-o", "%i %T", "-j", &jobs.join(",")])
             .env("SLURM_CONF", conf)
             .output()?;
-        Ok(String::from_utf8_lossy(&out.stdout).trim().is_empty())
+        // A failed squeue (the controller busy) is asked again, not taken for "finished".
+        Ok(out.status.success() && String::from_utf8_lossy(&out.stdout).trim().is_empty())
     })
 }
 
@@ -569,6 +639,12 @@ fn job_states(job: &str, conf: &Path) -> anyhow::Result<Vec<JobState>> {
         .args(["show", "job", "-o", job])
         .env("SLURM_CONF", conf)
         .output()?;
+    if !out.status.success() {
+        return Err(anyhow!(
+            "scontrol show job {job} failed: {}",
+            String::from_utf8_lossy(&out.stderr).trim()
+        ));
+    }
     let text = String::from_utf8_lossy(&out.stdout);
     Ok(parse_job_states(&text))
 }
@@ -686,6 +762,17 @@ mod tests {
             .filter(|(a, b)| a != b)
             .collect();
         assert_eq!(changed.len(), 3, "job name, array, command: {changed:?}");
+    }
+
+    /// A spec's own `name` would send the shards' results elsewhere: it is dropped, and
+    /// only at the top level.
+    #[test]
+    fn the_copied_spec_loses_its_own_name_only() {
+        let spec = "name = \"mine\"\nscenarios = [\"a\"]\n[grid]\nname = [1]\n";
+        assert_eq!(
+            without_own_name(spec),
+            "scenarios = [\"a\"]\n[grid]\nname = [1]\n"
+        );
     }
 
     #[test]

@@ -124,8 +124,9 @@ pub trait Probe {
     fn execution_started(&mut self, _sim: &Simulation) {}
     /// `phase` of the present tick has ended.
     fn phase_ended(&mut self, _phase: Phase) {}
-    /// The tick's controls are written and the physics steps next (not called for a tick
-    /// the safety checks stopped).
+    /// The tick's controls are written and the physics steps next (the sequential driver
+    /// does not call it for a tick the safety checks stopped; the pipelined one steps that
+    /// tick's physics before the checks, and calls it).
     fn controls_written(&mut self, _sim: &Simulation) {}
     /// The execution's loop has ended (`ran`: to its end, not stopped).
     fn execution_ended(&mut self, _sim: &Simulation, _ran: bool) {}

@@ -87,7 +87,7 @@ pub fn run_loaded_and_write(
         plot::draw(
             &staging.file("plot.svg"),
             &ls.name,
-            plotted.ticks(),
+            &plotted.into_ticks(),
             &result.periods,
         )?;
     }

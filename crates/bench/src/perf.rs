@@ -139,9 +139,13 @@ fn measure_into(ls: &LoadedScenario, dir: &std::path::Path) -> Result<Measured> 
         crate::episode::set_pipelining(true);
         let run = harness_run(ls, &mut (), &dir.join("pipelined.csv"));
         crate::episode::set_pipelining(false);
-        let same = std::fs::read(dir.join("sequential.csv")).ok()
-            == std::fs::read(dir.join("pipelined.csv")).ok();
-        Some((run?.summary.wall_time_s, same))
+        let run = run?;
+        let read = |name: &str| {
+            let f = dir.join(name);
+            std::fs::read(&f).map_err(|e| crate::error::Error::output(&f, e))
+        };
+        let same = read("sequential.csv")? == read("pipelined.csv")?;
+        Some((run.summary.wall_time_s, same))
     } else {
         None
     };

@@ -55,12 +55,12 @@ fn farther(a: TickRecord, b: TickRecord) -> TickRecord {
 }
 
 impl PlotTicks {
-    /// The ticks kept, in order (the run so far).
-    pub fn ticks(&mut self) -> &[TickRecord] {
+    /// The ticks kept, in order, the unfinished stride's farthest tick last.
+    pub fn into_ticks(mut self) -> Vec<TickRecord> {
         if let Some((r, _)) = self.pending.take() {
             self.kept.push(r);
         }
-        &self.kept
+        self.kept
     }
 
     /// Every `stride`-th tick drawn: 1 until the run outgrew the bound.
@@ -94,7 +94,7 @@ impl crate::record::RecordSink for PlotTicks {
             self.pending = Some((best, seen));
             return;
         }
-        if self.kept.len() == MAX_PLOTTED_TICKS {
+        if self.kept.len() >= MAX_PLOTTED_TICKS {
             self.thin();
         }
         self.kept.push(best);
@@ -488,7 +488,7 @@ mod tests {
             p.record(&tick(i, 5.0));
         }
         assert_eq!(p.stride(), 1);
-        assert_eq!(p.ticks().len(), MAX_PLOTTED_TICKS);
+        assert_eq!(p.into_ticks().len(), MAX_PLOTTED_TICKS);
     }
 
     /// Ten times the bound: the buffer stays within it, in order, and keeps a one-tick
@@ -508,7 +508,7 @@ mod tests {
                 ));
             }
             assert_eq!(p.stride(), 16, "doubled until 10 x the bound fits");
-            let kept = p.ticks();
+            let kept = p.into_ticks();
             assert!(kept.len() <= MAX_PLOTTED_TICKS, "{}", kept.len());
             assert!(kept.len() >= MAX_PLOTTED_TICKS / 2, "{}", kept.len());
             assert!(kept.windows(2).all(|w| w[0].t < w[1].t), "in order");

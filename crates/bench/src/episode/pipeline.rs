@@ -88,7 +88,8 @@ where
             obs: obs.clone(),
             truth: sim.contact_truth(Point3::origin()),
             clipped: 0,
-            command: Command::default(),
+            // The controller's command buffer carries over, as in the sequential loop.
+            command: *command,
             telemetry: Telemetry::default(),
         }),
         posted: AtomicU64::new(0),
