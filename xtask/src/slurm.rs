@@ -571,15 +571,7 @@ fn start_daemons(daemons: &mut Daemons, tmp: &Path, conf: &Path) -> anyhow::Resu
     for (name, log) in [("slurmctld", "slurmctld.out"), ("slurmd", "slurmd.out")] {
         let mut cmd = Command::new(which(name).unwrap_or(name.into()));
         cmd.arg("-D").env("SLURM_CONF", conf);
-        let pid = daemons.start(
-            if name == "slurmd" {
-                "slurmd"
-            } else {
-                "slurmctld"
-            },
-            &mut cmd,
-            &tmp.join("logs").join(log),
-        )?;
+        let pid = daemons.start(name, &mut cmd, &tmp.join("logs").join(log))?;
         println!("slurm-check: started {name} (pid {pid})");
     }
     wait_until("the node to be idle", 60, daemons, || {

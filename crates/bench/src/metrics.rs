@@ -127,30 +127,60 @@ pub struct PeriodRow {
     pub coupling_mean: f64,
 }
 
-fn rms(values: impl Iterator<Item = f64>) -> f64 {
-    let (mut sum, mut n) = (0.0, 0usize);
-    for v in values {
-        sum += v * v;
-        n += 1;
+/// A running root mean square.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Rms {
+    sum_sq: f64,
+    n: usize,
+}
+
+impl Rms {
+    pub(crate) fn add(&mut self, v: f64) {
+        self.sum_sq += v * v;
+        self.n += 1;
     }
-    if n == 0 {
-        f64::NAN
-    } else {
-        (sum / n as f64).sqrt()
+
+    pub(crate) fn value(&self) -> f64 {
+        if self.n == 0 {
+            f64::NAN
+        } else {
+            (self.sum_sq / self.n as f64).sqrt()
+        }
     }
 }
 
+/// A running mean.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Mean {
+    sum: f64,
+    n: usize,
+}
+
+impl Mean {
+    pub(crate) fn add(&mut self, v: f64) {
+        self.sum += v;
+        self.n += 1;
+    }
+
+    pub(crate) fn value(&self) -> f64 {
+        if self.n == 0 {
+            f64::NAN
+        } else {
+            self.sum / self.n as f64
+        }
+    }
+}
+
+fn rms(values: impl Iterator<Item = f64>) -> f64 {
+    let mut r = Rms::default();
+    values.for_each(|v| r.add(v));
+    r.value()
+}
+
 fn mean(values: impl Iterator<Item = f64>) -> f64 {
-    let (mut sum, mut n) = (0.0, 0usize);
-    for v in values {
-        sum += v;
-        n += 1;
-    }
-    if n == 0 {
-        f64::NAN
-    } else {
-        sum / n as f64
-    }
+    let mut m = Mean::default();
+    values.for_each(|v| m.add(v));
+    m.value()
 }
 
 /// The `q`-quantile (0..1) of `values` (nearest rank); NaN when empty.

@@ -122,8 +122,7 @@ fn harness_run<P: Probe>(
 /// Runs the harness sequentially with the probe (the tick's parts), then pipelined where
 /// the scenario allows it (see [`crate::episode::set_pipelining`]), then the bare replay.
 pub fn measure(ls: &LoadedScenario) -> Result<Measured> {
-    let dir = std::env::temp_dir().join(format!("bench-perf-series-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).map_err(|e| crate::error::Error::output(&dir, e))?;
+    let dir = tempfile_dir("series").map_err(|e| crate::error::Error::output("bench perf", e))?;
     let measured = measure_into(ls, &dir);
     let _ = std::fs::remove_dir_all(&dir);
     measured
@@ -206,7 +205,7 @@ pub fn sweep_speedup(
             .collect(),
     };
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let dir = tempfile_dir()?;
+    let dir = tempfile_dir("sweep")?;
     let time = |jobs: usize| -> std::result::Result<f64, String> {
         let mut opts = Options::new(dir.join(format!("jobs{jobs}")));
         opts.jobs = Some(jobs);
@@ -224,8 +223,9 @@ pub fn sweep_speedup(
     Ok((one, all, cores))
 }
 
-fn tempfile_dir() -> std::result::Result<std::path::PathBuf, String> {
-    let dir = std::env::temp_dir().join(format!("bench-perf-{}", std::process::id()));
+/// A scratch folder of this process's for `what`.
+fn tempfile_dir(what: &str) -> std::result::Result<std::path::PathBuf, String> {
+    let dir = std::env::temp_dir().join(format!("bench-perf-{what}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     Ok(dir)
 }
@@ -236,10 +236,13 @@ pub fn markdown(name: &str, m: &Measured) -> String {
     let harness_rate = m.steps as f64 / m.harness_s;
     let bare_rate = m.steps as f64 / m.bare_s;
     let _ = writeln!(s, "# cargo xtask bench: `{name}`\n");
-    let _ = writeln!(
-        s,
-        "| | physics steps/s | real-time factor | wall (s) |\n|---|---|---|---|"
-    );
+    let header = |keys: &[&str]| crate::sweep::table::markdown_header(keys, &[]);
+    s.push_str(&header(&[
+        "",
+        "physics steps/s",
+        "real-time factor",
+        "wall (s)",
+    ]));
     let _ = writeln!(
         s,
         "| harness (controller, sensors, records, checks) | {harness_rate:.0} | {:.1} | {:.3} |",
@@ -273,10 +276,7 @@ pub fn markdown(name: &str, m: &Measured) -> String {
         m.end_state_difference
     );
     let total: f64 = m.tick_us.iter().sum();
-    let _ = writeln!(
-        s,
-        "| part of the control tick | µs | share |\n|---|---|---|"
-    );
+    s.push_str(&header(&["part of the control tick", "µs", "share"]));
     for (phase, us) in Phase::ALL.iter().zip(m.tick_us) {
         let _ = writeln!(s, "| {phase:?} | {us:.2} | {:.0} % |", 100.0 * us / total);
     }

@@ -114,11 +114,7 @@ impl PadAlignment {
         dt: f64,
     ) -> Vector3<f64> {
         let g = &self.gains;
-        let alpha = if g.moment_cutoff_hz > 0.0 && g.moment_cutoff_hz.is_finite() {
-            dt / (dt + 1.0 / (std::f64::consts::TAU * g.moment_cutoff_hz))
-        } else {
-            1.0
-        };
+        let alpha = crate::LowPass::alpha(g.moment_cutoff_hz, dt);
         self.moment += (moment - self.moment) * alpha;
         if g.gain <= 0.0 || force < 0.5 * target || target <= 0.0 {
             return Vector3::zeros();

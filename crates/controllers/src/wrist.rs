@@ -185,13 +185,22 @@ impl LowPass {
     /// A filter with cutoff `cutoff_hz` (Hz) sampled every `dt` seconds. A cutoff of
     /// zero or below, or infinite, passes the signal through unchanged.
     pub fn new(cutoff_hz: f64, dt: f64) -> LowPass {
-        let alpha = if cutoff_hz > 0.0 && cutoff_hz.is_finite() {
+        LowPass {
+            alpha: LowPass::alpha(cutoff_hz, dt),
+            state: None,
+        }
+    }
+
+    /// The first-order filter's weight of a new sample, `dt / (dt + RC)` with
+    /// `RC = 1 / (2 pi cutoff_hz)`; 1 (no filtering) for a cutoff of zero or below, or
+    /// infinite.
+    pub fn alpha(cutoff_hz: f64, dt: f64) -> f64 {
+        if cutoff_hz > 0.0 && cutoff_hz.is_finite() {
             let rc = 1.0 / (2.0 * std::f64::consts::PI * cutoff_hz);
             dt / (dt + rc)
         } else {
             1.0
-        };
-        LowPass { alpha, state: None }
+        }
     }
 
     /// Feeds one sample and returns the filtered value (the first sample passes unchanged).

@@ -10,54 +10,10 @@
 use std::collections::VecDeque;
 
 use super::{
-    mean, periods_to_converge, quantile, rms, ExecutionRow, PeriodRow, RunInfo, Summary,
+    mean, periods_to_converge, quantile, rms, ExecutionRow, Mean, PeriodRow, Rms, RunInfo, Summary,
     WipingFigures, SETTLE_HOLD_S,
 };
 use crate::record::TickRecord;
-
-/// A running root mean square.
-#[derive(Debug, Clone, Copy, Default)]
-struct Rms {
-    sum_sq: f64,
-    n: usize,
-}
-
-impl Rms {
-    fn add(&mut self, v: f64) {
-        self.sum_sq += v * v;
-        self.n += 1;
-    }
-
-    fn value(&self) -> f64 {
-        if self.n == 0 {
-            f64::NAN
-        } else {
-            (self.sum_sq / self.n as f64).sqrt()
-        }
-    }
-}
-
-/// A running mean.
-#[derive(Debug, Clone, Copy, Default)]
-struct Mean {
-    sum: f64,
-    n: usize,
-}
-
-impl Mean {
-    fn add(&mut self, v: f64) {
-        self.sum += v;
-        self.n += 1;
-    }
-
-    fn value(&self) -> f64 {
-        if self.n == 0 {
-            f64::NAN
-        } else {
-            self.sum / self.n as f64
-        }
-    }
-}
 
 /// One counted period being accumulated (its ticks after the execution's first contact).
 #[derive(Debug, Clone, Copy)]
