@@ -82,7 +82,7 @@ pub fn wiping(ls: &LoadedScenario, w: &WipingConfig, robot: RobotInfo) -> Result
                     learn: w.learn,
                 },
                 None if w.learn => CouplingMemory::Lwpr {
-                    model: ccdmp::new_lwpr(&setup),
+                    model: ccdmp::new_coupling_model(&setup),
                     learn: true,
                 },
                 None => CouplingMemory::Cold,

@@ -799,6 +799,7 @@ fn task_ranges(task: &Task) -> Vec<(f64, f64, f64, &'static str)> {
             (w.d_f, 0.0, 10.0, "wiping.d_f"),
             (w.coupling_scale, 0.0, 100.0, "wiping.coupling_scale"),
             (w.lwpr_init_d, 0.0, 1e5, "wiping.lwpr_init_d"),
+            (w.lwpr_detail_d, 0.0, 1e5, "wiping.lwpr_detail_d"),
             (
                 w.lwpr_input_range_m,
                 0.001,
@@ -899,6 +900,14 @@ fn validate_wiping(w: &WipingConfig) -> Result<(), String> {
     non_negative(w.d_f, "wiping.d_f")?;
     positive(w.coupling_scale, "wiping.coupling_scale")?;
     positive(w.lwpr_init_d, "wiping.lwpr_init_d")?;
+    non_negative(w.lwpr_detail_d, "wiping.lwpr_detail_d")?;
+    if w.lwpr_detail_d > 0.0 && w.lwpr_detail_d < w.lwpr_init_d {
+        return Err(format!(
+            "field `wiping.lwpr_detail_d` must be 0 (no detail model) or at least \
+             `wiping.lwpr_init_d` ({}): the detail's fields are the narrower (got {})",
+            w.lwpr_init_d, w.lwpr_detail_d
+        ));
+    }
     positive(w.lwpr_input_range_m, "wiping.lwpr_input_range_m")?;
     if w.ilc_bins_per_period == 0 {
         return Err("field `wiping.ilc_bins_per_period` must be at least 1".into());
@@ -921,6 +930,7 @@ fn validate_wiping(w: &WipingConfig) -> Result<(), String> {
         (w.ilc_gain, "wiping.ilc_gain"),
         (w.lwpr_init_lambda, "wiping.lwpr_init_lambda"),
         (w.lwpr_final_lambda, "wiping.lwpr_final_lambda"),
+        (w.lwpr_detail_lambda, "wiping.lwpr_detail_lambda"),
     ] {
         if !(v > 0.0 && v <= 1.0) {
             return Err(format!("field `{field}` must be in (0, 1] (got {v})"));

@@ -136,6 +136,8 @@ const FIELDS: &[(&str, &[&str])] = &[
             "learn",
             "lwpr_init_d",
             "lwpr_update_d",
+            "lwpr_detail_d",
+            "lwpr_detail_lambda",
             "lwpr_input_range_m",
             "lwpr_init_lambda",
             "lwpr_final_lambda",

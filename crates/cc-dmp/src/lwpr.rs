@@ -469,10 +469,18 @@ impl Lwpr {
     /// Prediction and one-standard-deviation confidence bound at x (∞ where no trustworthy RF
     /// is active).
     pub fn predict_with_confidence(&self, x: &DVector<f64>) -> (f64, f64) {
+        let (y, c, _) = self.predict_impl(x, true);
+        (y, c)
+    }
+
+    /// Prediction at x, its one-standard-deviation confidence bound, and its support: the
+    /// summed activation Σ w of the trustworthy RFs that made it (0, a prediction of 0 and an
+    /// infinite bound where none is active). Allocates nothing.
+    pub fn predict_with_support(&self, x: &DVector<f64>) -> (f64, f64, f64) {
         self.predict_impl(x, true)
     }
 
-    fn predict_impl(&self, x: &DVector<f64>, with_confidence: bool) -> (f64, f64) {
+    fn predict_impl(&self, x: &DVector<f64>, with_confidence: bool) -> (f64, f64, f64) {
         assert_eq!(x.len(), self.input_dim);
         let n = self.input_dim;
         // Scratch: xn | xc | xmz | s | xres (n × n); on the stack up to PREDICT_STACK_DIM
@@ -529,9 +537,9 @@ impl Lwpr {
             } else {
                 0.0
             };
-            (y * norm, c * norm)
+            (y * norm, c * norm, sum_w)
         } else {
-            (0.0, f64::INFINITY)
+            (0.0, f64::INFINITY, 0.0)
         }
     }
 

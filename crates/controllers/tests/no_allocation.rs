@@ -100,7 +100,7 @@ fn no_controller_allocates_in_its_tick() {
             Box::new(CcDmpWiping::new(
                 s.clone(),
                 CouplingMemory::Lwpr {
-                    model: ccdmp::new_lwpr(&s),
+                    model: ccdmp::new_coupling_model(&s),
                     learn: true,
                 },
             )),

@@ -12,7 +12,9 @@
 //!   pressing positive). Each tick the force controller of eq. 6 corrects it from the
 //!   gravity-compensated wrist force; [`Lwpr`] learns `C` over the contact position `u` (the
 //!   tool's x, y in the leader frame) after each execution, and the next execution starts
-//!   from the learned `C(u)` (eq. 5's role): `C_t = C_learned(u_t) + delta_t`.
+//!   from the learned `C(u)` (eq. 5's role): `C_t = C_learned(u_t) + delta_t`. The learned
+//!   coupling is a [`CouplingModel`]: a wide-field LWPR for the surface's trend and a
+//!   narrow-field one for the detail a repeated path needs.
 //! - **Touch-down** (period 0): the pattern's normal attractor comes down from the hover
 //!   height at the touch-down speed, and `C` may change no faster than that speed allows.
 
@@ -25,7 +27,7 @@ use nalgebra::{
     DVector, Isometry3, Point3, Translation3, UnitQuaternion, Vector2, Vector3, Vector6,
 };
 
-use super::memory::{CouplingMemory, CouplingSample};
+use super::memory::{CouplingMemory, CouplingModel, CouplingSample};
 use super::{ForceRate, WipingConfig, WipingSetup};
 use crate::align::PadAlignment;
 use crate::approach::{aligned_orientation, approach_fraction, approach_pose};
@@ -38,34 +40,53 @@ use crate::{
 /// keeps their number independent of the control rate).
 const TRAIN_PERIOD_S: f64 = 0.01;
 
-/// The LWPR model of the coupling over the contact position, configured from the task. Its
+/// A surface whose perceived pose stays within this distance of where it was at the
+/// execution's start is at rest (m): 5 mm, 17 times the tracker's position noise (0.3 mm sd)
+/// and a quarter of the smallest motion the scenarios give a surface (2 cm).
+pub const REST_DISPLACEMENT_M: f64 = 0.005;
+/// The same for the perceived orientation (rad): 2 degrees, 10 times the tracker's 0.2
+/// degrees and a tenth of the smallest rotation of the scenarios (20 degrees).
+pub const REST_ANGLE_RAD: f64 = 2.0 * std::f64::consts::PI / 180.0;
+
+/// The LWPR models of the coupling over the contact position, configured from the task: the
+/// trend's fields start `lwpr_init_d` wide, the detail's `lwpr_detail_d` (none at 0). Their
 /// output is normalised to millimetres of pressing depth (`norm_out` = the coupling that
-/// presses 1 mm, eq. 4), so the model's numbers (and its distance-metric learning, whose
+/// presses 1 mm, eq. 4), so the models' numbers (and their distance-metric learning, whose
 /// gradient scales with the squared output) do not depend on the attractor's gains.
-pub fn new_lwpr(setup: &WipingSetup) -> Lwpr {
+pub fn new_coupling_model(setup: &WipingSetup) -> CouplingModel {
     let w = &setup.config;
-    Lwpr::new(
-        2,
-        LwprConfig {
-            init_d: w.lwpr_init_d,
-            norm_in: Some(vec![w.lwpr_input_range_m; 2]),
-            norm_out: 1e-3 / setup.metres_per_coupling(),
-            init_lambda: w.lwpr_init_lambda,
-            final_lambda: w.lwpr_final_lambda,
-            update_d: w.lwpr_update_d,
-            ..Default::default()
-        },
-    )
+    let lwpr = |init_d, (init_lambda, final_lambda)| {
+        Lwpr::new(
+            2,
+            LwprConfig {
+                init_d,
+                norm_in: Some(vec![w.lwpr_input_range_m; 2]),
+                norm_out: 1e-3 / setup.metres_per_coupling(),
+                init_lambda,
+                final_lambda,
+                update_d: w.lwpr_update_d,
+                ..Default::default()
+            },
+        )
+    };
+    CouplingModel {
+        trend: lwpr(w.lwpr_init_d, (w.lwpr_init_lambda, w.lwpr_final_lambda)),
+        detail: (w.lwpr_detail_d > 0.0)
+            .then(|| lwpr(w.lwpr_detail_d, (w.lwpr_detail_lambda, w.lwpr_detail_lambda))),
+    }
 }
 
-/// Reads a coupling model (LWPR JSON) saved by an earlier run.
-pub fn coupling_model_from_json(text: &str) -> Result<Lwpr, ControllerError> {
-    let model = Lwpr::from_json(text).map_err(|e| ControllerError::Model(e.to_string()))?;
-    if model.input_dim() != 2 {
-        return Err(ControllerError::Model(format!(
-            "a coupling model has 2 inputs (the contact position), this one has {}",
-            model.input_dim()
-        )));
+/// Reads a coupling model (JSON) saved by an earlier run: a single LWPR model, or a trend
+/// and a detail model.
+pub fn coupling_model_from_json(text: &str) -> Result<CouplingModel, ControllerError> {
+    let model = CouplingModel::from_json(text).map_err(ControllerError::Model)?;
+    for m in std::iter::once(&model.trend).chain(&model.detail) {
+        if m.input_dim() != 2 {
+            return Err(ControllerError::Model(format!(
+                "a coupling model has 2 inputs (the contact position), this one has {}",
+                m.input_dim()
+            )));
+        }
     }
     Ok(model)
 }
@@ -124,6 +145,18 @@ struct Execution {
     contact_felt: bool,
     /// The pad's orientation following the surface (wrist torque).
     align: PadAlignment,
+    /// The perceived surface pose at the execution's start, and how far the perceived pose
+    /// has moved from it since (m, rad): whether the surface was at rest.
+    surface_start: Isometry3<f64>,
+    surface_moved: (f64, f64),
+}
+
+impl Execution {
+    /// Whether the perceived surface stayed within [`REST_DISPLACEMENT_M`] and
+    /// [`REST_ANGLE_RAD`] of its starting pose.
+    fn surface_at_rest(&self) -> bool {
+        self.surface_moved.0 < REST_DISPLACEMENT_M && self.surface_moved.1 < REST_ANGLE_RAD
+    }
 }
 
 impl Execution {
@@ -260,6 +293,8 @@ impl CcDmpWiping {
                     UnitQuaternion::identity()
                 },
             ),
+            surface_start: pose0,
+            surface_moved: (0.0, 0.0),
         }
     }
 }
@@ -280,6 +315,13 @@ impl Controller for CcDmpWiping {
         let dt = self.setup.robot.control_dt;
         let s = &obs.surface;
         let leader = *ex.leader.step(dt, &s.pose, &s.linvel, &s.angvel);
+        ex.surface_moved.0 = ex.surface_moved.0.max(
+            (s.pose.translation.vector - ex.surface_start.translation.vector).norm(),
+        );
+        ex.surface_moved.1 = ex
+            .surface_moved
+            .1
+            .max(s.pose.rotation.angle_to(&ex.surface_start.rotation));
         // The force is measured along the pad's commanded axis: the believed normal turned
         // by the alignment.
         let pad_frame = leader.pose.rotation * ex.align.correction();
@@ -396,7 +438,8 @@ impl Controller for CcDmpWiping {
 
     fn end_execution(&mut self) -> Result<(), ControllerError> {
         // Learn the coupling from this execution (Sec. IV-B for LWPR).
-        self.memory.learn(&self.samples);
+        let at_rest = self.exec.as_ref().is_some_and(Execution::surface_at_rest);
+        self.memory.learn(&self.samples, at_rest);
         if let Some(ex) = &self.exec {
             self.learned_alignment = ex.align.mean_correction();
         }

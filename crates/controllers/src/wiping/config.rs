@@ -128,6 +128,14 @@ pub struct WipingConfig {
     /// surface away, so the force over the contact position cannot vary faster. The widths
     /// stay fixed unless `lwpr_update_d` is on. Range (0, 10^5].
     pub lwpr_init_d: f64,
+    /// The initial distance metric of the detail model's receptive fields
+    /// ([`crate::wiping::memory::CouplingModel`]), in the trend's normalised inputs; 0: no
+    /// detail model (the paper's single LWPR). Range 0 or `lwpr_init_d`..10^5.
+    pub lwpr_detail_d: f64,
+    /// The detail model's forgetting factor (LWPR's lambda, held constant): 0.9999 averages
+    /// each field's residual over several executions, so that only what repeats stays.
+    /// Range (0, 1].
+    pub lwpr_detail_lambda: f64,
     /// Whether LWPR adapts its receptive fields' distance metrics (the reference library's
     /// `update_D`, on by default there). Off by default here: on the curved surfaces the
     /// adaptation widened fields without bound along the path (a distance metric of 1e-33
@@ -204,6 +212,8 @@ impl Default for WipingConfig {
             learn: true,
             lwpr_init_d: 44.0,
             lwpr_update_d: false,
+            lwpr_detail_d: 300.0,
+            lwpr_detail_lambda: 0.9999,
             lwpr_input_range_m: 0.1,
             lwpr_init_lambda: 0.99,
             lwpr_final_lambda: 0.999,

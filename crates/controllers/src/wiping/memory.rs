@@ -124,6 +124,96 @@ impl PhaseTable {
     }
 }
 
+/// The coupling over the contact position as LWPR learns it (eq. 5's role): a *trend*
+/// model with wide receptive fields, which carries what was learned to a new path, speed
+/// or amplitude, and an optional *detail* model with narrow ones, trained on what the trend
+/// leaves (`C_applied - C_trend(u)`), which keeps what one repeated path needs where its
+/// passes lie close together (the coupling of a curved surface also depends on how the pad
+/// meets each point, which a wide field averages over neighbouring passes). Away from the
+/// detail's own data its prediction fades to the trend: it is shrunk toward zero by a prior
+/// weight of LWPR's activation threshold for a new field (`w_gen`),
+/// `C(u) = C_trend(u) + C_detail(u) Σw / (Σw + w_gen)`.
+#[derive(Debug, Clone)]
+pub struct CouplingModel {
+    /// Wide fields: the surface's trend.
+    pub trend: Lwpr,
+    /// Narrow fields on the trend's residual, or none.
+    pub detail: Option<Lwpr>,
+}
+
+impl CouplingModel {
+    /// The coupling at `input` (the contact position, a 2-vector). Allocates nothing.
+    pub fn predict(&self, input: &DVector<f64>) -> f64 {
+        let trend = self.trend.predict(input);
+        match &self.detail {
+            None => trend,
+            Some(d) => {
+                let (y, _, support) = d.predict_with_support(input);
+                trend + y * support / (support + d.config().w_gen)
+            }
+        }
+    }
+
+    /// Learns from an execution's samples: the trend from the applied coupling, then the
+    /// detail from what the updated trend leaves, when the surface was at rest
+    /// (`surface_at_rest`). On a moving surface the coupling's fine structure comes from the
+    /// surface's motion, whose phase at a contact position changes from one execution to the
+    /// next: it is not a function of the contact position, and a detail learned from it
+    /// would replay it at the wrong time.
+    pub fn learn(&mut self, samples: &[CouplingSample], surface_at_rest: bool) {
+        let mut input = DVector::zeros(2);
+        for s in samples {
+            input[0] = s.contact.x;
+            input[1] = s.contact.y;
+            self.trend.update(&input, s.coupling);
+        }
+        if let Some(detail) = self.detail.as_mut().filter(|_| surface_at_rest) {
+            for s in samples {
+                input[0] = s.contact.x;
+                input[1] = s.contact.y;
+                let residual = s.coupling - self.trend.predict(&input);
+                detail.update(&input, residual);
+            }
+        }
+    }
+
+    /// Whether anything was learned.
+    pub fn is_learned(&self) -> bool {
+        self.trend.num_receptive_fields() > 0
+    }
+
+    /// As JSON: the trend model alone when there is no detail (the format of a single LWPR
+    /// model), else `{"trend": ..., "detail": ...}`.
+    pub fn to_json(&self) -> Result<String, String> {
+        match &self.detail {
+            None => self.trend.to_json().map_err(|e| e.to_string()),
+            Some(d) => serde_json::to_string(&serde_json::json!({
+                "trend": &self.trend,
+                "detail": d,
+            }))
+            .map_err(|e| e.to_string()),
+        }
+    }
+
+    /// Reads what [`CouplingModel::to_json`] wrote (a single LWPR model is a trend alone).
+    pub fn from_json(text: &str) -> Result<CouplingModel, String> {
+        let value: serde_json::Value = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        let model = |v: &serde_json::Value, what: &str| {
+            Lwpr::from_json(&v.to_string()).map_err(|e| format!("its {what} model: {e}"))
+        };
+        match (value.get("trend"), value.get("detail")) {
+            (Some(t), Some(d)) => Ok(CouplingModel {
+                trend: model(t, "trend")?,
+                detail: Some(model(d, "detail")?),
+            }),
+            _ => Ok(CouplingModel {
+                trend: Lwpr::from_json(text).map_err(|e| e.to_string())?,
+                detail: None,
+            }),
+        }
+    }
+}
+
 // One memory per controller, held for the whole run: its size does not matter, and a Box
 // would only add an indirection to every tick's prediction.
 #[allow(clippy::large_enum_variant)]
@@ -135,7 +225,7 @@ pub enum CouplingMemory {
     /// LWPR over the contact position (`ccdmp_lwpr`, the paper).
     Lwpr {
         /// The model.
-        model: Lwpr,
+        model: CouplingModel,
         /// Whether it learns after each execution.
         learn: bool,
     },
@@ -163,7 +253,7 @@ impl CouplingMemory {
     pub fn is_ready(&self) -> bool {
         match self {
             CouplingMemory::Cold => false,
-            CouplingMemory::Lwpr { model, .. } => model.num_receptive_fields() > 0,
+            CouplingMemory::Lwpr { model, .. } => model.is_learned(),
             CouplingMemory::Phase { table, .. } => table.is_learned(),
             CouplingMemory::Fixed { .. } => true,
         }
@@ -192,17 +282,10 @@ impl CouplingMemory {
         }
     }
 
-    /// Learns from an execution's samples.
-    pub fn learn(&mut self, samples: &[CouplingSample]) {
+    /// Learns from an execution's samples (`surface_at_rest`: see [`CouplingModel::learn`]).
+    pub fn learn(&mut self, samples: &[CouplingSample], surface_at_rest: bool) {
         match self {
-            CouplingMemory::Lwpr { model, learn: true } => {
-                let mut input = DVector::zeros(2);
-                for s in samples {
-                    input[0] = s.contact.x;
-                    input[1] = s.contact.y;
-                    model.update(&input, s.coupling);
-                }
-            }
+            CouplingMemory::Lwpr { model, learn: true } => model.learn(samples, surface_at_rest),
             CouplingMemory::Phase { table, learn: true } => table.learn(samples),
             _ => {}
         }
@@ -212,9 +295,7 @@ impl CouplingMemory {
     pub fn to_json(&self) -> Result<Option<String>, ControllerError> {
         let e = |e: String| ControllerError::Model(format!("saving the learned coupling: {e}"));
         match self {
-            CouplingMemory::Lwpr { model, .. } => {
-                model.to_json().map(Some).map_err(|x| e(x.to_string()))
-            }
+            CouplingMemory::Lwpr { model, .. } => model.to_json().map(Some).map_err(e),
             CouplingMemory::Phase { table, .. } => serde_json::to_string(table)
                 .map(Some)
                 .map_err(|x| e(x.to_string())),
@@ -264,6 +345,132 @@ mod tests {
         h.gain = 0.5;
         h.learn(&[s(5, 5.0)]);
         assert_relative_eq!(h.value(5), 4.0, epsilon = 1e-12);
+    }
+
+    /// The default scales: trend fields sigma 1.5 cm (init_d 44), detail 5.8 mm (300), over
+    /// inputs normalised by 0.1 m.
+    fn two_scale() -> CouplingModel {
+        let lwpr = |init_d| {
+            Lwpr::new(
+                2,
+                cc_dmp::LwprConfig {
+                    init_d,
+                    norm_in: Some(vec![0.1; 2]),
+                    ..Default::default()
+                },
+            )
+        };
+        CouplingModel {
+            trend: lwpr(44.0),
+            detail: Some(lwpr(300.0)),
+        }
+    }
+
+    /// One execution of a wiping path: 6 circles of radius 2.5 cm whose centres advance
+    /// 1.6 cm along x from -4 cm, 200 samples a circle, the coupling `f(x, y)`.
+    fn wiping_path(f: impl Fn(f64, f64) -> f64) -> Vec<CouplingSample> {
+        (0..1200)
+            .map(|i| {
+                let (circle, k) = (i / 200, i % 200);
+                let phase = std::f64::consts::TAU * k as f64 / 200.0;
+                let x = -0.04 + 0.016 * circle as f64 + 0.025 * phase.cos();
+                let y = 0.025 * phase.sin();
+                CouplingSample {
+                    contact: Vector2::new(x, y),
+                    phase_index: 0,
+                    coupling: f(x, y),
+                }
+            })
+            .collect()
+    }
+
+    /// A linear trend with a hollow 6 mm wide (sigma) at (1 cm, 0): finer than the trend's
+    /// fields, wider than the detail's.
+    fn surface(x: f64, y: f64) -> f64 {
+        let r2 = (x - 0.01).powi(2) + y * y;
+        20.0 * x + 5.0 * y - 2.0 * (-0.5 * r2 / 0.006f64.powi(2)).exp()
+    }
+
+    fn trained() -> CouplingModel {
+        let mut m = two_scale();
+        let samples = wiping_path(surface);
+        for _ in 0..10 {
+            m.learn(&samples, true);
+        }
+        m
+    }
+
+    fn rmse_on_path(predict: impl Fn(&DVector<f64>) -> f64) -> f64 {
+        let samples = wiping_path(surface);
+        let mut x = DVector::zeros(2);
+        let sum: f64 = samples
+            .iter()
+            .map(|s| {
+                x[0] = s.contact.x;
+                x[1] = s.contact.y;
+                (predict(&x) - s.coupling).powi(2)
+            })
+            .sum();
+        (sum / samples.len() as f64).sqrt()
+    }
+
+    /// The hollow is finer than the trend's fields, which average it away; the detail model
+    /// on the trend's residual keeps it. Measured: 0.073 against 0.186, the hollow's own RMS
+    /// over the path being 0.20; bound: at most half the trend's error.
+    #[test]
+    fn the_detail_keeps_what_the_trend_averages_away() {
+        let m = trained();
+        let trend = rmse_on_path(|x| m.trend.predict(x));
+        let both = rmse_on_path(|x| m.predict(x));
+        let hollow = rmse_on_path(|x| 20.0 * x[0] + 5.0 * x[1]);
+        eprintln!("path RMSE: two scales {both:.3}, trend {trend:.3}, the hollow itself {hollow:.3}");
+        assert!(
+            both < 0.5 * trend,
+            "two scales {both:.3}, trend alone {trend:.3}"
+        );
+    }
+
+    /// Off the detail's data the prediction fades to the trend's, which is what carries to
+    /// a new path: 2 cm beyond the path's edge (3.4 detail sigmas, activation 0.003) the
+    /// detail adds at most 0.1, 5 % of the hollow's depth of 2 (measured: at most 0.02; its
+    /// shrinkage factor there is 0.003 / 0.103); 7 cm off, where no detail field is active above LWPR's cutoff, the
+    /// prediction is the trend's exactly.
+    #[test]
+    fn off_its_data_the_detail_fades_to_the_trend() {
+        let m = trained();
+        for x in [-0.04, 0.0, 0.01, 0.04] {
+            let beyond = DVector::from_vec(vec![x, 0.045]);
+            let added = m.predict(&beyond) - m.trend.predict(&beyond);
+            eprintln!("2 cm beyond the path at x = {x}: the detail adds {added:.4}");
+            assert!(added.abs() <= 0.1, "at x = {x}: the detail adds {added}");
+        }
+        let far = DVector::from_vec(vec![0.0, 0.095]);
+        assert_eq!(m.predict(&far), m.trend.predict(&far));
+    }
+
+    /// An execution on a moving surface teaches the trend only: its detail stays empty and
+    /// the prediction is the trend's.
+    #[test]
+    fn a_moving_surface_teaches_the_trend_only() {
+        let mut m = two_scale();
+        m.learn(&wiping_path(surface), false);
+        assert!(m.is_learned());
+        assert_eq!(m.detail.as_ref().map(Lwpr::num_receptive_fields), Some(0));
+        let x = DVector::from_vec(vec![0.01, 0.0]);
+        assert_eq!(m.predict(&x), m.trend.predict(&x));
+    }
+
+    #[test]
+    fn a_coupling_model_survives_json_and_a_single_lwpr_reads_as_its_trend() {
+        let m = trained();
+        let back = CouplingModel::from_json(&m.to_json().unwrap()).unwrap();
+        let x = DVector::from_vec(vec![0.012, -0.004]);
+        assert_eq!(back.predict(&x), m.predict(&x));
+        assert!(back.detail.is_some());
+        let single = CouplingModel::from_json(&m.trend.to_json().unwrap()).unwrap();
+        assert!(single.detail.is_none());
+        assert_eq!(single.predict(&x), m.trend.predict(&x));
+        assert!(CouplingModel::from_json("{\"trend\": 1, \"detail\": 2}").is_err());
     }
 
     #[test]
