@@ -67,7 +67,7 @@ fn fmt(v: f64) -> String {
 }
 
 const METHOD_NOTES: &str = "\
-- `ccdmp_lwpr`: the paper's method: two-layer CC-DMP on the surface leader, eq. 6 force control (`k_c` 0.002 K·m per N per tick, `k_f` 1, `d_f` 0.05 s), the coupling learned over the contact position by LWPR after every execution (initial receptive-field width half the pad's radius, forgetting 0.99 to 0.999; one configuration for every scenario).
+- `ccdmp_lwpr`: the paper's method: two-layer CC-DMP on the surface leader, eq. 6 force control (`k_c` 0.002 K·m per N per tick, `k_f` 1, `d_f` 0.05 s), the coupling learned over the contact position by LWPR after every execution: a trend model (receptive fields 1.5 cm, half the pad's radius; forgetting 0.99 to 0.999) and a detail model on its residual (5.8 mm; forgetting 0.9999; learned from the second execution on, on a surface perceived at rest); one configuration for every scenario.
 - `ccdmp`: the same without learning: every execution starts cold.
 - `world_dmp_force`: the same pattern and setting-point DMPs in the world frame, placed once on the surface as perceived at the start of each execution, with a PI force loop along that initial normal (`world_kp_m_per_n` 2e-3 m/N, `world_ki_m_per_ns` 0.08 m/(N s), rate-limited to the touch-down speed).
 - `phase_ilc`: the CC-DMP with the coupling learned over the pattern's phase (period count and phase bin) by iterative learning control across executions, after Gams, Nemec, Ijspeert and Ude, IEEE T-RO 2014 (`ilc_bins_per_period` 50, `ilc_gain` 1, `ilc_smoothing_bins` 2); eq. 6 runs online as its feedback.

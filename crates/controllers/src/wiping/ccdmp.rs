@@ -71,8 +71,12 @@ pub fn new_coupling_model(setup: &WipingSetup) -> CouplingModel {
     };
     CouplingModel {
         trend: lwpr(w.lwpr_init_d, (w.lwpr_init_lambda, w.lwpr_final_lambda)),
-        detail: (w.lwpr_detail_d > 0.0)
-            .then(|| lwpr(w.lwpr_detail_d, (w.lwpr_detail_lambda, w.lwpr_detail_lambda))),
+        detail: (w.lwpr_detail_d > 0.0).then(|| {
+            lwpr(
+                w.lwpr_detail_d,
+                (w.lwpr_detail_lambda, w.lwpr_detail_lambda),
+            )
+        }),
     }
 }
 
@@ -315,9 +319,10 @@ impl Controller for CcDmpWiping {
         let dt = self.setup.robot.control_dt;
         let s = &obs.surface;
         let leader = *ex.leader.step(dt, &s.pose, &s.linvel, &s.angvel);
-        ex.surface_moved.0 = ex.surface_moved.0.max(
-            (s.pose.translation.vector - ex.surface_start.translation.vector).norm(),
-        );
+        ex.surface_moved.0 = ex
+            .surface_moved
+            .0
+            .max((s.pose.translation.vector - ex.surface_start.translation.vector).norm());
         ex.surface_moved.1 = ex
             .surface_moved
             .1
@@ -438,8 +443,13 @@ impl Controller for CcDmpWiping {
 
     fn end_execution(&mut self) -> Result<(), ControllerError> {
         // Learn the coupling from this execution (Sec. IV-B for LWPR).
-        let at_rest = self.exec.as_ref().is_some_and(Execution::surface_at_rest);
-        self.memory.learn(&self.samples, at_rest);
+        // The detail model refines a learned coupling on a surface at rest
+        // (`CouplingModel::learn`).
+        let refine = self
+            .exec
+            .as_ref()
+            .is_some_and(|ex| ex.use_memory && ex.surface_at_rest());
+        self.memory.learn(&self.samples, refine);
         if let Some(ex) = &self.exec {
             self.learned_alignment = ex.align.mean_correction();
         }

@@ -122,15 +122,21 @@ pub struct WipingConfig {
     pub coupling_scale: f64,
     /// Learn the coupling term with LWPR across executions.
     pub learn: bool,
-    /// LWPR's initial distance metric (in inputs normalised by `lwpr_input_range_m`). The
-    /// default, 44, gives new receptive fields a width (sigma) of half the pad's radius,
-    /// 1.5 cm = 0.1 m / sqrt(44): the pad's 3 cm radius averages any finer feature of the
-    /// surface away, so the force over the contact position cannot vary faster. The widths
-    /// stay fixed unless `lwpr_update_d` is on. Range (0, 10^5].
+    /// LWPR's initial distance metric of the trend model (in inputs normalised by
+    /// `lwpr_input_range_m`; see [`crate::wiping::memory::CouplingModel`]). The default, 44,
+    /// gives new receptive fields a width (sigma) of half the pad's radius, 1.5 cm = 0.1 m /
+    /// sqrt(44): wide enough to carry what was learned to a path shifted by 2 cm, a larger
+    /// amplitude or a faster pattern (the report's transfer cases). The widths stay fixed
+    /// unless `lwpr_update_d` is on. Range (0, 10^5].
     pub lwpr_init_d: f64,
     /// The initial distance metric of the detail model's receptive fields
     /// ([`crate::wiping::memory::CouplingModel`]), in the trend's normalised inputs; 0: no
-    /// detail model (the paper's single LWPR). Range 0 or `lwpr_init_d`..10^5.
+    /// detail model (the paper's single LWPR). The default, 300, gives a width of 5.8 mm,
+    /// so the pattern's passes of neighbouring periods (1.6 cm apart as the setting point
+    /// advances) fall in different fields: chosen once for the class of static unknown
+    /// surfaces (0, 300 and 600 compared on both inclines, the bump, the cylinder and the
+    /// dome together; 300 is as good or better on each but the 20 degree incline's learned
+    /// first period). Range 0 or `lwpr_init_d`..10^5.
     pub lwpr_detail_d: f64,
     /// The detail model's forgetting factor (LWPR's lambda, held constant): 0.9999 averages
     /// each field's residual over several executions, so that only what repeats stays.

@@ -154,20 +154,21 @@ impl CouplingModel {
         }
     }
 
-    /// Learns from an execution's samples: the trend from the applied coupling, then the
-    /// detail from what the updated trend leaves, when the surface was at rest
-    /// (`surface_at_rest`). On a moving surface the coupling's fine structure comes from the
-    /// surface's motion, whose phase at a contact position changes from one execution to the
-    /// next: it is not a function of the contact position, and a detail learned from it
-    /// would replay it at the wrong time.
-    pub fn learn(&mut self, samples: &[CouplingSample], surface_at_rest: bool) {
+    /// Learns from an execution's samples: the trend from the applied coupling, then, with
+    /// `refine`, the detail from what the updated trend leaves. The wiping controller refines
+    /// after an execution that started from a learned coupling on a surface perceived at
+    /// rest. A cold execution's coupling lags the surface while eq. 6 finds it, and that lag
+    /// is what a narrow field would keep. On a moving surface the coupling's fine structure
+    /// comes from the surface's motion, whose phase at a contact position changes from one
+    /// execution to the next: it is not a function of the contact position.
+    pub fn learn(&mut self, samples: &[CouplingSample], refine: bool) {
         let mut input = DVector::zeros(2);
         for s in samples {
             input[0] = s.contact.x;
             input[1] = s.contact.y;
             self.trend.update(&input, s.coupling);
         }
-        if let Some(detail) = self.detail.as_mut().filter(|_| surface_at_rest) {
+        if let Some(detail) = self.detail.as_mut().filter(|_| refine) {
             for s in samples {
                 input[0] = s.contact.x;
                 input[1] = s.contact.y;
@@ -282,10 +283,10 @@ impl CouplingMemory {
         }
     }
 
-    /// Learns from an execution's samples (`surface_at_rest`: see [`CouplingModel::learn`]).
-    pub fn learn(&mut self, samples: &[CouplingSample], surface_at_rest: bool) {
+    /// Learns from an execution's samples (`refine`: see [`CouplingModel::learn`]).
+    pub fn learn(&mut self, samples: &[CouplingSample], refine: bool) {
         match self {
-            CouplingMemory::Lwpr { model, learn: true } => model.learn(samples, surface_at_rest),
+            CouplingMemory::Lwpr { model, learn: true } => model.learn(samples, refine),
             CouplingMemory::Phase { table, learn: true } => table.learn(samples),
             _ => {}
         }
@@ -423,7 +424,9 @@ mod tests {
         let trend = rmse_on_path(|x| m.trend.predict(x));
         let both = rmse_on_path(|x| m.predict(x));
         let hollow = rmse_on_path(|x| 20.0 * x[0] + 5.0 * x[1]);
-        eprintln!("path RMSE: two scales {both:.3}, trend {trend:.3}, the hollow itself {hollow:.3}");
+        eprintln!(
+            "path RMSE: two scales {both:.3}, trend {trend:.3}, the hollow itself {hollow:.3}"
+        );
         assert!(
             both < 0.5 * trend,
             "two scales {both:.3}, trend alone {trend:.3}"
@@ -448,10 +451,10 @@ mod tests {
         assert_eq!(m.predict(&far), m.trend.predict(&far));
     }
 
-    /// An execution on a moving surface teaches the trend only: its detail stays empty and
-    /// the prediction is the trend's.
+    /// An execution that does not refine (a cold one, or one on a moving surface) teaches
+    /// the trend only: the detail stays empty and the prediction is the trend's.
     #[test]
-    fn a_moving_surface_teaches_the_trend_only() {
+    fn an_execution_that_does_not_refine_teaches_the_trend_only() {
         let mut m = two_scale();
         m.learn(&wiping_path(surface), false);
         assert!(m.is_learned());
