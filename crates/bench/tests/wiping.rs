@@ -136,30 +136,25 @@ fn moving_surfaces_are_followed() {
 /// learned), and the learned coupling term falls where the surface rises (it presses less
 /// on the higher part, the paper's Fig. 5).
 ///
-/// The inclines meet issue 9's 0.4 and 1.2. The bump and the curved surfaces do not meet
-/// the 0.4 and their bounds here are the measured figures with a margin, stated rather
-/// than hidden (issue 10's closing note says so):
-/// - the bump: learned first period 0.36 N against a cold 0.43 N (0.84), touch-down peaks
-///   6.1-6.2 N, the coupling's correlation with the height -0.85. Under the honest normal force (each contact along the surface's own normal,
-///   issue 10) the pad's rim on the hill's 25-degree flank presses harder than the wrist
-///   sees along the pad's axis; the hill (sigma 2.5 cm) is narrower than the pad (3 cm
-///   radius), so neither the coupling nor the pad's alignment can take the rim off it;
-/// - the cylinder and the dome: the cold first period is already low (0.32 and 0.29 N:
-///   eq. 6 follows a smooth convex surface within the first period), the learned one is
-///   0.21 and 0.21 N (0.67, 0.71; the cylinder's figure moved between 0.67 and 0.98 with
-///   changes that should not matter, so it is sensitive): learning gains little there, and
-///   the bound only guards against learning making it worse. Their coupling is not compared with the contact's
-///   height: the pad tilts only about half the slope (7 of 14 degrees at 5 cm from the
-///   cylinder's apex), so it touches nearer the apex than the tool-centre point and the
-///   contact's height varies by 1-2 mm while the coupling follows the tool's position.
+/// Every unknown surface meets issues 9 and 10's 0.4 (the coupling's detail model acts from
+/// the third execution; measured 0.08, 0.05, 0.33, 0.24 and 0.30). The bump's bounds on the
+/// touch-down peak and on the correlation are the measured figures with a margin (peaks
+/// 6.1 N; the correlation about -0.85): under the honest normal force (each contact along
+/// the surface's own normal, issue 10) the pad's rim on the hill's 25-degree flank presses
+/// harder than the wrist sees along the pad's axis, and the hill (sigma 2.5 cm) is narrower
+/// than the pad (3 cm radius). The curved surfaces' coupling is not compared with the
+/// contact's height: the pad tilts only about half the slope (7 of 14 degrees at 5 cm from
+/// the cylinder's apex), so it touches nearer the apex than the tool-centre point and the
+/// contact's height varies by 1-2 mm while the coupling follows the tool's position; their
+/// learned touch-down peaks are 5.8 and 5.5 N.
 #[test]
 fn unknown_surfaces_are_learned_and_the_coupling_follows_the_height() {
     for (name, ratio_bound, peak, corr_bound) in [
         ("wipe_incline_10deg_unknown", 0.4, 1.2, -0.9),
         ("wipe_incline_20deg_unknown", 0.4, 1.2, -0.9),
-        ("wipe_bump_unknown", 0.95, 1.35, -0.8),
-        ("wipe_cylinder_unknown", 1.1, 1.2, f64::INFINITY),
-        ("wipe_dome_unknown", 1.1, 1.2, f64::INFINITY),
+        ("wipe_bump_unknown", 0.4, 1.35, -0.8),
+        ("wipe_cylinder_unknown", 0.4, 1.2, f64::INFINITY),
+        ("wipe_dome_unknown", 0.4, 1.2, f64::INFINITY),
     ] {
         let mut records: Vec<TickRecord> = Vec::new();
         let out = run_recording(name, &[], &mut records);
@@ -331,7 +326,7 @@ fn a_coupling_learned_at_one_speed_serves_another() {
 /// The robustness sweep's hardest corner for the paper's method: wrist noise of 1 N (16
 /// times the realistic sensor's) and 20 ms of wrist latency on the default scenario. The
 /// run stays stable (no force-limit stop, no unstable simulation, contact kept) and the
-/// converged RMSE stays under 0.5 N, the moving-surface figure (0.42 N measured with four
+/// converged RMSE stays under 0.5 N, the moving-surface figure (0.38 N measured with four
 /// executions, `cargo xtask robustness`).
 #[test]
 fn the_paper_method_stays_stable_under_heavy_wrist_noise_and_latency() {
