@@ -41,11 +41,13 @@ use crate::{
 const TRAIN_PERIOD_S: f64 = 0.01;
 
 /// A surface whose perceived pose stays within this distance of where it was at the
-/// execution's start is at rest (m): 5 mm, 17 times the tracker's position noise (0.3 mm sd)
-/// and a quarter of the smallest motion the scenarios give a surface (2 cm).
+/// execution's start is at rest (m): 5 mm, 17 times the tracker's position noise (0.3 mm sd
+/// per axis; over an execution's 1 500 samples its largest excursion is about 4.5 sd,
+/// 1.4 mm) and a quarter of the smallest motion the scenarios give a surface (2 cm).
 pub const REST_DISPLACEMENT_M: f64 = 0.005;
 /// The same for the perceived orientation (rad): 2 degrees, 10 times the tracker's 0.2
-/// degrees and a tenth of the smallest rotation of the scenarios (20 degrees).
+/// degrees per axis (largest excursion about 0.9 degrees) and a tenth of the smallest
+/// rotation of the scenarios (20 degrees).
 pub const REST_ANGLE_RAD: f64 = 2.0 * std::f64::consts::PI / 180.0;
 
 /// The LWPR models of the coupling over the contact position, configured from the task: the
@@ -161,9 +163,7 @@ impl Execution {
     fn surface_at_rest(&self) -> bool {
         self.surface_moved.0 < REST_DISPLACEMENT_M && self.surface_moved.1 < REST_ANGLE_RAD
     }
-}
 
-impl Execution {
     /// The coupling applied this tick: the remembered one (`predicted`) plus eq. 6's
     /// correction (`delta`), limited during the touch-down (period 0). The anchor comes down
     /// from the hover height at the touch-down speed (`descent` of one tick's `step`). The
