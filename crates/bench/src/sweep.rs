@@ -7,8 +7,9 @@
 //! [`crate::run_loaded_and_write`] (atomic: a staging folder renamed into place) and then
 //! rebuilds `OUT/summary.csv` (one row per cell) from the cells' own `summary.csv` files,
 //! atomically. A cell is finished when `OUT/cells/CELL/summary.csv` exists and its
-//! `inputs.toml` matches the cell's scenario text and overrides, so a sweep run
-//! again after an interruption only runs the missing cells.
+//! `inputs.toml` matches the running build ([`build_fingerprint`]), the cell's scenario text
+//! and overrides, so a sweep run again after an interruption only runs the missing cells,
+//! and one run after the code changed runs them all.
 //!
 //! The summary columns are `cell_index`, `cell`, `scenario`, the varied parameters, every
 //! column of the runner's summary (whatever they are: they are read back from the cells'
@@ -280,12 +281,29 @@ fn remove_stale_staging(cells_dir: &Path, id: &str) {
 /// The file in a cell's folder recording what the cell was computed from.
 pub const CELL_INPUTS: &str = "inputs.toml";
 
-/// What a cell is computed from: its scenario file's text and its overrides (the model
-/// and demonstration files it names are not included).
+/// The running build: a hash of this executable's bytes, read once. A cell records it, so
+/// a cell computed by another build of the code (a changed controller, another default) is
+/// run again instead of being reused; a binary that cannot be read is `unknown`.
+pub fn build_fingerprint() -> &'static str {
+    use std::hash::{Hash, Hasher};
+    static FINGERPRINT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    FINGERPRINT.get_or_init(|| match std::env::current_exe().and_then(std::fs::read) {
+        Ok(bytes) => {
+            let mut h = std::collections::hash_map::DefaultHasher::new();
+            bytes.hash(&mut h);
+            format!("{:016x} ({} bytes)", h.finish(), bytes.len())
+        }
+        Err(_) => "unknown".into(),
+    })
+}
+
+/// What a cell is computed from: the build, its scenario file's text and its overrides (the
+/// model and demonstration files it names are not included).
 fn cell_inputs(cell: &Cell) -> Result<String, SweepError> {
     let text = std::fs::read_to_string(&cell.file).map_err(|e| SweepError::io(&cell.file, e))?;
     let mut s = format!(
-        "# The scenario file and overrides this cell was computed from.\n{text}\n# overrides\n"
+        "# The build, scenario file and overrides this cell was computed from.\n# build {}\n{text}\n# overrides\n",
+        build_fingerprint()
     );
     for (path, value) in &cell.overrides {
         s.push_str(&format!("# {path} = {value}\n"));
@@ -294,7 +312,7 @@ fn cell_inputs(cell: &Cell) -> Result<String, SweepError> {
 }
 
 /// Whether a cell's results folder is complete and was computed from the cell's current
-/// inputs (a cell whose scenario file or overrides changed since is run again).
+/// inputs (a cell whose build, scenario file or overrides changed since is run again).
 pub fn is_finished(cells_dir: &Path, cell: &Cell) -> bool {
     let dir = cells_dir.join(&cell.id);
     if !dir.join("summary.csv").is_file() {

@@ -126,19 +126,29 @@ fn an_interrupted_sweep_resumes_without_redoing_finished_cells() {
     std::fs::write(staging.join("timeseries.csv"), "t,force_tar").unwrap();
     let full = std::fs::read_to_string(out.join("summary.csv")).unwrap();
     std::fs::write(out.join("summary.csv"), &full[..full.len() / 2]).unwrap();
+    // And one cell computed by another build of the code.
+    let inputs = cells.join(&ids[5]).join(sweep::CELL_INPUTS);
+    let recorded = std::fs::read_to_string(&inputs).unwrap();
+    let build = format!("# build {}\n", sweep::build_fingerprint());
+    assert!(recorded.contains(&build), "a cell records its build");
+    std::fs::write(
+        &inputs,
+        recorded.replace(&build, "# build 0123456789abcdef\n"),
+    )
+    .unwrap();
     std::thread::sleep(std::time::Duration::from_millis(20));
 
     let second = sweep::run(&plan, &opts).unwrap();
     assert_eq!(
         (second.ran, second.skipped),
-        (1, 7),
-        "only the lost cell runs"
+        (2, 6),
+        "only the lost cell and the other build's run"
     );
     assert!(!staging.exists(), "the stale staging folder is cleared");
     for (i, id) in ids.iter().enumerate() {
         let now = mtime(&cells.join(id).join("summary.csv"));
-        if i == 3 {
-            assert!(now > before[i], "the lost cell was run again");
+        if i == 3 || i == 5 {
+            assert!(now > before[i], "{id} was run again");
         } else {
             assert_eq!(now, before[i], "{id} was not redone");
         }
