@@ -473,11 +473,11 @@ impl Lwpr {
         (y, c)
     }
 
-    /// Prediction at x, its one-standard-deviation confidence bound, and its support: the
-    /// summed activation Σ w of the trustworthy RFs that made it (0, a prediction of 0 and an
-    /// infinite bound where none is active). Allocates nothing.
-    pub fn predict_with_support(&self, x: &DVector<f64>) -> (f64, f64, f64) {
-        self.predict_impl(x, true)
+    /// Prediction at x and its support: the summed activation Σ w of the trustworthy RFs
+    /// that made it (0, and a prediction of 0, where none is active). Allocates nothing.
+    pub fn predict_with_support(&self, x: &DVector<f64>) -> (f64, f64) {
+        let (y, _, support) = self.predict_impl(x, false);
+        (y, support)
     }
 
     fn predict_impl(&self, x: &DVector<f64>, with_confidence: bool) -> (f64, f64, f64) {

@@ -137,3 +137,27 @@ fn an_inconsistent_saved_model_is_refused() {
         other => panic!("expected Invalid, got {:?}", other.map(|m| m.input_dim())),
     }
 }
+
+/// `predict_with_support` gives `predict`'s value and the summed activation of the fields
+/// that made it: 0 (and a prediction of 0) for an empty model and far outside the data, and
+/// between the largest single activation and the number of fields inside it.
+#[test]
+fn the_support_is_the_summed_activation_of_the_predicting_fields() {
+    let empty = Lwpr::new(2, LwprConfig::default());
+    let x = DVector::from_vec(vec![0.1, -0.2]);
+    assert_eq!(empty.predict_with_support(&x), (0.0, 0.0));
+    let inputs: Vec<Vec<f64>> = (0..400)
+        .map(|k| vec![(k as f64 * 0.37).sin(), (k as f64 * 0.73).cos(), 0.0])
+        .collect();
+    let model = trained(2, true, false, &[1.0, 2.0, 0.0], &inputs);
+    let (y, support) = model.predict_with_support(&x);
+    assert_eq!(y, model.predict(&x));
+    assert!(
+        support >= model.max_activation(&x) && support <= model.num_receptive_fields() as f64,
+        "support {support}, largest activation {}, {} fields",
+        model.max_activation(&x),
+        model.num_receptive_fields()
+    );
+    let far = DVector::from_vec(vec![50.0, 50.0]);
+    assert_eq!(model.predict_with_support(&far), (0.0, 0.0));
+}

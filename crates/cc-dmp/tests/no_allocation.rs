@@ -152,6 +152,7 @@ fn step_functions_do_not_allocate() {
     let n = allocations(|| {
         y += model.predict(&x);
         y += model.predict_with_confidence(&x).0;
+        y += model.predict_with_support(&x).0;
     });
     assert!(y.is_finite());
     assert_eq!(n, 0, "Lwpr::predict");

@@ -148,7 +148,7 @@ impl CouplingModel {
         match &self.detail {
             None => trend,
             Some(d) => {
-                let (y, _, support) = d.predict_with_support(input);
+                let (y, support) = d.predict_with_support(input);
                 trend + y * support / (support + d.config().w_gen)
             }
         }
