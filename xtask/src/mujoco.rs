@@ -12,7 +12,9 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-const VERSION: &str = "3.17.0";
+/// The MuJoCo release the workspace binds (mujoco-rs 7.0.0+mj-3.17.0), and the wheel
+/// fetched for it.
+pub(crate) const VERSION: &str = "3.17.0";
 const LIB_IN_WHEEL: &str = "mujoco/libmujoco.so.3.17.0";
 const SONAME: &str = "libmujoco.so.3.17.0";
 

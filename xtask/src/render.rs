@@ -16,13 +16,16 @@ use std::process::Command;
 
 use anyhow::{anyhow, Context};
 
-/// What pip installs into `target/render-py/`, pinned so every machine draws alike.
-const PACKAGES: [&str; 4] = [
-    "mujoco==3.17.0",
-    "numpy==2.4.6",
-    "PyOpenGL==4.0.0",
-    "Pillow==13.0.0",
-];
+/// What pip installs into `target/render-py/` besides the `mujoco` wheel of the run's own
+/// release ([`crate::mujoco::VERSION`]), pinned so every machine draws alike.
+const PACKAGES: [&str; 3] = ["numpy==2.4.6", "PyOpenGL==4.0.0", "Pillow==13.0.0"];
+
+/// Every pinned package pip installs.
+fn packages() -> Vec<String> {
+    std::iter::once(format!("mujoco=={}", crate::mujoco::VERSION))
+        .chain(PACKAGES.iter().map(|p| p.to_string()))
+        .collect()
+}
 
 /// The options of one rendering.
 #[derive(Debug, Clone, clap::Args)]
@@ -121,17 +124,12 @@ pub fn render(folder: &Path, args: &RenderArgs) -> anyhow::Result<Rendered> {
     }
     let json = folder.join("render.json");
     let text = fs::read_to_string(&json).with_context(|| json.display().to_string())?;
+    let value: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| json.display().to_string())?;
     let number = |key: &str| -> anyhow::Result<f64> {
-        let at = text
-            .find(&format!("\"{key}\":"))
-            .ok_or_else(|| anyhow!("{}: no `{key}`", json.display()))?;
-        let rest = text[at + key.len() + 3..].trim_start();
-        let end = rest
-            .find(|c: char| !(c.is_ascii_digit() || "+-.eE".contains(c)))
-            .unwrap_or(rest.len());
-        rest[..end]
-            .parse()
-            .map_err(|e| anyhow!("{}: `{key}`: {e}", json.display()))
+        value[key]
+            .as_f64()
+            .ok_or_else(|| anyhow!("{}: no number `{key}`", json.display()))
     };
     Ok(Rendered {
         frames: number("frames")? as usize,
@@ -148,7 +146,8 @@ pub fn ensure() -> anyhow::Result<(String, PathBuf)> {
     let python = crate::mujoco::find_python()?;
     let site = crate::project_root().join("target").join("render-py");
     let marker = site.join(".installed");
-    let wanted = PACKAGES.join(" ");
+    let packages = packages();
+    let wanted = packages.join(" ");
     if fs::read_to_string(&marker).is_ok_and(|m| m == wanted) {
         return Ok((python, site));
     }
@@ -168,7 +167,7 @@ pub fn ensure() -> anyhow::Result<(String, PathBuf)> {
             "--target",
         ])
         .arg(&staging)
-        .args(PACKAGES)
+        .args(&packages)
         .status()
         .context("running pip")?;
     if !status.success() {

@@ -269,6 +269,11 @@ pub fn adapt_script(script: &str, sweep: &str, shards: usize) -> anyhow::Result<
     Ok((adapted, cpus))
 }
 
+/// The folder of this process's throwaway cluster: configuration, munge key, state, logs.
+fn cluster_folder() -> PathBuf {
+    std::env::temp_dir().join(format!("slurm-check-{}", std::process::id()))
+}
+
 /// Runs the check with sweep `sweep` in `shards` array tasks.
 pub fn check(sweep: &str, shards: usize) -> anyhow::Result<Checked> {
     if shards == 0 {
@@ -277,7 +282,7 @@ pub fn check(sweep: &str, shards: usize) -> anyhow::Result<Checked> {
     let started = Instant::now();
     ensure_installed()?;
     let mujoco = crate::mujoco::ensure()?;
-    let tmp = std::env::temp_dir().join(format!("slurm-check-{}", std::process::id()));
+    let tmp = cluster_folder();
     let _ = fs::remove_dir_all(&tmp);
     for d in ["state", "spool", "munge", "logs"] {
         fs::create_dir_all(tmp.join(d))?;
@@ -340,13 +345,7 @@ pub fn check_failing_shard() -> anyhow::Result<()> {
             if message.contains("shard 2 of 4") && message.contains("press.force_target_n") {
                 println!("slurm-check: the failing shard was named, as it must be:\n{message}");
                 // The kept logs of a failure the check expected.
-                if let Some(kept) = message
-                    .split("kept in ")
-                    .nth(1)
-                    .and_then(|r| r.split(')').next())
-                {
-                    let _ = fs::remove_dir_all(kept);
-                }
+                let _ = fs::remove_dir_all(cluster_folder());
                 Ok(())
             } else {
                 Err(anyhow!(
@@ -376,6 +375,8 @@ fn without_own_name(spec: &str) -> String {
     out
 }
 
+/// A sweep's spec file from its name or path, as `bench sweep` resolves it
+/// (`bench::sweep::spec::resolve`, which the xtask does not link: keep the two alike).
 fn resolve_sweep(arg: &str) -> PathBuf {
     let p = PathBuf::from(arg);
     if p.is_file() || arg.ends_with(".toml") || arg.contains('/') {

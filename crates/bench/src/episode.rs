@@ -32,8 +32,9 @@ static PIPELINE: AtomicBool = AtomicBool::new(false);
 /// Lets the driver tick the controller on a second thread while the physics steps, where
 /// the fieldbus has a delay (the realistic sensing's one tick) and the machine has a second
 /// core ([`pipeline`]: the records are the same). The runner binary turns it on for a
-/// single run (`bench run`, `bench perf`); sweeps, whose cells already fill the cores, and
-/// library callers run sequentially unless they turn it on.
+/// single run (`bench run`, `bench perf`); library callers run sequentially unless they
+/// turn it on, and sweeps always do: their cells already fill the cores, and a run on one
+/// of rayon's threads never pipelines ([`pipelined`]).
 pub fn set_pipelining(on: bool) {
     PIPELINE.store(on, Ordering::Relaxed);
 }
@@ -122,7 +123,9 @@ impl Phase {
 pub trait Probe {
     /// An execution's loop is about to start, from the simulation's present state.
     fn execution_started(&mut self, _sim: &Simulation) {}
-    /// `phase` of the present tick has ended.
+    /// `phase` of the present tick has ended (the pipelined driver reports only
+    /// [`Phase::Observe`] and [`Phase::Physics`]: the controller and the record run on its
+    /// worker thread, beside the physics).
     fn phase_ended(&mut self, _phase: Phase) {}
     /// The tick's controls are written and the physics steps next (the sequential driver
     /// does not call it for a tick the safety checks stopped; the pipelined one steps that

@@ -132,13 +132,13 @@ fn measure_into(ls: &LoadedScenario, dir: &std::path::Path) -> Result<Measured> 
     let mut capture = Capture::default();
     crate::episode::set_pipelining(false);
     let out = harness_run(ls, &mut capture, &dir.join("sequential.csv"))?;
-    let pipelines = ls.scenario.sensing.command_delay_ticks >= 1
-        && std::thread::available_parallelism().is_ok_and(|n| n.get() >= 2);
-    let pipelined = if pipelines {
-        crate::episode::set_pipelining(true);
-        let run = harness_run(ls, &mut (), &dir.join("pipelined.csv"));
-        crate::episode::set_pipelining(false);
-        let run = run?;
+    // The same run with pipelining allowed; whether it pipelined is the driver's decision
+    // (`episode::pipelined`: a fieldbus delay and a second core), read from the run.
+    crate::episode::set_pipelining(true);
+    let run = harness_run(ls, &mut (), &dir.join("pipelined.csv"));
+    crate::episode::set_pipelining(false);
+    let run = run?;
+    let pipelined = if run.pipelined {
         let read = |name: &str| {
             let f = dir.join(name);
             std::fs::read(&f).map_err(|e| crate::error::Error::output(&f, e))

@@ -9,7 +9,7 @@ use plotters::prelude::*;
 use crate::metrics::PeriodRow;
 use crate::record::TickRecord;
 
-/// The plot draws at most this many ticks (3.6 MB of them): about 16 s at 1 kHz tick by
+/// The plot draws at most this many ticks (3 MB of them, 184 bytes each): about 16 s at 1 kHz tick by
 /// tick, more than the figure's 1200 pixels can show; a longer run is thinned.
 pub const MAX_PLOTTED_TICKS: usize = 16_384;
 

@@ -448,8 +448,10 @@ pub fn load_with_overrides(file: &Path, overrides: &[Override]) -> Result<Loaded
         Ok(s) => s,
         Err(msg) => {
             // Name the override that the schema refuses (a value decoded without its path
-            // says only what it expected).
-            let culprit = overrides.iter().find(|o| {
+            // says only what it expected); when the file itself does not decode, every
+            // override would look guilty, so none is named.
+            let file_decodes = decode(base.clone()).is_ok();
+            let culprit = overrides.iter().filter(|_| file_decodes).find(|o| {
                 with(std::slice::from_ref(*o))
                     .map(decode)
                     .is_ok_and(|r| r.is_err())

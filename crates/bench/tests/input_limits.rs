@@ -297,3 +297,20 @@ fn the_generated_documents_are_both_accepted_and_refused() {
         "{accepted} of {n}"
     );
 }
+
+/// A scenario file that itself does not decode is reported as such: the valid override
+/// beside it is not blamed.
+#[test]
+fn a_broken_file_is_not_blamed_on_a_valid_override() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("broken.toml");
+    std::fs::write(&file, "[wiping]\nk_c = \"abc\"\n").unwrap();
+    let set = ("wiping.periods".to_string(), toml::Value::Integer(4));
+    let Err(err) = bench::scenario::load_with_overrides(&file, &[set]) else {
+        panic!("the file is refused");
+    };
+    let err = err.to_string();
+    assert!(err.contains("broken.toml"), "{err}");
+    assert!(!err.contains("field `wiping.periods`"), "{err}");
+    assert!(err.contains("expected f64"), "{err}");
+}

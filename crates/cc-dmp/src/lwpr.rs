@@ -460,8 +460,9 @@ impl Lwpr {
         yp * self.config.norm_out
     }
 
-    /// Prediction at x (0 where no trustworthy RF is active). Allocates one scratch buffer of
-    /// `n² + 4n` values per call (the model is shared immutably).
+    /// Prediction at x (0 where no trustworthy RF is active). Its scratch (`n² + 4n` values)
+    /// is on the stack up to `PREDICT_STACK_DIM` inputs, so it allocates nothing there (the
+    /// model is shared immutably).
     pub fn predict(&self, x: &DVector<f64>) -> f64 {
         self.predict_impl(x, false).0
     }

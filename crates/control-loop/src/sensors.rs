@@ -525,11 +525,6 @@ impl CommandDelay {
         self.queue.fill(*holding);
     }
 
-    /// The fieldbus's delay (ticks).
-    pub fn delay_ticks(&self) -> usize {
-        self.delay
-    }
-
     /// What the motors apply this tick, before this tick's command is known: what
     /// [`send`](CommandDelay::send) will return. `None` without delay (the command applied is
     /// the one being computed).

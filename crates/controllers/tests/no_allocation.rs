@@ -1,7 +1,7 @@
 //! Nothing allocates in the control loop: every wiping method's `tick` (approach,
-//! touch-down, counted periods with their period changes and training samples, and a
-//! second execution that predicts from what the first one learned) and the press
-//! controller's allocate nothing. Counted by a global allocator on this thread.
+//! touch-down, counted periods with their period changes and training samples, a second
+//! execution that predicts from what the first one learned, and a third that predicts from
+//! the coupling's detail model too) and the press controller's allocate nothing. Counted by a global allocator on this thread.
 
 #[path = "../../cc-dmp/tests/support/counting_alloc.rs"]
 mod counting_alloc;
@@ -57,16 +57,23 @@ fn observation(t: f64, force: f64) -> Observation {
     }
 }
 
-/// Allocations made by `ticks` ticks of two executions (learning in between).
-fn tick_allocations(c: &mut dyn Controller, ticks: usize) -> usize {
+/// Allocations made by `ticks` ticks of three executions (learning in between): the wrist
+/// reads free air during the first `approach` ticks (where the controllers tare it), then a
+/// press of about 5 N.
+fn tick_allocations(c: &mut dyn Controller, approach: usize, ticks: usize) -> usize {
     let mut command = Command::default();
     let mut total = 0;
-    for execution in 0..2 {
+    for execution in 0..3 {
         c.reset(execution, &observation(0.0, 0.0)).unwrap();
         let obs: Vec<Observation> = (0..ticks)
             .map(|k| {
                 let t = k as f64 * 0.002;
-                observation(t, 5.0 + (3.0 * t).sin())
+                let force = if k < approach {
+                    0.0
+                } else {
+                    5.0 + (3.0 * t).sin()
+                };
+                observation(t, force)
             })
             .collect();
         total += allocations(|| {
@@ -143,11 +150,21 @@ fn no_controller_allocates_in_its_tick() {
         ),
     ];
     for (name, c) in controllers.iter_mut() {
-        assert_eq!(tick_allocations(c.as_mut(), ticks), 0, "{name}");
+        assert_eq!(
+            tick_allocations(c.as_mut(), s.approach_ticks(), ticks),
+            0,
+            "{name}"
+        );
         // The ticks reached the counted periods (so training samples were taken).
         assert!(c.telemetry().period >= 2 || *name == "press", "{name}");
     }
-    // Learning happened: the second execution of ccdmp_lwpr predicts a coupling.
+    // Learning happened: the later executions of ccdmp_lwpr predict a coupling, and the
+    // detail model was fitted (it refines from the second execution on, the surface being
+    // at rest, so the third predicted from it).
     let lwpr = controllers[0].1.telemetry();
     assert!(lwpr.coupling_predicted.abs() > 0.0, "{lwpr:?}");
+    let saved = controllers[0].1.learned_state().unwrap().unwrap();
+    let model = controllers::wiping::memory::CouplingModel::from_json(&saved).unwrap();
+    let detail = model.detail.expect("a detail model");
+    assert!(detail.num_receptive_fields() > 0);
 }

@@ -344,15 +344,8 @@ impl Accumulator {
         let nan = f64::NAN;
         // The last execution's own figures, before its rows close.
         let last = self.current.as_ref();
-        let final_mean = last.map_or(nan, |e| {
-            let end = e.end;
-            mean(
-                e.last_second
-                    .iter()
-                    .filter(|&&(t, _)| t > end - 1.0)
-                    .map(|&(_, f)| f),
-            )
-        });
+        // `add` keeps exactly the ticks of the last second in `last_second`.
+        let final_mean = last.map_or(nan, |e| mean(e.last_second.iter().map(|&(_, f)| f)));
         let converged: Vec<(f64, f64)> = last.map_or(Vec::new(), |e| e.converged().collect());
         let last_paths = last.map(|e| (e.path.value(), e.tilt.value(), e.surface_path.value()));
         self.end_execution();

@@ -125,12 +125,8 @@ pub fn sanitize_id(raw: &str) -> String {
         s.replace_range(0..1, "_");
     }
     if s.len() > 150 {
-        // FNV-1a of the full id keeps shortened ids distinct.
-        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        for b in raw.bytes() {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x0100_0000_01b3);
-        }
+        // A hash of the full id keeps shortened ids distinct.
+        let h = super::fnv1a(raw.as_bytes());
         s.truncate(120);
         s = format!("{s}~{h:016x}");
     }

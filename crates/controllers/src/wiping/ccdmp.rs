@@ -41,13 +41,15 @@ use crate::{
 const TRAIN_PERIOD_S: f64 = 0.01;
 
 /// A surface whose perceived pose stays within this distance of where it was at the
-/// execution's start is at rest (m): 5 mm, 17 times the tracker's position noise (0.3 mm sd
-/// per axis; over an execution's 1 500 samples its largest excursion is about 4.5 sd,
-/// 1.4 mm) and a quarter of the smallest motion the scenarios give a surface (2 cm).
+/// execution's start is at rest (m): 5 mm, a quarter of the smallest motion the scenarios
+/// give a surface (2 cm), and 3 times the largest distance the tracker's noise alone
+/// makes: 0.3 mm sd per axis in both the start sample and the present one, so 0.42 mm per
+/// axis of their difference, whose 3-D length over an execution's 1 500 samples reaches
+/// about 4.1 sd, 1.7 mm.
 pub const REST_DISPLACEMENT_M: f64 = 0.005;
-/// The same for the perceived orientation (rad): 2 degrees, 10 times the tracker's 0.2
-/// degrees per axis (largest excursion about 0.9 degrees) and a tenth of the smallest
-/// rotation of the scenarios (20 degrees).
+/// The same for the perceived orientation (rad): 2 degrees, a tenth of the smallest
+/// rotation of the scenarios (20 degrees), and 1.7 times the largest angle the noise alone
+/// makes (0.2 degrees per axis, 0.28 of the difference, about 1.2 degrees at most).
 pub const REST_ANGLE_RAD: f64 = 2.0 * std::f64::consts::PI / 180.0;
 
 /// The LWPR models of the coupling over the contact position, configured from the task: the
