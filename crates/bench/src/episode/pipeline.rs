@@ -4,8 +4,9 @@
 //! With a fieldbus delay of at least one tick ([`CommandDelay`](control_loop::CommandDelay)),
 //! the torques applied at tick `k` were computed at tick `k - d`, so the physics of tick
 //! `k` does not wait for the controller's tick `k`: the driver hands the observation to a
-//! worker thread (which ticks the controller and records the tick into the sink), steps the
-//! physics with the torques already on the bus, then takes the new command. Every operation
+//! worker thread (which ticks the controller, hands back the command, then records the
+//! tick into the sink while the driver goes on), steps the physics with the torques
+//! already on the bus, then takes the new command. Every operation
 //! is the sequential loop's, on the same data in the same order per thread, so the records
 //! are bit for bit the same (tested). One difference: a tick the safety checks stop has
 //! had its physics stepped already (the stop comes one tick late, as on a robot), and the
@@ -116,16 +117,19 @@ where
                 let s = &mut *slot;
                 controller.tick(&s.obs, &mut s.command);
                 s.telemetry = *controller.telemetry();
-                sink.record(&TickRecord::new(
+                let record = TickRecord::new(
                     execution as u32,
                     &s.obs,
                     &s.truth,
                     &s.telemetry,
                     force_target,
                     s.clipped,
-                ));
+                );
                 drop(slot);
+                // The command is ready: the driver goes on while the record is written
+                // (before this thread waits for the next tick, so none is lost at a stop).
                 h.done.store(seen, Ordering::Release);
+                sink.record(&record);
             }
         });
         let _quit = QuitOnDrop(&h.quit);
