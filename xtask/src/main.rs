@@ -4,9 +4,11 @@
 //! fetch the library first (see [`mujoco`]) and then run cargo with the environment
 //! the MuJoCo-linked crates need.
 
+mod child;
 mod forward;
 mod gen_demo;
 mod mujoco;
+mod pinned;
 mod render;
 mod slurm;
 mod system;
@@ -147,8 +149,14 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(msg) => {
-            eprintln!("error: {msg:#}");
-            ExitCode::FAILURE
+            // A child that failed gives the xtask its exit code; one that printed its own
+            // error and exited gets no line of ours repeating that it failed.
+            let failed = msg.downcast_ref::<child::Failed>();
+            let silent = failed.is_some_and(child::Failed::is_silent) && msg.chain().count() == 1;
+            if !silent {
+                eprintln!("error: {msg:#}");
+            }
+            failed.map_or(ExitCode::FAILURE, |f| ExitCode::from(f.exit_code()))
         }
     }
 }
@@ -171,14 +179,9 @@ pub fn cargo(mujoco_dir: &Path) -> Command {
     cmd
 }
 
-/// Runs a command, turning a non-zero exit into an error that names it.
+/// Runs a command in the foreground (SIGINT, SIGTERM and SIGHUP passed on to it, see
+/// [`child`]), turning a non-zero exit into an error that names it ([`child::Failed`]:
+/// the xtask then exits with the command's code).
 pub fn run_checked(cmd: &mut Command, what: &str) -> anyhow::Result<()> {
-    let status = cmd
-        .status()
-        .map_err(|e| anyhow::anyhow!("could not start {what}: {e}"))?;
-    if status.success() {
-        Ok(())
-    } else {
-        Err(anyhow::anyhow!("{what} failed ({status})"))
-    }
+    child::run_checked(cmd, what, false)
 }

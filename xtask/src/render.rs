@@ -6,26 +6,170 @@
 //! and `frames.csv`, every joint position at 30 frames per simulated second). The drawing is
 //! `xtask/render/render.py` on the official `mujoco==3.17.0` wheel's `mujoco.Renderer`
 //! (the same MuJoCo as the run) with `MUJOCO_GL=osmesa`: Debian's `libosmesa6`, installed
-//! with apt when missing (as root), and the wheel, PyOpenGL and Pillow installed with pip
-//! into `target/render-py/` (PyPI only). EGL did not start on the development machine,
-//! OSMesa did (`shared/notes/rendering.md`).
+//! with apt when missing (as root), and the wheel, numpy, PyOpenGL and Pillow (and what
+//! `mujoco` requires) installed with pip into `target/render-py/` (PyPI only), each pinned
+//! by version and SHA-256 in [`REQUIREMENTS`] (pip's hash-checking mode refuses any other
+//! file, naming it and both hashes). EGL did not start on the development machine, OSMesa
+//! did (`shared/notes/rendering.md`).
 
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Stdio};
 
 use anyhow::{anyhow, Context};
 
-/// What pip installs into `target/render-py/` besides the `mujoco` wheel of the run's own
-/// release ([`crate::mujoco::VERSION`]), pinned so every machine draws alike.
-const PACKAGES: [&str; 3] = ["numpy==2.4.6", "PyOpenGL==4.0.0", "Pillow==13.0.0"];
+use crate::pinned::{Pinned, Requirement};
 
-/// Every pinned package pip installs.
-fn packages() -> Vec<String> {
-    std::iter::once(format!("mujoco=={}", crate::mujoco::VERSION))
-        .chain(PACKAGES.iter().map(|p| p.to_string()))
-        .collect()
+/// A wheel file pinned by its SHA-256 (the tables below are long).
+const fn pin(file: &'static str, sha256: &'static str) -> Pinned {
+    Pinned { file, sha256 }
 }
+
+/// Everything pip installs into `target/render-py/`, pinned by version and by the SHA-256
+/// of every file accepted, so every machine draws alike and nothing else is installed: the
+/// `mujoco` wheel of the run's own release ([`crate::mujoco::VERSION`]), numpy, PyOpenGL and
+/// Pillow, then what `mujoco` 3.17.0 requires (absl-py, etils[epath] with fsspec,
+/// typing_extensions and zipp, glfw, websockets; none of it behind a marker), which pip's
+/// hash-checking mode needs pinned too. Compiled packages: the x86_64 Linux wheels of
+/// CPython 3.11-3.14 (numpy 2.4.6, Pillow 13.0.0, websockets 17.4 and etils 1.15.0 need
+/// 3.11 at least). From PyPI's index, each checked against the files that `pip download
+/// --only-binary=:all: --platform manylinux_2_28_x86_64 --python-version 3.X` fetched for
+/// 3.11-3.14 and `sha256sum` (glfw's manylinux2014 wheel: `--platform manylinux2014_x86_64`).
+const REQUIREMENTS: [Requirement; 11] = [
+    Requirement {
+        name: "mujoco",
+        version: crate::mujoco::VERSION,
+        files: crate::mujoco::WHEELS,
+    },
+    Requirement {
+        name: "numpy",
+        version: "2.4.6",
+        files: &[
+            pin(
+                "numpy-2.4.6-cp311-cp311-manylinux_2_27_x86_64.manylinux_2_28_x86_64.whl",
+                "89cd468399cfd2504718f0ba50e410dca55a170b61a02ad92bb18c8a65186e93",
+            ),
+            pin(
+                "numpy-2.4.6-cp312-cp312-manylinux_2_27_x86_64.manylinux_2_28_x86_64.whl",
+                "90f9849678c75fe7afa2d348ac842c168b0a4d3d61919687216dfc547976d853",
+            ),
+            pin(
+                "numpy-2.4.6-cp313-cp313-manylinux_2_27_x86_64.manylinux_2_28_x86_64.whl",
+                "a7830bab239b79cda9c08c2da014761cafb48da6150e1da17ac06283f43b6089",
+            ),
+            pin(
+                "numpy-2.4.6-cp314-cp314-manylinux_2_27_x86_64.manylinux_2_28_x86_64.whl",
+                "a2c306dea656c12c68f51f4cea133cbe78ca7435eb28c735eac1d3ebe73be6e8",
+            ),
+        ],
+    },
+    Requirement {
+        name: "PyOpenGL",
+        version: "4.0.0",
+        files: &[pin(
+            "pyopengl-4.0.0-py3-none-any.whl",
+            "0defe8fb3b230d6e29e19c0527825d2a49bef2837be0c5a0b41885e14b05624f",
+        )],
+    },
+    Requirement {
+        name: "Pillow",
+        version: "13.0.0",
+        files: &[
+            pin(
+                "pillow-13.0.0-cp311-cp311-manylinux_2_27_x86_64.manylinux_2_28_x86_64.whl",
+                "a625df9a2a5597fa5e5266e01aefc82604bb85d291e3547981e863560d75da6c",
+            ),
+            pin(
+                "pillow-13.0.0-cp312-cp312-manylinux_2_27_x86_64.manylinux_2_28_x86_64.whl",
+                "42d63be3af4f9b951b199b0a9d23365d37ab14687e6d77b74940432c8515c4ca",
+            ),
+            pin(
+                "pillow-13.0.0-cp313-cp313-manylinux_2_27_x86_64.manylinux_2_28_x86_64.whl",
+                "5f56499c1a74d2b862beb0c33b8016f99d095858455df9d21583bbbc1c15b582",
+            ),
+            pin(
+                "pillow-13.0.0-cp314-cp314-manylinux_2_27_x86_64.manylinux_2_28_x86_64.whl",
+                "e91c2b1cbeae768c98752e67e717e283d68dae45717b41f2d91eaee648e37b7d",
+            ),
+        ],
+    },
+    Requirement {
+        name: "absl-py",
+        version: "2.5.1",
+        files: &[pin(
+            "absl_py-2.5.1-py3-none-any.whl",
+            "721200f2f0e9960f2ca9dc3a2a706b201f5f75d812c158f059cbbe29eeafbdb8",
+        )],
+    },
+    Requirement {
+        name: "etils",
+        version: "1.15.0",
+        files: &[pin(
+            "etils-1.15.0-py3-none-any.whl",
+            "b9e7f3d7ab980c564245cd54e2b928e6abcb0521d6042ad3fdb13eea725309f0",
+        )],
+    },
+    Requirement {
+        name: "fsspec",
+        version: "2026.9.0",
+        files: &[pin(
+            "fsspec-2026.9.0-py3-none-any.whl",
+            "8dd6e646e99ea382bd85f97a45e6b526a442d79423a7dc673f1e2756d05fcb5f",
+        )],
+    },
+    Requirement {
+        name: "typing_extensions",
+        version: "4.16.0",
+        files: &[pin(
+            "typing_extensions-4.16.0-py3-none-any.whl",
+            "481caa481374e813c1b176ada14e97f1f67a4539ce9cfeb3f350d78d6370c2e8",
+        )],
+    },
+    Requirement {
+        name: "zipp",
+        version: "4.1.2",
+        files: &[pin(
+            "zipp-4.1.2-py3-none-any.whl",
+            "b30cb6cd253122169c47de245ca24a86bac2a5d3802ba15bf7ba6414eb9e144d",
+        )],
+    },
+    Requirement {
+        name: "glfw",
+        version: "2.11.1",
+        files: &[
+            pin(
+                "glfw-2.11.1-py2.py3-none-manylinux_2_28_x86_64.whl",
+                "25c36cb963f3d476566d711333a9766fc99a9bd06eb329022098cf9fae3b95ec",
+            ),
+            pin(
+                "glfw-2.11.1-py2.py3-none-manylinux2014_x86_64.whl",
+                "39618e598aabff473c73bc30519da489f0d1f7fd8f78dc8a898ee598045fc1f4",
+            ),
+        ],
+    },
+    Requirement {
+        name: "websockets",
+        version: "17.4",
+        files: &[
+            pin(
+                "websockets-17.4-cp311-cp311-manylinux1_x86_64.manylinux_2_28_x86_64.manylinux_2_5_x86_64.whl",
+                "cebad8f4796248b91fc2168515e507e5cb6b663a32befd09f3b1e7920acdcb1a",
+            ),
+            pin(
+                "websockets-17.4-cp312-cp312-manylinux1_x86_64.manylinux_2_28_x86_64.manylinux_2_5_x86_64.whl",
+                "9ae1429ee9e52b139167ed0169757806a27ed7307e942e8c62037a9184e9843b",
+            ),
+            pin(
+                "websockets-17.4-cp313-cp313-manylinux1_x86_64.manylinux_2_28_x86_64.manylinux_2_5_x86_64.whl",
+                "25eb661d8ba7e2b85ebb4e7a1bb9f6a3280910ed10b84330a7abfb5ed32d2764",
+            ),
+            pin(
+                "websockets-17.4-cp314-cp314-manylinux1_x86_64.manylinux_2_28_x86_64.manylinux_2_5_x86_64.whl",
+                "ef03fb4b3685df0ed9dc6a074a090f030345cad2c23c61818da3e08e693a9caa",
+            ),
+        ],
+    },
+];
 
 /// The options of one rendering.
 #[derive(Debug, Clone, clap::Args)]
@@ -107,7 +251,9 @@ pub fn render(folder: &Path, args: &RenderArgs) -> anyhow::Result<Rendered> {
     }
     let (python, site) = ensure()?;
     let script = crate::project_root().join("xtask/render/render.py");
-    let status = Command::new(&python)
+    // In the foreground: a signal to the xtask stops the renderer too.
+    let mut renderer = Command::new(&python);
+    renderer
         .arg(&script)
         .arg(folder)
         .args(["--fps", &args.fps.to_string()])
@@ -116,9 +262,8 @@ pub fn render(folder: &Path, args: &RenderArgs) -> anyhow::Result<Rendered> {
         .args(["--still-at", &args.still_at.to_string()])
         .env("PYTHONPATH", &site)
         .env("MUJOCO_GL", "osmesa")
-        .env("PYOPENGL_PLATFORM", "osmesa")
-        .status()
-        .with_context(|| format!("running {}", script.display()))?;
+        .env("PYOPENGL_PLATFORM", "osmesa");
+    let status = crate::child::run(&mut renderer, &script.display().to_string())?.status;
     if !status.success() {
         return Err(anyhow!("the renderer failed ({status})"));
     }
@@ -145,39 +290,79 @@ pub fn ensure() -> anyhow::Result<(String, PathBuf)> {
     ensure_osmesa()?;
     let python = crate::mujoco::find_python()?;
     let site = crate::project_root().join("target").join("render-py");
+    install(&python, &site, &REQUIREMENTS)?;
+    Ok((python, site))
+}
+
+/// Installs `reqs` with pip into `site` unless they are there already (its `.installed`
+/// holds the requirements text, hashes included, of the last install: any change of a pin
+/// installs again). pip runs in hash-checking mode on a requirements text written from
+/// `reqs`: a file whose SHA-256 is not pinned there is refused, by pip, with its name and
+/// both hashes. The install is staged and moved into place in one rename.
+fn install(python: &str, site: &Path, reqs: &[Requirement]) -> anyhow::Result<()> {
     let marker = site.join(".installed");
-    let packages = packages();
-    let wanted = packages.join(" ");
-    if fs::read_to_string(&marker).is_ok_and(|m| m == wanted) {
-        return Ok((python, site));
+    let text = crate::pinned::requirements(reqs);
+    if fs::read_to_string(&marker).is_ok_and(|m| m == text) {
+        return Ok(());
     }
+    let wanted = reqs
+        .iter()
+        .map(Requirement::spec)
+        .collect::<Vec<_>>()
+        .join(" ");
     eprintln!(
         "Installing the renderer's Python packages ({wanted}) into {} ...",
         site.display()
     );
-    let staging = site.with_file_name(format!("render-py.partial-{}", std::process::id()));
+    let staging = site.with_file_name(format!(
+        "{}.partial-{}",
+        site.file_name()
+            .map_or("render-py".into(), |n| n.to_string_lossy()),
+        std::process::id()
+    ));
     let _ = fs::remove_dir_all(&staging);
-    let status = Command::new(&python)
+    fs::create_dir_all(&staging).with_context(|| staging.display().to_string())?;
+    // Kept in the folder: the record of what was installed, by hash.
+    let requirements = staging.join("requirements.txt");
+    fs::write(&requirements, &text).with_context(|| requirements.display().to_string())?;
+    let out = Command::new(python)
         .args([
             "-m",
             "pip",
             "install",
             "--quiet",
             "--disable-pip-version-check",
+            "--require-hashes",
             "--target",
         ])
         .arg(&staging)
-        .args(&packages)
-        .status()
+        .arg("-r")
+        .arg(&requirements)
+        // pip's messages (warnings only, when it succeeds: it runs quiet) are kept to go
+        // into the error when it fails.
+        .stdout(Stdio::inherit())
+        .output()
         .context("running pip")?;
-    if !status.success() {
+    let said = String::from_utf8_lossy(&out.stderr);
+    if !out.status.success() {
         let _ = fs::remove_dir_all(&staging);
-        return Err(anyhow!("pip could not install {wanted} ({status})"));
+        let why = if said.contains("DO NOT MATCH THE HASHES") {
+            "a file whose SHA-256 is not the one pinned in xtask/src/render.rs is refused; pip \
+             names it, with the expected and the downloaded hash"
+        } else {
+            "pip says"
+        };
+        return Err(anyhow!(
+            "pip could not install {wanted} ({}); {why}:\n{}",
+            out.status,
+            said.trim_end()
+        ));
     }
-    fs::write(staging.join(".installed"), &wanted)?;
-    let _ = fs::remove_dir_all(&site);
-    fs::rename(&staging, &site).with_context(|| site.display().to_string())?;
-    Ok((python, site))
+    eprint!("{said}");
+    fs::write(staging.join(".installed"), &text)?;
+    let _ = fs::remove_dir_all(site);
+    fs::rename(&staging, site).with_context(|| site.display().to_string())?;
+    Ok(())
 }
 
 /// Whether Debian's OSMesa library is present.
@@ -224,6 +409,107 @@ fn ensure_osmesa() -> anyhow::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every pin is a wheel of its package's version with a well-formed SHA-256 (a version
+    /// bumped without its hashes fails here), and the mujoco pin is the xtask's one release.
+    #[test]
+    fn every_renderer_package_is_pinned_by_hash() {
+        crate::pinned::check_table(&REQUIREMENTS).unwrap();
+        assert_eq!(
+            REQUIREMENTS[0].spec(),
+            format!("mujoco=={}", crate::mujoco::VERSION)
+        );
+        let text = crate::pinned::requirements(&REQUIREMENTS);
+        assert_eq!(text.matches("--hash=sha256:").count(), 24, "{text}");
+    }
+
+    /// A scratch folder of this test, removed when it ends.
+    struct Scratch(PathBuf);
+
+    impl Scratch {
+        fn new(name: &str) -> Self {
+            let dir = std::env::temp_dir().join(format!(
+                "xtask-render-pip-test-{}-{name}",
+                std::process::id()
+            ));
+            let _ = fs::remove_dir_all(&dir);
+            fs::create_dir_all(&dir).unwrap();
+            Scratch(dir)
+        }
+    }
+
+    impl Drop for Scratch {
+        fn drop(&mut self) {
+            let _ = fs::remove_dir_all(&self.0);
+        }
+    }
+
+    /// The renderer's packages installed into a scratch folder with their pins: Python
+    /// imports each of them from there, at its pinned version.
+    #[test]
+    #[ignore = "downloads about 55 MB of wheels from PyPI (pip's cache may hold them)"]
+    fn the_pinned_packages_install_and_import() {
+        let python = crate::mujoco::find_python().unwrap();
+        let scratch = Scratch::new("install");
+        let site = scratch.0.join("render-py");
+        install(&python, &site, &REQUIREMENTS).unwrap_or_else(|e| panic!("{e:#}"));
+        let out = Command::new(&python)
+            .args([
+                "-c",
+                "import mujoco, numpy, OpenGL, PIL; print(mujoco.__version__, numpy.__version__, OpenGL.__version__, PIL.__version__)",
+            ])
+            .env("PYTHONPATH", &site)
+            .output()
+            .unwrap();
+        let versions = String::from_utf8_lossy(&out.stdout);
+        println!("{versions}");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert_eq!(versions.trim(), "3.17.0 2.4.6 4.0.0 13.0.0");
+        // Installed already: the marker matches, pip is not run again.
+        install(&python, &site, &REQUIREMENTS).unwrap();
+    }
+
+    /// A pin whose hash is not the file's: pip refuses the download (its message names the
+    /// file and both hashes), the install fails and leaves no folder behind.
+    #[test]
+    #[ignore = "downloads the 3 MB PyOpenGL wheel from PyPI (pip's cache may hold it)"]
+    fn a_package_that_does_not_match_its_pin_is_refused() {
+        let python = crate::mujoco::find_python().unwrap();
+        let scratch = Scratch::new("refuse");
+        let site = scratch.0.join("render-py");
+        const WRONG: [Pinned; 1] = [pin(
+            "pyopengl-4.0.0-py3-none-any.whl",
+            "0000000000000000000000000000000000000000000000000000000000000000",
+        )];
+        let wrong = [Requirement {
+            name: "PyOpenGL",
+            version: "4.0.0",
+            files: &WRONG,
+        }];
+        let message = format!("{:#}", install(&python, &site, &wrong).unwrap_err());
+        println!("{message}");
+        assert!(message.contains("is refused"), "{message}");
+        assert!(
+            message.contains("pyopengl-4.0.0-py3-none-any.whl"),
+            "{message}"
+        );
+        assert!(
+            message.contains(
+                "Expected sha256 0000000000000000000000000000000000000000000000000000000000000000"
+            ),
+            "{message}"
+        );
+        assert!(
+            message.contains("0defe8fb3b230d6e29e19c0527825d2a49bef2837be0c5a0b41885e14b05624f"),
+            "the downloaded file's hash: {message}"
+        );
+        let left: Vec<_> = fs::read_dir(&scratch.0).unwrap().collect();
+        assert!(left.is_empty(), "nothing left behind: {left:?}");
+    }
 
     /// A short wiping run drawn at 5 fps: every frame shows the pad (at least 10 pixels of
     /// it in MuJoCo's segmentation rendering at 320 x 240; a pad out of view or hidden

@@ -2,8 +2,10 @@
 //! single-node Slurm.
 //!
 //! It installs `slurm-wlm` and `munge` with apt when they are missing (root only), writes a
-//! configuration and a munge key under a temporary folder (ports 16817/16818, so a Slurm of
-//! the machine's own is not disturbed; `SLURM_CONF` points every command at it), starts
+//! configuration and a munge key under a temporary folder (`SLURM_CONF` points every command
+//! at it; its `SlurmctldPort` and `SlurmdPort` are two TCP ports found free at run time, so
+//! neither a Slurm of the machine's own nor another check is disturbed, and a daemon that
+//! stops because its port was taken meanwhile is reported with the port), starts
 //! `munged`, `slurmctld` and `slurmd` in the foreground as its own children, submits the
 //! README's job-array script with only the sweep's name and the array's size changed,
 //! submits the README's merge step as a job depending on it, and checks that the merged
@@ -12,6 +14,7 @@
 //! on a panic (their guard's `Drop`).
 
 use std::fs;
+use std::net::{Ipv4Addr, TcpListener};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -108,6 +111,8 @@ fn ensure_installed() -> anyhow::Result<()> {
 /// The daemons this check started, stopped by their process ids when dropped.
 struct Daemons {
     started: Vec<(&'static str, Child)>,
+    /// The TCP port each Slurm daemon listens on, by its name, and the configuration key.
+    ports: Vec<(&'static str, &'static str, u16)>,
 }
 
 impl Daemons {
@@ -124,11 +129,22 @@ impl Daemons {
         Ok(pid)
     }
 
-    /// Fails when a daemon has already exited.
+    /// Fails when a daemon has already exited, naming its port when another process holds
+    /// it (the daemon could not listen there).
     fn all_running(&mut self) -> anyhow::Result<()> {
         for (name, child) in &mut self.started {
             if let Some(status) = child.try_wait()? {
-                return Err(anyhow!("{name} exited ({status})"));
+                let taken = self
+                    .ports
+                    .iter()
+                    .find(|(daemon, _, port)| daemon == name && port_taken(*port));
+                return Err(match taken {
+                    Some((_, key, port)) => anyhow!(
+                        "{name} exited ({status}): its port {port} ({key} in slurm.conf) is \
+                         taken by another process"
+                    ),
+                    None => anyhow!("{name} exited ({status})"),
+                });
             }
         }
         Ok(())
@@ -402,9 +418,15 @@ fn run_cluster(
     let (job, cpus) = adapt_script(&script, &spec.display().to_string(), shards)?;
     let job_file = tmp.join("job.sh");
     fs::write(&job_file, &job)?;
-    let conf = write_config(tmp, cpus * shards)?;
+    let (ctld_port, slurmd_port) = free_ports()?;
+    let conf = write_config(tmp, cpus * shards, ctld_port, slurmd_port)?;
+    println!("slurm-check: slurmctld on port {ctld_port}, slurmd on port {slurmd_port}");
     let mut daemons = Daemons {
         started: Vec::new(),
+        ports: vec![
+            ("slurmctld", "SlurmctldPort", ctld_port),
+            ("slurmd", "SlurmdPort", slurmd_port),
+        ],
     };
     start_daemons(&mut daemons, tmp, &conf)?;
     let env = |cmd: &mut Command| {
@@ -503,9 +525,36 @@ fn submitted(cmd: &mut Command) -> anyhow::Result<String> {
     Ok(id.split(';').next().unwrap_or_default().to_string())
 }
 
+/// Two distinct TCP ports free now, for slurmctld and slurmd: each found by binding port 0
+/// (the kernel picks a free one), read, and closed once both are read (so the two differ).
+/// The bind is on every address (0.0.0.0), not 127.0.0.1 alone, because the daemons listen
+/// on every address: a port free on 127.0.0.1 but held on another address would not do.
+/// No traffic is sent. Another process may still take a port before its daemon listens:
+/// the daemon then exits and [`Daemons::all_running`] names the port.
+pub fn free_ports() -> anyhow::Result<(u16, u16)> {
+    let bind = || {
+        TcpListener::bind((Ipv4Addr::UNSPECIFIED, 0)).context("binding a free TCP port (port 0)")
+    };
+    let (first, second) = (bind()?, bind()?);
+    let ports = (first.local_addr()?.port(), second.local_addr()?.port());
+    drop((first, second));
+    Ok(ports)
+}
+
+/// Whether another process holds TCP `port` (it cannot be bound on every address).
+fn port_taken(port: u16) -> bool {
+    TcpListener::bind((Ipv4Addr::UNSPECIFIED, port)).is_err()
+}
+
 /// A one-node configuration in `tmp` for `cpus` CPUs (the node's own count is overridden:
-/// the README's tasks ask for more than this machine has, and all shards run at once).
-fn write_config(tmp: &Path, cpus: usize) -> anyhow::Result<PathBuf> {
+/// the README's tasks ask for more than this machine has, and all shards run at once), the
+/// controller on TCP port `ctld_port` and the node's daemon on `slurmd_port`.
+fn write_config(
+    tmp: &Path,
+    cpus: usize,
+    ctld_port: u16,
+    slurmd_port: u16,
+) -> anyhow::Result<PathBuf> {
     let host = String::from_utf8(Command::new("hostname").arg("-s").output()?.stdout)?
         .trim()
         .to_string();
@@ -513,8 +562,8 @@ fn write_config(tmp: &Path, cpus: usize) -> anyhow::Result<PathBuf> {
     let conf = format!(
         "ClusterName=slurmcheck\n\
          SlurmctldHost={host}\n\
-         SlurmctldPort=16817\n\
-         SlurmdPort=16818\n\
+         SlurmctldPort={ctld_port}\n\
+         SlurmdPort={slurmd_port}\n\
          SlurmUser=root\n\
          SlurmdUser=root\n\
          AuthType=auth/munge\n\
@@ -569,6 +618,15 @@ fn start_daemons(daemons: &mut Daemons, tmp: &Path, conf: &Path) -> anyhow::Resu
     )?;
     println!("slurm-check: started munged (pid {pid})");
     wait_until("munged's socket", 20, daemons, || Ok(socket.exists()))?;
+    // Free when picked; say so if another process has taken one since.
+    for (name, key, port) in &daemons.ports {
+        if port_taken(*port) {
+            return Err(anyhow!(
+                "{name}'s port {port} ({key} in slurm.conf), free a moment ago, is taken by \
+                 another process now; run the check again"
+            ));
+        }
+    }
     for (name, log) in [("slurmctld", "slurmctld.out"), ("slurmd", "slurmd.out")] {
         let mut cmd = Command::new(which(name).unwrap_or(name.into()));
         cmd.arg("-D").env("SLURM_CONF", conf);
@@ -766,6 +824,23 @@ mod tests {
             without_own_name(spec),
             "scenarios = [\"a\"]\n[grid]\nname = [1]\n"
         );
+    }
+
+    /// The two ports differ, and each can be listened on (on 127.0.0.1 and on every
+    /// address) once the picker returns; a port held by another listener is seen as taken.
+    #[test]
+    fn the_port_picker_gives_two_distinct_free_ports() {
+        let (a, b) = free_ports().unwrap();
+        println!("picked ports {a} and {b}");
+        assert_ne!(a, b);
+        for port in [a, b] {
+            assert_ne!(port, 0);
+            drop(TcpListener::bind((Ipv4Addr::LOCALHOST, port)).unwrap());
+            assert!(!port_taken(port), "port {port} is free");
+        }
+        let held = TcpListener::bind((Ipv4Addr::LOCALHOST, a)).unwrap();
+        assert!(port_taken(a), "port {a} is held by `held`");
+        drop(held);
     }
 
     #[test]

@@ -67,7 +67,14 @@ pub fn run(
     jobs: Option<usize>,
 ) -> Result<(String, Vec<PathBuf>), SweepError> {
     let plan = sweep::spec::load(spec)?;
+    let (out, _lock) = crate::output::folder::claim(
+        out,
+        "convergence",
+        crate::output::folder::Replace::forced(force),
+    )?;
+    let out = out.as_path();
     let mut opts = Options::new(out);
+    opts.replace = crate::output::folder::Replace::Any;
     opts.force = force;
     opts.jobs = jobs;
     opts.progress = true;

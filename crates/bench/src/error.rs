@@ -52,6 +52,30 @@ pub enum Error {
         #[source]
         source: controllers::ControllerError,
     },
+    /// An output folder that must not be written: a folder this project did not write
+    /// (without `--force`), the working folder, a folder above it, a root, a file.
+    #[error("{}: refusing to write results here: {reason}", path.display())]
+    OutputRefused {
+        /// The folder named.
+        path: PathBuf,
+        /// Why it is refused, and what to do instead.
+        reason: String,
+    },
+    /// Another process is writing the output folder (it holds the folder's lock).
+    #[error(
+        "{}: another run{} is writing this folder (lock {}); wait for it to end or name another folder",
+        folder.display(),
+        holder.map(|p| format!(" (pid {p})")).unwrap_or_default(),
+        lock_file.display()
+    )]
+    Locked {
+        /// The folder.
+        folder: PathBuf,
+        /// Its lock file.
+        lock_file: PathBuf,
+        /// The pid the lock file names, when it names one.
+        holder: Option<u32>,
+    },
     /// A results file or folder could not be written.
     #[error("{}: {message}", path.display())]
     Output {
@@ -72,6 +96,14 @@ impl Error {
             // type carries no kind to match on.
             Error::Scenario { message, .. } => message.contains("unknown field"),
             _ => false,
+        }
+    }
+
+    /// An output folder refused for `reason`.
+    pub fn refused(path: impl Into<PathBuf>, reason: impl Into<String>) -> Error {
+        Error::OutputRefused {
+            path: path.into(),
+            reason: reason.into(),
         }
     }
 

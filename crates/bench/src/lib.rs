@@ -50,13 +50,41 @@ pub fn run_and_write(
     run_loaded_and_write(&ls, out, progress)
 }
 
-/// As [`run_and_write`], for a scenario already loaded (e.g. with overrides).
+/// As [`run_and_write`], for a scenario already loaded (e.g. with overrides). An existing
+/// `out` is replaced only when this project wrote it (see [`output::folder`]).
 pub fn run_loaded_and_write(
     ls: &scenario::LoadedScenario,
     out: Option<&Path>,
     progress: Option<&indicatif::ProgressBar>,
 ) -> Result<(PathBuf, metrics::Summary), Error> {
-    let out = out
+    let dest = Destination {
+        path: out,
+        replace: output::folder::Replace::IfMarked,
+        writers: output::Writers::Anyone,
+    };
+    run_loaded_and_write_to(ls, &dest, progress)
+}
+
+/// Where a run's results folder goes, and what may be replaced there.
+#[derive(Debug, Clone, Copy)]
+pub struct Destination<'a> {
+    /// The folder (default `results/NAME/`).
+    pub path: Option<&'a Path>,
+    /// Which existing folder may be replaced.
+    pub replace: output::folder::Replace,
+    /// Whether the caller already holds the folder around it.
+    pub writers: output::Writers,
+}
+
+/// As [`run_loaded_and_write`], into `dest`. The destination is checked and locked before
+/// the simulation starts.
+pub fn run_loaded_and_write_to(
+    ls: &scenario::LoadedScenario,
+    dest: &Destination<'_>,
+    progress: Option<&indicatif::ProgressBar>,
+) -> Result<(PathBuf, metrics::Summary), Error> {
+    let out = dest
+        .path
         .map(Path::to_path_buf)
         .unwrap_or_else(|| scenario::project_root().join("results").join(&ls.name));
     if let Some(pb) = progress {
@@ -65,7 +93,7 @@ pub fn run_loaded_and_write(
     }
     // The ticks stream into the staging folder's time series, the metrics and the plot's
     // bounded buffer: memory does not grow with the run's length.
-    let staging = output::Staging::new(&out)?;
+    let staging = output::Staging::new(&out, dest.replace, dest.writers)?;
     let mut timeseries = output::TickCsv::create(&staging.file("timeseries.csv"))?;
     let mut plotted = plot::PlotTicks::default();
     let mut frames = frames::FrameCapture::create(staging.dir())?;
@@ -98,6 +126,6 @@ pub fn run_loaded_and_write(
         let f = staging.file("coupling_model.json");
         std::fs::write(&f, model).map_err(|e| Error::output(&f, e))?;
     }
-    let dir = staging.commit()?;
+    let dir = staging.commit("run")?;
     Ok((dir, result.summary))
 }

@@ -22,9 +22,14 @@ enum Cmd {
     Run {
         /// Scenario name (scenarios/NAME.toml) or path; the default scenario when absent.
         scenario: Option<String>,
-        /// Results folder (default results/NAME/).
+        /// Results folder (default results/NAME/). An existing folder is replaced only when
+        /// this benchmark wrote it (it holds run.json) or it is empty.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace the --out folder even though this benchmark did not write it (never the
+        /// working folder, a folder above it, or a root).
+        #[arg(long)]
+        force: bool,
         /// Set one scenario field for this run, as if written in the file:
         /// `--set wiping.k_c=0.05 --set surface.tilt_deg=25` (validated like the file).
         #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = bench::scenario::parse_set)]
@@ -36,7 +41,8 @@ enum Cmd {
     Sweep {
         /// Sweep spec: a name under scenarios/sweeps/ or a path.
         spec: String,
-        /// Redo cells that are already finished.
+        /// Redo cells that are already finished, and write into an existing --out folder
+        /// this benchmark did not write.
         #[arg(long)]
         force: bool,
         /// Run only slice I of N (I from 0), e.g. --shard 0/4; writes summary.shard-I-of-N.csv.
@@ -66,9 +72,15 @@ enum Cmd {
     /// The regression gate: run the suite and compare with the baseline under its
     /// tolerances; exits non-zero when a metric got worse or a cell fails.
     Regress {
-        /// Rewrite the baseline's summary.csv from this run instead of comparing.
-        #[arg(long)]
+        /// Rewrite the baseline's summary.csv (the means over the tolerances' seeds) and
+        /// spread.csv (each value's seed-to-seed standard deviation) from this run instead of
+        /// comparing.
+        #[arg(long, conflicts_with = "sensitivity")]
         update: bool,
+        /// Show how sensitive the gate is instead of comparing: every suite cell run with
+        /// its gains cut by 10, 25 and 50 %, each judged alone against the baseline.
+        #[arg(long)]
+        sensitivity: bool,
         /// Baseline folder (summary.csv, tolerances.toml; default results/baseline/).
         #[arg(long)]
         baseline: Option<PathBuf>,
@@ -78,6 +90,9 @@ enum Cmd {
         /// Where the suite's cells are written (default results/regress/).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Write into an existing --out folder this benchmark did not write.
+        #[arg(long)]
+        force: bool,
         /// Worker threads (default: all cores).
         #[arg(long)]
         jobs: Option<usize>,
@@ -147,6 +162,9 @@ enum Cmd {
         /// Output folder (default results/compare-gains/).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Write into an existing --out folder this benchmark did not write.
+        #[arg(long)]
+        force: bool,
         /// Worker threads (default: all cores).
         #[arg(long)]
         jobs: Option<usize>,
@@ -155,6 +173,10 @@ enum Cmd {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    exit_with_parent();
+    if let Err(e) = bench::output::folder::install_signal_cleanup() {
+        eprintln!("warning: no clean-up on interruption: {e}");
+    }
     match cli.command {
         Cmd::Sweep {
             spec,
@@ -188,20 +210,68 @@ fn main() -> ExitCode {
                 out.unwrap_or_else(|| bench::scenario::project_root().join("results/convergence"));
             print_written(bench::convergence::run(&spec, &out, force, jobs))
         }
-        Cmd::CompareGains { spec, out, jobs } => compare_gains_cmd(spec, out, jobs),
+        Cmd::CompareGains {
+            spec,
+            out,
+            force,
+            jobs,
+        } => compare_gains_cmd(spec, out, force, jobs),
         Cmd::Regress {
             update,
+            sensitivity,
             baseline,
             suite,
             out,
+            force,
             jobs,
-        } => regress_cmd(update, baseline, suite, out, jobs),
-        Cmd::Run { scenario, out, set } => run_cmd(scenario, out, &set),
+        } => {
+            let mut paths = bench::sweep::regress::Paths::resolve(baseline, suite, out);
+            paths.replace = bench::output::folder::Replace::forced(force);
+            if sensitivity {
+                print_written(
+                    bench::sweep::regress::sensitivity::run(&paths, &[0.9, 0.75, 0.5], jobs)
+                        .map(|(_, t)| (t, Vec::new())),
+                )
+            } else {
+                regress_cmd(update, &paths, jobs)
+            }
+        }
+        Cmd::Run {
+            scenario,
+            out,
+            force,
+            set,
+        } => run_cmd(scenario, out, force, &set),
         Cmd::Perf {
             scenario,
             sweep_cells,
         } => perf_cmd(scenario, sweep_cells),
     }
+}
+
+/// Started by `cargo xtask` (which names itself in `BENCH_EXIT_WITH_PARENT`), asks the
+/// kernel to send SIGTERM when the xtask dies, however it dies, so no run goes on as an
+/// orphan beside a rerun; exits at once when the xtask is already gone.
+fn exit_with_parent() {
+    let Some(parent) = std::env::var("BENCH_EXIT_WITH_PARENT")
+        .ok()
+        .and_then(|v| v.parse::<i32>().ok())
+    else {
+        return;
+    };
+    #[cfg(target_os = "linux")]
+    {
+        use rustix::process::{getppid, set_parent_process_death_signal};
+        if let Err(e) = set_parent_process_death_signal(Some(rustix::process::Signal::TERM)) {
+            eprintln!("warning: this run will not end with `cargo xtask`: {e}");
+        }
+        if getppid().map(|p| p.as_raw_nonzero().get()) != Some(parent) {
+            eprintln!("error: `cargo xtask` (pid {parent}) ended before this run started");
+            std::process::exit(143);
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = parent;
 }
 
 /// `bench robustness`: runs the robustness sweep and prints its table.
@@ -282,7 +352,12 @@ fn report_cmd(
 }
 
 /// `bench compare-gains`: runs the comparison and prints its table.
-fn compare_gains_cmd(spec: Option<PathBuf>, out: Option<PathBuf>, jobs: Option<usize>) -> ExitCode {
+fn compare_gains_cmd(
+    spec: Option<PathBuf>,
+    out: Option<PathBuf>,
+    force: bool,
+    jobs: Option<usize>,
+) -> ExitCode {
     use bench::sweep::compare_gains as cg;
     let spec = spec.unwrap_or_else(cg::default_spec);
     let out = out.unwrap_or_else(|| {
@@ -292,7 +367,10 @@ fn compare_gains_cmd(spec: Option<PathBuf>, out: Option<PathBuf>, jobs: Option<u
     });
     print_written(
         cg::load(&spec)
-            .and_then(|c| cg::run(&c, &out, jobs, true))
+            .and_then(|c| {
+                let replace = bench::output::folder::Replace::forced(force);
+                cg::run(&c, &out, jobs, true, replace)
+            })
             .map(|r| (r.markdown, r.files)),
     )
 }
@@ -300,13 +378,10 @@ fn compare_gains_cmd(spec: Option<PathBuf>, out: Option<PathBuf>, jobs: Option<u
 /// `bench regress`: runs the regression gate (or updates the baseline).
 fn regress_cmd(
     update: bool,
-    baseline: Option<PathBuf>,
-    suite: Option<PathBuf>,
-    out: Option<PathBuf>,
+    paths: &bench::sweep::regress::Paths,
     jobs: Option<usize>,
 ) -> ExitCode {
-    let paths = bench::sweep::regress::Paths::resolve(baseline, suite, out);
-    match bench::sweep::regress::run(&paths, update, jobs, true) {
+    match bench::sweep::regress::run(paths, update, jobs, true) {
         Ok((outcome, text)) => {
             print!("{text}");
             if outcome.failures() == 0 {
@@ -356,6 +431,7 @@ fn perf_cmd(scenario: Option<String>, sweep_cells: usize) -> ExitCode {
 fn run_cmd(
     scenario: Option<String>,
     out: Option<PathBuf>,
+    force: bool,
     set: &[bench::scenario::Override],
 ) -> ExitCode {
     let arg = scenario.unwrap_or_else(|| bench::DEFAULT_SCENARIO.to_string());
@@ -378,7 +454,12 @@ fn run_cmd(
             .expect("valid template")
             .progress_chars("=> "),
     );
-    match bench::run_loaded_and_write(&ls, out.as_deref(), Some(&pb)) {
+    let dest = bench::Destination {
+        path: out.as_deref(),
+        replace: bench::output::folder::Replace::forced(force),
+        writers: bench::output::Writers::Anyone,
+    };
+    match bench::run_loaded_and_write_to(&ls, &dest, Some(&pb)) {
         Ok((dir, s)) => {
             pb.finish_and_clear();
             print_summary(&file, &dir, &s);
@@ -410,6 +491,18 @@ fn check_set_on_shipped(set: &[bench::scenario::Override]) -> Result<(), String>
 
 /// Says that scenario `arg` (resolved to `file`) does not exist, listing the shipped ones.
 fn no_such_scenario(arg: &str, file: &Path) -> ExitCode {
+    // A file that is there but cannot be read (a symbolic-link loop, no permission) says so.
+    match std::fs::metadata(file) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            eprintln!("error: scenario `{arg}`: {}: {e}", file.display());
+            return ExitCode::FAILURE;
+        }
+        Ok(m) if !m.is_file() => {
+            eprintln!("error: scenario `{arg}`: {} is not a file", file.display());
+            return ExitCode::FAILURE;
+        }
+        _ => {}
+    }
     let dir = bench::scenario::project_root().join("scenarios");
     let mut names: Vec<String> = std::fs::read_dir(&dir)
         .map(|d| {
@@ -510,6 +603,7 @@ fn sweep_cmd(
         shard,
         jobs,
         progress: true,
+        replace: bench::output::folder::Replace::forced(force),
     };
     match sweep::run(&plan, &opts) {
         Ok(r) => {

@@ -73,6 +73,20 @@ pub fn wiping(ls: &LoadedScenario, w: &WipingConfig, robot: RobotInfo) -> Result
         path: path.to_path_buf(),
         message: e.to_string(),
     };
+    if let (Some((path, _)), Method::Ccdmp | Method::FixedOffset | Method::WorldDmpForce) =
+        (&learned, w.method)
+    {
+        return Err(Error::Input {
+            scenario: ls.file.clone(),
+            field: "wiping.coupling_model_in",
+            path: path.to_path_buf(),
+            message: format!(
+                "method `{}` learns no coupling, so this file would be ignored; remove the field, \
+                 or choose `ccdmp_lwpr` (an LWPR model) or `phase_ilc` (a phase table)",
+                w.method
+            ),
+        });
+    }
     let controller: Box<dyn Controller + Send> = match w.method {
         Method::CcdmpLwpr => {
             let memory = match &learned {

@@ -17,7 +17,7 @@ pub use accumulator::{Accumulator, RunMetrics};
 
 /// One run's summary, as written to `summary.csv` (one header, one row). Wiping-only
 /// columns are NaN for a press scenario.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Default, Serialize, PartialEq)]
 pub struct Summary {
     /// Scenario name.
     pub scenario: String,
@@ -104,6 +104,22 @@ pub struct Summary {
     pub wall_time_s: f64,
     /// Why the run stopped early; empty when it completed.
     pub stopped_reason: String,
+}
+
+impl Summary {
+    /// The columns of `summary.csv`, in order.
+    pub fn columns() -> Vec<String> {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.serialize(Summary::default())
+            .expect("a summary serializes to CSV");
+        let bytes = w.into_inner().expect("writing to memory cannot fail");
+        let mut r = csv::Reader::from_reader(bytes.as_slice());
+        r.headers()
+            .expect("the header just written")
+            .iter()
+            .map(str::to_string)
+            .collect()
+    }
 }
 
 /// One period of one execution, as written to `periods.csv`.

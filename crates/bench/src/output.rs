@@ -11,6 +11,8 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 
+pub mod folder;
+
 /// Writes `rows` as CSV with a header into `path`.
 pub fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<()> {
     let mut w = csv::Writer::from_path(path).map_err(|e| Error::output(path, e))?;
@@ -88,27 +90,54 @@ impl crate::record::RecordSink for TickCsv {
     }
 }
 
-/// A results folder being written.
+/// A results folder being written: a staging folder beside the destination, renamed
+/// into place by [`commit`](Staging::commit). The destination is checked before anything
+/// runs ([`folder::check_destination`]) and, unless the caller holds the folder it lies in,
+/// locked (`.NAME.lock` beside it) for as long as the staging lives.
 pub struct Staging {
     staging: PathBuf,
     dest: PathBuf,
+    _lock: Option<folder::FolderLock>,
+}
+
+/// Who else may write a destination.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Writers {
+    /// Anyone: take the destination's own lock (`.NAME.lock` beside it).
+    Anyone,
+    /// No one: the caller holds the lock of the folder the destination lies in (a sweep
+    /// writing its cells).
+    CallerHoldsParent,
 }
 
 impl Staging {
-    /// Starts writing the folder `dest` (created with its parents at commit).
-    pub fn new(dest: &Path) -> Result<Staging> {
-        let parent = dest.parent().unwrap_or(Path::new("."));
+    /// Starts writing the folder `dest` (created with its parents at commit); refuses a
+    /// destination `replace` does not allow, or one another process is writing. Recovers
+    /// earlier results a commit interrupted between its two renames left aside, and removes
+    /// what interrupted runs left.
+    pub fn new(dest: &Path, replace: folder::Replace, writers: Writers) -> Result<Staging> {
+        let dest = folder::resolve(dest)?;
+        folder::check_destination(&dest, replace)?;
+        let parent = dest.parent().expect("a checked destination is not a root");
         fs::create_dir_all(parent).map_err(|e| Error::output(parent, e))?;
         let name = dest
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "results".into());
+            .expect("a resolved path ends in a name");
+        let lock = match writers {
+            Writers::Anyone => Some(folder::lock(&parent.join(format!(".{name}.lock")), &dest)?),
+            Writers::CallerHoldsParent => None,
+        };
+        recover_set_aside(parent, &name, &dest)?;
+        folder::remove_leftovers(parent, &name)?;
         let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
         let _ = fs::remove_dir_all(&staging);
         fs::create_dir_all(&staging).map_err(|e| Error::output(&staging, e))?;
+        folder::register_staging(&staging);
         Ok(Staging {
             staging,
-            dest: dest.to_path_buf(),
+            dest,
+            _lock: lock,
         })
     }
 
@@ -122,19 +151,24 @@ impl Staging {
         self.staging.join(name)
     }
 
-    /// Moves the staging folder into place, replacing an older `dest`.
-    pub fn commit(self) -> Result<PathBuf> {
-        let old = self.staging.with_extension("old");
-        if old.exists() {
-            // Left by a commit interrupted between its two renames: recover it.
-            if self.dest.exists() {
-                let _ = fs::remove_dir_all(&old);
-            } else {
-                let _ = fs::rename(&old, &self.dest);
-            }
-        }
+    /// Marks the staging folder as this project's ([`folder::MARKER`]), then moves it into
+    /// place, replacing an older `dest`.
+    pub fn commit(self, kind: &str) -> Result<PathBuf> {
+        folder::write_marker(&self.staging, kind)?;
+        let old = self.staging.with_file_name(format!(
+            "{}.old",
+            self.staging
+                .file_name()
+                .expect("a staging folder has a name")
+                .to_string_lossy()
+        ));
         if self.dest.exists() {
-            fs::rename(&self.dest, &old).map_err(|e| Error::output(&self.dest, e))?;
+            fs::rename(&self.dest, &old).map_err(|e| {
+                Error::output(
+                    &self.dest,
+                    format!("could not move the earlier results aside: {e}"),
+                )
+            })?;
         }
         if let Err(e) = fs::rename(&self.staging, &self.dest) {
             // Put the earlier results back where they were.
@@ -143,14 +177,60 @@ impl Staging {
             }
             return Err(Error::output(&self.dest, e));
         }
-        let _ = fs::remove_dir_all(&old);
+        folder::unregister_staging(&self.staging);
+        if old.exists() {
+            if let Err(e) = fs::remove_dir_all(&old) {
+                eprintln!(
+                    "warning: the new results are in {}, but the earlier ones at {} could not be                      removed: {e}",
+                    self.dest.display(),
+                    old.display()
+                );
+            }
+        }
         Ok(self.dest.clone())
     }
+}
+
+/// Puts back earlier results of `dest` that an interrupted commit left aside
+/// (`.NAME.partial-PID.old`, or `.NAME.old` of older builds) when `dest` is gone.
+fn recover_set_aside(parent: &Path, name: &str, dest: &Path) -> Result<()> {
+    let legacy = parent.join(format!(".{name}.old"));
+    if dest.exists() {
+        if legacy.is_dir() {
+            fs::remove_dir_all(&legacy).map_err(|e| {
+                Error::output(
+                    &legacy,
+                    format!("left by an interrupted run and cannot be removed: {e}"),
+                )
+            })?;
+        }
+        return Ok(());
+    }
+    let prefix = format!(".{name}.partial-");
+    let candidates = fs::read_dir(parent)
+        .map_err(|e| Error::output(parent, e))?
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| {
+            let n = p.file_name().map(|n| n.to_string_lossy().into_owned());
+            n.is_some_and(|n| n.starts_with(&prefix) && n.ends_with(".old"))
+        })
+        .chain(std::iter::once(legacy).filter(|p| p.is_dir()));
+    if let Some(old) = candidates.into_iter().next() {
+        fs::rename(&old, dest).map_err(|e| {
+            Error::output(
+                &old,
+                format!("earlier results set aside here could not be put back: {e}"),
+            )
+        })?;
+    }
+    Ok(())
 }
 
 impl Drop for Staging {
     fn drop(&mut self) {
         // Not committed: leave no half-written folder behind.
         let _ = fs::remove_dir_all(&self.staging);
+        folder::unregister_staging(&self.staging);
     }
 }

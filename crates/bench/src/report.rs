@@ -189,7 +189,12 @@ pub fn run(
             path: scenario::project_root().join("scenarios"),
             message: format!("the transfer source scenario {TRANSFER_SOURCE} is missing"),
         })?;
+    let (out, _lock) =
+        crate::output::folder::claim(out, "report", crate::output::folder::Replace::forced(force))?;
+    let out = out.as_path();
     let mut opts = Options::new(out.join("stage-scenarios"));
+    // The report holds its folder; its stages are its own.
+    opts.replace = crate::output::folder::Replace::Any;
     opts.force = force;
     opts.jobs = jobs;
     opts.progress = true;

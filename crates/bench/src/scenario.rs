@@ -493,12 +493,21 @@ fn resolved(file: &Path, scenario: Scenario) -> Result<LoadedScenario, Error> {
     ];
     for (path, field) in must_exist {
         if let Some(p) = path {
-            if !p.is_file() {
+            // The real cause: missing, a symbolic-link loop, no permission, a folder.
+            let problem = match std::fs::metadata(p) {
+                Ok(m) if m.is_file() => None,
+                Ok(_) => Some("is not a file".to_string()),
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                    Some("does not exist".to_string())
+                }
+                Err(e) => Some(format!("cannot be read: {e}")),
+            };
+            if let Some(message) = problem {
                 return Err(Error::Input {
                     scenario: file.to_path_buf(),
                     field,
                     path: p.clone(),
-                    message: "does not exist".into(),
+                    message,
                 });
             }
         }
@@ -844,7 +853,9 @@ pub const MAX_RECORDED_TICKS: f64 = 2e6;
 
 /// `Ok` when `v` is a positive finite number, else an error naming `field`.
 fn positive(v: f64, field: &str) -> Result<(), String> {
-    if v > 0.0 && v.is_finite() {
+    if !v.is_finite() {
+        Err(format!("field `{field}` must be a finite number (got {v})"))
+    } else if v > 0.0 {
         Ok(())
     } else {
         Err(format!(
@@ -855,7 +866,9 @@ fn positive(v: f64, field: &str) -> Result<(), String> {
 
 /// `Ok` when `v` is zero or a positive finite number, else an error naming `field`.
 fn non_negative(v: f64, field: &str) -> Result<(), String> {
-    if v >= 0.0 && v.is_finite() {
+    if !v.is_finite() {
+        Err(format!("field `{field}` must be a finite number (got {v})"))
+    } else if v >= 0.0 {
         Ok(())
     } else {
         Err(format!(

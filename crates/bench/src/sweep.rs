@@ -34,6 +34,7 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 
+use crate::output::folder::{self, Replace};
 use crate::scenario::{self, Override};
 pub use error::SweepError;
 pub use table::Table;
@@ -190,6 +191,8 @@ pub struct Options {
     pub jobs: Option<usize>,
     /// Show a progress bar on stderr (when it is a terminal).
     pub progress: bool,
+    /// Which existing `out` may be written into (`--force`: one this project did not write).
+    pub replace: Replace,
 }
 
 impl Options {
@@ -201,6 +204,7 @@ impl Options {
             shard: None,
             jobs: None,
             progress: false,
+            replace: Replace::IfMarked,
         }
     }
 }
@@ -244,7 +248,13 @@ fn run_cell(cell: &Cell, cells_dir: &Path) -> Outcome {
         ls.name = cell.scenario.clone();
         let inputs = cell_inputs(cell)?;
         let dir = cells_dir.join(&cell.id);
-        crate::run_loaded_and_write(&ls, Some(&dir), None)?;
+        // The sweep holds its folder, and a cell's folder is the sweep's own to replace.
+        let dest = crate::Destination {
+            path: Some(&dir),
+            replace: crate::output::folder::Replace::Any,
+            writers: crate::output::Writers::CallerHoldsParent,
+        };
+        crate::run_loaded_and_write_to(&ls, &dest, None)?;
         // Recorded after the results are in place: an interruption in between only means
         // the cell runs again.
         let tmp = dir.join(format!(".{CELL_INPUTS}.partial"));
@@ -262,18 +272,6 @@ fn run_cell(cell: &Cell, cells_dir: &Path) -> Outcome {
                 .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
                 .unwrap_or_else(|| "unknown panic".into());
             Outcome::Error(format!("panicked: {msg}"))
-        }
-    }
-}
-
-/// Removes staging folders an interrupted run left for `id` (`.ID.partial-PID[.old]`).
-fn remove_stale_staging(cells_dir: &Path, id: &str) {
-    let prefix = format!(".{id}.partial-");
-    if let Ok(entries) = std::fs::read_dir(cells_dir) {
-        for e in entries.flatten() {
-            if e.file_name().to_string_lossy().starts_with(&prefix) {
-                let _ = std::fs::remove_dir_all(e.path());
-            }
         }
     }
 }
@@ -313,15 +311,86 @@ fn cell_inputs(cell: &Cell) -> Result<String, SweepError> {
     Ok(s)
 }
 
+/// Why a cell is not finished: it must run (again).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Unfinished {
+    /// It has no results yet.
+    NotRun,
+    /// Its results were computed from another build, scenario text or overrides.
+    Stale,
+    /// Its results cannot be trusted: the reason (a summary that does not parse, a column
+    /// missing or empty, a value that is not a number).
+    Unreadable(String),
+}
+
 /// Whether a cell's results folder is complete and was computed from the cell's current
-/// inputs (a cell whose build, scenario file or overrides changed since is run again).
-pub fn is_finished(cells_dir: &Path, cell: &Cell) -> bool {
+/// inputs: `Ok` with its summary, or why it must run again. A summary counts only when it
+/// parses, has the runner's columns, one row and a value in each column (a number in each
+/// numeric one; `NaN` is a value).
+pub fn check_finished(cells_dir: &Path, cell: &Cell) -> Result<Table, Unfinished> {
     let dir = cells_dir.join(&cell.id);
-    if !dir.join("summary.csv").is_file() {
-        return false;
+    let file = dir.join("summary.csv");
+    if !file.is_file() {
+        return Err(Unfinished::NotRun);
     }
+    let table = read_cell_summary(&file).map_err(Unfinished::Unreadable)?;
     let recorded = std::fs::read_to_string(dir.join(CELL_INPUTS)).ok();
-    matches!((recorded, cell_inputs(cell)), (Some(r), Ok(now)) if r == now)
+    match (recorded, cell_inputs(cell)) {
+        (Some(r), Ok(now)) if r == now => Ok(table),
+        _ => Err(Unfinished::Stale),
+    }
+}
+
+/// Whether a cell is finished (see [`check_finished`]).
+pub fn is_finished(cells_dir: &Path, cell: &Cell) -> bool {
+    check_finished(cells_dir, cell).is_ok()
+}
+
+/// Reads a cell's `summary.csv`, refusing one that is not a complete runner summary.
+fn read_cell_summary(file: &Path) -> Result<Table, String> {
+    let t = Table::read(file).map_err(|e| format!("summary.csv does not parse: {e}"))?;
+    let expected = crate::metrics::Summary::columns();
+    if t.header != expected {
+        let missing: Vec<&str> = expected
+            .iter()
+            .filter(|c| !t.header.contains(c))
+            .map(String::as_str)
+            .collect();
+        let unknown: Vec<&str> = t
+            .header
+            .iter()
+            .filter(|c| !expected.contains(c))
+            .map(String::as_str)
+            .collect();
+        return Err(format!(
+            "summary.csv does not have the runner's columns (missing: {}; unknown: {})",
+            if missing.is_empty() {
+                "none".into()
+            } else {
+                missing.join(", ")
+            },
+            if unknown.is_empty() {
+                "none".into()
+            } else {
+                unknown.join(", ")
+            },
+        ));
+    }
+    if t.rows.len() != 1 {
+        return Err(format!("summary.csv has {} rows, not 1", t.rows.len()));
+    }
+    for (col, value) in t.header.iter().zip(&t.rows[0]) {
+        let text_column = col == "scenario" || col == "stopped_reason";
+        if value.is_empty() && col != "stopped_reason" {
+            return Err(format!("summary.csv: column `{col}` is empty"));
+        }
+        if !text_column && value.parse::<f64>().is_err() {
+            return Err(format!(
+                "summary.csv: column `{col}` holds `{value}`, not a number"
+            ));
+        }
+    }
+    Ok(t)
 }
 
 /// Runs the plan's cells (those of `opts.shard`) that are not finished (all with
@@ -334,16 +403,22 @@ pub fn run(plan: &Plan, opts: &Options) -> Result<Report, SweepError> {
         .iter()
         .filter(|c| opts.shard.is_none_or(|s| s.contains(c.index)))
         .collect();
-    let cells_dir = opts.out.join("cells");
+    // One writer per folder: held until the summary is written.
+    let (out, _lock) = folder::claim(&opts.out, "sweep", opts.replace)?;
+    let cells_dir = out.join("cells");
     std::fs::create_dir_all(&cells_dir).map_err(|e| SweepError::io(&cells_dir, e))?;
-    let todo: Vec<&Cell> = cells
-        .iter()
-        .copied()
-        .filter(|c| {
-            remove_stale_staging(&cells_dir, &c.id);
-            opts.force || !is_finished(&cells_dir, c)
-        })
-        .collect();
+    folder::remove_leftovers(&cells_dir, "")?;
+    let mut todo: Vec<&Cell> = Vec::new();
+    for c in cells.iter().copied() {
+        match check_finished(&cells_dir, c) {
+            Ok(_) if !opts.force => {}
+            Err(Unfinished::Unreadable(why)) => {
+                eprintln!("  cell {}: runs again: {why}", c.id);
+                todo.push(c);
+            }
+            _ => todo.push(c),
+        }
+    }
 
     let pb = if opts.progress {
         ProgressBar::with_draw_target(Some(todo.len() as u64), ProgressDrawTarget::stderr())
@@ -396,7 +471,7 @@ pub fn run(plan: &Plan, opts: &Options) -> Result<Report, SweepError> {
         .collect();
 
     let table = build_table(plan, &cells, &cells_dir, &errors)?;
-    let summary_file = opts.out.join(match opts.shard {
+    let summary_file = out.join(match opts.shard {
         Some(s) => s.file_name(),
         None => "summary.csv".into(),
     });
@@ -415,7 +490,7 @@ pub fn run(plan: &Plan, opts: &Options) -> Result<Report, SweepError> {
 
 /// The stopped reason in a finished cell's summary, if it stopped early.
 fn summary_failure(cells_dir: &Path, id: &str) -> Option<String> {
-    let t = Table::read(&cells_dir.join(id).join("summary.csv")).ok()?;
+    let t = read_cell_summary(&cells_dir.join(id).join("summary.csv")).ok()?;
     let r = t.get(0, "stopped_reason")?;
     (!r.is_empty()).then(|| r.to_string())
 }
@@ -452,12 +527,8 @@ fn build_table(
         let t = if errors.contains_key(&c.id) {
             None
         } else {
-            let f = cells_dir.join(&c.id).join("summary.csv");
-            if f.is_file() {
-                Some(Table::read(&f)?)
-            } else {
-                None
-            }
+            // A cell counts only with a summary that reads as complete.
+            read_cell_summary(&cells_dir.join(&c.id).join("summary.csv")).ok()
         };
         if let Some(t) = &t {
             for h in &t.header {

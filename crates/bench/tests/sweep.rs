@@ -430,7 +430,14 @@ settle_time_s = 1.0
     let c = sweep::compare_gains::load(&spec).unwrap();
     assert_eq!(c.plan.cells.len(), 4);
     let out = dir.path().join("out");
-    let r = sweep::compare_gains::run(&c, &out, Some(2), false).unwrap();
+    let r = sweep::compare_gains::run(
+        &c,
+        &out,
+        Some(2),
+        false,
+        bench::output::folder::Replace::IfMarked,
+    )
+    .unwrap();
     assert_eq!(r.rmse_metric, "force_rmse");
     let rmse = |g: &str, d: f64| {
         r.points

@@ -23,9 +23,32 @@ pub enum DemonstrationError {
         /// What went wrong.
         message: String,
     },
+    /// A value that is NaN or infinite: its 1-based line and column, the column's name
+    /// when the file has a header, and the text.
+    NonFinite {
+        /// 1-based line number in the input.
+        line: usize,
+        /// 1-based column number.
+        column: usize,
+        /// The header's name of the column, if the input has a header.
+        name: Option<String>,
+        /// The text found.
+        value: String,
+    },
+    /// The input is larger than [`MAX_ROWS`] rows or [`MAX_BYTES`] bytes.
+    TooLarge(String),
     /// Reading the file failed.
     Io(String),
 }
+
+/// The most samples a demonstration may have: 10⁶, a thousand seconds at 1 kHz, far
+/// beyond the few periods one demonstration of wiping holds (the shipped ones have 1 000
+/// to 2 000).
+pub const MAX_ROWS: usize = 1_000_000;
+
+/// The largest demonstration file read (bytes): 128 MiB, room for [`MAX_ROWS`] rows of
+/// four numbers at full precision. A larger file is refused before it is read.
+pub const MAX_BYTES: u64 = 128 * 1024 * 1024;
 
 impl fmt::Display for DemonstrationError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -33,6 +56,22 @@ impl fmt::Display for DemonstrationError {
             Self::TooFewSamples(n) => write!(f, "demonstration needs at least 3 samples, got {n}"),
             Self::NonIncreasingTime(i) => write!(f, "timestamp {i} is not after its predecessor"),
             Self::Parse { line, message } => write!(f, "line {line}: {message}"),
+            Self::NonFinite {
+                line,
+                column,
+                name,
+                value,
+            } => {
+                let name = name
+                    .as_ref()
+                    .map(|n| format!(" (`{n}`)"))
+                    .unwrap_or_default();
+                write!(
+                    f,
+                    "line {line}, column {column}{name}: `{value}` is not a finite number"
+                )
+            }
+            Self::TooLarge(what) => write!(f, "{what}"),
             Self::Io(m) => write!(f, "io error: {m}"),
         }
     }
@@ -107,6 +146,24 @@ impl Demonstration {
     /// `dims × samples` matrix of positions.
     pub fn new(times: Vec<f64>, positions: DMatrix<f64>) -> Result<Self, DemonstrationError> {
         check_times(&times)?;
+        if times.len() > MAX_ROWS {
+            return Err(DemonstrationError::TooLarge(format!(
+                "{} samples, more than the limit of {MAX_ROWS}",
+                times.len()
+            )));
+        }
+        if let Some(k) = positions.iter().position(|v| !v.is_finite()) {
+            let dims = positions.nrows().max(1);
+            return Err(DemonstrationError::Parse {
+                line: 0,
+                message: format!(
+                    "sample {}, dimension {}: {} is not a finite number",
+                    k / dims,
+                    k % dims,
+                    positions[k]
+                ),
+            });
+        }
         if positions.ncols() != times.len() {
             return Err(DemonstrationError::Parse {
                 line: 0,
@@ -141,6 +198,7 @@ impl Demonstration {
         let mut data: Vec<f64> = Vec::new();
         let mut dims: Option<usize> = None;
         let mut first_content_line = true;
+        let mut header: Option<Vec<String>> = None;
         for (idx, raw) in text.lines().enumerate() {
             let line = raw.trim();
             if line.is_empty() || line.starts_with('#') {
@@ -153,7 +211,8 @@ impl Demonstration {
                 Err(e) => {
                     if first_content_line {
                         first_content_line = false;
-                        continue; // header
+                        header = Some(line.split(',').map(|s| s.trim().to_string()).collect());
+                        continue;
                     }
                     return Err(DemonstrationError::Parse {
                         line: idx + 1,
@@ -162,6 +221,20 @@ impl Demonstration {
                 }
             };
             first_content_line = false;
+            if let Some(c) = fields.iter().position(|v| !v.is_finite()) {
+                return Err(DemonstrationError::NonFinite {
+                    line: idx + 1,
+                    column: c + 1,
+                    name: header.as_ref().and_then(|h| h.get(c).cloned()),
+                    value: line.split(',').nth(c).unwrap_or("").trim().to_string(),
+                });
+            }
+            if times.len() == MAX_ROWS {
+                return Err(DemonstrationError::TooLarge(format!(
+                    "line {}: more than {MAX_ROWS} samples, the limit of a demonstration",
+                    idx + 1
+                )));
+            }
             if fields.len() < 2 {
                 return Err(DemonstrationError::Parse {
                     line: idx + 1,
@@ -183,8 +256,18 @@ impl Demonstration {
         Self::new(times, positions)
     }
 
-    /// Reads a CSV file; see [`Demonstration::from_csv_str`].
+    /// Reads a CSV file; see [`Demonstration::from_csv_str`]. A file larger than
+    /// [`MAX_BYTES`] is refused before it is read.
     pub fn from_csv_path(path: impl AsRef<Path>) -> Result<Self, DemonstrationError> {
+        let path = path.as_ref();
+        let size = std::fs::metadata(path)
+            .map_err(|e| DemonstrationError::Io(e.to_string()))?
+            .len();
+        if size > MAX_BYTES {
+            return Err(DemonstrationError::TooLarge(format!(
+                "the file has {size} bytes, more than the limit of {MAX_BYTES} ({MAX_ROWS} samples)"
+            )));
+        }
         let text =
             std::fs::read_to_string(path).map_err(|e| DemonstrationError::Io(e.to_string()))?;
         Self::from_csv_str(&text)

@@ -326,6 +326,10 @@ impl std::fmt::Display for LwprIoError {
 
 impl std::error::Error for LwprIoError {}
 
+/// The most inputs a model read from a file may have (the coupling term has 2: the contact
+/// position u); a larger `input_dim` is refused before anything is allocated for it.
+pub const MAX_INPUT_DIM: usize = 64;
+
 impl Lwpr {
     /// An empty model for `input_dim` inputs.
     pub fn new(input_dim: usize, config: LwprConfig) -> Self {
@@ -567,33 +571,79 @@ impl Lwpr {
         if n == 0 {
             return Err("input_dim is 0".into());
         }
+        if n > MAX_INPUT_DIM {
+            return Err(format!(
+                "input_dim is {n}, more than the limit of {MAX_INPUT_DIM} inputs"
+            ));
+        }
         if let Some(norm) = &self.config.norm_in {
             if norm.len() != n {
                 return Err(format!("norm_in has {} entries for {n} inputs", norm.len()));
             }
+            if let Some(v) = norm.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+                return Err(format!(
+                    "norm_in holds {v}: every input normalisation must be a finite number > 0"
+                ));
+            }
+        }
+        let norm_out = self.config.norm_out;
+        if !(norm_out.is_finite() && norm_out > 0.0) {
+            return Err(format!(
+                "norm_out is {norm_out}: the output normalisation must be a finite number > 0"
+            ));
         }
         for (i, rf) in self.rfs.iter().enumerate() {
-            let square = [&rf.m, &rf.d, &rf.alpha, &rf.b, &rf.h];
-            let bad = rf.c.len() != n
-                || rf.mean_x.len() != n
-                || rf.var_x.len() != n
-                || square.iter().any(|v| v.len() != n * n)
+            // Every array at the size ReceptiveField::new gives it: n × n, or n.
+            let square = [
+                &rf.m,
+                &rf.d,
+                &rf.alpha,
+                &rf.b,
+                &rf.h,
+                &rf.u,
+                &rf.p,
+                &rf.sxresyres,
+                &rf.ssxres,
+            ];
+            let per_projection = [
+                &rf.c,
+                &rf.mean_x,
+                &rf.var_x,
+                &rf.beta,
+                &rf.sss2,
+                &rf.ssyres,
+                &rf.trace_h,
+                &rf.trace_r,
+                &rf.sum_w,
+                &rf.sum_e_cv2,
+                &rf.n_data,
+                &rf.lambda,
+                &rf.s,
+            ];
+            let bad = square.iter().any(|v| v.len() != n * n)
+                || per_projection.iter().any(|v| v.len() != n)
                 || rf.n_reg == 0
-                || rf.u.len() < rf.n_reg * n
-                || rf.p.len() < rf.n_reg * n
-                || [
-                    &rf.beta,
-                    &rf.sss2,
-                    &rf.sum_w,
-                    &rf.sum_e_cv2,
-                    &rf.n_data,
-                    &rf.lambda,
-                    &rf.s,
-                ]
-                .iter()
-                .any(|v| v.len() < rf.n_reg);
+                || rf.n_reg > n
+                || (n > 1 && rf.n_reg < 2);
             if bad {
                 return Err(format!("receptive field {i} does not match input_dim {n}"));
+            }
+            if !is_positive_definite(&rf.d, n) {
+                return Err(format!(
+                    "receptive field {i}: its distance metric D is not symmetric positive \
+                     definite (a field must shrink with distance)"
+                ));
+            }
+            if rf
+                .c
+                .iter()
+                .chain(&rf.beta)
+                .chain(&rf.m)
+                .any(|v| !v.is_finite())
+            {
+                return Err(format!(
+                    "receptive field {i} holds a value that is not finite"
+                ));
             }
         }
         Ok(())
@@ -640,6 +690,21 @@ impl ReceptiveField {
     pub fn is_trustworthy(&self) -> bool {
         self.trustworthy
     }
+}
+
+/// Whether the row-major `n × n` matrix `d` is finite, symmetric and positive definite
+/// (its Cholesky factorisation succeeds).
+fn is_positive_definite(d: &[f64], n: usize) -> bool {
+    if d.len() != n * n || d.iter().any(|v| !v.is_finite()) {
+        return false;
+    }
+    let symmetric = (0..n).all(|i| {
+        (0..i).all(|j| (d[i * n + j] - d[j * n + i]).abs() <= 1e-9 * (1.0 + d[i * n + j].abs()))
+    });
+    symmetric
+        && nalgebra::DMatrix::from_row_slice(n, n, d)
+            .cholesky()
+            .is_some()
 }
 
 /// Step 1: weighted means of x and y with forgetting; writes x − mean_x into `xmz`.

@@ -392,8 +392,12 @@ pub fn run(
     out: &Path,
     jobs: Option<usize>,
     progress: bool,
+    replace: crate::output::folder::Replace,
 ) -> Result<Outcome, SweepError> {
+    let (out, _lock) = crate::output::folder::claim(out, "compare-gains", replace)?;
+    let out = out.as_path();
     let mut opts = Options::new(out);
+    opts.replace = crate::output::folder::Replace::Any;
     opts.force = true;
     opts.jobs = jobs;
     opts.progress = progress;

@@ -2,19 +2,34 @@
 //! compare each cell's metrics with the committed `results/baseline/summary.csv` under the
 //! tolerances of `results/baseline/tolerances.toml`, and say what got worse.
 //!
-//! `tolerances.toml` has one table per metric column:
+//! `tolerances.toml` has one table per metric column, and names the columns it does not
+//! gate:
 //!
 //! ```toml
+//! not_gated = ["steps"]         # every other metric column must have a table
+//!
 //! [force_rmse]
-//! abs = 0.005                   # allowed change, N (absolute) ...
-//! rel = 0.25                    # ... or relative to the baseline value, whichever is larger
+//! sigmas = 3.0                  # allowed change: 3 seed-to-seed standard deviations ...
+//! abs = 0.002                   # ... but at least this much, N ...
+//! rel = 0.02                    # ... or this much relative to the baseline value
 //! direction = "lower_is_better" # or "higher_is_better", or "equal" (either way is a change)
 //! ```
 //!
+//! The standard deviations are those of each (cell, metric) across sensor seeds, measured
+//! by `cargo xtask regress --spread N` into `results/baseline/spread.csv`; a value with no
+//! measured spread is gated by its floor (`abs`, `rel`) alone. A table that names no
+//! metric of the runner's summary (a typo), a metric column that has neither a table nor a
+//! place in `not_gated`, or an unknown field is an error naming the file: the gate cannot
+//! be switched off by accident.
+//!
 //! A gated metric worse than its baseline beyond tolerance, a cell that now fails
 //! (status not `ok`), a baseline cell that is gone and a baseline metric that is missing
-//! now are failures. Metrics without a tolerance, new cells and new metrics are reported
-//! only. Wall-clock columns are never compared (nor written to the baseline).
+//! now are failures. Every gated value that moved is printed with its change and its
+//! tolerance. Ungated metrics, new cells and new metrics are reported only. Wall-clock
+//! columns are never compared (nor written to the baseline).
+
+pub mod sensitivity;
+pub mod spread;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -39,10 +54,14 @@ pub enum Direction {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Tolerance {
-    /// Allowed absolute change.
+    /// Allowed change in seed-to-seed standard deviations of the (cell, metric) value
+    /// (`spread.csv`).
+    #[serde(default)]
+    pub sigmas: Option<f64>,
+    /// Allowed absolute change (a floor).
     #[serde(default)]
     pub abs: Option<f64>,
-    /// Allowed change relative to the baseline's magnitude.
+    /// Allowed change relative to the baseline's magnitude (a floor).
     #[serde(default)]
     pub rel: Option<f64>,
     /// Which way is better.
@@ -50,30 +69,199 @@ pub struct Tolerance {
 }
 
 impl Tolerance {
-    /// The allowed change around `baseline`: the larger of `abs` and `rel * |baseline|`.
-    pub fn allowed(&self, baseline: f64) -> f64 {
+    /// The allowed change around `baseline`, a mean over `seeds` sensor seeds whose
+    /// seed-to-seed standard deviation is `sd` (when measured): the largest of
+    /// `sigmas * sd / sqrt(seeds)` (the mean's standard error), `abs` and `rel * |baseline|`.
+    pub fn allowed(&self, baseline: f64, sd: Option<f64>, seeds: u64) -> f64 {
+        let spread = match (self.sigmas, sd) {
+            (Some(k), Some(sd)) if sd.is_finite() => k * sd / (seeds.max(1) as f64).sqrt(),
+            _ => 0.0,
+        };
         self.abs
             .unwrap_or(0.0)
             .max(self.rel.unwrap_or(0.0) * baseline.abs())
+            .max(spread)
     }
 }
 
-/// Reads `tolerances.toml` (metric name -> tolerance). Errors name the file and field.
-pub fn load_tolerances(file: &Path) -> Result<BTreeMap<String, Tolerance>, SweepError> {
-    let text = std::fs::read_to_string(file).map_err(|e| SweepError::io(file, e))?;
-    let t: BTreeMap<String, Tolerance> =
-        toml::from_str(&text).map_err(|e| SweepError::spec(file, e.to_string().trim_end()))?;
-    for (m, tol) in &t {
-        for (name, v) in [("abs", tol.abs), ("rel", tol.rel)] {
-            if v.is_some_and(|v| !(v >= 0.0 && v.is_finite())) {
-                return Err(SweepError::spec(
-                    file,
-                    format!("field `{m}.{name}` must be zero or positive"),
-                ));
-            }
+/// The gate's tolerances: one per gated metric, and the metrics deliberately not gated.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Tolerances {
+    /// The sensor seeds (1..=seeds) the suite runs at; the gate compares the means.
+    pub seeds: u64,
+    /// Metric column -> tolerance.
+    pub metrics: BTreeMap<String, Tolerance>,
+    /// Metric columns the gate reports but never fails on.
+    pub not_gated: Vec<String>,
+}
+
+impl Tolerances {
+    /// The tolerance of `metric`, if it is gated.
+    pub fn get(&self, metric: &str) -> Option<&Tolerance> {
+        self.metrics.get(metric)
+    }
+}
+
+/// The metric columns of the runner's summary: every column but its text ones (scenario,
+/// stop reason) and wall-clock ones.
+pub fn metric_columns() -> Vec<String> {
+    crate::metrics::Summary::columns()
+        .into_iter()
+        .filter(|c| c != "scenario" && c != "stopped_reason" && !is_wall_clock(c))
+        .collect()
+}
+
+/// The known name closest to `name` (at most 3 edits away), for "did you mean".
+pub fn closest<'a>(name: &str, known: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    known
+        .into_iter()
+        .map(|k| (edit_distance(name, k), k))
+        .filter(|(d, _)| *d <= 3)
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, k)| k)
+}
+
+/// Levenshtein distance between `a` and `b` (characters).
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = (prev + usize::from(ca != cb)).min(row[j] + 1).min(cur + 1);
+            prev = cur;
         }
     }
-    Ok(t)
+    row[b.len()]
+}
+
+/// Reads `tolerances.toml`. Errors name the file and field: a table that is not a metric of
+/// the runner's summary, a metric with neither a table nor a place in `not_gated`, an
+/// unknown field, a negative or non-finite number.
+pub fn load_tolerances(file: &Path) -> Result<Tolerances, SweepError> {
+    let text = std::fs::read_to_string(file).map_err(|e| SweepError::io(file, e))?;
+    parse_tolerances(&text).map_err(|m| SweepError::spec(file, m))
+}
+
+/// Parses the text of `tolerances.toml` (see [`load_tolerances`]).
+pub fn parse_tolerances(text: &str) -> Result<Tolerances, String> {
+    let mut doc: toml::Table =
+        toml::from_str(text).map_err(|e| e.to_string().trim_end().to_string())?;
+    let known = metric_columns();
+    let seeds = match doc.remove("seeds") {
+        None => 1,
+        Some(toml::Value::Integer(n)) if (1..=100).contains(&n) => n as u64,
+        Some(v) => {
+            return Err(format!(
+                "field `seeds` must be a whole number within 1..=100 (got {v})"
+            ))
+        }
+    };
+    let not_gated: Vec<String> = match doc.remove("not_gated") {
+        None => Vec::new(),
+        Some(v) => Vec::<String>::deserialize(v)
+            .map_err(|e| format!("field `not_gated`: {e} (a list of metric names)"))?,
+    };
+    let unknown = |name: &str, what: &str| -> String {
+        let hint = closest(name, known.iter().map(String::as_str))
+            .map(|k| format!("; did you mean `{k}`?"))
+            .unwrap_or_default();
+        format!(
+            "{what} `{name}` is not a metric of the runner's summary{hint} (metrics: {})",
+            known.join(", ")
+        )
+    };
+    let mut metrics = BTreeMap::new();
+    for (name, value) in doc {
+        if !known.contains(&name) {
+            return Err(unknown(&name, "table"));
+        }
+        let tol = Tolerance::deserialize(value)
+            .map_err(|e| format!("table `[{name}]`: {}", e.to_string().trim_end()))?;
+        for (field, v) in [("sigmas", tol.sigmas), ("abs", tol.abs), ("rel", tol.rel)] {
+            if v.is_some_and(|v| !(v >= 0.0 && v.is_finite())) {
+                return Err(format!("field `{name}.{field}` must be zero or positive"));
+            }
+        }
+        metrics.insert(name, tol);
+    }
+    for name in &not_gated {
+        if !known.contains(name) {
+            return Err(unknown(name, "`not_gated` entry"));
+        }
+        if metrics.contains_key(name) {
+            return Err(format!("`{name}` has a table and is listed in `not_gated`"));
+        }
+    }
+    let silent: Vec<&str> = known
+        .iter()
+        .filter(|k| !metrics.contains_key(*k) && !not_gated.contains(k))
+        .map(String::as_str)
+        .collect();
+    if !silent.is_empty() {
+        return Err(format!(
+            "metric(s) {} have no tolerance table and are not listed in `not_gated`: gate them or \
+             say they are not gated",
+            silent.join(", ")
+        ));
+    }
+    Ok(Tolerances {
+        seeds,
+        metrics,
+        not_gated,
+    })
+}
+
+/// The seed-to-seed standard deviation of each (cell, metric) value (`spread.csv`).
+pub type Spread = BTreeMap<(String, String), f64>;
+
+/// The columns of `spread.csv`.
+pub const SPREAD_COLUMNS: [&str; 4] = ["cell", "metric", "sd", "seeds"];
+
+/// Reads `spread.csv`, or an empty spread when the file does not exist. Errors name the
+/// file, the row and the column.
+pub fn load_spread(file: &Path) -> Result<Spread, SweepError> {
+    if !file.exists() {
+        return Ok(Spread::new());
+    }
+    let t = Table::read(file)?;
+    if t.header != SPREAD_COLUMNS {
+        return Err(SweepError::spec(
+            file,
+            format!("expected the columns {}", SPREAD_COLUMNS.join(",")),
+        ));
+    }
+    let known = metric_columns();
+    let mut spread = Spread::new();
+    for (i, row) in t.rows.iter().enumerate() {
+        let line = i + 2;
+        if !known.contains(&row[1]) {
+            return Err(SweepError::spec(
+                file,
+                format!(
+                    "line {line}: `{}` is not a metric of the runner's summary",
+                    row[1]
+                ),
+            ));
+        }
+        let sd: f64 = row[2]
+            .parse()
+            .ok()
+            .filter(|v: &f64| v.is_finite() && *v >= 0.0)
+            .ok_or_else(|| {
+                SweepError::spec(
+                    file,
+                    format!(
+                        "line {line}: column `sd` holds `{}`, not a number >= 0",
+                        row[2]
+                    ),
+                )
+            })?;
+        spread.insert((row[0].clone(), row[1].clone()), sd);
+    }
+    Ok(spread)
 }
 
 /// What the gate found for one cell and metric.
@@ -87,6 +275,8 @@ pub enum Verdict {
     Missing,
     /// Better than the baseline beyond tolerance.
     Better,
+    /// Moved, within its tolerance (reported, never a failure).
+    Within,
     /// Changed, but the metric has no tolerance (reported only).
     Changed,
     /// New cell or metric (reported only).
@@ -113,6 +303,42 @@ pub struct Finding {
     pub now: String,
     /// The verdict.
     pub verdict: Verdict,
+    /// The change relative to the baseline's magnitude, when both are numbers.
+    pub change: Option<f64>,
+    /// The allowed change (absolute), when the metric is gated.
+    pub allowed: Option<f64>,
+}
+
+impl Finding {
+    /// A finding with no change or tolerance to show.
+    fn plain(cell: &str, metric: &str, baseline: &str, now: &str, verdict: Verdict) -> Finding {
+        Finding {
+            cell: cell.to_string(),
+            metric: metric.to_string(),
+            baseline: baseline.to_string(),
+            now: now.to_string(),
+            verdict,
+            change: None,
+            allowed: None,
+        }
+    }
+
+    /// How much of its tolerance the change used (1 = at the limit), when gated.
+    pub fn used(&self) -> Option<f64> {
+        let (b, n) = (
+            self.baseline.parse::<f64>().ok()?,
+            self.now.parse::<f64>().ok()?,
+        );
+        let allowed = self.allowed?;
+        let delta = (n - b).abs();
+        Some(if allowed > 0.0 {
+            delta / allowed
+        } else if delta > 0.0 {
+            f64::INFINITY
+        } else {
+            0.0
+        })
+    }
 }
 
 /// The gate's result.
@@ -137,8 +363,9 @@ fn is_identity_column(c: &str) -> bool {
     LEAD_COLUMNS.contains(&c) || TAIL_COLUMNS.contains(&c)
 }
 
-/// Compares `now` with `baseline` (both sweep summaries) under `tolerances`.
-pub fn compare(baseline: &Table, now: &Table, tolerances: &BTreeMap<String, Tolerance>) -> Outcome {
+/// Compares `now` with `baseline` (both sweep summaries) under `tolerances`, each value's
+/// tolerance widened by its measured seed-to-seed `spread`.
+pub fn compare(baseline: &Table, now: &Table, tolerances: &Tolerances, spread: &Spread) -> Outcome {
     let mut findings = Vec::new();
     let mut gated = 0;
     let index = |t: &Table| -> BTreeMap<String, usize> {
@@ -154,75 +381,72 @@ pub fn compare(baseline: &Table, now: &Table, tolerances: &BTreeMap<String, Tole
         .collect();
     for (cell, &br) in &bi {
         let Some(&nr) = ni.get(cell) else {
-            findings.push(Finding {
-                cell: cell.clone(),
-                metric: "(cell)".into(),
-                baseline: "present".into(),
-                now: "missing".into(),
-                verdict: Verdict::Missing,
-            });
+            findings.push(Finding::plain(
+                cell,
+                "(cell)",
+                "present",
+                "missing",
+                Verdict::Missing,
+            ));
             continue;
         };
         let status = now.status(nr);
         if status != super::CellStatus::Ok {
-            findings.push(Finding {
-                cell: cell.clone(),
-                metric: "status".into(),
-                baseline: baseline.get(br, "status").unwrap_or("").to_string(),
-                now: format!("{status}: {}", now.get(nr, "error").unwrap_or("")),
-                verdict: Verdict::Fails,
-            });
+            let was = baseline.get(br, "status").unwrap_or("");
+            let is = format!("{status}: {}", now.get(nr, "error").unwrap_or(""));
+            findings.push(Finding::plain(cell, "status", was, &is, Verdict::Fails));
             continue;
         }
         for col in &columns {
             let b = baseline.get(br, col).unwrap_or("");
             let Some(n) = now.get(nr, col) else {
-                findings.push(Finding {
-                    cell: cell.clone(),
-                    metric: col.to_string(),
-                    baseline: b.to_string(),
-                    now: "(column missing)".into(),
-                    verdict: Verdict::Missing,
-                });
+                findings.push(Finding::plain(
+                    cell,
+                    col,
+                    b,
+                    "(column missing)",
+                    Verdict::Missing,
+                ));
                 continue;
             };
-            let verdict = match tolerances.get(col.as_str()) {
+            let mut finding = Finding::plain(cell, col, b, n, Verdict::Changed);
+            finding.change = relative_change(b, n);
+            match tolerances.get(col.as_str()) {
                 Some(tol) => {
                     gated += 1;
-                    judge(b, n, tol)
+                    let sd = spread.get(&(cell.clone(), col.to_string())).copied();
+                    let (verdict, allowed) = judge(b, n, tol, sd, tolerances.seeds);
+                    finding.allowed = allowed;
+                    match verdict {
+                        Some(v) => finding.verdict = v,
+                        None => continue,
+                    }
                 }
-                None => (b != n).then_some(Verdict::Changed),
-            };
-            if let Some(verdict) = verdict {
-                findings.push(Finding {
-                    cell: cell.clone(),
-                    metric: col.to_string(),
-                    baseline: b.to_string(),
-                    now: n.to_string(),
-                    verdict,
-                });
+                None if b == n => continue,
+                None => {}
             }
+            findings.push(finding);
         }
     }
     for col in &now.header {
         if !is_identity_column(col) && !is_wall_clock(col) && baseline.column(col).is_none() {
-            findings.push(Finding {
-                cell: "(all cells)".into(),
-                metric: col.clone(),
-                baseline: "(new metric)".into(),
-                now: String::new(),
-                verdict: Verdict::New,
-            });
+            findings.push(Finding::plain(
+                "(all cells)",
+                col,
+                "(new metric)",
+                "",
+                Verdict::New,
+            ));
         }
     }
     for cell in ni.keys().filter(|c| !bi.contains_key(*c)) {
-        findings.push(Finding {
-            cell: cell.clone(),
-            metric: "(cell)".into(),
-            baseline: "(new cell)".into(),
-            now: "present".into(),
-            verdict: Verdict::New,
-        });
+        findings.push(Finding::plain(
+            cell,
+            "(cell)",
+            "(new cell)",
+            "present",
+            Verdict::New,
+        ));
     }
     Outcome {
         findings,
@@ -231,46 +455,104 @@ pub fn compare(baseline: &Table, now: &Table, tolerances: &BTreeMap<String, Tole
     }
 }
 
-/// Judges one gated value; None when within tolerance.
-fn judge(b: &str, n: &str, tol: &Tolerance) -> Option<Verdict> {
+/// `(now - baseline) / |baseline|`, when both are numbers and the baseline is not zero.
+fn relative_change(b: &str, n: &str) -> Option<f64> {
+    let (b, n) = (b.parse::<f64>().ok()?, n.parse::<f64>().ok()?);
+    (b != 0.0 && b.is_finite() && n.is_finite()).then(|| (n - b) / b.abs())
+}
+
+/// Judges one gated value: its verdict (None when it did not move) and its allowed change.
+fn judge(
+    b: &str,
+    n: &str,
+    tol: &Tolerance,
+    sd: Option<f64>,
+    seeds: u64,
+) -> (Option<Verdict>, Option<f64>) {
     let (bv, nv) = match (b.parse::<f64>(), n.parse::<f64>()) {
         (Ok(x), Ok(y)) => (x, y),
-        _ => return (b != n).then_some(Verdict::Worse),
+        _ => return ((b != n).then_some(Verdict::Worse), None),
     };
     if bv.is_nan() || nv.is_nan() {
-        return (bv.is_nan() != nv.is_nan()).then_some(Verdict::Worse);
+        return ((bv.is_nan() != nv.is_nan()).then_some(Verdict::Worse), None);
     }
-    let allowed = tol.allowed(bv);
+    let allowed = tol.allowed(bv, sd, seeds);
     let delta = nv - bv;
-    match tol.direction {
+    let verdict = match tol.direction {
+        _ if delta == 0.0 => None,
         Direction::LowerIsBetter if delta > allowed => Some(Verdict::Worse),
         Direction::LowerIsBetter if delta < -allowed => Some(Verdict::Better),
         Direction::HigherIsBetter if delta < -allowed => Some(Verdict::Worse),
         Direction::HigherIsBetter if delta > allowed => Some(Verdict::Better),
         Direction::Equal if delta.abs() > allowed => Some(Verdict::Worse),
-        _ => None,
+        _ => Some(Verdict::Within),
+    };
+    (verdict, Some(allowed))
+}
+
+/// A number with 4 significant digits (the gate's table), or the text as it is.
+fn short(v: &str) -> String {
+    match v.parse::<f64>() {
+        Ok(x) if x.is_finite() && x != 0.0 => {
+            let digits = (3 - x.abs().log10().floor() as i32).clamp(0, 12) as usize;
+            format!("{x:.digits$}")
+        }
+        _ => v.to_string(),
     }
 }
 
-/// Renders the findings as a Markdown table (empty string when there are none).
+/// Renders the findings as a Markdown table (empty string when there are none): failures
+/// first, then the gated values by how much of their tolerance they used, then the rest.
 pub fn render(outcome: &Outcome) -> String {
     if outcome.findings.is_empty() {
         return String::new();
     }
-    let mut s =
-        String::from("| cell | metric | baseline | now | verdict |\n|---|---|---|---|---|\n");
-    for f in &outcome.findings {
+    let mut rows: Vec<&Finding> = outcome.findings.iter().collect();
+    rows.sort_by(|a, b| {
+        let key = |f: &Finding| (!f.verdict.fails(), f.allowed.is_none());
+        key(a)
+            .cmp(&key(b))
+            .then(b.used().unwrap_or(0.0).total_cmp(&a.used().unwrap_or(0.0)))
+    });
+    let mut s = String::from(
+        "| cell | metric | baseline | now | change | tolerance | used | verdict |\n\
+         |---|---|---|---|---|---|---|---|\n",
+    );
+    for f in rows {
         let v = match f.verdict {
             Verdict::Worse => "WORSE (fail)",
             Verdict::Fails => "FAILS (fail)",
             Verdict::Missing => "MISSING (fail)",
             Verdict::Better => "better",
+            Verdict::Within => "within",
             Verdict::Changed => "changed (not gated)",
             Verdict::New => "new",
         };
+        let change = f
+            .change
+            .map(|c| format!("{:+.1} %", 100.0 * c))
+            .unwrap_or_default();
+        let tolerance = f
+            .allowed
+            .map(|a| {
+                let b = f.baseline.parse::<f64>().unwrap_or(0.0).abs();
+                if b > 0.0 {
+                    format!("±{} ({:.1} %)", short(&a.to_string()), 100.0 * a / b)
+                } else {
+                    format!("±{}", short(&a.to_string()))
+                }
+            })
+            .unwrap_or_default();
+        let used = f
+            .used()
+            .map(|u| format!("{:.0} %", 100.0 * u))
+            .unwrap_or_default();
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {v} |\n",
-            f.cell, f.metric, f.baseline, f.now
+            "| {} | {} | {} | {} | {change} | {tolerance} | {used} | {v} |\n",
+            f.cell,
+            f.metric,
+            short(&f.baseline),
+            short(&f.now)
         ));
     }
     s
@@ -285,6 +567,8 @@ pub struct Paths {
     pub suite: PathBuf,
     /// Where the suite's cells are written.
     pub out: PathBuf,
+    /// Which existing `out` may be written into (`--force`: one this project did not write).
+    pub replace: crate::output::folder::Replace,
 }
 
 impl Paths {
@@ -301,13 +585,110 @@ impl Paths {
             suite: suite.unwrap_or_else(|| baseline.join("suite.toml")),
             out: out.unwrap_or_else(|| root.join("results").join("regress")),
             baseline,
+            replace: crate::output::folder::Replace::IfMarked,
         }
     }
 }
 
-/// Runs the suite and compares it with the baseline (`update`: rewrites the baseline's
-/// `summary.csv` instead, refused when a cell fails). Returns the outcome and a printable
-/// account; the gate passes when `outcome.failures() == 0`.
+/// What a suite run at several seeds gave.
+#[derive(Debug, Clone)]
+pub struct SeededRuns {
+    /// Each seed's summary (wall clock dropped), seed 1 first.
+    pub tables: Vec<Table>,
+    /// The failed cells: id and `seed S: reason`.
+    pub failed: Vec<(String, String)>,
+    /// Wall-clock time of all the runs (s).
+    pub wall_s: f64,
+}
+
+/// The suite's cells run at sensor seeds 1..=`seeds` (cells in `OUT/seed-S/`).
+pub fn run_seeds(
+    plan: &super::Plan,
+    out: &Path,
+    seeds: u64,
+    opts: &Options,
+) -> Result<SeededRuns, SweepError> {
+    let mut tables = Vec::new();
+    let mut failed = Vec::new();
+    let mut wall_s = 0.0;
+    for seed in 1..=seeds {
+        let seeded = plan
+            .clone()
+            .with_base_overrides(&[("sensing.seed".into(), toml::Value::Integer(seed as i64))]);
+        let mut o = opts.clone();
+        o.out = out.join(format!("seed-{seed}"));
+        o.replace = crate::output::folder::Replace::Any;
+        let report = super::run(&seeded, &o)?;
+        wall_s += report.wall_s;
+        failed.extend(
+            report
+                .failed
+                .into_iter()
+                .map(|(id, why)| (id, format!("seed {seed}: {why}"))),
+        );
+        tables.push(report.table.without_columns(is_wall_clock));
+    }
+    Ok(SeededRuns {
+        tables,
+        failed,
+        wall_s,
+    })
+}
+
+/// The per-cell mean over the seeds' summaries: metric columns averaged (NaN when any
+/// seed's value is not a number), the other columns from seed 1, and a cell that failed
+/// in any seed marked with that seed's status and reason.
+pub fn mean_table(tables: &[Table]) -> Table {
+    let Some(first) = tables.first() else {
+        return Table::default();
+    };
+    let metrics = metric_columns();
+    let mut out = first.clone();
+    for (r, row) in out.rows.iter_mut().enumerate() {
+        let cell = first.get(r, "cell").unwrap_or("");
+        let rows: Vec<(&Table, usize)> = tables
+            .iter()
+            .filter_map(|t| {
+                (0..t.rows.len())
+                    .find(|&i| t.get(i, "cell") == Some(cell))
+                    .map(|i| (t, i))
+            })
+            .collect();
+        for (c, name) in first.header.iter().enumerate() {
+            if name == "status" || name == "error" {
+                if let Some((t, i)) = rows
+                    .iter()
+                    .find(|(t, i)| t.status(*i) != super::CellStatus::Ok)
+                {
+                    row[c] = t.get(*i, name).unwrap_or("").to_string();
+                }
+                continue;
+            }
+            if !metrics.contains(name) {
+                continue;
+            }
+            let values: Vec<f64> = rows
+                .iter()
+                .map(|(t, i)| {
+                    t.get(*i, name)
+                        .and_then(|v| v.parse().ok())
+                        .unwrap_or(f64::NAN)
+                })
+                .collect();
+            if values.len() == tables.len() {
+                row[c] = (values.iter().sum::<f64>() / values.len() as f64).to_string();
+            } else {
+                row[c] = "NaN".into();
+            }
+        }
+    }
+    out
+}
+
+/// Runs the suite at the tolerances' seeds and compares the means with the baseline
+/// (`update`: rewrites the baseline's `summary.csv` and `spread.csv` from the runs instead,
+/// refused when a cell fails). Returns the outcome and a printable account; the gate passes
+/// when `outcome.failures() == 0`.
 pub fn run(
     paths: &Paths,
     update: bool,
@@ -316,6 +697,8 @@ pub fn run(
 ) -> Result<(Outcome, String), SweepError> {
     let plan = super::spec::load(&paths.suite)?;
     let tolerances = load_tolerances(&paths.baseline.join("tolerances.toml"))?;
+    let spread_file = paths.baseline.join("spread.csv");
+    let spread = load_spread(&spread_file)?;
     let baseline_file = paths.baseline.join("summary.csv");
     let baseline = if update {
         None
@@ -327,16 +710,20 @@ pub fn run(
             )
         })?)
     };
-    let mut opts = Options::new(&paths.out);
+    let (out, _lock) = crate::output::folder::claim(&paths.out, "regress", paths.replace)?;
+    let mut opts = Options::new(&out);
     opts.force = true;
     opts.jobs = jobs;
     opts.progress = progress;
-    let report = super::run(&plan, &opts)?;
-    let now = report.table.without_columns(is_wall_clock);
+    let SeededRuns {
+        tables,
+        failed,
+        wall_s,
+    } = run_seeds(&plan, &out, tolerances.seeds, &opts)?;
+    let now = mean_table(&tables);
     if update {
-        if !report.failed.is_empty() {
-            let list: Vec<String> = report
-                .failed
+        if !failed.is_empty() {
+            let list: Vec<String> = failed
                 .iter()
                 .map(|(id, why)| format!("{id}: {why}"))
                 .collect();
@@ -346,12 +733,16 @@ pub fn run(
             });
         }
         now.write_atomic(&baseline_file)?;
-        let text = format!(
-            "baseline updated: {} ({} cells, {} columns)\n",
+        let mut text = format!(
+            "baseline updated: {} ({} cells, {} columns, means over sensor seeds 1..={})\n",
             baseline_file.display(),
             now.rows.len(),
-            now.header.len()
+            now.header.len(),
+            tolerances.seeds
         );
+        if tolerances.seeds >= 2 {
+            text.push_str(&spread::write(&tables, &now, &spread_file)?);
+        }
         let outcome = Outcome {
             findings: Vec::new(),
             cells: now.rows.len(),
@@ -360,15 +751,131 @@ pub fn run(
         return Ok((outcome, text));
     }
     let baseline = baseline.expect("read above");
-    let outcome = compare(&baseline, &now, &tolerances);
+    let outcome = compare(&baseline, &now, &tolerances, &spread);
     let mut text = render(&outcome);
     text.push_str(&format!(
-        "regress: {} cells, {} gated values, {} failure(s) against {} ({:.1} s)\n",
+        "regress: {} cells, {} gated values (means over sensor seeds 1..={}), {} failure(s) against {} ({:.1} s)\n",
         outcome.cells,
         outcome.gated,
+        tolerances.seeds,
         outcome.failures(),
         baseline_file.display(),
-        report.wall_s
+        wall_s
     ));
     Ok((outcome, text))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A tolerances text gating `force_rmse` and listing every other metric as not gated.
+    fn minimal(extra: &str) -> String {
+        let others: Vec<String> = metric_columns()
+            .into_iter()
+            .filter(|m| m != "force_rmse")
+            .map(|m| format!("\"{m}\""))
+            .collect();
+        format!(
+            "seeds = 4\nnot_gated = [{}]\n[force_rmse]\nsigmas = 3.0\nabs = 0.001\ndirection = \"lower_is_better\"\n{extra}",
+            others.join(", ")
+        )
+    }
+
+    #[test]
+    fn a_misspelt_metric_table_is_an_error_with_a_suggestion() {
+        let text = minimal("").replace("[force_rmse]", "[force_rmes]");
+        let err = parse_tolerances(&text).unwrap_err();
+        assert!(
+            err.contains("`force_rmes`") && err.contains("did you mean `force_rmse`"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn a_metric_neither_gated_nor_listed_is_an_error() {
+        let text = minimal("").replace("\"converged_rmse\", ", "");
+        let err = parse_tolerances(&text).unwrap_err();
+        assert!(
+            err.contains("converged_rmse") && err.contains("not_gated"),
+            "{err}"
+        );
+        assert!(parse_tolerances(&minimal("")).is_ok());
+    }
+
+    #[test]
+    fn unknown_fields_bad_numbers_and_bad_seeds_are_errors_naming_them() {
+        let err = parse_tolerances(&minimal("relative = 0.1\n")).unwrap_err();
+        assert!(
+            err.contains("[force_rmse]") && err.contains("relative"),
+            "{err}"
+        );
+        let err = parse_tolerances(&minimal("rel = -0.1\n")).unwrap_err();
+        assert!(err.contains("force_rmse.rel"), "{err}");
+        let err = parse_tolerances(&minimal("").replace("seeds = 4", "seeds = 0")).unwrap_err();
+        assert!(err.contains("seeds"), "{err}");
+        let err = parse_tolerances(&minimal("").replace("\"steps\"", "\"stepz\"")).unwrap_err();
+        assert!(
+            err.contains("stepz") && err.contains("did you mean `steps`"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn the_allowed_change_is_the_largest_of_the_standard_error_and_the_floors() {
+        let tol = Tolerance {
+            sigmas: Some(3.0),
+            abs: Some(0.001),
+            rel: Some(0.01),
+            direction: Direction::LowerIsBetter,
+        };
+        // 3 * 0.04 / sqrt(4) = 0.06 beats 0.001 and 1 % of 1.0.
+        assert!((tol.allowed(1.0, Some(0.04), 4) - 0.06).abs() < 1e-12);
+        // No measured spread: the floors alone.
+        assert!((tol.allowed(1.0, None, 4) - 0.01).abs() < 1e-12);
+        assert!((tol.allowed(0.0, None, 4) - 0.001).abs() < 1e-12);
+    }
+
+    #[test]
+    fn every_gated_value_that_moved_is_reported_with_its_change_and_tolerance() {
+        let tolerances = parse_tolerances(&minimal("")).unwrap();
+        let table = |v: &str| Table {
+            header: ["cell", "force_rmse", "status", "error"]
+                .map(String::from)
+                .to_vec(),
+            rows: vec![["a", v, "ok", ""].map(String::from).to_vec()],
+        };
+        let spread: Spread = [(("a".to_string(), "force_rmse".to_string()), 0.02)].into();
+        // Allowed: 3 * 0.02 / 2 = 0.03. A move of 0.02 is within, reported; 0.04 fails.
+        let within = compare(&table("0.50"), &table("0.52"), &tolerances, &spread);
+        assert_eq!(within.failures(), 0);
+        let f = &within.findings[0];
+        assert_eq!(f.verdict, Verdict::Within);
+        assert!((f.allowed.unwrap() - 0.03).abs() < 1e-12);
+        assert!((f.change.unwrap() - 0.04).abs() < 1e-12);
+        let text = render(&within);
+        assert!(text.contains("+4.0 %") && text.contains("67 %"), "{text}");
+        let worse = compare(&table("0.50"), &table("0.54"), &tolerances, &spread);
+        assert_eq!(worse.failures(), 1);
+        assert!(
+            compare(&table("0.50"), &table("0.50"), &tolerances, &spread)
+                .findings
+                .is_empty()
+        );
+    }
+
+    #[test]
+    fn the_mean_table_averages_metrics_and_keeps_a_failure() {
+        let t = |v: &str, status: &str| Table {
+            header: ["cell", "force_rmse", "status", "error"]
+                .map(String::from)
+                .to_vec(),
+            rows: vec![["a", v, status, ""].map(String::from).to_vec()],
+        };
+        let m = mean_table(&[t("1.0", "ok"), t("2.0", "ok")]);
+        assert_eq!(m.get(0, "force_rmse"), Some("1.5"));
+        let m = mean_table(&[t("1.0", "ok"), t("NaN", "failed")]);
+        assert_eq!(m.get(0, "force_rmse"), Some("NaN"));
+        assert_eq!(m.get(0, "status"), Some("failed"));
+    }
 }

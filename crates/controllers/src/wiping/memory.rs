@@ -199,6 +199,13 @@ impl CouplingModel {
     /// Reads what [`CouplingModel::to_json`] wrote (a single LWPR model is a trend alone).
     pub fn from_json(text: &str) -> Result<CouplingModel, String> {
         let value: serde_json::Value = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        if value.get("bins_per_period").is_some() {
+            return Err(
+                "this is a phase table written by `phase_ilc`, not an LWPR coupling \
+                        model; give it to `wiping.method = \"phase_ilc\"`"
+                    .into(),
+            );
+        }
         let model = |v: &serde_json::Value, what: &str| {
             Lwpr::from_json(&v.to_string()).map_err(|e| format!("its {what} model: {e}"))
         };
@@ -307,7 +314,16 @@ impl CouplingMemory {
 
 /// Reads a phase table saved by an earlier `phase_ilc` run.
 pub fn phase_table_from_json(text: &str) -> Result<PhaseTable, ControllerError> {
-    let t: PhaseTable = serde_json::from_str(text)
+    let value: serde_json::Value = serde_json::from_str(text)
+        .map_err(|e| ControllerError::Model(format!("a phase table (JSON): {e}")))?;
+    if value.get("input_dim").is_some() || value.get("trend").is_some() {
+        return Err(ControllerError::Model(
+            "this is an LWPR coupling model written by `ccdmp_lwpr`, not a phase table; give \
+             it to `wiping.method = \"ccdmp_lwpr\"`"
+                .into(),
+        ));
+    }
+    let t: PhaseTable = serde_json::from_value(value)
         .map_err(|e| ControllerError::Model(format!("a phase table (JSON): {e}")))?;
     if t.bins_per_period == 0 {
         return Err(ControllerError::Model(

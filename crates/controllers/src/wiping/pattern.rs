@@ -92,14 +92,7 @@ pub fn extract(
             "the demonstration is too short for the period range".into(),
         ));
     }
-    let corr = |lag: usize| -> f64 {
-        let mut s = 0.0;
-        for k in 0..n - lag {
-            s += detrended[k][0] * detrended[k + lag][0] + detrended[k][1] * detrended[k + lag][1];
-        }
-        s / (n - lag) as f64
-    };
-    let values: Vec<f64> = (lag_min..=lag_max).map(corr).collect();
+    let values = autocorrelation(&detrended, lag_min, lag_max);
     let peaks: Vec<usize> = (1..values.len() - 1)
         .filter(|&i| values[i] >= values[i - 1] && values[i] >= values[i + 1] && values[i] > 0.0)
         .collect();
@@ -112,24 +105,7 @@ pub fn extract(
 
     // 2. Anchor: centred moving average over one period.
     let half = ((rough_period / dt) / 2.0).round() as usize;
-    let mut anchor = DMatrix::zeros(3, n);
-    for k in 0..n {
-        let (lo, hi) = (k.saturating_sub(half), (k + half).min(n - 1));
-        // Trapezoidal weights (half weight at both ends) so that a full window spans
-        // exactly one period and averages a sampled sinusoid of that period to zero.
-        let weight = |i: usize| {
-            if (i == lo || i == hi) && hi > lo {
-                0.5
-            } else {
-                1.0
-            }
-        };
-        let total: f64 = (lo..=hi).map(weight).sum();
-        for axis in 0..3 {
-            let sum: f64 = (lo..=hi).map(|i| weight(i) * pos[(axis, i)]).sum();
-            anchor[(axis, k)] = sum / total;
-        }
-    }
+    let anchor = moving_average(pos, half);
     // 3. Pattern, period boundaries (upward zero crossings of the in-plane axis with the
     // larger variance, interpolated), amplitude.
     let pattern = pos - &anchor;
@@ -181,7 +157,7 @@ pub fn extract(
             let tq = a + s * (b - a);
             let mut v = [0.0; 3];
             for (axis, value) in v.iter_mut().enumerate() {
-                *value = interpolate(t, pattern.row(axis).iter().copied(), tq) / amp;
+                *value = interpolate(t, |k| pattern[(axis, k)], tq) / amp;
             }
             times.push((p * per + j) as f64 * period_s / per as f64);
             cols.push(v);
@@ -217,12 +193,68 @@ fn linear_fit(t: &[f64], v: impl Iterator<Item = f64>) -> (f64, f64) {
     (mv - b * mt, b)
 }
 
-fn interpolate(t: &[f64], v: impl Iterator<Item = f64>, tq: f64) -> f64 {
-    let v: Vec<f64> = v.collect();
+/// The autocorrelation `r(lag) = sum_k x_k . x_(k+lag) / (n - lag)` of the 2-D signal `x`
+/// at every lag in `lag_min..=lag_max`, through one FFT of the zero-padded signal:
+/// O(n log n) whatever the range of lags.
+fn autocorrelation(x: &[[f64; 2]], lag_min: usize, lag_max: usize) -> Vec<f64> {
+    use rustfft::num_complex::Complex;
+    let n = x.len();
+    let size = (2 * n).next_power_of_two();
+    let mut planner = rustfft::FftPlanner::<f64>::new();
+    let (forward, inverse) = (
+        planner.plan_fft_forward(size),
+        planner.plan_fft_inverse(size),
+    );
+    // Both axes in one complex signal: |X|^2 of x0 + i x1 is the sum of the two axes'
+    // power spectra, so its inverse is r0 + r1.
+    let mut buf: Vec<Complex<f64>> = x.iter().map(|v| Complex::new(v[0], v[1])).collect();
+    buf.resize(size, Complex::new(0.0, 0.0));
+    forward.process(&mut buf);
+    for c in &mut buf {
+        *c = Complex::new(c.norm_sqr(), 0.0);
+    }
+    inverse.process(&mut buf);
+    (lag_min..=lag_max)
+        .map(|lag| buf[lag].re / size as f64 / (n - lag) as f64)
+        .collect()
+}
+
+/// The centred moving average of each row of `pos` over `2 half + 1` samples, with half
+/// weight at both ends of the window (a full window then spans exactly one period and
+/// averages a sampled sinusoid of that period to zero); cut by the signal's ends. O(n)
+/// through prefix sums.
+fn moving_average(pos: &DMatrix<f64>, half: usize) -> DMatrix<f64> {
+    let (rows, n) = pos.shape();
+    let mut anchor = DMatrix::zeros(rows, n);
+    let mut prefix = vec![0.0; n + 1];
+    for axis in 0..rows {
+        for k in 0..n {
+            prefix[k + 1] = prefix[k] + pos[(axis, k)];
+        }
+        for k in 0..n {
+            let (lo, hi) = (k.saturating_sub(half), (k + half).min(n - 1));
+            let sum = prefix[hi + 1] - prefix[lo];
+            let (sum, total) = if hi > lo {
+                (
+                    sum - 0.5 * (pos[(axis, lo)] + pos[(axis, hi)]),
+                    (hi - lo) as f64,
+                )
+            } else {
+                (sum, 1.0)
+            };
+            anchor[(axis, k)] = sum / total;
+        }
+    }
+    anchor
+}
+
+/// The value at `tq` of the samples `v(k)` at times `t` (sorted), linear between
+/// neighbours: a binary search, O(log n) per lookup.
+fn interpolate(t: &[f64], v: impl Fn(usize) -> f64, tq: f64) -> f64 {
     let k = t.partition_point(|&x| x <= tq).clamp(1, t.len() - 1);
     let (t0, t1) = (t[k - 1], t[k]);
     let s = if t1 > t0 { (tq - t0) / (t1 - t0) } else { 0.0 };
-    v[k - 1] + s * (v[k] - v[k - 1])
+    v(k - 1) + s * (v(k) - v(k - 1))
 }
 
 #[cfg(test)]

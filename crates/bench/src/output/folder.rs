@@ -1,0 +1,359 @@
+//! Output folders that cannot destroy what a user wrote, and one writer per folder.
+//!
+//! - Every folder this project writes carries a marker, [`MARKER`] (`run.json`, naming
+//!   [`PROJECT`] and what wrote it). Only a marked folder, an empty one, or a new one is
+//!   ever replaced or written into; any other existing folder is refused before any
+//!   simulation runs, naming the path, unless the user passes `--force`. The working
+//!   folder, a folder above it, the project itself or above it, and a file system root are
+//!   refused even with `--force`: replacing them is never what was meant.
+//! - A writer holds an exclusive advisory lock ([`std::fs::File::try_lock`], an `flock` on
+//!   Linux, released by the kernel when the process ends however it ends) on the folder's
+//!   lock file; a second writer is refused at once, naming the holder's pid.
+//! - Staging folders (`.NAME.partial-PID`) are registered while they exist, so that a
+//!   SIGINT, SIGTERM or SIGHUP removes them before the process exits
+//!   ([`install_signal_cleanup`]); ones left by a process killed with SIGKILL are removed
+//!   by the next writer of the same folder, which holds the lock and so knows that no one
+//!   else writes them.
+
+use std::fs::{self, File};
+use std::io::{Read, Seek, Write};
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex, Weak};
+
+use crate::error::{Error, Result};
+
+/// The marker file of a folder this project wrote.
+pub const MARKER: &str = "run.json";
+/// The name the marker carries.
+pub const PROJECT: &str = "force-adaptive-wiping-bench";
+/// The lock file inside a folder that is written in place (a sweep's, a report's).
+pub const LOCK: &str = ".lock";
+
+/// What may be done to an existing destination.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Replace {
+    /// Only a folder carrying the marker, or an empty one (the default).
+    IfMarked,
+    /// Any folder, marked or not (`--force`); never the working folder, a folder above it
+    /// or a root.
+    Any,
+}
+
+impl Replace {
+    /// `--force` given or not.
+    pub fn forced(force: bool) -> Replace {
+        if force {
+            Replace::Any
+        } else {
+            Replace::IfMarked
+        }
+    }
+}
+
+/// The marker's text: the project, what wrote the folder, and the command line.
+pub fn marker_text(kind: &str) -> String {
+    let args: Vec<String> = std::env::args().collect();
+    let value = serde_json::json!({
+        "tool": PROJECT,
+        "kind": kind,
+        "version": env!("CARGO_PKG_VERSION"),
+        "pid": std::process::id(),
+        "command": args,
+    });
+    format!("{value:#}\n")
+}
+
+/// Writes the marker into `dir`.
+pub fn write_marker(dir: &Path, kind: &str) -> Result<()> {
+    let f = dir.join(MARKER);
+    fs::write(&f, marker_text(kind)).map_err(|e| Error::output(&f, e))
+}
+
+/// Whether `dir` carries this project's marker.
+pub fn is_marked(dir: &Path) -> bool {
+    let Ok(text) = fs::read_to_string(dir.join(MARKER)) else {
+        return false;
+    };
+    serde_json::from_str::<serde_json::Value>(&text)
+        .ok()
+        .and_then(|v| v.get("tool").and_then(|t| t.as_str()).map(|t| t == PROJECT))
+        .unwrap_or(false)
+}
+
+/// `path` made absolute, with symbolic links and `..` resolved as far as it exists.
+pub fn resolve(path: &Path) -> Result<PathBuf> {
+    let abs = std::path::absolute(path).map_err(|e| Error::output(path, e))?;
+    // The longest existing ancestor is canonicalized; the rest is appended as written.
+    let mut rest: Vec<std::ffi::OsString> = Vec::new();
+    let mut head = abs.as_path();
+    loop {
+        match fs::symlink_metadata(head) {
+            Ok(_) => break,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(Error::output(head, e)),
+        }
+        match (head.parent(), head.file_name()) {
+            (Some(p), Some(n)) => {
+                rest.push(n.to_owned());
+                head = p;
+            }
+            _ => break,
+        }
+    }
+    let mut out = fs::canonicalize(head).map_err(|e| Error::output(head, e))?;
+    for part in rest.iter().rev() {
+        if part == ".." || part == "." {
+            return Err(Error::refused(
+                path,
+                "`.` or `..` after a folder that does not exist; write the path without them",
+            ));
+        }
+        out.push(part);
+    }
+    Ok(out)
+}
+
+/// Refuses `dest` (already [`resolve`]d) when it is a root, the working folder, a folder
+/// above it, or the project or a folder above it: whatever `--force` says.
+fn refuse_never_replaceable(dest: &Path) -> Result<()> {
+    if dest.parent().is_none() {
+        return Err(Error::refused(
+            dest,
+            "a file system root is never a results folder",
+        ));
+    }
+    if let Ok(cwd) = std::env::current_dir().and_then(fs::canonicalize) {
+        if cwd.starts_with(dest) {
+            let what = if cwd == dest {
+                "the working folder"
+            } else {
+                "a folder above the working folder"
+            };
+            return Err(Error::refused(
+                dest,
+                format!("{what} is never a results folder; name a folder inside it"),
+            ));
+        }
+    }
+    if let Ok(root) = fs::canonicalize(crate::scenario::project_root()) {
+        if root.starts_with(dest) {
+            return Err(Error::refused(
+                dest,
+                "the project folder (or a folder above it) is never a results folder; \
+                 name one under results/",
+            ));
+        }
+        // The project's own folders (results/ with the committed baseline, scenarios/,
+        // crates/, ...): a results folder goes inside results/.
+        let own = dest.parent() == Some(root.as_path()) && dest.exists();
+        if own || dest == root.join("results").join("baseline") {
+            return Err(Error::refused(
+                dest,
+                "a folder of the project itself is never a results folder; name one under results/",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Whether `dest` may be written: a new path, an empty folder, a marked folder, or (with
+/// [`Replace::Any`]) any folder but those [`refuse_never_replaceable`] names. Checked
+/// before anything runs; `dest` must be [`resolve`]d.
+pub fn check_destination(dest: &Path, replace: Replace) -> Result<()> {
+    refuse_never_replaceable(dest)?;
+    let meta = match fs::symlink_metadata(dest) {
+        Ok(m) => m,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(Error::output(dest, e)),
+    };
+    if !meta.is_dir() {
+        return Err(Error::refused(
+            dest,
+            "exists and is not a folder; name a folder, or remove the file yourself",
+        ));
+    }
+    if replace == Replace::Any || is_marked(dest) {
+        return Ok(());
+    }
+    let mut entries = fs::read_dir(dest).map_err(|e| Error::output(dest, e))?;
+    if entries.next().is_none() {
+        return Ok(());
+    }
+    Err(Error::refused(
+        dest,
+        format!(
+            "exists, is not empty and was not written by this benchmark (it has no {MARKER}); \
+             name another folder, or pass --force to replace it"
+        ),
+    ))
+}
+
+/// An exclusive lock on a lock file, held until dropped (or the process ends). Clones
+/// share the one lock: a process asking again for a lock it holds gets it.
+#[derive(Debug, Clone)]
+pub struct FolderLock {
+    _file: Arc<File>,
+}
+
+/// The locks this process holds, so that asking again is not refused by our own lock.
+static HELD: Mutex<Vec<(PathBuf, Weak<File>)>> = Mutex::new(Vec::new());
+
+/// Takes the exclusive lock on `lock_file` (created if absent, the holder's pid written
+/// in it), or says who holds it. `folder` is what the lock protects, for the message.
+pub fn lock(lock_file: &Path, folder: &Path) -> Result<FolderLock> {
+    let mut held = HELD.lock().unwrap_or_else(|p| p.into_inner());
+    held.retain(|(_, w)| w.strong_count() > 0);
+    if let Some(file) = held
+        .iter()
+        .find(|(p, _)| p == lock_file)
+        .and_then(|(_, w)| w.upgrade())
+    {
+        return Ok(FolderLock { _file: file });
+    }
+    let mut file = fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(lock_file)
+        .map_err(|e| Error::output(lock_file, e))?;
+    match file.try_lock() {
+        Ok(()) => {}
+        Err(fs::TryLockError::WouldBlock) => {
+            let mut text = String::new();
+            let _ = file.read_to_string(&mut text);
+            let holder = text.trim().parse::<u32>().ok();
+            return Err(Error::Locked {
+                folder: folder.to_path_buf(),
+                lock_file: lock_file.to_path_buf(),
+                holder,
+            });
+        }
+        Err(fs::TryLockError::Error(e)) => return Err(Error::output(lock_file, e)),
+    }
+    let pid = std::process::id().to_string();
+    file.set_len(0)
+        .and_then(|()| file.rewind())
+        .and_then(|()| file.write_all(pid.as_bytes()))
+        .map_err(|e| Error::output(lock_file, e))?;
+    let file = Arc::new(file);
+    held.push((lock_file.to_path_buf(), Arc::downgrade(&file)));
+    Ok(FolderLock { _file: file })
+}
+
+/// Claims the folder `dir`, written in place (a sweep's, a report's): checks it may be
+/// written ([`check_destination`]), creates it, takes its lock ([`LOCK`] inside it),
+/// writes the marker when absent, and removes the temporary files an interrupted writer
+/// left (`.NAME.tmp-PID`, `.NAME.partial-PID`), which no one else can be writing.
+pub fn claim(dir: &Path, kind: &str, replace: Replace) -> Result<(PathBuf, FolderLock)> {
+    let dir = resolve(dir)?;
+    check_destination(&dir, replace)?;
+    fs::create_dir_all(&dir).map_err(|e| Error::output(&dir, e))?;
+    let guard = lock(&dir.join(LOCK), &dir)?;
+    if !is_marked(&dir) {
+        write_marker(&dir, kind)?;
+    }
+    remove_leftovers(&dir, "")?;
+    Ok((dir, guard))
+}
+
+/// The pid of a staging name `.{name}.partial-PID` or `.{name}.partial-PID.old`, or of a
+/// temporary file `.{name}.tmp-PID` (any `name` when `name` is empty).
+fn leftover_pid(file_name: &str, name: &str) -> Option<u32> {
+    let rest = file_name.strip_prefix('.')?;
+    let tail = if name.is_empty() {
+        rest.rsplit_once(".partial-")
+            .or_else(|| rest.rsplit_once(".tmp-"))?
+            .1
+    } else {
+        let r = rest.strip_prefix(name)?;
+        r.strip_prefix(".partial-")
+            .or_else(|| r.strip_prefix(".tmp-"))?
+    };
+    tail.strip_suffix(".old").unwrap_or(tail).parse().ok()
+}
+
+/// Removes, from the folder `parent`, what interrupted writers of `name` (of anything
+/// when `name` is empty) left: staging folders and temporary files of other pids. The
+/// caller holds the lock of what they belong to, so none is in use. An entry that cannot
+/// be removed is an error naming it.
+pub fn remove_leftovers(parent: &Path, name: &str) -> Result<()> {
+    let me = std::process::id();
+    let Ok(entries) = fs::read_dir(parent) else {
+        return Ok(());
+    };
+    for e in entries.flatten() {
+        let file_name = e.file_name();
+        let Some(pid) = leftover_pid(&file_name.to_string_lossy(), name) else {
+            continue;
+        };
+        if pid == me {
+            continue;
+        }
+        let path = e.path();
+        let removed = if path.is_dir() {
+            fs::remove_dir_all(&path)
+        } else {
+            fs::remove_file(&path)
+        };
+        removed.map_err(|err| {
+            Error::output(
+                &path,
+                format!("left by an interrupted run (pid {pid}) and cannot be removed: {err}"),
+            )
+        })?;
+    }
+    Ok(())
+}
+
+/// The staging folders that exist now, removed on a signal.
+static STAGING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// Records a staging folder, to be removed if a signal ends the process.
+pub fn register_staging(dir: &Path) {
+    STAGING
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .push(dir.to_path_buf());
+}
+
+/// Forgets a staging folder (renamed into place, or removed).
+pub fn unregister_staging(dir: &Path) {
+    STAGING
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .retain(|d| d != dir);
+}
+
+/// On SIGINT, SIGTERM or SIGHUP: removes every registered staging folder and exits with
+/// status 130, so an interrupted run leaves nothing half-written behind (its locks go with
+/// the process). Call once, from `main`.
+pub fn install_signal_cleanup() -> std::result::Result<(), ctrlc::Error> {
+    ctrlc::set_handler(|| {
+        let dirs = std::mem::take(&mut *STAGING.lock().unwrap_or_else(|p| p.into_inner()));
+        for d in &dirs {
+            let _ = fs::remove_dir_all(d);
+        }
+        eprintln!(
+            "interrupted: removed {} unfinished results folder(s); finished results are kept",
+            dirs.len()
+        );
+        std::process::exit(130);
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn leftover_names_are_recognised_for_their_folder_only() {
+        assert_eq!(leftover_pid(".wipe.partial-12", "wipe"), Some(12));
+        assert_eq!(leftover_pid(".wipe.partial-12.old", "wipe"), Some(12));
+        assert_eq!(leftover_pid(".wipe.partial-12", "wip"), None);
+        assert_eq!(leftover_pid(".wipe.x.partial-12", "wipe"), None);
+        assert_eq!(leftover_pid(".summary.csv.tmp-7", ""), Some(7));
+        assert_eq!(leftover_pid("wipe.partial-12", "wipe"), None);
+        assert_eq!(leftover_pid(".wipe.partial-x", "wipe"), None);
+    }
+}

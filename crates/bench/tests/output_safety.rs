@@ -1,0 +1,296 @@
+//! Issue 19: `--out` never destroys what a user wrote, one writer per folder, staging that
+//! cleans up after itself, and a sweep that trusts only a cell it can read.
+
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn bench_in(cwd: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_bench"))
+        .current_dir(cwd)
+        .args(args)
+        .output()
+        .expect("bench runs")
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// Every file under `dir` with its bytes, to compare before and after.
+fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                out.push((p.display().to_string(), std::fs::read(&p).unwrap()));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// The short press run every case here uses (3 s simulated).
+const SHORT: [&str; 4] = ["--set", "duration_s=3.0", "--set", "settle_time_s=0.5"];
+
+fn run_press(cwd: &Path, out: &str, extra: &[&str]) -> Output {
+    let mut args = vec!["run", "press_5N_0deg", "--out", out];
+    args.extend_from_slice(&SHORT);
+    args.extend_from_slice(extra);
+    bench_in(cwd, &args)
+}
+
+#[test]
+fn a_folder_this_project_did_not_write_is_refused_before_the_run_and_kept() {
+    let dir = tempfile::tempdir().unwrap();
+    let user = dir.path().join("mine");
+    std::fs::create_dir(&user).unwrap();
+    std::fs::write(user.join("thesis.tex"), "years of work").unwrap();
+    let before = snapshot(dir.path());
+    let start = Instant::now();
+    let o = run_press(dir.path(), "mine", &[]);
+    assert!(!o.status.success());
+    let msg = text(&o);
+    assert!(msg.contains(&user.display().to_string()), "{msg}");
+    assert!(msg.contains("run.json") && msg.contains("--force"), "{msg}");
+    // Refused before any simulation: no physics step was printed, and nothing changed.
+    assert!(!msg.contains("physics steps"), "{msg}");
+    assert!(start.elapsed() < Duration::from_secs(5));
+    assert_eq!(snapshot(dir.path()), before);
+
+    // With --force it is replaced, and the new folder carries the marker.
+    let o = run_press(dir.path(), "mine", &["--force"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(!user.join("thesis.tex").exists());
+    assert!(bench::output::folder::is_marked(&user));
+}
+
+#[test]
+fn the_working_folder_its_parents_a_root_and_the_project_are_refused_even_with_force() {
+    let dir = tempfile::tempdir().unwrap();
+    let cwd = dir.path().join("work");
+    std::fs::create_dir(&cwd).unwrap();
+    std::fs::write(cwd.join("notes.txt"), "keep").unwrap();
+    let results = bench::scenario::project_root().join("results");
+    let results = results.to_str().unwrap();
+    for out in [".", "..", "/", results] {
+        for force in [false, true] {
+            let extra: &[&str] = if force { &["--force"] } else { &[] };
+            let o = run_press(&cwd, out, extra);
+            let msg = text(&o);
+            assert!(!o.status.success(), "--out {out}: {msg}");
+            assert!(msg.contains("refusing to write results here"), "{msg}");
+            assert!(!msg.contains("physics steps"), "{msg}");
+        }
+    }
+    assert_eq!(
+        std::fs::read_to_string(cwd.join("notes.txt")).unwrap(),
+        "keep"
+    );
+    assert!(Path::new(results)
+        .join("baseline")
+        .join("summary.csv")
+        .is_file());
+}
+
+#[test]
+fn a_marked_folder_is_replaced_and_a_file_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run_press(dir.path(), "r", &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    std::fs::write(dir.path().join("r").join("extra.txt"), "old").unwrap();
+    let o = run_press(dir.path(), "r", &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(!dir.path().join("r").join("extra.txt").exists());
+    std::fs::write(dir.path().join("f"), "a file").unwrap();
+    let o = run_press(dir.path(), "f", &["--force"]);
+    assert!(!o.status.success());
+    assert!(text(&o).contains("not a folder"), "{}", text(&o));
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("f")).unwrap(),
+        "a file"
+    );
+}
+
+#[test]
+fn a_second_writer_is_refused_naming_the_holder() {
+    let dir = tempfile::tempdir().unwrap();
+    // This process holds the lock a run into `r` takes.
+    let _held =
+        bench::output::folder::lock(&dir.path().join(".r.lock"), &dir.path().join("r")).unwrap();
+    let o = run_press(dir.path(), "r", &[]);
+    assert!(!o.status.success());
+    let msg = text(&o);
+    assert!(
+        msg.contains(&format!("pid {}", std::process::id())),
+        "{msg}"
+    );
+    assert!(!dir.path().join("r").exists());
+    // A sweep folder is locked the same way.
+    let sweep_dir = dir.path().join("s");
+    let (_, _held_sweep) = bench::output::folder::claim(
+        &sweep_dir,
+        "sweep",
+        bench::output::folder::Replace::IfMarked,
+    )
+    .unwrap();
+    let o = bench_in(
+        dir.path(),
+        &["sweep", "press_grid", "--out", "s", "--jobs", "1"],
+    );
+    assert!(!o.status.success());
+    assert!(
+        text(&o).contains(&format!("pid {}", std::process::id())),
+        "{}",
+        text(&o)
+    );
+}
+
+#[test]
+fn what_interrupted_runs_left_is_removed_or_put_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // A staging folder of a dead process, and a legacy `.NAME.old` beside finished results.
+    let o = run_press(d, "r", &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    std::fs::create_dir_all(d.join(".r.partial-999999999").join("x")).unwrap();
+    std::fs::create_dir_all(d.join(".r.old").join("y")).unwrap();
+    let o = run_press(d, "r", &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(!d.join(".r.partial-999999999").exists());
+    assert!(!d.join(".r.old").exists());
+    // A commit interrupted between its renames: the results set aside come back.
+    std::fs::rename(d.join("r"), d.join(".r.partial-999999998.old")).unwrap();
+    let held = bench::output::Staging::new(
+        &d.join("r"),
+        bench::output::folder::Replace::IfMarked,
+        bench::output::Writers::Anyone,
+    )
+    .unwrap();
+    assert!(d.join("r").join("summary.csv").is_file());
+    drop(held);
+    let names: Vec<String> = std::fs::read_dir(d)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(names.iter().all(|n| !n.contains(".partial-")), "{names:?}");
+}
+
+#[test]
+fn a_signal_ends_the_run_and_removes_its_staging_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    for signal in ["TERM", "INT", "HUP"] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_bench"))
+            .current_dir(dir.path())
+            .args([
+                "run",
+                "wipe_flat",
+                "--out",
+                "w",
+                "--set",
+                "wiping.executions=60",
+            ])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let staging = dir.path().join(format!(".w.partial-{}", child.id()));
+        let t = Instant::now();
+        while !staging.join("timeseries.csv").exists() {
+            assert!(t.elapsed() < Duration::from_secs(20), "no staging folder");
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let k = Command::new("kill")
+            .args([format!("-{signal}"), child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(k.success());
+        let status = child.wait().unwrap();
+        assert_eq!(status.code(), Some(130), "SIG{signal}");
+        assert!(!staging.exists(), "SIG{signal} left {}", staging.display());
+        assert!(!dir.path().join("w").exists());
+    }
+}
+
+/// The cells of a one-cell sweep of a short press run.
+const ONE_CELL: &str = r#"
+description = "one cell"
+scenarios = ["press_5N_0deg"]
+[overrides]
+duration_s = 3.0
+settle_time_s = 0.5
+"#;
+
+#[test]
+fn a_sweep_runs_again_a_cell_whose_summary_it_cannot_read_and_says_why() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = dir.path().join("one.toml");
+    std::fs::write(&spec, ONE_CELL).unwrap();
+    let spec = spec.to_str().unwrap();
+    let o = bench_in(dir.path(), &["sweep", spec, "--out", "s", "--jobs", "1"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let cells = dir.path().join("s").join("cells");
+    let cell = std::fs::read_dir(&cells)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .find(|p| p.is_dir())
+        .unwrap();
+    let summary = cell.join("summary.csv");
+    let good = std::fs::read_to_string(&summary).unwrap();
+    let good_table = bench::sweep::Table::read(&summary).unwrap();
+    let header = good.lines().next().unwrap().to_string();
+    let mut emptied_row: Vec<String> = good
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(String::from)
+        .collect();
+    emptied_row[1] = String::new();
+    let broken = [
+        ("garbage", "\u{0}\u{1}not,a\"csv\n\"".to_string()),
+        ("empty", String::new()),
+        ("header only", format!("{header}\n")),
+        (
+            "an empty value",
+            format!("{header}\n{}\n", emptied_row.join(",")),
+        ),
+        ("a word for a number", good.replacen(",5.0,", ",five,", 1)),
+    ];
+    for (what, body) in broken {
+        std::fs::write(&summary, &body).unwrap();
+        let o = bench_in(dir.path(), &["sweep", spec, "--out", "s", "--jobs", "1"]);
+        let msg = text(&o);
+        assert!(o.status.success(), "{what}: {msg}");
+        assert!(
+            msg.contains("1 run now, 0 already finished"),
+            "{what}: {msg}"
+        );
+        assert!(msg.contains("runs again"), "{what}: {msg}");
+        let now = bench::sweep::Table::read(&summary).unwrap();
+        let wall = bench::sweep::table::is_wall_clock;
+        assert_eq!(
+            now.without_columns(wall),
+            good_table.without_columns(wall),
+            "{what}"
+        );
+    }
+    // An intact cell is reused.
+    let o = bench_in(dir.path(), &["sweep", spec, "--out", "s", "--jobs", "1"]);
+    assert!(
+        text(&o).contains("0 run now, 1 already finished"),
+        "{}",
+        text(&o)
+    );
+}
