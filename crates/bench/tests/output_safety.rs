@@ -219,6 +219,10 @@ fn a_signal_ends_the_run_and_removes_its_staging_folder() {
         assert_eq!(status.code(), Some(130), "SIG{signal}");
         assert!(!staging.exists(), "SIG{signal} left {}", staging.display());
         assert!(!dir.path().join("w").exists());
+        assert!(
+            !dir.path().join(".w.lock").exists(),
+            "SIG{signal} left the lock file"
+        );
     }
 }
 

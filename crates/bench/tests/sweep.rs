@@ -502,3 +502,35 @@ fn a_cell_whose_scenario_changed_is_run_again() {
         "only the edited scenario's cells run"
     );
 }
+
+/// The weakest cells of the shipped gate (`cargo xtask regress --sensitivity`): a 25 % cut
+/// of `k_c` on the vertical wall and a 10 % cut of the press gains at 10 N on 60 degrees
+/// still fail it, against the committed baseline, spread and tolerances.
+#[test]
+fn the_shipped_gate_fails_a_25_percent_wiping_gain_and_a_10_percent_press_gain_change() {
+    let dir = tempfile::tempdir().unwrap();
+    let suite = write(
+        dir.path(),
+        "weakest.toml",
+        r#"
+description = "the weakest cells of the shipped suite"
+scenarios = [
+  "press_10N_60deg",
+  { name = "wipe_vertical", label = "wipe_vertical_short", overrides = { "wiping.executions" = 2, "wiping.periods" = 3 } },
+]
+"#,
+    );
+    let mut paths = sweep::regress::Paths::resolve(None, Some(suite), Some(dir.path().join("out")));
+    paths.replace = bench::output::folder::Replace::IfMarked;
+    let (probes, text) = sweep::regress::sensitivity::run(&paths, &[0.9, 0.75], Some(2)).unwrap();
+    println!("{text}");
+    let fails = |cell: &str, factor: f64| {
+        probes
+            .iter()
+            .find(|p| p.cell == cell && p.factor == factor)
+            .map(|p| p.fails)
+            .unwrap()
+    };
+    assert!(fails("press_10N_60deg", 0.9), "{text}");
+    assert!(fails("wipe_vertical_short", 0.75), "{text}");
+}

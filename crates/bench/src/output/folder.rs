@@ -8,7 +8,8 @@
 //!   refused even with `--force`: replacing them is never what was meant.
 //! - A writer holds an exclusive advisory lock ([`std::fs::File::try_lock`], an `flock` on
 //!   Linux, released by the kernel when the process ends however it ends) on the folder's
-//!   lock file; a second writer is refused at once, naming the holder's pid.
+//!   lock file; a second writer is refused at once, naming the holder's pid. The holder
+//!   removes the lock file when it is done (one left by a killed process is reused).
 //! - Staging folders (`.NAME.partial-PID`) are registered while they exist, so that a
 //!   SIGINT, SIGTERM or SIGHUP removes them before the process exits
 //!   ([`install_signal_cleanup`]); ones left by a process killed with SIGKILL are removed
@@ -189,56 +190,97 @@ pub fn check_destination(dest: &Path, replace: Replace) -> Result<()> {
 }
 
 /// An exclusive lock on a lock file, held until dropped (or the process ends). Clones
-/// share the one lock: a process asking again for a lock it holds gets it.
+/// share the one lock: a process asking again for a lock it holds gets it. The last clone
+/// dropped removes the lock file (while still holding the lock), so no lock files pile up.
 #[derive(Debug, Clone)]
 pub struct FolderLock {
-    _file: Arc<File>,
+    _held: Arc<Held>,
+}
+
+/// A locked lock file, removed when dropped.
+#[derive(Debug)]
+struct Held {
+    file: File,
+    path: PathBuf,
+}
+
+impl Drop for Held {
+    fn drop(&mut self) {
+        // Removed before the lock is released (when `file` closes): a writer that opened
+        // the old file meanwhile finds, once it holds the lock, that the path no longer
+        // names its file, and tries again (see `lock`).
+        let _ = fs::remove_file(&self.path);
+        let _ = self.file.unlock();
+    }
 }
 
 /// The locks this process holds, so that asking again is not refused by our own lock.
-static HELD: Mutex<Vec<(PathBuf, Weak<File>)>> = Mutex::new(Vec::new());
+static HELD: Mutex<Vec<(PathBuf, Weak<Held>)>> = Mutex::new(Vec::new());
+
+/// Whether `file` is still the file at `path` (a lock file removed and created anew by
+/// another writer between our open and our lock is not).
+fn still_at(file: &File, path: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (file.metadata(), fs::metadata(path)) {
+        (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+        _ => false,
+    }
+}
 
 /// Takes the exclusive lock on `lock_file` (created if absent, the holder's pid written
 /// in it), or says who holds it. `folder` is what the lock protects, for the message.
 pub fn lock(lock_file: &Path, folder: &Path) -> Result<FolderLock> {
     let mut held = HELD.lock().unwrap_or_else(|p| p.into_inner());
     held.retain(|(_, w)| w.strong_count() > 0);
-    if let Some(file) = held
+    if let Some(h) = held
         .iter()
         .find(|(p, _)| p == lock_file)
         .and_then(|(_, w)| w.upgrade())
     {
-        return Ok(FolderLock { _file: file });
+        return Ok(FolderLock { _held: h });
     }
-    let mut file = fs::OpenOptions::new()
-        .read(true)
-        .write(true)
-        .create(true)
-        .truncate(false)
-        .open(lock_file)
-        .map_err(|e| Error::output(lock_file, e))?;
-    match file.try_lock() {
-        Ok(()) => {}
-        Err(fs::TryLockError::WouldBlock) => {
-            let mut text = String::new();
-            let _ = file.read_to_string(&mut text);
-            let holder = text.trim().parse::<u32>().ok();
-            return Err(Error::Locked {
-                folder: folder.to_path_buf(),
-                lock_file: lock_file.to_path_buf(),
-                holder,
-            });
+    for _ in 0..100 {
+        let mut file = fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(lock_file)
+            .map_err(|e| Error::output(lock_file, e))?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(fs::TryLockError::WouldBlock) => {
+                let mut text = String::new();
+                let _ = file.read_to_string(&mut text);
+                let holder = text.trim().parse::<u32>().ok();
+                return Err(Error::Locked {
+                    folder: folder.to_path_buf(),
+                    lock_file: lock_file.to_path_buf(),
+                    holder,
+                });
+            }
+            Err(fs::TryLockError::Error(e)) => return Err(Error::output(lock_file, e)),
         }
-        Err(fs::TryLockError::Error(e)) => return Err(Error::output(lock_file, e)),
+        if !still_at(&file, lock_file) {
+            // Its holder removed it as we opened it: lock the file that is there now.
+            continue;
+        }
+        let pid = std::process::id().to_string();
+        file.set_len(0)
+            .and_then(|()| file.rewind())
+            .and_then(|()| file.write_all(pid.as_bytes()))
+            .map_err(|e| Error::output(lock_file, e))?;
+        let h = Arc::new(Held {
+            file,
+            path: lock_file.to_path_buf(),
+        });
+        held.push((lock_file.to_path_buf(), Arc::downgrade(&h)));
+        return Ok(FolderLock { _held: h });
     }
-    let pid = std::process::id().to_string();
-    file.set_len(0)
-        .and_then(|()| file.rewind())
-        .and_then(|()| file.write_all(pid.as_bytes()))
-        .map_err(|e| Error::output(lock_file, e))?;
-    let file = Arc::new(file);
-    held.push((lock_file.to_path_buf(), Arc::downgrade(&file)));
-    Ok(FolderLock { _file: file })
+    Err(Error::output(
+        lock_file,
+        "the lock file keeps being replaced by other writers; try again",
+    ))
 }
 
 /// Claims the folder `dir`, written in place (a sweep's, a report's): checks it may be
@@ -325,14 +367,21 @@ pub fn unregister_staging(dir: &Path) {
         .retain(|d| d != dir);
 }
 
-/// On SIGINT, SIGTERM or SIGHUP: removes every registered staging folder and exits with
-/// status 130, so an interrupted run leaves nothing half-written behind (its locks go with
-/// the process). Call once, from `main`.
+/// On SIGINT, SIGTERM or SIGHUP: removes every registered staging folder and the lock
+/// files this process holds, and exits with status 130, so an interrupted run leaves
+/// nothing half-written behind (the locks themselves go with the process). Call once,
+/// from `main`.
 pub fn install_signal_cleanup() -> std::result::Result<(), ctrlc::Error> {
     ctrlc::set_handler(|| {
         let dirs = std::mem::take(&mut *STAGING.lock().unwrap_or_else(|p| p.into_inner()));
         for d in &dirs {
             let _ = fs::remove_dir_all(d);
+        }
+        // The locks go with the process; their files are removed as a normal end does.
+        for (path, held) in HELD.lock().unwrap_or_else(|p| p.into_inner()).iter() {
+            if held.strong_count() > 0 {
+                let _ = fs::remove_file(path);
+            }
         }
         eprintln!(
             "interrupted: removed {} unfinished results folder(s); finished results are kept",
