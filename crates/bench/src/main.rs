@@ -175,7 +175,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     exit_with_parent();
     if let Err(e) = bench::output::folder::install_signal_cleanup() {
-        eprintln!("warning: no clean-up on interruption: {e}");
+        eprintln!("warning: an interrupted run will not remove its unfinished folder: {e}");
     }
     match cli.command {
         Cmd::Sweep {
@@ -642,6 +642,20 @@ fn merge_cmd(inputs: &[String], out: Option<PathBuf>) -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
+    // Only a sweep summary is replaced: the file a typo names may be anything.
+    if out.exists() {
+        let is_summary = sweep::Table::read(&out)
+            .is_ok_and(|t| t.header.starts_with(&sweep::LEAD_COLUMNS.map(String::from)));
+        if !is_summary {
+            eprintln!(
+                "error: {}: refusing to replace it: it exists and is not a sweep summary (its \
+                 header does not start with {}); name another --out",
+                out.display(),
+                sweep::LEAD_COLUMNS.join(",")
+            );
+            return ExitCode::FAILURE;
+        }
+    }
     let result = sweep::merge::shard_files(&paths)
         .and_then(|files| sweep::merge::merge(&files).map(|t| (files.len(), t)))
         .and_then(|(n, t)| t.write_atomic(&out).map(|()| (n, t)));

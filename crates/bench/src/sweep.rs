@@ -404,10 +404,29 @@ pub fn run(plan: &Plan, opts: &Options) -> Result<Report, SweepError> {
         .filter(|c| opts.shard.is_none_or(|s| s.contains(c.index)))
         .collect();
     // One writer per folder: held until the summary is written.
-    let (out, _lock) = folder::claim(&opts.out, "sweep", opts.replace)?;
+    // Shards share the folder (each writes its own cells and summary file).
+    let (out, _lock) = match opts.shard {
+        None => folder::claim(&opts.out, "sweep", opts.replace)?,
+        Some(s) => folder::claim_shard(
+            &opts.out,
+            "sweep",
+            opts.replace,
+            &format!("shard-{}-of-{}", s.index, s.count),
+        )?,
+    };
     let cells_dir = out.join("cells");
     std::fs::create_dir_all(&cells_dir).map_err(|e| SweepError::io(&cells_dir, e))?;
-    folder::remove_leftovers(&cells_dir, "")?;
+    // What interrupted runs left: of every cell, or of this shard's cells only (the other
+    // shards' staging folders may be in use).
+    match opts.shard {
+        None => folder::remove_leftovers(&cells_dir, "")?,
+        Some(s) => {
+            for c in &cells {
+                folder::remove_leftovers(&cells_dir, &c.id)?;
+            }
+            folder::remove_leftovers(&out, &s.file_name())?;
+        }
+    }
     let mut todo: Vec<&Cell> = Vec::new();
     for c in cells.iter().copied() {
         match check_finished(&cells_dir, c) {

@@ -189,7 +189,7 @@ fn what_interrupted_runs_left_is_removed_or_put_back() {
 #[test]
 fn a_signal_ends_the_run_and_removes_its_staging_folder() {
     let dir = tempfile::tempdir().unwrap();
-    for signal in ["TERM", "INT", "HUP"] {
+    for (signal, number) in [("TERM", 15), ("INT", 2), ("HUP", 1)] {
         let mut child = Command::new(env!("CARGO_BIN_EXE_bench"))
             .current_dir(dir.path())
             .args([
@@ -216,7 +216,7 @@ fn a_signal_ends_the_run_and_removes_its_staging_folder() {
             .unwrap();
         assert!(k.success());
         let status = child.wait().unwrap();
-        assert_eq!(status.code(), Some(130), "SIG{signal}");
+        assert_eq!(status.code(), Some(128 + number), "SIG{signal}");
         assert!(!staging.exists(), "SIG{signal} left {}", staging.display());
         assert!(!dir.path().join("w").exists());
         assert!(
@@ -225,6 +225,100 @@ fn a_signal_ends_the_run_and_removes_its_staging_folder() {
         );
     }
 }
+
+#[test]
+fn a_run_under_nohup_survives_a_hang_up() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut child = Command::new("nohup")
+        .current_dir(dir.path())
+        .arg(env!("CARGO_BIN_EXE_bench"))
+        .args([
+            "run",
+            "wipe_flat",
+            "--out",
+            "w",
+            "--set",
+            "wiping.executions=60",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let staging = dir.path().join(format!(".w.partial-{}", child.id()));
+    let t = Instant::now();
+    while !staging.join("timeseries.csv").exists() {
+        assert!(t.elapsed() < Duration::from_secs(20), "no staging folder");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let pid = child.id().to_string();
+    let kill = |sig: &str| {
+        let k = Command::new("kill")
+            .args([format!("-{sig}"), pid.clone()])
+            .status()
+            .unwrap();
+        assert!(k.success());
+    };
+    kill("HUP");
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "SIGHUP ended a run under nohup"
+    );
+    assert!(staging.exists());
+    kill("TERM");
+    assert_eq!(child.wait().unwrap().code(), Some(143));
+    assert!(!staging.exists());
+}
+
+#[test]
+fn the_shards_of_a_sweep_share_its_folder_and_keep_out_everyone_else() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = dir.path().join("two.toml");
+    std::fs::write(&spec, TWO_CELLS).unwrap();
+    let spec = spec.to_str().unwrap();
+    // This process runs shard 0 of 2 (it holds its locks).
+    let (_, _shard0) = bench::output::folder::claim_shard(
+        &dir.path().join("s"),
+        "sweep",
+        bench::output::folder::Replace::IfMarked,
+        "shard-0-of-2",
+    )
+    .unwrap();
+    let sweep = |extra: &[&str]| {
+        let mut args = vec!["sweep", spec, "--out", "s", "--jobs", "1"];
+        args.extend_from_slice(extra);
+        bench_in(dir.path(), &args)
+    };
+    let o = sweep(&["--shard", "1/2"]);
+    assert!(
+        o.status.success(),
+        "another shard runs beside it: {}",
+        text(&o)
+    );
+    let o = sweep(&["--shard", "0/2"]);
+    assert!(!o.status.success(), "the same shard twice: {}", text(&o));
+    assert!(
+        text(&o).contains(&format!("pid {}", std::process::id())),
+        "{}",
+        text(&o)
+    );
+    let o = sweep(&[]);
+    assert!(
+        !o.status.success(),
+        "the whole sweep beside a shard: {}",
+        text(&o)
+    );
+    assert!(text(&o).contains("another run"), "{}", text(&o));
+}
+
+/// Two short press cells.
+const TWO_CELLS: &str = r#"
+description = "two cells"
+scenarios = ["press_5N_0deg", "press_5N_30deg"]
+[overrides]
+duration_s = 3.0
+settle_time_s = 0.5
+"#;
 
 /// The cells of a one-cell sweep of a short press run.
 const ONE_CELL: &str = r#"

@@ -415,8 +415,8 @@ fn compare_gains_writes_a_table_a_csv_and_a_plot_falling_back_to_force_rmse() {
         r#"
 scenario = "press_5N_30deg"
 inclinations = [0.0, 45.0]
-rmse_metrics = ["no_such_column", "force_rmse"]
-periods_metric = "no_periods_either"
+rmse_metrics = ["converged_rmse", "force_rmse"]
+periods_metric = "periods_to_converge"
 [overrides]
 duration_s = 4.0
 settle_time_s = 1.0
@@ -427,6 +427,19 @@ settle_time_s = 1.0
 "press.ki" = 0.2
 "#,
     );
+    // A misspelt metric is refused (it once fell back to the next one silently).
+    let text = std::fs::read_to_string(&spec).unwrap();
+    let typo = write(
+        dir.path(),
+        "typo.toml",
+        &text.replace("\"force_rmse\"]", "\"force_rmes\"]"),
+    );
+    let err = sweep::compare_gains::load(&typo).unwrap_err().to_string();
+    assert!(
+        err.contains("force_rmes") && err.contains("did you mean `force_rmse`"),
+        "{err}"
+    );
+    // A press scenario has no converged RMSE (NaN) and no periods: force_rmse and `-`.
     let c = sweep::compare_gains::load(&spec).unwrap();
     assert_eq!(c.plan.cells.len(), 4);
     let out = dir.path().join("out");

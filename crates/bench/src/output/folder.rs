@@ -194,22 +194,36 @@ pub fn check_destination(dest: &Path, replace: Replace) -> Result<()> {
 /// dropped removes the lock file (while still holding the lock), so no lock files pile up.
 #[derive(Debug, Clone)]
 pub struct FolderLock {
-    _held: Arc<Held>,
+    _held: Vec<Arc<Held>>,
 }
 
-/// A locked lock file, removed when dropped.
+/// How a lock is held.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Access {
+    /// By one writer alone (a run, a sweep, a report).
+    Exclusive,
+    /// Beside other holders of the same kind (the shards of one sweep, which write
+    /// different cells and summary files), never beside an exclusive holder.
+    Shared,
+}
+
+/// A locked lock file; an exclusive one is removed when dropped.
 #[derive(Debug)]
 struct Held {
     file: File,
     path: PathBuf,
+    access: Access,
 }
 
 impl Drop for Held {
     fn drop(&mut self) {
         // Removed before the lock is released (when `file` closes): a writer that opened
         // the old file meanwhile finds, once it holds the lock, that the path no longer
-        // names its file, and tries again (see `lock`).
-        let _ = fs::remove_file(&self.path);
+        // names its file, and tries again (see `lock`). A shared lock file stays: other
+        // holders may still hold it.
+        if self.access == Access::Exclusive {
+            let _ = fs::remove_file(&self.path);
+        }
         let _ = self.file.unlock();
     }
 }
@@ -230,6 +244,11 @@ fn still_at(file: &File, path: &Path) -> bool {
 /// Takes the exclusive lock on `lock_file` (created if absent, the holder's pid written
 /// in it), or says who holds it. `folder` is what the lock protects, for the message.
 pub fn lock(lock_file: &Path, folder: &Path) -> Result<FolderLock> {
+    lock_with(lock_file, folder, Access::Exclusive)
+}
+
+/// As [`lock`], with the given access (a shared holder does not write its pid).
+pub fn lock_with(lock_file: &Path, folder: &Path, access: Access) -> Result<FolderLock> {
     let mut held = HELD.lock().unwrap_or_else(|p| p.into_inner());
     held.retain(|(_, w)| w.strong_count() > 0);
     if let Some(h) = held
@@ -237,7 +256,7 @@ pub fn lock(lock_file: &Path, folder: &Path) -> Result<FolderLock> {
         .find(|(p, _)| p == lock_file)
         .and_then(|(_, w)| w.upgrade())
     {
-        return Ok(FolderLock { _held: h });
+        return Ok(FolderLock { _held: vec![h] });
     }
     for _ in 0..100 {
         let mut file = fs::OpenOptions::new()
@@ -247,7 +266,11 @@ pub fn lock(lock_file: &Path, folder: &Path) -> Result<FolderLock> {
             .truncate(false)
             .open(lock_file)
             .map_err(|e| Error::output(lock_file, e))?;
-        match file.try_lock() {
+        let locked = match access {
+            Access::Exclusive => file.try_lock(),
+            Access::Shared => file.try_lock_shared(),
+        };
+        match locked {
             Ok(()) => {}
             Err(fs::TryLockError::WouldBlock) => {
                 let mut text = String::new();
@@ -265,17 +288,20 @@ pub fn lock(lock_file: &Path, folder: &Path) -> Result<FolderLock> {
             // Its holder removed it as we opened it: lock the file that is there now.
             continue;
         }
-        let pid = std::process::id().to_string();
-        file.set_len(0)
-            .and_then(|()| file.rewind())
-            .and_then(|()| file.write_all(pid.as_bytes()))
-            .map_err(|e| Error::output(lock_file, e))?;
+        if access == Access::Exclusive {
+            let pid = std::process::id().to_string();
+            file.set_len(0)
+                .and_then(|()| file.rewind())
+                .and_then(|()| file.write_all(pid.as_bytes()))
+                .map_err(|e| Error::output(lock_file, e))?;
+        }
         let h = Arc::new(Held {
             file,
             path: lock_file.to_path_buf(),
+            access,
         });
         held.push((lock_file.to_path_buf(), Arc::downgrade(&h)));
-        return Ok(FolderLock { _held: h });
+        return Ok(FolderLock { _held: vec![h] });
     }
     Err(Error::output(
         lock_file,
@@ -288,15 +314,50 @@ pub fn lock(lock_file: &Path, folder: &Path) -> Result<FolderLock> {
 /// writes the marker when absent, and removes the temporary files an interrupted writer
 /// left (`.NAME.tmp-PID`, `.NAME.partial-PID`), which no one else can be writing.
 pub fn claim(dir: &Path, kind: &str, replace: Replace) -> Result<(PathBuf, FolderLock)> {
+    let dir = prepare(dir, replace)?;
+    let guard = lock(&dir.join(LOCK), &dir)?;
+    write_marker_once(&dir, kind)?;
+    remove_leftovers(&dir, "")?;
+    Ok((dir, guard))
+}
+
+/// Claims the folder `dir` for one shard of a sweep (`label`, e.g. `shard-0-of-4`): a
+/// shared lock on [`LOCK`], which the other shards hold too and which keeps out an
+/// exclusive writer, and an exclusive one on `.lock-LABEL`, which keeps out the same shard
+/// run twice. Removes only what an interrupted run of this shard left (`leftover_of`).
+pub fn claim_shard(
+    dir: &Path,
+    kind: &str,
+    replace: Replace,
+    label: &str,
+) -> Result<(PathBuf, FolderLock)> {
+    let dir = prepare(dir, replace)?;
+    let shared = lock_with(&dir.join(LOCK), &dir, Access::Shared)?;
+    let own = lock(&dir.join(format!("{LOCK}-{label}")), &dir)?;
+    write_marker_once(&dir, kind)?;
+    let guard = FolderLock {
+        _held: shared._held.into_iter().chain(own._held).collect(),
+    };
+    Ok((dir, guard))
+}
+
+/// Checks and creates a folder written in place.
+fn prepare(dir: &Path, replace: Replace) -> Result<PathBuf> {
     let dir = resolve(dir)?;
     check_destination(&dir, replace)?;
     fs::create_dir_all(&dir).map_err(|e| Error::output(&dir, e))?;
-    let guard = lock(&dir.join(LOCK), &dir)?;
-    if !is_marked(&dir) {
-        write_marker(&dir, kind)?;
+    Ok(dir)
+}
+
+/// Writes the marker unless present, through a temporary file and a rename, so a writer
+/// beside this one (another shard) never reads half of it.
+fn write_marker_once(dir: &Path, kind: &str) -> Result<()> {
+    if is_marked(dir) {
+        return Ok(());
     }
-    remove_leftovers(&dir, "")?;
-    Ok((dir, guard))
+    let tmp = dir.join(format!(".{MARKER}.tmp-{}", std::process::id()));
+    fs::write(&tmp, marker_text(kind)).map_err(|e| Error::output(&tmp, e))?;
+    fs::rename(&tmp, dir.join(MARKER)).map_err(|e| Error::output(dir.join(MARKER), e))
 }
 
 /// The pid of a staging name `.{name}.partial-PID` or `.{name}.partial-PID.old`, or of a
@@ -367,28 +428,55 @@ pub fn unregister_staging(dir: &Path) {
         .retain(|d| d != dir);
 }
 
+/// Whether signal `sig` was ignored when this process started (`nohup` ignores SIGHUP, a
+/// non-interactive shell SIGINT for `&` jobs): Linux's `/proc/self/status` says so
+/// (`SigIgn`, a hex mask, bit N-1 for signal N); elsewhere none is taken as ignored.
+fn ignored_at_start(sig: i32) -> bool {
+    let mask = fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find_map(|l| l.strip_prefix("SigIgn:"))
+                .and_then(|m| u64::from_str_radix(m.trim(), 16).ok())
+        })
+        .unwrap_or(0);
+    mask & (1 << (sig - 1)) != 0
+}
+
 /// On SIGINT, SIGTERM or SIGHUP: removes every registered staging folder and the lock
-/// files this process holds, and exits with status 130, so an interrupted run leaves
-/// nothing half-written behind (the locks themselves go with the process). Call once,
-/// from `main`.
-pub fn install_signal_cleanup() -> std::result::Result<(), ctrlc::Error> {
-    ctrlc::set_handler(|| {
-        let dirs = std::mem::take(&mut *STAGING.lock().unwrap_or_else(|p| p.into_inner()));
-        for d in &dirs {
-            let _ = fs::remove_dir_all(d);
-        }
-        // The locks go with the process; their files are removed as a normal end does.
-        for (path, held) in HELD.lock().unwrap_or_else(|p| p.into_inner()).iter() {
-            if held.strong_count() > 0 {
-                let _ = fs::remove_file(path);
+/// files this process holds, and exits with status 128 + the signal's number (130 for
+/// Ctrl-C), so an interrupted run leaves nothing half-written behind (the locks themselves
+/// go with the process). A signal ignored when the process started stays ignored, so a run
+/// under `nohup` survives a hang-up. Call once, from `main`.
+pub fn install_signal_cleanup() -> std::io::Result<()> {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let caught: Vec<i32> = [SIGINT, SIGTERM, SIGHUP]
+        .into_iter()
+        .filter(|&s| !ignored_at_start(s))
+        .collect();
+    let mut signals = signal_hook::iterator::Signals::new(&caught)?;
+    std::thread::Builder::new()
+        .name("clean-up-on-signal".into())
+        .spawn(move || {
+            if let Some(sig) = signals.forever().next() {
+                let dirs = std::mem::take(&mut *STAGING.lock().unwrap_or_else(|p| p.into_inner()));
+                for d in &dirs {
+                    let _ = fs::remove_dir_all(d);
+                }
+                // The locks go with the process; their files are removed as a normal end does.
+                for (path, held) in HELD.lock().unwrap_or_else(|p| p.into_inner()).iter() {
+                    if held.strong_count() > 0 {
+                        let _ = fs::remove_file(path);
+                    }
+                }
+                eprintln!(
+                    "interrupted: removed {} unfinished results folder(s); finished results are kept",
+                    dirs.len()
+                );
+                std::process::exit(128 + sig);
             }
-        }
-        eprintln!(
-            "interrupted: removed {} unfinished results folder(s); finished results are kept",
-            dirs.len()
-        );
-        std::process::exit(130);
-    })
+        })?;
+    Ok(())
 }
 
 #[cfg(test)]

@@ -174,6 +174,24 @@ fn check_fields(spec: &Path, sf: &SpecFile, base: &Path) -> Result<(), SweepErro
             "field `rmse_metrics`: the list is empty",
         ));
     }
+    // A misspelt metric would silently fall back to the next one, or show `-` everywhere.
+    let known = super::regress::metric_columns();
+    let named = sf
+        .rmse_metrics
+        .iter()
+        .map(|m| ("rmse_metrics", m))
+        .chain(std::iter::once(("periods_metric", &sf.periods_metric)));
+    for (field, m) in named {
+        if !known.contains(m) {
+            let hint = super::regress::closest(m, known.iter().map(String::as_str))
+                .map(|k| format!("; did you mean `{k}`?"))
+                .unwrap_or_default();
+            return Err(SweepError::spec(
+                spec,
+                format!("field `{field}`: `{m}` is not a metric of the runner's summary{hint}"),
+            ));
+        }
+    }
     Ok(())
 }
 
