@@ -642,6 +642,17 @@ fn merge_cmd(inputs: &[String], out: Option<PathBuf>) -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
+    // Into a sweep's own folder: not while its shards (or the whole sweep) still write it.
+    let folder = out.parent().filter(|p| bench::output::folder::is_marked(p));
+    let _lock = match folder
+        .map(|f| bench::output::folder::lock(&f.join(bench::output::folder::LOCK), f))
+    {
+        Some(Err(e)) => {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+        other => other.and_then(Result::ok),
+    };
     // Only a sweep summary is replaced: the file a typo names may be anything.
     if out.exists() {
         let is_summary = sweep::Table::read(&out)
