@@ -103,6 +103,35 @@ fn the_working_folder_its_parents_a_root_and_the_project_are_refused_even_with_f
 }
 
 #[test]
+fn results_an_earlier_build_wrote_are_replaced_but_a_lookalike_name_is_not_enough() {
+    let dir = tempfile::tempdir().unwrap();
+    let old = dir.path().join("old");
+    std::fs::create_dir(&old).unwrap();
+    std::fs::write(
+        old.join("summary.csv"),
+        "scenario,force_target,force_rmse\nx,5,0.1\n",
+    )
+    .unwrap();
+    std::fs::write(old.join("timeseries.csv"), "t\n").unwrap();
+    let o = run_press(dir.path(), "old", &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        bench::output::folder::is_marked(&old),
+        "replaced by a marked folder"
+    );
+    assert!(std::fs::metadata(old.join("timeseries.csv")).unwrap().len() > 1000);
+    let other = dir.path().join("other");
+    std::fs::create_dir(&other).unwrap();
+    std::fs::write(other.join("summary.csv"), "my,own,table\n").unwrap();
+    let o = run_press(dir.path(), "other", &[]);
+    assert!(!o.status.success());
+    assert_eq!(
+        std::fs::read_to_string(other.join("summary.csv")).unwrap(),
+        "my,own,table\n"
+    );
+}
+
+#[test]
 fn a_marked_folder_is_replaced_and_a_file_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let o = run_press(dir.path(), "r", &[]);

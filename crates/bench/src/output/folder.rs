@@ -1,8 +1,8 @@
 //! Output folders that cannot destroy what a user wrote, and one writer per folder.
 //!
 //! - Every folder this project writes carries a marker, [`MARKER`] (`run.json`, naming
-//!   [`PROJECT`] and what wrote it). Only a marked folder, an empty one, or a new one is
-//!   ever replaced or written into; any other existing folder is refused before any
+//!   [`PROJECT`] and what wrote it). Only a marked folder (or one an earlier build wrote,
+//!   [`is_legacy_results`]), an empty one, or a new one is ever replaced or written into; any other existing folder is refused before any
 //!   simulation runs, naming the path, unless the user passes `--force`. The working
 //!   folder, a folder above it, the project itself or above it, and a file system root are
 //!   refused even with `--force`: replacing them is never what was meant.
@@ -79,6 +79,19 @@ pub fn is_marked(dir: &Path) -> bool {
         .ok()
         .and_then(|v| v.get("tool").and_then(|t| t.as_str()).map(|t| t == PROJECT))
         .unwrap_or(false)
+}
+
+/// Whether `dir` holds results an earlier build of this benchmark wrote, before folders
+/// carried the marker: a `summary.csv` whose header is a run's (`scenario,force_target,`)
+/// or a sweep's (`cell_index,cell,scenario,`). No folder of a user's starts so.
+pub fn is_legacy_results(dir: &Path) -> bool {
+    let Ok(file) = File::open(dir.join("summary.csv")) else {
+        return false;
+    };
+    let mut head = [0u8; 64];
+    let n = (&file).read(&mut head).unwrap_or(0);
+    let head = String::from_utf8_lossy(&head[..n]);
+    head.starts_with("scenario,force_target,") || head.starts_with("cell_index,cell,scenario,")
 }
 
 /// `path` made absolute, with symbolic links and `..` resolved as far as it exists.
@@ -173,7 +186,7 @@ pub fn check_destination(dest: &Path, replace: Replace) -> Result<()> {
             "exists and is not a folder; name a folder, or remove the file yourself",
         ));
     }
-    if replace == Replace::Any || is_marked(dest) {
+    if replace == Replace::Any || is_marked(dest) || is_legacy_results(dest) {
         return Ok(());
     }
     let mut entries = fs::read_dir(dest).map_err(|e| Error::output(dest, e))?;
