@@ -97,7 +97,7 @@ impl crate::record::RecordSink for TickCsv {
 pub struct Staging {
     staging: PathBuf,
     dest: PathBuf,
-    _lock: Option<folder::FolderLock>,
+    _lock: Option<Vec<folder::FolderLock>>,
 }
 
 /// Who else may write a destination.
@@ -117,7 +117,7 @@ impl Staging {
     /// what interrupted runs left.
     pub fn new(dest: &Path, replace: folder::Replace, writers: Writers) -> Result<Staging> {
         let dest = folder::resolve(dest)?;
-        folder::check_destination(&dest, replace)?;
+        folder::check_destination_for(&dest, replace, "run")?;
         let parent = dest.parent().expect("a checked destination is not a root");
         fs::create_dir_all(parent).map_err(|e| Error::output(parent, e))?;
         let name = dest
@@ -125,7 +125,16 @@ impl Staging {
             .map(|n| n.to_string_lossy().into_owned())
             .expect("a resolved path ends in a name");
         let lock = match writers {
-            Writers::Anyone => Some(folder::lock(&parent.join(format!(".{name}.lock")), &dest)?),
+            Writers::Anyone => {
+                let beside = folder::lock(&parent.join(format!(".{name}.lock")), &dest)?;
+                // A folder written in place (a sweep's, with `--force`) is also kept from
+                // being replaced while its own writer runs.
+                let inside = folder::LOCK;
+                match dest.join(inside).is_file() {
+                    true => Some(vec![beside, folder::lock(&dest.join(inside), &dest)?]),
+                    false => Some(vec![beside]),
+                }
+            }
             Writers::CallerHoldsParent => None,
         };
         recover_set_aside(parent, &name, &dest)?;
@@ -181,7 +190,8 @@ impl Staging {
         if old.exists() {
             if let Err(e) = fs::remove_dir_all(&old) {
                 eprintln!(
-                    "warning: the new results are in {}, but the earlier ones at {} could not be                      removed: {e}",
+                    "warning: the new results are in {}, but the earlier ones at {} could not be \
+                     removed: {e}",
                     self.dest.display(),
                     old.display()
                 );
@@ -194,9 +204,10 @@ impl Staging {
 /// Puts back earlier results of `dest` that an interrupted commit left aside
 /// (`.NAME.partial-PID.old`, or `.NAME.old` of older builds) when `dest` is gone.
 fn recover_set_aside(parent: &Path, name: &str, dest: &Path) -> Result<()> {
+    let ours = |p: &Path| folder::is_marked(p) || folder::is_legacy_results(p);
     let legacy = parent.join(format!(".{name}.old"));
     if dest.exists() {
-        if legacy.is_dir() {
+        if legacy.is_dir() && ours(&legacy) {
             fs::remove_dir_all(&legacy).map_err(|e| {
                 Error::output(
                     &legacy,
@@ -215,7 +226,8 @@ fn recover_set_aside(parent: &Path, name: &str, dest: &Path) -> Result<()> {
             let n = p.file_name().map(|n| n.to_string_lossy().into_owned());
             n.is_some_and(|n| n.starts_with(&prefix) && n.ends_with(".old"))
         })
-        .chain(std::iter::once(legacy).filter(|p| p.is_dir()));
+        .chain(std::iter::once(legacy).filter(|p| p.is_dir()))
+        .filter(|p| ours(p));
     if let Some(old) = candidates.into_iter().next() {
         fs::rename(&old, dest).map_err(|e| {
             Error::output(

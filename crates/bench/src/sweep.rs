@@ -333,10 +333,10 @@ pub fn check_finished(cells_dir: &Path, cell: &Cell) -> Result<Table, Unfinished
     if !file.is_file() {
         return Err(Unfinished::NotRun);
     }
-    let table = read_cell_summary(&file).map_err(Unfinished::Unreadable)?;
+    // Stale first: a summary of another build may lack a column this build writes.
     let recorded = std::fs::read_to_string(dir.join(CELL_INPUTS)).ok();
     match (recorded, cell_inputs(cell)) {
-        (Some(r), Ok(now)) if r == now => Ok(table),
+        (Some(r), Ok(now)) if r == now => read_cell_summary(&file).map_err(Unfinished::Unreadable),
         _ => Err(Unfinished::Stale),
     }
 }
@@ -416,17 +416,9 @@ pub fn run(plan: &Plan, opts: &Options) -> Result<Report, SweepError> {
     };
     let cells_dir = out.join("cells");
     std::fs::create_dir_all(&cells_dir).map_err(|e| SweepError::io(&cells_dir, e))?;
-    // What interrupted runs left: of every cell, or of this shard's cells only (the other
-    // shards' staging folders may be in use).
-    match opts.shard {
-        None => folder::remove_leftovers(&cells_dir, "")?,
-        Some(s) => {
-            for c in &cells {
-                folder::remove_leftovers(&cells_dir, &c.id)?;
-            }
-            folder::remove_leftovers(&out, &s.file_name())?;
-        }
-    }
+    // What interrupted runs left (only processes that are gone: other shards may be at
+    // work beside this one).
+    folder::remove_leftovers(&cells_dir, "")?;
     let mut todo: Vec<&Cell> = Vec::new();
     for c in cells.iter().copied() {
         match check_finished(&cells_dir, c) {

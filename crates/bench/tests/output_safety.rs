@@ -80,9 +80,13 @@ fn the_working_folder_its_parents_a_root_and_the_project_are_refused_even_with_f
     let cwd = dir.path().join("work");
     std::fs::create_dir(&cwd).unwrap();
     std::fs::write(cwd.join("notes.txt"), "keep").unwrap();
-    let results = bench::scenario::project_root().join("results");
+    let root = bench::scenario::project_root();
+    let results = root.join("results");
     let results = results.to_str().unwrap();
-    for out in [".", "..", "/", results] {
+    let sources = root.join("crates").join("bench");
+    let baseline_child = root.join("results").join("baseline").join("x");
+    let deep = [sources.to_str().unwrap(), baseline_child.to_str().unwrap()];
+    for out in [".", "..", "/", results, deep[0], deep[1]] {
         for force in [false, true] {
             let extra: &[&str] = if force { &["--force"] } else { &[] };
             let o = run_press(&cwd, out, extra);
@@ -96,6 +100,7 @@ fn the_working_folder_its_parents_a_root_and_the_project_are_refused_even_with_f
         std::fs::read_to_string(cwd.join("notes.txt")).unwrap(),
         "keep"
     );
+    assert!(sources.join("Cargo.toml").is_file() && !baseline_child.exists());
     assert!(Path::new(results)
         .join("baseline")
         .join("summary.csv")
@@ -192,11 +197,22 @@ fn what_interrupted_runs_left_is_removed_or_put_back() {
     let o = run_press(d, "r", &[]);
     assert!(o.status.success(), "{}", text(&o));
     std::fs::create_dir_all(d.join(".r.partial-999999999").join("x")).unwrap();
-    std::fs::create_dir_all(d.join(".r.old").join("y")).unwrap();
+    std::fs::create_dir_all(d.join(".r.old")).unwrap();
+    bench::output::folder::write_marker(&d.join(".r.old"), "run").unwrap();
+    // A folder of the user's that only happens to be named like one is kept.
+    std::fs::create_dir_all(d.join(".q.old").join("mine")).unwrap();
     let o = run_press(d, "r", &[]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(!d.join(".r.partial-999999999").exists());
     assert!(!d.join(".r.old").exists());
+    std::fs::rename(d.join(".q.old"), d.join(".r.old")).unwrap();
+    let o = run_press(d, "r", &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        d.join(".r.old").join("mine").is_dir(),
+        "an unmarked .r.old is not ours"
+    );
+    std::fs::remove_dir_all(d.join(".r.old")).unwrap();
     // A commit interrupted between its renames: the results set aside come back.
     std::fs::rename(d.join("r"), d.join(".r.partial-999999998.old")).unwrap();
     let held = bench::output::Staging::new(
@@ -338,6 +354,15 @@ fn the_shards_of_a_sweep_share_its_folder_and_keep_out_everyone_else() {
         text(&o)
     );
     assert!(text(&o).contains("another run"), "{}", text(&o));
+    // A single run may not replace the sweep's folder: not without --force (its run.json
+    // says `sweep`), and not while the sweep's writers hold it.
+    let o = run_press(dir.path(), "s", &[]);
+    assert!(!o.status.success());
+    assert!(text(&o).contains("holds a sweep's results"), "{}", text(&o));
+    let o = run_press(dir.path(), "s", &["--force"]);
+    assert!(!o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("another run"), "{}", text(&o));
+    assert!(dir.path().join("s").join("cells").is_dir());
 }
 
 /// Two short press cells.

@@ -37,6 +37,13 @@ pub enum DemonstrationError {
     },
     /// The input is larger than [`MAX_ROWS`] rows or [`MAX_BYTES`] bytes.
     TooLarge(String),
+    /// A sample given directly (not read from text) is not a finite number.
+    NonFiniteSample {
+        /// Index of the sample.
+        sample: usize,
+        /// Its dimension.
+        dimension: usize,
+    },
     /// Reading the file failed.
     Io(String),
 }
@@ -72,6 +79,12 @@ impl fmt::Display for DemonstrationError {
                 )
             }
             Self::TooLarge(what) => write!(f, "{what}"),
+            Self::NonFiniteSample { sample, dimension } => {
+                write!(
+                    f,
+                    "sample {sample}, dimension {dimension}: not a finite number"
+                )
+            }
             Self::Io(m) => write!(f, "io error: {m}"),
         }
     }
@@ -125,6 +138,9 @@ fn check_times(times: &[f64]) -> Result<(), DemonstrationError> {
     if times.len() < 3 {
         return Err(DemonstrationError::TooFewSamples(times.len()));
     }
+    if !times[0].is_finite() {
+        return Err(DemonstrationError::NonIncreasingTime(0));
+    }
     for i in 1..times.len() {
         if times[i] <= times[i - 1] || !times[i].is_finite() {
             return Err(DemonstrationError::NonIncreasingTime(i));
@@ -154,14 +170,9 @@ impl Demonstration {
         }
         if let Some(k) = positions.iter().position(|v| !v.is_finite()) {
             let dims = positions.nrows().max(1);
-            return Err(DemonstrationError::Parse {
-                line: 0,
-                message: format!(
-                    "sample {}, dimension {}: {} is not a finite number",
-                    k / dims,
-                    k % dims,
-                    positions[k]
-                ),
+            return Err(DemonstrationError::NonFiniteSample {
+                sample: k / dims,
+                dimension: k % dims,
             });
         }
         if positions.ncols() != times.len() {
@@ -259,17 +270,27 @@ impl Demonstration {
     /// Reads a CSV file; see [`Demonstration::from_csv_str`]. A file larger than
     /// [`MAX_BYTES`] is refused before it is read.
     pub fn from_csv_path(path: impl AsRef<Path>) -> Result<Self, DemonstrationError> {
+        use std::io::Read;
         let path = path.as_ref();
-        let size = std::fs::metadata(path)
-            .map_err(|e| DemonstrationError::Io(e.to_string()))?
-            .len();
+        let io = |e: std::io::Error| DemonstrationError::Io(e.to_string());
+        let file = std::fs::File::open(path).map_err(io)?;
+        let size = file.metadata().map_err(io)?.len();
+        let too_large = |size: u64| {
+            DemonstrationError::TooLarge(format!(
+                "the file has {size} bytes or more, more than the limit of {MAX_BYTES} ({MAX_ROWS} samples)"
+            ))
+        };
         if size > MAX_BYTES {
-            return Err(DemonstrationError::TooLarge(format!(
-                "the file has {size} bytes, more than the limit of {MAX_BYTES} ({MAX_ROWS} samples)"
-            )));
+            return Err(too_large(size));
         }
-        let text =
-            std::fs::read_to_string(path).map_err(|e| DemonstrationError::Io(e.to_string()))?;
+        // Read at most one byte past the limit: a file that grew, or a pipe, stops there.
+        let mut text = String::new();
+        file.take(MAX_BYTES + 1)
+            .read_to_string(&mut text)
+            .map_err(io)?;
+        if text.len() as u64 > MAX_BYTES {
+            return Err(too_large(text.len() as u64));
+        }
         Self::from_csv_str(&text)
     }
 

@@ -327,7 +327,8 @@ impl std::fmt::Display for LwprIoError {
 impl std::error::Error for LwprIoError {}
 
 /// The most inputs a model read from a file may have (the coupling term has 2: the contact
-/// position u); a larger `input_dim` is refused before anything is allocated for it.
+/// position u); a larger `input_dim` is refused before the model's scratch space is
+/// allocated for it.
 pub const MAX_INPUT_DIM: usize = 64;
 
 impl Lwpr {
@@ -634,13 +635,12 @@ impl Lwpr {
                      definite (a field must shrink with distance)"
                 ));
             }
-            if rf
-                .c
+            let finite = square
                 .iter()
-                .chain(&rf.beta)
-                .chain(&rf.m)
-                .any(|v| !v.is_finite())
-            {
+                .chain(&per_projection)
+                .all(|v| v.iter().all(|x| x.is_finite()))
+                && rf.beta0.is_finite();
+            if !finite {
                 return Err(format!(
                     "receptive field {i} holds a value that is not finite"
                 ));

@@ -82,8 +82,9 @@ pub fn is_marked(dir: &Path) -> bool {
 }
 
 /// Whether `dir` holds results an earlier build of this benchmark wrote, before folders
-/// carried the marker: a `summary.csv` whose header is a run's (`scenario,force_target,`)
-/// or a sweep's (`cell_index,cell,scenario,`). No folder of a user's starts so.
+/// carried the marker: a `summary.csv` whose header is a run's (`scenario,force_target,`),
+/// a sweep's (`cell_index,cell,scenario,`) or the report's (`method,case,scenario,`). No
+/// folder of a user's starts so.
 pub fn is_legacy_results(dir: &Path) -> bool {
     let Ok(file) = File::open(dir.join("summary.csv")) else {
         return false;
@@ -91,7 +92,13 @@ pub fn is_legacy_results(dir: &Path) -> bool {
     let mut head = [0u8; 64];
     let n = (&file).read(&mut head).unwrap_or(0);
     let head = String::from_utf8_lossy(&head[..n]);
-    head.starts_with("scenario,force_target,") || head.starts_with("cell_index,cell,scenario,")
+    [
+        "scenario,force_target,",
+        "cell_index,cell,scenario,",
+        "method,case,scenario,",
+    ]
+    .iter()
+    .any(|h| head.starts_with(h))
 }
 
 /// `path` made absolute, with symbolic links and `..` resolved as far as it exists.
@@ -149,6 +156,13 @@ fn refuse_never_replaceable(dest: &Path) -> Result<()> {
             ));
         }
     }
+    let home = std::env::var_os("HOME").and_then(|h| fs::canonicalize(h).ok());
+    if home.as_deref() == Some(dest) {
+        return Err(Error::refused(
+            dest,
+            "the home folder is never a results folder",
+        ));
+    }
     if let Ok(root) = fs::canonicalize(crate::scenario::project_root()) {
         if root.starts_with(dest) {
             return Err(Error::refused(
@@ -157,13 +171,45 @@ fn refuse_never_replaceable(dest: &Path) -> Result<()> {
                  name one under results/",
             ));
         }
-        // The project's own folders (results/ with the committed baseline, scenarios/,
-        // crates/, ...): a results folder goes inside results/.
-        let own = dest.parent() == Some(root.as_path()) && dest.exists();
-        if own || dest == root.join("results").join("baseline") {
+        // The project's own folders (scenarios/, crates/, results/ itself, the committed
+        // baseline): inside the project, a results folder goes under results/.
+        let results = root.join("results");
+        let inside = dest.starts_with(&root);
+        let own = inside
+            && (!dest.starts_with(&results)
+                || dest == results
+                || dest.starts_with(results.join("baseline")));
+        if own {
             return Err(Error::refused(
                 dest,
                 "a folder of the project itself is never a results folder; name one under results/",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The kind a marked folder's marker names (`run`, `sweep`, `report`, ...).
+pub fn marked_kind(dir: &Path) -> Option<String> {
+    let text = fs::read_to_string(dir.join(MARKER)).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    v.get("kind")?.as_str().map(str::to_string)
+}
+
+/// Whether `dest` may be written by a writer of `kind`: a new path, an empty folder, a
+/// folder marked by a writer of the same kind (or legacy results), or (with
+/// [`Replace::Any`]) any folder but those [`refuse_never_replaceable`] names. Checked
+/// before anything runs; `dest` must be [`resolve`]d.
+pub fn check_destination_for(dest: &Path, replace: Replace, kind: &str) -> Result<()> {
+    check_destination(dest, replace)?;
+    if replace == Replace::IfMarked {
+        if let Some(other) = marked_kind(dest).filter(|k| k != kind) {
+            return Err(Error::refused(
+                dest,
+                format!(
+                    "holds a {other}'s results (its run.json), not a {kind}'s; name another \
+                     folder, or pass --force to replace it"
+                ),
             ));
         }
     }
@@ -269,7 +315,15 @@ pub fn lock_with(lock_file: &Path, folder: &Path, access: Access) -> Result<Fold
         .find(|(p, _)| p == lock_file)
         .and_then(|(_, w)| w.upgrade())
     {
-        return Ok(FolderLock { _held: vec![h] });
+        // Held already: enough for a shared request, or when held exclusively.
+        if access == Access::Shared || h.access == Access::Exclusive {
+            return Ok(FolderLock { _held: vec![h] });
+        }
+        return Err(Error::Locked {
+            folder: folder.to_path_buf(),
+            lock_file: lock_file.to_path_buf(),
+            holder: Some(std::process::id()),
+        });
     }
     for _ in 0..100 {
         let mut file = fs::OpenOptions::new()
@@ -327,7 +381,7 @@ pub fn lock_with(lock_file: &Path, folder: &Path, access: Access) -> Result<Fold
 /// writes the marker when absent, and removes the temporary files an interrupted writer
 /// left (`.NAME.tmp-PID`, `.NAME.partial-PID`), which no one else can be writing.
 pub fn claim(dir: &Path, kind: &str, replace: Replace) -> Result<(PathBuf, FolderLock)> {
-    let dir = prepare(dir, replace)?;
+    let dir = prepare(dir, kind, replace)?;
     let guard = lock(&dir.join(LOCK), &dir)?;
     write_marker_once(&dir, kind)?;
     remove_leftovers(&dir, "")?;
@@ -344,7 +398,7 @@ pub fn claim_shard(
     replace: Replace,
     label: &str,
 ) -> Result<(PathBuf, FolderLock)> {
-    let dir = prepare(dir, replace)?;
+    let dir = prepare(dir, kind, replace)?;
     let shared = lock_with(&dir.join(LOCK), &dir, Access::Shared)?;
     let own = lock(&dir.join(format!("{LOCK}-{label}")), &dir)?;
     write_marker_once(&dir, kind)?;
@@ -355,9 +409,9 @@ pub fn claim_shard(
 }
 
 /// Checks and creates a folder written in place.
-fn prepare(dir: &Path, replace: Replace) -> Result<PathBuf> {
+fn prepare(dir: &Path, kind: &str, replace: Replace) -> Result<PathBuf> {
     let dir = resolve(dir)?;
-    check_destination(&dir, replace)?;
+    check_destination_for(&dir, replace, kind)?;
     fs::create_dir_all(&dir).map_err(|e| Error::output(&dir, e))?;
     Ok(dir)
 }
@@ -390,9 +444,9 @@ fn leftover_pid(file_name: &str, name: &str) -> Option<u32> {
 }
 
 /// Removes, from the folder `parent`, what interrupted writers of `name` (of anything
-/// when `name` is empty) left: staging folders and temporary files of other pids. The
-/// caller holds the lock of what they belong to, so none is in use. An entry that cannot
-/// be removed is an error naming it.
+/// when `name` is empty) left: staging folders and temporary files of processes that are
+/// gone (a live one's may be in use: a shard of another split of the same sweep). An entry
+/// that cannot be removed is an error naming it.
 pub fn remove_leftovers(parent: &Path, name: &str) -> Result<()> {
     let me = std::process::id();
     let Ok(entries) = fs::read_dir(parent) else {
@@ -403,7 +457,7 @@ pub fn remove_leftovers(parent: &Path, name: &str) -> Result<()> {
         let Some(pid) = leftover_pid(&file_name.to_string_lossy(), name) else {
             continue;
         };
-        if pid == me {
+        if pid == me || process_alive(pid) {
             continue;
         }
         let path = e.path();
@@ -420,6 +474,17 @@ pub fn remove_leftovers(parent: &Path, name: &str) -> Result<()> {
         })?;
     }
     Ok(())
+}
+
+/// Whether process `pid` is running (Linux: `/proc/PID/status` exists and is not a zombie's).
+/// Without `/proc` every process counts as gone: the caller's lock is then the guard.
+fn process_alive(pid: u32) -> bool {
+    match fs::read_to_string(format!("/proc/{pid}/status")) {
+        Ok(s) => !s
+            .lines()
+            .any(|l| l.starts_with("State:") && l.contains('Z')),
+        Err(_) => false,
+    }
 }
 
 /// The staging folders that exist now, removed on a signal.
@@ -473,18 +538,16 @@ pub fn install_signal_cleanup() -> std::io::Result<()> {
         .spawn(move || {
             if let Some(sig) = signals.forever().next() {
                 let dirs = std::mem::take(&mut *STAGING.lock().unwrap_or_else(|p| p.into_inner()));
-                for d in &dirs {
-                    let _ = fs::remove_dir_all(d);
-                }
+                let removed = dirs.iter().filter(|d| fs::remove_dir_all(d).is_ok()).count();
                 // The locks go with the process; their files are removed as a normal end does.
-                for (path, held) in HELD.lock().unwrap_or_else(|p| p.into_inner()).iter() {
-                    if held.strong_count() > 0 {
-                        let _ = fs::remove_file(path);
+                // Only exclusive ones: a shared one (a sweep's shards) may be held by others.
+                for (_, held) in HELD.lock().unwrap_or_else(|p| p.into_inner()).iter() {
+                    if let Some(h) = held.upgrade().filter(|h| h.access == Access::Exclusive) {
+                        let _ = fs::remove_file(&h.path);
                     }
                 }
                 eprintln!(
-                    "interrupted: removed {} unfinished results folder(s); finished results are kept",
-                    dirs.len()
+                    "interrupted: removed {removed} unfinished results folder(s); finished results are kept"
                 );
                 std::process::exit(128 + sig);
             }

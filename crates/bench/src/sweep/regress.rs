@@ -742,6 +742,13 @@ pub fn run(
         );
         if tolerances.seeds >= 2 {
             text.push_str(&spread::write(&tables, &now, &spread_file)?);
+        } else if spread_file.exists() {
+            // One seed measures no spread; an older one would no longer match the baseline.
+            std::fs::remove_file(&spread_file).map_err(|e| SweepError::io(&spread_file, e))?;
+            text.push_str(&format!(
+                "removed {}: one seed measures no spread (tolerances are the floors alone)\n",
+                spread_file.display()
+            ));
         }
         let outcome = Outcome {
             findings: Vec::new(),

@@ -205,8 +205,8 @@ fn autocorrelation(x: &[[f64; 2]], lag_min: usize, lag_max: usize) -> Vec<f64> {
         planner.plan_fft_forward(size),
         planner.plan_fft_inverse(size),
     );
-    // Both axes in one complex signal: |X|^2 of x0 + i x1 is the sum of the two axes'
-    // power spectra, so its inverse is r0 + r1.
+    // Both axes in one complex signal z = x0 + i x1: the inverse of |Z|^2 is the
+    // autocorrelation of z, whose real part is r0 + r1 (the cross terms are imaginary).
     let mut buf: Vec<Complex<f64>> = x.iter().map(|v| Complex::new(v[0], v[1])).collect();
     buf.resize(size, Complex::new(0.0, 0.0));
     forward.process(&mut buf);
