@@ -10,7 +10,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use crate::sweep::{self, CellStatus, Options, SweepError, Table};
+use crate::sweep::{self, CellStatus, SweepError, Table};
 
 const IMPEDANCE: &str = "scene.solreffriction";
 const RATE: &str = "scene.physics_hz";
@@ -67,17 +67,8 @@ pub fn run(
     jobs: Option<usize>,
 ) -> Result<(String, Vec<PathBuf>), SweepError> {
     let plan = sweep::spec::load(spec)?;
-    let (out, _lock) = crate::output::folder::claim(
-        out,
-        "convergence",
-        crate::output::folder::Replace::forced(force),
-    )?;
+    let (out, _lock, opts) = sweep::claim_for(out, "convergence", force, jobs)?;
     let out = out.as_path();
-    let mut opts = Options::new(out);
-    opts.replace = crate::output::folder::Replace::Any;
-    opts.force = force;
-    opts.jobs = jobs;
-    opts.progress = true;
     let report = sweep::run(&plan, &opts)?;
     let md = markdown(&report.table);
     let file = out.join("convergence.md");

@@ -11,7 +11,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use crate::sweep::{self, CellStatus, Options, SweepError, Table};
+use crate::sweep::{self, CellStatus, SweepError, Table};
 
 /// The sweep's columns for the three axes.
 const METHOD: &str = "wiping.method";
@@ -210,17 +210,8 @@ pub fn run(
     jobs: Option<usize>,
 ) -> Result<Outcome, SweepError> {
     let plan = sweep::spec::load(spec)?;
-    let (out, _lock) = crate::output::folder::claim(
-        out,
-        "robustness",
-        crate::output::folder::Replace::forced(force),
-    )?;
+    let (out, _lock, opts) = sweep::claim_for(out, "robustness", force, jobs)?;
     let out = out.as_path();
-    let mut opts = Options::new(out);
-    opts.replace = crate::output::folder::Replace::Any;
-    opts.force = force;
-    opts.jobs = jobs;
-    opts.progress = true;
     let report = sweep::run(&plan, &opts)?;
     let t = &report.table;
     let failed = (0..t.rows.len())

@@ -228,6 +228,26 @@ pub struct Report {
     pub wall_s: f64,
 }
 
+/// Claims `out` for a command that runs one sweep there and writes its own files beside
+/// it (robustness, convergence): the folder's lock (held while the guard lives) and the
+/// sweep's options (`force`: redo finished cells, and write into a folder this project did
+/// not write; progress shown).
+pub fn claim_for(
+    out: &Path,
+    kind: &str,
+    force: bool,
+    jobs: Option<usize>,
+) -> Result<(PathBuf, folder::FolderLock, Options), SweepError> {
+    let (out, lock) = folder::claim(out, kind, Replace::forced(force))?;
+    let mut opts = Options::new(&out);
+    // The sweep writes inside the folder claimed here.
+    opts.replace = Replace::Any;
+    opts.force = force;
+    opts.jobs = jobs;
+    opts.progress = true;
+    Ok((out, lock, opts))
+}
+
 /// The default results folder of a sweep: `results/sweeps/NAME/`.
 pub fn default_out(name: &str) -> PathBuf {
     scenario::project_root()
@@ -339,11 +359,6 @@ pub fn check_finished(cells_dir: &Path, cell: &Cell) -> Result<Table, Unfinished
         (Some(r), Ok(now)) if r == now => read_cell_summary(&file).map_err(Unfinished::Unreadable),
         _ => Err(Unfinished::Stale),
     }
-}
-
-/// Whether a cell is finished (see [`check_finished`]).
-pub fn is_finished(cells_dir: &Path, cell: &Cell) -> bool {
-    check_finished(cells_dir, cell).is_ok()
 }
 
 /// Reads a cell's `summary.csv`, refusing one that is not a complete runner summary.

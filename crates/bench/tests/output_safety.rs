@@ -231,35 +231,55 @@ fn what_interrupted_runs_left_is_removed_or_put_back() {
     assert!(names.iter().all(|n| !n.contains(".partial-")), "{names:?}");
 }
 
+/// Starts a long wiping run into `dir/w` (through `nohup` when asked) and waits until its
+/// staging folder holds a time series: the child and its staging folder.
+fn start_long_run(dir: &Path, nohup: bool) -> (std::process::Child, std::path::PathBuf) {
+    let bench = env!("CARGO_BIN_EXE_bench");
+    let mut cmd = if nohup {
+        let mut c = Command::new("nohup");
+        c.arg(bench);
+        c
+    } else {
+        Command::new(bench)
+    };
+    let child = cmd
+        .current_dir(dir)
+        .args([
+            "run",
+            "wipe_flat",
+            "--out",
+            "w",
+            "--set",
+            "wiping.executions=60",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let staging = dir.join(format!(".w.partial-{}", child.id()));
+    let t = Instant::now();
+    while !staging.join("timeseries.csv").exists() {
+        assert!(t.elapsed() < Duration::from_secs(20), "no staging folder");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    (child, staging)
+}
+
+/// Sends `SIG<signal>` to process `pid`.
+fn kill(signal: &str, pid: u32) {
+    let k = Command::new("kill")
+        .args([format!("-{signal}"), pid.to_string()])
+        .status()
+        .unwrap();
+    assert!(k.success());
+}
+
 #[test]
 fn a_signal_ends_the_run_and_removes_its_staging_folder() {
     let dir = tempfile::tempdir().unwrap();
     for (signal, number) in [("TERM", 15), ("INT", 2), ("HUP", 1)] {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_bench"))
-            .current_dir(dir.path())
-            .args([
-                "run",
-                "wipe_flat",
-                "--out",
-                "w",
-                "--set",
-                "wiping.executions=60",
-            ])
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        let staging = dir.path().join(format!(".w.partial-{}", child.id()));
-        let t = Instant::now();
-        while !staging.join("timeseries.csv").exists() {
-            assert!(t.elapsed() < Duration::from_secs(20), "no staging folder");
-            std::thread::sleep(Duration::from_millis(20));
-        }
-        let k = Command::new("kill")
-            .args([format!("-{signal}"), child.id().to_string()])
-            .status()
-            .unwrap();
-        assert!(k.success());
+        let (mut child, staging) = start_long_run(dir.path(), false);
+        kill(signal, child.id());
         let status = child.wait().unwrap();
         assert_eq!(status.code(), Some(128 + number), "SIG{signal}");
         assert!(!staging.exists(), "SIG{signal} left {}", staging.display());
@@ -274,43 +294,15 @@ fn a_signal_ends_the_run_and_removes_its_staging_folder() {
 #[test]
 fn a_run_under_nohup_survives_a_hang_up() {
     let dir = tempfile::tempdir().unwrap();
-    let mut child = Command::new("nohup")
-        .current_dir(dir.path())
-        .arg(env!("CARGO_BIN_EXE_bench"))
-        .args([
-            "run",
-            "wipe_flat",
-            "--out",
-            "w",
-            "--set",
-            "wiping.executions=60",
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let staging = dir.path().join(format!(".w.partial-{}", child.id()));
-    let t = Instant::now();
-    while !staging.join("timeseries.csv").exists() {
-        assert!(t.elapsed() < Duration::from_secs(20), "no staging folder");
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    let pid = child.id().to_string();
-    let kill = |sig: &str| {
-        let k = Command::new("kill")
-            .args([format!("-{sig}"), pid.clone()])
-            .status()
-            .unwrap();
-        assert!(k.success());
-    };
-    kill("HUP");
+    let (mut child, staging) = start_long_run(dir.path(), true);
+    kill("HUP", child.id());
     std::thread::sleep(Duration::from_millis(300));
     assert!(
         child.try_wait().unwrap().is_none(),
         "SIGHUP ended a run under nohup"
     );
     assert!(staging.exists());
-    kill("TERM");
+    kill("TERM", child.id());
     assert_eq!(child.wait().unwrap().code(), Some(143));
     assert!(!staging.exists());
 }
