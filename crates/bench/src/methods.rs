@@ -6,8 +6,8 @@ use std::path::Path;
 
 use cc_dmp::Demonstration;
 use controllers::wiping::{
-    ccdmp, memory, CcDmpWiping, CouplingMemory, Method, PhaseTable, WipingConfig, WipingPrimitives,
-    WipingSetup, WorldDmpForce,
+    ccdmp, memory, CcDmpWiping, CouplingMemory, ImpedancePi, LeaderFrame, Method, PhaseTable,
+    WipingConfig, WipingPrimitives, WipingSetup, WorldDmpForce,
 };
 use controllers::{Controller, PressConfig, PressController, RobotInfo};
 
@@ -73,22 +73,22 @@ pub fn wiping(ls: &LoadedScenario, w: &WipingConfig, robot: RobotInfo) -> Result
         path: path.to_path_buf(),
         message: e.to_string(),
     };
-    if let (Some((path, _)), Method::Ccdmp | Method::FixedOffset | Method::WorldDmpForce) =
-        (&learned, w.method)
-    {
+    if let (Some((path, _)), false) = (&learned, w.method.learns()) {
         return Err(Error::Input {
             scenario: ls.file.clone(),
             field: "wiping.coupling_model_in",
             path: path.to_path_buf(),
             message: format!(
                 "method `{}` learns no coupling, so this file would be ignored; remove the field, \
-                 or choose `ccdmp_lwpr` (an LWPR model) or `phase_ilc` (a phase table)",
+                 or choose `ccdmp_lwpr`, `ccdmp_lwpr_detail` or `world_dmp_lwpr` (an LWPR \
+                 model) or `phase_ilc` (a phase table)",
                 w.method
             ),
         });
     }
     let controller: Box<dyn Controller + Send> = match w.method {
-        Method::CcdmpLwpr => {
+        Method::CcdmpLwpr | Method::CcdmpLwprDetail | Method::WorldDmpLwpr => {
+            let detail = w.method == Method::CcdmpLwprDetail;
             let memory = match &learned {
                 Some((path, text)) => CouplingMemory::Lwpr {
                     model: ccdmp::coupling_model_from_json(text)
@@ -96,12 +96,17 @@ pub fn wiping(ls: &LoadedScenario, w: &WipingConfig, robot: RobotInfo) -> Result
                     learn: w.learn,
                 },
                 None if w.learn => CouplingMemory::Lwpr {
-                    model: ccdmp::new_coupling_model(&setup),
+                    model: ccdmp::new_coupling_model(&setup, detail),
                     learn: true,
                 },
                 None => CouplingMemory::Cold,
             };
-            Box::new(CcDmpWiping::new(setup, memory))
+            let frame = if w.method == Method::WorldDmpLwpr {
+                LeaderFrame::FixedAtStart
+            } else {
+                LeaderFrame::Tracked
+            };
+            Box::new(CcDmpWiping::new(setup, memory).with_frame(frame))
         }
         Method::Ccdmp => Box::new(CcDmpWiping::new(setup, CouplingMemory::Cold)),
         Method::PhaseIlc => {
@@ -114,6 +119,9 @@ pub fn wiping(ls: &LoadedScenario, w: &WipingConfig, robot: RobotInfo) -> Result
                     w.ilc_gain,
                     w.ilc_smoothing_bins,
                     setup.oscillations(),
+                )
+                .with_lead(
+                    (w.ilc_lead_s * w.ilc_bins_per_period as f64 / w.period_s).round() as usize,
                 ),
             };
             let memory = CouplingMemory::Phase {
@@ -127,6 +135,7 @@ pub fn wiping(ls: &LoadedScenario, w: &WipingConfig, robot: RobotInfo) -> Result
             Box::new(CcDmpWiping::new(setup, CouplingMemory::Fixed { coupling }))
         }
         Method::WorldDmpForce => Box::new(WorldDmpForce::new(setup)),
+        Method::ImpedancePi => Box::new(ImpedancePi::new(setup)),
     };
     Ok(WipingController {
         controller,

@@ -832,6 +832,43 @@ fn task_ranges(task: &Task) -> Vec<(f64, f64, f64, &'static str)> {
             (w.world_kp_m_per_n, 0.0, 1.0, "wiping.world_kp_m_per_n"),
             (w.world_ki_m_per_ns, 0.0, 10.0, "wiping.world_ki_m_per_ns"),
             (
+                w.world_rate_limit_m_s,
+                0.0,
+                1.0,
+                "wiping.world_rate_limit_m_s",
+            ),
+            (
+                w.impedance_pi_kp_m_per_n,
+                0.0,
+                1.0,
+                "wiping.impedance_pi_kp_m_per_n",
+            ),
+            (
+                w.impedance_pi_ki_m_per_ns,
+                0.0,
+                10.0,
+                "wiping.impedance_pi_ki_m_per_ns",
+            ),
+            (
+                w.impedance_pi_rate_limit_m_s,
+                0.0,
+                1.0,
+                "wiping.impedance_pi_rate_limit_m_s",
+            ),
+            (
+                w.impedance_pi_normal_blend,
+                0.0,
+                1.0,
+                "wiping.impedance_pi_normal_blend",
+            ),
+            (
+                w.impedance_pi_filter_accel_m_s2,
+                0.0,
+                1000.0,
+                "wiping.impedance_pi_filter_accel_m_s2",
+            ),
+            (w.ilc_lead_s, 0.0, 1.0, "wiping.ilc_lead_s"),
+            (
                 w.fixed_offset_depth_m,
                 0.0,
                 0.05,
@@ -929,6 +966,25 @@ fn validate_wiping(w: &WipingConfig) -> Result<(), String> {
     }
     non_negative(w.world_kp_m_per_n, "wiping.world_kp_m_per_n")?;
     non_negative(w.world_ki_m_per_ns, "wiping.world_ki_m_per_ns")?;
+    positive(w.world_rate_limit_m_s, "wiping.world_rate_limit_m_s")?;
+    non_negative(w.impedance_pi_kp_m_per_n, "wiping.impedance_pi_kp_m_per_n")?;
+    non_negative(
+        w.impedance_pi_ki_m_per_ns,
+        "wiping.impedance_pi_ki_m_per_ns",
+    )?;
+    positive(
+        w.impedance_pi_rate_limit_m_s,
+        "wiping.impedance_pi_rate_limit_m_s",
+    )?;
+    non_negative(
+        w.impedance_pi_normal_blend,
+        "wiping.impedance_pi_normal_blend",
+    )?;
+    positive(
+        w.impedance_pi_filter_accel_m_s2,
+        "wiping.impedance_pi_filter_accel_m_s2",
+    )?;
+    non_negative(w.ilc_lead_s, "wiping.ilc_lead_s")?;
     non_negative(w.fixed_offset_depth_m, "wiping.fixed_offset_depth_m")?;
     for (v, lo, hi, field) in [
         (w.align_gain, 0.0, 100.0, "wiping.align_gain"),

@@ -9,8 +9,8 @@ use counting_alloc::allocations;
 
 use cc_dmp::Demonstration;
 use controllers::wiping::{
-    ccdmp, CcDmpWiping, CouplingMemory, PhaseTable, WipingConfig, WipingPrimitives, WipingSetup,
-    WorldDmpForce,
+    ccdmp, CcDmpWiping, CouplingMemory, ImpedancePi, LeaderFrame, PhaseTable, WipingConfig,
+    WipingPrimitives, WipingSetup, WorldDmpForce,
 };
 use controllers::{
     Command, Controller, ImpedanceGains, Observation, PressConfig, PressController, RobotInfo,
@@ -103,15 +103,39 @@ fn no_controller_allocates_in_its_tick() {
     let coupling = w.fixed_offset_depth_m / s.metres_per_coupling();
     let mut controllers: Vec<(&str, Box<dyn Controller>)> = vec![
         (
-            "ccdmp_lwpr",
+            "ccdmp_lwpr_detail",
             Box::new(CcDmpWiping::new(
                 s.clone(),
                 CouplingMemory::Lwpr {
-                    model: ccdmp::new_coupling_model(&s),
+                    model: ccdmp::new_coupling_model(&s, true),
                     learn: true,
                 },
             )),
         ),
+        (
+            "ccdmp_lwpr",
+            Box::new(CcDmpWiping::new(
+                s.clone(),
+                CouplingMemory::Lwpr {
+                    model: ccdmp::new_coupling_model(&s, false),
+                    learn: true,
+                },
+            )),
+        ),
+        (
+            "world_dmp_lwpr",
+            Box::new(
+                CcDmpWiping::new(
+                    s.clone(),
+                    CouplingMemory::Lwpr {
+                        model: ccdmp::new_coupling_model(&s, false),
+                        learn: true,
+                    },
+                )
+                .with_frame(LeaderFrame::FixedAtStart),
+            ),
+        ),
+        ("impedance_pi", Box::new(ImpedancePi::new(s.clone()))),
         (
             "ccdmp",
             Box::new(CcDmpWiping::new(s.clone(), CouplingMemory::Cold)),
@@ -158,8 +182,8 @@ fn no_controller_allocates_in_its_tick() {
         // The ticks reached the counted periods (so training samples were taken).
         assert!(c.telemetry().period >= 2 || *name == "press", "{name}");
     }
-    // Learning happened: the later executions of ccdmp_lwpr predict a coupling, and the
-    // detail model was fitted (it refines from the second execution on, the surface being
+    // Learning happened: the later executions of ccdmp_lwpr_detail predict a coupling, and
+    // the detail model was fitted (it refines from the second execution on, the surface being
     // at rest, so the third predicted from it).
     let lwpr = controllers[0].1.telemetry();
     assert!(lwpr.coupling_predicted.abs() > 0.0, "{lwpr:?}");

@@ -1,5 +1,8 @@
 //! The paper's wiping system (section V) as a controller: `ccdmp_lwpr` (with learning
-//! across executions) and `ccdmp` (the same without it).
+//! across executions), `ccdmp` (the same without it), and the methods that share its
+//! motion and force law: `ccdmp_lwpr_detail` (this project's two-scale extension),
+//! `phase_ilc`, `fixed_offset`, and `world_dmp_lwpr` (the ablation whose leader frame is
+//! frozen at the surface perceived at the execution's start).
 //!
 //! - **Leader**: the perceived surface, through a [`VirtualLeader`] (a leader DMP with zero
 //!   forcing term pulled by a PD toward the perceived pose, end of section III-B).
@@ -13,13 +16,14 @@
 //!   gravity-compensated wrist force; [`Lwpr`] learns `C` over the contact position `u` (the
 //!   tool's x, y in the leader frame) after each execution, and the next execution starts
 //!   from the learned `C(u)` (eq. 5's role): `C_t = C_learned(u_t) + delta_t`. The learned
-//!   coupling is a [`CouplingModel`]: a wide-field LWPR for the surface's trend and a
-//!   narrow-field one for the detail a repeated path needs.
+//!   coupling is a [`CouplingModel`]: one LWPR (the paper), or, in the extension, a
+//!   wide-field LWPR for the surface's trend and a narrow-field one for the detail a
+//!   repeated path needs.
 //! - **Touch-down** (period 0): the pattern's normal attractor comes down from the hover
 //!   height at the touch-down speed, and `C` may change no faster than that speed allows.
 
 use cc_dmp::{
-    ForceController, ForceInterpolator, ForceRateEstimator, Lwpr, LwprConfig,
+    ForceController, ForceInterpolator, ForceRateEstimator, LeaderState, Lwpr, LwprConfig,
     OrientationRelationshipDmp, PeriodicDmp, QuaternionDmp, QuaternionDmpConfig, TwoLayerCcDmp,
     VirtualLeader, VirtualLeaderConfig,
 };
@@ -52,12 +56,12 @@ pub const REST_DISPLACEMENT_M: f64 = 0.005;
 /// makes (0.2 degrees per axis, 0.28 of the difference, about 1.2 degrees at most).
 pub const REST_ANGLE_RAD: f64 = 2.0 * std::f64::consts::PI / 180.0;
 
-/// The LWPR models of the coupling over the contact position, configured from the task: the
-/// trend's fields start `lwpr_init_d` wide, the detail's `lwpr_detail_d` (none at 0). Their
-/// output is normalised to millimetres of pressing depth (`norm_out` = the coupling that
+/// The LWPR models of the coupling over the contact position, configured from the task: one
+/// model whose fields start `lwpr_init_d` wide (with `detail`, the trend of the two-scale
+/// extension, and the detail's `lwpr_detail_d` wide). Their output is normalised to millimetres of pressing depth (`norm_out` = the coupling that
 /// presses 1 mm, eq. 4), so the models' numbers (and their distance-metric learning, whose
 /// gradient scales with the squared output) do not depend on the attractor's gains.
-pub fn new_coupling_model(setup: &WipingSetup) -> CouplingModel {
+pub fn new_coupling_model(setup: &WipingSetup, detail: bool) -> CouplingModel {
     let w = &setup.config;
     let lwpr = |init_d, (init_lambda, final_lambda)| {
         Lwpr::new(
@@ -75,7 +79,7 @@ pub fn new_coupling_model(setup: &WipingSetup) -> CouplingModel {
     };
     CouplingModel {
         trend: lwpr(w.lwpr_init_d, (w.lwpr_init_lambda, w.lwpr_final_lambda)),
-        detail: (w.lwpr_detail_d > 0.0).then(|| {
+        detail: (detail && w.lwpr_detail_d > 0.0).then(|| {
             lwpr(
                 w.lwpr_detail_d,
                 (w.lwpr_detail_lambda, w.lwpr_detail_lambda),
@@ -122,10 +126,22 @@ pub fn force_controller(w: &WipingConfig) -> ForceController {
     ForceController::new(w.k_c, w.k_f, w.d_f, w.force_target_n, estimator)
 }
 
+/// Where the CC-DMP's leader frame comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LeaderFrame {
+    /// The perceived surface, followed by the virtual leader (eq. 3): every CC-DMP method.
+    Tracked,
+    /// The surface as perceived at the execution's start, held fixed for the execution:
+    /// world-frame DMPs (`world_dmp_lwpr`).
+    FixedAtStart,
+}
+
 /// One execution's state.
 #[derive(Debug, Clone)]
 struct Execution {
     leader: VirtualLeader,
+    /// The leader frame of [`LeaderFrame::FixedAtStart`].
+    fixed_leader: LeaderState,
     start_pose: Isometry3<f64>,
     relative: UnitQuaternion<f64>,
     orientation: OrientationRelationshipDmp,
@@ -175,17 +191,24 @@ impl Execution {
     /// descent and the ramp leave of one touch-down speed (pulling back is allowed at that
     /// speed), so it cannot wind up before contact, and the pad meets the surface at no more
     /// than the touch-down speed once the ramp is done. The force controller's state follows
-    /// the limited value.
+    /// the limited value. With `ramp_learned` false (a feedforward over time, `phase_ilc`)
+    /// the remembered coupling applies unramped, and what it presses counts as the ramp.
     fn touchdown_limited_coupling(
         &mut self,
         (predicted, mut delta): (f64, f64),
         (descent, step, full): (f64, f64, f64),
         tick_period: u32,
+        ramp_learned: bool,
     ) -> f64 {
-        let (learned, ramp) = if tick_period == 0 && !self.learned_caught_up {
+        let (learned, ramp) = if ramp_learned && tick_period == 0 && !self.learned_caught_up {
             let learned = predicted.min(self.last_learned + full);
             self.learned_caught_up = learned >= predicted;
             (learned, (learned - self.last_learned).max(0.0))
+        } else if tick_period == 0 && !ramp_learned {
+            // A feedforward in time applies as learned; what it presses counts against the
+            // touch-down speed like a ramp, so eq. 6 cannot add a second ramp before
+            // contact each execution (the pre-contact error no learning can remove).
+            (predicted, (predicted - self.last_learned).max(0.0))
         } else {
             self.learned_caught_up = true;
             (predicted, 0.0)
@@ -204,11 +227,13 @@ impl Execution {
     }
 }
 
-/// The CC-DMP wiping controller: `ccdmp_lwpr`, `ccdmp`, `phase_ilc` or `fixed_offset`,
-/// by its [`CouplingMemory`].
+/// The CC-DMP wiping controller: `ccdmp_lwpr`, `ccdmp_lwpr_detail`, `ccdmp`, `phase_ilc`
+/// or `fixed_offset` by its [`CouplingMemory`], and `world_dmp_lwpr` by its
+/// [`LeaderFrame`].
 #[derive(Debug, Clone)]
 pub struct CcDmpWiping {
     setup: WipingSetup,
+    frame: LeaderFrame,
     compensation: WristCompensation,
     tare: Tare,
     /// What it keeps of the coupling between executions.
@@ -234,6 +259,7 @@ impl CcDmpWiping {
         let train_every = ((TRAIN_PERIOD_S / setup.robot.control_dt).round() as usize).max(1);
         let samples = Vec::with_capacity(setup.wiping_ticks() / train_every + 1);
         CcDmpWiping {
+            frame: LeaderFrame::Tracked,
             compensation: WristCompensation::from_robot(&setup.robot),
             tare: Tare::default(),
             approach_ticks: setup.approach_ticks(),
@@ -247,6 +273,12 @@ impl CcDmpWiping {
             learned_alignment: UnitQuaternion::identity(),
             telemetry: Telemetry::default(),
         }
+    }
+
+    /// The same with its leader frame from `frame`.
+    pub fn with_frame(mut self, frame: LeaderFrame) -> CcDmpWiping {
+        self.frame = frame;
+        self
     }
 
     fn start_execution(&self, obs: &Observation) -> Execution {
@@ -273,6 +305,7 @@ impl CcDmpWiping {
         let last_phase = motion.pattern().phase();
         Execution {
             leader,
+            fixed_leader: LeaderState::at_rest(pose0),
             start_pose,
             relative,
             orientation,
@@ -320,7 +353,10 @@ impl Controller for CcDmpWiping {
         let w = &self.setup.config;
         let dt = self.setup.robot.control_dt;
         let s = &obs.surface;
-        let leader = *ex.leader.step(dt, &s.pose, &s.linvel, &s.angvel);
+        let leader = match self.frame {
+            LeaderFrame::Tracked => *ex.leader.step(dt, &s.pose, &s.linvel, &s.angvel),
+            LeaderFrame::FixedAtStart => ex.fixed_leader,
+        };
         ex.surface_moved.0 = ex
             .surface_moved
             .0
@@ -364,7 +400,8 @@ impl Controller for CcDmpWiping {
             // Eq. 5/6: learned coupling at u plus the force controller's correction.
             let phase_index = self.memory.phase_index(tick_period, ex.last_phase);
             let predicted = if ex.use_memory {
-                self.memory.predict(&u, phase_index, &mut self.lwpr_input)
+                self.memory
+                    .predict(&u, (tick_period, ex.last_phase), &mut self.lwpr_input)
             } else {
                 0.0
             };
@@ -375,10 +412,14 @@ impl Controller for CcDmpWiping {
             };
             let step = w.touchdown_speed_m_s * dt;
             let descent = ex.pattern_anchor[2].min(step);
+            // A phase table replays the whole execution, touch-down included, in time: its
+            // feedforward applies as learned. One over the contact position ramps in.
+            let by_phase = matches!(self.memory, CouplingMemory::Phase { .. });
             let coupling = ex.touchdown_limited_coupling(
                 (predicted, delta),
                 (descent, step, self.touchdown_rate * dt),
                 tick_period,
+                !by_phase,
             );
             if descent > 0.0 {
                 ex.pattern_anchor[2] -= descent;
@@ -417,13 +458,16 @@ impl Controller for CcDmpWiping {
                 acceleration: accel,
                 wrench: Vector6::zeros(),
             };
-            // Train on the counted periods only: in the touch-down period C is still
-            // rising toward the surface's value.
-            if ex.contact_felt && tick_period >= 1 && tick % self.train_every == 0 {
+            // LWPR trains on the counted periods in contact only: in the touch-down period
+            // C is still rising toward the surface's value, which is no function of the
+            // contact position. ILC learns the whole execution in time.
+            let counted = ex.contact_felt && tick_period >= 1;
+            if (counted || by_phase) && tick % self.train_every == 0 {
                 self.samples.push(CouplingSample {
                     contact: u,
                     phase_index,
                     coupling,
+                    feedback: ex.last_delta,
                 });
             }
             (target, coupling, predicted, local.position)

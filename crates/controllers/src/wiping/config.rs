@@ -22,17 +22,34 @@ pub enum ForceRate {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, PartialOrd, Ord, Hash)]
 #[serde(rename_all = "snake_case")]
 pub enum Method {
-    /// The paper's method: two-layer CC-DMP on the surface leader, eq. 6 force control, the
-    /// coupling learned over the contact position by LWPR across executions.
+    /// The paper's method as published (Sec. IV-V): two-layer CC-DMP on the surface leader,
+    /// eq. 6 force control, the coupling learned over the contact position by one LWPR
+    /// across executions, configured as the reference library configures it (distance-metric
+    /// adaptation on).
     CcdmpLwpr,
+    /// This project's extension of the paper's method: the same, with the coupling learned
+    /// by two LWPR models (a trend and a narrow detail model on its residual; see
+    /// [`crate::wiping::memory::CouplingModel`]).
+    CcdmpLwprDetail,
     /// The same CC-DMP with eq. 6 and no learning across executions: every execution
     /// starts cold.
     Ccdmp,
+    /// What a practitioner builds without CC-DMP: the pattern re-expressed every tick in the
+    /// live, Kalman-filtered tracker frame, Cartesian impedance and a PI normal-force loop
+    /// with anti-windup along a normal blended from the tracker's and the wrist force's
+    /// directions (after Villani and De Schutter, "Force control", Springer Handbook of
+    /// Robotics, 2016).
+    ImpedancePi,
     /// The pattern and the setting-point motion as world-frame DMPs placed once on the
     /// surface perceived at the start, with a PI force loop along that initial normal.
     WorldDmpForce,
+    /// The ablation between the two: `world_dmp_force`'s world-frame motion (placed once on
+    /// the surface perceived at the start) with the paper's coupling, eq. 6 and LWPR over
+    /// the contact position.
+    WorldDmpLwpr,
     /// The CC-DMP with the coupling learned over the pattern's phase across executions by
-    /// iterative learning control (Gams, Nemec, Ijspeert and Ude, IEEE T-RO 2014).
+    /// iterative learning control (Gams, Nemec, Ijspeert and Ude, IEEE T-RO 2014; Bristow,
+    /// Tharayil and Alleyne, IEEE Control Systems 2006).
     PhaseIlc,
     /// The CC-DMP pattern pressed a fixed, calibrated depth into the believed surface; no
     /// force feedback.
@@ -41,10 +58,13 @@ pub enum Method {
 
 impl Method {
     /// Every method, in the order of the report.
-    pub const ALL: [Method; 5] = [
+    pub const ALL: [Method; 8] = [
         Method::CcdmpLwpr,
+        Method::CcdmpLwprDetail,
         Method::Ccdmp,
+        Method::ImpedancePi,
         Method::WorldDmpForce,
+        Method::WorldDmpLwpr,
         Method::PhaseIlc,
         Method::FixedOffset,
     ];
@@ -53,11 +73,35 @@ impl Method {
     pub fn name(self) -> &'static str {
         match self {
             Method::CcdmpLwpr => "ccdmp_lwpr",
+            Method::CcdmpLwprDetail => "ccdmp_lwpr_detail",
             Method::Ccdmp => "ccdmp",
+            Method::ImpedancePi => "impedance_pi",
             Method::WorldDmpForce => "world_dmp_force",
+            Method::WorldDmpLwpr => "world_dmp_lwpr",
             Method::PhaseIlc => "phase_ilc",
             Method::FixedOffset => "fixed_offset",
         }
+    }
+
+    /// The method named `name`, if any.
+    pub fn from_name(name: &str) -> Option<Method> {
+        Method::ALL.into_iter().find(|m| m.name() == name)
+    }
+
+    /// Whether it learns across executions (what it keeps can be saved and loaded).
+    pub fn learns(self) -> bool {
+        matches!(
+            self,
+            Method::CcdmpLwpr | Method::CcdmpLwprDetail | Method::WorldDmpLwpr | Method::PhaseIlc
+        )
+    }
+
+    /// Whether what it learns is an LWPR model over the contact position.
+    pub fn learns_lwpr(self) -> bool {
+        matches!(
+            self,
+            Method::CcdmpLwpr | Method::CcdmpLwprDetail | Method::WorldDmpLwpr
+        )
     }
 }
 
@@ -122,45 +166,35 @@ pub struct WipingConfig {
     pub coupling_scale: f64,
     /// Learn the coupling term with LWPR across executions.
     pub learn: bool,
-    /// LWPR's initial distance metric of the trend model (in inputs normalised by
-    /// `lwpr_input_range_m`; see [`crate::wiping::memory::CouplingModel`]). The default, 44,
-    /// gives new receptive fields a width (sigma) of half the pad's radius, 1.5 cm = 0.1 m /
-    /// sqrt(44): wide enough to carry what was learned to a path shifted by 2 cm, a larger
-    /// amplitude or a faster pattern (the report's transfer cases). The widths stay fixed
-    /// unless `lwpr_update_d` is on. Range (0, 10^5].
+    /// LWPR's initial distance metric init_D (in inputs normalised by
+    /// `lwpr_input_range_m`): of the single model of `ccdmp_lwpr` and `world_dmp_lwpr`, and of
+    /// the trend model of `ccdmp_lwpr_detail` (see [`crate::wiping::memory::CouplingModel`]).
+    /// The default, 44, gives new receptive fields a width (sigma) of half the pad's radius,
+    /// 1.5 cm = 0.1 m / sqrt(44); the reference library's 25 is 2 cm. The tuned value of
+    /// each method is in `scenarios/tuned/`. Range (0, 10^5].
     pub lwpr_init_d: f64,
-    /// The initial distance metric of the detail model's receptive fields
-    /// ([`crate::wiping::memory::CouplingModel`]), in the trend's normalised inputs; 0: no
-    /// detail model (the paper's single LWPR). The default, 300, gives a width of 5.8 mm,
-    /// so the pattern's passes of neighbouring periods (1.6 cm apart as the setting point
-    /// advances) fall in different fields: chosen once for the class of static unknown
-    /// surfaces (0, 300 and 600 compared on both inclines, the bump, the cylinder and the
-    /// dome together; 300 is as good or better on each but the 20 degree incline's learned
-    /// first period). Range 0 or `lwpr_init_d`..10^5.
+    /// `ccdmp_lwpr_detail` (this project's extension) only: the initial distance metric of
+    /// the detail model's receptive fields ([`crate::wiping::memory::CouplingModel`]), in the
+    /// trend's normalised inputs. The default, 300, gives a width of 5.8 mm, so the
+    /// pattern's passes of neighbouring periods (1.6 cm apart as the setting point advances)
+    /// fall in different fields. Range `lwpr_init_d`..10^5.
     pub lwpr_detail_d: f64,
-    /// The detail model's forgetting factor (LWPR's lambda, held constant): 0.9999 averages
-    /// each field's residual over several executions, so that only what repeats stays.
-    /// Range (0, 1].
+    /// `ccdmp_lwpr_detail` only: the detail model's forgetting factor (LWPR's lambda, held
+    /// constant): 0.9999 averages each field's residual over several executions, so that
+    /// only what repeats stays. Range (0, 1].
     pub lwpr_detail_lambda: f64,
     /// Whether LWPR adapts its receptive fields' distance metrics (the reference library's
-    /// `update_D`, on by default there). Off by default here: on the curved surfaces the
-    /// adaptation widened fields without bound along the path (a distance metric of 1e-33
-    /// after one execution on `wipe_cylinder_unknown`), so one field's linear model spanned
-    /// the whole surface and the prediction fitted the coupling worse than its mean. With
-    /// fixed widths the replayed coupling of the unknown surfaces is fitted as well or better
-    /// (the reference notes advise tuning `init_D` with it off).
+    /// `update_D`); on by default, as there. (An earlier build turned it off after fields
+    /// widened without bound on the cylinder; since the model's output is normalised to
+    /// millimetres of depth, `norm_out`, that no longer happens: measured on the unknown
+    /// inclines, bump, cylinder and dome, on is as good or better on each.)
     pub lwpr_update_d: bool,
     /// Half-width of the contact-position range LWPR normalises its input by (m). Range 0.001-1 m.
     pub lwpr_input_range_m: f64,
-    /// LWPR's initial forgetting factor (the reference library's default is 0.999). The
-    /// default, 0.99, remembers about 100 updates of a receptive field, a fraction of one
-    /// execution's visits to it (one sample per 10 ms while a 3 cm-wide field is under the
-    /// pad: several hundred), so the first execution's early, still-adapting values fade
-    /// within that execution. Range (0, 1].
+    /// LWPR's initial forgetting factor; the reference library's default, 0.999.
+    /// Range (0, 1].
     pub lwpr_init_lambda: f64,
-    /// LWPR's final forgetting factor (reference default 0.99999). The default, 0.999,
-    /// remembers about one execution's visits (1000 updates): the coupling's targets change
-    /// from one execution to the next as it improves, so older executions fade. Range (0, 1].
+    /// LWPR's final forgetting factor; the reference library's default, 0.99999. Range (0, 1].
     pub lwpr_final_lambda: f64,
     /// Load a learned coupling model (LWPR JSON, relative to the scenario file) before the
     /// first execution.
@@ -186,10 +220,33 @@ pub struct WipingConfig {
     pub ilc_gain: f64,
     /// `phase_ilc`: half-width of the zero-phase moving average Q (bins). Range 0-1000.
     pub ilc_smoothing_bins: usize,
+    /// `phase_ilc`: the lead of the learning update (s): the correction eq. 6 made at time
+    /// t is learned for time t - lead, so the next execution's feedforward acts ahead of the
+    /// loop's delay (wrist filter, fieldbus and the impedance's lag; Bristow et al. 2006,
+    /// Sec. "Design"). Range 0-1 s.
+    pub ilc_lead_s: f64,
     /// `world_dmp_force`: proportional gain of the PI force loop (m/N). Range 0-1 m/N.
     pub world_kp_m_per_n: f64,
     /// `world_dmp_force`: integral gain of the PI force loop (m/(N s)). Range 0-10 m/(N s).
     pub world_ki_m_per_ns: f64,
+    /// `world_dmp_force`: the largest rate of the PI loop's integral depth after the
+    /// touch-down period (m/s); during the touch-down it is `touchdown_speed_m_s`. Range
+    /// (0, 1] m/s.
+    pub world_rate_limit_m_s: f64,
+    /// `impedance_pi`: proportional gain of the normal-force PI loop (m/N). Range 0-1 m/N.
+    pub impedance_pi_kp_m_per_n: f64,
+    /// `impedance_pi`: integral gain (m/(N s)). Range 0-10 m/(N s).
+    pub impedance_pi_ki_m_per_ns: f64,
+    /// `impedance_pi`: the largest rate of the integral depth after the touch-down period
+    /// (m/s); during it, `touchdown_speed_m_s`. Range (0, 1] m/s.
+    pub impedance_pi_rate_limit_m_s: f64,
+    /// `impedance_pi`: the weight of the wrist force's direction in the pressing normal
+    /// while in contact (0: the tracker's normal alone; 1: the force's alone). Range 0-1.
+    pub impedance_pi_normal_blend: f64,
+    /// `impedance_pi`: the acceleration the tracker's constant-velocity Kalman filter
+    /// expects of the surface (m/s², the process noise's standard deviation); the angular
+    /// one is this per 0.1 m. Range (0, 1000] m/s².
+    pub impedance_pi_filter_accel_m_s2: f64,
     /// `fixed_offset`: depth the pattern is pressed into the believed surface (m),
     /// calibrated once so that the perceived flat plane gives the target force. Range 0-0.05 m.
     pub fixed_offset_depth_m: f64,
@@ -217,12 +274,12 @@ impl Default for WipingConfig {
             coupling_scale: 1.0,
             learn: true,
             lwpr_init_d: 44.0,
-            lwpr_update_d: false,
+            lwpr_update_d: true,
             lwpr_detail_d: 300.0,
             lwpr_detail_lambda: 0.9999,
             lwpr_input_range_m: 0.1,
-            lwpr_init_lambda: 0.99,
-            lwpr_final_lambda: 0.999,
+            lwpr_init_lambda: 0.999,
+            lwpr_final_lambda: 0.99999,
             coupling_model_in: None,
             save_coupling_model: true,
             align_gain: ALIGN_GAIN,
@@ -231,8 +288,15 @@ impl Default for WipingConfig {
             ilc_bins_per_period: 50,
             ilc_gain: 1.0,
             ilc_smoothing_bins: 2,
+            ilc_lead_s: 0.03,
             world_kp_m_per_n: 2.0e-3,
             world_ki_m_per_ns: 0.08,
+            world_rate_limit_m_s: 0.15,
+            impedance_pi_kp_m_per_n: 2.0e-3,
+            impedance_pi_ki_m_per_ns: 0.08,
+            impedance_pi_rate_limit_m_s: 0.15,
+            impedance_pi_normal_blend: 0.3,
+            impedance_pi_filter_accel_m_s2: 2.0,
             fixed_offset_depth_m: 0.0065,
         }
     }

@@ -9,7 +9,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::ControllerError;
 
-/// One training sample of the coupling term, taken in a counted period while in contact.
+/// One training sample of the coupling term: for LWPR, taken in a counted period while in
+/// contact; for the phase table, at every tick of the wiping part of an execution.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CouplingSample {
     /// Contact position u (m, the tool's x, y in the leader frame).
@@ -18,17 +19,22 @@ pub struct CouplingSample {
     pub phase_index: usize,
     /// The coupling term applied (K·m): the learned part plus eq. 6's correction.
     pub coupling: f64,
+    /// Eq. 6's correction in it (K·m): the online feedback, the error signal of ILC.
+    pub feedback: f64,
 }
 
 /// The coupling term over the pattern's phase, learned across executions by iterative
 /// learning control (Gams, Nemec, Ijspeert and Ude, "Coupling movement primitives:
-/// interaction with the environment and bimanual tasks", IEEE T-RO 2014):
-/// `C_{j+1}(i) = Q(C_j(i) + L (C_applied,j(i) - C_j(i)))`, where `C_applied` is what the
-/// online force controller (eq. 6) produced at phase index `i` in execution `j` (its
-/// feedback is the error signal), `L` the learning gain and `Q` a zero-phase moving average
-/// over neighbouring indices. The index is the pattern's period count and its phase within
-/// the period, so the table is indexed by where the motion is in time, not by where the
-/// tool is on the surface.
+/// interaction with the environment and bimanual tasks", IEEE T-RO 2014), in the
+/// feedback-based form with a lead and a Q-filter of Bristow, Tharayil and Alleyne ("A
+/// survey of iterative learning control", IEEE Control Systems 2006, eq. 2 and Sec.
+/// "Q-filter"): `C_{j+1}(i) = Q(C_j(i) + L δ_j(i + lead))`, where `C_j` is the
+/// feedforward execution `j` applied at index `i`, `δ_j` the correction the online force
+/// controller (eq. 6) added to it (its feedback, the error signal), `L` the learning gain,
+/// `lead` the loop's delay in bins and `Q` a zero-phase moving average over neighbouring
+/// indices. The index is the pattern's period count and its phase within the period, over
+/// the whole execution, touch-down period included, so the table is indexed by where the
+/// motion is in time, not by where the tool is on the surface.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PhaseTable {
     /// Phase bins per period of the pattern.
@@ -37,6 +43,9 @@ pub struct PhaseTable {
     pub gain: f64,
     /// Half-width of the moving average Q (bins).
     pub smoothing_bins: usize,
+    /// The lead of the update (bins; 0 in tables written before it existed).
+    #[serde(default)]
+    pub lead_bins: usize,
     /// The learned coupling (K·m) per index; NaN where nothing was learned yet.
     pub values: Vec<f64>,
 }
@@ -48,8 +57,15 @@ impl PhaseTable {
             bins_per_period,
             gain,
             smoothing_bins,
+            lead_bins: 0,
             values: vec![f64::NAN; bins_per_period * periods],
         }
+    }
+
+    /// The same with a lead of `lead_bins`.
+    pub fn with_lead(mut self, lead_bins: usize) -> Self {
+        self.lead_bins = lead_bins;
+        self
     }
 
     /// The index of period `period` (0 = touch-down) at phase `phase` (rad, 0..2 pi).
@@ -68,31 +84,46 @@ impl PhaseTable {
             .unwrap_or(0.0)
     }
 
+    /// The learned coupling at period `period`, phase `phase` (rad), interpolated linearly
+    /// between the bins' centres (held beyond the first and the last), so the feedforward
+    /// has no steps.
+    pub fn interpolated(&self, period: u32, phase: f64) -> f64 {
+        let frac = (phase / std::f64::consts::TAU).rem_euclid(1.0);
+        let x = (period as f64 + frac) * self.bins_per_period as f64 - 0.5;
+        let last = self.values.len().saturating_sub(1) as f64;
+        let x = x.clamp(0.0, last);
+        let i = x.floor() as usize;
+        let w = x - i as f64;
+        if w == 0.0 {
+            self.value(i)
+        } else {
+            (1.0 - w) * self.value(i) + w * self.value(i + 1)
+        }
+    }
+
     /// Whether anything was learned.
     pub fn is_learned(&self) -> bool {
         self.values.iter().any(|v| v.is_finite())
     }
 
-    /// One ILC iteration from an execution's samples.
+    /// One ILC iteration from an execution's samples: each index takes the feedforward it
+    /// applied plus `L` times the mean feedback `lead_bins` later, then Q smooths the table.
     pub fn learn(&mut self, samples: &[CouplingSample]) {
         let n = self.values.len();
         let (mut sum, mut count) = (vec![0.0; n], vec![0usize; n]);
-        for s in samples.iter().filter(|s| s.phase_index < n) {
-            sum[s.phase_index] += s.coupling;
-            count[s.phase_index] += 1;
+        for s in samples {
+            if let Some(i) = s.phase_index.checked_sub(self.lead_bins).filter(|&i| i < n) {
+                sum[i] += s.feedback;
+                count[i] += 1;
+            }
         }
         let updated: Vec<f64> = (0..n)
             .map(|i| {
                 if count[i] == 0 {
                     return self.values[i];
                 }
-                let applied = sum[i] / count[i] as f64;
-                let old = if self.values[i].is_finite() {
-                    self.values[i]
-                } else {
-                    applied
-                };
-                old + self.gain * (applied - old)
+                // What was applied: the learned value, 0 where nothing was learned yet.
+                self.value(i) + self.gain * sum[i] / count[i] as f64
             })
             .collect();
         let h = self.smoothing_bins;
@@ -107,8 +138,8 @@ impl PhaseTable {
                 }
             })
             .collect();
-        // Indices never visited in contact (the touch-down period, the end) take the
-        // nearest learned value, as LWPR extrapolates over the contact position.
+        // Indices never visited (the lead's last bins, an execution stopped early) take
+        // the nearest learned value.
         let learned: Vec<usize> = (0..n).filter(|&i| smoothed[i].is_finite()).collect();
         if let (Some(&first), Some(&last)) = (learned.first(), learned.last()) {
             let (head, tail) = (smoothed[first], smoothed[last]);
@@ -275,9 +306,14 @@ impl CouplingMemory {
         }
     }
 
-    /// The remembered coupling at contact position `u` and phase index `phase_index`;
-    /// `input` is a preallocated 2-vector (no allocation).
-    pub fn predict(&self, u: &Vector2<f64>, phase_index: usize, input: &mut DVector<f64>) -> f64 {
+    /// The remembered coupling at contact position `u` and at `(period, phase)` of the
+    /// pattern; `input` is a preallocated 2-vector (no allocation).
+    pub fn predict(
+        &self,
+        u: &Vector2<f64>,
+        (period, phase): (u32, f64),
+        input: &mut DVector<f64>,
+    ) -> f64 {
         match self {
             CouplingMemory::Cold => 0.0,
             CouplingMemory::Lwpr { model, .. } => {
@@ -285,7 +321,7 @@ impl CouplingMemory {
                 input[1] = u.y;
                 model.predict(input)
             }
-            CouplingMemory::Phase { table, .. } => table.value(phase_index),
+            CouplingMemory::Phase { table, .. } => table.interpolated(period, phase),
             CouplingMemory::Fixed { coupling } => *coupling,
         }
     }
@@ -341,10 +377,12 @@ mod tests {
     #[test]
     fn ilc_with_unit_gain_and_no_smoothing_takes_the_applied_coupling() {
         let mut t = PhaseTable::new(4, 1.0, 0, 2);
+        // Cold: the feedback is all that was applied.
         let s = |i, c| CouplingSample {
             contact: Vector2::zeros(),
             phase_index: i,
             coupling: c,
+            feedback: c,
         };
         t.learn(&[s(5, 2.0), s(5, 4.0), s(6, 1.0)]);
         assert_relative_eq!(t.value(5), 3.0, epsilon = 1e-12);
@@ -357,11 +395,31 @@ mod tests {
             0.0,
             "nothing learned yet"
         );
-        // A half gain moves half-way from the old value.
+        // A half gain adds half the feedback to what was applied.
         let mut h = t.clone();
         h.gain = 0.5;
-        h.learn(&[s(5, 5.0)]);
+        h.learn(&[s(5, 2.0)]);
         assert_relative_eq!(h.value(5), 4.0, epsilon = 1e-12);
+    }
+
+    /// The lead learns the feedback of index `i + lead` at `i`: a correction the loop made
+    /// late is applied early the next time.
+    #[test]
+    fn the_lead_moves_the_feedback_earlier() {
+        let mut t = PhaseTable::new(10, 1.0, 0, 1).with_lead(2);
+        let samples: Vec<CouplingSample> = (0..10)
+            .map(|i| CouplingSample {
+                contact: Vector2::zeros(),
+                phase_index: i,
+                coupling: 0.0,
+                feedback: if i == 6 { 1.0 } else { 0.0 },
+            })
+            .collect();
+        t.learn(&samples);
+        assert_relative_eq!(t.value(4), 1.0, epsilon = 1e-12);
+        assert_relative_eq!(t.value(6), 0.0, epsilon = 1e-12);
+        // The last two bins have no feedback to lead them: they take the nearest value.
+        assert_relative_eq!(t.value(9), t.value(7), epsilon = 1e-12);
     }
 
     /// The default scales: trend fields sigma 1.5 cm (init_d 44), detail 5.8 mm (300), over
@@ -396,6 +454,7 @@ mod tests {
                     contact: Vector2::new(x, y),
                     phase_index: 0,
                     coupling: f(x, y),
+                    feedback: 0.0,
                 }
             })
             .collect()
@@ -490,6 +549,19 @@ mod tests {
         assert!(single.detail.is_none());
         assert_eq!(single.predict(&x), m.trend.predict(&x));
         assert!(CouplingModel::from_json("{\"trend\": 1, \"detail\": 2}").is_err());
+    }
+
+    /// Between two bins' centres the feedforward is their linear blend; at a centre it is
+    /// the bin's value.
+    #[test]
+    fn the_feedforward_interpolates_between_bin_centres() {
+        let mut t = PhaseTable::new(4, 1.0, 0, 1);
+        t.values = vec![0.0, 4.0, 8.0, 12.0];
+        let at = |bin: f64| t.interpolated(0, std::f64::consts::TAU * bin / 4.0);
+        assert_relative_eq!(at(1.5), 4.0, epsilon = 1e-12);
+        assert_relative_eq!(at(2.0), 6.0, epsilon = 1e-12);
+        assert_relative_eq!(at(0.1), 0.0, epsilon = 1e-12);
+        assert_relative_eq!(at(3.9), 12.0, epsilon = 1e-12);
     }
 
     #[test]

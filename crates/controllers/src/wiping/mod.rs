@@ -7,13 +7,16 @@
 
 pub mod ccdmp;
 pub mod config;
+pub mod impedance_pi;
 pub mod memory;
 pub mod pattern;
 pub mod primitives;
 pub mod world_dmp;
 
 pub use ccdmp::CcDmpWiping;
+pub use ccdmp::LeaderFrame;
 pub use config::{ForceRate, Method, WipingConfig};
+pub use impedance_pi::ImpedancePi;
 pub use memory::{CouplingMemory, PhaseTable};
 pub use primitives::{DemoPeriod, WipingPrimitives};
 pub use world_dmp::WorldDmpForce;

@@ -1,11 +1,14 @@
 //! `world_dmp_force`: what a user gets without the CC-DMP. The same periodic pattern and
 //! setting-point motion as ordinary DMPs in the world frame, placed once on the surface as
 //! perceived at the start of each execution (no leader updates while it moves), with a
-//! PI force loop along that initial normal (the foundation's press loop, rate-limited to
-//! the touch-down speed so the pad meets the surface as gently as the CC-DMP's does).
+//! PI force loop along that initial normal (the foundation's press loop). Its integral
+//! depth moves no faster than the touch-down speed during the touch-down period, so the pad
+//! meets the surface as gently as the CC-DMP's does, and no faster than its own limit
+//! (`wiping.world_rate_limit_m_s`) after it.
 //!
-//! Parameters (`wiping.world_kp_m_per_n`, `wiping.world_ki_m_per_ns`): tuned once on the
-//! perceived flat plane (`wipe_flat`) and used unchanged everywhere; see the README.
+//! Parameters (`wiping.world_kp_m_per_n`, `wiping.world_ki_m_per_ns`,
+//! `wiping.world_rate_limit_m_s`): tuned by `cargo xtask tune world_dmp_force` on the tuning
+//! set, like every method's (`scenarios/tuned/world_dmp_force.toml`).
 
 use cc_dmp::{PeriodicDmp, TwoLayerCcDmp};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3, Vector6};
@@ -122,9 +125,14 @@ impl Controller for WorldDmpForce {
             );
             (PoseTarget::at_rest(pose), ex.start_local, -w.hover_m)
         } else {
-            // PI force loop along the initial normal, rate-limited to the touch-down speed.
+            // PI force loop along the initial normal, rate-limited to the touch-down speed
+            // while touching down and to its own limit after.
             let error = w.force_target_n - filtered;
-            let limit = w.touchdown_speed_m_s;
+            let limit = if tick_period == 0 {
+                w.touchdown_speed_m_s
+            } else {
+                w.world_rate_limit_m_s
+            };
             let rate = (w.world_ki_m_per_ns * error).clamp(-limit, limit);
             ex.integral_depth += rate * dt;
             let depth = ex.integral_depth + w.world_kp_m_per_n * error;

@@ -13,16 +13,27 @@ use crate::sweep::{Cell, Options, Plan, SweepError, Table};
 
 /// The gains a cell's controller is tuned by, as (field, value): the press loop's `kp` and
 /// `ki`; the coupling gain `k_c` of eq. 6 for the methods that adapt through it; the depth
-/// loop's gains of `world_dmp_force`. Empty for a method with no force feedback gain.
+/// loop's gains of `world_dmp_force` and `impedance_pi`. Empty for a method with no force feedback gain.
 pub fn gains(cell: &Cell) -> Result<Vec<(&'static str, f64)>, SweepError> {
     let ls = scenario::load_with_overrides(&cell.file, &cell.overrides)?;
     Ok(match ls.scenario.task() {
         Task::Press(p) => vec![("press.kp", p.kp), ("press.ki", p.ki)],
         Task::Wiping(w) => match w.method {
-            Method::CcdmpLwpr | Method::Ccdmp | Method::PhaseIlc => vec![("wiping.k_c", w.k_c)],
+            Method::CcdmpLwpr
+            | Method::CcdmpLwprDetail
+            | Method::Ccdmp
+            | Method::WorldDmpLwpr
+            | Method::PhaseIlc => vec![("wiping.k_c", w.k_c)],
             Method::WorldDmpForce => vec![
                 ("wiping.world_kp_m_per_n", w.world_kp_m_per_n),
                 ("wiping.world_ki_m_per_ns", w.world_ki_m_per_ns),
+            ],
+            Method::ImpedancePi => vec![
+                ("wiping.impedance_pi_kp_m_per_n", w.impedance_pi_kp_m_per_n),
+                (
+                    "wiping.impedance_pi_ki_m_per_ns",
+                    w.impedance_pi_ki_m_per_ns,
+                ),
             ],
             Method::FixedOffset => Vec::new(),
         },
