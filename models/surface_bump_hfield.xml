@@ -2,7 +2,7 @@
      The height field of the bump surface (surface_bump.xml): a plane with a smooth hill the
      controller does not know, height h(x, y) = 0.012 exp(-(x^2 + y^2) / (2 * 0.025^2)) m over the surface
      frame's plane (12 mm high, sigma 2.5 cm, centred on P), sampled on a 61 x 61 grid
-     over +-0.15 m. Included at the top level by wiping_scene_bump.xml. -->
+     over +-0.15 m. Included at the top level by its wiping scene. -->
 <mujoco>
   <asset>
     <hfield name="bump" nrow="61" ncol="61" size="0.15 0.15 0.012 0.01" elevation="

@@ -90,6 +90,15 @@ enum Cmd {
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         args: Vec<String>,
     },
+    /// One tuning protocol for every wiping method: `tune [METHOD...] [--out DIR] [--force]
+    /// [--jobs N]` (every method when none is named); writes scenarios/tuned/METHOD.toml and
+    /// results/tune/METHOD/.
+    #[command(disable_help_flag = true)]
+    Tune {
+        /// Arguments of `bench tune` (see `cargo xtask tune --help`).
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
     /// Every wiping method against the wrist sensor's noise and latency:
     /// `robustness [SPEC] [--out DIR] [--force] [--jobs N]`; writes results/robustness/.
     #[command(disable_help_flag = true)]
@@ -141,6 +150,7 @@ fn main() -> ExitCode {
         Cmd::CompareGains { args } => forward::run("compare-gains", &args),
         Cmd::Report { args } => forward::run("report", &args),
         Cmd::Robustness { args } => forward::run("robustness", &args),
+        Cmd::Tune { args } => forward::run("tune", &args),
         Cmd::Convergence { args } => forward::run("convergence", &args),
         Cmd::Render(args) => render::run(&args),
         Cmd::SlurmCheck(args) => slurm::run(&args),

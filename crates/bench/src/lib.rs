@@ -31,6 +31,7 @@ pub mod robustness;
 pub mod runner;
 pub mod scenario;
 pub mod sweep;
+pub mod tune;
 
 pub use error::Error;
 

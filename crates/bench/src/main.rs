@@ -114,6 +114,22 @@ enum Cmd {
         #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = bench::scenario::parse_set)]
         set: Vec<bench::scenario::Override>,
     },
+    /// Tunes wiping methods by one protocol (the same budget, search, tuning set and
+    /// objective for every method; see `bench::tune`): writes scenarios/tuned/METHOD.toml,
+    /// which the report applies, and results/tune/METHOD/ (evaluations.csv, tuning.md).
+    Tune {
+        /// Methods to tune (default: every method), e.g. `ccdmp_lwpr world_dmp_force`.
+        methods: Vec<String>,
+        /// Output folder of the evaluations (default results/tune/; one folder per method).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Redo finished evaluations.
+        #[arg(long)]
+        force: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
     /// Every wiping method against the wrist sensor's noise (0-1 N) and latency (0-20 ms):
     /// runs scenarios/sweeps/robustness.toml, writes results/robustness/ (summary.csv,
     /// robustness.md, robustness.svg).
@@ -199,6 +215,12 @@ fn main() -> ExitCode {
             force,
             jobs,
         } => robustness_cmd(spec, out, force, jobs),
+        Cmd::Tune {
+            methods,
+            out,
+            force,
+            jobs,
+        } => tune_cmd(&methods, out, force, jobs),
         Cmd::Convergence {
             spec,
             out,
@@ -349,6 +371,52 @@ fn report_cmd(
             ExitCode::FAILURE
         }
     }
+}
+
+/// `bench tune`: tunes each named method (every method by default) and prints its table.
+fn tune_cmd(
+    methods: &[String],
+    out: Option<PathBuf>,
+    force: bool,
+    jobs: Option<usize>,
+) -> ExitCode {
+    use controllers::wiping::Method;
+    let chosen: Result<Vec<Method>, String> = if methods.is_empty() {
+        Ok(Method::ALL.to_vec())
+    } else {
+        methods
+            .iter()
+            .map(|n| {
+                Method::from_name(n).ok_or_else(|| {
+                    let all: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
+                    format!("no method `{n}`; the methods: {}", all.join(", "))
+                })
+            })
+            .collect()
+    };
+    let chosen = match chosen {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let out = out.unwrap_or_else(|| bench::scenario::project_root().join("results/tune"));
+    for m in chosen {
+        match bench::tune::run(m, &out.join(m.name()), force, jobs, &[]) {
+            Ok(o) => {
+                println!("{}", o.markdown);
+                for f in &o.files {
+                    println!("  wrote {}", f.display());
+                }
+            }
+            Err(e) => {
+                eprintln!("error: tuning {m}: {e}");
+                return ExitCode::FAILURE;
+            }
+        }
+    }
+    ExitCode::SUCCESS
 }
 
 /// `bench compare-gains`: runs the comparison and prints its table.

@@ -3,12 +3,19 @@
 //! method-by-case table, the transfer table and the paper's claims with verdicts computed
 //! from the numbers), `summary.csv` (one row per method and case) and SVG plots.
 //!
-//! **Transfer cases** (`transfer_*`): learn on `wipe_incline_10deg_unknown` (its cell in
-//! the first stage), then run one execution starting from what was learned (the saved
-//! LWPR model of `ccdmp_lwpr`, the phase table of `phase_ilc`; the other methods learn
-//! nothing and start cold) with (a) the setting-point path reversed, (b) the path shifted
-//! 2 cm sideways, (c) the period 1.5 times faster, (d) the amplitude 1.5 times larger. The
-//! same case is also run cold (`*_cold`, no learned state) for the ratio.
+//! **Transfer cases** (`transfer_*`): learn on a source scenario (its cell in the first
+//! stage), then run one execution starting from what was learned (the saved LWPR model of
+//! the LWPR methods, the phase table of `phase_ilc`; the other methods learn nothing and
+//! start cold) on a changed task. On `wipe_incline_10deg_unknown`: (a) the setting-point
+//! path reversed, (b) shifted 2 cm sideways (along the incline's level lines, so its height
+//! profile is unchanged), (c) shifted 2 cm along the slope (into heights never visited),
+//! (d) the period 1.5 times faster, (e) the amplitude 1.5 times larger. On
+//! `wipe_dome_unknown`, a surface that varies in both directions: (f) the path shifted 2 cm
+//! sideways, (g) 2 cm along it, (h) reversed. The same case is also run cold (`*_cold`, no
+//! learned state) for the ratio.
+//!
+//! Every method runs with its tuned configuration (`scenarios/tuned/METHOD.toml`, written
+//! by `cargo xtask tune`), then the command line's `--set`s, then the case's own fields.
 //!
 //! Every cell runs under the realistic sensing the scenarios ship with; a third stage
 //! repeats every method on every scenario under ideal sensing (`*_ideal` cases), the
@@ -22,46 +29,74 @@ use controllers::wiping::Method;
 use crate::scenario::{self, Override};
 use crate::sweep::{self, Cell, CellStatus, Options, Plan, SweepError, Table};
 
-/// The scenario transfer cases learn on.
-pub const TRANSFER_SOURCE: &str = "wipe_incline_10deg_unknown";
+/// The scenarios transfer cases learn on.
+pub const TRANSFER_SOURCES: [&str; 2] = ["wipe_incline_10deg_unknown", "wipe_dome_unknown"];
 
 pub use crate::report_text::IDEAL_SUFFIX;
 
-/// One transfer case: its name and the overrides that change the task `w` (the source
-/// scenario's `[wiping]` table).
-fn transfer_cases(w: &scenario::WipingConfig) -> Vec<(&'static str, Vec<Override>)> {
+/// The transfer cases of the source scenario `source` whose `[wiping]` table is `w`: each
+/// case's name and the overrides that change the task.
+fn transfer_cases(source: &str, w: &scenario::WipingConfig) -> Vec<(String, Vec<Override>)> {
     let arr = |a: [f64; 2]| toml::Value::Array(a.iter().map(|&v| toml::Value::Float(v)).collect());
     let (s, e) = (w.path_start_m, w.path_end_m);
+    let path = |name: &str, start: [f64; 2], end: [f64; 2]| {
+        (
+            name.to_string(),
+            vec![
+                ("wiping.path_start_m".into(), arr(start)),
+                ("wiping.path_end_m".into(), arr(end)),
+            ],
+        )
+    };
+    let reversed = |name: &str| path(name, e, s);
+    let sideways = |name: &str| path(name, [s[0], s[1] + 0.02], [e[0], e[1] + 0.02]);
+    if source == TRANSFER_SOURCES[1] {
+        return vec![
+            sideways("transfer_dome_shifted"),
+            path(
+                "transfer_dome_shifted_along",
+                [s[0] + 0.02, s[1]],
+                [e[0] + 0.02, e[1]],
+            ),
+            reversed("transfer_dome_reversed"),
+        ];
+    }
     vec![
-        (
-            "transfer_reversed",
-            vec![
-                ("wiping.path_start_m".into(), arr(e)),
-                ("wiping.path_end_m".into(), arr(s)),
-            ],
+        reversed("transfer_reversed"),
+        sideways("transfer_shifted"),
+        path(
+            "transfer_shifted_along",
+            [s[0] - 0.02, s[1]],
+            [e[0] - 0.02, e[1]],
         ),
         (
-            "transfer_shifted",
-            vec![
-                ("wiping.path_start_m".into(), arr([s[0], s[1] + 0.02])),
-                ("wiping.path_end_m".into(), arr([e[0], e[1] + 0.02])),
-            ],
-        ),
-        (
-            "transfer_faster",
+            "transfer_faster".into(),
             vec![(
                 "wiping.period_s".into(),
                 toml::Value::Float(w.period_s / 1.5),
             )],
         ),
         (
-            "transfer_larger",
+            "transfer_larger".into(),
             vec![(
                 "wiping.amplitude_m".into(),
                 toml::Value::Float(w.amplitude_m * 1.5),
             )],
         ),
     ]
+}
+
+/// Every method's overrides ahead of a cell's own: its tuned configuration, then the
+/// command line's `--set`s.
+pub fn method_overrides(base: &[Override]) -> Result<Vec<(Method, Vec<Override>)>, SweepError> {
+    Method::ALL
+        .iter()
+        .map(|&m| {
+            let mut o = crate::tune::tuned_overrides(m)?;
+            o.extend(base.iter().cloned());
+            Ok((m, o))
+        })
+        .collect()
 }
 
 /// The shipped wiping scenarios (`scenarios/wipe_*.toml`), sorted.
@@ -79,7 +114,18 @@ pub fn shipped_wiping_scenarios() -> Result<Vec<(String, PathBuf)>, SweepError> 
     Ok(v)
 }
 
-fn cell(index: usize, method: Method, case: &str, scenario: &str, file: &Path) -> Cell {
+fn cell(
+    index: usize,
+    (method, first): (Method, &[Override]),
+    case: &str,
+    scenario: &str,
+    file: &Path,
+) -> Cell {
+    let mut overrides = first.to_vec();
+    overrides.push((
+        "wiping.method".into(),
+        toml::Value::String(method.to_string()),
+    ));
     Cell {
         index,
         id: format!("{method}__{case}"),
@@ -89,25 +135,26 @@ fn cell(index: usize, method: Method, case: &str, scenario: &str, file: &Path) -
             ("method".into(), method.to_string()),
             ("case".into(), case.to_string()),
         ],
-        overrides: vec![(
-            "wiping.method".into(),
-            toml::Value::String(method.to_string()),
-        )],
+        overrides,
     }
 }
 
-/// Stage 1: every method on every shipped wiping scenario; with `ideal`, the same under
-/// ideal sensing (cases `NAME_ideal`, stage 3).
-pub fn scenario_plan(scenarios: &[(String, PathBuf)], ideal: bool) -> Plan {
+/// Stage 1: every method (with `methods`' overrides) on every shipped wiping scenario; with
+/// `ideal`, the same under ideal sensing (cases `NAME_ideal`, stage 3).
+pub fn scenario_plan(
+    scenarios: &[(String, PathBuf)],
+    methods: &[(Method, Vec<Override>)],
+    ideal: bool,
+) -> Plan {
     let mut cells = Vec::new();
     for (name, file) in scenarios {
-        for m in Method::ALL {
+        for (m, first) in methods {
             let case = if ideal {
                 format!("{name}{IDEAL_SUFFIX}")
             } else {
                 name.clone()
             };
-            let mut c = cell(cells.len(), m, &case, name, file);
+            let mut c = cell(cells.len(), (*m, first), &case, name, file);
             if ideal {
                 c.overrides
                     .push(("sensing.preset".into(), toml::Value::String("ideal".into())));
@@ -123,32 +170,38 @@ pub fn scenario_plan(scenarios: &[(String, PathBuf)], ideal: bool) -> Plan {
     }
 }
 
-/// Stage 2: the transfer cases, warm (from stage 1's learned state) and cold, of the
-/// source scenario `source` whose `[wiping]` table is `w`.
-pub fn transfer_plan(source: &Path, w: &scenario::WipingConfig, cells_dir: &Path) -> Plan {
+/// Stage 2: the transfer cases, warm (from stage 1's learned state in `cells_dir`) and
+/// cold, of each source `(name, file, [wiping] table)`.
+pub fn transfer_plan(
+    sources: &[(String, PathBuf, scenario::WipingConfig)],
+    methods: &[(Method, Vec<Override>)],
+    cells_dir: &Path,
+) -> Plan {
     let mut cells = Vec::new();
-    for (case, overrides) in transfer_cases(w) {
-        for m in Method::ALL {
-            for warm in [true, false] {
-                let name = if warm {
-                    case.to_string()
-                } else {
-                    format!("{case}_cold")
-                };
-                let mut c = cell(cells.len(), m, &name, TRANSFER_SOURCE, source);
-                c.overrides.extend(overrides.iter().cloned());
-                c.overrides
-                    .push(("wiping.executions".into(), toml::Value::Integer(1)));
-                let model = cells_dir
-                    .join(format!("{m}__{TRANSFER_SOURCE}"))
-                    .join("coupling_model.json");
-                if warm && matches!(m, Method::CcdmpLwpr | Method::PhaseIlc) {
-                    c.overrides.push((
-                        "wiping.coupling_model_in".into(),
-                        toml::Value::String(model.to_string_lossy().into_owned()),
-                    ));
+    for (source, file, w) in sources {
+        for (case, overrides) in transfer_cases(source, w) {
+            for (m, first) in methods {
+                for warm in [true, false] {
+                    let name = if warm {
+                        case.clone()
+                    } else {
+                        format!("{case}_cold")
+                    };
+                    let mut c = cell(cells.len(), (*m, first), &name, source, file);
+                    c.overrides.extend(overrides.iter().cloned());
+                    c.overrides
+                        .push(("wiping.executions".into(), toml::Value::Integer(1)));
+                    let model = cells_dir
+                        .join(format!("{m}__{source}"))
+                        .join("coupling_model.json");
+                    if warm && m.learns() {
+                        c.overrides.push((
+                            "wiping.coupling_model_in".into(),
+                            toml::Value::String(model.to_string_lossy().into_owned()),
+                        ));
+                    }
+                    cells.push(c);
                 }
-                cells.push(c);
             }
         }
     }
@@ -181,14 +234,27 @@ pub fn run(
 ) -> Result<Outcome, SweepError> {
     let start = Instant::now();
     let scenarios = shipped_wiping_scenarios()?;
-    let source = scenarios
-        .iter()
-        .find(|(n, _)| n == TRANSFER_SOURCE)
-        .map(|(_, f)| f.clone())
-        .ok_or_else(|| SweepError::Io {
-            path: scenario::project_root().join("scenarios"),
-            message: format!("the transfer source scenario {TRANSFER_SOURCE} is missing"),
-        })?;
+    let mut sources = Vec::new();
+    for name in TRANSFER_SOURCES {
+        let file = scenarios
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, f)| f.clone())
+            .ok_or_else(|| SweepError::Io {
+                path: scenario::project_root().join("scenarios"),
+                message: format!("the transfer source scenario {name} is missing"),
+            })?;
+        let w = scenario::load_with_overrides(&file, base)?
+            .scenario
+            .wiping()
+            .cloned()
+            .ok_or_else(|| SweepError::Io {
+                path: file.clone(),
+                message: "a transfer source must be a wiping scenario".into(),
+            })?;
+        sources.push((name.to_string(), file, w));
+    }
+    let methods = method_overrides(base)?;
     let (out, _lock) =
         crate::output::folder::claim(out, "report", crate::output::folder::Replace::forced(force))?;
     let out = out.as_path();
@@ -198,37 +264,20 @@ pub fn run(
     opts.force = force;
     opts.jobs = jobs;
     opts.progress = true;
-    let source_wiping = scenario::load_with_overrides(&source, base)
-        .map_err(|e| SweepError::Io {
-            path: source.clone(),
-            message: e.to_string(),
-        })?
-        .scenario
-        .wiping()
-        .cloned()
-        .ok_or_else(|| SweepError::Io {
-            path: source.clone(),
-            message: "the transfer source is not a wiping scenario".into(),
-        })?;
-    let first = sweep::run(
-        &scenario_plan(&scenarios, false).with_base_overrides(base),
-        &opts,
-    )?;
+    let first = sweep::run(&scenario_plan(&scenarios, &methods, false), &opts)?;
     let cells_dir = opts.out.join("cells");
     opts.out = out.join("stage-transfer");
-    let second = sweep::run(
-        &transfer_plan(&source, &source_wiping, &cells_dir).with_base_overrides(base),
-        &opts,
-    )?;
+    let second = sweep::run(&transfer_plan(&sources, &methods, &cells_dir), &opts)?;
     opts.out = out.join("stage-ideal");
-    let third = sweep::run(
-        &scenario_plan(&scenarios, true).with_base_overrides(base),
-        &opts,
-    )?;
+    let third = sweep::run(&scenario_plan(&scenarios, &methods, true), &opts)?;
     let table = joined(&[&first.table, &second.table, &third.table]);
     let summary = out.join("summary.csv");
     table.write_atomic(&summary)?;
-    let markdown = crate::report_text::markdown(&table, start.elapsed().as_secs_f64());
+    let tuned = Method::ALL
+        .iter()
+        .map(|&m| Ok((m, crate::tune::load_tuned(m)?)))
+        .collect::<Result<Vec<_>, SweepError>>()?;
+    let markdown = crate::report_text::markdown(&table, &tuned, start.elapsed().as_secs_f64());
     let md = out.join("report.md");
     sweep::table::write_atomic(&md, markdown.as_bytes())?;
     let svg = out.join("converged_rmse.svg");

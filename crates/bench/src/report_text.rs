@@ -7,6 +7,7 @@ use std::path::Path;
 use controllers::wiping::Method;
 
 use crate::sweep::{CellStatus, SweepError, Table};
+use crate::tune::Tuned;
 
 /// The suffix of the ideal-sensing reference cases (`wipe_flat_ideal`, ...).
 pub const IDEAL_SUFFIX: &str = "_ideal";
@@ -67,27 +68,32 @@ fn fmt(v: f64) -> String {
 }
 
 const METHOD_NOTES: &str = "\
-- `ccdmp_lwpr`: the paper's method: two-layer CC-DMP on the surface leader, eq. 6 force control (`k_c` 0.002 K·m per N per tick, `k_f` 1, `d_f` 0.05 s), the coupling learned over the contact position by LWPR after every execution: a trend model (receptive fields 1.5 cm, half the pad's radius; forgetting 0.99 to 0.999) and a detail model on its residual (5.8 mm; forgetting 0.9999; learned from the second execution on, on a surface perceived at rest); one configuration for every scenario.
-- `ccdmp`: the same without learning: every execution starts cold.
-- `world_dmp_force`: the same pattern and setting-point DMPs in the world frame, placed once on the surface as perceived at the start of each execution, with a PI force loop along that initial normal (`world_kp_m_per_n` 2e-3 m/N, `world_ki_m_per_ns` 0.08 m/(N s), rate-limited to the touch-down speed).
-- `phase_ilc`: the CC-DMP with the coupling learned over the pattern's phase (period count and phase bin) by iterative learning control across executions, after Gams, Nemec, Ijspeert and Ude, IEEE T-RO 2014 (`ilc_bins_per_period` 50, `ilc_gain` 1, `ilc_smoothing_bins` 2); eq. 6 runs online as its feedback.
-- `fixed_offset`: the CC-DMP pattern pressed `fixed_offset_depth_m` = 6.5 mm into the believed surface, no force feedback.
+- `ccdmp_lwpr`: **the paper's method as published**: two-layer CC-DMP on the surface leader (eq. 3), eq. 6 force control, the coupling learned over the contact position by one LWPR after every execution (Sec. IV-B), configured as the reference library configures it (distance-metric adaptation on, forgetting 0.999 to 0.99999), inputs normalised by 0.1 m and its output to millimetres of depth (the library's `norm_in` and `norm_out`).
+- `ccdmp_lwpr_detail`: **this project's extension** of it: the coupling learned by two LWPR models, a trend and a narrow detail model on its residual (learned from the second execution on, on a surface perceived at rest).
+- `ccdmp`: the same CC-DMP and eq. 6 without learning: every execution starts cold.
+- `impedance_pi`: what a practitioner builds without CC-DMP: the pattern re-expressed every tick in the tracker's pose through a constant-velocity Kalman filter, Cartesian impedance, and a PI normal-force loop with anti-windup along a normal blended from the filtered tracker's and the low-passed wrist force's directions (after Villani and De Schutter, *Force control*, Springer Handbook of Robotics, 2016).
+- `world_dmp_force`: the pattern and setting-point DMPs in the world frame, placed once on the surface as perceived at the start of each execution, with a PI force loop along that initial normal, rate-limited to the touch-down speed while touching down and to its own limit after.
+- `world_dmp_lwpr`: the ablation between `world_dmp_force` and the paper: its world-frame motion with the paper's eq. 6 and LWPR over the contact position (what the leader frame adds, with the learning held equal).
+- `phase_ilc`: the CC-DMP with the coupling learned over the pattern's phase across executions by iterative learning control (Gams, Nemec, Ijspeert and Ude, IEEE T-RO 2014), over the whole execution, touch-down included, with a lead for the loop's delay and a zero-phase Q-filter (Bristow, Tharayil and Alleyne, IEEE Control Systems 2006); eq. 6 runs online as its feedback.
+- `fixed_offset`: the CC-DMP pattern pressed a fixed, tuned depth into the believed surface, no force feedback.
 
-The baselines' own parameters were tuned once, on the perceived flat plane (`wipe_flat`) under realistic sensing at 1 kHz (`scenarios/sweeps/tune_*.toml`), and are used unchanged everywhere; `k_c` of the paper's method is kept at its earlier value although 0.004 is 6 % better on that plane (see the README).
+Every method runs with its tuned configuration (below): the same budget, search and objective for each, on a tuning set of scenes no table here uses.
 ";
 
 const WINDOWS: &str = "\
 Every force figure is MuJoCo's contact force between the pad and the surface. Windows: *converged RMSE* and *p95 error*: the last three periods of the last execution; *touch-down peak*: the peak contact force in period 0 (approach end, first contact, first oscillation) of the first execution, *learned touch-down peak* the same of the last; *learned settle*: from the last execution's first contact until the error stays within 10 % of the target for 0.5 s; *first period*: period 1 of the first execution (cold); *learned first period*: period 1 of the last execution; *periods to converge*: the first period, counted across executions, that starts three periods under 10 % of the target; *path on the surface*: the tool in the true surface frame against the pattern, counted periods of the last execution; *contact loss*: share of ticks out of contact after the settle time. A cell marked `failed` stopped early (for example on the force limit of 4 times the target); its figures are left out, and it counts against its method in the verdicts. Sensing is the realistic preset the scenarios ship with (wrist sensor, tracker, encoders and fieldbus delay; see the README); the last table repeats the converged RMSE under ideal sensing as a reference.
 ";
 
-/// The Markdown report.
-pub fn markdown(t: &Table, wall_s: f64) -> String {
+/// The Markdown report; `tuned` holds each method's tuned configuration (none where a
+/// method was not tuned).
+pub fn markdown(t: &Table, tuned: &[(Method, Option<Tuned>)], wall_s: f64) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# Methods on the wiping benchmark\n");
     let _ = writeln!(
         s,
         "Written by `cargo xtask report` (this run: {wall_s:.0} s on this machine, finished cells reused).\n\n{WINDOWS}\n## Methods\n\n{METHOD_NOTES}"
     );
+    s.push_str(&tuning_table(tuned));
     let _ = writeln!(s, "## Every method on every case\n");
     let _ = write!(s, "| case | method |");
     for (_, h) in TABLE_METRICS {
@@ -118,8 +124,53 @@ pub fn markdown(t: &Table, wall_s: f64) -> String {
         }
     }
     s.push_str(&transfer_table(t));
-    s.push_str(&claims(t));
+    s.push_str(&claims(t, Method::CcdmpLwpr));
+    s.push_str(&claims(t, Method::CcdmpLwprDetail));
+    s.push_str(&targets(t));
     s.push_str(&ideal_table(t));
+    s
+}
+
+/// Each method's tuning: parameter, final range, chosen value, objective and budget.
+fn tuning_table(tuned: &[(Method, Option<Tuned>)]) -> String {
+    let mut s = format!(
+        "\n## Tuning\n\n`cargo xtask tune` ({}): seeded random search, {} evaluations a method ({} a round: the first uniform over the ranges, its first candidate the defaults; later rounds perturb the best; a range whose best value sits at its edge is widened before the next round, and such a round may extend the budget). Tuning set: `scenarios/tuning/` (never a case below). Objective: the mean over the set of (converged RMSE + learned first-period RMSE) / 2, a stopped run scoring {} N in both.\n\n| method | parameter | range searched | chosen | objective (N), defaults → tuned | evaluations |\n|---|---|---|---|---|---|\n",
+        "`bench::tune`",
+        crate::tune::BUDGET,
+        crate::tune::ROUND,
+        crate::tune::PENALTY_N
+    );
+    for (m, t) in tuned {
+        let Some(t) = t else {
+            let _ = writeln!(s, "| {m} | not tuned: its defaults | | | | |");
+            continue;
+        };
+        for (i, (field, value)) in t.wiping.iter().enumerate() {
+            let range = t
+                .ranges
+                .get(field)
+                .map(|[lo, hi]| format!("{lo} to {hi}"))
+                .unwrap_or_default();
+            let edge = if t.at_edge.iter().any(|e| e == field) {
+                " (at the range's edge)"
+            } else {
+                ""
+            };
+            let (objective, budget) = if i == 0 {
+                (
+                    format!("{:.3} → {:.3}", t.default_objective_n, t.objective_n),
+                    t.evaluations.to_string(),
+                )
+            } else {
+                (String::new(), String::new())
+            };
+            let _ = writeln!(
+                s,
+                "| {} | `{field}` | {range} | {value}{edge} | {objective} | {budget} |",
+                if i == 0 { m.name() } else { "" }
+            );
+        }
+    }
     s
 }
 
@@ -162,20 +213,26 @@ Converged RMSE (N) under the realistic sensing of every table above, and under i
     s
 }
 
+/// The transfer cases in the table (warm), in order.
+fn transfer_cases(t: &Table) -> Vec<String> {
+    cases(t)
+        .into_iter()
+        .filter(|c| c.starts_with("transfer_") && !c.ends_with("_cold"))
+        .collect()
+}
+
 fn transfer_table(t: &Table) -> String {
     let mut s = String::from(
-        "\n## Transfer: learned on the unknown 10 degree incline, run on a changed task\n\n\
+        "\n## Transfer: learned on an unknown surface, run on a changed task\n\n\
          One execution from the learned state against one cold execution of the same case; \
-         first-period RMSE (N). Methods that learn nothing start cold in both.\n\n\
+         first-period RMSE (N). `transfer_dome_*` learn on `wipe_dome_unknown`, the others on \
+         `wipe_incline_10deg_unknown`. Methods that learn nothing start cold in both.\n\n\
          | case | method | cold first period | learned first period | learned / cold |\n|---|---|---|---|---|\n",
     );
-    for case in cases(t)
-        .iter()
-        .filter(|c| c.starts_with("transfer_") && !c.ends_with("_cold"))
-    {
+    for case in transfer_cases(t) {
         for m in Method::ALL {
             let cold = value(t, m.name(), &format!("{case}_cold"), "first_period_rmse");
-            let warm = value(t, m.name(), case, "first_period_rmse");
+            let warm = value(t, m.name(), &case, "first_period_rmse");
             let st = |c: &str| match status(t, m.name(), c) {
                 CellStatus::Ok => String::new(),
                 other => format!(" ({other})"),
@@ -186,7 +243,7 @@ fn transfer_table(t: &Table) -> String {
                 fmt(cold),
                 st(&format!("{case}_cold")),
                 fmt(warm),
-                st(case),
+                st(&case),
                 fmt(warm / cold)
             );
         }
@@ -202,85 +259,109 @@ fn verdict(holds: bool) -> &'static str {
     }
 }
 
-fn claims(t: &Table) -> String {
+/// The moving surfaces of claim 1.
+const MOVING: [&str; 5] = [
+    "wipe_rotating",
+    "wipe_translating",
+    "wipe_rotating_fast",
+    "wipe_translating_fast",
+    "wipe_rotating_translating",
+];
+/// The unknown static surfaces of claims 2 and 4 and the targets.
+const UNKNOWN: [&str; 5] = [
+    "wipe_incline_10deg_unknown",
+    "wipe_incline_20deg_unknown",
+    "wipe_bump_unknown",
+    "wipe_cylinder_unknown",
+    "wipe_dome_unknown",
+];
+/// The methods that do not learn across executions (claim 2's comparators).
+const NOT_LEARNING: [Method; 3] = [Method::Ccdmp, Method::ImpedancePi, Method::WorldDmpForce];
+
+/// The paper's claims judged on `subject` (`ccdmp_lwpr`, the paper's method, or its
+/// extension `ccdmp_lwpr_detail`).
+fn claims(t: &Table, subject: Method) -> String {
     let v = |m: Method, c: &str, col: &str| value(t, m.name(), c, col);
-    let mut s = String::from("\n## The paper's claims\n\n");
+    let title = if subject == Method::CcdmpLwpr {
+        "The paper's claims, judged on `ccdmp_lwpr` (the paper's method as published)"
+    } else {
+        "The same claims for `ccdmp_lwpr_detail` (this project's extension)"
+    };
+    let mut s = format!("\n## {title}\n\n");
+    let shown = |m: Method, c: &str, col: &str| match status(t, m.name(), c) {
+        CellStatus::Ok => fmt(v(m, c, col)),
+        other => format!("{other}: {}", reason(t, m.name(), c)),
+    };
     // (1) Moving surfaces.
-    let _ = writeln!(s, "### 1. CC-DMP keeps force and path on rotating and moving surfaces (against `world_dmp_force`)\n\n| case | method | converged RMSE (N) | path on the surface (mm) |\n|---|---|---|---|");
+    let _ = writeln!(s, "### 1. CC-DMP keeps force and path on rotating and moving surfaces (against `impedance_pi` and `world_dmp_force`)\n\n| case | method | converged RMSE (N) | path on the surface (mm) |\n|---|---|---|---|");
     let mut holds = true;
-    for c in ["wipe_rotating", "wipe_translating"] {
-        for m in [Method::CcdmpLwpr, Method::WorldDmpForce] {
+    for c in MOVING {
+        for m in [subject, Method::ImpedancePi, Method::WorldDmpForce] {
             let _ = writeln!(
                 s,
                 "| {c} | {m} | {} | {} |",
-                fmt(v(m, c, "converged_rmse")),
-                fmt(v(m, c, "surface_path_rmse_mm"))
+                shown(m, c, "converged_rmse"),
+                shown(m, c, "surface_path_rmse_mm")
             );
         }
-        holds &= v(Method::CcdmpLwpr, c, "converged_rmse")
-            < v(Method::WorldDmpForce, c, "converged_rmse")
-            && v(Method::CcdmpLwpr, c, "surface_path_rmse_mm")
-                < v(Method::WorldDmpForce, c, "surface_path_rmse_mm");
+        for other in [Method::ImpedancePi, Method::WorldDmpForce] {
+            let stopped = status(t, other.name(), c) == CellStatus::Failed;
+            holds &= stopped && v(subject, c, "converged_rmse").is_finite()
+                || v(subject, c, "converged_rmse") < v(other, c, "converged_rmse")
+                    && v(subject, c, "surface_path_rmse_mm") < v(other, c, "surface_path_rmse_mm");
+        }
     }
     let _ = writeln!(
         s,
-        "\nVerdict: {} (criterion: both the converged force RMSE and the path on the surface lower for `ccdmp_lwpr` on both moving surfaces).\n",
+        "\nVerdict: {} (criterion: both the converged force RMSE and the path on the surface lower for `{subject}` than for each comparator on every moving surface; a comparator's stopped run counts as worse).\n",
         verdict(holds)
     );
     // (2) Right force from the first period after learning.
-    let _ = writeln!(s, "### 2. After learning, the same surface is wiped at the right force from the first period (against `ccdmp`)\n\n| case | `ccdmp_lwpr` learned first period (N) | `ccdmp` learned first period (N) | `ccdmp_lwpr` learned touch-down peak (N) |\n|---|---|---|---|");
+    let _ = writeln!(s, "### 2. After learning, the same surface is wiped at the right force from the first period (against the best method that does not learn, per case)\n\n| case | `{subject}` learned first period (N) | best not learning: method | its learned first period (N) | `{subject}` learned touch-down peak (N) |\n|---|---|---|---|---|");
     let mut holds = true;
-    for c in [
-        "wipe_incline_10deg_unknown",
-        "wipe_incline_20deg_unknown",
-        "wipe_bump_unknown",
-    ] {
-        let (a, b) = (
-            v(Method::CcdmpLwpr, c, "learned_first_period_rmse"),
-            v(Method::Ccdmp, c, "learned_first_period_rmse"),
-        );
+    for c in UNKNOWN {
+        let a = v(subject, c, "learned_first_period_rmse");
+        let (best, b) = NOT_LEARNING
+            .iter()
+            .map(|&m| (m, v(m, c, "learned_first_period_rmse")))
+            .filter(|(_, x)| x.is_finite())
+            .min_by(|x, y| x.1.total_cmp(&y.1))
+            .unwrap_or((Method::Ccdmp, f64::NAN));
         let _ = writeln!(
             s,
-            "| {c} | {} | {} | {} |",
+            "| {c} | {} | {best} | {} | {} |",
             fmt(a),
             fmt(b),
-            fmt(v(Method::CcdmpLwpr, c, "learned_touchdown_force_max"))
+            fmt(v(subject, c, "learned_touchdown_force_max"))
         );
         holds &= a <= 0.5 * b;
     }
-    let _ = writeln!(s, "\nVerdict: {} (criterion: the learned first period at most half of the cold method's, on every unknown surface).\n", verdict(holds));
+    let _ = writeln!(s, "\nVerdict: {} (criterion: the learned first period at most half of the best non-learning method's, on every unknown surface).\n", verdict(holds));
     // (3) Transfer.
-    let _ = writeln!(s, "### 3. A coupling learned over the contact position transfers to a new path, speed and amplitude where a phase-indexed one does not (against `phase_ilc`)\n\n| case | `ccdmp_lwpr` learned / cold | `phase_ilc` learned / cold | better |\n|---|---|---|---|");
+    let _ = writeln!(s, "### 3. A coupling learned over the contact position transfers to a new path, speed and amplitude where a phase-indexed one does not (against `phase_ilc`)\n\n| case | `{subject}` learned / cold | `phase_ilc` learned / cold | better |\n|---|---|---|---|");
     let mut wins = 0;
     let mut n = 0;
-    for case in cases(t)
-        .iter()
-        .filter(|c| c.starts_with("transfer_") && !c.ends_with("_cold"))
-    {
+    for case in transfer_cases(t) {
         let ratio = |m: Method| {
-            v(m, case, "first_period_rmse") / v(m, &format!("{case}_cold"), "first_period_rmse")
+            v(m, &case, "first_period_rmse") / v(m, &format!("{case}_cold"), "first_period_rmse")
         };
-        let (a, b) = (ratio(Method::CcdmpLwpr), ratio(Method::PhaseIlc));
-        let better = if a < b { "ccdmp_lwpr" } else { "phase_ilc" };
+        let (a, b) = (ratio(subject), ratio(Method::PhaseIlc));
+        let better = if a < b { subject.name() } else { "phase_ilc" };
         wins += usize::from(a < b);
         n += 1;
         let _ = writeln!(s, "| {case} | {} | {} | {better} |", fmt(a), fmt(b));
     }
     let _ = writeln!(
         s,
-        "\nVerdict: {} (`ccdmp_lwpr` transfers better on {wins} of {n} cases).\n",
+        "\nVerdict: {} (`{subject}` transfers better on {wins} of {n} cases; criterion: on every case).\n",
         verdict(n > 0 && wins == n)
     );
     // (4) Force control alone is not enough on an unknown surface.
-    let _ = writeln!(s, "### 4. The force controller is needed on an unknown surface (against `fixed_offset`)\n\n| case | `ccdmp_lwpr` converged RMSE (N) | `fixed_offset` converged RMSE (N) |\n|---|---|---|");
+    let _ = writeln!(s, "### 4. The force controller is needed on an unknown surface (against `fixed_offset`)\n\n| case | `{subject}` converged RMSE (N) | `fixed_offset` converged RMSE (N) |\n|---|---|---|");
     let mut holds = true;
-    for c in [
-        "wipe_incline_10deg_unknown",
-        "wipe_incline_20deg_unknown",
-        "wipe_bump_unknown",
-    ] {
+    for c in UNKNOWN {
         let (a, b) = (
-            v(Method::CcdmpLwpr, c, "converged_rmse"),
+            v(subject, c, "converged_rmse"),
             v(Method::FixedOffset, c, "converged_rmse"),
         );
         let stopped = status(t, Method::FixedOffset.name(), c) == CellStatus::Failed;
@@ -293,6 +374,36 @@ fn claims(t: &Table) -> String {
         holds &= a < b || (stopped && a.is_finite());
     }
     let _ = writeln!(s, "\nVerdict: {} (criterion: `fixed_offset` worse on every unknown surface; a run it had to stop, e.g. on the force limit, counts as worse).", verdict(holds));
+    s
+}
+
+/// The earlier issues' target: the learned first period at most 0.4 of the cold one on
+/// the unknown surfaces, for each method that learns.
+fn targets(t: &Table) -> String {
+    let learners: Vec<Method> = Method::ALL.into_iter().filter(|m| m.learns()).collect();
+    let mut s = String::from(
+        "\n## Target: the learned first period at most 0.4 of the cold first period\n\nLearned / cold first-period RMSE of each method that learns, on every unknown surface (a target of earlier issues for the best learning method shipped).\n\n| case |",
+    );
+    for m in &learners {
+        let _ = write!(s, " {m} |");
+    }
+    let _ = write!(s, "\n|---|{}\n", "---|".repeat(learners.len()));
+    let mut met = vec![true; learners.len()];
+    for c in UNKNOWN {
+        let _ = write!(s, "| {c} |");
+        for (i, m) in learners.iter().enumerate() {
+            let r = value(t, m.name(), c, "learned_first_period_rmse")
+                / value(t, m.name(), c, "first_period_rmse");
+            met[i] &= r <= 0.4;
+            let _ = write!(s, " {} |", fmt(r));
+        }
+        s.push('\n');
+    }
+    let _ = write!(s, "| target met on every case |");
+    for m in &met {
+        let _ = write!(s, " {} |", if *m { "yes" } else { "no" });
+    }
+    s.push('\n');
     s
 }
 
@@ -376,14 +487,10 @@ mod tests {
             "learned_first_period_rmse",
         ];
         let mut rows = Vec::new();
-        for case in [
-            "wipe_incline_10deg_unknown",
-            "wipe_incline_20deg_unknown",
-            "wipe_bump_unknown",
-        ] {
+        for case in UNKNOWN {
             for m in Method::ALL {
                 let (status, learned) = match m {
-                    Method::CcdmpLwpr => ("ok", lwpr_learned),
+                    Method::CcdmpLwpr | Method::CcdmpLwprDetail => ("ok", lwpr_learned),
                     Method::FixedOffset => (fixed_status, 2.0),
                     _ => ("ok", 1.0),
                 };
@@ -415,16 +522,20 @@ mod tests {
 
     #[test]
     fn verdicts_follow_the_numbers() {
-        // Learned first period 0.2 against the cold method's 1.0: claim 2 holds.
-        let md = markdown(&table(0.2, "ok"), 0.0);
+        // Learned first period 0.2 against the best non-learning method's 1.0: claim 2
+        // holds.
+        let md = markdown(&table(0.2, "ok"), &[], 0.0);
         assert!(verdict_of(&md, "### 2."), "{md}");
         // 0.6 against 1.0 is not "at most half": it does not.
-        let md = markdown(&table(0.6, "ok"), 0.0);
+        let md = markdown(&table(0.6, "ok"), &[], 0.0);
         assert!(!verdict_of(&md, "### 2."), "{md}");
         // Claim 4: equal converged RMSE (0.3 both) does not hold; a fixed_offset that was
         // stopped by the force limit counts as worse, and its reason is shown.
-        assert!(!verdict_of(&markdown(&table(0.2, "ok"), 0.0), "### 4."));
-        let md = markdown(&table(0.2, "failed"), 0.0);
+        assert!(!verdict_of(
+            &markdown(&table(0.2, "ok"), &[], 0.0),
+            "### 4."
+        ));
+        let md = markdown(&table(0.2, "failed"), &[], 0.0);
         assert!(verdict_of(&md, "### 4."), "{md}");
         assert!(md.contains("stopped: force limit"), "{md}");
     }

@@ -186,12 +186,14 @@ proptest! {
         if let Ok(mut table) = phase_table_from_json(&text) {
             for (period, phase) in [(0, 0.0), (3, 1.0), (1000, 7.0)] {
                 let _ = table.value(table.index(period, phase));
+                let _ = table.interpolated(period, phase);
             }
             let samples: Vec<CouplingSample> = (0..8)
                 .map(|i| CouplingSample {
                     contact: nalgebra::Vector2::zeros(),
                     phase_index: i,
                     coupling: 1.0,
+                    feedback: 0.5,
                 })
                 .collect();
             table.learn(&samples);

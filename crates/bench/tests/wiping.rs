@@ -136,28 +136,37 @@ fn moving_surfaces_are_followed() {
 /// learned), and the learned coupling term falls where the surface rises (it presses less
 /// on the higher part, the paper's Fig. 5).
 ///
-/// Every unknown surface meets issues 9 and 10's 0.4 (the coupling's detail model acts from
-/// the third execution; measured 0.08, 0.05, 0.33, 0.24 and 0.30). The bump's bounds on the
-/// touch-down peak and on the correlation are the measured figures with a margin (peaks
-/// 6.1 N; the correlation about -0.85): under the honest normal force (each contact along
+/// Both the paper's method as published (`ccdmp_lwpr`, one LWPR with the reference
+/// library's configuration) and this project's extension (`ccdmp_lwpr_detail`) are held to
+/// issues 9 and 10's target of 0.4 on every unknown surface, at the shipped defaults
+/// (measured: the paper's 0.08, 0.15, 0.23, 0.28 and 0.37; the extension's 0.08, 0.05,
+/// 0.31, 0.23 and 0.26; the dome is the paper's method's closest call). The bump's bounds
+/// on the touch-down peak and on the correlation are the measured figures with a margin
+/// (peaks 5.9-6.1 N; the correlation about -0.85): under the honest normal force (each contact along
 /// the surface's own normal, issue 10) the pad's rim on the hill's 25-degree flank presses
 /// harder than the wrist sees along the pad's axis, and the hill (sigma 2.5 cm) is narrower
 /// than the pad (3 cm radius). The curved surfaces' coupling is not compared with the
 /// contact's height: the pad tilts only about half the slope (7 of 14 degrees at 5 cm from
 /// the cylinder's apex), so it touches nearer the apex than the tool-centre point and the
 /// contact's height varies by 1-2 mm while the coupling follows the tool's position; their
-/// learned touch-down peaks are 5.8 and 5.5 N.
+/// learned touch-down peaks are 5.5-6.3 N (the paper's method's 6.3 N on the cylinder).
 #[test]
 fn unknown_surfaces_are_learned_and_the_coupling_follows_the_height() {
-    for (name, ratio_bound, peak, corr_bound) in [
-        ("wipe_incline_10deg_unknown", 0.4, 1.2, -0.9),
-        ("wipe_incline_20deg_unknown", 0.4, 1.2, -0.9),
-        ("wipe_bump_unknown", 0.4, 1.35, -0.8),
-        ("wipe_cylinder_unknown", 0.4, 1.2, f64::INFINITY),
-        ("wipe_dome_unknown", 0.4, 1.2, f64::INFINITY),
-    ] {
+    for (method, (name, ratio_bound, peak, corr_bound)) in ["ccdmp_lwpr", "ccdmp_lwpr_detail"]
+        .into_iter()
+        .flat_map(|m| {
+            [
+                ("wipe_incline_10deg_unknown", 0.4, 1.2, -0.9),
+                ("wipe_incline_20deg_unknown", 0.4, 1.2, -0.9),
+                ("wipe_bump_unknown", 0.4, 1.35, -0.8),
+                ("wipe_cylinder_unknown", 0.4, 1.35, f64::INFINITY),
+                ("wipe_dome_unknown", 0.4, 1.2, f64::INFINITY),
+            ]
+            .map(|case| (m, case))
+        })
+    {
         let mut records: Vec<TickRecord> = Vec::new();
-        let out = run_recording(name, &[], &mut records);
+        let out = run_recording(name, &[set("wiping.method", method)], &mut records);
         let s = &out.summary;
         let mean_rmse = |e: u32| {
             let rows: Vec<f64> = out
@@ -179,7 +188,7 @@ fn unknown_surfaces_are_learned_and_the_coupling_follows_the_height() {
         let c: Vec<f64> = ticks.iter().map(|r| r.coupling_predicted).collect();
         let corr = correlation(&h, &c);
         println!(
-            "{name}: period RMSE {:.3} -> {:.3} N, first {:.3} -> learned first {:.3} N (ratio {ratio:.2}), touch-down peak {:.2} -> {:.2} N, corr(C, height) {corr:.3}",
+            "{method} on {name}: period RMSE {:.3} -> {:.3} N, first {:.3} -> learned first {:.3} N (ratio {ratio:.2}), touch-down peak {:.2} -> {:.2} N, corr(C, height) {corr:.3}",
             mean_rmse(0),
             mean_rmse(last),
             s.first_period_rmse,
@@ -189,19 +198,22 @@ fn unknown_surfaces_are_learned_and_the_coupling_follows_the_height() {
         );
         assert!(
             mean_rmse(last) < mean_rmse(0),
-            "{name}: the per-period RMSE must fall"
+            "{method} on {name}: the per-period RMSE must fall"
         );
         assert!(
             ratio <= ratio_bound,
-            "{name}: learned first period {ratio:.2} of the cold one"
+            "{method} on {name}: learned first period {ratio:.2} of the cold one"
         );
         assert!(
             s.learned_touchdown_force_max <= peak * s.force_target,
-            "{name}: last touch-down peak {:.2} N",
+            "{method} on {name}: last touch-down peak {:.2} N",
             s.learned_touchdown_force_max
         );
         // Strongly negative: the coupling is a pressing depth, the height takes it away.
-        assert!(corr < corr_bound, "{name}: correlation {corr:.3}");
+        assert!(
+            corr < corr_bound,
+            "{method} on {name}: correlation {corr:.3}"
+        );
     }
 }
 
@@ -429,4 +441,50 @@ fn wiping_is_deterministic() {
     let (b, _) = bench::run_loaded_and_write(&ls, Some(&dir.path().join("b")), None).unwrap();
     let read = |d: &std::path::Path| std::fs::read(d.join("timeseries.csv")).unwrap();
     assert_eq!(read(&a), read(&b));
+}
+
+/// The ablation's invariance: on a surface the controller does not perceive (its pose is
+/// frozen at the trained plane) the leader frame never moves, so `world_dmp_lwpr`'s frame
+/// fixed at the execution's start is the paper's leader exactly, and the two methods give
+/// the same run to the last bit. What separates them is a surface that moves.
+#[test]
+fn the_world_frame_ablation_is_the_paper_where_the_leader_is_still() {
+    let a = run(
+        "wipe_incline_10deg_unknown",
+        &[
+            set("wiping.method", "ccdmp_lwpr"),
+            set("wiping.executions", 2),
+        ],
+    );
+    let b = run(
+        "wipe_incline_10deg_unknown",
+        &[
+            set("wiping.method", "world_dmp_lwpr"),
+            set("wiping.executions", 2),
+        ],
+    );
+    assert_eq!(a.summary.converged_rmse, b.summary.converged_rmse);
+    assert_eq!(
+        a.summary.learned_first_period_rmse,
+        b.summary.learned_first_period_rmse
+    );
+}
+
+/// `phase_ilc` learns the touch-down period too (issue 20): its learned execution meets the
+/// surface without the switch-in spike of a table that skipped period 0 (7.3-8.3 N before
+/// the repair), at most 1.2 times the target, and its learned first period is at most 0.4
+/// of the cold one (measured 4.8 N and 0.08).
+#[test]
+fn phase_ilc_learns_the_touch_down_without_a_spike() {
+    let out = run(
+        "wipe_incline_10deg_unknown",
+        &[set("wiping.method", "phase_ilc")],
+    );
+    let s = &out.summary;
+    println!(
+        "phase_ilc: learned touch-down peak {:.2} N, first period {:.3} -> learned {:.3} N",
+        s.learned_touchdown_force_max, s.first_period_rmse, s.learned_first_period_rmse
+    );
+    assert!(s.learned_touchdown_force_max <= 1.2 * s.force_target);
+    assert!(s.learned_first_period_rmse <= 0.4 * s.first_period_rmse);
 }

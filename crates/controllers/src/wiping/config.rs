@@ -3,10 +3,10 @@
 
 use std::path::PathBuf;
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// How dF of eq. 6 is estimated.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ForceRate {
     /// A filtered finite difference of the force over time (time constant 20 ms).
@@ -19,7 +19,7 @@ pub enum ForceRate {
 
 /// The method that performs the wiping task. All run on the same arm, scenes, sensors and
 /// metrics; see each controller's documentation for its reference and parameters.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, PartialOrd, Ord, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, PartialOrd, Ord, Hash)]
 #[serde(rename_all = "snake_case")]
 pub enum Method {
     /// The paper's method as published (Sec. IV-V): two-layer CC-DMP on the surface leader,
@@ -115,7 +115,7 @@ impl std::fmt::Display for Method {
 /// discrete setting-point motion across the surface carrying the periodic pattern learned
 /// from a demonstration, and the coupling term along the normal adjusted by the force
 /// controller of eq. 6 and learned over the contact position by LWPR across executions.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct WipingConfig {
     /// The method that wipes (see [`Method`]); the paper's by default.

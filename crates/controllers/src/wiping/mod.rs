@@ -11,6 +11,7 @@ pub mod impedance_pi;
 pub mod memory;
 pub mod pattern;
 pub mod primitives;
+pub mod tunable;
 pub mod world_dmp;
 
 pub use ccdmp::CcDmpWiping;
@@ -19,6 +20,7 @@ pub use config::{ForceRate, Method, WipingConfig};
 pub use impedance_pi::ImpedancePi;
 pub use memory::{CouplingMemory, PhaseTable};
 pub use primitives::{DemoPeriod, WipingPrimitives};
+pub use tunable::{Scale, Tunable};
 pub use world_dmp::WorldDmpForce;
 
 use cc_dmp::{PeriodicDmp, TwoLayerCcDmp};

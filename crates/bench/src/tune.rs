@@ -1,0 +1,592 @@
+//! `bench tune METHOD` (`cargo xtask tune [METHOD]`): one tuning protocol for every wiping
+//! method, the paper's included.
+//!
+//! - **Parameters**: the method's [`Method::tunables`], with the ranges declared there.
+//! - **Tuning set**: the scenarios of `scenarios/tuning/` (a perceived 20 degree plane,
+//!   unknown 5 and 15 degree inclines, a wide hill, a wider cylinder, a plane translating
+//!   and one rotating at other amplitudes and frequencies). No report table and no gate cell
+//!   uses them (`tests/tuning.rs` fails if one does).
+//! - **Objective** (N, lower is better): the mean over the set of
+//!   `(converged_rmse + learned_first_period_rmse) / 2`; a run that stopped early or could
+//!   not run scores [`PENALTY_N`] in both.
+//! - **Search**: seeded random search in [`ROUND`]-evaluation rounds, [`BUDGET`] evaluations
+//!   in all unless a range is widened. The first round samples the ranges uniformly (in the
+//!   logarithm for a log-scaled parameter), its first candidate the defaults; each later
+//!   round perturbs the best so far (Gaussian, standard deviation [`STEP`] of each range).
+//!   Before a later round, a parameter whose best value lies in the outer [`EDGE`] of its
+//!   range has that side widened (a log range by a factor 4, a linear one by half its
+//!   width, within the field's limits); when the budget is spent and a range was widened in
+//!   the last round's check, one more round runs, at most [`MAX_ROUNDS`] in all. A value
+//!   still at an edge it cannot widen is listed as such.
+//! - **Result**: `scenarios/tuned/METHOD.toml`, which the report applies to every cell of
+//!   the method; the run's evaluations in `OUT/evaluations.csv` and `OUT/tuning.md`.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use controllers::wiping::{Method, Scale, Tunable};
+use serde::{Deserialize, Serialize};
+
+use crate::scenario::{self, Override};
+use crate::sweep::{self, Cell, CellStatus, Plan, SweepError, Table};
+
+/// Evaluations per method (before any widening).
+pub const BUDGET: usize = 40;
+/// Evaluations per round.
+pub const ROUND: usize = 20;
+/// The most rounds, widenings included.
+pub const MAX_ROUNDS: usize = 4;
+/// The search's seed.
+pub const SEED: u64 = 20;
+/// The outer share of a range counted as its edge.
+pub const EDGE: f64 = 0.05;
+/// The perturbation of the later rounds (share of each range, one standard deviation).
+pub const STEP: f64 = 0.15;
+/// The score of a metric whose run stopped early or could not run (N): the target force
+/// of the tuning set, what losing contact costs.
+pub const PENALTY_N: f64 = 5.0;
+
+/// The tuning set: `scenarios/tuning/*.toml`, sorted.
+pub fn tuning_scenarios() -> Result<Vec<(String, PathBuf)>, SweepError> {
+    let dir = scenario::project_root().join("scenarios").join("tuning");
+    let mut v: Vec<(String, PathBuf)> = std::fs::read_dir(&dir)
+        .map_err(|e| SweepError::io(&dir, e))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter_map(|p| {
+            let name = p.file_stem()?.to_str()?.to_string();
+            (p.extension()? == "toml").then_some((name, p))
+        })
+        .collect();
+    v.sort();
+    Ok(v)
+}
+
+/// Where a method's tuned configuration is kept.
+pub fn tuned_file(method: Method) -> PathBuf {
+    scenario::project_root()
+        .join("scenarios")
+        .join("tuned")
+        .join(format!("{method}.toml"))
+}
+
+/// A method's tuned configuration and how it was found (`scenarios/tuned/METHOD.toml`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Tuned {
+    /// The method.
+    pub method: String,
+    /// The objective of the chosen values on the tuning set (N).
+    pub objective_n: f64,
+    /// The objective of the defaults (N).
+    pub default_objective_n: f64,
+    /// Evaluations spent.
+    pub evaluations: usize,
+    /// The search's seed.
+    pub seed: u64,
+    /// The tuning set's scenarios.
+    pub tuning_set: Vec<String>,
+    /// Fields whose chosen value sits at an edge of its final range: at a limit it cannot
+    /// cross, or where the rounds ran out.
+    pub at_edge: Vec<String>,
+    /// The final range of every tuned field: [lowest, highest].
+    pub ranges: BTreeMap<String, [f64; 2]>,
+    /// The chosen values, as `[wiping]` fields.
+    pub wiping: toml::Table,
+}
+
+impl Tuned {
+    /// The chosen values as overrides (`wiping.FIELD`).
+    pub fn overrides(&self) -> Vec<Override> {
+        self.wiping
+            .iter()
+            .map(|(k, v)| (format!("wiping.{k}"), v.clone()))
+            .collect()
+    }
+}
+
+/// Reads `method`'s tuned configuration, if it has been tuned.
+pub fn load_tuned(method: Method) -> Result<Option<Tuned>, SweepError> {
+    let path = tuned_file(method);
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(SweepError::io(&path, e)),
+    };
+    let tuned: Tuned = toml::from_str(&text).map_err(|e| SweepError::io(&path, e))?;
+    if tuned.method != method.name() {
+        return Err(SweepError::io(
+            &path,
+            format!("holds the tuning of `{}`, not of `{method}`", tuned.method),
+        ));
+    }
+    Ok(Some(tuned))
+}
+
+/// `method`'s tuned values as overrides (none when it has not been tuned).
+pub fn tuned_overrides(method: Method) -> Result<Vec<Override>, SweepError> {
+    Ok(load_tuned(method)?
+        .map(|t| t.overrides())
+        .unwrap_or_default())
+}
+
+/// SplitMix64: a small, well-mixed, seeded generator (Steele, Lea and Flood 2014), enough
+/// for a search whose only need is reproducibility.
+#[derive(Debug, Clone)]
+struct Rng(u64);
+
+impl Rng {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1).
+    fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Standard normal (Box-Muller).
+    fn normal(&mut self) -> f64 {
+        let u = self.uniform().max(1e-300);
+        let v = self.uniform();
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    }
+}
+
+/// One parameter's current range.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axis {
+    /// The declaration.
+    pub tunable: Tunable,
+    /// The current range.
+    pub range: (f64, f64),
+}
+
+impl Axis {
+    fn new(tunable: Tunable) -> Axis {
+        Axis {
+            tunable,
+            range: tunable.range,
+        }
+    }
+
+    /// The value at `u` in [0, 1] of the range, to three significant digits (what a
+    /// person would write in a scenario file).
+    pub fn value(&self, u: f64) -> f64 {
+        let (lo, hi) = self.range;
+        let u = u.clamp(0.0, 1.0);
+        let v = match self.tunable.scale {
+            Scale::Linear => lo + u * (hi - lo),
+            Scale::Integer => return (lo + u * (hi - lo)).round(),
+            Scale::Log => (lo.ln() + u * (hi.ln() - lo.ln())).exp(),
+        };
+        significant(v, 3).clamp(lo, hi)
+    }
+
+    /// Where `v` lies in the range (0 at its low end, 1 at its high end).
+    pub fn unit(&self, v: f64) -> f64 {
+        let (lo, hi) = self.range;
+        match self.tunable.scale {
+            Scale::Linear | Scale::Integer => (v - lo) / (hi - lo),
+            Scale::Log => (v.ln() - lo.ln()) / (hi.ln() - lo.ln()),
+        }
+    }
+
+    /// Widens the side of the range that `v` sits at the edge of, within the field's
+    /// limits. Returns (at an edge, widened).
+    pub fn widen_at(&mut self, v: f64) -> (bool, bool) {
+        let u = self.unit(v);
+        let (lo, hi) = self.range;
+        let (min, max) = self.tunable.limits;
+        let log = self.tunable.scale == Scale::Log;
+        let half = 0.5 * (hi - lo);
+        if u <= EDGE {
+            let new = if log { lo / 4.0 } else { lo - half };
+            let new = new.max(min);
+            self.range.0 = new;
+            (true, new < lo)
+        } else if u >= 1.0 - EDGE {
+            let new = if log { hi * 4.0 } else { hi + half };
+            let new = new.min(max);
+            self.range.1 = new;
+            (true, new > hi)
+        } else {
+            (false, false)
+        }
+    }
+
+    /// The value as a TOML override (an integer field gets an integer).
+    fn toml(&self, v: f64) -> toml::Value {
+        match self.tunable.scale {
+            Scale::Integer => toml::Value::Integer(v.round() as i64),
+            _ => toml::Value::Float(v),
+        }
+    }
+}
+
+/// `v` to `digits` significant digits.
+fn significant(v: f64, digits: i32) -> f64 {
+    if v == 0.0 || !v.is_finite() {
+        return v;
+    }
+    let scale = 10f64.powi(digits - 1 - v.abs().log10().floor() as i32);
+    (v * scale).round() / scale
+}
+
+/// One evaluated candidate.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Evaluation {
+    /// `rROUND-cK`.
+    pub candidate: String,
+    /// The round (0-based).
+    pub round: usize,
+    /// The values, in the order of the method's tunables, `;`-separated `field=value`.
+    pub values: String,
+    /// The objective (N).
+    pub objective_n: f64,
+    /// Runs of the tuning set that stopped early or could not run.
+    pub stopped: usize,
+}
+
+/// What a tuning did.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// The result, as written to `scenarios/tuned/METHOD.toml`.
+    pub tuned: Tuned,
+    /// `tuning.md`.
+    pub markdown: String,
+    /// Files written.
+    pub files: Vec<PathBuf>,
+}
+
+/// The defaults of `method`'s tunables, as the first tuning scenario resolves them.
+fn defaults(
+    method: Method,
+    axes: &[Axis],
+    first: &Path,
+    base: &[Override],
+) -> Result<Vec<f64>, SweepError> {
+    let mut overrides = base.to_vec();
+    overrides.push(method_override(method));
+    let ls = scenario::load_with_overrides(first, &overrides)?;
+    let w = ls
+        .scenario
+        .wiping()
+        .ok_or_else(|| SweepError::io(first, "a tuning scenario must be a wiping scenario"))?;
+    let table = toml::Value::try_from(w).map_err(|e| SweepError::io(first, e))?;
+    axes.iter()
+        .map(|a| {
+            let f = a.tunable.field;
+            table
+                .get(f)
+                .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
+                .ok_or_else(|| SweepError::io(first, format!("no numeric field `wiping.{f}`")))
+        })
+        .collect()
+}
+
+fn method_override(method: Method) -> Override {
+    (
+        "wiping.method".into(),
+        toml::Value::String(method.name().into()),
+    )
+}
+
+/// The round's cells: every candidate on every scenario of the set.
+fn round_plan(
+    method: Method,
+    round: usize,
+    candidates: &[Vec<f64>],
+    axes: &[Axis],
+    scenes: &[(String, PathBuf)],
+    base: &[Override],
+) -> Plan {
+    let mut cells = Vec::new();
+    for (k, values) in candidates.iter().enumerate() {
+        let candidate = format!("r{round}-c{k:02}");
+        for (name, file) in scenes {
+            let mut overrides = base.to_vec();
+            overrides.push(method_override(method));
+            let mut params = vec![
+                ("candidate".to_string(), candidate.clone()),
+                ("case".to_string(), name.clone()),
+            ];
+            for (a, &v) in axes.iter().zip(values) {
+                overrides.push((format!("wiping.{}", a.tunable.field), a.toml(v)));
+                params.push((a.tunable.field.to_string(), format!("{v}")));
+            }
+            cells.push(Cell {
+                index: cells.len(),
+                id: format!("{candidate}__{name}"),
+                scenario: name.clone(),
+                file: file.clone(),
+                params,
+                overrides,
+            });
+        }
+    }
+    let mut param_columns = vec!["candidate".to_string(), "case".to_string()];
+    param_columns.extend(axes.iter().map(|a| a.tunable.field.to_string()));
+    Plan {
+        name: format!("tune-{method}-round-{round}"),
+        description: format!("tuning of {method}, round {round}"),
+        param_columns,
+        cells,
+    }
+}
+
+/// A metric of row `r` for the objective: the penalty where the run stopped or failed.
+fn scored(t: &Table, r: usize, column: &str) -> f64 {
+    if t.status(r) != CellStatus::Ok {
+        return PENALTY_N;
+    }
+    t.get(r, column)
+        .and_then(|v| v.parse::<f64>().ok())
+        .filter(|v| v.is_finite())
+        .unwrap_or(PENALTY_N)
+}
+
+/// The objective of each candidate of a round's table: (objective, stopped runs).
+fn objectives(t: &Table, candidates: usize, round: usize) -> Vec<(f64, usize)> {
+    (0..candidates)
+        .map(|k| {
+            let id = format!("r{round}-c{k:02}");
+            let rows: Vec<usize> = (0..t.rows.len())
+                .filter(|&r| t.get(r, "candidate") == Some(id.as_str()))
+                .collect();
+            let n = rows.len().max(1) as f64;
+            let sum: f64 = rows
+                .iter()
+                .map(|&r| {
+                    0.5 * (scored(t, r, "converged_rmse")
+                        + scored(t, r, "learned_first_period_rmse"))
+                })
+                .sum();
+            let stopped = rows
+                .iter()
+                .filter(|&&r| t.status(r) != CellStatus::Ok)
+                .count();
+            (sum / n, stopped)
+        })
+        .collect()
+}
+
+/// Tunes `method` into `out` (`force`: redo finished cells; `base`: `--set`s applied to
+/// every run) and writes `scenarios/tuned/METHOD.toml`.
+pub fn run(
+    method: Method,
+    out: &Path,
+    force: bool,
+    jobs: Option<usize>,
+    base: &[Override],
+) -> Result<Outcome, SweepError> {
+    let (out, _lock, mut opts) = sweep::claim_for(out, "tune", force, jobs)?;
+    let scenes = tuning_scenarios()?;
+    let first = scenes
+        .first()
+        .map(|(_, f)| f.clone())
+        .ok_or_else(|| SweepError::io(&scenario::project_root(), "no tuning scenarios"))?;
+    let mut axes: Vec<Axis> = method.tunables().iter().copied().map(Axis::new).collect();
+    let start = defaults(method, &axes, &first, base)?;
+    let mut rng = Rng(SEED);
+    let mut evaluations: Vec<Evaluation> = Vec::new();
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    let mut default_objective = f64::NAN;
+    for round in 0..MAX_ROUNDS {
+        let mut widened = false;
+        if let Some((_, b)) = &best {
+            for (a, &v) in axes.iter_mut().zip(b) {
+                widened |= a.widen_at(v).1;
+            }
+        }
+        if evaluations.len() >= BUDGET && !widened {
+            break;
+        }
+        let candidates: Vec<Vec<f64>> = (0..ROUND)
+            .map(|k| match &best {
+                None if k == 0 => start.clone(),
+                None => axes.iter().map(|a| a.value(rng.uniform())).collect(),
+                Some((_, b)) => axes
+                    .iter()
+                    .zip(b)
+                    .map(|(a, &v)| a.value(a.unit(v) + STEP * rng.normal()))
+                    .collect(),
+            })
+            .collect();
+        opts.out = out.join(format!("round-{round}"));
+        let report = sweep::run(
+            &round_plan(method, round, &candidates, &axes, &scenes, base),
+            &opts,
+        )?;
+        for (k, ((objective, stopped), values)) in objectives(&report.table, ROUND, round)
+            .into_iter()
+            .zip(&candidates)
+            .enumerate()
+        {
+            if round == 0 && k == 0 {
+                default_objective = objective;
+            }
+            if best.as_ref().is_none_or(|(o, _)| objective < *o) {
+                best = Some((objective, values.clone()));
+            }
+            evaluations.push(Evaluation {
+                candidate: format!("r{round}-c{k:02}"),
+                round,
+                values: axes
+                    .iter()
+                    .zip(values)
+                    .map(|(a, v)| format!("{}={v}", a.tunable.field))
+                    .collect::<Vec<_>>()
+                    .join(";"),
+                objective_n: objective,
+                stopped,
+            });
+        }
+    }
+    let (objective, values) = best.expect("at least one round ran");
+    // What the budget left at an edge of its (final) range.
+    let at_edge = axes
+        .iter()
+        .zip(&values)
+        .filter(|(a, &v)| {
+            let u = a.unit(v);
+            u <= EDGE || u >= 1.0 - EDGE
+        })
+        .map(|(a, _)| a.tunable.field.to_string())
+        .collect();
+    let tuned = Tuned {
+        method: method.name().into(),
+        objective_n: objective,
+        default_objective_n: default_objective,
+        evaluations: evaluations.len(),
+        seed: SEED,
+        tuning_set: scenes.iter().map(|(n, _)| n.clone()).collect(),
+        at_edge,
+        ranges: axes
+            .iter()
+            .map(|a| (a.tunable.field.to_string(), [a.range.0, a.range.1]))
+            .collect(),
+        wiping: axes
+            .iter()
+            .zip(&values)
+            .map(|(a, &v)| (a.tunable.field.to_string(), a.toml(v)))
+            .collect(),
+    };
+    let csv = out.join("evaluations.csv");
+    Table::from_serialize(&evaluations)?.write_atomic(&csv)?;
+    let markdown = markdown(&tuned, &axes, &evaluations);
+    let md = out.join("tuning.md");
+    sweep::table::write_atomic(&md, markdown.as_bytes())?;
+    let file = tuned_file(method);
+    if let Some(dir) = file.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| SweepError::io(dir, e))?;
+    }
+    let text = format!(
+        "# Written by `cargo xtask tune {method}` (bench::tune): seeded random search over the\n\
+         # tuning set (scenarios/tuning/), objective the mean of the converged and the learned\n\
+         # first-period RMSE. The report applies `[wiping]` to every cell of the method.\n{}",
+        toml::to_string(&tuned).map_err(|e| SweepError::io(&file, e))?
+    );
+    sweep::table::write_atomic(&file, text.as_bytes())?;
+    Ok(Outcome {
+        tuned,
+        markdown,
+        files: vec![file, md, csv],
+    })
+}
+
+/// `tuning.md`: the chosen values with their ranges, and the budget.
+fn markdown(t: &Tuned, axes: &[Axis], evaluations: &[Evaluation]) -> String {
+    let mut s = format!(
+        "# Tuning of `{}`\n\nObjective on the tuning set ({} scenarios): {:.4} N chosen, {:.4} N \
+         at the defaults; {} evaluations (seed {}).\n\n| parameter | starting range | final range | chosen |\n|---|---|---|---|\n",
+        t.method,
+        t.tuning_set.len(),
+        t.objective_n,
+        t.default_objective_n,
+        evaluations.len(),
+        t.seed
+    );
+    for a in axes {
+        let f = a.tunable.field;
+        let chosen = t.wiping.get(f).map(|v| v.to_string()).unwrap_or_default();
+        let edge = if t.at_edge.iter().any(|e| e == f) {
+            " (at the edge of its final range)"
+        } else {
+            ""
+        };
+        let _ = writeln!(
+            s,
+            "| `{f}` | {} to {} | {} to {} | {chosen}{edge} |",
+            a.tunable.range.0, a.tunable.range.1, a.range.0, a.range.1
+        );
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn axis(scale: Scale, range: (f64, f64), limits: (f64, f64)) -> Axis {
+        Axis::new(Tunable {
+            field: "x",
+            range,
+            limits,
+            scale,
+        })
+    }
+
+    #[test]
+    fn unit_and_value_are_inverse() {
+        for a in [
+            axis(Scale::Log, (1e-3, 1e-1), (1e-6, 1.0)),
+            axis(Scale::Linear, (0.0, 2.0), (0.0, 10.0)),
+        ] {
+            for u in [0.0, 0.3, 1.0] {
+                // Three significant digits: within 0.5 % of the value.
+                assert!((a.unit(a.value(u)) - u).abs() < 5e-3, "{u}");
+            }
+        }
+        // Log: the middle of 1e-3..1e-1 is 1e-2.
+        let a = axis(Scale::Log, (1e-3, 1e-1), (1e-6, 1.0));
+        assert!((a.value(0.5) - 1e-2).abs() < 1e-12);
+        assert_eq!(significant(0.0123456, 3), 0.0123);
+        assert_eq!(significant(123456.0, 3), 123000.0);
+    }
+
+    /// A best value at the top edge widens the top (a log range by 4), within the limits;
+    /// one inside the range changes nothing; one at a limit is at the edge, not widened.
+    #[test]
+    fn an_edge_widens_within_the_limits() {
+        let mut a = axis(Scale::Log, (1e-3, 1e-1), (1e-6, 0.2));
+        assert_eq!(a.widen_at(0.099), (true, true));
+        assert_eq!(a.range, (1e-3, 0.2));
+        assert_eq!(a.widen_at(0.2), (true, false));
+        let mut b = axis(Scale::Linear, (0.0, 2.0), (-5.0, 10.0));
+        assert_eq!(b.widen_at(1.0), (false, false));
+        assert_eq!(b.widen_at(0.0), (true, true));
+        assert_eq!(b.range, (-1.0, 2.0));
+    }
+
+    #[test]
+    fn the_generator_is_seeded_and_uniform() {
+        let mut a = Rng(SEED);
+        let mut b = Rng(SEED);
+        let xs: Vec<f64> = (0..10_000).map(|_| a.uniform()).collect();
+        assert!(xs
+            .iter()
+            .zip((0..).map(|_| b.uniform()))
+            .all(|(x, y)| *x == y));
+        // The mean of 10 000 uniforms is 0.5 within 4 standard errors (0.0029 each).
+        let mean = xs.iter().sum::<f64>() / xs.len() as f64;
+        assert!(
+            (mean - 0.5).abs() < 4.0 * (1.0 / 12.0f64).sqrt() / 100.0,
+            "{mean}"
+        );
+    }
+}

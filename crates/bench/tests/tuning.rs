@@ -1,0 +1,98 @@
+//! The tuning protocol's separation and its committed results: no tuning scenario is a
+//! scene any report table or gate cell judges, and every committed tuning
+//! (`scenarios/tuned/METHOD.toml`) holds exactly its method's tunables, within the ranges
+//! it records, and loads as a valid configuration.
+
+use std::path::PathBuf;
+
+use bench::scenario::{self, LoadedScenario};
+use controllers::wiping::Method;
+
+/// The world a scenario puts the arm in: the scene file and the surface's placement and
+/// motion.
+fn world(ls: &LoadedScenario) -> (PathBuf, String) {
+    (
+        ls.model.canonicalize().unwrap_or_else(|_| ls.model.clone()),
+        format!("{:?}", ls.scenario.surface),
+    )
+}
+
+/// Every scenario a report table or the gate judges: the shipped scenarios (the report's
+/// cases, the transfer cases' sources) and the gate's suite.
+fn evaluation_scenarios() -> Vec<(String, PathBuf)> {
+    let dir = scenario::project_root().join("scenarios");
+    let mut v: Vec<(String, PathBuf)> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .map(|p| (p.file_stem().unwrap().to_string_lossy().into_owned(), p))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn no_tuning_scenario_is_an_evaluation_case() {
+    let tuning = bench::tune::tuning_scenarios().unwrap();
+    assert!(tuning.len() >= 5, "the tuning set: {tuning:?}");
+    let evaluation = evaluation_scenarios();
+    assert!(evaluation.len() >= 20);
+    let suite =
+        std::fs::read_to_string(scenario::project_root().join("results/baseline/suite.toml"))
+            .unwrap();
+    for (name, file) in &tuning {
+        let t = scenario::load(file).unwrap();
+        for (other, efile) in &evaluation {
+            assert_ne!(name, other, "{name} is also a shipped scenario");
+            let e = scenario::load(efile).unwrap();
+            assert_ne!(
+                world(&t),
+                world(&e),
+                "tuning scenario {name} puts the arm in the same world as {other}"
+            );
+        }
+        assert!(
+            !suite.contains(&format!("\"{name}\"")),
+            "the gate's suite runs the tuning scenario {name}"
+        );
+        // The report's cases and transfer cases are named after shipped scenarios or
+        // start with `transfer_`.
+        assert!(!name.starts_with("wipe_") && !name.starts_with("transfer_"));
+    }
+}
+
+#[test]
+fn every_committed_tuning_is_its_methods_and_loads() {
+    let first = &bench::tune::tuning_scenarios().unwrap()[0].1;
+    for m in Method::ALL {
+        let Some(t) = bench::tune::load_tuned(m).unwrap() else {
+            continue;
+        };
+        let fields: Vec<&str> = m.tunables().iter().map(|u| u.field).collect();
+        let mut chosen: Vec<&str> = t.wiping.keys().map(String::as_str).collect();
+        chosen.sort();
+        let mut want = fields.clone();
+        want.sort();
+        assert_eq!(chosen, want, "{m}: the tuned fields are its tunables");
+        for (field, value) in &t.wiping {
+            let v = value
+                .as_float()
+                .or_else(|| value.as_integer().map(|i| i as f64))
+                .unwrap();
+            let [lo, hi] = t.ranges[field];
+            assert!(
+                (lo..=hi).contains(&v),
+                "{m}: {field} = {v} outside {lo}..{hi}"
+            );
+        }
+        assert!(
+            t.objective_n <= t.default_objective_n,
+            "{m}: tuned worse than defaults"
+        );
+        assert!(t.evaluations >= bench::tune::BUDGET, "{m}: budget");
+        let mut overrides = t.overrides();
+        overrides.push(("wiping.method".into(), toml::Value::String(m.name().into())));
+        scenario::load_with_overrides(first, &overrides)
+            .unwrap_or_else(|e| panic!("{m}: its tuning does not load: {e}"));
+    }
+}

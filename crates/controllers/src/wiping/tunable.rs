@@ -1,0 +1,163 @@
+//! Every wiping method's tunable parameters with the ranges its tuning searches, declared
+//! in one place (`cargo xtask tune METHOD`, `bench::tune`). Every method gets the same
+//! budget and the same search over the same tuning set; see the README's "Tuning".
+
+use super::Method;
+
+/// How a parameter's range is searched.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scale {
+    /// Uniform in the value.
+    Linear,
+    /// Uniform in the logarithm of the value (gains spanning decades).
+    Log,
+    /// Uniform in the value, rounded to an integer.
+    Integer,
+}
+
+/// One tunable parameter of a method.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tunable {
+    /// The `[wiping]` field (without the table's name).
+    pub field: &'static str,
+    /// The range the search starts with: (lowest, highest).
+    pub range: (f64, f64),
+    /// How far the range may be widened when the best value sits at its edge: the field's
+    /// own validation limits (a log-scaled range never reaches 0).
+    pub limits: (f64, f64),
+    /// How the range is searched.
+    pub scale: Scale,
+}
+
+const fn t(field: &'static str, range: (f64, f64), limits: (f64, f64), scale: Scale) -> Tunable {
+    Tunable {
+        field,
+        range,
+        limits,
+        scale,
+    }
+}
+
+/// k_C of eq. 6 (K·m per N per tick): the default 0.002 moves the pressing depth 20 µm per
+/// tick per newton at K = 100; the range spans a factor 4 either side.
+const K_C: Tunable = t("k_c", (5e-4, 8e-3), (1e-5, 1.0), Scale::Log);
+/// d_F of eq. 6 (s): 0 to four times the default 0.05 s.
+const D_F: Tunable = t("d_f", (0.0, 0.2), (0.0, 10.0), Scale::Linear);
+/// LWPR's init_D: receptive fields from 4.5 cm (5) down to 7 mm (200) wide.
+const LWPR_INIT_D: Tunable = t("lwpr_init_d", (5.0, 200.0), (0.1, 1e4), Scale::Log);
+/// The pad alignment's gain (rad/(s m)): off to four times the default.
+const ALIGN_GAIN: Tunable = t("align_gain", (0.0, 20.0), (0.0, 100.0), Scale::Linear);
+
+const LWPR: &[Tunable] = &[K_C, D_F, LWPR_INIT_D, ALIGN_GAIN];
+const LWPR_DETAIL: &[Tunable] = &[
+    K_C,
+    D_F,
+    LWPR_INIT_D,
+    t("lwpr_detail_d", (200.0, 3000.0), (200.0, 1e5), Scale::Log),
+    ALIGN_GAIN,
+];
+const CCDMP: &[Tunable] = &[K_C, D_F, ALIGN_GAIN];
+const IMPEDANCE_PI: &[Tunable] = &[
+    t(
+        "impedance_pi_kp_m_per_n",
+        (0.0, 8e-3),
+        (0.0, 1.0),
+        Scale::Linear,
+    ),
+    t(
+        "impedance_pi_ki_m_per_ns",
+        (0.01, 1.0),
+        (1e-4, 10.0),
+        Scale::Log,
+    ),
+    t(
+        "impedance_pi_rate_limit_m_s",
+        (0.02, 0.5),
+        (1e-3, 1.0),
+        Scale::Log,
+    ),
+    t(
+        "impedance_pi_normal_blend",
+        (0.0, 1.0),
+        (0.0, 1.0),
+        Scale::Linear,
+    ),
+    t(
+        "impedance_pi_filter_accel_m_s2",
+        (0.2, 50.0),
+        (0.01, 1000.0),
+        Scale::Log,
+    ),
+];
+const WORLD_DMP_FORCE: &[Tunable] = &[
+    t("world_kp_m_per_n", (0.0, 8e-3), (0.0, 1.0), Scale::Linear),
+    t("world_ki_m_per_ns", (0.01, 1.0), (1e-4, 10.0), Scale::Log),
+    t("world_rate_limit_m_s", (0.02, 0.5), (1e-3, 1.0), Scale::Log),
+    ALIGN_GAIN,
+];
+const PHASE_ILC: &[Tunable] = &[
+    K_C,
+    t("ilc_gain", (0.2, 1.0), (0.01, 1.0), Scale::Linear),
+    t(
+        "ilc_smoothing_bins",
+        (0.0, 8.0),
+        (0.0, 100.0),
+        Scale::Integer,
+    ),
+    t("ilc_lead_s", (0.0, 0.12), (0.0, 1.0), Scale::Linear),
+    ALIGN_GAIN,
+];
+const FIXED_OFFSET: &[Tunable] = &[
+    t(
+        "fixed_offset_depth_m",
+        (0.002, 0.015),
+        (0.0, 0.05),
+        Scale::Linear,
+    ),
+    ALIGN_GAIN,
+];
+
+impl Method {
+    /// The parameters its tuning searches, with their starting ranges. Parameters it shares
+    /// with the other methods (the wrist filter, the impedance, the touch-down speed, the
+    /// hover height) are the task's and stay at their defaults for every method.
+    pub fn tunables(self) -> &'static [Tunable] {
+        match self {
+            Method::CcdmpLwpr | Method::WorldDmpLwpr => LWPR,
+            Method::CcdmpLwprDetail => LWPR_DETAIL,
+            Method::Ccdmp => CCDMP,
+            Method::ImpedancePi => IMPEDANCE_PI,
+            Method::WorldDmpForce => WORLD_DMP_FORCE,
+            Method::PhaseIlc => PHASE_ILC,
+            Method::FixedOffset => FIXED_OFFSET,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every range lies inside its limits, is not empty, and a log-scaled one stays above 0;
+    /// every method has something to tune and names each field once.
+    #[test]
+    fn every_range_is_searchable() {
+        for m in Method::ALL {
+            let ts = m.tunables();
+            assert!(!ts.is_empty(), "{m}");
+            for (i, t) in ts.iter().enumerate() {
+                let (lo, hi) = t.range;
+                assert!(lo < hi, "{m} {}", t.field);
+                assert!(t.limits.0 <= lo && hi <= t.limits.1, "{m} {}", t.field);
+                if t.scale == Scale::Log {
+                    assert!(t.limits.0 > 0.0, "{m} {}", t.field);
+                }
+                assert!(
+                    ts[..i].iter().all(|u| u.field != t.field),
+                    "{m} {}",
+                    t.field
+                );
+            }
+        }
+    }
+}
