@@ -34,6 +34,10 @@ enum Cmd {
         /// `--set wiping.k_c=0.05 --set surface.tilt_deg=25` (validated like the file).
         #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = bench::scenario::parse_set)]
         set: Vec<bench::scenario::Override>,
+        /// Run the wiping method with its tuned configuration (scenarios/tuned/METHOD.toml,
+        /// what the report uses): its fields replace the file's, and any --set wins.
+        #[arg(long)]
+        tuned: bool,
     },
     /// Run a sweep (scenarios/sweeps/NAME.toml or a path): every cell of its grid, in
     /// parallel; writes results/sweeps/NAME/ (summary.csv, cells/CELL/). Finished cells
@@ -263,7 +267,8 @@ fn main() -> ExitCode {
             out,
             force,
             set,
-        } => run_cmd(scenario, out, force, &set),
+            tuned,
+        } => run_cmd(scenario, out, force, &set, tuned),
         Cmd::Perf {
             scenario,
             sweep_cells,
@@ -501,13 +506,25 @@ fn run_cmd(
     out: Option<PathBuf>,
     force: bool,
     set: &[bench::scenario::Override],
+    tuned: bool,
 ) -> ExitCode {
     let arg = scenario.unwrap_or_else(|| bench::DEFAULT_SCENARIO.to_string());
     let file = bench::scenario::resolve(&arg);
     if !file.is_file() {
         return no_such_scenario(&arg, &file);
     }
-    let ls = match bench::scenario::load_with_overrides(&file, set) {
+    let set = if tuned {
+        match with_tuned(&file, set) {
+            Ok(s) => s,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::FAILURE;
+            }
+        }
+    } else {
+        set.to_vec()
+    };
+    let ls = match bench::scenario::load_with_overrides(&file, &set) {
         Ok(ls) => ls,
         Err(e) => {
             eprintln!("error: {e}");
@@ -544,6 +561,34 @@ fn run_cmd(
             ExitCode::FAILURE
         }
     }
+}
+
+/// The tuned configuration of the wiping method `file` with `set` runs, then `set`.
+fn with_tuned(
+    file: &Path,
+    set: &[bench::scenario::Override],
+) -> Result<Vec<bench::scenario::Override>, String> {
+    let ls = bench::scenario::load_with_overrides(file, set).map_err(|e| e.to_string())?;
+    let Some(w) = ls.scenario.wiping() else {
+        return Err(format!(
+            "{}: --tuned applies to a wiping scenario; this one presses",
+            file.display()
+        ));
+    };
+    let path = bench::tune::tuned_file(w.method);
+    let tuned = bench::tune::load_tuned(w.method)
+        .map_err(|e| e.to_string())?
+        .ok_or_else(|| {
+            format!(
+                "{}: no tuning of `{}` yet; run `cargo xtask tune {}`",
+                path.display(),
+                w.method,
+                w.method
+            )
+        })?;
+    let mut all = tuned.overrides();
+    all.extend(set.iter().cloned());
+    Ok(all)
 }
 
 /// Refuses a `--set` that some shipped wiping scenario would reject, before the report runs.

@@ -131,11 +131,16 @@ pub fn tuned_overrides(method: Method) -> Result<Vec<Override>, SweepError> {
 }
 
 /// SplitMix64: a small, well-mixed, seeded generator (Steele, Lea and Flood 2014), enough
-/// for a search whose only need is reproducibility.
+/// for a search whose only need is reproducibility. (`xtask`'s demonstration generator has
+/// its own copy: the xtask must not depend on `bench`, which links MuJoCo.)
 #[derive(Debug, Clone)]
 struct Rng(u64);
 
 impl Rng {
+    fn seeded(seed: u64) -> Rng {
+        Rng(seed)
+    }
+
     fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
@@ -392,7 +397,7 @@ pub fn run(
         .ok_or_else(|| SweepError::io(&scenario::project_root(), "no tuning scenarios"))?;
     let mut axes: Vec<Axis> = method.tunables().iter().copied().map(Axis::new).collect();
     let start = defaults(method, &axes, &first, base)?;
-    let mut rng = Rng(SEED);
+    let mut rng = Rng::seeded(SEED);
     let mut evaluations: Vec<Evaluation> = Vec::new();
     let mut best: Option<(f64, Vec<f64>)> = None;
     let mut default_objective = f64::NAN;
@@ -406,17 +411,7 @@ pub fn run(
         if evaluations.len() >= BUDGET && !widened {
             break;
         }
-        let candidates: Vec<Vec<f64>> = (0..ROUND)
-            .map(|k| match &best {
-                None if k == 0 => start.clone(),
-                None => axes.iter().map(|a| a.value(rng.uniform())).collect(),
-                Some((_, b)) => axes
-                    .iter()
-                    .zip(b)
-                    .map(|(a, &v)| a.value(a.unit(v) + STEP * rng.normal()))
-                    .collect(),
-            })
-            .collect();
+        let candidates = candidates(&axes, best.as_ref().map(|(_, b)| b), &start, &mut rng);
         opts.out = out.join(format!("round-{round}"));
         let report = sweep::run(
             &round_plan(method, round, &candidates, &axes, &scenes, base),
@@ -476,12 +471,47 @@ pub fn run(
             .map(|(a, &v)| (a.tunable.field.to_string(), a.toml(v)))
             .collect(),
     };
+    write(&out, tuned, &axes, &evaluations)
+}
+
+/// A round's candidates: the first round's uniform over the ranges with the defaults
+/// `start` first, a later one's perturbations of the best so far.
+fn candidates(
+    axes: &[Axis],
+    best: Option<&Vec<f64>>,
+    start: &[f64],
+    rng: &mut Rng,
+) -> Vec<Vec<f64>> {
+    (0..ROUND)
+        .map(|k| match best {
+            None if k == 0 => start.to_vec(),
+            None => axes.iter().map(|a| a.value(rng.uniform())).collect(),
+            Some(b) => axes
+                .iter()
+                .zip(b)
+                .map(|(a, &v)| a.value(a.unit(v) + STEP * rng.normal()))
+                .collect(),
+        })
+        .collect()
+}
+
+/// Writes `OUT/evaluations.csv`, `OUT/tuning.md` and `scenarios/tuned/METHOD.toml`.
+fn write(
+    out: &Path,
+    tuned: Tuned,
+    axes: &[Axis],
+    evaluations: &[Evaluation],
+) -> Result<Outcome, SweepError> {
+    let method = &tuned.method;
     let csv = out.join("evaluations.csv");
-    Table::from_serialize(&evaluations)?.write_atomic(&csv)?;
-    let markdown = markdown(&tuned, &axes, &evaluations);
+    Table::from_serialize(evaluations)?.write_atomic(&csv)?;
+    let markdown = markdown(&tuned, axes, evaluations);
     let md = out.join("tuning.md");
     sweep::table::write_atomic(&md, markdown.as_bytes())?;
-    let file = tuned_file(method);
+    let file = scenario::project_root()
+        .join("scenarios")
+        .join("tuned")
+        .join(format!("{method}.toml"));
     if let Some(dir) = file.parent() {
         std::fs::create_dir_all(dir).map_err(|e| SweepError::io(dir, e))?;
     }
@@ -575,8 +605,8 @@ mod tests {
 
     #[test]
     fn the_generator_is_seeded_and_uniform() {
-        let mut a = Rng(SEED);
-        let mut b = Rng(SEED);
+        let mut a = Rng::seeded(SEED);
+        let mut b = Rng::seeded(SEED);
         let xs: Vec<f64> = (0..10_000).map(|_| a.uniform()).collect();
         assert!(xs
             .iter()

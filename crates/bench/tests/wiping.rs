@@ -488,3 +488,26 @@ fn phase_ilc_learns_the_touch_down_without_a_spike() {
     assert!(s.learned_touchdown_force_max <= 1.2 * s.force_target);
     assert!(s.learned_first_period_rmse <= 0.4 * s.first_period_rmse);
 }
+
+/// `world_dmp_force` repaired (issue 20): its depth rate is limited to the touch-down speed
+/// only while touching down, then by its own limit. Held at the touch-down speed for the
+/// whole execution (the old handicap, `world_rate_limit_m_s = 0.02`) it cannot follow a
+/// surface moving +-3 cm at 0.5 Hz (9.4 cm/s at most) and loses contact 40 % of the time
+/// (converged 5.6 N); with its own limit it keeps contact throughout (measured 0.89 N).
+#[test]
+fn world_dmp_force_follows_a_fast_surface_once_the_touch_down_clamp_is_lifted() {
+    let method = set("wiping.method", "world_dmp_force");
+    let repaired = run("wipe_translating_fast", &[method.clone()]);
+    let clamped = run(
+        "wipe_translating_fast",
+        &[method, set("wiping.world_rate_limit_m_s", 0.02)],
+    );
+    let (r, c) = (&repaired.summary, &clamped.summary);
+    println!(
+        "world_dmp_force on wipe_translating_fast: converged {:.3} N, contact lost {:.3}; clamped {:.3} N, {:.3}",
+        r.converged_rmse, r.contact_loss_fraction, c.converged_rmse, c.contact_loss_fraction
+    );
+    assert!(c.contact_loss_fraction > 0.2, "the clamp's handicap: {c:?}");
+    assert!(r.contact_loss_fraction < 0.01, "{r:?}");
+    assert!(r.converged_rmse < 0.25 * c.converged_rmse);
+}
