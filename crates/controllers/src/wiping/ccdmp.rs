@@ -72,7 +72,7 @@ pub fn new_coupling_model(setup: &WipingSetup, detail: bool) -> CouplingModel {
                 norm_out: 1e-3 / setup.metres_per_coupling(),
                 init_lambda,
                 final_lambda,
-                update_d: w.lwpr_update_d,
+                update_d: w.lwpr_update_d(),
                 ..Default::default()
             },
         )

@@ -53,7 +53,9 @@ const LWPR_DETAIL: &[Tunable] = &[
     K_C,
     D_F,
     LWPR_INIT_D,
-    t("lwpr_detail_d", (200.0, 3000.0), (200.0, 1e5), Scale::Log),
+    // Its validation asks for at least `lwpr_init_d`; a candidate below it cannot run and
+    // scores the penalty, so the limit is the lowest `lwpr_init_d` can be.
+    t("lwpr_detail_d", (200.0, 3000.0), (0.1, 1e5), Scale::Log),
     ALIGN_GAIN,
 ];
 const CCDMP: &[Tunable] = &[K_C, D_F, ALIGN_GAIN];
