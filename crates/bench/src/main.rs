@@ -35,7 +35,8 @@ enum Cmd {
         #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = bench::scenario::parse_set)]
         set: Vec<bench::scenario::Override>,
         /// Run the wiping method with its tuned configuration (scenarios/tuned/METHOD.toml,
-        /// what the report uses): its fields replace the file's, and any --set wins.
+        /// what the report uses): its fields replace the defaults, not what the file sets,
+        /// and any --set wins.
         #[arg(long)]
         tuned: bool,
     },
@@ -586,7 +587,7 @@ fn with_tuned(
                 w.method
             )
         })?;
-    let mut all = tuned.overrides();
+    let mut all = bench::tune::under_file(&tuned.overrides(), file).map_err(|e| e.to_string())?;
     all.extend(set.iter().cloned());
     Ok(all)
 }

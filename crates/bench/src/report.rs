@@ -86,16 +86,11 @@ fn transfer_cases(source: &str, w: &scenario::WipingConfig) -> Vec<(String, Vec<
     ]
 }
 
-/// Every method's overrides ahead of a cell's own: its tuned configuration, then the
-/// command line's `--set`s.
-pub fn method_overrides(base: &[Override]) -> Result<Vec<(Method, Vec<Override>)>, SweepError> {
+/// Every method's tuned configuration.
+pub fn method_overrides() -> Result<Vec<(Method, Vec<Override>)>, SweepError> {
     Method::ALL
         .iter()
-        .map(|&m| {
-            let mut o = crate::tune::tuned_overrides(m)?;
-            o.extend(base.iter().cloned());
-            Ok((m, o))
-        })
+        .map(|&m| Ok((m, crate::tune::tuned_overrides(m)?)))
         .collect()
 }
 
@@ -114,19 +109,22 @@ pub fn shipped_wiping_scenarios() -> Result<Vec<(String, PathBuf)>, SweepError> 
     Ok(v)
 }
 
+/// A cell of `method` whose tuned configuration is `tuned`: the tuned fields the scenario
+/// file does not set, then the command line's `base`, then the method.
 fn cell(
     index: usize,
-    (method, first): (Method, &[Override]),
+    (method, tuned, base): (Method, &[Override], &[Override]),
     case: &str,
     scenario: &str,
     file: &Path,
-) -> Cell {
-    let mut overrides = first.to_vec();
+) -> Result<Cell, SweepError> {
+    let mut overrides = crate::tune::under_file(tuned, file)?;
+    overrides.extend(base.iter().cloned());
     overrides.push((
         "wiping.method".into(),
         toml::Value::String(method.to_string()),
     ));
-    Cell {
+    Ok(Cell {
         index,
         id: format!("{method}__{case}"),
         scenario: scenario.to_string(),
@@ -136,16 +134,17 @@ fn cell(
             ("case".into(), case.to_string()),
         ],
         overrides,
-    }
+    })
 }
 
-/// Stage 1: every method (with `methods`' overrides) on every shipped wiping scenario; with
-/// `ideal`, the same under ideal sensing (cases `NAME_ideal`, stage 3).
+/// Stage 1: every method (with its tuned configuration from `methods`, then `base`) on
+/// every shipped wiping scenario; with `ideal`, the same under ideal sensing (cases
+/// `NAME_ideal`, stage 3).
 pub fn scenario_plan(
     scenarios: &[(String, PathBuf)],
-    methods: &[(Method, Vec<Override>)],
+    (methods, base): (&[(Method, Vec<Override>)], &[Override]),
     ideal: bool,
-) -> Plan {
+) -> Result<Plan, SweepError> {
     let mut cells = Vec::new();
     for (name, file) in scenarios {
         for (m, first) in methods {
@@ -154,7 +153,7 @@ pub fn scenario_plan(
             } else {
                 name.clone()
             };
-            let mut c = cell(cells.len(), (*m, first), &case, name, file);
+            let mut c = cell(cells.len(), (*m, first, base), &case, name, file)?;
             if ideal {
                 c.overrides
                     .push(("sensing.preset".into(), toml::Value::String("ideal".into())));
@@ -162,21 +161,21 @@ pub fn scenario_plan(
             cells.push(c);
         }
     }
-    Plan {
+    Ok(Plan {
         name: if ideal { "report-ideal" } else { "report" }.into(),
         description: "every wiping method on every shipped wiping scenario".into(),
         param_columns: vec!["method".into(), "case".into()],
         cells,
-    }
+    })
 }
 
 /// Stage 2: the transfer cases, warm (from stage 1's learned state in `cells_dir`) and
 /// cold, of each source `(name, file, [wiping] table)`.
 pub fn transfer_plan(
     sources: &[(String, PathBuf, scenario::WipingConfig)],
-    methods: &[(Method, Vec<Override>)],
+    (methods, base): (&[(Method, Vec<Override>)], &[Override]),
     cells_dir: &Path,
-) -> Plan {
+) -> Result<Plan, SweepError> {
     let mut cells = Vec::new();
     for (source, file, w) in sources {
         for (case, overrides) in transfer_cases(source, w) {
@@ -187,7 +186,7 @@ pub fn transfer_plan(
                     } else {
                         format!("{case}_cold")
                     };
-                    let mut c = cell(cells.len(), (*m, first), &name, source, file);
+                    let mut c = cell(cells.len(), (*m, first, base), &name, source, file)?;
                     c.overrides.extend(overrides.iter().cloned());
                     c.overrides
                         .push(("wiping.executions".into(), toml::Value::Integer(1)));
@@ -205,12 +204,12 @@ pub fn transfer_plan(
             }
         }
     }
-    Plan {
+    Ok(Plan {
         name: "report-transfer".into(),
         description: "transfer cases".into(),
         param_columns: vec!["method".into(), "case".into()],
         cells,
-    }
+    })
 }
 
 /// What the report did.
@@ -254,7 +253,7 @@ pub fn run(
             })?;
         sources.push((name.to_string(), file, w));
     }
-    let methods = method_overrides(base)?;
+    let methods = method_overrides()?;
     let (out, _lock) =
         crate::output::folder::claim(out, "report", crate::output::folder::Replace::forced(force))?;
     let out = out.as_path();
@@ -264,12 +263,15 @@ pub fn run(
     opts.force = force;
     opts.jobs = jobs;
     opts.progress = true;
-    let first = sweep::run(&scenario_plan(&scenarios, &methods, false), &opts)?;
+    let first = sweep::run(&scenario_plan(&scenarios, (&methods, base), false)?, &opts)?;
     let cells_dir = opts.out.join("cells");
     opts.out = out.join("stage-transfer");
-    let second = sweep::run(&transfer_plan(&sources, &methods, &cells_dir), &opts)?;
+    let second = sweep::run(
+        &transfer_plan(&sources, (&methods, base), &cells_dir)?,
+        &opts,
+    )?;
     opts.out = out.join("stage-ideal");
-    let third = sweep::run(&scenario_plan(&scenarios, &methods, true), &opts)?;
+    let third = sweep::run(&scenario_plan(&scenarios, (&methods, base), true)?, &opts)?;
     let table = joined(&[&first.table, &second.table, &third.table]);
     let summary = out.join("summary.csv");
     table.write_atomic(&summary)?;

@@ -123,6 +123,24 @@ pub fn load_tuned(method: Method) -> Result<Option<Tuned>, SweepError> {
     Ok(Some(tuned))
 }
 
+/// The tuned overrides of `tuned` that the scenario `file` does not set itself: the tuned
+/// configuration replaces the defaults, not what a scenario states about its task (the
+/// stiff brush's own `k_c`, a tool the robot knows).
+pub fn under_file(tuned: &[Override], file: &Path) -> Result<Vec<Override>, SweepError> {
+    let text = std::fs::read_to_string(file).map_err(|e| SweepError::io(file, e))?;
+    let doc: toml::Table = toml::from_str(&text).map_err(|e| SweepError::io(file, e))?;
+    let sets = |key: &str| {
+        let mut parts = key.split('.');
+        let (Some(table), Some(field)) = (parts.next(), parts.next()) else {
+            return false;
+        };
+        doc.get(table)
+            .and_then(|t| t.as_table())
+            .is_some_and(|t| t.contains_key(field))
+    };
+    Ok(tuned.iter().filter(|(k, _)| !sets(k)).cloned().collect())
+}
+
 /// `method`'s tuned values as overrides (none when it has not been tuned).
 pub fn tuned_overrides(method: Method) -> Result<Vec<Override>, SweepError> {
     Ok(load_tuned(method)?
@@ -417,6 +435,7 @@ pub fn run(
             &round_plan(method, round, &candidates, &axes, &scenes, base),
             &opts,
         )?;
+        prune_cells(&opts.out.join("cells"))?;
         for (k, ((objective, stopped), values)) in objectives(&report.table, ROUND, round)
             .into_iter()
             .zip(&candidates)
@@ -472,6 +491,32 @@ pub fn run(
             .collect(),
     };
     write(&out, tuned, &axes, &evaluations)
+}
+
+/// Keeps of every evaluated cell only what the search and a resumed search read (its
+/// `summary.csv`, its inputs and its marker): a method's tuning runs about 300 cells, whose
+/// time series would fill about 5 GB.
+fn prune_cells(cells: &Path) -> Result<(), SweepError> {
+    let keep = [
+        "summary.csv",
+        sweep::CELL_INPUTS,
+        crate::output::folder::MARKER,
+    ];
+    let dirs = std::fs::read_dir(cells).map_err(|e| SweepError::io(cells, e))?;
+    for dir in dirs
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .filter(|p| p.is_dir())
+    {
+        let files = std::fs::read_dir(&dir).map_err(|e| SweepError::io(&dir, e))?;
+        for f in files.filter_map(|e| e.ok()).map(|e| e.path()) {
+            let name = f.file_name().and_then(|n| n.to_str()).unwrap_or("");
+            if f.is_file() && !keep.contains(&name) {
+                std::fs::remove_file(&f).map_err(|e| SweepError::io(&f, e))?;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A round's candidates: the first round's uniform over the ranges with the defaults
