@@ -497,7 +497,7 @@ fn phase_ilc_learns_the_touch_down_without_a_spike() {
 #[test]
 fn world_dmp_force_follows_a_fast_surface_once_the_touch_down_clamp_is_lifted() {
     let method = set("wiping.method", "world_dmp_force");
-    let repaired = run("wipe_translating_fast", &[method.clone()]);
+    let repaired = run("wipe_translating_fast", std::slice::from_ref(&method));
     let clamped = run(
         "wipe_translating_fast",
         &[method, set("wiping.world_rate_limit_m_s", 0.02)],
