@@ -7,7 +7,7 @@
 //! `tau_0` pulls the joints toward a posture. Gravity and Coriolis forces are compensated
 //! by MuJoCo's `qfrc_bias`. No allocation: everything is fixed-size.
 
-use nalgebra::{Isometry3, Matrix6, Vector6};
+use nalgebra::{Isometry3, Matrix6, Translation3, UnitQuaternion, Vector3, Vector6};
 
 use crate::{JointVector, MassMatrix, Observation};
 
@@ -61,6 +61,28 @@ impl PoseTarget {
             pose,
             twist: Vector6::zeros(),
             acceleration: Vector6::zeros(),
+            wrench: Vector6::zeros(),
+        }
+    }
+
+    /// A moving target: at `position` with `rotation`, moving at `velocity` (linear, m/s)
+    /// and `angular_velocity` (rad/s), accelerating at `acceleration` (linear, m/s^2); no
+    /// feed-forward wrench.
+    pub fn moving(
+        position: &Vector3<f64>,
+        rotation: UnitQuaternion<f64>,
+        (velocity, angular_velocity): (&Vector3<f64>, &Vector3<f64>),
+        acceleration: &Vector3<f64>,
+    ) -> PoseTarget {
+        let mut twist = Vector6::zeros();
+        twist.fixed_rows_mut::<3>(0).copy_from(velocity);
+        twist.fixed_rows_mut::<3>(3).copy_from(angular_velocity);
+        let mut accel = Vector6::zeros();
+        accel.fixed_rows_mut::<3>(0).copy_from(acceleration);
+        PoseTarget {
+            pose: Isometry3::from_parts(Translation3::from(*position), rotation),
+            twist,
+            acceleration: accel,
             wrench: Vector6::zeros(),
         }
     }

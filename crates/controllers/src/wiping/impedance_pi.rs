@@ -21,7 +21,7 @@
 //! tuning set, like every method's (`scenarios/tuned/impedance_pi.toml`).
 
 use cc_dmp::{PeriodicDmp, TwoLayerCcDmp};
-use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 use super::WipingSetup;
 use crate::approach::{aligned_orientation, approach_fraction, approach_pose};
@@ -372,21 +372,15 @@ impl Controller for ImpedancePi {
             let position = on_surface - normal * depth;
             // The pattern's velocity in the live frame: its own, plus the frame's motion.
             let lever = r * local.position;
-            let mut twist = Vector6::zeros();
-            twist
-                .fixed_rows_mut::<3>(0)
-                .copy_from(&(r * local.velocity + frame_velocity + frame_angular.cross(&lever)));
-            twist.fixed_rows_mut::<3>(3).copy_from(&frame_angular);
-            let mut accel = Vector6::zeros();
-            accel
-                .fixed_rows_mut::<3>(0)
-                .copy_from(&(r * local.acceleration));
-            let target = PoseTarget {
-                pose: Isometry3::from_parts(Translation3::from(position.coords), rotation),
-                twist,
-                acceleration: accel,
-                wrench: Vector6::zeros(),
-            };
+            let target = PoseTarget::moving(
+                &position.coords,
+                rotation,
+                (
+                    &(r * local.velocity + frame_velocity + frame_angular.cross(&lever)),
+                    &frame_angular,
+                ),
+                &(r * local.acceleration),
+            );
             (target, local.position - Vector3::z() * depth, depth)
         };
         ex.impedance

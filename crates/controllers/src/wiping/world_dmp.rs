@@ -11,7 +11,7 @@
 //! set, like every method's (`scenarios/tuned/world_dmp_force.toml`).
 
 use cc_dmp::{PeriodicDmp, TwoLayerCcDmp};
-use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 
 use super::WipingSetup;
 use crate::align::PadAlignment;
@@ -144,14 +144,6 @@ impl Controller for WorldDmpForce {
             ex.last_phase = phase;
             let r = ex.frame.rotation;
             let position = ex.frame * Point3::from(local.position - Vector3::z() * depth);
-            let mut twist = Vector6::zeros();
-            twist
-                .fixed_rows_mut::<3>(0)
-                .copy_from(&(r * local.velocity));
-            let mut accel = Vector6::zeros();
-            accel
-                .fixed_rows_mut::<3>(0)
-                .copy_from(&(r * local.acceleration));
             ex.align.track(
                 &self.compensation,
                 obs,
@@ -160,12 +152,12 @@ impl Controller for WorldDmpForce {
                 dt,
             );
             let rotation = r * ex.align.correction() * r.inverse() * ex.rotation;
-            let target = PoseTarget {
-                pose: Isometry3::from_parts(Translation3::from(position.coords), rotation),
-                twist,
-                acceleration: accel,
-                wrench: Vector6::zeros(),
-            };
+            let target = PoseTarget::moving(
+                &position.coords,
+                rotation,
+                (&(r * local.velocity), &Vector3::zeros()),
+                &(r * local.acceleration),
+            );
             (target, local.position - Vector3::z() * depth, depth)
         };
         ex.impedance
