@@ -37,7 +37,7 @@ use crate::align::PadAlignment;
 use crate::approach::{aligned_orientation, approach_fraction, approach_pose};
 use crate::{
     CartesianImpedance, Command, Controller, ControllerError, LowPass, Observation, PoseTarget,
-    Tare, Telemetry, WristCompensation,
+    SurfaceEstimate, Tare, Telemetry, WristCompensation,
 };
 
 /// LWPR trains on one sample per this many seconds (100 Hz: decorrelates the samples and
@@ -176,6 +176,20 @@ struct Execution {
 }
 
 impl Execution {
+    /// This tick's leader frame (the virtual leader pulled toward the perceived surface
+    /// `s`, or the frame fixed at the start), and how far the perceived surface has moved
+    /// since the start.
+    fn leader_step(&mut self, frame: LeaderFrame, s: &SurfaceEstimate, dt: f64) -> LeaderState {
+        let moved = (s.pose.translation.vector - self.surface_start.translation.vector).norm();
+        self.surface_moved.0 = self.surface_moved.0.max(moved);
+        let turned = s.pose.rotation.angle_to(&self.surface_start.rotation);
+        self.surface_moved.1 = self.surface_moved.1.max(turned);
+        match frame {
+            LeaderFrame::Tracked => *self.leader.step(dt, &s.pose, &s.linvel, &s.angvel),
+            LeaderFrame::FixedAtStart => self.fixed_leader,
+        }
+    }
+
     /// Whether the perceived surface stayed within [`REST_DISPLACEMENT_M`] and
     /// [`REST_ANGLE_RAD`] of its starting pose.
     fn surface_at_rest(&self) -> bool {
@@ -352,19 +366,7 @@ impl Controller for CcDmpWiping {
         };
         let w = &self.setup.config;
         let dt = self.setup.robot.control_dt;
-        let s = &obs.surface;
-        let leader = match self.frame {
-            LeaderFrame::Tracked => *ex.leader.step(dt, &s.pose, &s.linvel, &s.angvel),
-            LeaderFrame::FixedAtStart => ex.fixed_leader,
-        };
-        ex.surface_moved.0 = ex
-            .surface_moved
-            .0
-            .max((s.pose.translation.vector - ex.surface_start.translation.vector).norm());
-        ex.surface_moved.1 = ex
-            .surface_moved
-            .1
-            .max(s.pose.rotation.angle_to(&ex.surface_start.rotation));
+        let leader = ex.leader_step(self.frame, &obs.surface, dt);
         // The force is measured along the pad's commanded axis: the believed normal turned
         // by the alignment.
         let pad_frame = leader.pose.rotation * ex.align.correction();
