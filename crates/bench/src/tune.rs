@@ -373,26 +373,30 @@ fn scored(t: &Table, r: usize, column: &str) -> f64 {
         .unwrap_or(PENALTY_N)
 }
 
-/// The objective of each candidate of a round's table: (objective, stopped runs).
-fn objectives(t: &Table, candidates: usize, round: usize) -> Vec<(f64, usize)> {
+/// The objective of each candidate of a round's table over `scenes` scenarios: (objective,
+/// runs that stopped, failed or are missing from the table; each scores the penalty).
+fn objectives(t: &Table, (candidates, scenes): (usize, usize), round: usize) -> Vec<(f64, usize)> {
     (0..candidates)
         .map(|k| {
             let id = format!("r{round}-c{k:02}");
             let rows: Vec<usize> = (0..t.rows.len())
                 .filter(|&r| t.get(r, "candidate") == Some(id.as_str()))
                 .collect();
-            let n = rows.len().max(1) as f64;
-            let sum: f64 = rows
-                .iter()
-                .map(|&r| {
-                    0.5 * (scored(t, r, "converged_rmse")
-                        + scored(t, r, "learned_first_period_rmse"))
-                })
-                .sum();
-            let stopped = rows
-                .iter()
-                .filter(|&&r| t.status(r) != CellStatus::Ok)
-                .count();
+            let missing = scenes.saturating_sub(rows.len());
+            let n = scenes.max(rows.len()).max(1) as f64;
+            let sum: f64 = missing as f64 * PENALTY_N
+                + rows
+                    .iter()
+                    .map(|&r| {
+                        0.5 * (scored(t, r, "converged_rmse")
+                            + scored(t, r, "learned_first_period_rmse"))
+                    })
+                    .sum::<f64>();
+            let stopped = missing
+                + rows
+                    .iter()
+                    .filter(|&&r| t.status(r) != CellStatus::Ok)
+                    .count();
             (sum / n, stopped)
         })
         .collect()
@@ -436,10 +440,11 @@ pub fn run(
             &opts,
         )?;
         prune_cells(&opts.out.join("cells"))?;
-        for (k, ((objective, stopped), values)) in objectives(&report.table, ROUND, round)
-            .into_iter()
-            .zip(&candidates)
-            .enumerate()
+        for (k, ((objective, stopped), values)) in
+            objectives(&report.table, (ROUND, scenes.len()), round)
+                .into_iter()
+                .zip(&candidates)
+                .enumerate()
         {
             if round == 0 && k == 0 {
                 default_objective = objective;
@@ -646,6 +651,40 @@ mod tests {
         assert_eq!(b.widen_at(1.0), (false, false));
         assert_eq!(b.widen_at(0.0), (true, true));
         assert_eq!(b.range, (-1.0, 2.0));
+    }
+
+    /// A candidate's objective is the mean over the set of (converged + learned first
+    /// period) / 2; a stopped run and a missing one score the penalty.
+    #[test]
+    fn the_objective_penalises_stopped_and_missing_runs() {
+        let header = [
+            "candidate",
+            "case",
+            "status",
+            "converged_rmse",
+            "learned_first_period_rmse",
+        ];
+        let row = |c: &str, s: &str, a: &str, b: &str| [c, "x", s, a, b].map(String::from).to_vec();
+        let t = Table {
+            header: header.map(String::from).to_vec(),
+            rows: vec![
+                row("r0-c00", "ok", "0.1", "0.3"),
+                row("r0-c00", "ok", "0.2", "0.2"),
+                row("r0-c01", "ok", "0.1", "0.1"),
+                row("r0-c01", "failed", "", ""),
+                row("r0-c02", "ok", "0.1", "0.1"),
+            ],
+        };
+        let o = objectives(&t, (3, 2), 0);
+        assert!((o[0].0 - 0.2).abs() < 1e-12 && o[0].1 == 0, "{o:?}");
+        assert!(
+            (o[1].0 - (0.1 + PENALTY_N) / 2.0).abs() < 1e-12 && o[1].1 == 1,
+            "{o:?}"
+        );
+        assert!(
+            (o[2].0 - (0.1 + PENALTY_N) / 2.0).abs() < 1e-12 && o[2].1 == 1,
+            "{o:?}"
+        );
     }
 
     #[test]
