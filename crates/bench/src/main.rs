@@ -121,7 +121,8 @@ enum Cmd {
     },
     /// Tunes wiping methods by one protocol (the same budget, search, tuning set and
     /// objective for every method; see `bench::tune`): writes scenarios/tuned/METHOD.toml,
-    /// which the report applies, and results/tune/METHOD/ (evaluations.csv, tuning.md).
+    /// which the report applies (the committed file is replaced: git keeps the earlier one),
+    /// and results/tune/METHOD/ (evaluations.csv, tuning.md).
     Tune {
         /// Methods to tune (default: every method), e.g. `ccdmp_lwpr world_dmp_force`.
         methods: Vec<String>,

@@ -287,7 +287,9 @@ fn claims(t: &Table, subject: Method) -> String {
     } else {
         "The same claims for `ccdmp_lwpr_detail` (this project's extension)"
     };
-    let mut s = format!("\n## {title}\n\n");
+    let mut s = format!(
+        "\n## {title}\n\nEach verdict is computed from one run per cell (sensor seed 1): a margin smaller than the seed-to-seed spread (0.01-0.035 N on the converged RMSE across seeds 1-3) decides it without being a result, so read the margins in the tables.\n\n"
+    );
     let shown = |m: Method, c: &str, col: &str| match status(t, m.name(), c) {
         CellStatus::Ok => fmt(v(m, c, col)),
         other => format!("{other}: {}", reason(t, m.name(), c)),

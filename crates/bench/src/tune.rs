@@ -495,7 +495,7 @@ pub fn run(
             .map(|(a, &v)| (a.tunable.field.to_string(), a.toml(v)))
             .collect(),
     };
-    write(&out, tuned, &axes, &evaluations)
+    write(&out, method, tuned, &axes, &evaluations)
 }
 
 /// Keeps of every evaluated cell only what the search and a resumed search read (its
@@ -548,20 +548,17 @@ fn candidates(
 /// Writes `OUT/evaluations.csv`, `OUT/tuning.md` and `scenarios/tuned/METHOD.toml`.
 fn write(
     out: &Path,
+    method: Method,
     tuned: Tuned,
     axes: &[Axis],
     evaluations: &[Evaluation],
 ) -> Result<Outcome, SweepError> {
-    let method = &tuned.method;
     let csv = out.join("evaluations.csv");
     Table::from_serialize(evaluations)?.write_atomic(&csv)?;
     let markdown = markdown(&tuned, axes, evaluations);
     let md = out.join("tuning.md");
     sweep::table::write_atomic(&md, markdown.as_bytes())?;
-    let file = scenario::project_root()
-        .join("scenarios")
-        .join("tuned")
-        .join(format!("{method}.toml"));
+    let file = tuned_file(method);
     if let Some(dir) = file.parent() {
         std::fs::create_dir_all(dir).map_err(|e| SweepError::io(dir, e))?;
     }

@@ -189,8 +189,11 @@ pub struct WipingConfig {
     /// extension (`ccdmp_lwpr_detail`): with it on, the extension and the paper's method
     /// stop on the force limit in the learned execution's touch-down on the fast
     /// translating surface at sensor seeds 4, 6 and 7 of 8 (2 executions of 3 periods),
-    /// where with it off they run (learned first period 0.65 N). On the unknown static
-    /// surfaces on and off are within 0.03 N of each other for the extension.
+    /// where with it off they run (learned first period 0.65 N). That is a scene the report
+    /// judges, so the choice was checked on the tuning set (`scenarios/tuning/`, the
+    /// extension's tuned values): the objective is 0.099 N with it off against 0.116 N on
+    /// (the wide cylinder's converged 0.067 against 0.278 N; no scene worse by more than
+    /// 0.013 N).
     pub lwpr_update_d: Option<bool>,
     /// Half-width of the contact-position range LWPR normalises its input by (m). Range 0.001-1 m.
     pub lwpr_input_range_m: f64,
