@@ -65,12 +65,17 @@ pub struct EpisodePlan<'a> {
     pub force_limit: Option<f64>,
     /// The sensor models and the fieldbus delay.
     pub sensing: &'a SensingConfig,
+    /// The randomised world's start posture, motion phases and believed pose
+    /// ([`crate::randomize`]); `None`: the scenario's exact world.
+    pub world: Option<&'a crate::randomize::World>,
 }
 
 /// The simulated robot's hardware between the physics and the controller.
 struct Hardware {
     sensors: Sensors,
     bus: CommandDelay,
+    /// The phases at which this execution meets the surface's motion (rad: tilt, shift).
+    motion_phase: (f64, f64),
 }
 
 /// What an episode measured besides its records (which went to the [`RecordSink`]).
@@ -172,8 +177,10 @@ pub fn run_probed<C: Controller + ?Sized + Send, P: Probe, S: RecordSink + Send>
     let mut hw = Hardware {
         sensors: Sensors::new(*plan.sensing, sim.control_dt()),
         bus: CommandDelay::new(plan.sensing.command_delay_ticks),
+        motion_phase: (0.0, 0.0),
     };
     for execution in 0..plan.executions {
+        hw.motion_phase = plan.world.map_or((0.0, 0.0), |w| w.motion_phase(execution));
         let trained = start_execution(sim, plan, &mut hw, &mut obs);
         let perceive = |obs: &mut Observation| {
             if let Some(pose) = trained {
@@ -222,11 +229,21 @@ fn start_execution(
     if let Some(q) = plan.initial_q {
         sim.set_arm_posture(&q.into());
     }
+    if let Some(w) = plan.world {
+        if w.posture_offset_rad.iter().any(|&d| d != 0.0) {
+            sim.observe(obs);
+            let q = obs.q + control_loop::JointVector::from(w.posture_offset_rad);
+            sim.set_arm_posture(&q);
+        }
+    }
     // What the controller saw of the surface while the motion was trained.
     sim.place_surface(s.trained_tilt_deg.to_radians(), 0.0);
     sim.observe(obs);
-    let trained_pose = obs.surface.pose;
-    let (tilt0, shift0, _, _) = s.motion_at(0.0);
+    let trained_pose = match plan.world {
+        Some(w) if w.believed_pose_from_tracker => hw.sensors.glance(&obs.surface.pose),
+        _ => obs.surface.pose,
+    };
+    let (tilt0, shift0, _, _) = s.motion_at_phase(0.0, hw.motion_phase);
     sim.place_surface(tilt0, shift0);
     sim.observe(obs);
     // The motors hold the arm against gravity until the first command arrives.
@@ -245,7 +262,7 @@ fn observe_tick(
     perceive: &dyn Fn(&mut Observation),
     t: f64,
 ) {
-    let (tilt, shift, _, _) = plan.surface.motion_at(t);
+    let (tilt, shift, _, _) = plan.surface.motion_at_phase(t, hw.motion_phase);
     sim.set_surface_servo(tilt, shift);
     sim.observe(obs);
     hw.sensors.measure(obs);

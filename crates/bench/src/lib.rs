@@ -24,12 +24,15 @@ pub mod metrics;
 pub mod output;
 pub mod perf;
 pub mod plot;
+pub mod randomize;
 pub mod record;
 pub mod report;
 pub mod report_text;
+pub mod rng;
 pub mod robustness;
 pub mod runner;
 pub mod scenario;
+pub mod stats;
 pub mod sweep;
 pub mod tune;
 

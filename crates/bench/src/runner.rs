@@ -41,7 +41,16 @@ pub fn load_simulation(ls: &LoadedScenario) -> Result<(Simulation, RobotInfo)> {
         physics_hz: ls.scenario.scene.physics_hz,
         control_hz: ls.scenario.scene.control_hz,
     };
-    let overrides = ls.scenario.scene.model_overrides();
+    let mut overrides = ls.scenario.scene.model_overrides();
+    if let Some(w) = &ls.world {
+        let m = &w.model;
+        overrides.pad_stiffness_scale = m.pad_stiffness_scale.or(overrides.pad_stiffness_scale);
+        overrides.rig_pivot_offset_m = m.rig_pivot_offset_m.or(overrides.rig_pivot_offset_m);
+        overrides.mismatch = m.mismatch.or(overrides.mismatch);
+        overrides.joint_frictionloss_nm =
+            m.joint_frictionloss_nm.or(overrides.joint_frictionloss_nm);
+        overrides.joint_damping_scale = m.joint_damping_scale.or(overrides.joint_damping_scale);
+    }
     let sim = Simulation::load_with_overrides(&ls.model, rates, &overrides).map_err(|source| {
         Error::Simulation {
             scenario: ls.file.clone(),
@@ -96,6 +105,7 @@ pub fn run_probed<P: episode::Probe, S: RecordSink + Send>(
         force_target: 0.0,
         force_limit: None,
         sensing: &sc.sensing,
+        world: ls.world.as_ref(),
     };
     let mut acc = metrics::Accumulator::new(sc.settle_time_s);
     let mut sinks = (&mut acc, &mut *sink);

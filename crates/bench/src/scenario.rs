@@ -50,6 +50,9 @@ pub struct Scenario {
     /// The robot's sensor models and fieldbus delay (`[sensing]`: a preset, realistic by
     /// default, with any field overridden).
     pub sensing: SensingConfig,
+    /// `[randomize]`: the ranges this scenario's world is drawn from (none by default; see
+    /// [`crate::randomize`]).
+    pub randomize: crate::randomize::RandomizeConfig,
 }
 
 /// A scenario file as written: the task is one of two optional tables.
@@ -88,6 +91,10 @@ struct ScenarioFile {
     /// [`SensingConfig`] to override the preset's.
     #[serde(default)]
     pub sensing: toml::Table,
+    /// `[randomize]`: `preset = "none"` (default) or `"standard"`, then any range of
+    /// [`crate::randomize::RandomizeConfig`] to override the preset's.
+    #[serde(default)]
+    pub randomize: toml::Table,
 }
 
 impl TryFrom<ScenarioFile> for Scenario {
@@ -111,6 +118,7 @@ impl TryFrom<ScenarioFile> for Scenario {
             impedance: f.impedance,
             wrist: f.wrist,
             sensing: sensing_from(f.sensing)?,
+            randomize: crate::randomize::from_table(f.randomize)?,
         })
     }
 }
@@ -202,6 +210,7 @@ impl SceneConfig {
             solreffriction: self.solreffriction,
             pad_stiffness_n_per_m: self.pad_stiffness_n_per_m,
             rig_pivot_m: self.rig_pivot_m,
+            ..Default::default()
         }
     }
 }
@@ -263,15 +272,21 @@ fn default_true() -> bool {
 impl SurfaceConfig {
     /// Tilt (rad) and shift (m) of the surface at time `t` (s), and their rates.
     pub fn motion_at(&self, t: f64) -> (f64, f64, f64, f64) {
+        self.motion_at_phase(t, (0.0, 0.0))
+    }
+
+    /// [`SurfaceConfig::motion_at`] with the tilt's and the shift's motion started at the
+    /// phases `phase` (rad) instead of zero.
+    pub fn motion_at_phase(&self, t: f64, (pt, ps): (f64, f64)) -> (f64, f64, f64, f64) {
         let (wt, ws) = (
             std::f64::consts::TAU * self.tilt_frequency_hz,
             std::f64::consts::TAU * self.shift_frequency_hz,
         );
         let a = self.tilt_amplitude_deg.to_radians();
-        let tilt = self.tilt_deg.to_radians() + a * (wt * t).sin();
-        let tilt_rate = a * wt * (wt * t).cos();
-        let shift = self.shift_m + self.shift_amplitude_m * (ws * t).sin();
-        let shift_rate = self.shift_amplitude_m * ws * (ws * t).cos();
+        let tilt = self.tilt_deg.to_radians() + a * (wt * t + pt).sin();
+        let tilt_rate = a * wt * (wt * t + pt).cos();
+        let shift = self.shift_m + self.shift_amplitude_m * (ws * t + ps).sin();
+        let shift_rate = self.shift_amplitude_m * ws * (ws * t + ps).cos();
         (tilt, shift, tilt_rate, shift_rate)
     }
 
@@ -352,8 +367,10 @@ pub struct LoadedScenario {
     pub demonstration: Option<PathBuf>,
     /// A learned coupling model to start from, resolved.
     pub coupling_model_in: Option<PathBuf>,
-    /// The parsed scenario.
+    /// The parsed scenario, with its randomised world (if any) applied.
     pub scenario: Scenario,
+    /// The world drawn from `[randomize]`, when it randomises anything.
+    pub world: Option<crate::randomize::World>,
 }
 
 /// The project's root (two levels above this crate).
@@ -467,8 +484,15 @@ pub fn load_with_overrides(file: &Path, overrides: &[Override]) -> Result<Loaded
     resolved(file, scenario)
 }
 
-/// Resolves the paths of a parsed scenario relative to its file.
-fn resolved(file: &Path, scenario: Scenario) -> Result<LoadedScenario, Error> {
+/// Resolves the paths of a parsed scenario relative to its file, and draws its world.
+fn resolved(file: &Path, mut scenario: Scenario) -> Result<LoadedScenario, Error> {
+    let world = scenario.randomize.is_active().then(|| {
+        let seed = scenario.randomize.seed.unwrap_or(scenario.sensing.seed);
+        crate::randomize::draw(&scenario.randomize, seed)
+    });
+    if let Some(w) = &world {
+        w.apply(&mut scenario);
+    }
     let dir = file.parent().unwrap_or(Path::new("."));
     let model = match &scenario.scene.model {
         Some(m) => dir.join(m),
@@ -519,6 +543,7 @@ fn resolved(file: &Path, scenario: Scenario) -> Result<LoadedScenario, Error> {
         demonstration,
         coupling_model_in,
         scenario,
+        world,
     })
 }
 

@@ -25,6 +25,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use crate::rng::Rng;
 use controllers::wiping::{Method, Scale, Tunable};
 use serde::{Deserialize, Serialize};
 
@@ -146,38 +147,6 @@ pub fn tuned_overrides(method: Method) -> Result<Vec<Override>, SweepError> {
     Ok(load_tuned(method)?
         .map(|t| t.overrides())
         .unwrap_or_default())
-}
-
-/// SplitMix64: a small, well-mixed, seeded generator (Steele, Lea and Flood 2014), enough
-/// for a search whose only need is reproducibility. (`xtask`'s demonstration generator has
-/// its own copy: the xtask must not depend on `bench`, which links MuJoCo.)
-#[derive(Debug, Clone)]
-struct Rng(u64);
-
-impl Rng {
-    fn seeded(seed: u64) -> Rng {
-        Rng(seed)
-    }
-
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1).
-    fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Standard normal (Box-Muller).
-    fn normal(&mut self) -> f64 {
-        let u = self.uniform().max(1e-300);
-        let v = self.uniform();
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-    }
 }
 
 /// One parameter's current range.

@@ -125,6 +125,7 @@ fn a_users_controller_runs_through_the_driver_and_is_judged_by_contact_force() {
         executions: 1,
         ticks_per_execution: ((APPROACH_S + 6.0 * PERIOD_S) / robot.control_dt) as usize,
         initial_q: ls.scenario.scene.initial_q,
+        world: ls.world.as_ref(),
         surface: &ls.scenario.surface,
         force_target: 5.0,
         force_limit: Some(20.0),

@@ -28,6 +28,6 @@ pub mod sensors;
 pub mod sim;
 
 pub use controllers::{JointVector, Observation, SurfaceEstimate, ARM_DOF};
-pub use scene::{ModelOverrides, Scene, SceneError, SceneNames};
+pub use scene::{ModelMismatch, ModelOverrides, Scene, SceneError, SceneNames};
 pub use sensors::{CommandDelay, SensingConfig, Sensors};
 pub use sim::{ContactTruth, LoadError, Rates, SimError, Simulation};

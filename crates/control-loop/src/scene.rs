@@ -198,6 +198,44 @@ pub struct ModelOverrides {
     /// `surface_mount` (the MJCF's `0.55 0 0.55` when absent). Moving it is moving the
     /// workpiece's fixture relative to the robot's base.
     pub rig_pivot_m: Option<[f64; 3]>,
+    /// Multiplies the pad's stiffness, after `pad_stiffness_n_per_m` (a pad that is not the
+    /// datasheet's).
+    pub pad_stiffness_scale: Option<f64>,
+    /// Moves the rig's hinge by this much (m, world x y z), after `rig_pivot_m` (a fixture
+    /// placed by hand).
+    pub rig_pivot_offset_m: Option<[f64; 3]>,
+    /// The simulated arm's masses against the model the controller holds (see
+    /// [`ModelMismatch`]); `None`: they are the same.
+    pub mismatch: Option<ModelMismatch>,
+    /// Coulomb friction of the arm's seven joints (N m: MuJoCo's `frictionloss`, a soft
+    /// constraint that opposes the joint's motion up to this torque). `None`: the MJCF's 0.
+    pub joint_frictionloss_nm: Option<[f64; ARM_DOF]>,
+    /// Multiplies the arm joints' viscous damping (the MJCF's 0.5 N m s/rad on joints 1-4,
+    /// 0.2 on 5-7). `None`: 1.
+    pub joint_damping_scale: Option<f64>,
+}
+
+/// How the simulated arm differs from the model the controller holds (the controller's
+/// mass matrix, bias forces and tool load come from the MJCF as written; the physics runs
+/// on the changed one). Masses and inertias of a body scale together.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModelMismatch {
+    /// Factor on the mass of the body each arm joint moves (link 1 to 7).
+    pub link_mass_scale: [f64; ARM_DOF],
+    /// Factor on the mass of every body of the tool (the subtree below the wrist sensor).
+    pub tool_mass_scale: f64,
+    /// Shift of the tool body's centre of mass (m, in its own frame).
+    pub tool_com_shift_m: [f64; 3],
+}
+
+impl ModelOverrides {
+    /// These overrides without the mass mismatch: the model the controller holds.
+    pub fn nominal(&self) -> ModelOverrides {
+        ModelOverrides {
+            mismatch: None,
+            ..*self
+        }
+    }
 }
 
 /// A loaded scene: MuJoCo model and data plus the resolved indices.
@@ -256,7 +294,14 @@ impl Scene {
         }
         let ids = resolve(&model, file, names)?;
         apply_overrides(&mut model, file, &ids, overrides)?;
-        let data = MjData::new(Box::new(model));
+        if let Some(m) = &overrides.mismatch {
+            apply_mismatch(&mut model, &ids, m);
+        }
+        let mut data = MjData::new(Box::new(model));
+        if overrides.mismatch.is_some() {
+            // Masses changed after compiling: MuJoCo's derived constants follow them.
+            data.set_const();
+        }
         Ok(Scene {
             data,
             ids,
@@ -306,13 +351,66 @@ fn apply_overrides(
             .ok_or_else(|| missing("joint", "pad_slide"))?;
         model.jnt_stiffness_mut()[joint] = k;
     }
-    if let Some(p) = o.rig_pivot_m {
+    if let Some(scale) = o.pad_stiffness_scale {
+        let joint = model
+            .name_to_id(MjtObjBase::mjOBJ_JOINT, "pad_slide")
+            .ok_or_else(|| missing("joint", "pad_slide"))?;
+        model.jnt_stiffness_mut()[joint] *= scale;
+    }
+    if o.rig_pivot_m.is_some() || o.rig_pivot_offset_m.is_some() {
         let mount = model
             .name_to_id(MjtObjBase::mjOBJ_BODY, "surface_mount")
             .ok_or_else(|| missing("body", "surface_mount"))?;
-        model.body_pos_mut()[mount] = p;
+        if let Some(p) = o.rig_pivot_m {
+            model.body_pos_mut()[mount] = p;
+        }
+        if let Some(d) = o.rig_pivot_offset_m {
+            let pos = &mut model.body_pos_mut()[mount];
+            for k in 0..3 {
+                pos[k] += d[k];
+            }
+        }
+    }
+    if let Some(f) = o.joint_frictionloss_nm {
+        for (i, &dof) in ids.arm_dof.iter().enumerate() {
+            model.dof_frictionloss_mut()[dof] = f[i];
+        }
+    }
+    if let Some(scale) = o.joint_damping_scale {
+        for &dof in &ids.arm_dof {
+            model.dof_damping_mut()[dof] *= scale;
+        }
     }
     Ok(())
+}
+
+/// Scales the arm links' and the tool's masses and inertias and shifts the tool's centre
+/// of mass (the simulated arm, not the one the controller believes in).
+fn apply_mismatch(model: &mut MjModel, ids: &SceneIds, m: &ModelMismatch) {
+    let scale_body = |model: &mut MjModel, body: usize, k: f64| {
+        model.body_mass_mut()[body] *= k;
+        for v in &mut model.body_inertia_mut()[body] {
+            *v *= k;
+        }
+    };
+    for (i, &dof) in ids.arm_dof.iter().enumerate() {
+        let body = model.dof_bodyid()[dof] as usize;
+        scale_body(model, body, m.link_mass_scale[i]);
+    }
+    let nbody = model.body_mass().len();
+    for body in 0..nbody {
+        let mut b = body;
+        while b != 0 && b != ids.tool_body {
+            b = model.body_parentid()[b] as usize;
+        }
+        if b == ids.tool_body {
+            scale_body(model, body, m.tool_mass_scale);
+        }
+    }
+    let ipos = &mut model.body_ipos_mut()[ids.tool_body];
+    for k in 0..3 {
+        ipos[k] += m.tool_com_shift_m[k];
+    }
 }
 
 fn resolve(model: &MjModel, file: &Path, names: &SceneNames) -> Result<SceneIds, SceneError> {

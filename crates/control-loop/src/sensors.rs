@@ -9,8 +9,9 @@
 //!   delivered `latency_ms` late, with a per-run bias (an untared sensor; controllers tare
 //!   it in free air before contact), a random-walk drift, Gaussian noise and quantisation;
 //! - **perceived surface pose** ([`PerceptionModel`]): a tracker at `rate_hz`, `latency_ms`
-//!   late, with position and orientation noise; its velocity is a finite difference over
-//!   the last `velocity_window` samples, as a tracker's driver computes it;
+//!   late, with position and orientation noise, a calibration bias fixed per run and
+//!   occlusions (dropouts) during which it holds its last pose; its velocity is a finite
+//!   difference over the last `velocity_window` samples, as a tracker's driver computes it;
 //! - **joint encoders** ([`EncoderModel`]): positions quantised to the resolution, the
 //!   tool pose moved to first order by the Jacobian times the quantisation error (the
 //!   forward kinematics of the measured angles);
@@ -85,6 +86,58 @@ pub struct PerceptionModel {
     /// (at least 1). Realistic: 10 (100 ms at 100 Hz: the 0.3 mm noise differenced over
     /// 100 ms is 4 mm/s; over one 10 ms sample it would be 42 mm/s).
     pub velocity_window: usize,
+    /// Calibration error of the tracker against the robot's base, fixed per run: a
+    /// translation of this length (mm) in a direction drawn from the seed. Default 0 (both
+    /// presets); `[randomize] tracker_bias_mm` draws it per world (a hand-eye calibration
+    /// is good to about 1-2 mm).
+    #[serde(default)]
+    pub bias_mm: f64,
+    /// The rotation of that calibration error (degrees, about an axis drawn from the seed).
+    /// Default 0; `[randomize] tracker_bias_deg` draws it (about 1 degree).
+    #[serde(default)]
+    pub bias_deg: f64,
+    /// Occlusions: mean number per second (a Poisson process; 0 = none, the presets'). While
+    /// occluded the tracker sends nothing and the controller keeps its last pose.
+    #[serde(default)]
+    pub dropout_rate_hz: f64,
+    /// Shortest occlusion (ms). Default 100 (a hand or the arm crossing a marker).
+    #[serde(default = "default_dropout_min_ms")]
+    pub dropout_min_ms: f64,
+    /// Longest occlusion (ms); each lasts a uniform draw between the two. Default 300.
+    #[serde(default = "default_dropout_max_ms")]
+    pub dropout_max_ms: f64,
+}
+
+fn default_dropout_min_ms() -> f64 {
+    100.0
+}
+
+fn default_dropout_max_ms() -> f64 {
+    300.0
+}
+
+impl PerceptionModel {
+    /// A tracker with no calibration error and no occlusions: the rest as given.
+    const fn unbiased(
+        noise_mm: f64,
+        noise_deg: f64,
+        rate_hz: f64,
+        latency_ms: f64,
+        velocity_window: usize,
+    ) -> Self {
+        PerceptionModel {
+            noise_mm,
+            noise_deg,
+            rate_hz,
+            latency_ms,
+            velocity_window,
+            bias_mm: 0.0,
+            bias_deg: 0.0,
+            dropout_rate_hz: 0.0,
+            dropout_min_ms: 100.0,
+            dropout_max_ms: 300.0,
+        }
+    }
 }
 
 /// The joint encoders.
@@ -131,13 +184,7 @@ impl SensingConfig {
                 rate_hz: f64::INFINITY,
                 latency_ms: 0.0,
             },
-            perception: PerceptionModel {
-                noise_mm: 0.0,
-                noise_deg: 0.0,
-                rate_hz: f64::INFINITY,
-                latency_ms: 0.0,
-                velocity_window: 1,
-            },
+            perception: PerceptionModel::unbiased(0.0, 0.0, f64::INFINITY, 0.0, 1),
             encoders: EncoderModel {
                 resolution_rad: 0.0,
             },
@@ -162,13 +209,7 @@ impl SensingConfig {
                 rate_hz: 7000.0,
                 latency_ms: 1.0,
             },
-            perception: PerceptionModel {
-                noise_mm: 0.3,
-                noise_deg: 0.2,
-                rate_hz: 100.0,
-                latency_ms: 10.0,
-                velocity_window: 10,
-            },
+            perception: PerceptionModel::unbiased(0.3, 0.2, 100.0, 10.0, 10),
             encoders: EncoderModel {
                 resolution_rad: std::f64::consts::TAU / f64::from(1u32 << 19),
             },
@@ -196,6 +237,10 @@ impl SensingConfig {
             (p.noise_mm, "perception.noise_mm"),
             (p.noise_deg, "perception.noise_deg"),
             (p.latency_ms, "perception.latency_ms"),
+            (p.bias_mm, "perception.bias_mm"),
+            (p.bias_deg, "perception.bias_deg"),
+            (p.dropout_rate_hz, "perception.dropout_rate_hz"),
+            (p.dropout_min_ms, "perception.dropout_min_ms"),
             (self.encoders.resolution_rad, "encoders.resolution_rad"),
         ] {
             if !(v.is_finite() && v >= 0.0) {
@@ -214,6 +259,27 @@ impl SensingConfig {
             return Err(format!(
                 "perception.velocity_window must be within 1..1000 samples, got {}",
                 p.velocity_window
+            ));
+        }
+        if p.bias_mm > 50.0 || p.bias_deg > 10.0 {
+            return Err(format!(
+                "perception.bias_mm must be at most 50 and perception.bias_deg at most 10 (a calibration, not a mistake), got {} mm and {} deg",
+                p.bias_mm, p.bias_deg
+            ));
+        }
+        if p.dropout_rate_hz > 10.0 {
+            return Err(format!(
+                "perception.dropout_rate_hz must be at most 10, got {}",
+                p.dropout_rate_hz
+            ));
+        }
+        if !(p.dropout_max_ms.is_finite()
+            && p.dropout_max_ms >= p.dropout_min_ms
+            && p.dropout_max_ms <= 10_000.0)
+        {
+            return Err(format!(
+                "perception.dropout_max_ms must be finite, at least dropout_min_ms ({}) and at most 10000, got {}",
+                p.dropout_min_ms, p.dropout_max_ms
             ));
         }
         if w.latency_ms > 1000.0 || p.latency_ms > 1000.0 {
@@ -310,7 +376,20 @@ pub struct Sensors {
     pose_next_sample: f64,
     pose_latency: usize,
     perceived: SurfaceEstimate,
+    /// The draws that are not per-tick noise (calibration bias, occlusions, the one look
+    /// at an unknown surface), on a stream of their own, so that turning them on leaves
+    /// every other draw of the run as it was.
+    events: ChaCha8Rng,
+    /// The tracker's calibration error, applied to every pose it reports.
+    calibration: Isometry3<f64>,
+    /// The one-off look at the surface the controller believes in (noise of one sample).
+    glance: Isometry3<f64>,
+    /// The end of the present occlusion (s; `-inf` when none).
+    occluded_until: f64,
 }
+
+/// Stream offset of [`Sensors`]'s event draws from its seed.
+const EVENT_STREAM: u64 = 0x7e1e_0b5e_55ed_0001;
 
 impl Sensors {
     /// The sensors of a robot controlled every `control_dt` seconds.
@@ -346,8 +425,39 @@ impl Sensors {
             pose_next_sample: f64::NEG_INFINITY,
             pose_latency,
             perceived: SurfaceEstimate::at_rest(Isometry3::identity(), 0.0),
+            events: ChaCha8Rng::seed_from_u64(config.seed ^ EVENT_STREAM),
+            calibration: Isometry3::identity(),
+            glance: Isometry3::identity(),
+            occluded_until: f64::NEG_INFINITY,
             config,
         }
+        .with_event_draws()
+    }
+
+    fn with_event_draws(mut self) -> Sensors {
+        let p = self.config.perception;
+        let dir = unit3(&mut self.events);
+        let axis = unit3(&mut self.events);
+        self.calibration = Isometry3::from_parts(
+            Translation3::from(dir * (p.bias_mm * 1e-3)),
+            UnitQuaternion::from_scaled_axis(axis * p.bias_deg.to_radians()),
+        );
+        let dp = gaussian3(&mut self.events) * (p.noise_mm * 1e-3);
+        let dr = gaussian3(&mut self.events) * p.noise_deg.to_radians();
+        self.glance =
+            Isometry3::from_parts(Translation3::from(dp), UnitQuaternion::from_scaled_axis(dr));
+        self
+    }
+
+    /// What one look through the tracker makes of `truth`: the calibration error and one
+    /// sample's noise, the same for the whole run (the believed pose of a surface the
+    /// controller does not perceive while it wipes, seen once before).
+    pub fn glance(&self, truth: &Isometry3<f64>) -> Isometry3<f64> {
+        let seen = self.calibration * truth;
+        Isometry3::from_parts(
+            Translation3::from(seen.translation.vector + self.glance.translation.vector),
+            self.glance.rotation * seen.rotation,
+        )
     }
 
     /// The configuration.
@@ -399,7 +509,7 @@ impl Sensors {
             pose: obs.surface.pose,
         });
         let arrived = self.pose_truth.ago(self.pose_latency);
-        if arrived.time >= self.pose_next_sample - 1e-9 {
+        if arrived.time >= self.pose_next_sample - 1e-9 && !self.occluded(arrived.time) {
             self.sample_pose(arrived);
         }
         if self.is_perception_exact() {
@@ -429,7 +539,39 @@ impl Sensors {
 
     fn is_perception_exact(&self) -> bool {
         let p = &self.config.perception;
-        self.pose_latency == 0 && p.noise_mm == 0.0 && p.noise_deg == 0.0 && p.rate_hz.is_infinite()
+        self.pose_latency == 0
+            && p.noise_mm == 0.0
+            && p.noise_deg == 0.0
+            && p.rate_hz.is_infinite()
+            && p.bias_mm == 0.0
+            && p.bias_deg == 0.0
+            && p.dropout_rate_hz == 0.0
+    }
+
+    /// Whether the tracker is occluded at `time` (a sample due then is not sent). Each due
+    /// sample outside an occlusion starts one with probability `rate / sample rate` (a
+    /// Poisson process at `dropout_rate_hz` seen at the samples).
+    fn occluded(&mut self, time: f64) -> bool {
+        let p = self.config.perception;
+        if p.dropout_rate_hz <= 0.0 {
+            return false;
+        }
+        if time < self.occluded_until {
+            return true;
+        }
+        let per_sample = if p.rate_hz.is_finite() {
+            1.0 / p.rate_hz
+        } else {
+            self.dt
+        };
+        let u: f64 = rand::distr::StandardUniform.sample(&mut self.events);
+        if u < (p.dropout_rate_hz * per_sample).min(1.0) {
+            let v: f64 = rand::distr::StandardUniform.sample(&mut self.events);
+            let ms = p.dropout_min_ms + v * (p.dropout_max_ms - p.dropout_min_ms);
+            self.occluded_until = time + ms * 1e-3;
+            return true;
+        }
+        false
     }
 
     fn drift(&mut self) {
@@ -461,9 +603,10 @@ impl Sensors {
         let p = self.config.perception;
         let dp = gaussian3(&mut self.rng) * (p.noise_mm * 1e-3);
         let dr = gaussian3(&mut self.rng) * p.noise_deg.to_radians();
+        let seen = self.calibration * truth.pose;
         let pose = Isometry3::from_parts(
-            Translation3::from(truth.pose.translation.vector + dp),
-            UnitQuaternion::from_scaled_axis(dr) * truth.pose.rotation,
+            Translation3::from(seen.translation.vector + dp),
+            UnitQuaternion::from_scaled_axis(dr) * seen.rotation,
         );
         self.pose_samples.push(PoseSample {
             time: truth.time,
@@ -493,6 +636,17 @@ fn next_sample(time: f64, rate_hz: f64) -> f64 {
         f64::NEG_INFINITY
     } else {
         time + 1.0 / rate_hz
+    }
+}
+
+/// A direction drawn uniformly on the unit sphere.
+fn unit3(rng: &mut ChaCha8Rng) -> Vector3<f64> {
+    let g = gaussian3(rng);
+    let n = g.norm();
+    if n > 1e-12 {
+        g / n
+    } else {
+        Vector3::z()
     }
 }
 

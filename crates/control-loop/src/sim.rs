@@ -159,6 +159,16 @@ pub struct Simulation {
     jacp: Vec<f64>,
     jacr: Vec<f64>,
     full_mass: Vec<f64>,
+    /// The model the controller holds, where the simulated arm differs from it
+    /// ([`crate::ModelMismatch`]): the observation's mass matrix, bias forces and the tool's
+    /// load come from it, at the simulated state.
+    belief: Option<Belief>,
+}
+
+/// The controller's model of the arm and its scratch buffers.
+struct Belief {
+    scene: Scene,
+    bias: Vec<f64>,
 }
 
 impl Simulation {
@@ -173,8 +183,19 @@ impl Simulation {
         rates: Rates,
         overrides: &crate::scene::ModelOverrides,
     ) -> Result<Simulation, LoadError> {
-        let scene = Scene::load_with_overrides(file, Some(1.0 / rates.physics_hz), overrides)?;
-        Simulation::new(scene, rates)
+        let timestep = Some(1.0 / rates.physics_hz);
+        let scene = Scene::load_with_overrides(file, timestep, overrides)?;
+        let mut sim = Simulation::new(scene, rates)?;
+        if overrides.mismatch.is_some() {
+            let nominal = Scene::load_with_overrides(file, timestep, &overrides.nominal())?;
+            let nv = nominal.model().ffi().nv as usize;
+            sim.belief = Some(Belief {
+                scene: nominal,
+                bias: vec![0.0; nv],
+            });
+            sim.reset();
+        }
+        Ok(sim)
     }
 
     /// Wraps a scene whose timestep is `1 / rates.physics_hz`, resets it to the home
@@ -198,6 +219,7 @@ impl Simulation {
             jacp: vec![0.0; 3 * nv],
             jacr: vec![0.0; 3 * nv],
             full_mass: vec![0.0; nv * nv],
+            belief: None,
         };
         sim.reset();
         Ok(sim)
@@ -216,9 +238,11 @@ impl Simulation {
     /// The tool's centre of mass and the tool-centre point, both in the wrist sensor's
     /// frame (m), at the current state (the pad's spring at its present extension): the
     /// facts a robot's tool configuration holds (a Franka's load `F_x_Cload`, `F_T_EE`).
+    /// Where the simulated arm differs from the controller's model, these are the model's.
     pub fn tool_geometry(&self) -> (Vector3<f64>, Vector3<f64>) {
-        let ids = &self.scene.ids;
-        let data = &self.scene.data;
+        let scene = self.belief.as_ref().map_or(&self.scene, |b| &b.scene);
+        let ids = &scene.ids;
+        let data = &scene.data;
         let sensor = site_pose(data, ids.wrist_site);
         let com = Point3::from(vec3(&data.subtree_com()[ids.tool_body], 0));
         let tcp = Point3::from(site_pose(data, ids.tcp_site).translation.vector);
@@ -251,6 +275,13 @@ impl Simulation {
             .reset_keyframe(key)
             .expect("home keyframe was resolved at load time");
         self.scene.data.forward();
+        if let Some(b) = &mut self.belief {
+            b.scene
+                .data
+                .reset_keyframe(key)
+                .expect("the controller's model has the same keyframes");
+            b.scene.data.forward();
+        }
     }
 
     /// Sets the arm's joint positions (rad) with zero velocity, then `mj_forward`.
@@ -311,7 +342,27 @@ impl Simulation {
             }
         }
         obs.tcp_twist = obs.jacobian * obs.dq;
-        data.full_m(&mut self.full_mass)
+        let held = match &mut self.belief {
+            None => data,
+            Some(b) => {
+                let d = &mut b.scene.data;
+                d.qpos_mut().copy_from_slice(data.qpos());
+                d.qvel_mut().copy_from_slice(data.qvel());
+                // The controller's model at the simulated state: positions, inertias, the
+                // joint-space mass matrix (mj_crb), velocities and the bias forces (RNE
+                // without acceleration), which is what `qfrc_bias` holds.
+                d.kinematics();
+                d.com_pos();
+                d.crb_comp();
+                d.com_vel();
+                d.rne_into(false, &mut b.bias);
+                for i in 0..ARM_DOF {
+                    obs.bias[i] = b.bias[ids.arm_dof[i]];
+                }
+                &b.scene.data
+            }
+        };
+        held.full_m(&mut self.full_mass)
             .expect("mass buffer sized nv*nv at construction");
         for (r, &dr) in ids.arm_dof.iter().enumerate() {
             for (c, &dc) in ids.arm_dof.iter().enumerate() {
