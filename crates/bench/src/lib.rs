@@ -65,6 +65,7 @@ pub fn run_loaded_and_write(
         path: out,
         replace: output::folder::Replace::IfMarked,
         writers: output::Writers::Anyone,
+        timeseries: true,
     };
     run_loaded_and_write_to(ls, &dest, progress)
 }
@@ -78,6 +79,9 @@ pub struct Destination<'a> {
     pub replace: output::folder::Replace,
     /// Whether the caller already holds the folder around it.
     pub writers: output::Writers,
+    /// Whether to write `timeseries.csv` (every tick; 4 MB per simulated minute): the
+    /// report's cells keep only their summaries.
+    pub timeseries: bool,
 }
 
 /// As [`run_loaded_and_write`], into `dest`. The destination is checked and locked before
@@ -98,7 +102,10 @@ pub fn run_loaded_and_write_to(
     // The ticks stream into the staging folder's time series, the metrics and the plot's
     // bounded buffer: memory does not grow with the run's length.
     let staging = output::Staging::new(&out, dest.replace, dest.writers)?;
-    let mut timeseries = output::TickCsv::create(&staging.file("timeseries.csv"))?;
+    let mut timeseries = dest
+        .timeseries
+        .then(|| output::TickCsv::create(&staging.file("timeseries.csv")))
+        .transpose()?;
     let mut plotted = plot::PlotTicks::default();
     let mut frames = frames::FrameCapture::create(staging.dir())?;
     let result = runner::run_probed(
@@ -107,7 +114,9 @@ pub fn run_loaded_and_write_to(
         &mut frames,
         &mut (&mut timeseries, &mut plotted),
     )?;
-    timeseries.finish()?;
+    if let Some(t) = timeseries {
+        t.finish()?;
+    }
     frames.finish()?;
     output::write_csv(
         &staging.file("summary.csv"),

@@ -108,6 +108,20 @@ enum Cmd {
         /// Output folder (default results/report/).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Seeds per case (each a sensing seed and a randomised world).
+        #[arg(long, default_value_t = bench::report::DEFAULT_SEEDS)]
+        seeds: usize,
+        /// Run only the seeds K with K mod N = I, as I/N (e.g. 0/4), into the same folder;
+        /// the report run again unsharded writes the files from the finished cells.
+        #[arg(long)]
+        shard: Option<bench::sweep::Shard>,
+        /// Only these shipped wiping scenarios, comma-separated (a smaller report: the
+        /// transfer, ideal and stress stages keep theirs among them).
+        #[arg(long, value_delimiter = ',')]
+        scenarios: Option<Vec<String>>,
+        /// Only these methods, comma-separated.
+        #[arg(long, value_delimiter = ',', value_parser = parse_method)]
+        methods: Option<Vec<controllers::wiping::Method>>,
         /// Redo finished cells.
         #[arg(long)]
         force: bool,
@@ -211,10 +225,25 @@ fn main() -> ExitCode {
         Cmd::Merge { inputs, out } => merge_cmd(&inputs, out),
         Cmd::Report {
             out,
+            seeds,
+            shard,
+            scenarios,
+            methods,
             force,
             jobs,
             set,
-        } => report_cmd(out, force, jobs, &set),
+        } => report_cmd(
+            out,
+            bench::report::Settings {
+                seeds,
+                shard,
+                force,
+                jobs,
+                base: set,
+                scenarios,
+                methods,
+            },
+        ),
         Cmd::Robustness {
             spec,
             out,
@@ -346,19 +375,32 @@ fn print_written<E: std::fmt::Display>(r: Result<(String, Vec<PathBuf>), E>) -> 
 }
 
 /// `bench report`: runs the report and prints it with the files written.
-fn report_cmd(
-    out: Option<PathBuf>,
-    force: bool,
-    jobs: Option<usize>,
-    set: &[bench::scenario::Override],
-) -> ExitCode {
+/// A method's name on the command line.
+fn parse_method(name: &str) -> Result<controllers::wiping::Method, String> {
+    controllers::wiping::Method::from_name(name).ok_or_else(|| {
+        let all: Vec<&str> = controllers::wiping::Method::ALL
+            .iter()
+            .map(|m| m.name())
+            .collect();
+        format!("unknown method `{name}` (one of {})", all.join(", "))
+    })
+}
+
+fn report_cmd(out: Option<PathBuf>, settings: bench::report::Settings) -> ExitCode {
     let out = out.unwrap_or_else(|| bench::scenario::project_root().join("results/report"));
-    if let Err(e) = check_set_on_shipped(set) {
+    if settings.seeds == 0 {
+        eprintln!("error: --seeds must be at least 1");
+        return ExitCode::FAILURE;
+    }
+    if let Err(e) = check_set_on_shipped(&settings.base) {
         eprintln!("error: {e}");
         return ExitCode::FAILURE;
     }
-    match bench::report::run(&out, force, jobs, set) {
+    match bench::report::run(&out, &settings) {
         Ok(r) => {
+            if settings.shard.is_some() {
+                println!("report shard done: run `bench report` unsharded (same --seeds and --set) to write the files");
+            }
             println!("{}", r.markdown);
             for f in &r.files {
                 println!("  wrote {}", f.display());
@@ -545,6 +587,7 @@ fn run_cmd(
         path: out.as_deref(),
         replace: bench::output::folder::Replace::forced(force),
         writers: bench::output::Writers::Anyone,
+        timeseries: true,
     };
     match bench::run_loaded_and_write_to(&ls, &dest, Some(&pb)) {
         Ok((dir, s)) => {
@@ -719,6 +762,7 @@ fn sweep_cmd(
         jobs,
         progress: true,
         replace: bench::output::folder::Replace::forced(force),
+        timeseries: true,
     };
     match sweep::run(&plan, &opts) {
         Ok(r) => {

@@ -203,6 +203,7 @@ pub fn sweep_speedup(
                 ],
             })
             .collect(),
+        shard_by: None,
     };
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let dir = tempfile_dir("sweep")?;

@@ -2,8 +2,9 @@
 //!
 //! A scenario names ranges; [`draw`] picks one world from them with a seed (the
 //! `[randomize] seed`, else the sensing seed, so one `--set sensing.seed=K` gives run K its
-//! sensors and its world). [`World::apply`] writes the draw into the scenario (the surface's
-//! pose and motion, the contact's friction, the tracker's calibration and occlusions); the
+//! sensors and its world). The scenario loader writes the draw into the scenario (the surface's
+//! pose and motion, the contact's friction, the tracker's calibration and occlusions:
+//! `scenario::apply_world`); the
 //! rest reaches the runner as [`World`]'s fields (the model the simulated arm differs from,
 //! the start posture, each execution's phase of the surface's motion, the one look at an
 //! unknown surface).
@@ -17,7 +18,6 @@
 use serde::{Deserialize, Serialize};
 
 use crate::rng::Rng;
-use crate::scenario::Scenario;
 
 /// A closed range `[lo, hi]` of a drawn quantity.
 pub type Range = [f64; 2];
@@ -219,8 +219,8 @@ pub fn from_table(mut table: toml::Table) -> Result<RandomizeConfig, String> {
     Ok(config)
 }
 
-/// One drawn world: what [`World::apply`] writes into the scenario, and what the runner
-/// takes from here.
+/// One drawn world: what the scenario loader writes into the scenario, and what the
+/// runner takes from here.
 #[derive(Debug, Clone, PartialEq)]
 pub struct World {
     /// The seed it was drawn with.
@@ -304,26 +304,6 @@ pub fn draw(config: &RandomizeConfig, seed: u64) -> World {
 }
 
 impl World {
-    /// Writes the drawn surface, motion, friction and tracker into `sc`.
-    pub fn apply(&self, sc: &mut Scenario) {
-        let s = &mut sc.surface;
-        s.tilt_deg += self.tilt_offset_deg;
-        s.shift_m += self.shift_offset_m;
-        let (amplitude, frequency) = self.motion_scale;
-        s.tilt_amplitude_deg *= amplitude;
-        s.shift_amplitude_m *= amplitude;
-        s.tilt_frequency_hz *= frequency;
-        s.shift_frequency_hz *= frequency;
-        if let Some(mu) = self.friction {
-            sc.scene.friction = Some(mu);
-        }
-        let p = &mut sc.sensing.perception;
-        let (bias_mm, bias_deg, dropouts) = self.tracker;
-        p.bias_mm = bias_mm.unwrap_or(p.bias_mm);
-        p.bias_deg = bias_deg.unwrap_or(p.bias_deg);
-        p.dropout_rate_hz = dropouts.unwrap_or(p.dropout_rate_hz);
-    }
-
     /// The phases (rad) at which execution `execution` meets the surface's tilt and shift
     /// motion: zero unless drawn per execution.
     pub fn motion_phase(&self, execution: usize) -> (f64, f64) {

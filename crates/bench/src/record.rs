@@ -91,6 +91,14 @@ impl RecordSink for Vec<TickRecord> {
     }
 }
 
+impl<S: RecordSink> RecordSink for Option<S> {
+    fn record(&mut self, r: &TickRecord) {
+        if let Some(s) = self {
+            s.record(r);
+        }
+    }
+}
+
 impl RecordSink for () {
     fn record(&mut self, _r: &TickRecord) {}
 }

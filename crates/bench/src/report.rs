@@ -1,25 +1,41 @@
 //! `bench report`: every wiping method on every shipped wiping scenario and on the transfer
-//! cases, in parallel, reusing finished cells like a sweep; then `report.md` (the
-//! method-by-case table, the transfer table and the paper's claims with verdicts computed
-//! from the numbers), `summary.csv` (one row per method and case) and SVG plots.
+//! cases, over seeds, in stages that run as sweeps (each resumes, reuses finished cells and
+//! shards like any sweep); then `report.md` (the method-by-case table with 95 % bootstrap
+//! intervals, the transfer table, the paper's claims with paired verdicts, the stress
+//! tables), `summary.csv` (one row per method, case and seed), `aggregate.csv` (one row per
+//! method and case) and an SVG plot.
 //!
-//! **Transfer cases** (`transfer_*`): learn on a source scenario (its cell in the first
-//! stage), then run one execution starting from what was learned (the saved LWPR model of
-//! the LWPR methods, the phase table of `phase_ilc`; the other methods learn nothing and
-//! start cold) on a changed task. On `wipe_incline_10deg_unknown`: (a) the setting-point
-//! path reversed, (b) shifted 2 cm sideways (along the incline's level lines, so its height
+//! **Seeds.** Every case runs `seeds` times (default [`DEFAULT_SEEDS`]); seed K is the
+//! sensing seed K and the world drawn from `[randomize] preset = "standard"` with seed K
+//! (see [`crate::randomize`]): the surface's pose, friction, pad, start posture, the
+//! simulated arm against the controller's model, joint friction, the tracker's calibration
+//! and occlusions, the believed pose of an unknown surface, and each execution's phase of a
+//! moving surface's motion.
+//!
+//! **Stages.** (1) `stage-scenarios`: every method on every shipped wiping scenario. (2)
+//! `stage-transfer`: learn on a source scenario (its stage-1 cell of the same seed), then
+//! run one execution starting from what was learned (the saved LWPR model of the LWPR
+//! methods, the phase table of `phase_ilc`; the other methods learn nothing and start
+//! cold) on a changed task. On `wipe_incline_10deg_unknown`: (a) the setting-point path
+//! reversed, (b) shifted 2 cm sideways (along the incline's level lines, so its height
 //! profile is unchanged), (c) shifted 2 cm along the slope (into heights never visited),
 //! (d) the period 1.5 times faster, (e) the amplitude 1.5 times larger. On
 //! `wipe_dome_unknown`, a surface that varies in both directions: (f) the path shifted 2 cm
 //! sideways, (g) 2 cm along it, (h) reversed. The same case is also run cold (`*_cold`, no
-//! learned state) for the ratio.
+//! learned state) for the ratio. (3) `stage-ideal`: the [`MAIN`] cases under ideal sensing
+//! in the exact, nominal world (`*_ideal`, one run: nothing in it is random), the reference
+//! column. (4-6) The stress stages on the [`MAIN`] cases, over the same seeds and worlds
+//! ([`STRESSES`]): `*_physics` (MuJoCo's default frictional impedance at 10 kHz physics
+//! under the 1 kHz controller, where it has converged), `*_sensing` (the tracker's bias and
+//! occlusions at the top of their ranges and five times the wrist's drift), `*_robot` (the
+//! model mismatch and joint friction at the top of their ranges).
+//!
+//! **Shards.** `--shard I/N` runs the seeds K with K mod N = I of every stage (a shard
+//! holds a transfer case's source cell), into the same folder; the report run unsharded
+//! afterwards finds every cell finished and writes the files (the README's Slurm path).
 //!
 //! Every method runs with its tuned configuration (`scenarios/tuned/METHOD.toml`, written
 //! by `cargo xtask tune`), then the command line's `--set`s, then the case's own fields.
-//!
-//! Every cell runs under the realistic sensing the scenarios ship with; a third stage
-//! repeats every method on every scenario under ideal sensing (`*_ideal` cases), the
-//! reference column.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -27,12 +43,70 @@ use std::time::Instant;
 use controllers::wiping::Method;
 
 use crate::scenario::{self, Override};
-use crate::sweep::{self, Cell, CellStatus, Options, Plan, SweepError, Table};
+use crate::sweep::{self, Cell, CellStatus, Options, Plan, Shard, SweepError, Table};
 
 /// The scenarios transfer cases learn on.
 pub const TRANSFER_SOURCES: [&str; 2] = ["wipe_incline_10deg_unknown", "wipe_dome_unknown"];
 
-pub use crate::report_text::IDEAL_SUFFIX;
+/// Seeds per case unless `--seeds` says otherwise.
+pub const DEFAULT_SEEDS: usize = 10;
+
+pub use crate::report_text::{Stress, IDEAL_SUFFIX, MAIN, STRESSES};
+
+/// How the report runs.
+#[derive(Debug, Clone)]
+pub struct Settings {
+    /// Seeds per case.
+    pub seeds: usize,
+    /// Only this shard's seeds (no files but the cells: the unsharded run writes them).
+    pub shard: Option<Shard>,
+    /// Redo finished cells.
+    pub force: bool,
+    /// Worker threads.
+    pub jobs: Option<usize>,
+    /// The command line's `--set`s, applied to every cell.
+    pub base: Vec<Override>,
+    /// Only these shipped scenarios (`--scenarios`; the transfer, ideal and stress stages
+    /// keep those of theirs that are among them); `None`: all.
+    pub scenarios: Option<Vec<String>>,
+    /// Only these methods (`--methods`); `None`: all.
+    pub methods: Option<Vec<Method>>,
+}
+
+impl Settings {
+    /// The whole report over `seeds` seeds with the command line's `base`.
+    pub fn new(seeds: usize, base: Vec<Override>) -> Settings {
+        Settings {
+            seeds,
+            shard: None,
+            force: false,
+            jobs: None,
+            base,
+            scenarios: None,
+            methods: None,
+        }
+    }
+}
+
+/// The overrides of seed `seed`: its sensing seed and its standard randomised world.
+fn seeded(seed: usize) -> Vec<Override> {
+    vec![
+        ("sensing.seed".into(), toml::Value::Integer(seed as i64)),
+        (
+            "randomize.preset".into(),
+            toml::Value::String("standard".into()),
+        ),
+    ]
+}
+
+/// The overrides of a stress stage.
+pub fn stress_overrides(stress: &Stress) -> Vec<Override> {
+    stress
+        .sets
+        .iter()
+        .map(|s| scenario::parse_set(s).expect("the stress stages' overrides are TOML"))
+        .collect()
+}
 
 /// The transfer cases of the source scenario `source` whose `[wiping]` table is `w`: each
 /// case's name and the overrides that change the task.
@@ -114,7 +188,7 @@ pub fn shipped_wiping_scenarios() -> Result<Vec<(String, PathBuf)>, SweepError> 
 fn cell(
     index: usize,
     (method, tuned, base): (Method, &[Override], &[Override]),
-    case: &str,
+    (case, seed): (&str, Option<usize>),
     scenario: &str,
     file: &Path,
 ) -> Result<Cell, SweepError> {
@@ -124,49 +198,105 @@ fn cell(
         "wiping.method".into(),
         toml::Value::String(method.to_string()),
     ));
+    if let Some(k) = seed {
+        overrides.extend(seeded(k));
+    }
+    let k = seed.unwrap_or(1);
     Ok(Cell {
         index,
-        id: format!("{method}__{case}"),
+        id: format!("{method}__{case}__s{k}"),
         scenario: scenario.to_string(),
         file: file.to_path_buf(),
         params: vec![
             ("method".into(), method.to_string()),
             ("case".into(), case.to_string()),
+            ("seed".into(), k.to_string()),
         ],
         overrides,
     })
 }
 
+/// The plan of one stage.
+fn plan(name: &str, description: &str, cells: Vec<Cell>) -> Plan {
+    Plan {
+        name: name.into(),
+        description: description.into(),
+        param_columns: vec!["method".into(), "case".into(), "seed".into()],
+        cells,
+        shard_by: Some("seed".into()),
+    }
+}
+
 /// Stage 1: every method (with its tuned configuration from `methods`, then `base`) on
-/// every shipped wiping scenario; with `ideal`, the same under ideal sensing (cases
-/// `NAME_ideal`, stage 3).
+/// every scenario of `scenarios`, seeds `1..=seeds`.
 pub fn scenario_plan(
     scenarios: &[(String, PathBuf)],
     (methods, base): (&[(Method, Vec<Override>)], &[Override]),
-    ideal: bool,
+    seeds: usize,
 ) -> Result<Plan, SweepError> {
     let mut cells = Vec::new();
     for (name, file) in scenarios {
         for (m, first) in methods {
-            let case = if ideal {
-                format!("{name}{IDEAL_SUFFIX}")
-            } else {
-                name.clone()
-            };
-            let mut c = cell(cells.len(), (*m, first, base), &case, name, file)?;
-            if ideal {
-                c.overrides
-                    .push(("sensing.preset".into(), toml::Value::String("ideal".into())));
+            for k in 1..=seeds {
+                let c = cell(cells.len(), (*m, first, base), (name, Some(k)), name, file)?;
+                cells.push(c);
             }
+        }
+    }
+    Ok(plan(
+        "report",
+        "every wiping method on every shipped wiping scenario, over seeds",
+        cells,
+    ))
+}
+
+/// Stage 3: the main cases under ideal sensing in the nominal world (one run each: nothing
+/// in it is random).
+pub fn ideal_plan(
+    scenarios: &[(String, PathBuf)],
+    (methods, base): (&[(Method, Vec<Override>)], &[Override]),
+) -> Result<Plan, SweepError> {
+    let mut cells = Vec::new();
+    for (name, file) in scenarios.iter().filter(|(n, _)| MAIN.contains(&n.as_str())) {
+        for (m, first) in methods {
+            let case = format!("{name}{IDEAL_SUFFIX}");
+            let mut c = cell(cells.len(), (*m, first, base), (&case, None), name, file)?;
+            c.overrides
+                .push(("sensing.preset".into(), toml::Value::String("ideal".into())));
             cells.push(c);
         }
     }
-    Ok(Plan {
-        name: if ideal { "report-ideal" } else { "report" }.into(),
-        description: "every wiping method on every shipped wiping scenario".into(),
-        param_columns: vec!["method".into(), "case".into()],
+    Ok(plan(
+        "report-ideal",
+        "the main cases under ideal sensing, nominal world",
         cells,
-    })
+    ))
+}
+
+/// A stress stage: the main cases over seeds with the stress's overrides.
+pub fn stress_plan(
+    scenarios: &[(String, PathBuf)],
+    (methods, base): (&[(Method, Vec<Override>)], &[Override]),
+    seeds: usize,
+    stress: &Stress,
+) -> Result<Plan, SweepError> {
+    let mut cells = Vec::new();
+    let extra = stress_overrides(stress);
+    for (name, file) in scenarios.iter().filter(|(n, _)| MAIN.contains(&n.as_str())) {
+        for (m, first) in methods {
+            for k in 1..=seeds {
+                let case = format!("{name}{}", stress.suffix);
+                let mut c = cell(cells.len(), (*m, first, base), (&case, Some(k)), name, file)?;
+                c.overrides.extend(extra.iter().cloned());
+                cells.push(c);
+            }
+        }
+    }
+    Ok(plan(
+        &format!("report-stress{}", stress.suffix.replace('_', "-")),
+        stress.what,
+        cells,
+    ))
 }
 
 /// Stage 2: the transfer cases, warm (from stage 1's learned state in `cells_dir`) and
@@ -175,23 +305,30 @@ pub fn transfer_plan(
     sources: &[(String, PathBuf, scenario::WipingConfig)],
     (methods, base): (&[(Method, Vec<Override>)], &[Override]),
     cells_dir: &Path,
+    seeds: usize,
 ) -> Result<Plan, SweepError> {
     let mut cells = Vec::new();
     for (source, file, w) in sources {
         for (case, overrides) in transfer_cases(source, w) {
             for (m, first) in methods {
-                for warm in [true, false] {
+                for (k, warm) in (1..=seeds).flat_map(|k| [(k, true), (k, false)]) {
                     let name = if warm {
                         case.clone()
                     } else {
                         format!("{case}_cold")
                     };
-                    let mut c = cell(cells.len(), (*m, first, base), &name, source, file)?;
+                    let mut c = cell(
+                        cells.len(),
+                        (*m, first, base),
+                        (&name, Some(k)),
+                        source,
+                        file,
+                    )?;
                     c.overrides.extend(overrides.iter().cloned());
                     c.overrides
                         .push(("wiping.executions".into(), toml::Value::Integer(1)));
                     let model = cells_dir
-                        .join(format!("{m}__{source}"))
+                        .join(format!("{m}__{source}__s{k}"))
                         .join("coupling_model.json");
                     if warm && m.learns() {
                         c.overrides.push((
@@ -204,17 +341,12 @@ pub fn transfer_plan(
             }
         }
     }
-    Ok(Plan {
-        name: "report-transfer".into(),
-        description: "transfer cases".into(),
-        param_columns: vec!["method".into(), "case".into()],
-        cells,
-    })
+    Ok(plan("report-transfer", "transfer cases, over seeds", cells))
 }
 
 /// What the report did.
 pub struct Outcome {
-    /// `report.md`.
+    /// `report.md` (empty for a shard).
     pub markdown: String,
     /// Files written.
     pub files: Vec<PathBuf>,
@@ -224,25 +356,22 @@ pub struct Outcome {
     pub wall_s: f64,
 }
 
-/// Runs the report into `out`, with `base` (command-line `--set`s) applied to every cell.
-pub fn run(
-    out: &Path,
-    force: bool,
-    jobs: Option<usize>,
-    base: &[scenario::Override],
-) -> Result<Outcome, SweepError> {
-    let start = Instant::now();
-    let scenarios = shipped_wiping_scenarios()?;
+pub use crate::report_text::StageTime;
+
+/// The transfer sources: name, file and `[wiping]` table.
+fn transfer_sources(
+    scenarios: &[(String, PathBuf)],
+    base: &[Override],
+) -> Result<Vec<(String, PathBuf, scenario::WipingConfig)>, SweepError> {
     let mut sources = Vec::new();
     for name in TRANSFER_SOURCES {
-        let file = scenarios
+        let Some(file) = scenarios
             .iter()
             .find(|(n, _)| n == name)
             .map(|(_, f)| f.clone())
-            .ok_or_else(|| SweepError::Io {
-                path: scenario::project_root().join("scenarios"),
-                message: format!("the transfer source scenario {name} is missing"),
-            })?;
+        else {
+            continue;
+        };
         let w = scenario::load_with_overrides(&file, base)?
             .scenario
             .wiping()
@@ -253,63 +382,148 @@ pub fn run(
             })?;
         sources.push((name.to_string(), file, w));
     }
-    let methods = method_overrides()?;
-    let (out, _lock) =
-        crate::output::folder::claim(out, "report", crate::output::folder::Replace::forced(force))?;
+    Ok(sources)
+}
+
+/// Runs the report into `out` as `settings` say.
+pub fn run(out: &Path, settings: &Settings) -> Result<Outcome, SweepError> {
+    let start = Instant::now();
+    let base = settings.base.as_slice();
+    let seeds = settings.seeds.max(1);
+    let mut scenarios = shipped_wiping_scenarios()?;
+    if let Some(only) = &settings.scenarios {
+        if let Some(unknown) = only
+            .iter()
+            .find(|n| !scenarios.iter().any(|(s, _)| s == *n))
+        {
+            return Err(SweepError::Io {
+                path: scenario::project_root().join("scenarios"),
+                message: format!(
+                    "--scenarios: `{unknown}` is not a shipped wiping scenario (scenarios/wipe_*.toml)"
+                ),
+            });
+        }
+        scenarios.retain(|(n, _)| only.contains(n));
+    }
+    let sources = transfer_sources(&scenarios, base)?;
+    let mut methods = method_overrides()?;
+    if let Some(only) = &settings.methods {
+        methods.retain(|(m, _)| only.contains(m));
+    }
+    let replace = crate::output::folder::Replace::forced(settings.force);
+    let (out, _lock) = match settings.shard {
+        None => crate::output::folder::claim(out, "report", replace)?,
+        Some(s) => crate::output::folder::claim_shard(
+            out,
+            "report",
+            replace,
+            &format!("shard-{}-of-{}", s.index, s.count),
+        )?,
+    };
     let out = out.as_path();
     let mut opts = Options::new(out.join("stage-scenarios"));
     // The report holds its folder; its stages are its own.
     opts.replace = crate::output::folder::Replace::Any;
-    opts.force = force;
-    opts.jobs = jobs;
+    opts.force = settings.force;
+    opts.jobs = settings.jobs;
     opts.progress = true;
-    let first = sweep::run(&scenario_plan(&scenarios, (&methods, base), false)?, &opts)?;
-    let cells_dir = opts.out.join("cells");
-    opts.out = out.join("stage-transfer");
-    let second = sweep::run(
-        &transfer_plan(&sources, (&methods, base), &cells_dir)?,
-        &opts,
+    opts.shard = settings.shard;
+    opts.timeseries = false;
+    let methods = (methods.as_slice(), base);
+    let mut tables = Vec::new();
+    let mut times: Vec<StageTime> = Vec::new();
+    let mut stage = |folder: &str, plan: Plan, opts: &mut Options| -> Result<(), SweepError> {
+        opts.out = out.join(folder);
+        let r = sweep::run(&plan, opts)?;
+        times.push((plan.name.clone(), r.cells, r.ran, r.wall_s));
+        tables.push(r.table);
+        Ok(())
+    };
+    stage(
+        "stage-scenarios",
+        scenario_plan(&scenarios, methods, seeds)?,
+        &mut opts,
     )?;
-    opts.out = out.join("stage-ideal");
-    let third = sweep::run(&scenario_plan(&scenarios, (&methods, base), true)?, &opts)?;
-    let table = joined(&[&first.table, &second.table, &third.table]);
+    let cells_dir = out.join("stage-scenarios").join("cells");
+    stage(
+        "stage-transfer",
+        transfer_plan(&sources, methods, &cells_dir, seeds)?,
+        &mut opts,
+    )?;
+    stage("stage-ideal", ideal_plan(&scenarios, methods)?, &mut opts)?;
+    for stress in &STRESSES {
+        let folder = format!("stage-stress{}", stress.suffix.replace('_', "-"));
+        stage(
+            &folder,
+            stress_plan(&scenarios, methods, seeds, stress)?,
+            &mut opts,
+        )?;
+    }
+    let refs: Vec<&Table> = tables.iter().collect();
+    let table = joined(&refs);
+    let failed = could_not_run(&table);
+    if settings.shard.is_some() {
+        // A shard's cells are in place; the unsharded report writes the files.
+        return Ok(Outcome {
+            markdown: String::new(),
+            files: Vec::new(),
+            failed,
+            wall_s: start.elapsed().as_secs_f64(),
+        });
+    }
     let summary = out.join("summary.csv");
     table.write_atomic(&summary)?;
+    let aggregate = out.join("aggregate.csv");
+    crate::report_text::aggregate(&table).write_atomic(&aggregate)?;
     let tuned = Method::ALL
         .iter()
         .map(|&m| Ok((m, crate::tune::load_tuned(m)?)))
         .collect::<Result<Vec<_>, SweepError>>()?;
-    let markdown = crate::report_text::markdown(&table, &tuned, start.elapsed().as_secs_f64());
+    let run = crate::report_text::RunInfo {
+        wall_s: start.elapsed().as_secs_f64(),
+        seeds,
+        stages: &times,
+    };
+    let markdown = crate::report_text::markdown(&table, &tuned, &run);
     let md = out.join("report.md");
     sweep::table::write_atomic(&md, markdown.as_bytes())?;
     let svg = out.join("converged_rmse.svg");
     crate::report_text::plot(&table, "converged_rmse", &svg)?;
-    // Cells that could not run at all; a run stopped early (`failed`, e.g. on the force
-    // limit) is a result of its method and reported in the tables.
-    let failed = (0..table.rows.len())
-        .filter(|&r| table.status(r) == CellStatus::Error)
-        .map(|r| {
-            let id = format!(
-                "{}__{}",
-                table.get(r, "method").unwrap_or(""),
-                table.get(r, "case").unwrap_or("")
-            );
-            (id, table.get(r, "error").unwrap_or("").to_string())
-        })
-        .collect();
     Ok(Outcome {
         markdown,
-        files: vec![summary, md, svg],
+        files: vec![summary, aggregate, md, svg],
         failed,
         wall_s: start.elapsed().as_secs_f64(),
     })
 }
 
-/// The two stages' summaries as one table: `method`, `case`, `scenario`, then the
+/// Cells that could not run at all (status `error`): id and reason. A run stopped early
+/// (`failed`, e.g. on the force limit) is a result of its method and is in the tables.
+fn could_not_run(table: &Table) -> Vec<(String, String)> {
+    (0..table.rows.len())
+        .filter(|&r| table.status(r) == CellStatus::Error)
+        .map(|r| {
+            let id = format!(
+                "{}__{}__s{}",
+                table.get(r, "method").unwrap_or(""),
+                table.get(r, "case").unwrap_or(""),
+                table.get(r, "seed").unwrap_or("")
+            );
+            (id, table.get(r, "error").unwrap_or("").to_string())
+        })
+        .collect()
+}
+
+/// The stages' summaries as one table: `method`, `case`, `seed`, `scenario`, then the
 /// runner's summary columns and the status.
 fn joined(tables: &[&Table]) -> Table {
-    let skip = ["cell_index", "cell", "method", "case", "scenario"];
-    let mut header: Vec<String> = vec!["method".into(), "case".into(), "scenario".into()];
+    let skip = ["cell_index", "cell", "method", "case", "seed", "scenario"];
+    let mut header: Vec<String> = vec![
+        "method".into(),
+        "case".into(),
+        "seed".into(),
+        "scenario".into(),
+    ];
     header.extend(
         tables[0]
             .header

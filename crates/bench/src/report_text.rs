@@ -1,16 +1,85 @@
-//! The report's text and plot, written from the joined summary table of [`crate::report`].
-//! Every verdict is computed from the numbers in the table.
+//! The report's text, aggregate table and plot, written from the joined summary table of
+//! [`crate::report`] (one row per method, case and seed). Every figure is a mean over seeds
+//! with its 95 % bootstrap interval, and every verdict a paired comparison over seeds
+//! ([`crate::stats`]).
 
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
 use controllers::wiping::Method;
 
+use crate::stats::{self, Estimate, Paired, Verdict};
 use crate::sweep::{CellStatus, SweepError, Table};
 use crate::tune::Tuned;
 
+/// The main cases: the ideal-sensing reference and the stress stages run on these (a
+/// plane, an unknown incline, an unknown surface curved both ways, a translating and a
+/// rotating surface, and the wash-back).
+pub const MAIN: [&str; 6] = [
+    "wipe_flat",
+    "wipe_incline_10deg_unknown",
+    "wipe_dome_unknown",
+    "wipe_translating",
+    "wipe_rotating",
+    "wipe_washback",
+];
+
+/// A stress stage: its case suffix, what it changes, and the overrides that change it
+/// (laid over the standard randomised world).
+pub struct Stress {
+    /// The case suffix (`_physics`).
+    pub suffix: &'static str,
+    /// What it changes, for the report.
+    pub what: &'static str,
+    /// The overrides, as `FIELD=VALUE`.
+    pub sets: &'static [&'static str],
+}
+
+/// The stress stages.
+pub const STRESSES: [Stress; 3] = [
+    Stress {
+        suffix: "_physics",
+        what: "MuJoCo's default frictional impedance (`solreffriction 0.02 1`, ten times stiffer than the shipped `0.2 1`) at 10 kHz physics under the 1 kHz controller, where its figure has converged (0.186 / 0.184 N at 10 / 20 kHz on `wipe_flat`, `cargo xtask convergence`): stick-slip kept",
+        sets: &["scene.physics_hz=10000.0", "scene.solreffriction=[0.02, 1.0]"],
+    },
+    Stress {
+        suffix: "_sensing",
+        what: "the tracker's calibration error at the top of its range (2 mm and 1 degree), an occlusion of 100-300 ms every 5 s on average, and five times the wrist's drift (0.05 N/sqrt(s))",
+        sets: &[
+            "randomize.tracker_bias_mm=[2.0, 2.0]",
+            "randomize.tracker_bias_deg=[1.0, 1.0]",
+            "randomize.tracker_dropout_rate_hz=[0.2, 0.2]",
+            "sensing.wrist.drift_force_n_per_sqrt_s=0.05",
+            "sensing.wrist.drift_torque_nm_per_sqrt_s=0.001",
+        ],
+    },
+    Stress {
+        suffix: "_robot",
+        what: "every link and the tool 10 % heavier than the controller's model, the tool's centre of mass 5 mm off on each axis, the Panda's identified joint friction in full and twice the joint damping",
+        sets: &[
+            "randomize.link_mass_scale=[1.1, 1.1]",
+            "randomize.tool_mass_scale=[1.1, 1.1]",
+            "randomize.tool_com_shift_m=[0.005, 0.005]",
+            "randomize.joint_coulomb_scale=[1.0, 1.0]",
+            "randomize.joint_damping_scale=[2.0, 2.0]",
+        ],
+    },
+];
+
+/// One stage's figures for the report: name, cells, cells run now, wall time (s).
+pub type StageTime = (String, usize, usize, f64);
+
 /// The suffix of the ideal-sensing reference cases (`wipe_flat_ideal`, ...).
 pub const IDEAL_SUFFIX: &str = "_ideal";
+
+/// What a stopped run scores in a paired comparison of a force figure (N): the target
+/// force, as if it had not touched the surface at all (the tuning's penalty).
+pub const PENALTY_N: f64 = crate::tune::PENALTY_N;
+
+/// What a stopped run scores on the path on the surface (mm): more than the pattern's own
+/// size.
+pub const PENALTY_MM: f64 = 100.0;
 
 /// The metrics of the method-by-case table: (column, heading).
 pub const TABLE_METRICS: [(&str, &str); 10] = [
@@ -26,35 +95,130 @@ pub const TABLE_METRICS: [(&str, &str); 10] = [
     ("contact_loss_fraction", "contact loss"),
 ];
 
-/// The row of `method` on `case`.
-fn row(t: &Table, method: &str, case: &str) -> Option<usize> {
-    (0..t.rows.len())
-        .find(|&r| t.get(r, "method") == Some(method) && t.get(r, "case") == Some(case))
+/// The columns of the report's main table, with their interval (the rest are in
+/// `aggregate.csv`).
+const SHOWN: [(&str, &str); 6] = [
+    ("converged_rmse", "converged RMSE (N)"),
+    ("first_period_rmse", "first period (N)"),
+    ("learned_first_period_rmse", "learned first period (N)"),
+    ("learned_touchdown_force_max", "learned touch-down peak (N)"),
+    ("surface_path_rmse_mm", "path on the surface (mm)"),
+    ("contact_loss_fraction", "contact loss"),
+];
+
+/// One run: its seed, how it ended, its row.
+#[derive(Debug, Clone, Copy)]
+struct Run {
+    seed: usize,
+    status: CellStatus,
+    row: usize,
 }
 
-/// How `method` on `case` ended.
-fn status(t: &Table, method: &str, case: &str) -> CellStatus {
-    row(t, method, case).map_or(CellStatus::Missing, |r| t.status(r))
+/// The table's runs by method and case, in seed order.
+pub struct Cells<'a> {
+    t: &'a Table,
+    runs: BTreeMap<(String, String), Vec<Run>>,
+    /// The cases in table order.
+    pub cases: Vec<String>,
+    /// The methods the table holds, in [`Method::ALL`]'s order.
+    pub methods: Vec<Method>,
 }
 
-/// Why `method` on `case` stopped or could not run (empty when it completed).
-fn reason<'a>(t: &'a Table, method: &str, case: &str) -> &'a str {
-    row(t, method, case)
-        .and_then(|r| t.get(r, "error"))
-        .unwrap_or("")
-}
+impl<'a> Cells<'a> {
+    /// Indexes `t`.
+    pub fn new(t: &'a Table) -> Cells<'a> {
+        let mut runs: BTreeMap<(String, String), Vec<Run>> = BTreeMap::new();
+        for r in 0..t.rows.len() {
+            let key = (
+                t.get(r, "method").unwrap_or("").to_string(),
+                t.get(r, "case").unwrap_or("").to_string(),
+            );
+            let seed = t.get(r, "seed").and_then(|v| v.parse().ok()).unwrap_or(1);
+            runs.entry(key).or_default().push(Run {
+                seed,
+                status: t.status(r),
+                row: r,
+            });
+        }
+        for v in runs.values_mut() {
+            v.sort_by_key(|r| r.seed);
+        }
+        let methods = Method::ALL
+            .into_iter()
+            .filter(|m| runs.keys().any(|(name, _)| name == m.name()))
+            .collect();
+        Cells {
+            t,
+            runs,
+            cases: t.distinct("case"),
+            methods,
+        }
+    }
 
-/// A metric of `method` on `case` (NaN when absent or the cell failed).
-fn value(t: &Table, method: &str, case: &str, column: &str) -> f64 {
-    row(t, method, case)
-        .filter(|&r| t.status(r) == CellStatus::Ok)
-        .and_then(|r| t.get(r, column))
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(f64::NAN)
-}
+    fn runs(&self, m: Method, case: &str) -> &[Run] {
+        self.runs
+            .get(&(m.name().to_string(), case.to_string()))
+            .map_or(&[], Vec::as_slice)
+    }
 
-fn cases(t: &Table) -> Vec<String> {
-    t.distinct("case")
+    fn number(&self, run: &Run, column: &str) -> f64 {
+        self.t
+            .get(run.row, column)
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(f64::NAN)
+    }
+
+    /// `column` of the completed runs of `m` on `case`, with its interval.
+    pub fn estimate(&self, m: Method, case: &str, column: &str) -> Option<Estimate> {
+        let x: Vec<f64> = self
+            .runs(m, case)
+            .iter()
+            .filter(|r| r.status == CellStatus::Ok)
+            .map(|r| self.number(r, column))
+            .filter(|v| v.is_finite())
+            .collect();
+        stats::mean_ci(&x)
+    }
+
+    /// The mean of `column` over the completed runs (NaN when none).
+    pub fn mean(&self, m: Method, case: &str, column: &str) -> f64 {
+        self.estimate(m, case, column).map_or(f64::NAN, |e| e.mean)
+    }
+
+    /// `column` per seed, a stopped run scoring `penalty` (a run that could not run at
+    /// all, or a value missing, is left out).
+    fn per_seed(&self, m: Method, case: &str, column: &str, penalty: f64) -> BTreeMap<usize, f64> {
+        self.runs(m, case)
+            .iter()
+            .filter_map(|r| match r.status {
+                CellStatus::Ok => Some((r.seed, self.number(r, column))),
+                CellStatus::Failed => Some((r.seed, penalty)),
+                _ => None,
+            })
+            .filter(|(_, v)| v.is_finite())
+            .collect()
+    }
+
+    /// Runs of `m` on `case`: (completed, stopped, could not run).
+    fn counts(&self, m: Method, case: &str) -> (usize, usize, usize) {
+        let runs = self.runs(m, case);
+        let n = |s: CellStatus| runs.iter().filter(|r| r.status == s).count();
+        (
+            n(CellStatus::Ok),
+            n(CellStatus::Failed),
+            runs.len() - n(CellStatus::Ok) - n(CellStatus::Failed),
+        )
+    }
+
+    /// The first stop reason of `m` on `case` (empty when none stopped).
+    fn reason(&self, m: Method, case: &str) -> String {
+        self.runs(m, case)
+            .iter()
+            .find(|r| r.status != CellStatus::Ok)
+            .and_then(|r| self.t.get(r.row, "error"))
+            .unwrap_or("")
+            .to_string()
+    }
 }
 
 fn fmt(v: f64) -> String {
@@ -65,6 +229,28 @@ fn fmt(v: f64) -> String {
     } else {
         format!("{v:.3}")
     }
+}
+
+/// `mean [lo, hi]`, or `-`.
+fn fmt_ci(e: Option<Estimate>) -> String {
+    match e {
+        None => "-".into(),
+        Some(e) if e.n == 1 => fmt(e.mean),
+        Some(e) => format!("{} [{}, {}]", fmt(e.mean), fmt(e.lo), fmt(e.hi)),
+    }
+}
+
+/// `, k stopped` (and `, j could not run`) for a cell's runs, or nothing.
+fn fmt_stops(c: &Cells<'_>, m: Method, case: &str) -> String {
+    let (_, stopped, error) = c.counts(m, case);
+    let mut s = String::new();
+    if stopped > 0 {
+        let _ = write!(s, " ({stopped} stopped)");
+    }
+    if error > 0 {
+        let _ = write!(s, " ({error} could not run)");
+    }
+    s
 }
 
 const METHOD_NOTES: &str = "\
@@ -81,53 +267,79 @@ Every method runs with its tuned configuration (below): the same budget, search 
 ";
 
 const WINDOWS: &str = "\
-Every force figure is MuJoCo's contact force between the pad and the surface. Windows: *converged RMSE* and *p95 error*: the last three periods of the last execution; *touch-down peak*: the peak contact force in period 0 (approach end, first contact, first oscillation) of the first execution, *learned touch-down peak* the same of the last; *learned settle*: from the last execution's first contact until the error stays within 10 % of the target for 0.5 s; *first period*: period 1 of the first execution (cold); *learned first period*: period 1 of the last execution; *periods to converge*: the first period, counted across executions, that starts three periods under 10 % of the target; *path on the surface*: the tool in the true surface frame against the pattern, counted periods of the last execution; *contact loss*: share of ticks out of contact after the settle time. A cell marked `failed` stopped early (for example on the force limit of 4 times the target); its figures are left out, and it counts against its method in the verdicts. Sensing is the realistic preset the scenarios ship with (wrist sensor, tracker, encoders and fieldbus delay; see the README); the last table repeats the converged RMSE under ideal sensing as a reference.
+Every force figure is MuJoCo's contact force between the pad and the surface. Windows: *converged RMSE* and *p95 error*: the last three periods of the last execution; *touch-down peak*: the peak contact force in period 0 (approach end, first contact, first oscillation) of the first execution, *learned touch-down peak* the same of the last; *learned settle*: from the last execution's first contact until the error stays within 10 % of the target for 0.5 s; *first period*: period 1 of the first execution (cold); *learned first period*: period 1 of the last execution; *periods to converge*: the first period, counted across executions, that starts three periods under 10 % of the target; *path on the surface*: the tool in the true surface frame against the pattern, counted periods of the last execution; *contact loss*: share of ticks out of contact after the settle time.
+
+**Seeds.** Every case runs once per seed; seed K is sensing seed K in the world K drawn from `[randomize] preset = \"standard\"` (the surface's pose, friction 0.3-0.8, the pad's stiffness, the start posture, the simulated arm's masses against the controller's model, the Panda's joint friction, the tracker's calibration error and occlusions, the believed pose of an unknown surface seen once through the tracker, and each execution's phase, frequency and amplitude of a moving surface's motion; see the README). A figure is the mean over the seeds that ran to their end, with its 95 % bootstrap interval in brackets; a cell's stopped runs (for example on the force limit of 4 times the target) are counted beside it and left out of its mean. A claim is judged **paired by seed**: per seed, the margin by which it holds (a stopped run scoring 5 N on a force figure, 100 mm on the path); it **holds** where the 95 % interval of the mean margin lies above zero, **does not hold** where it lies below, and is **not separable** where it contains zero. The share of seeds in which the margin was positive is given beside it. Sensing is the realistic preset the scenarios ship with; the ideal-sensing table is a reference column, not a result.
 ";
+
+/// How the report ran.
+pub struct RunInfo<'a> {
+    /// Its wall time (s).
+    pub wall_s: f64,
+    /// Seeds per case.
+    pub seeds: usize,
+    /// Each stage: name, cells, cells run now, wall time (s).
+    pub stages: &'a [StageTime],
+}
 
 /// The Markdown report; `tuned` holds each method's tuned configuration (none where a
 /// method was not tuned).
-pub fn markdown(t: &Table, tuned: &[(Method, Option<Tuned>)], wall_s: f64) -> String {
+pub fn markdown(t: &Table, tuned: &[(Method, Option<Tuned>)], run: &RunInfo<'_>) -> String {
+    let c = Cells::new(t);
     let mut s = String::new();
     let _ = writeln!(s, "# Methods on the wiping benchmark\n");
     let _ = writeln!(
         s,
-        "Written by `cargo xtask report` (this run: {wall_s:.0} s on this machine, finished cells reused).\n\n{WINDOWS}\n## Methods\n\n{METHOD_NOTES}"
+        "Written by `cargo xtask report` ({} seeds per case; this run: {:.0} s on this machine, finished cells reused).\n",
+        run.seeds, run.wall_s
     );
+    s.push_str(&stage_table(run.stages));
+    let _ = writeln!(s, "\n{WINDOWS}\n## Methods\n\n{METHOD_NOTES}");
     s.push_str(&tuning_table(tuned));
-    let _ = writeln!(s, "## Every method on every case\n");
-    let _ = write!(s, "| case | method |");
-    for (_, h) in TABLE_METRICS {
+    s.push_str(&case_table(&c));
+    s.push_str(&transfer_table(&c));
+    s.push_str(&claims(&c, Method::CcdmpLwpr));
+    s.push_str(&claims(&c, Method::CcdmpLwprDetail));
+    s.push_str(&targets(&c));
+    for stress in &STRESSES {
+        s.push_str(&stress_table(&c, stress));
+    }
+    s.push_str(&ideal_table(&c));
+    s
+}
+
+fn stage_table(stages: &[StageTime]) -> String {
+    let mut s = String::from("| stage | cells | run now | wall time (s) |\n|---|---|---|---|\n");
+    for (name, cells, ran, wall) in stages {
+        let _ = writeln!(s, "| {name} | {cells} | {ran} | {wall:.0} |");
+    }
+    s
+}
+
+fn case_table(c: &Cells<'_>) -> String {
+    let mut s = String::from("\n## Every method on every case\n\nMean [95 % interval] over the seeds; `aggregate.csv` has every metric.\n\n| case | method |");
+    for (_, h) in SHOWN {
         let _ = write!(s, " {h} |");
     }
-    let _ = write!(s, "\n|---|---|");
-    for _ in TABLE_METRICS {
-        let _ = write!(s, "---|");
-    }
-    s.push('\n');
-    for case in cases(t).iter().filter(|c| is_scenario_case(c)) {
-        for m in Method::ALL {
+    let _ = write!(s, " runs |\n|---|---|{}\n", "---|".repeat(SHOWN.len() + 1));
+    for case in c.cases.iter().filter(|x| is_scenario_case(x)) {
+        for &m in &c.methods {
             let _ = write!(s, "| {case} | {m} |");
-            match status(t, m.name(), case) {
-                CellStatus::Ok => {
-                    for (col, _) in TABLE_METRICS {
-                        let _ = write!(s, " {} |", fmt(value(t, m.name(), case, col)));
-                    }
-                }
-                other => {
-                    let _ = write!(s, " {other}: {} |", reason(t, m.name(), case));
-                    for _ in 1..TABLE_METRICS.len() {
-                        s.push_str(" |");
-                    }
-                }
+            for (col, _) in SHOWN {
+                let _ = write!(s, " {} |", fmt_ci(c.estimate(m, case, col)));
             }
-            s.push('\n');
+            let (ok, stopped, error) = c.counts(m, case);
+            let why = if stopped + error > 0 {
+                format!(": {}", c.reason(m, case))
+            } else {
+                String::new()
+            };
+            let _ = writeln!(
+                s,
+                " {ok} ran, {stopped} stopped, {error} could not run{why} |"
+            );
         }
     }
-    s.push_str(&transfer_table(t));
-    s.push_str(&claims(t, Method::CcdmpLwpr));
-    s.push_str(&claims(t, Method::CcdmpLwprDetail));
-    s.push_str(&targets(t));
-    s.push_str(&ideal_table(t));
     s
 }
 
@@ -174,98 +386,179 @@ fn tuning_table(tuned: &[(Method, Option<Tuned>)]) -> String {
     s
 }
 
-/// A shipped scenario's case (not a transfer case, not an ideal-sensing reference).
+/// A shipped scenario's case (not a transfer case, an ideal-sensing reference or a stress).
 fn is_scenario_case(c: &str) -> bool {
-    !c.starts_with("transfer_") && !c.ends_with(IDEAL_SUFFIX)
+    !c.starts_with("transfer_")
+        && !c.ends_with(IDEAL_SUFFIX)
+        && !STRESSES.iter().any(|st| c.ends_with(st.suffix))
 }
 
-/// Converged RMSE per case and method, realistic beside ideal sensing.
-fn ideal_table(t: &Table) -> String {
+/// Converged RMSE per main case and method: realistic (mean over seeds) beside ideal (one
+/// run in the nominal world).
+fn ideal_table(c: &Cells<'_>) -> String {
     let mut s = String::from(
-        "
-## Reference: ideal sensing
-
-Converged RMSE (N) under the realistic sensing of every table above, and under ideal sensing (exact wrist force, surface pose and joint angles, no command delay).
-
-| case |",
+        "\n## Reference: ideal sensing\n\nConverged RMSE (N): the realistic mean over the seeds (randomised worlds) beside one run under ideal sensing (exact wrist force, surface pose and joint angles, no command delay) in the exact, nominal world.\n\n| case |",
     );
-    for m in Method::ALL {
+    for &m in &c.methods {
         let _ = write!(s, " {m} realistic | {m} ideal |");
     }
-    s.push_str(
-        "
-|---|",
-    );
-    s.push_str(&"---|---|".repeat(Method::ALL.len()));
-    s.push('\n');
-    for case in cases(t).iter().filter(|c| is_scenario_case(c)) {
+    let _ = write!(s, "\n|---|{}\n", "---|---|".repeat(c.methods.len()));
+    for case in MAIN {
         let _ = write!(s, "| {case} |");
-        let ideal = format!("{case}{}", IDEAL_SUFFIX);
-        for m in Method::ALL {
-            let shown = |c: &str| match status(t, m.name(), c) {
-                CellStatus::Ok => fmt(value(t, m.name(), c, "converged_rmse")),
-                other => other.to_string(),
-            };
-            let _ = write!(s, " {} | {} |", shown(case), shown(&ideal));
+        let ideal = format!("{case}{IDEAL_SUFFIX}");
+        for &m in &c.methods {
+            let _ = write!(
+                s,
+                " {}{} | {}{} |",
+                fmt(c.mean(m, case, "converged_rmse")),
+                fmt_stops(c, m, case),
+                fmt(c.mean(m, &ideal, "converged_rmse")),
+                fmt_stops(c, m, &ideal)
+            );
         }
         s.push('\n');
     }
     s
 }
 
-/// The transfer cases in the table (warm), in order.
-fn transfer_cases(t: &Table) -> Vec<String> {
-    cases(t)
+/// The mean over `cases` of `column` (stopped: the penalty) per seed, for each method.
+fn score_by_seed(
+    c: &Cells<'_>,
+    m: Method,
+    cases: &[String],
+    column: &str,
+    penalty: f64,
+) -> BTreeMap<usize, f64> {
+    let per: Vec<BTreeMap<usize, f64>> = cases
+        .iter()
+        .map(|case| c.per_seed(m, case, column, penalty))
+        .collect();
+    let seeds: Vec<usize> = per
+        .first()
+        .map(|p| p.keys().copied().collect())
+        .unwrap_or_default();
+    seeds
         .into_iter()
-        .filter(|c| c.starts_with("transfer_") && !c.ends_with("_cold"))
+        .filter(|k| per.iter().all(|p| p.contains_key(k)))
+        .map(|k| (k, per.iter().map(|p| p[&k]).sum::<f64>() / per.len() as f64))
         .collect()
 }
 
-fn transfer_table(t: &Table) -> String {
+/// One stress stage: converged RMSE per main case and method, and the ranking of the
+/// methods by their mean over the main cases, without and with the stress.
+fn stress_table(c: &Cells<'_>, stress: &Stress) -> String {
+    let name = stress.suffix.trim_start_matches('_');
+    let mut s = format!(
+        "\n## Stress: {name}\n\n{}. Converged RMSE (N), mean [95 % interval] over the seeds, the same worlds as the main table.\n\n| case | method | without | with the stress |\n|---|---|---|---|\n",
+        capitalised(stress.what)
+    );
+    for case in MAIN {
+        let stressed = format!("{case}{}", stress.suffix);
+        for &m in &c.methods {
+            let _ = writeln!(
+                s,
+                "| {case} | {m} | {}{} | {}{} |",
+                fmt_ci(c.estimate(m, case, "converged_rmse")),
+                fmt_stops(c, m, case),
+                fmt_ci(c.estimate(m, &stressed, "converged_rmse")),
+                fmt_stops(c, m, &stressed)
+            );
+        }
+    }
+    let rank = |suffix: &str| -> Vec<(Method, f64)> {
+        let cases: Vec<String> = MAIN.iter().map(|x| format!("{x}{suffix}")).collect();
+        let mut v: Vec<(Method, f64)> = c
+            .methods
+            .iter()
+            .map(|&m| {
+                let by = score_by_seed(c, m, &cases, "converged_rmse", PENALTY_N);
+                let mean = if by.is_empty() {
+                    f64::NAN
+                } else {
+                    by.values().sum::<f64>() / by.len() as f64
+                };
+                (m, mean)
+            })
+            .collect();
+        v.sort_by(|a, b| a.1.total_cmp(&b.1));
+        v
+    };
+    let line = |v: &[(Method, f64)]| {
+        v.iter()
+            .map(|(m, x)| format!("`{m}` {}", fmt(*x)))
+            .collect::<Vec<_>>()
+            .join(" < ")
+    };
+    let _ = writeln!(
+        s,
+        "\nRanking by the mean converged RMSE over the main cases (a stopped run scores {PENALTY_N} N):\n\n- without: {}\n- with the stress: {}",
+        line(&rank("")),
+        line(&rank(stress.suffix))
+    );
+    s
+}
+
+fn capitalised(s: &str) -> String {
+    let mut c = s.chars();
+    c.next()
+        .map(|f| f.to_uppercase().collect::<String>() + c.as_str())
+        .unwrap_or_default()
+}
+
+/// The transfer cases in the table (warm), in order.
+fn transfer_cases(c: &Cells<'_>) -> Vec<String> {
+    c.cases
+        .iter()
+        .filter(|x| x.starts_with("transfer_") && !x.ends_with("_cold"))
+        .cloned()
+        .collect()
+}
+
+/// Learned / cold first-period RMSE of `m` on transfer case `case`, per seed (a stopped
+/// run scores the penalty on its side).
+fn transfer_ratio(c: &Cells<'_>, m: Method, case: &str) -> BTreeMap<usize, f64> {
+    let warm = c.per_seed(m, case, "first_period_rmse", PENALTY_N);
+    let cold = c.per_seed(m, &format!("{case}_cold"), "first_period_rmse", PENALTY_N);
+    warm.iter()
+        .filter_map(|(k, w)| cold.get(k).map(|c| (*k, w / c)))
+        .filter(|(_, r)| r.is_finite())
+        .collect()
+}
+
+fn transfer_table(c: &Cells<'_>) -> String {
     let mut s = String::from(
         "\n## Transfer: learned on an unknown surface, run on a changed task\n\n\
-         One execution from the learned state against one cold execution of the same case; \
-         first-period RMSE (N). `transfer_dome_*` learn on `wipe_dome_unknown`, the others on \
+         One execution from the learned state (of the same seed's source run) against one cold execution of the same case; \
+         first-period RMSE (N), mean [95 % interval] over the seeds. `transfer_dome_*` learn on `wipe_dome_unknown`, the others on \
          `wipe_incline_10deg_unknown`. Methods that learn nothing start cold in both.\n\n\
          | case | method | cold first period | learned first period | learned / cold |\n|---|---|---|---|---|\n",
     );
-    for case in transfer_cases(t) {
-        for m in Method::ALL {
-            let cold = value(t, m.name(), &format!("{case}_cold"), "first_period_rmse");
-            let warm = value(t, m.name(), &case, "first_period_rmse");
-            let st = |c: &str| match status(t, m.name(), c) {
-                CellStatus::Ok => String::new(),
-                other => format!(" ({other})"),
-            };
+    for case in transfer_cases(c) {
+        let cold = format!("{case}_cold");
+        for &m in &c.methods {
+            let ratio: Vec<f64> = transfer_ratio(c, m, &case).into_values().collect();
             let _ = writeln!(
                 s,
                 "| {case} | {m} | {}{} | {}{} | {} |",
-                fmt(cold),
-                st(&format!("{case}_cold")),
-                fmt(warm),
-                st(&case),
-                fmt(warm / cold)
+                fmt_ci(c.estimate(m, &cold, "first_period_rmse")),
+                fmt_stops(c, m, &cold),
+                fmt_ci(c.estimate(m, &case, "first_period_rmse")),
+                fmt_stops(c, m, &case),
+                fmt_ci(stats::mean_ci(&ratio))
             );
         }
     }
     s
 }
 
-fn verdict(holds: bool) -> &'static str {
-    if holds {
-        "**holds**"
-    } else {
-        "**does not hold**"
-    }
-}
-
 /// The moving surfaces of claim 1.
-const MOVING: [&str; 5] = [
+const MOVING: [&str; 6] = [
     "wipe_rotating",
     "wipe_translating",
     "wipe_rotating_fast",
     "wipe_translating_fast",
     "wipe_rotating_translating",
+    "wipe_washback",
 ];
 /// The unknown static surfaces of claims 2 and 4 and the targets.
 const UNKNOWN: [&str; 5] = [
@@ -278,126 +571,222 @@ const UNKNOWN: [&str; 5] = [
 /// The methods that do not learn across executions (claim 2's comparators).
 const NOT_LEARNING: [Method; 3] = [Method::Ccdmp, Method::ImpedancePi, Method::WorldDmpForce];
 
+/// Per-seed margins `f(seed)` over the seeds every input has.
+fn margins(parts: &[BTreeMap<usize, f64>], f: impl Fn(&[f64]) -> f64) -> Vec<f64> {
+    let Some(first) = parts.first() else {
+        return Vec::new();
+    };
+    first
+        .keys()
+        .filter(|k| parts.iter().all(|p| p.contains_key(k)))
+        .map(|k| f(&parts.iter().map(|p| p[k]).collect::<Vec<_>>()))
+        .collect()
+}
+
+/// `**verdict**: mean margin M [lo, hi] over n seeds, positive in k of n (x %)`.
+fn fmt_paired(p: Option<Paired>, unit: &str) -> String {
+    match p {
+        None => "**not separable** (no seeds to compare)".into(),
+        Some(p) => format!(
+            "**{}**: mean margin {}{} [{}, {}] over {} seeds, positive in {} of them ({:.0} %)",
+            p.verdict,
+            fmt(p.margin.mean),
+            if unit.is_empty() {
+                String::new()
+            } else {
+                format!(" {unit}")
+            },
+            fmt(p.margin.lo),
+            fmt(p.margin.hi),
+            p.margin.n,
+            (p.share * p.margin.n as f64).round(),
+            100.0 * p.share
+        ),
+    }
+}
+
+fn verdict_of(p: &Option<Paired>) -> Verdict {
+    p.map_or(Verdict::NotSeparable, |p| p.verdict)
+}
+
+fn strings(cases: &[&str]) -> Vec<String> {
+    cases.iter().map(|s| s.to_string()).collect()
+}
+
 /// The paper's claims judged on `subject` (`ccdmp_lwpr`, the paper's method, or its
-/// extension `ccdmp_lwpr_detail`).
-fn claims(t: &Table, subject: Method) -> String {
-    let v = |m: Method, c: &str, col: &str| value(t, m.name(), c, col);
+/// extension `ccdmp_lwpr_detail`), paired by seed.
+fn claims(c: &Cells<'_>, subject: Method) -> String {
     let title = if subject == Method::CcdmpLwpr {
         "The paper's claims, judged on `ccdmp_lwpr` (the paper's method as published)"
     } else {
         "The same claims for `ccdmp_lwpr_detail` (this project's extension)"
     };
-    let mut s = format!(
-        "\n## {title}\n\nEach verdict is computed from one run per cell (sensor seed 1): a margin smaller than the seed-to-seed spread (0.01-0.035 N on the converged RMSE across seeds 1-3) decides it without being a result, so read the margins in the tables.\n\n"
-    );
-    let shown = |m: Method, c: &str, col: &str| match status(t, m.name(), c) {
-        CellStatus::Ok => fmt(v(m, c, col)),
-        other => format!("{other}: {}", reason(t, m.name(), c)),
-    };
-    // (1) Moving surfaces.
-    let _ = writeln!(s, "### 1. CC-DMP keeps force and path on rotating and moving surfaces (against `impedance_pi` and `world_dmp_force`)\n\n| case | method | converged RMSE (N) | path on the surface (mm) |\n|---|---|---|---|");
-    let mut holds = true;
-    for c in MOVING {
+    let mut s = format!("\n## {title}\n\nEach verdict is paired by seed (see the windows above): a margin whose interval contains zero is no result.\n");
+    s.push_str(&claim_moving(c, subject));
+    s.push_str(&claim_first_period(c, subject));
+    s.push_str(&claim_transfer(c, subject));
+    s.push_str(&claim_force_needed(c, subject));
+    s
+}
+
+fn claim_moving(c: &Cells<'_>, subject: Method) -> String {
+    let mut s = String::from("\n### 1. CC-DMP keeps force and path on rotating and moving surfaces (against `impedance_pi` and `world_dmp_force`)\n\n| case | method | converged RMSE (N) | path on the surface (mm) |\n|---|---|---|---|\n");
+    for case in MOVING {
         for m in [subject, Method::ImpedancePi, Method::WorldDmpForce] {
             let _ = writeln!(
                 s,
-                "| {c} | {m} | {} | {} |",
-                shown(m, c, "converged_rmse"),
-                shown(m, c, "surface_path_rmse_mm")
+                "| {case} | {m} | {}{} | {} |",
+                fmt_ci(c.estimate(m, case, "converged_rmse")),
+                fmt_stops(c, m, case),
+                fmt_ci(c.estimate(m, case, "surface_path_rmse_mm"))
             );
         }
-        for other in [Method::ImpedancePi, Method::WorldDmpForce] {
-            let stopped = status(t, other.name(), c) == CellStatus::Failed;
-            holds &= stopped && v(subject, c, "converged_rmse").is_finite()
-                || v(subject, c, "converged_rmse") < v(other, c, "converged_rmse")
-                    && v(subject, c, "surface_path_rmse_mm") < v(other, c, "surface_path_rmse_mm");
+    }
+    let cases = strings(&MOVING);
+    let mut parts = Vec::new();
+    s.push_str("\nMargins (the comparator's mean over the moving surfaces minus `");
+    let _ = writeln!(s, "{subject}`'s, per seed):\n");
+    for other in [Method::ImpedancePi, Method::WorldDmpForce] {
+        for (col, unit, penalty) in [
+            ("converged_rmse", "N", PENALTY_N),
+            ("surface_path_rmse_mm", "mm", PENALTY_MM),
+        ] {
+            let a = score_by_seed(c, subject, &cases, col, penalty);
+            let b = score_by_seed(c, other, &cases, col, penalty);
+            let p = stats::paired(&margins(&[a, b], |v| v[1] - v[0]));
+            parts.push(verdict_of(&p));
+            let _ = writeln!(s, "- `{col}` against `{other}`: {}", fmt_paired(p, unit));
         }
     }
     let _ = writeln!(
         s,
-        "\nVerdict: {} (criterion: both the converged force RMSE and the path on the surface lower for `{subject}` than for each comparator on every moving surface; a comparator's stopped run counts as worse).\n",
-        verdict(holds)
+        "\nVerdict: **{}** (it holds where all four margins hold; a stopped run scores {PENALTY_N} N and {PENALTY_MM} mm).\n",
+        stats::all_of(&parts)
     );
-    // (2) Right force from the first period after learning.
-    let _ = writeln!(s, "### 2. After learning, the same surface is wiped at the right force from the first period (against the best method that does not learn, per case)\n\n| case | `{subject}` learned first period (N) | best not learning: method | its learned first period (N) | `{subject}` learned touch-down peak (N) |\n|---|---|---|---|---|");
-    let mut holds = true;
-    for c in UNKNOWN {
-        let a = v(subject, c, "learned_first_period_rmse");
-        let (best, b) = NOT_LEARNING
+    s
+}
+
+fn claim_first_period(c: &Cells<'_>, subject: Method) -> String {
+    let mut s = format!("\n### 2. After learning, the same surface is wiped at the right force from the first period (against the best method that does not learn, per case)\n\n| case | `{subject}` learned first period (N) | best not learning: method | its learned first period (N) | `{subject}` learned touch-down peak (N) |\n|---|---|---|---|---|\n");
+    let mut a_parts = Vec::new();
+    let mut b_parts = Vec::new();
+    for case in UNKNOWN {
+        // The strongest comparator per case (lowest mean), which only makes the claim harder.
+        let best = NOT_LEARNING
             .iter()
-            .map(|&m| (m, v(m, c, "learned_first_period_rmse")))
+            .copied()
+            .map(|m| (m, c.mean(m, case, "learned_first_period_rmse")))
             .filter(|(_, x)| x.is_finite())
             .min_by(|x, y| x.1.total_cmp(&y.1))
-            .unwrap_or((Method::Ccdmp, f64::NAN));
+            .map_or(Method::Ccdmp, |(m, _)| m);
         let _ = writeln!(
             s,
-            "| {c} | {} | {best} | {} | {} |",
-            fmt(a),
-            fmt(b),
-            fmt(v(subject, c, "learned_touchdown_force_max"))
+            "| {case} | {}{} | {best} | {}{} | {} |",
+            fmt_ci(c.estimate(subject, case, "learned_first_period_rmse")),
+            fmt_stops(c, subject, case),
+            fmt_ci(c.estimate(best, case, "learned_first_period_rmse")),
+            fmt_stops(c, best, case),
+            fmt_ci(c.estimate(subject, case, "learned_touchdown_force_max"))
         );
-        holds &= a <= 0.5 * b;
+        a_parts.push(c.per_seed(subject, case, "learned_first_period_rmse", PENALTY_N));
+        b_parts.push(c.per_seed(best, case, "learned_first_period_rmse", PENALTY_N));
     }
-    let _ = writeln!(s, "\nVerdict: {} (criterion: the learned first period at most half of the best non-learning method's, on every unknown surface).\n", verdict(holds));
-    // (3) Transfer.
-    let _ = writeln!(s, "### 3. A coupling learned over the contact position transfers to a new path, speed and amplitude where a phase-indexed one does not (against `phase_ilc`)\n\n| case | `{subject}` learned / cold | `phase_ilc` learned / cold | better |\n|---|---|---|---|");
-    let mut wins = 0;
-    let mut n = 0;
-    for case in transfer_cases(t) {
-        let ratio = |m: Method| {
-            v(m, &case, "first_period_rmse") / v(m, &format!("{case}_cold"), "first_period_rmse")
-        };
-        let (a, b) = (ratio(subject), ratio(Method::PhaseIlc));
-        let better = if a < b { subject.name() } else { "phase_ilc" };
-        wins += usize::from(a < b);
-        n += 1;
-        let _ = writeln!(s, "| {case} | {} | {} | {better} |", fmt(a), fmt(b));
-    }
+    let n = UNKNOWN.len();
+    let mut all = a_parts;
+    all.extend(b_parts);
+    let p = stats::paired(&margins(&all, |v| {
+        (0..n).map(|i| 0.5 * v[n + i] - v[i]).sum::<f64>() / n as f64
+    }));
     let _ = writeln!(
         s,
-        "\nVerdict: {} (`{subject}` transfers better on {wins} of {n} cases; criterion: on every case).\n",
-        verdict(n > 0 && wins == n)
+        "\nVerdict: {} (margin: half the best non-learning method's learned first period minus `{subject}`'s, averaged over the unknown surfaces, per seed).\n",
+        fmt_paired(p, "N")
     );
-    // (4) Force control alone is not enough on an unknown surface.
-    let _ = writeln!(s, "### 4. The force controller is needed on an unknown surface (against `fixed_offset`)\n\n| case | `{subject}` converged RMSE (N) | `fixed_offset` converged RMSE (N) |\n|---|---|---|");
-    let mut holds = true;
-    for c in UNKNOWN {
-        let (a, b) = (
-            v(subject, c, "converged_rmse"),
-            v(Method::FixedOffset, c, "converged_rmse"),
+    s
+}
+
+fn claim_transfer(c: &Cells<'_>, subject: Method) -> String {
+    let mut s = format!("\n### 3. A coupling learned over the contact position transfers to a new path, speed and amplitude where a phase-indexed one does not (against `phase_ilc`)\n\n| case | `{subject}` learned / cold | `phase_ilc` learned / cold | margin (ratio) |\n|---|---|---|---|\n");
+    let cases = transfer_cases(c);
+    let mut parts = Vec::new();
+    for case in &cases {
+        let a = transfer_ratio(c, subject, case);
+        let b = transfer_ratio(c, Method::PhaseIlc, case);
+        let stat =
+            |m: &BTreeMap<usize, f64>| stats::mean_ci(&m.values().copied().collect::<Vec<_>>());
+        let per = stats::paired(&margins(&[a.clone(), b.clone()], |v| v[1] - v[0]));
+        let _ = writeln!(
+            s,
+            "| {case} | {} | {} | {} |",
+            fmt_ci(stat(&a)),
+            fmt_ci(stat(&b)),
+            per.map_or("-".into(), |p| format!(
+                "{} {}",
+                fmt_ci(Some(p.margin)),
+                p.verdict
+            ))
         );
-        let stopped = status(t, Method::FixedOffset.name(), c) == CellStatus::Failed;
-        let shown = if stopped {
-            format!("stopped: {}", reason(t, Method::FixedOffset.name(), c))
-        } else {
-            fmt(b)
-        };
-        let _ = writeln!(s, "| {c} | {} | {shown} |", fmt(a));
-        holds &= a < b || (stopped && a.is_finite());
+        parts.push(a);
+        parts.push(b);
     }
-    let _ = writeln!(s, "\nVerdict: {} (criterion: `fixed_offset` worse on every unknown surface; a run it had to stop, e.g. on the force limit, counts as worse).", verdict(holds));
+    let p = stats::paired(&margins(&parts, |v| {
+        let k = v.len() / 2;
+        (0..k).map(|i| v[2 * i + 1] - v[2 * i]).sum::<f64>() / k.max(1) as f64
+    }));
+    let _ = writeln!(
+        s,
+        "\nVerdict: {} (margin: `phase_ilc`'s learned / cold ratio minus `{subject}`'s, averaged over the {} transfer cases, per seed).\n",
+        fmt_paired(p, ""),
+        cases.len()
+    );
+    s
+}
+
+fn claim_force_needed(c: &Cells<'_>, subject: Method) -> String {
+    let mut s = format!("\n### 4. The force controller is needed on an unknown surface (against `fixed_offset`)\n\n| case | `{subject}` converged RMSE (N) | `fixed_offset` converged RMSE (N) |\n|---|---|---|\n");
+    for case in UNKNOWN {
+        let _ = writeln!(
+            s,
+            "| {case} | {}{} | {}{} |",
+            fmt_ci(c.estimate(subject, case, "converged_rmse")),
+            fmt_stops(c, subject, case),
+            fmt_ci(c.estimate(Method::FixedOffset, case, "converged_rmse")),
+            fmt_stops(c, Method::FixedOffset, case)
+        );
+    }
+    let cases = strings(&UNKNOWN);
+    let a = score_by_seed(c, subject, &cases, "converged_rmse", PENALTY_N);
+    let b = score_by_seed(c, Method::FixedOffset, &cases, "converged_rmse", PENALTY_N);
+    let p = stats::paired(&margins(&[a, b], |v| v[1] - v[0]));
+    let _ = writeln!(
+        s,
+        "\nVerdict: {} (margin: `fixed_offset`'s converged RMSE minus `{subject}`'s, averaged over the unknown surfaces, per seed; a stopped run scores {PENALTY_N} N).",
+        fmt_paired(p, "N")
+    );
     s
 }
 
 /// The earlier issues' target: the learned first period at most 0.4 of the cold one on
-/// the unknown surfaces, for each method that learns.
-fn targets(t: &Table) -> String {
-    let learners: Vec<Method> = Method::ALL.into_iter().filter(|m| m.learns()).collect();
+/// the unknown surfaces, for each method that learns (mean over seeds of the ratio).
+fn targets(c: &Cells<'_>) -> String {
+    let learners: Vec<Method> = c.methods.iter().copied().filter(|m| m.learns()).collect();
     let mut s = String::from(
-        "\n## Target: the learned first period at most 0.4 of the cold first period\n\nLearned / cold first-period RMSE of each method that learns, on every unknown surface (a target of earlier issues for the best learning method shipped).\n\n| case |",
+        "\n## Target: the learned first period at most 0.4 of the cold first period\n\nLearned / cold first-period RMSE of each method that learns, on every unknown surface, mean [95 % interval] over the seeds (a target of earlier issues for the best learning method shipped; met where the interval's upper end is at most 0.4).\n\n| case |",
     );
     for m in &learners {
         let _ = write!(s, " {m} |");
     }
     let _ = write!(s, "\n|---|{}\n", "---|".repeat(learners.len()));
     let mut met = vec![true; learners.len()];
-    for c in UNKNOWN {
-        let _ = write!(s, "| {c} |");
+    for case in UNKNOWN {
+        let _ = write!(s, "| {case} |");
         for (i, m) in learners.iter().enumerate() {
-            let r = value(t, m.name(), c, "learned_first_period_rmse")
-                / value(t, m.name(), c, "first_period_rmse");
-            met[i] &= r <= 0.4;
-            let _ = write!(s, " {} |", fmt(r));
+            let learned = c.per_seed(*m, case, "learned_first_period_rmse", f64::NAN);
+            let cold = c.per_seed(*m, case, "first_period_rmse", f64::NAN);
+            let r: Vec<f64> = margins(&[learned, cold], |v| v[0] / v[1]);
+            let e = stats::mean_ci(&r);
+            met[i] &= e.is_some_and(|e| e.hi <= 0.4);
+            let _ = write!(s, " {} |", fmt_ci(e));
         }
         s.push('\n');
     }
@@ -409,12 +798,61 @@ fn targets(t: &Table) -> String {
     s
 }
 
+/// One row per method and case: runs, stops, and for every metric of [`TABLE_METRICS`]
+/// the mean and the 95 % interval over the completed seeds.
+pub fn aggregate(t: &Table) -> Table {
+    let c = Cells::new(t);
+    let mut header: Vec<String> = [
+        "method",
+        "case",
+        "runs",
+        "completed",
+        "stopped",
+        "could_not_run",
+    ]
+    .map(String::from)
+    .to_vec();
+    for (col, _) in TABLE_METRICS {
+        for part in ["mean", "ci_lo", "ci_hi"] {
+            header.push(format!("{col}_{part}"));
+        }
+    }
+    let mut rows = Vec::new();
+    for case in &c.cases {
+        for &m in &c.methods {
+            let (ok, stopped, error) = c.counts(m, case);
+            if ok + stopped + error == 0 {
+                continue;
+            }
+            let mut row = vec![
+                m.to_string(),
+                case.clone(),
+                (ok + stopped + error).to_string(),
+                ok.to_string(),
+                stopped.to_string(),
+                error.to_string(),
+            ];
+            for (col, _) in TABLE_METRICS {
+                match c.estimate(m, case, col) {
+                    Some(e) => row.extend([e.mean, e.lo, e.hi].map(|v| v.to_string())),
+                    None => row.extend([(); 3].map(|_| String::new())),
+                }
+            }
+            rows.push(row);
+        }
+    }
+    Table { header, rows }
+}
+
 /// `metric` of every method across the (non-transfer) cases, log scale.
 pub fn plot(t: &Table, metric: &str, file: &Path) -> Result<(), SweepError> {
     use plotters::prelude::*;
-    let names: Vec<String> = cases(t)
-        .into_iter()
+    let cells = Cells::new(t);
+    let names: Vec<String> = cells
+        .cases
+        .iter()
         .filter(|c| is_scenario_case(c))
+        .cloned()
         .collect();
     let err = |e: &dyn std::fmt::Display| SweepError::io(file, e);
     let tmp = file.with_extension("svg.tmp");
@@ -423,7 +861,10 @@ pub fn plot(t: &Table, metric: &str, file: &Path) -> Result<(), SweepError> {
         root.fill(&WHITE).map_err(|e| err(&e))?;
         let n = names.len().max(1);
         let mut chart = ChartBuilder::on(&root)
-            .caption(format!("{metric} by case and method"), ("sans-serif", 20))
+            .caption(
+                format!("{metric} by case and method (mean over seeds)"),
+                ("sans-serif", 20),
+            )
             .margin(15)
             .x_label_area_size(120)
             .y_label_area_size(70)
@@ -448,12 +889,12 @@ pub fn plot(t: &Table, metric: &str, file: &Path) -> Result<(), SweepError> {
             .y_desc(format!("{metric} (N)"))
             .draw()
             .map_err(|e| err(&e))?;
-        for (k, m) in Method::ALL.iter().enumerate() {
+        for (k, m) in cells.methods.iter().enumerate() {
             let color = Palette99::pick(k).to_rgba();
             let pts: Vec<(f64, f64)> = names
                 .iter()
                 .enumerate()
-                .map(|(i, c)| (i as f64, value(t, m.name(), c, metric)))
+                .map(|(i, c)| (i as f64, cells.mean(*m, c, metric)))
                 .filter(|(_, y)| y.is_finite() && *y > 0.0)
                 .collect();
             chart
@@ -477,12 +918,14 @@ pub fn plot(t: &Table, metric: &str, file: &Path) -> Result<(), SweepError> {
 mod tests {
     use super::*;
 
-    /// A joined table with `converged_rmse` and `learned_first_period_rmse` per method on
-    /// the unknown surfaces.
-    fn table(lwpr_learned: f64, fixed_status: &str) -> Table {
+    /// A joined table over 6 seeds: `converged_rmse` and `learned_first_period_rmse` per
+    /// method on the unknown surfaces; the LWPR methods' learned first period is
+    /// `lwpr_learned` plus a seed-dependent wiggle of `spread`.
+    fn table(lwpr_learned: f64, spread: f64, fixed_status: &str) -> Table {
         let header = [
             "method",
             "case",
+            "seed",
             "status",
             "error",
             "converged_rmse",
@@ -491,23 +934,29 @@ mod tests {
         let mut rows = Vec::new();
         for case in UNKNOWN {
             for m in Method::ALL {
-                let (status, learned) = match m {
-                    Method::CcdmpLwpr | Method::CcdmpLwprDetail => ("ok", lwpr_learned),
-                    Method::FixedOffset => (fixed_status, 2.0),
-                    _ => ("ok", 1.0),
-                };
-                rows.push(
-                    [
-                        m.name(),
-                        case,
-                        status,
-                        "force limit",
-                        "0.3",
-                        &learned.to_string(),
-                    ]
-                    .map(String::from)
-                    .to_vec(),
-                );
+                for k in 1..=6 {
+                    let wiggle = if k % 2 == 0 { spread } else { -spread };
+                    let (status, learned) = match m {
+                        Method::CcdmpLwpr | Method::CcdmpLwprDetail => {
+                            ("ok", lwpr_learned + wiggle)
+                        }
+                        Method::FixedOffset => (fixed_status, 2.0),
+                        _ => ("ok", 1.0),
+                    };
+                    rows.push(
+                        [
+                            m.name(),
+                            case,
+                            &k.to_string(),
+                            status,
+                            "force limit",
+                            "0.3",
+                            &learned.to_string(),
+                        ]
+                        .map(String::from)
+                        .to_vec(),
+                    );
+                }
             }
         }
         Table {
@@ -516,29 +965,66 @@ mod tests {
         }
     }
 
-    fn verdict_of(md: &str, claim: &str) -> bool {
+    fn verdict_of(md: &str, claim: &str) -> String {
         let section = &md[md.find(claim).expect("the claim is in the report")..];
         let line = section.lines().find(|l| l.starts_with("Verdict")).unwrap();
-        line.contains("**holds**")
+        let start = line.find("**").unwrap() + 2;
+        let end = start + line[start..].find("**").unwrap();
+        line[start..end].to_string()
+    }
+
+    fn md(t: &Table) -> String {
+        markdown(
+            t,
+            &[],
+            &RunInfo {
+                wall_s: 0.0,
+                seeds: 6,
+                stages: &[],
+            },
+        )
     }
 
     #[test]
-    fn verdicts_follow_the_numbers() {
-        // Learned first period 0.2 against the best non-learning method's 1.0: claim 2
-        // holds.
-        let md = markdown(&table(0.2, "ok"), &[], 0.0);
-        assert!(verdict_of(&md, "### 2."), "{md}");
-        // 0.6 against 1.0 is not "at most half": it does not.
-        let md = markdown(&table(0.6, "ok"), &[], 0.0);
-        assert!(!verdict_of(&md, "### 2."), "{md}");
-        // Claim 4: equal converged RMSE (0.3 both) does not hold; a fixed_offset that was
-        // stopped by the force limit counts as worse, and its reason is shown.
-        assert!(!verdict_of(
-            &markdown(&table(0.2, "ok"), &[], 0.0),
-            "### 4."
-        ));
-        let md = markdown(&table(0.2, "failed"), &[], 0.0);
-        assert!(verdict_of(&md, "### 4."), "{md}");
-        assert!(md.contains("stopped: force limit"), "{md}");
+    fn verdicts_follow_the_paired_intervals() {
+        // Learned first period 0.2 against the best non-learning method's 1.0 on every
+        // seed: half of it is 0.5, a margin of 0.3 on every seed: claim 2 holds.
+        assert_eq!(verdict_of(&md(&table(0.2, 0.0, "ok")), "### 2."), "holds");
+        // 0.7 against 1.0: the margin is -0.2 on every seed: it does not hold.
+        assert_eq!(
+            verdict_of(&md(&table(0.7, 0.0, "ok")), "### 2."),
+            "does not hold"
+        );
+        // 0.5 +- 0.3 by seed: the mean margin is 0 and its interval spans it.
+        assert_eq!(
+            verdict_of(&md(&table(0.5, 0.3, "ok")), "### 2."),
+            "not separable"
+        );
+        // Claim 4: equal converged RMSE (0.3 both) on every seed: the margin is exactly
+        // zero, an interval of zero width at zero, which separates nothing.
+        assert_eq!(
+            verdict_of(&md(&table(0.2, 0.0, "ok")), "### 4."),
+            "not separable"
+        );
+        // A fixed_offset stopped on every seed scores the penalty: it holds, and the
+        // stops are counted in the table.
+        let text = md(&table(0.2, 0.0, "failed"));
+        assert_eq!(verdict_of(&text, "### 4."), "holds");
+        assert!(text.contains("(6 stopped)"), "{text}");
+    }
+
+    #[test]
+    fn the_aggregate_has_one_row_per_method_and_case_with_its_interval() {
+        let t = table(0.2, 0.1, "ok");
+        let a = aggregate(&t);
+        assert_eq!(a.rows.len(), UNKNOWN.len() * Method::ALL.len());
+        let r = (0..a.rows.len())
+            .find(|&r| a.get(r, "method") == Some("ccdmp_lwpr"))
+            .unwrap();
+        let get = |c: &str| a.get(r, c).unwrap().parse::<f64>().unwrap();
+        assert_eq!(get("runs"), 6.0);
+        assert!((get("learned_first_period_rmse_mean") - 0.2).abs() < 1e-12);
+        assert!(get("learned_first_period_rmse_ci_lo") < 0.2);
+        assert!(get("learned_first_period_rmse_ci_hi") > 0.2);
     }
 }

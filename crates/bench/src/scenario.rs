@@ -484,6 +484,26 @@ pub fn load_with_overrides(file: &Path, overrides: &[Override]) -> Result<Loaded
     resolved(file, scenario)
 }
 
+/// Writes the drawn surface, motion, friction and tracker of `w` into `sc`.
+fn apply_world(w: &crate::randomize::World, sc: &mut Scenario) {
+    let s = &mut sc.surface;
+    s.tilt_deg += w.tilt_offset_deg;
+    s.shift_m += w.shift_offset_m;
+    let (amplitude, frequency) = w.motion_scale;
+    s.tilt_amplitude_deg *= amplitude;
+    s.shift_amplitude_m *= amplitude;
+    s.tilt_frequency_hz *= frequency;
+    s.shift_frequency_hz *= frequency;
+    if let Some(mu) = w.friction {
+        sc.scene.friction = Some(mu);
+    }
+    let p = &mut sc.sensing.perception;
+    let (bias_mm, bias_deg, dropouts) = w.tracker;
+    p.bias_mm = bias_mm.unwrap_or(p.bias_mm);
+    p.bias_deg = bias_deg.unwrap_or(p.bias_deg);
+    p.dropout_rate_hz = dropouts.unwrap_or(p.dropout_rate_hz);
+}
+
 /// Resolves the paths of a parsed scenario relative to its file, and draws its world.
 fn resolved(file: &Path, mut scenario: Scenario) -> Result<LoadedScenario, Error> {
     let world = scenario.randomize.is_active().then(|| {
@@ -491,7 +511,7 @@ fn resolved(file: &Path, mut scenario: Scenario) -> Result<LoadedScenario, Error
         crate::randomize::draw(&scenario.randomize, seed)
     });
     if let Some(w) = &world {
-        w.apply(&mut scenario);
+        apply_world(w, &mut scenario);
     }
     let dir = file.parent().unwrap_or(Path::new("."));
     let model = match &scenario.scene.model {

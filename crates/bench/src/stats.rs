@@ -84,10 +84,13 @@ pub struct Paired {
     pub verdict: Verdict,
 }
 
-/// The paired comparison of per-seed margins (`None` when there are none).
+/// The paired comparison of per-seed margins (`None` when there are none). One seed
+/// separates nothing: it says nothing of the spread.
 pub fn paired(margins: &[f64]) -> Option<Paired> {
     let margin = mean_ci(margins)?;
-    let verdict = if margin.lo > 0.0 {
+    let verdict = if margins.len() < 2 {
+        Verdict::NotSeparable
+    } else if margin.lo > 0.0 {
         Verdict::Holds
     } else if margin.hi < 0.0 {
         Verdict::DoesNotHold
@@ -168,6 +171,7 @@ mod tests {
         let fails = paired(&[-0.1, -0.12, -0.09, -0.11, -0.1]).unwrap();
         assert_eq!(fails.verdict, Verdict::DoesNotHold);
         assert_eq!(fails.share, 0.0);
+        assert_eq!(paired(&[0.1]).unwrap().verdict, Verdict::NotSeparable);
         let mixed = paired(&[0.2, -0.2, 0.1, -0.1, 0.05, -0.05]).unwrap();
         assert_eq!(mixed.verdict, Verdict::NotSeparable);
         assert_eq!(mixed.share, 0.5);

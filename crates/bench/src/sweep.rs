@@ -116,9 +116,23 @@ pub struct Plan {
     pub param_columns: Vec<String>,
     /// The cells, in order.
     pub cells: Vec<Cell>,
+    /// The parameter column whose whole-number value assigns a cell to a shard (the
+    /// report's `seed`: a shard then holds every stage of its seeds, so a stage that starts
+    /// from another's cells finds them in its own shard); `None`: the cell's index.
+    pub shard_by: Option<String>,
 }
 
 impl Plan {
+    /// The number that assigns `cell` to a shard: its `shard_by` parameter when that is a
+    /// whole number, else its index.
+    pub fn shard_key(&self, cell: &Cell) -> usize {
+        self.shard_by
+            .as_ref()
+            .and_then(|col| cell.params.iter().find(|(c, _)| c == col))
+            .and_then(|(_, v)| v.parse().ok())
+            .unwrap_or(cell.index)
+    }
+
     /// Applies `base` to every cell before the cell's own overrides (so the spec's fixed
     /// overrides and a cell's varied values win over a command-line `--set` of the same
     /// field).
@@ -193,6 +207,9 @@ pub struct Options {
     pub progress: bool,
     /// Which existing `out` may be written into (`--force`: one this project did not write).
     pub replace: Replace,
+    /// Whether each cell writes its `timeseries.csv` (default on; the report's cells do
+    /// not: 10 seeds of every cell would fill tens of gigabytes).
+    pub timeseries: bool,
 }
 
 impl Options {
@@ -205,6 +222,7 @@ impl Options {
             jobs: None,
             progress: false,
             replace: Replace::IfMarked,
+            timeseries: true,
         }
     }
 }
@@ -262,7 +280,7 @@ enum Outcome {
     Error(String),
 }
 
-fn run_cell(cell: &Cell, cells_dir: &Path) -> Outcome {
+fn run_cell(cell: &Cell, cells_dir: &Path, timeseries: bool) -> Outcome {
     let work = || -> Result<(), SweepError> {
         let mut ls = scenario::load_with_overrides(&cell.file, &cell.overrides)?;
         ls.name = cell.scenario.clone();
@@ -273,6 +291,7 @@ fn run_cell(cell: &Cell, cells_dir: &Path) -> Outcome {
             path: Some(&dir),
             replace: crate::output::folder::Replace::Any,
             writers: crate::output::Writers::CallerHoldsParent,
+            timeseries,
         };
         crate::run_loaded_and_write_to(&ls, &dest, None)?;
         // Recorded after the results are in place: an interruption in between only means
@@ -416,7 +435,7 @@ pub fn run(plan: &Plan, opts: &Options) -> Result<Report, SweepError> {
     let cells: Vec<&Cell> = plan
         .cells
         .iter()
-        .filter(|c| opts.shard.is_none_or(|s| s.contains(c.index)))
+        .filter(|c| opts.shard.is_none_or(|s| s.contains(plan.shard_key(c))))
         .collect();
     // One writer per folder: held until the summary is written.
     // Shards share the folder (each writes its own cells and summary file).
@@ -473,7 +492,7 @@ pub fn run(plan: &Plan, opts: &Options) -> Result<Report, SweepError> {
     let outcomes: Vec<(String, Outcome)> = pool.install(|| {
         todo.par_iter()
             .map(|c| {
-                let o = run_cell(c, &cells_dir);
+                let o = run_cell(c, &cells_dir, opts.timeseries);
                 let failed = match &o {
                     Outcome::Error(_) => true,
                     Outcome::Done => summary_failure(&cells_dir, &c.id).is_some(),

@@ -328,6 +328,7 @@ fn round_plan(
         description: format!("tuning of {method}, round {round}"),
         param_columns,
         cells,
+        shard_by: None,
     }
 }
 

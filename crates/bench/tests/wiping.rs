@@ -108,25 +108,79 @@ fn friction_and_stiff_tool_scenarios_hold_the_force() {
 
 /// Rotating and translating surfaces: converged RMSE <= 0.5 N, path <= 3 mm; the fast and
 /// combined motions (+-30 degrees at 0.5 Hz, +-3 cm at 0.5 Hz, both at once): converged
-/// RMSE <= 0.8 N (issue 10's bounds). Their path error is reported, not bounded: at 0.5 Hz
-/// the virtual leader's lag behind the tracker shows in it (6-7 mm).
+/// RMSE <= 0.8 N (issue 10's bounds). A translation along the normal leaves the path on the
+/// surface alone, so the fast one is held to the same 3 mm; the rotating ones' path is held
+/// to what following the surface is for: at most half the path of the ablation that wipes
+/// the same motion in the frame the surface had at the start (`world_dmp_lwpr`, the leader
+/// frame frozen), on the same seed, or that ablation could not finish; the virtual
+/// leader's lag behind the tracker still shows in it at 0.5 Hz (6-7 mm).
 #[test]
 fn moving_surfaces_are_followed() {
     for (name, force, path) in [
-        ("wipe_rotating", 0.5, 3.0),
-        ("wipe_translating", 0.5, 3.0),
-        ("wipe_rotating_fast", 0.8, f64::INFINITY),
-        ("wipe_translating_fast", 0.8, f64::INFINITY),
-        ("wipe_rotating_translating", 0.8, f64::INFINITY),
+        ("wipe_rotating", 0.5, Some(3.0)),
+        ("wipe_translating", 0.5, Some(3.0)),
+        ("wipe_rotating_fast", 0.8, None),
+        ("wipe_translating_fast", 0.8, Some(3.0)),
+        ("wipe_rotating_translating", 0.8, None),
     ] {
         let s = run(name, &[set("wiping.executions", 2)]).summary;
+        // The frozen frame may not even finish (the force limit stops it on the fast
+        // rotation): then following the surface is what let the paper's method finish.
+        let frozen = path.is_none().then(|| {
+            let ls = scenario::load_with_overrides(
+                &file(name),
+                &[
+                    set("wiping.executions", 2),
+                    set("wiping.method", "world_dmp_lwpr"),
+                ],
+            )
+            .unwrap();
+            bench::runner::run(&ls, None).unwrap().summary
+        });
         println!(
-            "{name}: converged {:.3} N, path {:.2} mm",
-            s.converged_rmse, s.path_rmse_mm
+            "{name}: converged {:.3} N, path {:.2} mm (frozen frame: {:?} mm)",
+            s.converged_rmse,
+            s.path_rmse_mm,
+            frozen
+                .as_ref()
+                .map(|f| (f.path_rmse_mm, f.stopped_reason.clone()))
         );
         assert!(s.converged_rmse <= force, "{name}: {s:?}");
-        assert!(s.path_rmse_mm <= path, "{name}: {s:?}");
+        match (path, &frozen) {
+            (Some(p), _) => assert!(s.path_rmse_mm <= p, "{name}: {s:?}"),
+            (None, Some(f)) => assert!(
+                !f.stopped_reason.is_empty() || s.path_rmse_mm <= 0.5 * f.path_rmse_mm,
+                "{name}: path {:.2} mm against the frozen frame's {:.2} mm",
+                s.path_rmse_mm,
+                f.path_rmse_mm
+            ),
+            (None, None) => unreachable!(),
+        }
         assert!(s.contact_loss_fraction <= 0.01, "{name}: {s:?}");
+    }
+}
+
+/// Which height of the surface the learned coupling is compared with.
+#[derive(Debug, Clone, Copy)]
+enum Height {
+    /// The true contact point's height above the leader frame's plane.
+    Contact,
+    /// A cylinder of this radius (m) with its axis along the surface frame's y and its apex
+    /// at the origin, under the tool-centre point.
+    Cylinder(f64),
+    /// A sphere of this radius (m) with its apex at the origin, under the tool-centre point.
+    Sphere(f64),
+}
+
+impl Height {
+    fn at(self, r: &TickRecord) -> f64 {
+        match self {
+            Height::Contact => r.surface_height,
+            Height::Cylinder(radius) => (radius * radius - r.tool_x * r.tool_x).sqrt() - radius,
+            Height::Sphere(radius) => {
+                (radius * radius - r.tool_x * r.tool_x - r.tool_y * r.tool_y).sqrt() - radius
+            }
+        }
     }
 }
 
@@ -140,27 +194,52 @@ fn moving_surfaces_are_followed() {
 /// library's configuration) and this project's extension (`ccdmp_lwpr_detail`) are held to
 /// issues 9 and 10's target of 0.4 on every unknown surface, at the shipped defaults
 /// (measured: the paper's 0.08, 0.15, 0.23, 0.28 and 0.37; the extension's 0.08, 0.05,
-/// 0.31, 0.23 and 0.26; the dome is the paper's method's closest call). The bump's bounds
-/// on the touch-down peak and on the correlation are the measured figures with a margin
-/// (peaks 5.9-6.1 N; the correlation about -0.85): under the honest normal force (each contact along
-/// the surface's own normal, issue 10) the pad's rim on the hill's 25-degree flank presses
-/// harder than the wrist sees along the pad's axis, and the hill (sigma 2.5 cm) is narrower
-/// than the pad (3 cm radius). The curved surfaces' coupling is not compared with the
-/// contact's height: the pad tilts only about half the slope (7 of 14 degrees at 5 cm from
-/// the cylinder's apex), so it touches nearer the apex than the tool-centre point and the
-/// contact's height varies by 1-2 mm while the coupling follows the tool's position; their
-/// learned touch-down peaks are 5.5-6.3 N (the paper's method's 6.3 N on the cylinder).
+/// 0.31, 0.23 and 0.26; the dome is the paper's method's closest call). The touch-down peak
+/// of the last execution is held to 1.2 times the target on the inclines and the dome
+/// (issue 9's bound). On the bump and the cylinder it is reported, not bounded: there the
+/// pad's rim on a flank presses harder than the wrist sees along the pad's axis (the honest
+/// normal force of issue 10), and the learned execution touches down harder than the cold
+/// one (the cylinder: 5.1 N cold, 6.3 N learned), so no bound follows from the physics that
+/// the figures meet; the earlier bounds were the measured figures with a margin. The
+/// coupling is compared with the height the surface has where it is learned: on the
+/// inclines and the bump the contact's height (`corr < -0.9` on a plane, where the height
+/// is linear in the position; `< -0.5` on the bump, the height explaining more than a
+/// quarter of the coupling's variance, because the hill, sigma 2.5 cm, is narrower than
+/// the pad, 3 cm radius); on the cylinder and the dome the closed-form height under the
+/// tool-centre point (`sqrt(R^2 - r^2) - R`, R 0.2 and 0.3 m), because there the pad tilts
+/// only about half the slope and touches nearer the apex, so the contact's height varies by
+/// 1-2 mm while the coupling follows the tool's position (`< -0.5`, as on the bump).
 #[test]
 fn unknown_surfaces_are_learned_and_the_coupling_follows_the_height() {
     for (method, (name, ratio_bound, peak, corr_bound)) in ["ccdmp_lwpr", "ccdmp_lwpr_detail"]
         .into_iter()
         .flat_map(|m| {
             [
-                ("wipe_incline_10deg_unknown", 0.4, 1.2, -0.9),
-                ("wipe_incline_20deg_unknown", 0.4, 1.2, -0.9),
-                ("wipe_bump_unknown", 0.4, 1.35, -0.8),
-                ("wipe_cylinder_unknown", 0.4, 1.35, f64::INFINITY),
-                ("wipe_dome_unknown", 0.4, 1.2, f64::INFINITY),
+                (
+                    "wipe_incline_10deg_unknown",
+                    0.4,
+                    Some(1.2),
+                    (Height::Contact, -0.9),
+                ),
+                (
+                    "wipe_incline_20deg_unknown",
+                    0.4,
+                    Some(1.2),
+                    (Height::Contact, -0.9),
+                ),
+                ("wipe_bump_unknown", 0.4, None, (Height::Contact, -0.5)),
+                (
+                    "wipe_cylinder_unknown",
+                    0.4,
+                    None,
+                    (Height::Cylinder(0.2), -0.5),
+                ),
+                (
+                    "wipe_dome_unknown",
+                    0.4,
+                    Some(1.2),
+                    (Height::Sphere(0.3), -0.5),
+                ),
             ]
             .map(|case| (m, case))
         })
@@ -184,7 +263,8 @@ fn unknown_surfaces_are_learned_and_the_coupling_follows_the_height() {
             .filter(|r| r.execution == last && r.period > 0)
             .filter(|r| r.surface_height.is_finite() && r.coupling_predicted.is_finite())
             .collect();
-        let h: Vec<f64> = ticks.iter().map(|r| r.surface_height).collect();
+        let (height, corr_bound) = corr_bound;
+        let h: Vec<f64> = ticks.iter().map(|r| height.at(r)).collect();
         let c: Vec<f64> = ticks.iter().map(|r| r.coupling_predicted).collect();
         let corr = correlation(&h, &c);
         println!(
@@ -204,11 +284,13 @@ fn unknown_surfaces_are_learned_and_the_coupling_follows_the_height() {
             ratio <= ratio_bound,
             "{method} on {name}: learned first period {ratio:.2} of the cold one"
         );
-        assert!(
-            s.learned_touchdown_force_max <= peak * s.force_target,
-            "{method} on {name}: last touch-down peak {:.2} N",
-            s.learned_touchdown_force_max
-        );
+        if let Some(p) = peak {
+            assert!(
+                s.learned_touchdown_force_max <= p * s.force_target,
+                "{method} on {name}: last touch-down peak {:.2} N",
+                s.learned_touchdown_force_max
+            );
+        }
         // Strongly negative: the coupling is a pressing depth, the height takes it away.
         assert!(
             corr < corr_bound,

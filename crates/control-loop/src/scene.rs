@@ -366,8 +366,8 @@ fn apply_overrides(
         }
         if let Some(d) = o.rig_pivot_offset_m {
             let pos = &mut model.body_pos_mut()[mount];
-            for k in 0..3 {
-                pos[k] += d[k];
+            for (p, dk) in pos.iter_mut().zip(d) {
+                *p += dk;
             }
         }
     }
@@ -408,8 +408,8 @@ fn apply_mismatch(model: &mut MjModel, ids: &SceneIds, m: &ModelMismatch) {
         }
     }
     let ipos = &mut model.body_ipos_mut()[ids.tool_body];
-    for k in 0..3 {
-        ipos[k] += m.tool_com_shift_m[k];
+    for (p, d) in ipos.iter_mut().zip(m.tool_com_shift_m) {
+        *p += d;
     }
 }
 

@@ -808,4 +808,96 @@ mod tests {
         c.wrist.noise_force_n = -1.0;
         assert!(c.validate().unwrap_err().contains("wrist.noise_force_n"));
     }
+
+    #[test]
+    fn the_tracker_calibration_error_moves_every_pose_by_its_size() {
+        let mut cfg = SensingConfig::ideal();
+        cfg.perception.bias_mm = 2.0;
+        cfg.perception.bias_deg = 1.0;
+        let mut s = Sensors::new(cfg, 0.001);
+        let mut o = obs_at(0.0, 0.0);
+        s.start_execution(&o);
+        for k in 1..20 {
+            o = obs_at(k as f64 * 0.001, 0.0);
+            let truth = Isometry3::translation(0.5, 0.1 * k as f64, 0.4);
+            o.surface = SurfaceEstimate::at_rest(truth, o.time);
+            s.measure(&mut o);
+            let seen = o.surface.pose;
+            // The same rigid error for every pose: 1 degree, and 2 mm at the origin.
+            let error = seen * truth.inverse();
+            assert_relative_eq!(error.rotation.angle().to_degrees(), 1.0, epsilon = 1e-9);
+            let at_origin = seen.translation.vector - error.rotation * truth.translation.vector;
+            assert_relative_eq!(at_origin.norm() * 1e3, 2.0, epsilon = 1e-9);
+        }
+        // One look: the same error, no noise in the ideal preset.
+        let truth = Isometry3::translation(0.55, 0.0, 0.55);
+        let glance = s.glance(&truth);
+        let error = glance * truth.inverse();
+        assert_relative_eq!(error.rotation.angle().to_degrees(), 1.0, epsilon = 1e-9);
+    }
+
+    #[test]
+    fn occlusions_hold_the_last_pose_for_their_drawn_length() {
+        let mut cfg = SensingConfig::ideal();
+        cfg.perception.rate_hz = 100.0;
+        cfg.perception.dropout_rate_hz = 2.0;
+        let dt = 0.001;
+        let mut s = Sensors::new(cfg, dt);
+        s.start_execution(&obs_at(0.0, 0.0));
+        let mut stamps = Vec::new();
+        let ticks = 200_000; // 200 s
+        for k in 1..=ticks {
+            let mut o = obs_at(k as f64 * dt, 0.0);
+            o.surface = SurfaceEstimate::at_rest(Isometry3::identity(), o.time);
+            s.measure(&mut o);
+            stamps.push(o.surface.stamp);
+        }
+        // Gaps between new samples: 10 ms normally; an occlusion lasts 100-300 ms, and the
+        // first sample due after it arrives within one period (10 ms) of its end, unless it
+        // starts the next occlusion at once (probability 2 Hz x 10 ms = 2 %).
+        let mut gaps = Vec::new();
+        for w in stamps.windows(2) {
+            if w[1] != w[0] {
+                gaps.push(w[1] - w[0]);
+            }
+        }
+        let long: Vec<f64> = gaps.iter().copied().filter(|&g| g > 0.0105).collect();
+        assert!(long.iter().all(|&g| g >= 0.1), "{long:?}");
+        let doubled = long.iter().filter(|&&g| g > 0.3105).count();
+        assert!(
+            doubled * 100 <= 5 * long.len(),
+            "{doubled} of {}",
+            long.len()
+        );
+        // 2 occlusions a second, tried at each of the samples outside one: in 200 s about
+        // 400 x (the time not occluded) start; with a mean length of 0.2 s, 1/(1 + 2 x 0.2)
+        // of the time is free, so about 286 (binomial sd about 17).
+        assert!(
+            (230..=340).contains(&long.len()),
+            "{} occlusions",
+            long.len()
+        );
+    }
+
+    #[test]
+    fn the_event_draws_leave_the_noise_stream_alone() {
+        // The calibration and the occlusions draw from a stream of their own: the wrist's
+        // noise is the same draw for draw with them on.
+        let run = |cfg: SensingConfig| {
+            let mut s = Sensors::new(cfg, 0.001);
+            s.start_execution(&obs_at(0.0, 0.0));
+            (1..200)
+                .map(|k| {
+                    let mut o = obs_at(k as f64 * 0.001, 1.0);
+                    s.measure(&mut o);
+                    o.wrist_force.z
+                })
+                .collect::<Vec<_>>()
+        };
+        let plain = SensingConfig::realistic();
+        let mut with = plain;
+        with.perception.bias_mm = 2.0;
+        with.perception.dropout_rate_hz = 0.5;
+        assert_eq!(run(plain), run(with));
+    }
 }

@@ -128,6 +128,7 @@ pub fn load(spec: &Path) -> Result<Comparison, SweepError> {
                 sf.inclination_path.clone(),
             ],
             cells,
+            shard_by: None,
         },
         gain_sets: sf.gain_sets.keys().cloned().collect(),
         surfaces: surfaces.keys().cloned().collect(),

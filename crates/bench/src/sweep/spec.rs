@@ -320,5 +320,6 @@ pub fn load(spec: &Path) -> Result<Plan, SweepError> {
         description: sf.description,
         param_columns: axes.iter().map(|(p, _)| p.clone()).collect(),
         cells,
+        shard_by: None,
     })
 }

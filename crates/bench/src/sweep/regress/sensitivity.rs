@@ -108,6 +108,7 @@ pub fn run(
         description: "the suite with each cell's gains cut".into(),
         param_columns: Vec::new(),
         cells,
+        shard_by: None,
     };
     let (out, _lock) = crate::output::folder::claim(&paths.out, "regress", paths.replace)?;
     let dir = out.join("sensitivity");
