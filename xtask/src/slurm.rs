@@ -49,6 +49,11 @@ pub fn run(args: &CheckArgs) -> anyhow::Result<()> {
         "slurm-check: job {}, {} rows compared, {:.1} s",
         c.job_id, c.rows, c.seconds
     );
+    let r = check_report(2)?;
+    println!(
+        "slurm-check: report job {}, {} rows compared, {:.1} s",
+        r.job_id, r.rows, r.seconds
+    );
     Ok(())
 }
 
@@ -228,11 +233,19 @@ pub struct Checked {
 /// The README's job-array script (the fenced block after "With Slurm") and its merge
 /// command (`sbatch --dependency=afterany:JOBID --wrap "..."`).
 pub fn readme_script() -> anyhow::Result<(String, String)> {
+    readme_script_after("With Slurm")
+}
+
+/// The sentence the README's Slurm path for the whole report follows.
+pub const REPORT_ANCHOR: &str = "The whole report on Slurm";
+
+/// The job-array script and merge command of the first ```sh block after `anchor`.
+pub fn readme_script_after(anchor: &str) -> anyhow::Result<(String, String)> {
     let readme = crate::project_root().join("README.md");
     let text = fs::read_to_string(&readme).with_context(|| readme.display().to_string())?;
     let at = text
-        .find("With Slurm")
-        .ok_or_else(|| anyhow!("README.md: no \"With Slurm\" section"))?;
+        .find(anchor)
+        .ok_or_else(|| anyhow!("README.md: no \"{anchor}\" section"))?;
     let rest = &text[at..];
     let start = rest
         .find("```sh\n")
@@ -242,6 +255,7 @@ pub fn readme_script() -> anyhow::Result<(String, String)> {
         .find("```")
         .ok_or_else(|| anyhow!("README.md: the Slurm script's block is not closed"))?;
     let script = rest[start..start + len].to_string();
+    let rest = &rest[start + len..];
     let merge_at = rest
         .find("--wrap \"")
         .ok_or_else(|| anyhow!("README.md: no `--wrap \"...\"` merge step after the script"))?
@@ -256,6 +270,18 @@ pub fn readme_script() -> anyhow::Result<(String, String)> {
 /// by `sweep` and the array's size by `shards`. Returns the script and the CPUs each task
 /// asks for.
 pub fn adapt_script(script: &str, sweep: &str, shards: usize) -> anyhow::Result<(String, usize)> {
+    if !script.contains(DEFAULT_SWEEP) {
+        return Err(anyhow!(
+            "README's Slurm script does not name the sweep {DEFAULT_SWEEP}"
+        ));
+    }
+    let (resized, cpus) = resize_array(script, shards)?;
+    Ok((resized.replace(DEFAULT_SWEEP, sweep), cpus))
+}
+
+/// The script with its array's size (`--array=0-N` and the `/SIZE"` of the shard argument)
+/// changed to `shards`, and the CPUs each task asks for.
+fn resize_array(script: &str, shards: usize) -> anyhow::Result<(String, usize)> {
     let array = script
         .lines()
         .find_map(|l| l.strip_prefix("#SBATCH --array=0-"))
@@ -270,18 +296,12 @@ pub fn adapt_script(script: &str, sweep: &str, shards: usize) -> anyhow::Result<
         .find_map(|l| l.strip_prefix("#SBATCH --cpus-per-task="))
         .map_or(Ok(1), |v| v.trim().parse::<usize>())
         .map_err(|e| anyhow!("README's Slurm script: `--cpus-per-task`: {e}"))?;
-    if !script.contains(DEFAULT_SWEEP) {
-        return Err(anyhow!(
-            "README's Slurm script does not name the sweep {DEFAULT_SWEEP}"
-        ));
-    }
     let adapted = script
         .replace(
             &format!("--array=0-{}", size - 1),
             &format!("--array=0-{}", shards - 1),
         )
-        .replace(&format!("/{size}\""), &format!("/{shards}\""))
-        .replace(DEFAULT_SWEEP, sweep);
+        .replace(&format!("/{size}\""), &format!("/{shards}\""));
     Ok((adapted, cpus))
 }
 
@@ -405,21 +425,25 @@ fn resolve_sweep(arg: &str) -> PathBuf {
     }
 }
 
-/// Starts the cluster, runs the job array and the merge, compares; the daemons stop when
-/// this returns.
-fn run_cluster(
-    tmp: &Path,
-    spec: &Path,
-    stem: &str,
+/// A job array and its merge step, as the README writes them (adapted to the check).
+struct ArrayJob {
+    /// The job-array script.
+    script: String,
+    /// CPUs each task asks for.
+    cpus: usize,
+    /// The merge command (run by `sbatch --wrap` once the array is done).
+    merge: String,
+    /// Array tasks.
     shards: usize,
-    mujoco: &Path,
-) -> anyhow::Result<(String, usize)> {
-    let (script, merge) = readme_script()?;
-    let (job, cpus) = adapt_script(&script, &spec.display().to_string(), shards)?;
+}
+
+/// Starts the cluster, runs the job array and the merge step, and checks that every shard
+/// and the merge completed; the daemons stop when this returns. Returns the array's job id.
+fn run_array(tmp: &Path, job: &ArrayJob, mujoco: &Path) -> anyhow::Result<String> {
     let job_file = tmp.join("job.sh");
-    fs::write(&job_file, &job)?;
+    fs::write(&job_file, &job.script)?;
     let (ctld_port, slurmd_port) = free_ports()?;
-    let conf = write_config(tmp, cpus * shards, ctld_port, slurmd_port)?;
+    let conf = write_config(tmp, job.cpus * job.shards, ctld_port, slurmd_port)?;
     println!("slurm-check: slurmctld on port {ctld_port}, slurmd on port {slurmd_port}");
     let mut daemons = Daemons {
         started: Vec::new(),
@@ -433,10 +457,6 @@ fn run_cluster(
         cmd.env("SLURM_CONF", &conf);
         crate::mujoco::apply_env(cmd, mujoco);
     };
-    println!(
-        "slurm-check: submitting the README's script ({shards} shards of {})",
-        spec.display()
-    );
     let mut sbatch = Command::new("sbatch");
     env(&mut sbatch);
     sbatch
@@ -455,7 +475,6 @@ fn run_cluster(
     let job_id = submitted(&mut sbatch)?;
     jobs.ids.push(job_id.clone());
     println!("slurm-check: job {job_id} submitted");
-    let merge = merge.replace(DEFAULT_SWEEP, stem);
     let mut merge_cmd = Command::new("sbatch");
     env(&mut merge_cmd);
     merge_cmd
@@ -465,23 +484,17 @@ fn run_cluster(
         .arg(crate::project_root())
         .arg("--output")
         .arg(tmp.join("logs/merge.out"))
-        .args(["--wrap", &merge]);
+        .args(["--wrap", &job.merge]);
     let merge_id = submitted(&mut merge_cmd)?;
     jobs.ids.push(merge_id.clone());
-    println!("slurm-check: merge step `{merge}` submitted as job {merge_id}");
+    println!(
+        "slurm-check: merge step `{}` submitted as job {merge_id}",
+        job.merge
+    );
     wait_for(&[&job_id, &merge_id], &conf, &mut daemons)?;
     jobs.finished = true;
     let shard_states = job_states(&job_id, &conf)?;
-    report_shards(&shard_states, tmp, shards)?;
-    let sweep_dir = crate::project_root().join("results/sweeps").join(stem);
-    for shard in 0..shards {
-        let f = sweep_dir.join(format!("summary.shard-{shard}-of-{shards}.csv"));
-        let rows = fs::read_to_string(&f).map_or(0, |t| t.lines().count().saturating_sub(1));
-        println!(
-            "slurm-check: shard {shard}'s summary: {} ({rows} cells)",
-            f.display()
-        );
-    }
+    report_shards(&shard_states, tmp, job.shards)?;
     let merged_state = job_states(&merge_id, &conf)?;
     if merged_state.iter().any(|s| s.state != "COMPLETED") {
         return Err(anyhow!(
@@ -494,7 +507,40 @@ fn run_cluster(
         "slurm-check: merge job {merge_id}: {}",
         tail(&tmp.join("logs/merge.out")).trim()
     );
-    drop(daemons);
+    Ok(job_id)
+}
+
+/// Starts the cluster, runs the job array and the merge, compares; the daemons stop when
+/// this returns.
+fn run_cluster(
+    tmp: &Path,
+    spec: &Path,
+    stem: &str,
+    shards: usize,
+    mujoco: &Path,
+) -> anyhow::Result<(String, usize)> {
+    let (script, merge) = readme_script()?;
+    let (script, cpus) = adapt_script(&script, &spec.display().to_string(), shards)?;
+    println!(
+        "slurm-check: submitting the README's script ({shards} shards of {})",
+        spec.display()
+    );
+    let job = ArrayJob {
+        script,
+        cpus,
+        merge: merge.replace(DEFAULT_SWEEP, stem),
+        shards,
+    };
+    let job_id = run_array(tmp, &job, mujoco)?;
+    let sweep_dir = crate::project_root().join("results/sweeps").join(stem);
+    for shard in 0..shards {
+        let f = sweep_dir.join(format!("summary.shard-{shard}-of-{shards}.csv"));
+        let rows = fs::read_to_string(&f).map_or(0, |t| t.lines().count().saturating_sub(1));
+        println!(
+            "slurm-check: shard {shard}'s summary: {} ({rows} cells)",
+            f.display()
+        );
+    }
     let merged = sweep_dir.join("summary.csv");
     let unsharded = tmp.join("unsharded");
     println!("slurm-check: the unsharded sweep, for comparison");
@@ -511,6 +557,75 @@ fn run_cluster(
         "slurm-check: merged summary.csv equals the unsharded sweep's ({rows} rows, every column but the wall-clock ones)"
     );
     Ok((job_id, rows))
+}
+
+/// The small report the check runs (1 scenario with its transfer cases, 2 methods, 2
+/// seeds, short executions): every stage, in a few seconds of cells.
+const SMALL_REPORT: &str = "--seeds 2 --scenarios wipe_incline_10deg_unknown --methods ccdmp_lwpr,fixed_offset --set wiping.executions=2 --set wiping.periods=3";
+
+/// The README's Slurm path for the whole report, run on a small report (the README's
+/// command with [`SMALL_REPORT`]'s options and a folder of the check's own) in `shards`
+/// array tasks: the merged `summary.csv` must equal the unsharded report's in every
+/// column but the wall-clock ones.
+pub fn check_report(shards: usize) -> anyhow::Result<Checked> {
+    if shards == 0 {
+        return Err(anyhow!("--shards must be at least 1"));
+    }
+    let started = Instant::now();
+    ensure_installed()?;
+    let mujoco = crate::mujoco::ensure()?;
+    let tmp = cluster_folder();
+    let _ = fs::remove_dir_all(&tmp);
+    for d in ["state", "spool", "munge", "logs"] {
+        fs::create_dir_all(tmp.join(d))?;
+    }
+    let (script, merge) = readme_script_after(REPORT_ANCHOR)?;
+    let (script, cpus) = resize_array(&script, shards)?;
+    let command = "cargo xtask report";
+    if !script.contains(command) || !merge.contains(command) {
+        return Err(anyhow!(
+            "README's report Slurm path: the script and the merge must run `{command}`"
+        ));
+    }
+    let sharded = tmp.join("report");
+    let small = format!("--out {} {SMALL_REPORT}", sharded.display());
+    let job = ArrayJob {
+        script: script.replace(command, &format!("{command} {small}")),
+        cpus,
+        merge: merge.replace(command, &format!("{command} {small}")),
+        shards,
+    };
+    println!(
+        "slurm-check: submitting the README's report script ({shards} shards of a small report)"
+    );
+    let outcome = run_array(&tmp, &job, &mujoco).and_then(|job_id| {
+        let unsharded = tmp.join("unsharded-report");
+        println!("slurm-check: the unsharded report, for comparison");
+        let mut args = vec!["--out".to_string(), unsharded.display().to_string()];
+        args.extend(SMALL_REPORT.split(' ').map(String::from));
+        crate::forward::run("report", &args)?;
+        let rows = compare_summaries(&sharded.join("summary.csv"), &unsharded.join("summary.csv"))?;
+        println!(
+            "slurm-check: the merged report's summary.csv equals the unsharded report's ({rows} rows, every column but the wall-clock ones)"
+        );
+        Ok((job_id, rows))
+    });
+    match outcome {
+        Ok((job_id, rows)) => {
+            let _ = fs::remove_dir_all(&tmp);
+            let seconds = started.elapsed().as_secs_f64();
+            println!("slurm-check: report path passed in {seconds:.1} s");
+            Ok(Checked {
+                job_id,
+                rows,
+                seconds,
+            })
+        }
+        Err(e) => Err(e.context(format!(
+            "slurm-check (report) failed (its configuration and logs are kept in {})",
+            tmp.display()
+        ))),
+    }
 }
 
 fn submitted(cmd: &mut Command) -> anyhow::Result<String> {

@@ -32,6 +32,7 @@ pub fn run() -> anyhow::Result<()> {
         None => {
             crate::slurm::check(crate::slurm::DEFAULT_SWEEP, crate::slurm::DEFAULT_SHARDS)?;
             crate::slurm::check_failing_shard()?;
+            crate::slurm::check_report(2)?;
         }
     }
     Ok(())
