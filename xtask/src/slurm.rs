@@ -310,8 +310,9 @@ fn cluster_folder() -> PathBuf {
     std::env::temp_dir().join(format!("slurm-check-{}", std::process::id()))
 }
 
-/// Runs the check with sweep `sweep` in `shards` array tasks.
-pub fn check(sweep: &str, shards: usize) -> anyhow::Result<Checked> {
+/// What every check does first: the packages installed, MuJoCo fetched, a fresh cluster
+/// folder. Returns the start time, MuJoCo's folder and the cluster folder.
+fn prepare(shards: usize) -> anyhow::Result<(Instant, PathBuf, PathBuf)> {
     if shards == 0 {
         return Err(anyhow!("--shards must be at least 1"));
     }
@@ -323,6 +324,36 @@ pub fn check(sweep: &str, shards: usize) -> anyhow::Result<Checked> {
     for d in ["state", "spool", "munge", "logs"] {
         fs::create_dir_all(tmp.join(d))?;
     }
+    Ok((started, mujoco, tmp))
+}
+
+/// The check's result: on success the cluster folder is removed and the time printed; on
+/// failure it is kept and named.
+fn concluded(
+    outcome: anyhow::Result<(String, usize)>,
+    (started, tmp, what): (Instant, &Path, &str),
+) -> anyhow::Result<Checked> {
+    match outcome {
+        Ok((job_id, rows)) => {
+            let _ = fs::remove_dir_all(tmp);
+            let seconds = started.elapsed().as_secs_f64();
+            println!("slurm-check: {what} passed in {seconds:.1} s");
+            Ok(Checked {
+                job_id,
+                rows,
+                seconds,
+            })
+        }
+        Err(e) => Err(e.context(format!(
+            "slurm-check ({what}) failed (its configuration and logs are kept in {})",
+            tmp.display()
+        ))),
+    }
+}
+
+/// Runs the check with sweep `sweep` in `shards` array tasks.
+pub fn check(sweep: &str, shards: usize) -> anyhow::Result<Checked> {
+    let (started, mujoco, tmp) = prepare(shards)?;
     // The sweep under a name of the check's own, so results/sweeps/ of the user's runs
     // is not touched; its scenarios resolve as the original's do.
     let spec_src = resolve_sweep(sweep);
@@ -342,22 +373,7 @@ pub fn check(sweep: &str, shards: usize) -> anyhow::Result<Checked> {
     let _ = fs::remove_dir_all(&results);
     let outcome = run_cluster(&tmp, &spec, &stem, shards, &mujoco);
     let _ = fs::remove_dir_all(&results);
-    match outcome {
-        Ok((job_id, rows)) => {
-            let _ = fs::remove_dir_all(&tmp);
-            let seconds = started.elapsed().as_secs_f64();
-            println!("slurm-check: passed in {seconds:.1} s");
-            Ok(Checked {
-                job_id,
-                rows,
-                seconds,
-            })
-        }
-        Err(e) => Err(e.context(format!(
-            "slurm-check failed (its configuration and logs are kept in {})",
-            tmp.display()
-        ))),
-    }
+    concluded(outcome, (started, &tmp, "sweep"))
 }
 
 /// The check on a sweep whose third cell (cell 2, so shard 2 of 4) asks for a force out
@@ -568,17 +584,7 @@ const SMALL_REPORT: &str = "--seeds 2 --scenarios wipe_incline_10deg_unknown --m
 /// array tasks: the merged `summary.csv` must equal the unsharded report's in every
 /// column but the wall-clock ones.
 pub fn check_report(shards: usize) -> anyhow::Result<Checked> {
-    if shards == 0 {
-        return Err(anyhow!("--shards must be at least 1"));
-    }
-    let started = Instant::now();
-    ensure_installed()?;
-    let mujoco = crate::mujoco::ensure()?;
-    let tmp = cluster_folder();
-    let _ = fs::remove_dir_all(&tmp);
-    for d in ["state", "spool", "munge", "logs"] {
-        fs::create_dir_all(tmp.join(d))?;
-    }
+    let (started, mujoco, tmp) = prepare(shards)?;
     let (script, merge) = readme_script_after(REPORT_ANCHOR)?;
     let (script, cpus) = resize_array(&script, shards)?;
     let command = "cargo xtask report";
@@ -610,22 +616,7 @@ pub fn check_report(shards: usize) -> anyhow::Result<Checked> {
         );
         Ok((job_id, rows))
     });
-    match outcome {
-        Ok((job_id, rows)) => {
-            let _ = fs::remove_dir_all(&tmp);
-            let seconds = started.elapsed().as_secs_f64();
-            println!("slurm-check: report path passed in {seconds:.1} s");
-            Ok(Checked {
-                job_id,
-                rows,
-                seconds,
-            })
-        }
-        Err(e) => Err(e.context(format!(
-            "slurm-check (report) failed (its configuration and logs are kept in {})",
-            tmp.display()
-        ))),
-    }
+    concluded(outcome, (started, &tmp, "report"))
 }
 
 fn submitted(cmd: &mut Command) -> anyhow::Result<String> {
