@@ -45,7 +45,8 @@ pub struct RandomizeConfig {
     /// Added to the rig's hinge position, per axis (m). Standard ±1 cm: the fixture's
     /// placement against the robot's base.
     pub pivot_offset_m: Option<Range>,
-    /// The pad-surface friction coefficient. Standard 0.3-0.8: a wet to a dry sponge on a
+    /// The pad-surface friction coefficient, drawn where the scenario's `[scene]` names
+    /// none (a friction study keeps its own). Standard 0.3-0.8: a wet to a dry sponge on a
     /// smooth surface (the scene's 0.3 is the wet end).
     pub friction: Option<Range>,
     /// Factor on the pad's stiffness. Standard 0.8-1.2: a foam's tolerance, ±20 %.

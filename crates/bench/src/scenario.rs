@@ -484,7 +484,8 @@ pub fn load_with_overrides(file: &Path, overrides: &[Override]) -> Result<Loaded
     resolved(file, scenario)
 }
 
-/// Writes the drawn surface, motion, friction and tracker of `w` into `sc`.
+/// Writes the drawn surface, motion, friction (where the scenario names none) and tracker
+/// of `w` into `sc`.
 fn apply_world(w: &crate::randomize::World, sc: &mut Scenario) {
     let s = &mut sc.surface;
     s.tilt_deg += w.tilt_offset_deg;
@@ -494,8 +495,9 @@ fn apply_world(w: &crate::randomize::World, sc: &mut Scenario) {
     s.shift_amplitude_m *= amplitude;
     s.tilt_frequency_hz *= frequency;
     s.shift_frequency_hz *= frequency;
-    if let Some(mu) = w.friction {
-        sc.scene.friction = Some(mu);
+    // A scenario that names its friction (a friction study: `wipe_flat_mu08`) keeps it.
+    if sc.scene.friction.is_none() {
+        sc.scene.friction = w.friction;
     }
     let p = &mut sc.sensing.perception;
     let (bias_mm, bias_deg, dropouts) = w.tracker;

@@ -99,6 +99,13 @@ fn the_drawn_world_is_written_into_the_scenario() {
     assert!((s.shift_amplitude_m - plain.surface.shift_amplitude_m * amplitude).abs() < 1e-15);
     assert!((s.shift_frequency_hz - plain.surface.shift_frequency_hz * frequency).abs() < 1e-15);
     assert_eq!(ls.scenario.scene.friction, w.friction);
+    // A scenario that names its friction keeps it: a friction study stays one.
+    let mu08 = scenario::load_with_overrides(
+        &file("wipe_flat_mu08"),
+        &[set("randomize.preset", "standard")],
+    )
+    .unwrap();
+    assert_eq!(mu08.scenario.scene.friction, Some(0.8));
     assert_eq!(Some(ls.scenario.sensing.perception.bias_mm), w.tracker.0);
     // A bad range names its field.
     let err = scenario::load_with_overrides(
