@@ -29,7 +29,9 @@
       torque loop at 1 kHz physics.
     damping 0.5 Nms/rad (joints 1-4), 0.2 (joints 5-7): small viscous joint friction; the
       controller supplies the real damping.
-  Collisions: every geom here is visual only (contype=conaffinity=0, class "visual").
+  Collisions: the link geoms (class "visual", a name kept from when they were drawn only) collide
+  with the surface and its rig (contype 2, below) so that a link touching it stops the run; they
+  never collide with each other (conaffinity 0). The pad's contact is the scene's explicit <pair>.
 -->
 <mujoco>
   <default>

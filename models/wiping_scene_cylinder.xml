@@ -13,7 +13,9 @@
   </visual>
 
   <default>
-    <!-- nothing collides by default: the only collision is the explicit pad/surface <pair> -->
+    <!-- nothing collides by default: the pad/surface contact is the explicit <pair>; the arm's
+         links and the tool holder collide with the surface only to be caught (contype 2, see
+         panda_arm.xml), and the driver stops the run on such a contact -->
     <geom contype="0" conaffinity="0"/>
   </default>
 
