@@ -141,7 +141,7 @@ impl RandomizeConfig {
     }
 
     /// Every range with its field name and the interval its ends must lie in.
-    fn ranges(&self) -> [(&'static str, Option<Range>, Range); 17] {
+    fn ranges(&self) -> [(&'static str, Option<Range>, Range); 16] {
         [
             ("tilt_offset_deg", self.tilt_offset_deg, [-30.0, 30.0]),
             ("shift_offset_m", self.shift_offset_m, [-0.05, 0.05]),
@@ -171,8 +171,6 @@ impl RandomizeConfig {
                 self.motion_frequency_scale,
                 [0.0, 10.0],
             ),
-            // A placeholder keeps the array's length fixed; it is never set.
-            ("seed", None, [0.0, 0.0]),
         ]
     }
 
@@ -203,7 +201,7 @@ pub fn from_table(mut table: toml::Table) -> Result<RandomizeConfig, String> {
         None => RandomizePreset::None,
         Some(v) => v
             .try_into()
-            .map_err(|e| format!("randomize.preset: {e} (none or standard)"))?,
+            .map_err(|e| format!("randomize.preset: {}", e.to_string().trim_end()))?,
     };
     let base = match preset {
         RandomizePreset::None => RandomizeConfig::default(),

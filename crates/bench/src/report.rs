@@ -73,21 +73,6 @@ pub struct Settings {
     pub methods: Option<Vec<Method>>,
 }
 
-impl Settings {
-    /// The whole report over `seeds` seeds with the command line's `base`.
-    pub fn new(seeds: usize, base: Vec<Override>) -> Settings {
-        Settings {
-            seeds,
-            shard: None,
-            force: false,
-            jobs: None,
-            base,
-            scenarios: None,
-            methods: None,
-        }
-    }
-}
-
 /// The overrides of seed `seed`: its sensing seed and its standard randomised world.
 fn seeded(seed: usize) -> Vec<Override> {
     vec![

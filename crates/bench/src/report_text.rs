@@ -170,19 +170,27 @@ impl<'a> Cells<'a> {
 
     /// `column` of the completed runs of `m` on `case`, with its interval.
     pub fn estimate(&self, m: Method, case: &str, column: &str) -> Option<Estimate> {
-        let x: Vec<f64> = self
-            .runs(m, case)
+        stats::mean_ci(&self.completed(m, case, column))
+    }
+
+    /// The mean of `column` over the completed runs (NaN when none; no interval drawn).
+    pub fn mean(&self, m: Method, case: &str, column: &str) -> f64 {
+        let x = self.completed(m, case, column);
+        if x.is_empty() {
+            f64::NAN
+        } else {
+            x.iter().sum::<f64>() / x.len() as f64
+        }
+    }
+
+    /// `column` of the runs of `m` on `case` that ran to their end (finite values only).
+    fn completed(&self, m: Method, case: &str, column: &str) -> Vec<f64> {
+        self.runs(m, case)
             .iter()
             .filter(|r| r.status == CellStatus::Ok)
             .map(|r| self.number(r, column))
             .filter(|v| v.is_finite())
-            .collect();
-        stats::mean_ci(&x)
-    }
-
-    /// The mean of `column` over the completed runs (NaN when none).
-    pub fn mean(&self, m: Method, case: &str, column: &str) -> f64 {
-        self.estimate(m, case, column).map_or(f64::NAN, |e| e.mean)
+            .collect()
     }
 
     /// `column` per seed, a stopped run scoring `penalty` (a run that could not run at
