@@ -11,7 +11,6 @@
 //! safety limit, and advance the physics. After an execution that ran to its end the controller's
 //! [`end_execution`](Controller::end_execution) hook runs (learning).
 
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use control_loop::{
@@ -22,33 +21,45 @@ use indicatif::ProgressBar;
 use nalgebra::Point3;
 
 use crate::record::{RecordSink, TickRecord};
-use crate::scenario::SurfaceConfig;
 
 mod pipeline;
+pub(crate) mod stop;
+mod surface;
 
-/// Whether the driver may tick the controller on a second thread beside the physics.
-static PIPELINE: AtomicBool = AtomicBool::new(false);
+pub use stop::StopReason;
+pub use surface::{MotionPhase, SurfaceMotion, SurfacePlan, SurfaceState};
 
-/// Lets the driver tick the controller on a second thread while the physics steps, where
-/// the fieldbus has a delay (the realistic sensing's one tick) and the machine has a second
-/// core ([`pipeline`]: the records are the same). The runner binary turns it on for a
-/// single run (`bench run`, `bench perf`); library callers run sequentially unless they
-/// turn it on, and sweeps always do: their cells already fill the cores, and a run on one
-/// of rayon's threads never pipelines ([`pipelined`]).
-pub fn set_pipelining(on: bool) {
-    PIPELINE.store(on, Ordering::Relaxed);
+/// How the driver runs the controller's tick against the physics step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Pipelining {
+    /// One thread: observe, tick the controller, step the physics.
+    Sequential,
+    /// The controller may tick on a second thread while the physics steps ([`pipeline`]:
+    /// the records are the same). Needs a fieldbus delay of at least one tick; without one
+    /// the driver runs sequentially. The driver times both loops as it goes and runs the
+    /// faster ([`Chooser`]): where the second thread gets no core of its own (a machine
+    /// busy with other work), that is the sequential one.
+    Pipelined,
 }
 
-/// Whether this plan's executions run pipelined.
-pub fn pipelined(plan: &EpisodePlan<'_>) -> bool {
-    PIPELINE.load(Ordering::Relaxed)
-        && plan.sensing.command_delay_ticks >= 1
-        && rayon::current_thread_index().is_none()
-        && std::thread::available_parallelism().is_ok_and(|n| n.get() >= 2)
+impl Pipelining {
+    /// The mode for one run on this process: pipelined where the fieldbus delays each
+    /// command by at least one tick (the realistic sensing) and the process may use at
+    /// least two cores (`available_parallelism`, which honours the affinity mask and cgroup
+    /// quotas), else sequential. Sweeps run their cells [`Pipelining::Sequential`]: the
+    /// cells already fill the cores.
+    pub fn for_one_run(sensing: &SensingConfig) -> Pipelining {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        if sensing.command_delay_ticks >= 1 && cores >= 2 {
+            Pipelining::Pipelined
+        } else {
+            Pipelining::Sequential
+        }
+    }
 }
 
 /// What the driver runs: how many executions of how many ticks, from which posture, on
-/// which surface, under which safety limit.
+/// which surface, under which safety limit, on how many threads.
 #[derive(Debug, Clone)]
 pub struct EpisodePlan<'a> {
     /// Executions (each starts from the same initial state).
@@ -58,7 +69,7 @@ pub struct EpisodePlan<'a> {
     /// Start posture of the arm (rad); the model's `home` keyframe when `None`.
     pub initial_q: Option<[f64; 7]>,
     /// The surface rig's placement and motion, and whether the controller perceives it.
-    pub surface: &'a SurfaceConfig,
+    pub surface: SurfacePlan,
     /// Target normal force (N), written into every record.
     pub force_target: f64,
     /// The safety layer: stop when the controller's filtered wrist force exceeds this (N).
@@ -68,14 +79,16 @@ pub struct EpisodePlan<'a> {
     /// The randomised world's start posture, motion phases and believed pose
     /// ([`crate::randomize`]); `None`: the scenario's exact world.
     pub world: Option<&'a crate::randomize::World>,
+    /// Whether the controller may tick beside the physics ([`Pipelining::for_one_run`]).
+    pub pipelining: Pipelining,
 }
 
 /// The simulated robot's hardware between the physics and the controller.
 struct Hardware {
     sensors: Sensors,
     bus: CommandDelay,
-    /// The phases at which this execution meets the surface's motion (rad: tilt, shift).
-    motion_phase: (f64, f64),
+    /// Where this execution meets the surface's motion.
+    motion_phase: MotionPhase,
 }
 
 /// What an episode measured besides its records (which went to the [`RecordSink`]).
@@ -83,16 +96,16 @@ struct Hardware {
 pub struct Episode {
     /// Control ticks recorded over all executions.
     pub ticks: usize,
-    /// Whether the controller ticked beside the physics ([`set_pipelining`]).
-    pub pipelined: bool,
+    /// Ticks the controller ticked beside the physics ([`Pipelining`]).
+    pub pipelined_ticks: usize,
     /// Physics steps taken.
     pub steps: usize,
     /// Simulated time over all executions (s).
     pub sim_time_s: f64,
     /// Wall-clock time of the loop (s).
     pub wall_time_s: f64,
-    /// Why the episode stopped early; empty when it ran to its end.
-    pub stopped_reason: String,
+    /// Why the episode stopped early; `None` when it ran to its end.
+    pub stopped: Option<StopReason>,
 }
 
 /// The parts of one control tick, in order, as a [`Probe`] sees them end (`phase as
@@ -163,13 +176,16 @@ pub fn run_probed<C: Controller + ?Sized + Send, P: Probe, S: RecordSink + Send>
     probe: &mut P,
     sink: &mut S,
 ) -> Result<Episode, ControllerError> {
+    let mut chooser = Chooser::new(
+        plan.pipelining == Pipelining::Pipelined && plan.sensing.command_delay_ticks >= 1,
+    );
     let mut episode = Episode {
         ticks: 0,
-        pipelined: pipelined(plan),
+        pipelined_ticks: 0,
         steps: 0,
         sim_time_s: 0.0,
         wall_time_s: 0.0,
-        stopped_reason: String::new(),
+        stopped: None,
     };
     let wall = Instant::now();
     let mut obs = Observation::default();
@@ -177,10 +193,12 @@ pub fn run_probed<C: Controller + ?Sized + Send, P: Probe, S: RecordSink + Send>
     let mut hw = Hardware {
         sensors: Sensors::new(*plan.sensing, sim.control_dt()),
         bus: CommandDelay::new(plan.sensing.command_delay_ticks),
-        motion_phase: (0.0, 0.0),
+        motion_phase: MotionPhase::default(),
     };
     for execution in 0..plan.executions {
-        hw.motion_phase = plan.world.map_or((0.0, 0.0), |w| w.motion_phase(execution));
+        hw.motion_phase = plan
+            .world
+            .map_or(MotionPhase::default(), |w| w.motion_phase(execution));
         let trained = start_execution(sim, plan, &mut hw, &mut obs);
         let perceive = |obs: &mut Observation| {
             if let Some(pose) = trained {
@@ -190,21 +208,42 @@ pub fn run_probed<C: Controller + ?Sized + Send, P: Probe, S: RecordSink + Send>
         perceive(&mut obs);
         controller.reset(execution, &obs)?;
         probe.execution_started(sim);
-        let run_one = if episode.pipelined {
-            pipeline::run_execution
-        } else {
-            run_execution
-        };
-        let ran = run_one(
-            sim,
-            controller,
-            plan,
+        let mut loop_state = Loop {
             execution,
-            (&mut hw, &mut obs, &mut command),
-            &perceive,
-            &mut episode,
-            (progress, &mut *probe, &mut *sink),
-        );
+            hw: &mut hw,
+            obs: &mut obs,
+            command: &mut command,
+            perceive: &perceive,
+            episode: &mut episode,
+            progress,
+            last_point: Point3::origin(),
+        };
+        let mut tick = 0;
+        while tick < plan.ticks_per_execution && loop_state.episode.stopped.is_none() {
+            let (mode, length) = chooser.next();
+            let ticks = tick..plan.ticks_per_execution.min(tick.saturating_add(length));
+            let started = Instant::now();
+            let parts = (&mut *probe, &mut *sink);
+            match mode {
+                Pipelining::Pipelined => {
+                    loop_state.episode.pipelined_ticks += ticks.len();
+                    pipeline::run_ticks(
+                        sim,
+                        controller,
+                        plan,
+                        &mut loop_state,
+                        ticks.clone(),
+                        parts,
+                    );
+                }
+                Pipelining::Sequential => {
+                    run_ticks(sim, controller, plan, &mut loop_state, ticks.clone(), parts);
+                }
+            }
+            chooser.timed(mode, ticks.len(), started.elapsed());
+            tick = ticks.end;
+        }
+        let ran = episode.stopped.is_none();
         probe.execution_ended(sim, ran);
         episode.sim_time_s += sim.time();
         if !ran {
@@ -216,6 +255,134 @@ pub fn run_probed<C: Controller + ?Sized + Send, P: Probe, S: RecordSink + Send>
     Ok(episode)
 }
 
+/// Ticks of a stretch in the loop that is faster at present.
+const RUN_TICKS: usize = 1000;
+/// Ticks of a stretch that times the other loop again.
+const TRIAL_TICKS: usize = 300;
+/// Stretches in the faster loop between two trials of the other: the trials cost at most
+/// 300 / 8300 = 3.6 % of the run's ticks in the slower loop.
+const RUNS_PER_TRIAL: usize = 8;
+
+/// The pipelined loop is chosen only where it takes less than this share of the
+/// sequential loop's time per tick.
+const PIPELINED_MARGIN: f64 = 0.9;
+
+/// Picks the loop for each stretch of ticks where the driver may pipeline: the one whose
+/// last stretch took less wall time per tick (by [`PIPELINED_MARGIN`] for the pipelined), the other timed again every
+/// [`RUNS_PER_TRIAL`] stretches (the load on a machine changes). The two loops record
+/// the same ticks, so the choice changes only the speed.
+struct Chooser {
+    allowed: bool,
+    /// Wall time per tick of the last timed stretch (ns): sequential, pipelined.
+    ns_per_tick: [Option<f64>; 2],
+    since_trial: usize,
+}
+
+impl Chooser {
+    fn new(allowed: bool) -> Chooser {
+        Chooser {
+            allowed,
+            ns_per_tick: [None, None],
+            since_trial: 0,
+        }
+    }
+
+    /// The loop for the next stretch, and its length in ticks.
+    fn next(&mut self) -> (Pipelining, usize) {
+        use Pipelining::{Pipelined, Sequential};
+        match (self.allowed, self.ns_per_tick) {
+            (false, _) => (Sequential, usize::MAX),
+            (true, [_, None]) => (Pipelined, RUN_TICKS),
+            (true, [None, _]) => (Sequential, TRIAL_TICKS),
+            (true, [Some(seq), Some(pipe)]) => {
+                // Pipelining takes a second core: on a near tie the sequential loop leaves
+                // it to other work.
+                let (faster, slower) = if pipe < PIPELINED_MARGIN * seq {
+                    (Pipelined, Sequential)
+                } else {
+                    (Sequential, Pipelined)
+                };
+                if self.since_trial >= RUNS_PER_TRIAL {
+                    self.since_trial = 0;
+                    (slower, TRIAL_TICKS)
+                } else {
+                    self.since_trial += 1;
+                    (faster, RUN_TICKS)
+                }
+            }
+        }
+    }
+
+    /// A stretch of `ticks` in `mode` took `wall`; an execution's short last stretch is
+    /// not timed.
+    fn timed(&mut self, mode: Pipelining, ticks: usize, wall: std::time::Duration) {
+        if ticks >= TRIAL_TICKS / 2 {
+            let i = usize::from(mode == Pipelining::Pipelined);
+            self.ns_per_tick[i] = Some(wall.as_nanos() as f64 / ticks as f64);
+        }
+    }
+}
+
+/// One execution's loop state, shared by the two drivers.
+struct Loop<'a, 'p> {
+    execution: usize,
+    hw: &'a mut Hardware,
+    obs: &'a mut Observation,
+    command: &'a mut Command,
+    perceive: &'a dyn Fn(&mut Observation),
+    episode: &'a mut Episode,
+    progress: Option<&'p ProgressBar>,
+    /// The contact point of the last tick's ground truth (where the next one looks first).
+    last_point: Point3<f64>,
+}
+
+impl Loop<'_, '_> {
+    /// The start of a tick at `t` s into the execution: the rig's servo targets, the
+    /// observation through the sensor models and the perception model.
+    fn observe(&mut self, sim: &mut Simulation, plan: &EpisodePlan<'_>, t: f64) {
+        let rig = plan.surface.motion.at(t, self.hw.motion_phase);
+        sim.set_surface_servo(rig.tilt_rad, rig.shift_m);
+        sim.observe(self.obs);
+        self.hw.sensors.measure(self.obs);
+        (self.perceive)(self.obs);
+    }
+
+    /// The end of a tick, the same in both drivers: the tick counted, the progress bar,
+    /// and the safety checks. Returns whether the run goes on.
+    fn tick_ended(
+        &mut self,
+        sim: &Simulation,
+        plan: &EpisodePlan<'_>,
+        truth: &control_loop::ContactTruth,
+        telemetry: &Telemetry,
+    ) -> bool {
+        self.episode.ticks += 1;
+        if let Some(pb) = self.progress {
+            pb.inc(1);
+        }
+        let stop = stop_reason(sim, plan, self.execution, self.obs.time, truth, telemetry);
+        self.stop(stop)
+    }
+
+    /// The physics stepped (`advanced`: what MuJoCo said): the steps counted. Returns
+    /// whether the run goes on.
+    fn stepped(&mut self, sim: &Simulation, advanced: Result<(), control_loop::SimError>) -> bool {
+        self.episode.steps += sim.substeps();
+        let execution = self.execution;
+        self.stop(
+            advanced
+                .err()
+                .map(|error| StopReason::Physics { error, execution }),
+        )
+    }
+
+    fn stop(&mut self, reason: Option<StopReason>) -> bool {
+        let go_on = reason.is_none();
+        self.episode.stopped = self.episode.stopped.take().or(reason);
+        go_on
+    }
+}
+
 /// Resets the world for an execution and observes it. Returns the surface pose seen during
 /// training when the controller does not perceive the surface.
 fn start_execution(
@@ -224,7 +391,7 @@ fn start_execution(
     hw: &mut Hardware,
     obs: &mut Observation,
 ) -> Option<nalgebra::Isometry3<f64>> {
-    let s = plan.surface;
+    let s = &plan.surface;
     sim.reset();
     if let Some(q) = plan.initial_q {
         sim.set_arm_posture(&q.into());
@@ -237,14 +404,14 @@ fn start_execution(
         }
     }
     // What the controller saw of the surface while the motion was trained.
-    sim.place_surface(s.trained_tilt_deg.to_radians(), 0.0);
+    sim.place_surface(s.trained_tilt_rad, 0.0);
     sim.observe(obs);
     let trained_pose = match plan.world {
         Some(w) if w.believed_pose_from_tracker => hw.sensors.glance(&obs.surface.pose),
         _ => obs.surface.pose,
     };
-    let (tilt0, shift0, _, _) = s.motion_at_phase(0.0, hw.motion_phase);
-    sim.place_surface(tilt0, shift0);
+    let rig = s.motion.at(0.0, hw.motion_phase);
+    sim.place_surface(rig.tilt_rad, rig.shift_m);
     sim.observe(obs);
     // The motors hold the arm against gravity until the first command arrives.
     hw.bus.start_execution(&obs.bias);
@@ -253,78 +420,48 @@ fn start_execution(
     (!s.perceived).then_some(trained_pose)
 }
 
-/// The start of a tick at `t` s into the execution: the rig's servo targets, the
-/// observation through the sensor models and the perception model.
-fn observe_tick(
-    sim: &mut Simulation,
-    plan: &EpisodePlan<'_>,
-    (hw, obs): (&mut Hardware, &mut Observation),
-    perceive: &dyn Fn(&mut Observation),
-    t: f64,
-) {
-    let (tilt, shift, _, _) = plan.surface.motion_at_phase(t, hw.motion_phase);
-    sim.set_surface_servo(tilt, shift);
-    sim.observe(obs);
-    hw.sensors.measure(obs);
-    perceive(obs);
-}
-
-/// The control loop of one execution. Returns false when it stopped early (the reason is
-/// in `episode.stopped_reason`).
-#[allow(clippy::too_many_arguments)]
-fn run_execution<C: Controller + ?Sized + Send, P: Probe, S: RecordSink + Send>(
+/// The sequential control loop over the ticks `ticks` of an execution, or up to a stop
+/// (recorded in `l.episode.stopped`).
+fn run_ticks<C: Controller + ?Sized + Send, P: Probe, S: RecordSink + Send>(
     sim: &mut Simulation,
     controller: &mut C,
     plan: &EpisodePlan<'_>,
-    execution: usize,
-    (hw, obs, command): (&mut Hardware, &mut Observation, &mut Command),
-    perceive: &dyn Fn(&mut Observation),
-    episode: &mut Episode,
-    (progress, probe, sink): (Option<&ProgressBar>, &mut P, &mut S),
-) -> bool {
+    l: &mut Loop<'_, '_>,
+    ticks: std::ops::Range<usize>,
+    (probe, sink): (&mut P, &mut S),
+) {
     let dt = sim.control_dt();
-    let mut last_point = Point3::origin();
-    for tick in 0..plan.ticks_per_execution {
-        observe_tick(sim, plan, (hw, obs), perceive, tick as f64 * dt);
+    for tick in ticks {
+        l.observe(sim, plan, tick as f64 * dt);
         probe.phase_ended(Phase::Observe);
-        let truth = sim.contact_truth(last_point);
-        last_point = truth.point;
+        let truth = sim.contact_truth(l.last_point);
+        l.last_point = truth.point;
         probe.phase_ended(Phase::Record);
-        controller.tick(obs, command);
+        controller.tick(l.obs, l.command);
         probe.phase_ended(Phase::Controller);
-        let clipped = sim.apply_torques(&hw.bus.send(&command.torques));
+        let clipped = sim.apply_torques(&l.hw.bus.send(&l.command.torques));
         probe.phase_ended(Phase::Torques);
         let telemetry = controller.telemetry();
         sink.record(&TickRecord::new(
-            execution as u32,
-            obs,
+            l.execution as u32,
+            l.obs,
             &truth,
             telemetry,
             plan.force_target,
             clipped,
         ));
-        episode.ticks += 1;
-        if let Some(pb) = progress {
-            pb.inc(1);
-        }
-        if let Some(reason) = stop_reason(sim, plan, execution, obs.time, &truth, telemetry) {
-            episode.stopped_reason = reason;
-            episode.steps += tick * sim.substeps();
-            return false;
+        if !l.tick_ended(sim, plan, &truth, telemetry) {
+            return;
         }
         probe.phase_ended(Phase::Record);
         // Only the controls that are stepped: a tick stopped above never reaches here.
         probe.controls_written(sim);
         let advanced = sim.advance();
         probe.phase_ended(Phase::Physics);
-        if let Err(e) = advanced {
-            episode.stopped_reason = format!("{e} (execution {execution})");
-            episode.steps += (tick + 1) * sim.substeps();
-            return false;
+        if !l.stepped(sim, advanced) {
+            return;
         }
     }
-    episode.steps += plan.ticks_per_execution * sim.substeps();
-    true
 }
 
 /// The safety checks of a tick: a link or the holder touching the surface, or the filtered
@@ -336,18 +473,59 @@ fn stop_reason(
     time: f64,
     truth: &control_loop::ContactTruth,
     telemetry: &Telemetry,
-) -> Option<String> {
+) -> Option<StopReason> {
     if let Some((toucher, surface)) = truth.collision {
-        return Some(format!(
-            "collision: {} touched {} at t={time:.3} s of execution {execution} (only the pad may touch the surface)",
-            sim.geom_name(toucher),
-            sim.geom_name(surface),
-        ));
+        return Some(StopReason::Collision {
+            toucher: sim.geom_name(toucher),
+            surface: sim.geom_name(surface),
+            time_s: time,
+            execution,
+        });
     }
     let force = telemetry.normal_force_filtered;
-    plan.force_limit.filter(|&l| force > l).map(|limit| {
-        format!(
-            "force limit {limit:.1} N exceeded (wrist sensor {force:.1} N) at t={time:.3} s of execution {execution}"
-        )
-    })
+    plan.force_limit
+        .filter(|&l| force > l)
+        .map(|limit_n| StopReason::ForceLimit {
+            limit_n,
+            force_n: force,
+            time_s: time,
+            execution,
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+    use Pipelining::{Pipelined, Sequential};
+
+    /// Times stretch after stretch at `seq_ns` and `pipe_ns` per tick, and returns the
+    /// modes chosen.
+    fn choices(allowed: bool, seq_ns: u64, pipe_ns: u64, stretches: usize) -> Vec<Pipelining> {
+        let mut c = Chooser::new(allowed);
+        (0..stretches)
+            .map(|_| {
+                let (mode, ticks) = c.next();
+                let ns = if mode == Pipelined { pipe_ns } else { seq_ns };
+                let ticks = ticks.min(RUN_TICKS);
+                c.timed(mode, ticks, Duration::from_nanos(ns * ticks as u64));
+                mode
+            })
+            .collect()
+    }
+
+    /// Not allowed: sequential throughout. Allowed: a pipelined stretch and a sequential
+    /// trial, then the faster, with one trial of the slower every `RUNS_PER_TRIAL`; the
+    /// pipelined loop must beat the sequential by the margin.
+    #[test]
+    fn the_chooser_runs_the_faster_loop_and_times_the_other_now_and_then() {
+        assert!(choices(false, 10, 1, 5).iter().all(|&m| m == Sequential));
+        let fast_pipe = choices(true, 36_000, 25_000, 20);
+        assert_eq!(&fast_pipe[..2], &[Pipelined, Sequential]);
+        let trials: Vec<usize> = (2..20).filter(|&i| fast_pipe[i] == Sequential).collect();
+        assert_eq!(trials, vec![2 + RUNS_PER_TRIAL, 3 + 2 * RUNS_PER_TRIAL]);
+        let loaded = choices(true, 36_000, 35_000, 20);
+        let pipelined = loaded[2..].iter().filter(|&&m| m == Pipelined).count();
+        assert_eq!(pipelined, 2, "only the trials: {loaded:?}");
+    }
 }

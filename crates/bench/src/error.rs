@@ -77,12 +77,13 @@ pub enum Error {
         holder: Option<u32>,
     },
     /// A results file or folder could not be written.
-    #[error("{}: {message}", path.display())]
+    #[error("{}: {source}", path.display())]
     Output {
         /// The file or folder.
         path: PathBuf,
-        /// What failed.
-        message: String,
+        /// What failed: the I/O, CSV or drawing error itself.
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
 }
 
@@ -107,11 +108,15 @@ impl Error {
         }
     }
 
-    /// An output error at `path`.
-    pub fn output(path: impl Into<PathBuf>, e: impl std::fmt::Display) -> Error {
+    /// An output error at `path`, keeping its source (an `io::Error`, a `csv::Error`, or
+    /// a message where the library's error is not `'static`, as plotters' is not).
+    pub fn output(
+        path: impl Into<PathBuf>,
+        source: impl Into<Box<dyn std::error::Error + Send + Sync>>,
+    ) -> Error {
         Error::Output {
             path: path.into(),
-            message: e.to_string(),
+            source: source.into(),
         }
     }
 }

@@ -66,6 +66,7 @@ pub fn run_loaded_and_write(
         replace: output::folder::Replace::IfMarked,
         writers: output::Writers::Anyone,
         timeseries: true,
+        pipelining: episode::Pipelining::Sequential,
     };
     run_loaded_and_write_to(ls, &dest, progress)
 }
@@ -82,6 +83,9 @@ pub struct Destination<'a> {
     /// Whether to write `timeseries.csv` (every tick; 4 MB per simulated minute): the
     /// report's cells keep only their summaries.
     pub timeseries: bool,
+    /// The driver's mode: [`episode::Pipelining::for_one_run`] for a run alone on the
+    /// machine, sequential for a sweep's cells.
+    pub pipelining: episode::Pipelining,
 }
 
 /// As [`run_loaded_and_write`], into `dest`. The destination is checked and locked before
@@ -110,6 +114,7 @@ pub fn run_loaded_and_write_to(
     let mut frames = frames::FrameCapture::create(staging.dir())?;
     let result = runner::run_probed(
         ls,
+        dest.pipelining,
         progress,
         &mut frames,
         &mut (&mut timeseries, &mut plotted),

@@ -522,16 +522,15 @@ fn perf_cmd(scenario: Option<String>, sweep_cells: usize) -> ExitCode {
     if !file.is_file() {
         return no_such_scenario(&arg, &file);
     }
-    let result = bench::scenario::load(&file)
-        .and_then(|ls| Ok((bench::perf::measure(&ls)?, ls)))
-        .map_err(|e| e.to_string())
-        .and_then(|(mut m, ls)| {
-            // The speedup sweep runs short wiping copies; a press scenario skips it.
-            if sweep_cells > 0 && ls.scenario.wiping().is_some() {
-                m.sweep = Some(bench::perf::sweep_speedup(&ls, sweep_cells)?);
-            }
-            Ok(bench::perf::markdown(&ls.name, &m))
-        });
+    let result = (|| -> Result<String, bench::perf::SpeedupError> {
+        let ls = bench::scenario::load(&file)?;
+        let mut m = bench::perf::measure(&ls)?;
+        // The speedup sweep runs short wiping copies; a press scenario skips it.
+        if sweep_cells > 0 && ls.scenario.wiping().is_some() {
+            m.sweep = Some(bench::perf::sweep_speedup(&ls, sweep_cells)?);
+        }
+        Ok(bench::perf::markdown(&ls.name, &m))
+    })();
     match result {
         Ok(md) => {
             println!("{md}");
@@ -575,8 +574,6 @@ fn run_cmd(
             return ExitCode::FAILURE;
         }
     };
-    // One run: the controller may tick on the second core beside the physics.
-    bench::episode::set_pipelining(true);
     let pb = ProgressBar::new(0);
     pb.set_style(
         ProgressStyle::with_template("{msg} [{bar:40}] {percent}% sim, eta {eta}")
@@ -588,16 +585,18 @@ fn run_cmd(
         replace: bench::output::folder::Replace::forced(force),
         writers: bench::output::Writers::Anyone,
         timeseries: true,
+        // One run: the controller may tick on a second core beside the physics.
+        pipelining: bench::episode::Pipelining::for_one_run(&ls.scenario.sensing),
     };
     match bench::run_loaded_and_write_to(&ls, &dest, Some(&pb)) {
         Ok((dir, s)) => {
             pb.finish_and_clear();
             print_summary(&file, &dir, &s);
-            if s.stopped_reason.is_empty() {
-                ExitCode::SUCCESS
-            } else {
-                eprintln!("stopped early: {}", s.stopped_reason);
+            if let Some(reason) = &s.stopped {
+                eprintln!("stopped early: {reason}");
                 ExitCode::FAILURE
+            } else {
+                ExitCode::SUCCESS
             }
         }
         Err(e) => {

@@ -102,8 +102,12 @@ pub struct Summary {
     pub sim_time_s: f64,
     /// Wall-clock time of the simulation loops (s).
     pub wall_time_s: f64,
-    /// Why the run stopped early; empty when it completed.
-    pub stopped_reason: String,
+    /// Why the run stopped early; `None` when it completed (empty in `summary.csv`).
+    #[serde(
+        rename = "stopped_reason",
+        serialize_with = "crate::episode::stop::serialize"
+    )]
+    pub stopped: Option<crate::episode::StopReason>,
 }
 
 impl Summary {
@@ -237,8 +241,8 @@ pub struct RunInfo<'a> {
     pub sim_time_s: f64,
     /// Wall-clock time (s).
     pub wall_time_s: f64,
-    /// Why the run stopped early, or empty.
-    pub stopped_reason: String,
+    /// Why the run stopped early, if it did.
+    pub stopped: Option<crate::episode::StopReason>,
 }
 
 /// The settle time's hold: the error must stay under 10 % of the target this long (s), a
@@ -415,7 +419,7 @@ mod tests {
             steps: 0,
             sim_time_s: 0.0,
             wall_time_s: 0.0,
-            stopped_reason: String::new(),
+            stopped: None,
         }
     }
 
@@ -477,7 +481,7 @@ mod tests {
     fn a_run_that_never_converges_says_so() {
         let s = summarize(&synthetic([[2.0; 4], [1.0; 4]]), info());
         assert!(s.periods_to_converge.is_nan());
-        assert!(s.stopped_reason.is_empty());
+        assert!(s.stopped.is_none());
     }
 
     #[test]

@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 
 use control_loop::Simulation;
 
-use crate::episode::{Phase, Probe};
+use crate::episode::{Phase, Pipelining, Probe};
 use crate::error::Result;
 use crate::scenario::LoadedScenario;
 
@@ -81,6 +81,31 @@ impl Probe for Capture {
     }
 }
 
+/// One harness run in the mode the driver chose for it.
+#[derive(Debug, Clone, Copy)]
+pub struct ChosenRun {
+    /// Wall time of the loop (s).
+    pub wall_s: f64,
+    /// Ticks it ran pipelined, of all its ticks ([`Pipelining::for_one_run`]).
+    pub pipelined_ticks: (usize, usize),
+    /// Whether its `timeseries.csv` is byte for byte the sequential run's.
+    pub same_records: bool,
+}
+
+/// The harness with other work on every core.
+#[derive(Debug, Clone, Copy)]
+pub struct Loaded {
+    /// Busy processes started beside it (`yes > /dev/null`, one per core).
+    pub busy: usize,
+    /// Wall time of the sequential loop (s), the best of [`LOADED_REPEATS`].
+    pub sequential_s: f64,
+    /// The driver's own choice, the best of [`LOADED_REPEATS`].
+    pub chosen: ChosenRun,
+}
+
+/// Runs of each mode under load, alternating (the load's noise is large: the best of each).
+pub const LOADED_REPEATS: usize = 3;
+
 /// What `cargo xtask bench` measured.
 #[derive(Debug, Clone)]
 pub struct Measured {
@@ -90,9 +115,10 @@ pub struct Measured {
     pub sim_time_s: f64,
     /// Wall time of the harness's loop, sequential (s).
     pub harness_s: f64,
-    /// Wall time of the pipelined harness (s), and whether its `timeseries.csv` is byte for
-    /// byte the sequential run's; `None` when the scenario has no fieldbus delay.
-    pub pipelined: Option<(f64, bool)>,
+    /// The run in the driver's chosen mode on the quiet machine.
+    pub chosen: ChosenRun,
+    /// The same with a busy process per core; `None` where none could be started.
+    pub loaded: Option<Loaded>,
     /// Wall time of the bare replay (s).
     pub bare_s: f64,
     /// Largest difference between the harness's and the replay's end states.
@@ -103,51 +129,113 @@ pub struct Measured {
     pub sweep: Option<(f64, f64, usize)>,
 }
 
-/// One harness run of `ls` with `probe`, its ticks streamed as a normal run streams them
-/// (the time series into `timeseries`, which is kept for comparison, and the plot's buffer).
+/// One harness run of `ls` with `probe` in the mode `pipelining`, its ticks streamed as a
+/// normal run streams them (the time series into `timeseries`, kept for comparison, and
+/// the plot's buffer).
 fn harness_run<P: Probe>(
     ls: &LoadedScenario,
+    pipelining: Pipelining,
     probe: &mut P,
     timeseries: &std::path::Path,
 ) -> Result<crate::runner::RunOutput> {
     let mut csv = crate::output::TickCsv::create(timeseries)?;
     let mut plotted = crate::plot::PlotTicks::default();
-    let out = crate::runner::run_probed(ls, None, probe, &mut (&mut csv, &mut plotted));
+    let out = crate::runner::run_probed(ls, pipelining, None, probe, &mut (&mut csv, &mut plotted));
     let written = csv.finish();
     let out = out?;
     written?;
     Ok(out)
 }
 
-/// Runs the harness sequentially with the probe (the tick's parts), then pipelined where
-/// the scenario allows it (see [`crate::episode::set_pipelining`]), then the bare replay.
+/// Runs the harness sequentially with the probe (the tick's parts), then in the mode the
+/// driver chooses ([`Pipelining::for_one_run`]), then both with a busy process on every
+/// core, then the bare replay.
 pub fn measure(ls: &LoadedScenario) -> Result<Measured> {
-    let dir = tempfile_dir("series").map_err(|e| crate::error::Error::output("bench perf", e))?;
+    let dir = tempfile_dir("series")?;
     let measured = measure_into(ls, &dir);
     let _ = std::fs::remove_dir_all(&dir);
     measured
 }
 
+/// The driver's choice for `ls`, run once into `dir/NAME.csv` and compared with
+/// `dir/sequential.csv`.
+fn chosen_run(ls: &LoadedScenario, dir: &std::path::Path, name: &str) -> Result<ChosenRun> {
+    let file = dir.join(format!("{name}.csv"));
+    let run = harness_run(
+        ls,
+        Pipelining::for_one_run(&ls.scenario.sensing),
+        &mut (),
+        &file,
+    )?;
+    let read =
+        |f: &std::path::Path| std::fs::read(f).map_err(|e| crate::error::Error::output(f, e));
+    Ok(ChosenRun {
+        wall_s: run.summary.wall_time_s,
+        pipelined_ticks: (run.pipelined_ticks, run.ticks),
+        same_records: read(&dir.join("sequential.csv"))? == read(&file)?,
+    })
+}
+
+/// Sequential and chosen runs with `busy` busy processes beside them.
+fn loaded_runs(ls: &LoadedScenario, dir: &std::path::Path) -> Result<Option<Loaded>> {
+    let busy = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let Some(_load) = Load::start(busy) else {
+        return Ok(None);
+    };
+    let mut sequential_s = f64::INFINITY;
+    let mut chosen: Option<ChosenRun> = None;
+    for _ in 0..LOADED_REPEATS {
+        let seq = harness_run(ls, Pipelining::Sequential, &mut (), &dir.join("loaded.csv"))?;
+        sequential_s = sequential_s.min(seq.summary.wall_time_s);
+        let c = chosen_run(ls, dir, "loaded-chosen")?;
+        if chosen.is_none_or(|b| c.wall_s < b.wall_s) {
+            chosen = Some(c);
+        }
+    }
+    Ok(chosen.map(|chosen| Loaded {
+        busy,
+        sequential_s,
+        chosen,
+    }))
+}
+
+/// Busy processes (`yes` into nothing), killed when dropped.
+struct Load(Vec<std::process::Child>);
+
+impl Load {
+    fn start(n: usize) -> Option<Load> {
+        let mut children = Vec::new();
+        for _ in 0..n {
+            let child = std::process::Command::new("yes")
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::null())
+                .spawn()
+                .ok()?;
+            children.push(child);
+        }
+        Some(Load(children))
+    }
+}
+
+impl Drop for Load {
+    fn drop(&mut self) {
+        for c in &mut self.0 {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
 fn measure_into(ls: &LoadedScenario, dir: &std::path::Path) -> Result<Measured> {
     let mut capture = Capture::default();
-    crate::episode::set_pipelining(false);
-    let out = harness_run(ls, &mut capture, &dir.join("sequential.csv"))?;
-    // The same run with pipelining allowed; whether it pipelined is the driver's decision
-    // (`episode::pipelined`: a fieldbus delay and a second core), read from the run.
-    crate::episode::set_pipelining(true);
-    let run = harness_run(ls, &mut (), &dir.join("pipelined.csv"));
-    crate::episode::set_pipelining(false);
-    let run = run?;
-    let pipelined = if run.pipelined {
-        let read = |name: &str| {
-            let f = dir.join(name);
-            std::fs::read(&f).map_err(|e| crate::error::Error::output(&f, e))
-        };
-        let same = read("sequential.csv")? == read("pipelined.csv")?;
-        Some((run.summary.wall_time_s, same))
-    } else {
-        None
-    };
+    let out = harness_run(
+        ls,
+        Pipelining::Sequential,
+        &mut capture,
+        &dir.join("sequential.csv"),
+    )?;
+    let chosen = chosen_run(ls, dir, "chosen")?;
+    let loaded = loaded_runs(ls, dir)?;
     let (mut sim, _) = crate::runner::load_simulation(ls)?;
     let nu = sim.controls().len();
     let mut worst: f64 = 0.0;
@@ -171,7 +259,8 @@ fn measure_into(ls: &LoadedScenario, dir: &std::path::Path) -> Result<Measured> 
         steps: out.summary.steps,
         sim_time_s: out.summary.sim_time_s,
         harness_s: out.summary.wall_time_s,
-        pipelined,
+        chosen,
+        loaded,
         bare_s,
         end_state_difference: worst,
         tick_us,
@@ -179,12 +268,29 @@ fn measure_into(ls: &LoadedScenario, dir: &std::path::Path) -> Result<Measured> 
     })
 }
 
+/// Why the speedup sweep could not be timed.
+#[derive(Debug, thiserror::Error)]
+pub enum SpeedupError {
+    /// The sweep itself failed.
+    #[error(transparent)]
+    Sweep(#[from] crate::sweep::SweepError),
+    /// The scratch folder could not be made.
+    #[error(transparent)]
+    Run(#[from] crate::error::Error),
+    /// Some of its cells failed (their errors are in their summary rows).
+    #[error("{failed} of the speedup sweep's cells failed")]
+    CellsFailed {
+        /// How many.
+        failed: usize,
+    },
+}
+
 /// The sweep speedup: `cells` copies of `ls`'s scenario (one short execution each) on one
 /// worker, then on every core, into a temporary folder.
 pub fn sweep_speedup(
     ls: &LoadedScenario,
     cells: usize,
-) -> std::result::Result<(f64, f64, usize), String> {
+) -> std::result::Result<(f64, f64, usize), SpeedupError> {
     use crate::sweep::{Cell, Options, Plan};
     let plan = Plan {
         name: "bench".into(),
@@ -207,14 +313,16 @@ pub fn sweep_speedup(
     };
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let dir = tempfile_dir("sweep")?;
-    let time = |jobs: usize| -> std::result::Result<f64, String> {
+    let time = |jobs: usize| -> std::result::Result<f64, SpeedupError> {
         let mut opts = Options::new(dir.join(format!("jobs{jobs}")));
         opts.jobs = Some(jobs);
         opts.force = true;
         let t = Instant::now();
-        let r = crate::sweep::run(&plan, &opts).map_err(|e| e.to_string())?;
+        let r = crate::sweep::run(&plan, &opts)?;
         if !r.failed.is_empty() {
-            return Err(format!("{} sweep cell(s) failed", r.failed.len()));
+            return Err(SpeedupError::CellsFailed {
+                failed: r.failed.len(),
+            });
         }
         Ok(t.elapsed().as_secs_f64())
     };
@@ -225,10 +333,21 @@ pub fn sweep_speedup(
 }
 
 /// A scratch folder of this process's for `what`.
-fn tempfile_dir(what: &str) -> std::result::Result<std::path::PathBuf, String> {
+fn tempfile_dir(what: &str) -> Result<std::path::PathBuf> {
     let dir = std::env::temp_dir().join(format!("bench-perf-{what}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    std::fs::create_dir_all(&dir).map_err(|e| crate::error::Error::output(&dir, e))?;
     Ok(dir)
+}
+
+/// The mode a run went in, in words.
+fn mode(c: &ChosenRun) -> String {
+    match c.pipelined_ticks {
+        (0, _) => "sequential".into(),
+        (p, all) => format!(
+            "{:.0} % of the ticks pipelined",
+            100.0 * p as f64 / all.max(1) as f64
+        ),
+    }
 }
 
 /// The Markdown the command prints.
@@ -250,14 +369,15 @@ pub fn markdown(name: &str, m: &Measured) -> String {
         m.sim_time_s / m.harness_s,
         m.harness_s
     );
-    if let Some((p, _)) = m.pipelined {
-        let _ = writeln!(
-            s,
-            "| harness, controller beside the physics (2 threads) | {:.0} | {:.1} | {p:.3} |",
-            m.steps as f64 / p,
-            m.sim_time_s / p,
-        );
-    }
+    let c = &m.chosen;
+    let _ = writeln!(
+        s,
+        "| harness, the driver's choice: {} | {:.0} | {:.1} | {:.3} |",
+        mode(c),
+        m.steps as f64 / c.wall_s,
+        m.sim_time_s / c.wall_s,
+        c.wall_s,
+    );
     let _ = writeln!(
         s,
         "| bare `mj_step` replay of the same controls | {bare_rate:.0} | {:.1} | {:.3} |",
@@ -266,16 +386,44 @@ pub fn markdown(name: &str, m: &Measured) -> String {
     );
     let _ = writeln!(
         s,
-        "\n**Harness speed / bare speed: {:.2} sequential**{} ({} physics steps; the replay's end states differ from the harness's by at most {:.1e}, so it ran the same trajectory).\n",
+        "\n**Harness speed / bare speed: {:.2} sequential, {:.2} in the driver's choice** (its time series {} the sequential run's; {} physics steps; the replay's end states differ from the harness's by at most {:.1e}, so it ran the same trajectory).\n",
         m.bare_s / m.harness_s,
-        m.pipelined.map_or(String::new(), |(p, same)| format!(
-            ", **{:.2} with the controller beside the physics** (its time series {} the sequential run's)",
-            m.bare_s / p,
-            if same { "byte for byte" } else { "DIFFERS from" }
-        )),
+        m.bare_s / c.wall_s,
+        if c.same_records { "byte for byte" } else { "DIFFERS from" },
         m.steps,
         m.end_state_difference
     );
+    if let Some(l) = &m.loaded {
+        s.push_str(&header(&[
+            "with a busy process on each core",
+            "physics steps/s",
+            "wall (s)",
+        ]));
+        let _ = writeln!(
+            s,
+            "| sequential | {:.0} | {:.3} |",
+            m.steps as f64 / l.sequential_s,
+            l.sequential_s
+        );
+        let _ = writeln!(
+            s,
+            "| the driver's choice: {} | {:.0} | {:.3} |",
+            mode(&l.chosen),
+            m.steps as f64 / l.chosen.wall_s,
+            l.chosen.wall_s
+        );
+        let _ = writeln!(
+            s,
+            "\n**Under load ({} busy processes, best of {LOADED_REPEATS} runs each): the driver's choice at {:.2} of sequential** (its time series {} the sequential run's).\n",
+            l.busy,
+            l.sequential_s / l.chosen.wall_s,
+            if l.chosen.same_records { "byte for byte" } else { "DIFFERS from" },
+        );
+    } else {
+        s.push_str(
+            "\n(No busy processes could be started (`yes`): the loaded rows are missing.)\n\n",
+        );
+    }
     let total: f64 = m.tick_us.iter().sum();
     s.push_str(&header(&["part of the control tick", "µs", "share"]));
     for (phase, us) in Phase::ALL.iter().zip(m.tick_us) {

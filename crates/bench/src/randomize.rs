@@ -305,12 +305,15 @@ pub fn draw(config: &RandomizeConfig, seed: u64) -> World {
 impl World {
     /// The phases (rad) at which execution `execution` meets the surface's tilt and shift
     /// motion: zero unless drawn per execution.
-    pub fn motion_phase(&self, execution: usize) -> (f64, f64) {
+    pub fn motion_phase(&self, execution: usize) -> crate::episode::MotionPhase {
         let Some(seed) = self.motion_phase_seed else {
-            return (0.0, 0.0);
+            return crate::episode::MotionPhase::default();
         };
         let mut rng = Rng::seeded(seed ^ (execution as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
         let tau = std::f64::consts::TAU;
-        (tau * rng.uniform(), tau * rng.uniform())
+        crate::episode::MotionPhase {
+            tilt_rad: tau * rng.uniform(),
+            shift_rad: tau * rng.uniform(),
+        }
     }
 }

@@ -361,9 +361,8 @@ fn transfer_sources(
             .scenario
             .wiping()
             .cloned()
-            .ok_or_else(|| SweepError::Io {
-                path: file.clone(),
-                message: "a transfer source must be a wiping scenario".into(),
+            .ok_or_else(|| {
+                SweepError::spec(&file, "a transfer source must be a wiping scenario")
             })?;
         sources.push((name.to_string(), file, w));
     }
@@ -381,12 +380,9 @@ pub fn run(out: &Path, settings: &Settings) -> Result<Outcome, SweepError> {
             .iter()
             .find(|n| !scenarios.iter().any(|(s, _)| s == *n))
         {
-            return Err(SweepError::Io {
-                path: scenario::project_root().join("scenarios"),
-                message: format!(
-                    "--scenarios: `{unknown}` is not a shipped wiping scenario (scenarios/wipe_*.toml)"
-                ),
-            });
+            return Err(SweepError::Argument(format!(
+                "--scenarios: `{unknown}` is not a shipped wiping scenario (scenarios/wipe_*.toml)"
+            )));
         }
         scenarios.retain(|(n, _)| only.contains(n));
     }

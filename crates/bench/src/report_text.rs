@@ -862,7 +862,7 @@ pub fn plot(t: &Table, metric: &str, file: &Path) -> Result<(), SweepError> {
         .filter(|c| is_scenario_case(c))
         .cloned()
         .collect();
-    let err = |e: &dyn std::fmt::Display| SweepError::io(file, e);
+    let err = |e: &dyn std::fmt::Display| SweepError::io(file, e.to_string());
     let tmp = file.with_extension("svg.tmp");
     {
         let root = SVGBackend::new(&tmp, (1000, 520)).into_drawing_area();

@@ -126,7 +126,7 @@ pub fn markdown(points: &[Point]) -> String {
 /// The plot: one panel per latency, converged RMSE (log) against noise, a line per method.
 pub fn plot(points: &[Point], file: &Path) -> Result<(), SweepError> {
     use plotters::prelude::*;
-    let err = |e: &dyn std::fmt::Display| SweepError::io(file, e);
+    let err = |e: &dyn std::fmt::Display| SweepError::io(file, e.to_string());
     let latencies = axis(points, |p| p.latency_ms);
     let noises = axis(points, |p| p.noise_n);
     let x1 = noises.last().copied().unwrap_or(1.0).max(1e-3);

@@ -8,7 +8,7 @@ use controllers::RobotInfo;
 use indicatif::ProgressBar;
 use nalgebra::Vector3;
 
-use crate::episode::{self, EpisodePlan};
+use crate::episode::{self, EpisodePlan, Pipelining};
 use crate::error::{Error, Result};
 use crate::methods;
 use crate::metrics::{self, Summary};
@@ -20,9 +20,8 @@ use crate::scenario::{LoadedScenario, Task};
 pub struct RunOutput {
     /// Control ticks recorded.
     pub ticks: usize,
-    /// Whether the controller ticked beside the physics (see
-    /// [`episode::set_pipelining`]).
-    pub pipelined: bool,
+    /// Ticks the controller ticked beside the physics ([`episode::Pipelining`]).
+    pub pipelined_ticks: usize,
     /// The metrics.
     pub summary: Summary,
     /// Per-period figures (wiping; empty for press).
@@ -70,8 +69,9 @@ pub fn load_simulation(ls: &LoadedScenario) -> Result<(Simulation, RobotInfo)> {
 
 /// Runs the scenario (press or wiping). `progress`, when given, advances once per
 /// control tick.
+/// Sequential ([`Pipelining::Sequential`]).
 pub fn run(ls: &LoadedScenario, progress: Option<&ProgressBar>) -> Result<RunOutput> {
-    run_probed(ls, progress, &mut (), &mut ())
+    run_probed(ls, Pipelining::Sequential, progress, &mut (), &mut ())
 }
 
 /// [`run`], handing every tick's record to `sink` as well (a `Vec<TickRecord>` keeps
@@ -81,12 +81,14 @@ pub fn run_recording<S: RecordSink + Send>(
     progress: Option<&ProgressBar>,
     sink: &mut S,
 ) -> Result<RunOutput> {
-    run_probed(ls, progress, &mut (), sink)
+    run_probed(ls, Pipelining::Sequential, progress, &mut (), sink)
 }
 
-/// [`run_recording`], with the episode driver watched by `probe` (see [`episode::Probe`]).
+/// [`run_recording`] in the mode `pipelining`, with the episode driver watched by `probe`
+/// (see [`episode::Probe`]).
 pub fn run_probed<P: episode::Probe, S: RecordSink + Send>(
     ls: &LoadedScenario,
+    pipelining: Pipelining,
     progress: Option<&ProgressBar>,
     probe: &mut P,
     sink: &mut S,
@@ -101,11 +103,12 @@ pub fn run_probed<P: episode::Probe, S: RecordSink + Send>(
         executions: 1,
         ticks_per_execution: 0,
         initial_q: sc.scene.initial_q,
-        surface: &sc.surface,
+        surface: sc.surface.plan(),
         force_target: 0.0,
         force_limit: None,
         sensing: &sc.sensing,
         world: ls.world.as_ref(),
+        pipelining,
     };
     let mut acc = metrics::Accumulator::new(sc.settle_time_s);
     let mut sinks = (&mut acc, &mut *sink);
@@ -150,7 +153,7 @@ pub fn run_probed<P: episode::Probe, S: RecordSink + Send>(
         steps: ep.steps,
         sim_time_s: ep.sim_time_s,
         wall_time_s: ep.wall_time_s,
-        stopped_reason: ep.stopped_reason,
+        stopped: ep.stopped,
     });
     let (periods, executions) = match sc.task() {
         Task::Press(_) => (Vec::new(), Vec::new()),
@@ -158,7 +161,7 @@ pub fn run_probed<P: episode::Probe, S: RecordSink + Send>(
     };
     Ok(RunOutput {
         ticks: ep.ticks,
-        pipelined: ep.pipelined,
+        pipelined_ticks: ep.pipelined_ticks,
         summary: figures.summary,
         periods,
         executions,

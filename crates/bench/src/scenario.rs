@@ -270,30 +270,20 @@ fn default_true() -> bool {
 }
 
 impl SurfaceConfig {
-    /// Tilt (rad) and shift (m) of the surface at time `t` (s), and their rates.
-    pub fn motion_at(&self, t: f64) -> (f64, f64, f64, f64) {
-        self.motion_at_phase(t, (0.0, 0.0))
-    }
-
-    /// [`SurfaceConfig::motion_at`] with the tilt's and the shift's motion started at the
-    /// phases `phase` (rad) instead of zero.
-    pub fn motion_at_phase(&self, t: f64, (pt, ps): (f64, f64)) -> (f64, f64, f64, f64) {
-        let (wt, ws) = (
-            std::f64::consts::TAU * self.tilt_frequency_hz,
-            std::f64::consts::TAU * self.shift_frequency_hz,
-        );
-        let a = self.tilt_amplitude_deg.to_radians();
-        let tilt = self.tilt_deg.to_radians() + a * (wt * t + pt).sin();
-        let tilt_rate = a * wt * (wt * t + pt).cos();
-        let shift = self.shift_m + self.shift_amplitude_m * (ws * t + ps).sin();
-        let shift_rate = self.shift_amplitude_m * ws * (ws * t + ps).cos();
-        (tilt, shift, tilt_rate, shift_rate)
-    }
-
-    /// Whether the surface moves during the run.
-    pub fn moves(&self) -> bool {
-        (self.tilt_amplitude_deg != 0.0 && self.tilt_frequency_hz != 0.0)
-            || (self.shift_amplitude_m != 0.0 && self.shift_frequency_hz != 0.0)
+    /// The surface as the driver runs it, in radians.
+    pub fn plan(&self) -> crate::episode::SurfacePlan {
+        crate::episode::SurfacePlan {
+            motion: crate::episode::SurfaceMotion {
+                tilt_rad: self.tilt_deg.to_radians(),
+                shift_m: self.shift_m,
+                tilt_amplitude_rad: self.tilt_amplitude_deg.to_radians(),
+                tilt_frequency_hz: self.tilt_frequency_hz,
+                shift_amplitude_m: self.shift_amplitude_m,
+                shift_frequency_hz: self.shift_frequency_hz,
+            },
+            perceived: self.perceived,
+            trained_tilt_rad: self.trained_tilt_deg.to_radians(),
+        }
     }
 }
 

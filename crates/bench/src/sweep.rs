@@ -292,6 +292,7 @@ fn run_cell(cell: &Cell, cells_dir: &Path, timeseries: bool) -> Outcome {
             replace: crate::output::folder::Replace::Any,
             writers: crate::output::Writers::CallerHoldsParent,
             timeseries,
+            pipelining: crate::episode::Pipelining::Sequential,
         };
         crate::run_loaded_and_write_to(&ls, &dest, None)?;
         // Recorded after the results are in place: an interruption in between only means
@@ -488,7 +489,7 @@ pub fn run(plan: &Plan, opts: &Options) -> Result<Report, SweepError> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.max(1))
         .build()
-        .map_err(|e| SweepError::Pool(e.to_string()))?;
+        .map_err(SweepError::Pool)?;
     let outcomes: Vec<(String, Outcome)> = pool.install(|| {
         todo.par_iter()
             .map(|c| {

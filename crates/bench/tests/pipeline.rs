@@ -1,7 +1,8 @@
 //! The pipelined driver (the controller's tick on a second thread beside the physics,
-//! `bench::episode::set_pipelining`) records exactly what the sequential one does. In a
-//! test binary of its own: the switch is process-wide.
+//! `bench::episode::Pipelining::Pipelined`) records exactly what the sequential one does,
+//! through the driver's hand-overs between the two loops.
 
+use bench::episode::Pipelining;
 use bench::record::TickRecord;
 use bench::scenario::{self, Override};
 
@@ -14,10 +15,13 @@ fn run(
         .join("scenarios")
         .join(format!("{name}.toml"));
     let ls = scenario::load_with_overrides(&file, overrides).unwrap();
-    bench::episode::set_pipelining(pipelined);
+    let mode = if pipelined {
+        Pipelining::Pipelined
+    } else {
+        Pipelining::Sequential
+    };
     let mut records = Vec::new();
-    let out = bench::runner::run_recording(&ls, None, &mut records).unwrap();
-    bench::episode::set_pipelining(false);
+    let out = bench::runner::run_probed(&ls, mode, None, &mut (), &mut records).unwrap();
     (out, records)
 }
 
@@ -32,14 +36,21 @@ fn same_records(a: &[TickRecord], b: &[TickRecord]) -> bool {
 /// Two executions on the unknown incline (learning between them): every record and every
 /// summary figure but the wall time agree. Then a run the force limit stops: the same
 /// reason and the same records up to the stop; the pipelined run has stepped the stopped
-/// tick's physics (the stop comes one tick late). One test, as the switch is process-wide.
+/// tick's physics (the stop comes one tick late).
 #[test]
 fn the_pipelined_driver_records_what_the_sequential_one_does() {
     let set = |k: &str, v: i64| (k.to_string(), toml::Value::Integer(v));
     let overrides = [set("wiping.executions", 2), set("wiping.periods", 3)];
     let (seq, seq_records) = run("wipe_incline_10deg_unknown", &overrides, false);
     let (pipe, pipe_records) = run("wipe_incline_10deg_unknown", &overrides, true);
-    assert!(!seq.pipelined && pipe.pipelined, "one run of each");
+    // The first stretch of 1000 ticks is always pipelined; the driver may hand over to the
+    // sequential loop and back after it.
+    assert!(
+        seq.pipelined_ticks == 0 && pipe.pipelined_ticks >= 1000,
+        "one run of each: {} and {} ticks pipelined",
+        seq.pipelined_ticks,
+        pipe.pipelined_ticks
+    );
     assert!(seq_records.len() > 10_000, "{} ticks", seq_records.len());
     assert!(
         same_records(&seq_records, &pipe_records),
@@ -61,12 +72,86 @@ fn the_pipelined_driver_records_what_the_sequential_one_does() {
     ];
     let (seq, seq_records) = run("wipe_incline_10deg_unknown", &overrides, false);
     let (pipe, pipe_records) = run("wipe_incline_10deg_unknown", &overrides, true);
-    assert!(seq.summary.stopped_reason.contains("force limit"));
-    assert_eq!(seq.summary.stopped_reason, pipe.summary.stopped_reason);
+    assert!(
+        matches!(
+            seq.summary.stopped,
+            Some(bench::episode::StopReason::ForceLimit { .. })
+        ),
+        "{:?}",
+        seq.summary.stopped
+    );
+    assert_eq!(seq.summary.stopped, pipe.summary.stopped);
     assert!(
         same_records(&seq_records, &pipe_records),
         "the records differ"
     );
     let substeps = 1; // physics_hz = control_hz in this scenario
     assert_eq!(pipe.summary.steps, seq.summary.steps + substeps);
+}
+
+/// A wiping controller whose tick also waits 2 ms off the CPU (a slow computation
+/// elsewhere), so the driver waits for it each tick.
+struct Slow(Box<dyn controllers::Controller + Send>);
+
+impl controllers::Controller for Slow {
+    fn reset(
+        &mut self,
+        execution: usize,
+        obs: &control_loop::Observation,
+    ) -> Result<(), controllers::ControllerError> {
+        self.0.reset(execution, obs)
+    }
+
+    fn tick(&mut self, obs: &control_loop::Observation, command: &mut controllers::Command) {
+        std::thread::sleep(std::time::Duration::from_millis(2));
+        self.0.tick(obs, command);
+    }
+
+    fn telemetry(&self) -> &controllers::Telemetry {
+        self.0.telemetry()
+    }
+}
+
+/// CPU seconds this thread has used (`/proc/thread-self/stat`: utime + stime, in the
+/// kernel's 100 Hz clock ticks).
+fn thread_cpu_s() -> f64 {
+    let stat = std::fs::read_to_string("/proc/thread-self/stat").unwrap();
+    // The fields after the command's closing parenthesis; utime and stime are the 14th and
+    // 15th of the line, the 12th and 13th after it.
+    let rest = &stat[stat.rfind(')').unwrap() + 2..];
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = fields[11].parse::<f64>().unwrap() + fields[12].parse::<f64>().unwrap();
+    ticks / 100.0
+}
+
+/// While the worker is busy elsewhere, the driver parks after its bounded spin (about
+/// 20 µs) instead of spinning: over 200 ticks of at least 2 ms each, the driver's thread
+/// uses under a quarter of the wall time in CPU (spinning, it would use all of it).
+#[test]
+fn a_driver_waiting_for_a_slow_controller_parks_instead_of_spinning() {
+    let ls = scenario::load(&scenario::resolve("wipe_flat")).unwrap();
+    let (mut sim, robot) = bench::runner::load_simulation(&ls).unwrap();
+    let w = ls.scenario.wiping().unwrap();
+    let built = bench::methods::wiping(&ls, w, robot).unwrap();
+    let mut controller = Slow(built.controller);
+    let plan = bench::episode::EpisodePlan {
+        executions: 1,
+        ticks_per_execution: 200,
+        initial_q: ls.scenario.scene.initial_q,
+        surface: ls.scenario.surface.plan(),
+        force_target: w.force_target_n,
+        force_limit: None,
+        sensing: &ls.scenario.sensing,
+        world: None,
+        pipelining: Pipelining::Pipelined,
+    };
+    assert!(ls.scenario.sensing.command_delay_ticks >= 1);
+    let cpu = thread_cpu_s();
+    let wall = std::time::Instant::now();
+    let ep = bench::episode::run(&mut sim, &mut controller, &plan, None, &mut ()).unwrap();
+    let (cpu, wall) = (thread_cpu_s() - cpu, wall.elapsed().as_secs_f64());
+    println!("driver thread: {cpu:.3} s CPU in {wall:.3} s");
+    assert_eq!(ep.pipelined_ticks, 200);
+    assert!(wall >= 0.4, "{wall} s");
+    assert!(cpu < 0.25 * wall, "{cpu} s CPU in {wall} s");
 }

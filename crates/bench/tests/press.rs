@@ -40,7 +40,7 @@ fn press_scenarios_hold_the_target_and_the_wrist_agrees_with_physics() {
                     "{name} ({sensing}): steady error {:+.4} N, sensor-vs-contact RMS {:.4} N, contact loss {:.3}",
                     s.steady_state_error, s.sensor_vs_contact_rmse, s.contact_loss_fraction
                 );
-                if !s.stopped_reason.is_empty()
+                if s.stopped.is_some()
                     || s.steady_state_error.abs() > steady_bound
                     || s.sensor_vs_contact_rmse.is_nan()
                     || s.sensor_vs_contact_rmse >= sensor_max

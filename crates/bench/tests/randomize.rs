@@ -66,7 +66,9 @@ fn a_world_is_a_function_of_its_seed_and_lies_within_its_ranges() {
         assert!(within(bias_mm.unwrap(), [0.0, 2.0]) && within(bias_deg.unwrap(), [0.0, 1.0]));
         assert!(within(rate.unwrap(), [0.0, 0.2]));
         // Each execution meets the motion at its own phase.
-        let phases: Vec<(f64, f64)> = (0..4).map(|e| w.motion_phase(e)).collect();
+        let phases: Vec<(f64, f64)> = (0..4)
+            .map(|e| (w.motion_phase(e).tilt_rad, w.motion_phase(e).shift_rad))
+            .collect();
         for (i, p) in phases.iter().enumerate() {
             assert!(within(p.0, [0.0, std::f64::consts::TAU]));
             assert!(

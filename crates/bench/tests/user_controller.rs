@@ -126,14 +126,15 @@ fn a_users_controller_runs_through_the_driver_and_is_judged_by_contact_force() {
         ticks_per_execution: ((APPROACH_S + 6.0 * PERIOD_S) / robot.control_dt) as usize,
         initial_q: ls.scenario.scene.initial_q,
         world: ls.world.as_ref(),
-        surface: &ls.scenario.surface,
+        surface: ls.scenario.surface.plan(),
         force_target: 5.0,
         force_limit: Some(20.0),
         sensing: &ls.scenario.sensing,
+        pipelining: episode::Pipelining::Sequential,
     };
     let mut records = Vec::new();
     let ep = episode::run(&mut sim, &mut controller, &plan, None, &mut records).unwrap();
-    assert!(ep.stopped_reason.is_empty(), "{}", ep.stopped_reason);
+    assert!(ep.stopped.is_none(), "{:?}", ep.stopped);
     assert_eq!(ep.ticks, records.len());
     let s = metrics::summarize(
         &records,
@@ -143,7 +144,7 @@ fn a_users_controller_runs_through_the_driver_and_is_judged_by_contact_force() {
             steps: ep.steps,
             sim_time_s: ep.sim_time_s,
             wall_time_s: ep.wall_time_s,
-            stopped_reason: ep.stopped_reason.clone(),
+            stopped: ep.stopped.clone(),
         },
     );
     println!(

@@ -1,6 +1,7 @@
 //! The wiping system's figures (issue 4), judged by MuJoCo's contact force. Each test runs
 //! the shipped scenario, some with fewer executions where learning is not what is tested.
 
+use bench::episode::StopReason;
 use std::path::PathBuf;
 
 use bench::record::TickRecord;
@@ -27,9 +28,9 @@ fn run_recording(
         scenario::load_with_overrides(&file(name), overrides).unwrap_or_else(|e| panic!("{e}"));
     let out = bench::runner::run_recording(&ls, None, sink).unwrap_or_else(|e| panic!("{e}"));
     assert!(
-        out.summary.stopped_reason.is_empty(),
-        "{name}: {}",
-        out.summary.stopped_reason
+        out.summary.stopped.is_none(),
+        "{name}: {:?}",
+        out.summary.stopped
     );
     out
 }
@@ -141,15 +142,13 @@ fn moving_surfaces_are_followed() {
             "{name}: converged {:.3} N, path {:.2} mm (frozen frame: {:?} mm)",
             s.converged_rmse,
             s.path_rmse_mm,
-            frozen
-                .as_ref()
-                .map(|f| (f.path_rmse_mm, f.stopped_reason.clone()))
+            frozen.as_ref().map(|f| (f.path_rmse_mm, f.stopped.clone()))
         );
         assert!(s.converged_rmse <= force, "{name}: {s:?}");
         match (path, &frozen) {
             (Some(p), _) => assert!(s.path_rmse_mm <= p, "{name}: {s:?}"),
             (None, Some(f)) => assert!(
-                !f.stopped_reason.is_empty() || s.path_rmse_mm <= 0.5 * f.path_rmse_mm,
+                f.stopped.is_some() || s.path_rmse_mm <= 0.5 * f.path_rmse_mm,
                 "{name}: path {:.2} mm against the frozen frame's {:.2} mm",
                 s.path_rmse_mm,
                 f.path_rmse_mm
@@ -313,9 +312,9 @@ fn the_force_limit_stops_the_run_and_records_why() {
     let mut records: Vec<TickRecord> = Vec::new();
     let out = bench::runner::run_recording(&ls, None, &mut records).unwrap();
     assert!(
-        out.summary.stopped_reason.contains("force limit"),
+        matches!(out.summary.stopped, Some(StopReason::ForceLimit { .. })),
         "{:?}",
-        out.summary.stopped_reason
+        out.summary.stopped
     );
     let ticks = bench::runner::total_ticks(&ls) as usize;
     assert!(records.len() < ticks, "the run stopped early");
@@ -475,13 +474,19 @@ fn the_default_force_rate_is_the_better_one() {
 fn a_link_touching_the_surface_stops_the_run_and_says_which() {
     let ls = scenario::load(&file("wipe_wall_believed_flat")).unwrap();
     let out = bench::runner::run(&ls, None).unwrap();
-    let why = &out.summary.stopped_reason;
+    let why = out.summary.stopped.clone().expect("stopped");
     println!("{why}");
-    assert!(why.starts_with("collision:"), "{why}");
+    let StopReason::Collision {
+        toucher, surface, ..
+    } = &why
+    else {
+        panic!("{why:?}")
+    };
     assert!(
-        why.contains("link7") && why.contains("surface_geom"),
+        toucher.contains("link7") && surface == "surface_geom",
         "{why}"
     );
+    assert!(why.to_string().starts_with("collision:"), "{why}");
     assert!(out.ticks > 0, "the ticks before the collision are recorded");
 }
 

@@ -12,19 +12,20 @@
 //! had its physics stepped already (the stop comes one tick late, as on a robot), and the
 //! run's `steps` count it.
 
+use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
+use std::thread::Thread;
 
 use control_loop::{ContactTruth, Observation, Simulation};
 use controllers::{Command, Controller, Telemetry};
-use indicatif::ProgressBar;
 use nalgebra::Point3;
 
-use super::Episode;
-use super::{observe_tick, stop_reason, EpisodePlan, Hardware, Phase, Probe};
+use super::{EpisodePlan, Loop, Phase, Probe};
 use crate::record::{RecordSink, TickRecord};
 
-/// Spins before a waiting thread yields the core (about 20 µs).
+/// Spins before a waiting thread parks (about 20 µs: longer than the gap between two
+/// ticks' hand-offs when both threads have a core, so on a quiet machine neither parks).
 const SPINS: u32 = 4000;
 
 /// What passes between the driver and the worker each tick.
@@ -37,7 +38,7 @@ struct Slot {
 }
 
 /// The slot and the tick counters: the driver posts tick `n` by setting `posted` to `n`,
-/// the worker answers by setting `done` to `n`.
+/// the worker answers by setting `done` to `n`; each wakes the other after its store.
 struct Handoff {
     slot: Mutex<Slot>,
     posted: AtomicU64,
@@ -45,62 +46,70 @@ struct Handoff {
     quit: AtomicBool,
 }
 
-/// Tells the worker to quit when dropped: at the loop's end, and also if the driver
-/// unwinds (else the scope would wait for a worker that waits for the driver).
-struct QuitOnDrop<'a>(&'a AtomicBool);
+/// On drop (the loop's end, or an unwinding thread): tells the worker to quit, or wakes
+/// the driver, so no thread parks forever waiting for one that has gone.
+struct WakeOnDrop<'a> {
+    quit: Option<&'a AtomicBool>,
+    thread: Thread,
+}
 
-impl Drop for QuitOnDrop<'_> {
+impl Drop for WakeOnDrop<'_> {
     fn drop(&mut self) {
-        self.0.store(true, Ordering::Release);
-    }
-}
-
-fn wait_until(ready: impl Fn() -> bool) {
-    let mut spins = 0u32;
-    while !ready() {
-        if spins < SPINS {
-            std::hint::spin_loop();
-            spins += 1;
-        } else {
-            std::thread::yield_now();
+        if let Some(q) = self.quit {
+            q.store(true, Ordering::Release);
         }
+        self.thread.unpark();
     }
 }
 
-/// As [`super::run_execution`], pipelined. Returns false when it stopped early.
-#[allow(clippy::too_many_arguments)]
-pub(super) fn run_execution<C, P, S>(
+/// Waits until `ready`: a bounded spin, then parked until woken (`unpark`; a spurious
+/// wake-up checks again).
+fn wait_until(ready: impl Fn() -> bool) {
+    for _ in 0..SPINS {
+        if ready() {
+            return;
+        }
+        std::hint::spin_loop();
+    }
+    while !ready() {
+        std::thread::park();
+    }
+}
+
+/// As [`super::run_ticks`], pipelined: the ticks `ticks` of an execution, or up to a stop.
+pub(super) fn run_ticks<C, P, S>(
     sim: &mut Simulation,
     controller: &mut C,
     plan: &EpisodePlan<'_>,
-    execution: usize,
-    (hw, obs, command): (&mut Hardware, &mut Observation, &mut Command),
-    perceive: &dyn Fn(&mut Observation),
-    episode: &mut Episode,
-    (progress, probe, sink): (Option<&ProgressBar>, &mut P, &mut S),
-) -> bool
-where
+    l: &mut Loop<'_, '_>,
+    ticks: Range<usize>,
+    (probe, sink): (&mut P, &mut S),
+) where
     C: Controller + ?Sized + Send,
     P: Probe,
     S: RecordSink + Send,
 {
     let handoff = Handoff {
         slot: Mutex::new(Slot {
-            obs: obs.clone(),
+            obs: l.obs.clone(),
             truth: sim.contact_truth(Point3::origin()),
             clipped: 0,
             // The controller's command buffer carries over, as in the sequential loop.
-            command: *command,
+            command: *l.command,
             telemetry: Telemetry::default(),
         }),
         posted: AtomicU64::new(0),
         done: AtomicU64::new(0),
         quit: AtomicBool::new(false),
     };
-    let h = &handoff;
-    let force_target = plan.force_target;
+    let (h, execution, force_target) = (&handoff, l.execution, plan.force_target);
+    let driver = std::thread::current();
     std::thread::scope(|scope| {
         let worker = scope.spawn(move || {
+            let wake = WakeOnDrop {
+                quit: None,
+                thread: driver,
+            };
             let mut seen = 0;
             loop {
                 wait_until(|| {
@@ -110,91 +119,92 @@ where
                     return;
                 }
                 seen += 1;
-                let mut slot = h
-                    .slot
-                    .lock()
-                    .expect("the driver never panics holding the slot");
-                let s = &mut *slot;
-                controller.tick(&s.obs, &mut s.command);
-                s.telemetry = *controller.telemetry();
-                let record = TickRecord::new(
-                    execution as u32,
-                    &s.obs,
-                    &s.truth,
-                    &s.telemetry,
-                    force_target,
-                    s.clipped,
-                );
-                drop(slot);
+                let record = {
+                    let mut slot = h
+                        .slot
+                        .lock()
+                        .expect("the driver never panics holding the slot");
+                    let s = &mut *slot;
+                    controller.tick(&s.obs, &mut s.command);
+                    s.telemetry = *controller.telemetry();
+                    TickRecord::new(
+                        execution as u32,
+                        &s.obs,
+                        &s.truth,
+                        &s.telemetry,
+                        force_target,
+                        s.clipped,
+                    )
+                };
                 // The command is ready: the driver goes on while the record is written
                 // (before this thread waits for the next tick, so none is lost at a stop).
                 h.done.store(seen, Ordering::Release);
+                wake.thread.unpark();
                 sink.record(&record);
             }
         });
-        let _quit = QuitOnDrop(&h.quit);
-        let dt = sim.control_dt();
-        let mut last_point = Point3::origin();
-        let mut ran = true;
-        for tick in 0..plan.ticks_per_execution {
-            let n = tick as u64 + 1;
-            observe_tick(sim, plan, (&mut *hw, &mut *obs), perceive, tick as f64 * dt);
-            probe.phase_ended(Phase::Observe);
-            let truth = sim.contact_truth(last_point);
-            last_point = truth.point;
-            let applied = hw
-                .bus
+        let _quit = WakeOnDrop {
+            quit: Some(&h.quit),
+            thread: worker.thread().clone(),
+        };
+        drive(sim, plan, l, ticks, h, (&worker, probe));
+    })
+}
+
+/// The driver's side of [`run_execution`].
+fn drive(
+    sim: &mut Simulation,
+    plan: &EpisodePlan<'_>,
+    l: &mut Loop<'_, '_>,
+    ticks: Range<usize>,
+    h: &Handoff,
+    (worker, probe): (&std::thread::ScopedJoinHandle<'_, ()>, &mut impl Probe),
+) {
+    let dt = sim.control_dt();
+    for (n, tick) in ticks.enumerate() {
+        let n = n as u64 + 1;
+        l.observe(sim, plan, tick as f64 * dt);
+        probe.phase_ended(Phase::Observe);
+        let truth = sim.contact_truth(l.last_point);
+        l.last_point = truth.point;
+        let applied =
+            l.hw.bus
                 .applied_next()
                 .expect("the pipeline runs only with a fieldbus delay");
-            let clipped = sim.apply_torques(&applied);
-            {
-                let mut slot = h
-                    .slot
-                    .lock()
-                    .expect("the worker never panics holding the slot");
-                slot.obs.clone_from(obs);
-                slot.truth = truth;
-                slot.clipped = clipped;
-            }
-            h.posted.store(n, Ordering::Release);
-            probe.controls_written(sim);
-            let advanced = sim.advance();
-            probe.phase_ended(Phase::Physics);
-            wait_until(|| h.done.load(Ordering::Acquire) == n || worker.is_finished());
-            if h.done.load(Ordering::Acquire) != n {
-                // The worker panicked: the scope's end passes the panic on.
-                ran = false;
-                break;
-            }
-            let telemetry = {
-                let slot = h
-                    .slot
-                    .lock()
-                    .expect("the worker never panics holding the slot");
-                *command = slot.command;
-                slot.telemetry
-            };
-            hw.bus.send(&command.torques);
-            episode.ticks += 1;
-            if let Some(pb) = progress {
-                pb.inc(1);
-            }
-            if let Some(reason) = stop_reason(sim, plan, execution, obs.time, &truth, &telemetry) {
-                episode.stopped_reason = reason;
-                episode.steps += (tick + 1) * sim.substeps();
-                ran = false;
-                break;
-            }
-            if let Err(e) = advanced {
-                episode.stopped_reason = format!("{e} (execution {execution})");
-                episode.steps += (tick + 1) * sim.substeps();
-                ran = false;
-                break;
-            }
+        let clipped = sim.apply_torques(&applied);
+        {
+            let mut slot = h
+                .slot
+                .lock()
+                .expect("the worker never panics holding the slot");
+            slot.obs.clone_from(l.obs);
+            slot.truth = truth;
+            slot.clipped = clipped;
         }
-        if ran {
-            episode.steps += plan.ticks_per_execution * sim.substeps();
+        h.posted.store(n, Ordering::Release);
+        worker.thread().unpark();
+        probe.controls_written(sim);
+        let advanced = sim.advance();
+        probe.phase_ended(Phase::Physics);
+        wait_until(|| h.done.load(Ordering::Acquire) == n || worker.is_finished());
+        if h.done.load(Ordering::Acquire) != n {
+            // The worker panicked: the scope's end passes the panic on.
+            return;
         }
-        ran
-    })
+        let telemetry = {
+            let slot = h
+                .slot
+                .lock()
+                .expect("the worker never panics holding the slot");
+            *l.command = slot.command;
+            slot.telemetry
+        };
+        l.hw.bus.send(&l.command.torques);
+        // The tick's physics has stepped already: counted before the checks (a stopped
+        // tick is one step longer than in the sequential loop).
+        let checked = l.tick_ended(sim, plan, &truth, &telemetry);
+        if !(l.stepped(sim, advanced) && checked) {
+            return;
+        }
+    }
 }

@@ -349,9 +349,9 @@ impl Accumulator {
         let converged: Vec<(f64, f64)> = last.map_or(Vec::new(), |e| e.converged().collect());
         let last_paths = last.map(|e| (e.path.value(), e.tilt.value(), e.surface_path.value()));
         self.end_execution();
-        let mut stopped_reason = info.stopped_reason;
-        if self.first_contact_s.is_nan() && stopped_reason.is_empty() {
-            stopped_reason = "the pad never touched the surface".into();
+        let mut stopped = info.stopped;
+        if self.first_contact_s.is_nan() && stopped.is_none() {
+            stopped = Some(crate::episode::StopReason::NeverTouched);
         }
         let target = self.target;
         let w = if self.wiping {
@@ -406,7 +406,7 @@ impl Accumulator {
             steps: info.steps,
             sim_time_s: info.sim_time_s,
             wall_time_s: info.wall_time_s,
-            stopped_reason,
+            stopped,
         };
         RunMetrics {
             summary,

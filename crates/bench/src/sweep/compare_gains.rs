@@ -599,7 +599,7 @@ fn plot(
     let tmp = file.with_extension("svg.tmp");
     {
         let root = SVGBackend::new(&tmp, (800, 500)).into_drawing_area();
-        let err = |e: &dyn std::fmt::Display| SweepError::io(file, e);
+        let err = |e: &dyn std::fmt::Display| SweepError::io(file, e.to_string());
         root.fill(&WHITE).map_err(|e| err(&e))?;
         let mut chart = ChartBuilder::on(&root)
             .caption(

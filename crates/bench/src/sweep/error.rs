@@ -16,12 +16,13 @@ pub enum SweepError {
         message: String,
     },
     /// A file or folder could not be read or written.
-    #[error("{}: {message}", path.display())]
+    #[error("{}: {source}", path.display())]
     Io {
         /// The file or folder.
         path: PathBuf,
-        /// What failed.
-        message: String,
+        /// What failed: the I/O, CSV or drawing error itself.
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
     /// The shard summaries to merge are missing or do not fit together.
     #[error("{0}")]
@@ -34,10 +35,18 @@ pub enum SweepError {
     Run(#[from] crate::error::Error),
     /// A table could not be encoded as CSV in memory.
     #[error("CSV: {0}")]
-    Csv(String),
+    Csv(#[source] Box<dyn std::error::Error + Send + Sync>),
+    /// The baseline was not rewritten because some of the suite's cells failed.
+    #[error("{}: not updating: cells fail:\n  {}", baseline.display(), failed.join("\n  "))]
+    NotUpdated {
+        /// The baseline's summary file.
+        baseline: PathBuf,
+        /// Each failed cell, `ID: why`.
+        failed: Vec<String>,
+    },
     /// The worker pool could not be started.
     #[error("thread pool: {0}")]
-    Pool(String),
+    Pool(#[from] rayon::ThreadPoolBuildError),
 }
 
 impl SweepError {
@@ -50,10 +59,15 @@ impl SweepError {
     }
 
     /// An I/O (or CSV, or plotting) error at `path`.
-    pub fn io(path: &Path, e: impl std::fmt::Display) -> SweepError {
+    pub fn io(path: &Path, e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> SweepError {
         SweepError::Io {
             path: path.to_path_buf(),
-            message: e.to_string(),
+            source: e.into(),
         }
+    }
+
+    /// A CSV error while encoding or decoding a table in memory.
+    pub fn csv(e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> SweepError {
+        SweepError::Csv(e.into())
     }
 }

@@ -727,9 +727,9 @@ pub fn run(
                 .iter()
                 .map(|(id, why)| format!("{id}: {why}"))
                 .collect();
-            return Err(SweepError::Io {
-                path: baseline_file.clone(),
-                message: format!("not updating: cells fail:\n  {}", list.join("\n  ")),
+            return Err(SweepError::NotUpdated {
+                baseline: baseline_file.clone(),
+                failed: list,
             });
         }
         now.write_atomic(&baseline_file)?;

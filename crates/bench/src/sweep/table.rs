@@ -35,20 +35,20 @@ impl Table {
     pub fn from_serialize<T: serde::Serialize>(rows: &[T]) -> Result<Table, SweepError> {
         let mut w = csv::Writer::from_writer(Vec::new());
         for r in rows {
-            w.serialize(r).map_err(|e| SweepError::Csv(e.to_string()))?;
+            w.serialize(r).map_err(SweepError::csv)?;
         }
-        let bytes = w.into_inner().map_err(|e| SweepError::Csv(e.to_string()))?;
+        let bytes = w.into_inner().map_err(SweepError::csv)?;
         let mut r = csv::Reader::from_reader(bytes.as_slice());
         let header = r
             .headers()
-            .map_err(|e| SweepError::Csv(e.to_string()))?
+            .map_err(SweepError::csv)?
             .iter()
             .map(str::to_string)
             .collect();
         let mut out = Vec::new();
         for rec in r.records() {
             out.push(
-                rec.map_err(|e| SweepError::Csv(e.to_string()))?
+                rec.map_err(SweepError::csv)?
                     .iter()
                     .map(str::to_string)
                     .collect(),
@@ -81,12 +81,11 @@ impl Table {
     pub fn to_csv(&self) -> Result<Vec<u8>, SweepError> {
         let mut w = csv::Writer::from_writer(Vec::new());
         w.write_record(&self.header)
-            .map_err(|e| SweepError::Csv(e.to_string()))?;
+            .map_err(SweepError::csv)?;
         for r in &self.rows {
-            w.write_record(r)
-                .map_err(|e| SweepError::Csv(e.to_string()))?;
+            w.write_record(r).map_err(SweepError::csv)?;
         }
-        w.into_inner().map_err(|e| SweepError::Csv(e.to_string()))
+        w.into_inner().map_err(SweepError::csv)
     }
 
     /// Writes the table to `path` atomically: a temporary file beside it, renamed into
