@@ -37,7 +37,9 @@ struct Foreground {
 static FOREGROUND: Mutex<Vec<Foreground>> = Mutex::new(Vec::new());
 
 fn foreground() -> MutexGuard<'static, Vec<Foreground>> {
-    FOREGROUND.lock().unwrap_or_else(|p| p.into_inner())
+    FOREGROUND
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
 /// How a child ended.

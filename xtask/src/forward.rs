@@ -14,7 +14,7 @@
 /// Runs `bench SUBCOMMAND ARGS...` through `cargo run --release`.
 pub fn run(subcommand: &str, args: &[String]) -> anyhow::Result<()> {
     let dir = crate::mujoco::ensure()?;
-    let mut cmd = crate::cargo(&dir);
+    let mut cmd = crate::mujoco::cargo(&dir);
     // Stay in the caller's folder (cargo finds the workspace from there).
     cmd.current_dir(std::env::current_dir()?);
     cmd.args([

@@ -311,7 +311,7 @@ pub fn run(shape: Option<Shape>, seed: u64, path: Option<&Path>) -> anyhow::Resu
     for shape in shapes {
         let path: PathBuf = path
             .map(Path::to_path_buf)
-            .unwrap_or_else(|| crate::project_root().join(shape.default_path()));
+            .unwrap_or_else(|| crate::workspace::project_root().join(shape.default_path()));
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
         }
@@ -326,7 +326,7 @@ pub fn run(shape: Option<Shape>, seed: u64, path: Option<&Path>) -> anyhow::Resu
         );
     }
     for hill in bump::ALL {
-        let path = crate::project_root().join(hill.path);
+        let path = crate::workspace::project_root().join(hill.path);
         std::fs::write(&path, hill.generate())
             .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
         println!("wrote {}", path.display());
@@ -403,7 +403,8 @@ mod tests {
     #[test]
     fn the_shipped_height_fields_are_the_generated_ones() {
         for hill in bump::ALL {
-            let shipped = std::fs::read_to_string(crate::project_root().join(hill.path)).unwrap();
+            let shipped =
+                std::fs::read_to_string(crate::workspace::project_root().join(hill.path)).unwrap();
             assert!(
                 shipped == hill.generate(),
                 "{} differs from what gen-demo writes; run `cargo xtask gen-demo`",
@@ -415,7 +416,7 @@ mod tests {
     #[test]
     fn the_shipped_demonstrations_are_the_generated_ones() {
         for shape in Shape::ALL {
-            let path = crate::project_root().join(shape.default_path());
+            let path = crate::workspace::project_root().join(shape.default_path());
             let shipped = std::fs::read_to_string(&path)
                 .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             assert_eq!(

@@ -13,9 +13,10 @@ mod render;
 mod slurm;
 mod system;
 mod test;
+mod workspace;
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, ExitCode};
+use std::path::PathBuf;
+use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
@@ -169,29 +170,4 @@ fn main() -> ExitCode {
             failed.map_or(ExitCode::FAILURE, |f| ExitCode::from(f.exit_code()))
         }
     }
-}
-
-/// The workspace root (the folder above `xtask/`).
-pub fn project_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("xtask lives one level below the workspace root")
-        .to_path_buf()
-}
-
-/// A `cargo` command (the one that runs us, through `$CARGO`) in the project root,
-/// with MuJoCo's location in its environment.
-pub fn cargo(mujoco_dir: &Path) -> Command {
-    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let mut cmd = Command::new(cargo);
-    cmd.current_dir(project_root());
-    mujoco::apply_env(&mut cmd, mujoco_dir);
-    cmd
-}
-
-/// Runs a command in the foreground (SIGINT, SIGTERM and SIGHUP passed on to it, see
-/// [`child`]), turning a non-zero exit into an error that names it ([`child::Failed`]:
-/// the xtask then exits with the command's code).
-pub fn run_checked(cmd: &mut Command, what: &str) -> anyhow::Result<()> {
-    child::run_checked(cmd, what, false)
 }

@@ -47,7 +47,7 @@ pub(crate) const WHEELS: &[Pinned] = &[
 
 /// The folder holding `libmujoco.so`, fetching the library first if needed.
 pub fn ensure() -> anyhow::Result<PathBuf> {
-    let default_dir = crate::project_root()
+    let default_dir = crate::workspace::project_root()
         .join("target")
         .join(format!("mujoco-{VERSION}"))
         .join("lib");
@@ -198,6 +198,16 @@ pub(crate) fn find_python() -> anyhow::Result<String> {
          works here. Install Python 3 with pip (Debian: `apt-get install python3-pip`), or install \
          MuJoCo {VERSION} yourself and set MUJOCO_DYNAMIC_LINK_DIR to the folder holding libmujoco.so"
     ))
+}
+
+/// A `cargo` command (the one that runs us, through `$CARGO`) in the project root,
+/// with MuJoCo's location in its environment.
+pub fn cargo(mujoco_dir: &Path) -> Command {
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let mut cmd = Command::new(cargo);
+    cmd.current_dir(crate::workspace::project_root());
+    apply_env(&mut cmd, mujoco_dir);
+    cmd
 }
 
 #[cfg(test)]

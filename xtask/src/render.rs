@@ -226,7 +226,7 @@ fn results_folder(arg: &str) -> anyhow::Result<PathBuf> {
     if path.is_dir() {
         return Ok(path.to_path_buf());
     }
-    let named = crate::project_root().join("results").join(arg);
+    let named = crate::workspace::project_root().join("results").join(arg);
     if named.is_dir() {
         return Ok(named);
     }
@@ -250,7 +250,7 @@ pub fn render(folder: &Path, args: &RenderArgs) -> anyhow::Result<Rendered> {
         ));
     }
     let (python, site) = ensure()?;
-    let script = crate::project_root().join("xtask/render/render.py");
+    let script = crate::workspace::project_root().join("xtask/render/render.py");
     // In the foreground: a signal to the xtask stops the renderer too.
     let mut renderer = Command::new(&python);
     renderer
@@ -289,7 +289,9 @@ pub fn render(folder: &Path, args: &RenderArgs) -> anyhow::Result<Rendered> {
 pub fn ensure() -> anyhow::Result<(String, PathBuf)> {
     ensure_osmesa()?;
     let python = crate::mujoco::find_python()?;
-    let site = crate::project_root().join("target").join("render-py");
+    let site = crate::workspace::project_root()
+        .join("target")
+        .join("render-py");
     install(&python, &site, &REQUIREMENTS)?;
     Ok((python, site))
 }
@@ -525,7 +527,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("xtask-render-test-{}", std::process::id()));
         let _ = fs::remove_dir_all(&dir);
         let mujoco = crate::mujoco::ensure().unwrap();
-        let status = crate::cargo(&mujoco)
+        let status = crate::mujoco::cargo(&mujoco)
             .args([
                 "run",
                 "--release",

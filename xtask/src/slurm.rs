@@ -241,7 +241,7 @@ pub const REPORT_ANCHOR: &str = "The whole report on Slurm";
 
 /// The job-array script and merge command of the first ```sh block after `anchor`.
 pub fn readme_script_after(anchor: &str) -> anyhow::Result<(String, String)> {
-    let readme = crate::project_root().join("README.md");
+    let readme = crate::workspace::project_root().join("README.md");
     let text = fs::read_to_string(&readme).with_context(|| readme.display().to_string())?;
     let at = text
         .find(anchor)
@@ -366,7 +366,7 @@ pub fn check(sweep: &str, shards: usize) -> anyhow::Result<Checked> {
     let spec = tmp.join(format!("{stem}.toml"));
     let text = fs::read_to_string(&spec_src).with_context(|| spec_src.display().to_string())?;
     fs::write(&spec, without_own_name(&text))?;
-    let results = crate::project_root()
+    let results = crate::workspace::project_root()
         .join("results")
         .join("sweeps")
         .join(&stem);
@@ -434,7 +434,7 @@ fn resolve_sweep(arg: &str) -> PathBuf {
     if p.is_file() || arg.ends_with(".toml") || arg.contains('/') {
         p
     } else {
-        crate::project_root()
+        crate::workspace::project_root()
             .join("scenarios")
             .join("sweeps")
             .join(format!("{arg}.toml"))
@@ -477,7 +477,7 @@ fn run_array(tmp: &Path, job: &ArrayJob, mujoco: &Path) -> anyhow::Result<String
     env(&mut sbatch);
     sbatch
         .args(["--parsable", "--chdir"])
-        .arg(crate::project_root())
+        .arg(crate::workspace::project_root())
         .arg("--output")
         .arg(tmp.join("logs/shard-%a.out"))
         .arg(&job_file);
@@ -497,7 +497,7 @@ fn run_array(tmp: &Path, job: &ArrayJob, mujoco: &Path) -> anyhow::Result<String
         .arg("--parsable")
         .arg(format!("--dependency=afterany:{job_id}"))
         .arg("--chdir")
-        .arg(crate::project_root())
+        .arg(crate::workspace::project_root())
         .arg("--output")
         .arg(tmp.join("logs/merge.out"))
         .args(["--wrap", &job.merge]);
@@ -548,7 +548,9 @@ fn run_cluster(
         shards,
     };
     let job_id = run_array(tmp, &job, mujoco)?;
-    let sweep_dir = crate::project_root().join("results/sweeps").join(stem);
+    let sweep_dir = crate::workspace::project_root()
+        .join("results/sweeps")
+        .join(stem);
     for shard in 0..shards {
         let f = sweep_dir.join(format!("summary.shard-{shard}-of-{shards}.csv"));
         let rows = fs::read_to_string(&f).map_or(0, |t| t.lines().count().saturating_sub(1));

@@ -6,12 +6,13 @@
 
 pub fn run() -> anyhow::Result<()> {
     let dir = crate::mujoco::ensure()?;
-    crate::run_checked(
-        crate::cargo(&dir).args(["fmt", "--all", "--", "--check"]),
+    crate::child::run_checked(
+        crate::mujoco::cargo(&dir).args(["fmt", "--all", "--", "--check"]),
         "cargo fmt --check",
+        false,
     )?;
-    crate::run_checked(
-        crate::cargo(&dir).args([
+    crate::child::run_checked(
+        crate::mujoco::cargo(&dir).args([
             "clippy",
             "--workspace",
             "--all-targets",
@@ -20,10 +21,12 @@ pub fn run() -> anyhow::Result<()> {
             "warnings",
         ]),
         "cargo clippy",
+        false,
     )?;
-    crate::run_checked(
-        crate::cargo(&dir).args(["test", "--workspace", "--release"]),
+    crate::child::run_checked(
+        crate::mujoco::cargo(&dir).args(["test", "--workspace", "--release"]),
         "cargo test",
+        false,
     )?;
     crate::forward::run("regress", &[])?;
     // The README's Slurm job array, for real, where the machine allows (root, apt).

@@ -24,10 +24,9 @@ use crate::record::{RecordSink, TickRecord};
 
 mod pipeline;
 pub(crate) mod stop;
-mod surface;
 
+pub use crate::rig::{MotionPhase, SurfaceMotion, SurfacePlan, SurfaceState};
 pub use stop::StopReason;
-pub use surface::{MotionPhase, SurfaceMotion, SurfacePlan, SurfaceState};
 
 /// How the driver runs the controller's tick against the physics step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -49,7 +48,7 @@ impl Pipelining {
     /// quotas), else sequential. Sweeps run their cells [`Pipelining::Sequential`]: the
     /// cells already fill the cores.
     pub fn for_one_run(sensing: &SensingConfig) -> Pipelining {
-        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let cores = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
         if sensing.command_delay_ticks >= 1 && cores >= 2 {
             Pipelining::Pipelined
         } else {

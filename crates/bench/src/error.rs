@@ -5,22 +5,33 @@ use std::path::PathBuf;
 /// Why a scenario could not be run or its results written.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// The scenario file is unreadable, does not parse, or holds a value out of range; the
-    /// message names the field (and the line where the file was parsed directly).
-    #[error("{}: {message}", file.display())]
+    /// The scenario file cannot be read.
+    #[error("{}: {source}", file.display())]
+    Read {
+        /// The scenario file.
+        file: PathBuf,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The scenario does not parse, or holds a value out of range; the problem names the
+    /// field (and the line where the file was parsed directly).
+    #[error("{}: {problem}", file.display())]
     Scenario {
         /// The scenario file.
         file: PathBuf,
         /// What is wrong, naming the field.
-        message: String,
+        #[source]
+        problem: Box<crate::invalid::Invalid>,
     },
     /// A dotted field path (of an override) that does not lead to a field.
-    #[error("{}: {message}", file.display())]
+    #[error("{}: {source}", file.display())]
     FieldPath {
         /// The scenario file.
         file: PathBuf,
         /// What is wrong with the path.
-        message: String,
+        #[source]
+        source: crate::invalid::PathError,
     },
     /// A file a scenario field names is missing or unusable.
     #[error("{}: field `{field}`: {}: {message}", scenario.display(), path.display())]
@@ -91,13 +102,9 @@ impl Error {
     /// Whether the error says a field path is wrong (a field the scenario does not know),
     /// rather than a value.
     pub fn is_field_path(&self) -> bool {
-        match self {
-            Error::FieldPath { .. } => true,
-            // serde's message for a field that `deny_unknown_fields` refuses; toml's error
-            // type carries no kind to match on.
-            Error::Scenario { message, .. } => message.contains("unknown field"),
-            _ => false,
-        }
+        matches!(self, Error::FieldPath { .. })
+            || matches!(self, Error::Scenario { problem, .. }
+                if matches!(**problem, crate::invalid::Invalid::Path(_)))
     }
 
     /// An output folder refused for `reason`.

@@ -234,7 +234,7 @@ fn main() -> ExitCode {
             set,
         } => report_cmd(
             out,
-            bench::report::Settings {
+            &bench::report::Settings {
                 seeds,
                 shard,
                 force,
@@ -299,7 +299,7 @@ fn main() -> ExitCode {
             force,
             set,
             tuned,
-        } => run_cmd(scenario, out, force, &set, tuned),
+        } => run_cmd(scenario, out.as_deref(), force, &set, tuned),
         Cmd::Perf {
             scenario,
             sweep_cells,
@@ -386,7 +386,7 @@ fn parse_method(name: &str) -> Result<controllers::wiping::Method, String> {
     })
 }
 
-fn report_cmd(out: Option<PathBuf>, settings: bench::report::Settings) -> ExitCode {
+fn report_cmd(out: Option<PathBuf>, settings: &bench::report::Settings) -> ExitCode {
     let out = out.unwrap_or_else(|| bench::scenario::project_root().join("results/report"));
     if settings.seeds == 0 {
         eprintln!("error: --seeds must be at least 1");
@@ -396,7 +396,7 @@ fn report_cmd(out: Option<PathBuf>, settings: bench::report::Settings) -> ExitCo
         eprintln!("error: {e}");
         return ExitCode::FAILURE;
     }
-    match bench::report::run(&out, &settings) {
+    match bench::report::run(&out, settings) {
         Ok(r) => {
             if settings.shard.is_some() {
                 println!("report shard done: run `bench report` unsharded (same --seeds and --set) to write the files");
@@ -546,7 +546,7 @@ fn perf_cmd(scenario: Option<String>, sweep_cells: usize) -> ExitCode {
 /// `bench run`: runs one scenario with a progress bar and prints its summary.
 fn run_cmd(
     scenario: Option<String>,
-    out: Option<PathBuf>,
+    out: Option<&Path>,
     force: bool,
     set: &[bench::scenario::Override],
     tuned: bool,
@@ -581,7 +581,7 @@ fn run_cmd(
             .progress_chars("=> "),
     );
     let dest = bench::Destination {
-        path: out.as_deref(),
+        path: out,
         replace: bench::output::folder::Replace::forced(force),
         writers: bench::output::Writers::Anyone,
         timeseries: true,
@@ -663,7 +663,7 @@ fn no_such_scenario(arg: &str, file: &Path) -> ExitCode {
     let dir = bench::scenario::project_root().join("scenarios");
     let mut names: Vec<String> = std::fs::read_dir(&dir)
         .map(|d| {
-            d.filter_map(|e| e.ok())
+            d.filter_map(std::result::Result::ok)
                 .map(|e| e.path())
                 .filter(|p| p.extension().is_some_and(|x| x == "toml"))
                 .filter_map(|p| Some(p.file_stem()?.to_string_lossy().into_owned()))

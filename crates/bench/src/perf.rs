@@ -178,7 +178,7 @@ fn chosen_run(ls: &LoadedScenario, dir: &std::path::Path, name: &str) -> Result<
 
 /// Sequential and chosen runs with `busy` busy processes beside them.
 fn loaded_runs(ls: &LoadedScenario, dir: &std::path::Path) -> Result<Option<Loaded>> {
-    let busy = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let busy = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
     let Some(_load) = Load::start(busy) else {
         return Ok(None);
     };
@@ -311,7 +311,7 @@ pub fn sweep_speedup(
             .collect(),
         shard_by: None,
     };
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
     let dir = tempfile_dir("sweep")?;
     let time = |jobs: usize| -> std::result::Result<f64, SpeedupError> {
         let mut opts = Options::new(dir.join(format!("jobs{jobs}")));

@@ -15,6 +15,7 @@
 //! default, `preset = "none"`, fills none, so a scenario without the table runs the exact
 //! world it describes, bit for bit as before the table existed.
 
+use controllers::field::{FieldError, Problem};
 use serde::{Deserialize, Serialize};
 
 use crate::rng::Rng;
@@ -175,18 +176,16 @@ impl RandomizeConfig {
     }
 
     /// Checks every range: finite, `lo <= hi`, both ends within the field's limits. The
-    /// error names the field (`randomize.friction ...`).
-    pub fn validate(&self) -> Result<(), String> {
+    /// error names the field (`randomize.friction`).
+    pub fn validate(&self) -> Result<(), FieldError> {
         for (name, range, [min, max]) in self.ranges() {
             let Some([lo, hi]) = range else { continue };
-            if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
-                return Err(format!(
-                    "randomize.{name} must be a range [lo, hi] of finite numbers with lo <= hi, got [{lo}, {hi}]"
-                ));
-            }
-            if lo < min || hi > max {
-                return Err(format!(
-                    "randomize.{name} must lie within [{min}, {max}], got [{lo}, {hi}]"
+            if !(lo.is_finite() && hi.is_finite() && lo <= hi) || lo < min || hi > max {
+                return Err(FieldError::new(
+                    format!("randomize.{name}"),
+                    Problem::Conflict(format!(
+                        "must be a range [lo, hi] with lo <= hi, both within [{min}, {max}] (got [{lo}, {hi}])"
+                    )),
                 ));
             }
         }
@@ -194,26 +193,59 @@ impl RandomizeConfig {
     }
 }
 
+/// Why a `[randomize]` (or `[sensing]`) table was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum PresetTableError {
+    /// A field out of range.
+    #[error(transparent)]
+    Field(#[from] FieldError),
+    /// The table does not decode (a wrong type, an unknown field), or its preset is not
+    /// one of the choices.
+    #[error("{table}: {}", .source.to_string().trim_end())]
+    Decode {
+        /// `randomize` or `sensing` (or their `.preset`).
+        table: &'static str,
+        /// toml's error.
+        #[source]
+        source: toml::de::Error,
+    },
+    /// The preset could not be written as a table to lay the fields over (a bug).
+    #[error("{table}: {source}")]
+    Encode {
+        /// `randomize` or `sensing`.
+        table: &'static str,
+        /// toml's error.
+        #[source]
+        source: toml::ser::Error,
+    },
+}
+
 /// The `[randomize]` table as written: its preset, with the table's other fields laid over
 /// it, then checked; unknown fields are refused with their name.
-pub fn from_table(mut table: toml::Table) -> Result<RandomizeConfig, String> {
+pub fn from_table(mut table: toml::Table) -> Result<RandomizeConfig, PresetTableError> {
+    let decode = |source| PresetTableError::Decode {
+        table: "randomize",
+        source,
+    };
     let preset = match table.remove("preset") {
         None => RandomizePreset::None,
-        Some(v) => v
-            .try_into()
-            .map_err(|e| format!("randomize.preset: {}", e.to_string().trim_end()))?,
+        Some(v) => v.try_into().map_err(|source| PresetTableError::Decode {
+            table: "randomize.preset",
+            source,
+        })?,
     };
     let base = match preset {
         RandomizePreset::None => RandomizeConfig::default(),
         RandomizePreset::Standard => RandomizeConfig::standard(),
     };
-    let mut merged = toml::Table::try_from(base).map_err(|e| format!("randomize: {e}"))?;
+    let mut merged = toml::Table::try_from(base).map_err(|source| PresetTableError::Encode {
+        table: "randomize",
+        source,
+    })?;
     for (k, v) in table {
         merged.insert(k, v);
     }
-    let config: RandomizeConfig = toml::Value::Table(merged)
-        .try_into()
-        .map_err(|e| format!("randomize: {}", e.to_string().trim_end()))?;
+    let config: RandomizeConfig = toml::Value::Table(merged).try_into().map_err(decode)?;
     config.validate()?;
     Ok(config)
 }
@@ -305,13 +337,13 @@ pub fn draw(config: &RandomizeConfig, seed: u64) -> World {
 impl World {
     /// The phases (rad) at which execution `execution` meets the surface's tilt and shift
     /// motion: zero unless drawn per execution.
-    pub fn motion_phase(&self, execution: usize) -> crate::episode::MotionPhase {
+    pub fn motion_phase(&self, execution: usize) -> crate::rig::MotionPhase {
         let Some(seed) = self.motion_phase_seed else {
-            return crate::episode::MotionPhase::default();
+            return crate::rig::MotionPhase::default();
         };
         let mut rng = Rng::seeded(seed ^ (execution as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
         let tau = std::f64::consts::TAU;
-        crate::episode::MotionPhase {
+        crate::rig::MotionPhase {
             tilt_rad: tau * rng.uniform(),
             shift_rad: tau * rng.uniform(),
         }

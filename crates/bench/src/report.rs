@@ -369,13 +369,10 @@ fn transfer_sources(
     Ok(sources)
 }
 
-/// Runs the report into `out` as `settings` say.
-pub fn run(out: &Path, settings: &Settings) -> Result<Outcome, SweepError> {
-    let start = Instant::now();
-    let base = settings.base.as_slice();
-    let seeds = settings.seeds.max(1);
+/// The shipped wiping scenarios, or those of them named in `only` (`--scenarios`).
+fn selected_scenarios(only: Option<&[String]>) -> Result<Vec<(String, PathBuf)>, SweepError> {
     let mut scenarios = shipped_wiping_scenarios()?;
-    if let Some(only) = &settings.scenarios {
+    if let Some(only) = only {
         if let Some(unknown) = only
             .iter()
             .find(|n| !scenarios.iter().any(|(s, _)| s == *n))
@@ -386,6 +383,15 @@ pub fn run(out: &Path, settings: &Settings) -> Result<Outcome, SweepError> {
         }
         scenarios.retain(|(n, _)| only.contains(n));
     }
+    Ok(scenarios)
+}
+
+/// Runs the report into `out` as `settings` say.
+pub fn run(out: &Path, settings: &Settings) -> Result<Outcome, SweepError> {
+    let start = Instant::now();
+    let base = settings.base.as_slice();
+    let seeds = settings.seeds.max(1);
+    let scenarios = selected_scenarios(settings.scenarios.as_deref())?;
     let sources = transfer_sources(&scenarios, base)?;
     let mut methods = method_overrides()?;
     if let Some(only) = &settings.methods {

@@ -618,7 +618,7 @@ fn verdict_of(p: &Option<Paired>) -> Verdict {
 }
 
 fn strings(cases: &[&str]) -> Vec<String> {
-    cases.iter().map(|s| s.to_string()).collect()
+    cases.iter().map(std::string::ToString::to_string).collect()
 }
 
 /// The paper's claims judged on `subject` (`ccdmp_lwpr`, the paper's method, or its

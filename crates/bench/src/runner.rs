@@ -10,10 +10,10 @@ use nalgebra::Vector3;
 
 use crate::episode::{self, EpisodePlan, Pipelining};
 use crate::error::{Error, Result};
-use crate::methods;
 use crate::metrics::{self, Summary};
 use crate::record::{DemoPeriod, RecordSink};
 use crate::scenario::{LoadedScenario, Task};
+use crate::task::{Built, Common, TaskFiles};
 
 /// A finished (or stopped) run.
 #[derive(Debug, Clone)]
@@ -67,6 +67,23 @@ pub fn load_simulation(ls: &LoadedScenario) -> Result<(Simulation, RobotInfo)> {
     Ok((sim, robot))
 }
 
+/// The scenario's task: its controller (for the arm `robot`) and its part of the plan.
+pub fn build_task(ls: &LoadedScenario, robot: controllers::RobotInfo) -> Result<Built> {
+    let sc = &ls.scenario;
+    let common = Common {
+        impedance: sc.impedance.gains(),
+        approach_time_s: sc.scene.approach_time_s,
+        lowpass_hz: sc.wrist.lowpass_hz,
+        robot,
+    };
+    let files = TaskFiles {
+        scenario: &ls.file,
+        demonstration: ls.demonstration.as_ref(),
+        coupling_model_in: ls.coupling_model_in.as_ref(),
+    };
+    sc.task.build(common, sc.press_duration_s(), files)
+}
+
 /// Runs the scenario (press or wiping). `progress`, when given, advances once per
 /// control tick.
 /// Sequential ([`Pipelining::Sequential`]).
@@ -99,54 +116,29 @@ pub fn run_probed<P: episode::Probe, S: RecordSink + Send>(
         source,
     };
     let (mut sim, robot) = load_simulation(ls)?;
-    let mut plan = EpisodePlan {
-        executions: 1,
-        ticks_per_execution: 0,
+    let mut built = build_task(ls, robot)?;
+    let plan = EpisodePlan {
+        executions: built.executions,
+        ticks_per_execution: built.ticks_per_execution,
         initial_q: sc.scene.initial_q,
         surface: sc.surface.plan(),
-        force_target: 0.0,
-        force_limit: None,
+        force_target: built.force_target_n,
+        force_limit: built.force_limit_n,
         sensing: &sc.sensing,
         world: ls.world.as_ref(),
         pipelining,
     };
     let mut acc = metrics::Accumulator::new(sc.settle_time_s);
-    let mut sinks = (&mut acc, &mut *sink);
-    let (ep, learned, demonstration) = match sc.task() {
-        Task::Press(p) => {
-            let mut controller = methods::press(ls, p, robot);
-            plan.ticks_per_execution = (sc.duration_s / sim.control_dt()).round() as usize;
-            plan.force_target = p.force_target_n;
-            let ep = episode::run_probed(
-                &mut sim,
-                &mut controller,
-                &plan,
-                progress,
-                probe,
-                &mut sinks,
-            )
-            .map_err(controller_error)?;
-            (ep, None, Vec::new())
-        }
-        Task::Wiping(w) => {
-            let mut built = methods::wiping(ls, w, robot)?;
-            plan.executions = w.executions;
-            plan.ticks_per_execution = built.ticks_per_execution;
-            plan.force_target = w.force_target_n;
-            plan.force_limit = Some(w.force_limit());
-            let ep = episode::run_probed(
-                &mut sim,
-                &mut built.controller,
-                &plan,
-                progress,
-                probe,
-                &mut sinks,
-            )
-            .map_err(controller_error)?;
-            let learned = built.controller.learned_state().map_err(controller_error)?;
-            (ep, learned, built.demonstration)
-        }
-    };
+    let ep = episode::run_probed(
+        &mut sim,
+        &mut built.controller,
+        &plan,
+        progress,
+        probe,
+        &mut (&mut acc, &mut *sink),
+    )
+    .map_err(controller_error)?;
+    let learned = built.controller.learned_state().map_err(controller_error)?;
     let figures = acc.finish(metrics::RunInfo {
         scenario: &ls.name,
         settle_time_s: sc.settle_time_s,
@@ -166,18 +158,16 @@ pub fn run_probed<P: episode::Probe, S: RecordSink + Send>(
         periods,
         executions,
         coupling_model: learned,
-        demonstration,
+        demonstration: built.demonstration,
     })
 }
 
 /// Number of control ticks the scenario runs (for a progress bar).
 pub fn total_ticks(ls: &LoadedScenario) -> u64 {
     let sc = &ls.scenario;
-    let seconds = match sc.task() {
-        Task::Wiping(w) => {
-            w.executions as f64 * (sc.scene.approach_time_s + (w.periods + 1) as f64 * w.period_s)
-        }
-        Task::Press(_) => sc.duration_s,
-    };
-    (seconds * sc.scene.control_hz).round() as u64
+    sc.task.run_ticks(
+        sc.scene.approach_time_s,
+        sc.press_duration_s(),
+        1.0 / sc.scene.control_hz,
+    ) as u64
 }

@@ -309,7 +309,10 @@ fn run_cell(cell: &Cell, cells_dir: &Path, timeseries: bool) -> Outcome {
             let msg = p
                 .downcast_ref::<String>()
                 .cloned()
-                .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                .or_else(|| {
+                    p.downcast_ref::<&str>()
+                        .map(std::string::ToString::to_string)
+                })
                 .unwrap_or_else(|| "unknown panic".into());
             Outcome::Error(format!("panicked: {msg}"))
         }
@@ -428,6 +431,25 @@ fn read_cell_summary(file: &Path) -> Result<Table, String> {
     Ok(t)
 }
 
+/// The sweep's bar of cells done and failed (hidden unless `shown`).
+fn progress_bar(shown: bool, cells: usize, name: &str) -> ProgressBar {
+    let pb = if shown {
+        ProgressBar::with_draw_target(Some(cells as u64), ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    pb.set_style(
+        ProgressStyle::with_template(
+            "{prefix} [{bar:30}] {pos}/{len} cells, {msg}, elapsed {elapsed}, eta {eta}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    pb.set_prefix(name.to_string());
+    pb.set_message("0 failed");
+    pb
+}
+
 /// Runs the plan's cells (those of `opts.shard`) that are not finished (all with
 /// `opts.force`), then writes the summary. Failed cells are recorded, not fatal: see
 /// [`Report::failed`]. An error here means the sweep itself could not be done.
@@ -466,24 +488,11 @@ pub fn run(plan: &Plan, opts: &Options) -> Result<Report, SweepError> {
         }
     }
 
-    let pb = if opts.progress {
-        ProgressBar::with_draw_target(Some(todo.len() as u64), ProgressDrawTarget::stderr())
-    } else {
-        ProgressBar::hidden()
-    };
-    pb.set_style(
-        ProgressStyle::with_template(
-            "{prefix} [{bar:30}] {pos}/{len} cells, {msg}, elapsed {elapsed}, eta {eta}",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
-    );
-    pb.set_prefix(plan.name.clone());
-    pb.set_message("0 failed");
+    let pb = progress_bar(opts.progress, todo.len(), &plan.name);
     let failed_now = AtomicUsize::new(0);
     let jobs = opts.jobs.unwrap_or_else(|| {
         std::thread::available_parallelism()
-            .map(|n| n.get())
+            .map(std::num::NonZero::get)
             .unwrap_or(1)
     });
     let pool = rayon::ThreadPoolBuilder::new()
@@ -563,7 +572,7 @@ fn build_table(
 ) -> Result<Table, SweepError> {
     let lead: Vec<String> = LEAD_COLUMNS
         .iter()
-        .map(|s| s.to_string())
+        .map(std::string::ToString::to_string)
         .chain(plan.param_columns.iter().cloned())
         .collect();
     // The runner's columns, in the order first seen.
@@ -592,7 +601,7 @@ fn build_table(
         .iter()
         .cloned()
         .chain(metric_cols.iter().cloned())
-        .chain(TAIL_COLUMNS.iter().map(|s| s.to_string()))
+        .chain(TAIL_COLUMNS.iter().map(std::string::ToString::to_string))
         .collect();
     let mut rows = Vec::new();
     for (c, t) in cells.iter().zip(&per_cell) {

@@ -479,12 +479,12 @@ fn prune_cells(cells: &Path) -> Result<(), SweepError> {
     ];
     let dirs = std::fs::read_dir(cells).map_err(|e| SweepError::io(cells, e))?;
     for dir in dirs
-        .filter_map(|e| e.ok())
+        .filter_map(std::result::Result::ok)
         .map(|e| e.path())
         .filter(|p| p.is_dir())
     {
         let files = std::fs::read_dir(&dir).map_err(|e| SweepError::io(&dir, e))?;
-        for f in files.filter_map(|e| e.ok()).map(|e| e.path()) {
+        for f in files.filter_map(std::result::Result::ok).map(|e| e.path()) {
             let name = f.file_name().and_then(|n| n.to_str()).unwrap_or("");
             if f.is_file() && !keep.contains(&name) {
                 std::fs::remove_file(&f).map_err(|e| SweepError::io(&f, e))?;
@@ -560,7 +560,11 @@ fn markdown(t: &Tuned, axes: &[Axis], evaluations: &[Evaluation]) -> String {
     );
     for a in axes {
         let f = a.tunable.field;
-        let chosen = t.wiping.get(f).map(|v| v.to_string()).unwrap_or_default();
+        let chosen = t
+            .wiping
+            .get(f)
+            .map(std::string::ToString::to_string)
+            .unwrap_or_default();
         let edge = if t.at_edge.iter().any(|e| e == f) {
             " (at the edge of its final range)"
         } else {

@@ -75,7 +75,7 @@ fn any_value() -> impl Strategy<Value = String> {
         1 => prop::collection::vec(-1.0f64..1.0, 0..4).prop_map(|v| format!(
             "[{}]",
             v.iter()
-                .map(|x| x.to_string())
+                .map(std::string::ToString::to_string)
                 .collect::<Vec<_>>()
                 .join(", ")
         )),
@@ -269,14 +269,7 @@ proptest! {
                 // sensing fields.
                 let _ = control_loop::Sensors::new(ls.scenario.sensing, robot.control_dt);
                 let _ = control_loop::CommandDelay::new(ls.scenario.sensing.command_delay_ticks);
-                match ls.scenario.task() {
-                    bench::scenario::Task::Wiping(w) => {
-                        let _ = bench::methods::wiping(&ls, w, robot);
-                    }
-                    bench::scenario::Task::Press(p) => {
-                        let _ = bench::methods::press(&ls, p, robot);
-                    }
-                }
+                let _ = bench::runner::build_task(&ls, robot);
             }
             Err(e) => prop_assert!(!e.to_string().is_empty()),
         }

@@ -35,8 +35,8 @@ fn same_records(a: &[TickRecord], b: &[TickRecord]) -> bool {
 
 /// Two executions on the unknown incline (learning between them): every record and every
 /// summary figure but the wall time agree. Then a run the force limit stops: the same
-/// reason and the same records up to the stop; the pipelined run has stepped the stopped
-/// tick's physics (the stop comes one tick late).
+/// reason and the same records up to the stop; where the pipelined loop ran the stopped
+/// tick, it has stepped that tick's physics (the stop comes one tick late).
 #[test]
 fn the_pipelined_driver_records_what_the_sequential_one_does() {
     let set = |k: &str, v: i64| (k.to_string(), toml::Value::Integer(v));
@@ -85,8 +85,15 @@ fn the_pipelined_driver_records_what_the_sequential_one_does() {
         same_records(&seq_records, &pipe_records),
         "the records differ"
     );
+    // A tick stopped in a pipelined stretch has had its physics stepped (one step more);
+    // the driver may have run that tick in a sequential stretch (as on a busy machine).
     let substeps = 1; // physics_hz = control_hz in this scenario
-    assert_eq!(pipe.summary.steps, seq.summary.steps + substeps);
+    assert!(
+        [seq.summary.steps, seq.summary.steps + substeps].contains(&pipe.summary.steps),
+        "{} steps against {}",
+        pipe.summary.steps,
+        seq.summary.steps
+    );
 }
 
 /// A wiping controller whose tick also waits 2 ms off the CPU (a slow computation
@@ -132,7 +139,7 @@ fn a_driver_waiting_for_a_slow_controller_parks_instead_of_spinning() {
     let ls = scenario::load(&scenario::resolve("wipe_flat")).unwrap();
     let (mut sim, robot) = bench::runner::load_simulation(&ls).unwrap();
     let w = ls.scenario.wiping().unwrap();
-    let built = bench::methods::wiping(&ls, w, robot).unwrap();
+    let built = bench::runner::build_task(&ls, robot).unwrap();
     let mut controller = Slow(built.controller);
     let plan = bench::episode::EpisodePlan {
         executions: 1,

@@ -231,9 +231,9 @@ fn a_failing_cell_is_recorded_and_the_others_complete() {
         dir.path(),
         "failing.toml",
         r#"
-scenarios = ["press_5N_0deg", "wipe_wall_believed_flat"]
+scenarios = [{ name = "press_5N_0deg", overrides = { duration_s = 3.0 } },
+             "wipe_wall_believed_flat"]
 [overrides]
-duration_s = 3.0
 settle_time_s = 0.5
 "sensing.preset" = "ideal"
 [grid]

@@ -1,19 +1,47 @@
-//! Architecture invariants of `bench`, checked rather than only written down (after
-//! rust-analyzer's `tidy.rs`): the top-level modules import each other without cycles, and
-//! no function is longer than 120 lines. `cargo test -p bench --test tidy -- --nocapture`
-//! prints the module map.
+//! Architecture invariants of the whole workspace, checked rather than only written down
+//! (after rust-analyzer's `tidy.rs`). Every crate (`crates/*`, `xtask`) is parsed with
+//! `syn`, so every function counts whatever its visibility (`pub`, `pub(crate)`,
+//! `pub(super)`, `pub(in …)`, private, in an `impl` or a trait):
+//! - no product function (under `src/`, outside `#[cfg(test)]`) is longer than
+//!   [`MAX_PRODUCT_FN_LINES`], and no test function longer than [`MAX_TEST_FN_LINES`];
+//! - in every crate the top-level modules import each other without cycles.
+//!
+//! `cargo test -p bench --test tidy -- --nocapture` prints each crate's module map and
+//! its longest function.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-const MAX_FN_LINES: usize = 120;
+use proc_macro2::{TokenStream, TokenTree};
+use syn::visit::Visit;
 
-fn src() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("src")
+/// The longest a product function may be, from its `fn` line to its closing brace.
+const MAX_PRODUCT_FN_LINES: usize = 100;
+/// The longest a test function may be (a scenario set up, run and judged in one place).
+const MAX_TEST_FN_LINES: usize = 120;
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Every crate of the workspace: (name, its folder).
+fn crates() -> Vec<(String, PathBuf)> {
+    let mut out: Vec<(String, PathBuf)> = std::fs::read_dir(workspace().join("crates"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.join("Cargo.toml").is_file())
+        .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), p))
+        .collect();
+    out.push(("xtask".into(), workspace().join("xtask")));
+    out.sort();
+    out
 }
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    for e in std::fs::read_dir(dir).unwrap() {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries {
         let p = e.unwrap().path();
         if p.is_dir() {
             rust_files(&p, out);
@@ -24,136 +52,288 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     out.sort();
 }
 
-/// The top-level module a file belongs to (`lib` for the crate root, `main` for the binary).
-fn module_of(file: &Path) -> String {
-    let rel = file.strip_prefix(src()).unwrap();
-    let first = rel
-        .components()
-        .next()
-        .unwrap()
-        .as_os_str()
-        .to_string_lossy();
-    first.trim_end_matches(".rs").to_string()
+fn parse(file: &Path) -> syn::File {
+    let text = std::fs::read_to_string(file).unwrap();
+    syn::parse_file(&text).unwrap_or_else(|e| panic!("{}: {e}", file.display()))
 }
 
-/// A line without its `//` comment and with string and char literals emptied.
-fn code(line: &str) -> String {
-    let mut out = String::new();
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match c {
-            '/' if chars.peek() == Some(&'/') => break,
-            '"' => {
-                out.push('"');
-                while let Some(d) = chars.next() {
-                    match d {
-                        '\\' => {
-                            chars.next();
-                        }
-                        '"' => break,
-                        _ => {}
-                    }
-                }
-                out.push('"');
-            }
-            '\'' => {
-                // A char literal ('x', '\n', '{'), or a lifetime (kept as it is).
-                let rest: String = chars.clone().take(3).collect();
-                let lit = rest.starts_with('\\') || rest.chars().nth(1) == Some('\'');
-                if lit {
-                    while let Some(d) = chars.next() {
-                        if d == '\\' {
-                            chars.next();
-                        } else if d == '\'' {
-                            break;
-                        }
-                    }
-                    out.push_str("''");
-                } else {
-                    out.push(c);
-                }
-            }
-            _ => out.push(c),
-        }
+/// A function and its length.
+#[derive(Debug, Clone)]
+struct Function {
+    lines: usize,
+    at: String,
+    test: bool,
+}
+
+fn is_cfg_test(attrs: &[syn::Attribute]) -> bool {
+    attrs.iter().any(|a| {
+        a.path().is_ident("test")
+            || (a.path().is_ident("cfg") && a.parse_args::<syn::Ident>().is_ok_and(|i| i == "test"))
+    })
+}
+
+/// Collects every function with a body: free, in an `impl`, a trait's default, nested.
+struct Functions<'a> {
+    file: &'a Path,
+    test: bool,
+    out: Vec<Function>,
+}
+
+impl Functions<'_> {
+    fn record(&mut self, name: &syn::Ident, start: usize, end: usize, test: bool) {
+        self.out.push(Function {
+            lines: end - start + 1,
+            at: format!("{}:{start} {name}", self.file.display()),
+            test: self.test || test,
+        });
     }
-    out
 }
 
-/// The identifiers that follow `prefix` in `line` (for an empty prefix: every identifier
-/// followed by `::`).
-fn referenced(line: &str, prefix: &str) -> Vec<String> {
+impl<'ast> Visit<'ast> for Functions<'_> {
+    fn visit_item_mod(&mut self, m: &'ast syn::ItemMod) {
+        let outer = self.test;
+        self.test |= is_cfg_test(&m.attrs);
+        syn::visit::visit_item_mod(self, m);
+        self.test = outer;
+    }
+
+    fn visit_item_fn(&mut self, f: &'ast syn::ItemFn) {
+        let start = f.sig.fn_token.span.start().line;
+        let end = f.block.brace_token.span.close().end().line;
+        self.record(&f.sig.ident, start, end, is_cfg_test(&f.attrs));
+        syn::visit::visit_item_fn(self, f);
+    }
+
+    fn visit_impl_item_fn(&mut self, f: &'ast syn::ImplItemFn) {
+        let start = f.sig.fn_token.span.start().line;
+        let end = f.block.brace_token.span.close().end().line;
+        self.record(&f.sig.ident, start, end, is_cfg_test(&f.attrs));
+        syn::visit::visit_impl_item_fn(self, f);
+    }
+
+    fn visit_trait_item_fn(&mut self, f: &'ast syn::TraitItemFn) {
+        if let Some(body) = &f.default {
+            let start = f.sig.fn_token.span.start().line;
+            let end = body.brace_token.span.close().end().line;
+            self.record(&f.sig.ident, start, end, is_cfg_test(&f.attrs));
+        }
+        syn::visit::visit_trait_item_fn(self, f);
+    }
+}
+
+/// Every function of a crate; those under `tests/`, `benches/` and `examples/` are test code.
+fn functions(dir: &Path) -> Vec<Function> {
     let mut out = Vec::new();
-    if prefix.is_empty() {
-        for (i, _) in line.match_indices("::") {
-            let before = &line[..i];
-            let name: String = before
-                .chars()
-                .rev()
-                .take_while(|c| c.is_alphanumeric() || *c == '_')
-                .collect::<Vec<_>>()
-                .into_iter()
-                .rev()
-                .collect();
-            let start = i - name.len();
-            let preceded = line[..start].ends_with("::");
-            if !name.is_empty() && !preceded {
-                out.push(name);
-            }
-        }
-        return out;
-    }
-    let mut rest = line;
-    while let Some(i) = rest.find(prefix) {
-        let boundary = i == 0
-            || !rest[..i]
-                .chars()
-                .last()
-                .is_some_and(|c| c.is_alphanumeric() || c == '_');
-        rest = &rest[i + prefix.len()..];
-        let name: String = rest
-            .chars()
-            .take_while(|c| c.is_alphanumeric() || *c == '_')
-            .collect();
-        if boundary && !name.is_empty() {
-            out.push(name);
+    for (sub, test) in [
+        ("src", false),
+        ("tests", true),
+        ("benches", true),
+        ("examples", true),
+    ] {
+        let mut files = Vec::new();
+        rust_files(&dir.join(sub), &mut files);
+        for f in files {
+            let mut v = Functions {
+                file: &f,
+                test,
+                out: Vec::new(),
+            };
+            v.visit_file(&parse(&f));
+            out.extend(v.out);
         }
     }
     out
 }
 
-/// The import graph between top-level modules: `crate::X` paths.
-fn module_graph() -> BTreeMap<String, BTreeSet<String>> {
+/// The top-level modules of a crate (`src/X.rs`, `src/X/mod.rs`) and its root file.
+fn modules(src: &Path) -> (BTreeSet<String>, PathBuf) {
+    let mut names = BTreeSet::new();
+    for e in std::fs::read_dir(src).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_stem().unwrap().to_string_lossy().into_owned();
+        if (p.is_file() && p.extension().is_some_and(|x| x == "rs")) || p.join("mod.rs").is_file() {
+            names.insert(name);
+        }
+    }
+    let root = if src.join("lib.rs").is_file() {
+        "lib"
+    } else {
+        "main"
+    };
+    names.remove("lib");
+    names.remove("main");
+    (names, src.join(format!("{root}.rs")))
+}
+
+/// The module of an item the root re-exports from another crate.
+const EXTERN: &str = "<extern>";
+
+/// The items the crate's root re-exports (`pub use module::Item;`), by the module that
+/// defines them: `crate::Item` elsewhere is an import of that module, not of the root.
+fn reexports(root: &syn::File, modules: &BTreeSet<String>) -> BTreeMap<String, String> {
+    fn walk(
+        t: &syn::UseTree,
+        module: Option<&str>,
+        modules: &BTreeSet<String>,
+        out: &mut BTreeMap<String, String>,
+    ) {
+        match t {
+            syn::UseTree::Path(p) if p.ident == "crate" => walk(&p.tree, module, modules, out),
+            syn::UseTree::Path(p) => {
+                let m = module.map(str::to_string).or_else(|| {
+                    modules
+                        .contains(&p.ident.to_string())
+                        .then(|| p.ident.to_string())
+                });
+                walk(&p.tree, m.as_deref(), modules, out);
+            }
+            syn::UseTree::Name(n) => {
+                if let Some(m) = module {
+                    out.insert(n.ident.to_string(), m.to_string());
+                }
+            }
+            syn::UseTree::Rename(r) => {
+                if let Some(m) = module {
+                    out.insert(r.rename.to_string(), m.to_string());
+                }
+            }
+            syn::UseTree::Group(g) => {
+                for t in &g.items {
+                    walk(t, module, modules, out);
+                }
+            }
+            syn::UseTree::Glob(_) => {}
+        }
+    }
+    let mut out = BTreeMap::new();
+    for item in &root.items {
+        if let syn::Item::Use(u) = item {
+            walk(&u.tree, None, modules, &mut out);
+        }
+    }
+    out
+}
+
+/// The modules one file names: `crate::X` paths (in `use` trees, in code, and inside
+/// macro calls' tokens), and in the crate's root file also bare `X::` paths.
+struct Imports<'a> {
+    modules: &'a BTreeSet<String>,
+    reexports: &'a BTreeMap<String, String>,
+    root: bool,
+    out: BTreeSet<String>,
+}
+
+impl Imports<'_> {
+    /// `crate::name` names the module `name`, or the root for an item the root defines.
+    fn crate_path(&mut self, name: &str) {
+        if self.modules.contains(name) {
+            self.out.insert(name.to_string());
+        } else if let Some(m) = self.reexports.get(name) {
+            if m != EXTERN {
+                self.out.insert(m.clone());
+            }
+        } else {
+            self.out.insert("<root>".to_string());
+        }
+    }
+
+    fn tokens(&mut self, tokens: TokenStream) {
+        let trees: Vec<TokenTree> = tokens.into_iter().collect();
+        for (i, t) in trees.iter().enumerate() {
+            match t {
+                TokenTree::Group(g) => self.tokens(g.stream()),
+                TokenTree::Ident(id) if id == "crate" => {
+                    if let (Some(TokenTree::Punct(a)), Some(TokenTree::Ident(name))) =
+                        (trees.get(i + 1), trees.get(i + 3))
+                    {
+                        if a.as_char() == ':' {
+                            self.crate_path(&name.to_string());
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+
+    fn use_tree(&mut self, tree: &syn::UseTree, after_crate: bool) {
+        match tree {
+            syn::UseTree::Path(p) if p.ident == "crate" => self.use_tree(&p.tree, true),
+            syn::UseTree::Path(p) if after_crate => self.crate_path(&p.ident.to_string()),
+            syn::UseTree::Path(p) if self.root && self.modules.contains(&p.ident.to_string()) => {
+                self.out.insert(p.ident.to_string());
+            }
+            syn::UseTree::Name(n) if after_crate => self.crate_path(&n.ident.to_string()),
+            syn::UseTree::Group(g) => {
+                for t in &g.items {
+                    self.use_tree(t, after_crate);
+                }
+            }
+            _ => {}
+        }
+    }
+}
+
+impl<'ast> Visit<'ast> for Imports<'_> {
+    fn visit_path(&mut self, p: &'ast syn::Path) {
+        let segs: Vec<String> = p.segments.iter().map(|s| s.ident.to_string()).collect();
+        match segs.as_slice() {
+            [first, second, ..] if first == "crate" => self.crate_path(second),
+            [first, _, ..] if self.root && self.modules.contains(first) => {
+                self.out.insert(first.clone());
+            }
+            _ => {}
+        }
+        syn::visit::visit_path(self, p);
+    }
+
+    fn visit_item_use(&mut self, u: &'ast syn::ItemUse) {
+        // The root's `use` items re-export (a facade, see `reexports`); elsewhere a `use`
+        // is an import.
+        if !self.root {
+            self.use_tree(&u.tree, false);
+        }
+    }
+
+    fn visit_macro(&mut self, m: &'ast syn::Macro) {
+        self.tokens(m.tokens.clone());
+        syn::visit::visit_macro(self, m);
+    }
+}
+
+/// The import graph between a crate's top-level modules (`<root>`: its lib.rs or main.rs).
+fn module_graph(src: &Path) -> BTreeMap<String, BTreeSet<String>> {
+    let (modules, root_file) = modules(src);
+    let reexports = reexports(&parse(&root_file), &modules);
     let mut files = Vec::new();
-    rust_files(&src(), &mut files);
+    rust_files(src, &mut files);
     let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
     for f in files {
-        let from = module_of(&f);
-        let entry = graph.entry(from.clone()).or_default();
-        for line in std::fs::read_to_string(&f).unwrap().lines() {
-            let line = code(line);
-            // `crate::x` everywhere; in the crate root also the modules it declares
-            // (`scenario::load`); in the binary `bench::x`.
-            let mut prefixes = vec!["crate::", "bench::"];
-            if from == "lib" {
-                prefixes.push("");
-            }
-            for prefix in prefixes {
-                for name in referenced(&line, prefix) {
-                    let is_module = src().join(format!("{name}.rs")).is_file()
-                        || src().join(&name).join("mod.rs").is_file();
-                    let to = if is_module {
-                        name
-                    } else if prefix.is_empty() {
-                        continue;
-                    } else {
-                        "lib".to_string()
-                    };
-                    if to != from && to != "main" {
-                        entry.insert(to);
-                    }
-                }
-            }
-        }
+        let rel = f.strip_prefix(src).unwrap();
+        let first = rel
+            .components()
+            .next()
+            .unwrap()
+            .as_os_str()
+            .to_string_lossy();
+        let from = first.trim_end_matches(".rs").to_string();
+        let from = if f == root_file {
+            "<root>".to_string()
+        } else if modules.contains(&from) {
+            from
+        } else {
+            // A second binary's root (bench's main.rs): it uses the library from outside.
+            continue;
+        };
+        let mut v = Imports {
+            modules: &modules,
+            reexports: &reexports,
+            root: from == "<root>",
+            out: BTreeSet::new(),
+        };
+        v.visit_file(&parse(&f));
+        v.out.remove(&from);
+        graph.entry(from).or_default().extend(v.out);
     }
     graph
 }
@@ -190,15 +370,26 @@ fn find_cycle(graph: &BTreeMap<String, BTreeSet<String>>) -> Option<Vec<String>>
 }
 
 #[test]
-fn bench_modules_import_each_other_without_cycles() {
-    let graph = module_graph();
-    println!("bench's module map (module -> the modules it imports):");
-    for (m, deps) in &graph {
-        let list: Vec<&str> = deps.iter().map(String::as_str).collect();
-        println!("  {m} -> {}", list.join(", "));
+fn every_crates_modules_import_each_other_without_cycles() {
+    let mut cycles = Vec::new();
+    for (name, dir) in crates() {
+        let graph = module_graph(&dir.join("src"));
+        println!("{name}'s module map (module -> the modules it imports):");
+        for (m, deps) in &graph {
+            let list: Vec<&str> = deps.iter().map(String::as_str).collect();
+            println!("  {m} -> {}", list.join(", "));
+        }
+        if name == "bench" {
+            assert!(
+                graph["runner"].contains("episode"),
+                "the scan finds imports"
+            );
+        }
+        if let Some(c) = find_cycle(&graph) {
+            cycles.push(format!("{name}: {}", c.join(" -> ")));
+        }
     }
-    assert!(graph.contains_key("episode") && graph["runner"].contains("episode"));
-    assert_eq!(find_cycle(&graph), None, "an import cycle between modules");
+    assert!(cycles.is_empty(), "import cycles:\n{}", cycles.join("\n"));
 }
 
 #[test]
@@ -213,65 +404,66 @@ fn the_cycle_check_finds_a_cycle() {
     );
 }
 
-/// Every `fn` with its length in lines (from the `fn` line to its closing brace).
-fn function_lengths(file: &Path) -> Vec<(usize, usize, String)> {
-    let text = std::fs::read_to_string(file).unwrap();
-    let lines: Vec<String> = text.lines().map(code).collect();
-    let mut out = Vec::new();
-    for (i, l) in lines.iter().enumerate() {
-        let t = l.trim_start();
-        let t = t.strip_prefix("pub(crate) ").unwrap_or(t);
-        let t = t.strip_prefix("pub ").unwrap_or(t);
-        let t = t.strip_prefix("const ").unwrap_or(t);
-        let Some(rest) = t.strip_prefix("fn ") else {
-            continue;
-        };
-        let name: String = rest
-            .chars()
-            .take_while(|c| c.is_alphanumeric() || *c == '_')
-            .collect();
-        let (mut depth, mut started) = (0i32, false);
-        for (j, l2) in lines.iter().enumerate().skip(i) {
-            if !started && l2.contains(';') && !l2.contains('{') {
-                break;
-            }
-            for c in l2.chars() {
-                match c {
-                    '{' => {
-                        depth += 1;
-                        started = true;
-                    }
-                    '}' => depth -= 1,
-                    _ => {}
-                }
-            }
-            if started && depth <= 0 {
-                out.push((j - i + 1, i + 1, name.clone()));
-                break;
-            }
-        }
-    }
-    out
+/// The scan sees what a text scan missed: a `pub(super)` function, a method, a trait's
+/// default body, a test module's function, and the `crate::` paths inside a macro call.
+#[test]
+fn the_scans_see_every_visibility_and_macro_paths() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("x.rs");
+    let text =
+        "pub(super) fn a() {\n}\nstruct S;\nimpl S {\n    pub(in crate::m) fn b(&self) {\n        \
+        format!(\"{}\", crate::other::f());\n    }\n}\ntrait T {\n    fn c() {\n    }\n}\n\
+        #[cfg(test)]\nmod tests {\n    fn d() {}\n}\n";
+    std::fs::write(&f, text).unwrap();
+    let mut v = Functions {
+        file: &f,
+        test: false,
+        out: Vec::new(),
+    };
+    v.visit_file(&parse(&f));
+    let found: Vec<(usize, bool)> = v.out.iter().map(|f| (f.lines, f.test)).collect();
+    assert_eq!(found, vec![(2, false), (3, false), (2, false), (1, true)]);
+    let modules: BTreeSet<String> = ["other".to_string()].into();
+    let mut i = Imports {
+        modules: &modules,
+        reexports: &BTreeMap::new(),
+        root: false,
+        out: BTreeSet::new(),
+    };
+    i.visit_file(&parse(&f));
+    assert!(i.out.contains("other"), "{:?}", i.out);
 }
 
 #[test]
-fn no_function_in_bench_is_longer_than_120_lines() {
-    let mut files = Vec::new();
-    rust_files(&src(), &mut files);
+fn no_function_is_longer_than_its_limit_in_any_crate() {
     let mut long = Vec::new();
-    let mut longest = (0, String::new());
-    for f in &files {
-        for (n, line, name) in function_lengths(f) {
-            let at = format!("{}:{line} {name}", f.display());
-            if n > longest.0 {
-                longest = (n, at.clone());
+    for (name, dir) in crates() {
+        let fns = functions(&dir);
+        assert!(fns.len() > 10, "{name}: the scan found functions");
+        for test in [false, true] {
+            let limit = if test {
+                MAX_TEST_FN_LINES
+            } else {
+                MAX_PRODUCT_FN_LINES
+            };
+            let kind = if test { "test" } else { "product" };
+            if let Some(f) = fns
+                .iter()
+                .filter(|f| f.test == test)
+                .max_by_key(|f| f.lines)
+            {
+                println!(
+                    "{name}: longest {kind} function {} lines, {}",
+                    f.lines, f.at
+                );
             }
-            if n > MAX_FN_LINES {
-                long.push(format!("{n} lines: {at}"));
+            for f in fns.iter().filter(|f| f.test == test && f.lines > limit) {
+                long.push(format!(
+                    "{} lines ({kind}, limit {limit}): {}",
+                    f.lines, f.at
+                ));
             }
         }
     }
-    println!("longest function: {} lines, {}", longest.0, longest.1);
-    assert!(longest.0 > 10, "the scan found functions");
     assert!(long.is_empty(), "{}", long.join("\n"));
 }

@@ -5,7 +5,7 @@ use cc_dmp::{
     CcDmp, Demonstration, DiscreteDmp, DiscreteDmpConfig, Integrator, LeaderState, Lwpr,
     LwprConfig, PeriodicDmp, PeriodicDmpConfig,
 };
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use criterion::{black_box, criterion_main, Criterion};
 use nalgebra::{DVector, Isometry3, Vector3};
 use std::f64::consts::TAU;
 
@@ -50,7 +50,7 @@ fn benches(c: &mut Criterion) {
                     dmp.reset(&start, &DVector::zeros(3), &goal);
                 }
                 dmp.step(black_box(0.001));
-            })
+            });
         });
     }
 
@@ -62,7 +62,7 @@ fn benches(c: &mut Criterion) {
     };
     let coupling = Vector3::new(0.0, 0.0, -1.0);
     c.bench_function("ccdmp_step_periodic_rk4_50basis", |b| {
-        b.iter(|| black_box(wiping.step(black_box(0.001), &leader, &coupling)))
+        b.iter(|| black_box(wiping.step(black_box(0.001), &leader, &coupling)));
     });
 
     // LWPR on the cross function, trained first (≈ 60 RFs), then timed.
@@ -98,10 +98,10 @@ fn benches(c: &mut Criterion) {
     );
     let x = DVector::from_vec(vec![0.3, -0.2]);
     c.bench_function("lwpr_predict_2d", |b| {
-        b.iter(|| black_box(model.predict(black_box(&x))))
+        b.iter(|| black_box(model.predict(black_box(&x))));
     });
     c.bench_function("lwpr_predict_with_confidence_2d", |b| {
-        b.iter(|| black_box(model.predict_with_confidence(black_box(&x))))
+        b.iter(|| black_box(model.predict_with_confidence(black_box(&x))));
     });
     let mut trained = model.clone();
     let mut xs = DVector::zeros(2);
@@ -110,9 +110,15 @@ fn benches(c: &mut Criterion) {
             xs[0] = uniform();
             xs[1] = uniform();
             black_box(trained.update(&xs, cross(xs[0], xs[1])))
-        })
+        });
     });
 }
 
-criterion_group!(primitives, benches);
+/// The benchmark group `criterion_main!` runs: every benchmark of this file, configured from
+/// the command line (what `criterion_group!` would generate, with a doc comment).
+fn primitives() {
+    let mut criterion = Criterion::default().configure_from_args();
+    benches(&mut criterion);
+}
+
 criterion_main!(primitives);

@@ -82,11 +82,11 @@ impl Default for LeaderState {
 /// Position, velocity and acceleration of a point (m, m/s, m/s²) in one frame.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct PointKinematics {
-    /// Position.
+    /// Position (m).
     pub position: Vector3<f64>,
-    /// Velocity.
+    /// Velocity (m/s).
     pub velocity: Vector3<f64>,
-    /// Acceleration.
+    /// Acceleration (m/s²).
     pub acceleration: Vector3<f64>,
 }
 

@@ -19,7 +19,9 @@ use crate::canonical::{
     GaussianBasis,
 };
 use crate::demonstration::Demonstration;
-use crate::integrator::{Integrator, IntegratorWorkspace};
+use crate::integrator::{
+    FlatDynamics, Integrator, IntegratorWorkspace, StepParts, SteppedPrimitive,
+};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
@@ -28,7 +30,8 @@ use serde::{Deserialize, Serialize};
 pub struct SpringDamper {
     /// Spring constant K (dimensionless in phase time, i.e. s⁻² at τ = 1 s; typical 25–400).
     pub stiffness: f64,
-    /// Damping D (typical 2√K, critical damping).
+    /// Damping D (dimensionless in phase time, i.e. s⁻¹ at τ = 1 s; typical 2√K, critical
+    /// damping).
     pub damping: f64,
 }
 
@@ -135,7 +138,7 @@ pub struct DiscreteDmp {
 
 /// Everything the right-hand side needs, borrowed so that the integrator closure does not
 /// alias the mutable state.
-struct Dynamics<'a> {
+pub(crate) struct Dynamics<'a> {
     gains: SpringDamper,
     alpha: f64,
     tau: f64,
@@ -148,9 +151,10 @@ struct Dynamics<'a> {
     coupling: &'a DVector<f64>,
 }
 
-impl Dynamics<'_> {
-    /// Writes d/dt of `[y | v | x]` at time offset `s` into `out`.
-    fn eval(&self, s: f64, state: &[f64], out: &mut [f64]) {
+impl FlatDynamics for Dynamics<'_> {
+    /// Writes d/dt of `[y | v | x]` at time offset `s` into `out` (eq. 1/2 with the goal
+    /// moving at ġ within the step, eq. 4's coupling, and the decaying phase).
+    fn derivative(&self, s: f64, state: &[f64], out: &mut [f64]) {
         let n = self.goal.len();
         let x = state[2 * n];
         let (dy, rest) = out.split_at_mut(n);
@@ -186,21 +190,42 @@ impl Dynamics<'_> {
     }
 }
 
-/// Builds the borrowed right-hand side from disjoint fields of a `DiscreteDmp`.
-macro_rules! dynamics {
-    ($s:ident) => {
-        Dynamics {
-            gains: $s.config.gains,
-            alpha: $s.config.phase.alpha,
-            tau: $s.tau,
-            basis: &$s.basis,
-            weights: &$s.weights,
-            goal: &$s.goal,
-            goal_velocity: &$s.goal_velocity,
-            scale: &$s.scale,
-            coupling: &$s.coupling,
+impl SteppedPrimitive for DiscreteDmp {
+    type Dynamics<'a> = Dynamics<'a>;
+
+    fn parts(&mut self) -> StepParts<'_, Dynamics<'_>> {
+        let num_positions = self.dims();
+        StepParts {
+            dynamics: Dynamics {
+                gains: self.config.gains,
+                alpha: self.config.phase.alpha,
+                tau: self.tau,
+                basis: &self.basis,
+                weights: &self.weights,
+                goal: &self.goal,
+                goal_velocity: &self.goal_velocity,
+                scale: &self.scale,
+                coupling: &self.coupling,
+            },
+            integrator: self.config.integrator,
+            num_positions,
+            state: &mut self.state,
+            workspace: &mut self.workspace,
+            acceleration: self.acceleration.as_mut_slice(),
+            time: &mut self.time,
         }
-    };
+    }
+
+    fn coupling_mut(&mut self) -> &mut [f64] {
+        self.coupling.as_mut_slice()
+    }
+
+    /// The goal moves on at its velocity ġ (eq. 2).
+    fn finish_step(&mut self, dt: f64) {
+        for j in 0..self.dims() {
+            self.goal[j] += self.goal_velocity[j] * dt;
+        }
+    }
 }
 
 impl DiscreteDmp {
@@ -359,40 +384,14 @@ impl DiscreteDmp {
 
     /// Advances by `dt` seconds (no coupling). Allocation-free.
     pub fn step(&mut self, dt: f64) {
-        self.coupling.fill(0.0);
-        self.integrate(dt);
+        self.step_uncoupled(dt);
     }
 
     /// Advances by `dt` seconds with a local coupling term C (eq. 4/5 in the DMP's own frame):
     /// `scale_C·C` is added to `τ v̇` (eq. 4), so a constant C offsets the attractor by
     /// `scale_C·C/K` independently of τ. Allocation-free.
     pub fn step_with_coupling(&mut self, dt: f64, coupling: &[f64], coupling_scale: f64) {
-        for j in 0..self.dims() {
-            self.coupling[j] = coupling_scale * coupling[j];
-        }
-        self.integrate(dt);
-    }
-
-    fn integrate(&mut self, dt: f64) {
-        let n = self.dims();
-        let dynamics = dynamics!(self);
-        self.config
-            .integrator
-            .step(&mut self.workspace, &mut self.state, n, dt, |s, x, dx| {
-                dynamics.eval(s, x, dx)
-            });
-        for j in 0..n {
-            self.goal[j] += self.goal_velocity[j] * dt;
-        }
-        self.time += dt;
-        self.update_acceleration();
-    }
-
-    /// Recomputes ÿ at the current state (so position, velocity and acceleration refer to the
-    /// same instant). Allocation-free.
-    fn update_acceleration(&mut self) {
-        let dynamics = dynamics!(self);
-        dynamics.acceleration_into(self.state.as_slice(), self.acceleration.as_mut_slice());
+        self.step_coupled(dt, coupling, coupling_scale);
     }
 
     /// Number of dimensions.

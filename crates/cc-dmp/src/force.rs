@@ -35,7 +35,8 @@ pub struct ForceInterpolator {
     /// Weight kept from older passes when a pass is committed (0 = only the last pass counts,
     /// 1 = average over all passes).
     pub forgetting: f64,
-    /// Minimum Σ Φ s for an estimate to be returned.
+    /// Minimum Σ Φ s (dimensionless: kernel activations times sample counts) for an
+    /// estimate to be returned.
     pub min_support: f64,
     mean: Vec<f64>,
     support: Vec<f64>,

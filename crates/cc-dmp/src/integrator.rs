@@ -117,6 +117,107 @@ impl Integrator {
     }
 }
 
+/// The right-hand side of a primitive's flat ODE, borrowed from the primitive for one step
+/// (or one acceleration update).
+pub(crate) trait FlatDynamics {
+    /// Writes `dx/dt` of the flat state `state` at time offset `s ∈ [0, dt]` from the start of
+    /// the step into `out` (every entry). This is what [`Integrator::step`] integrates.
+    fn derivative(&self, s: f64, state: &[f64], out: &mut [f64]);
+
+    /// Writes the primitive's accelerations (ÿ, or ω̇ for an orientation; units/s²) at the
+    /// start of a step (s = 0) of the flat state `state` into `out`.
+    fn acceleration_into(&self, state: &[f64], out: &mut [f64]);
+}
+
+/// A primitive split into the disjoint borrows one step needs: its right-hand side (reading
+/// gains, weights, goal and coupling) beside the integrated state, the stage buffers, the
+/// accelerations and the clock it writes.
+pub(crate) struct StepParts<'a, D> {
+    /// The right-hand side of the primitive's equations of motion.
+    pub dynamics: D,
+    /// The primitive's integration scheme.
+    pub integrator: Integrator,
+    /// Length of the position block at the front of `state`.
+    pub num_positions: usize,
+    /// The flat state `[positions | velocities and phase]`.
+    pub state: &'a mut DVector<f64>,
+    /// Stage buffers sized for `state`.
+    pub workspace: &'a mut IntegratorWorkspace,
+    /// The accelerations kept beside the state (units/s²).
+    pub acceleration: &'a mut [f64],
+    /// Time since the last reset (s).
+    pub time: &'a mut f64,
+}
+
+/// The step/integrate shape the discrete, periodic and orientation DMPs share: set (or clear)
+/// the local coupling, integrate the flat state over `dt` with the primitive's integrator,
+/// advance the clock, let the primitive finish the step (move its goal, wrap its phase,
+/// re-anchor its chart), and recompute the accelerations at the new state so that position,
+/// velocity and acceleration refer to the same instant. Allocation-free.
+pub(crate) trait SteppedPrimitive {
+    /// The borrowed right-hand side.
+    type Dynamics<'a>: FlatDynamics
+    where
+        Self: 'a;
+
+    /// Splits the primitive into its right-hand side and what a step writes.
+    fn parts(&mut self) -> StepParts<'_, Self::Dynamics<'_>>;
+
+    /// The coupling term `scale_C·C` that is added to the scaled-velocity equation (eq. 4).
+    fn coupling_mut(&mut self) -> &mut [f64];
+
+    /// What the primitive does after the state has been integrated over `dt` and before the
+    /// accelerations are recomputed.
+    fn finish_step(&mut self, dt: f64);
+
+    /// Advances by `dt` seconds without coupling.
+    fn step_uncoupled(&mut self, dt: f64) {
+        self.coupling_mut().fill(0.0);
+        self.integrate(dt);
+    }
+
+    /// Advances by `dt` seconds with the local coupling term C scaled by `coupling_scale`
+    /// (`scale_C·C` added to `τ v̇`, eq. 4).
+    fn step_coupled(&mut self, dt: f64, coupling: &[f64], coupling_scale: f64) {
+        for (j, c) in self.coupling_mut().iter_mut().enumerate() {
+            *c = coupling_scale * coupling[j];
+        }
+        self.integrate(dt);
+    }
+
+    /// Integrates the flat state over `dt` with the current coupling, then finishes the step.
+    fn integrate(&mut self, dt: f64) {
+        {
+            let StepParts {
+                dynamics,
+                integrator,
+                num_positions,
+                state,
+                workspace,
+                time,
+                ..
+            } = self.parts();
+            integrator.step(workspace, state, num_positions, dt, |s, x, dx| {
+                dynamics.derivative(s, x, dx);
+            });
+            *time += dt;
+        }
+        self.finish_step(dt);
+        self.update_acceleration();
+    }
+
+    /// Recomputes the accelerations at the current state.
+    fn update_acceleration(&mut self) {
+        let StepParts {
+            dynamics,
+            state,
+            acceleration,
+            ..
+        } = self.parts();
+        dynamics.acceleration_into(state.as_slice(), acceleration);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

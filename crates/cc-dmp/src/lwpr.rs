@@ -804,7 +804,11 @@ fn update_regression(
     (yp + rf.beta0, e_cv, e)
 }
 
-/// Step 3: stochastic leave-one-out gradient step on M (with optional meta learning).
+/// Step 3: stochastic leave-one-out gradient step on M (with optional meta learning), for
+/// an RF activated by `w` whose last update left the cross-validated error `e_cv` and the
+/// error `e`. The cost's pieces ([`LeaveOneOutCost`]), the derivatives with respect to M
+/// ([`metric_derivatives`]), the step ([`gradient_step_on_m`]), then D = MᵀM
+/// ([`distance_metric_from_m`]) and the traces for the next step ([`update_traces`]).
 fn update_distance_metric(
     rf: &mut ReceptiveField,
     config: &LwprConfig,
@@ -814,34 +818,125 @@ fn update_distance_metric(
     e: f64,
     sc: &mut Scratch,
 ) {
-    let nr = rf.n_reg;
-    let ok = |r: usize| rf.n_data[r] > 0.1 / (1.0 - rf.lambda[r]);
-    if !ok(0) {
+    if !projection_has_data(rf, 0) {
         return;
     }
     let penalty = config.penalty / n as f64;
-    let e2 = e * e;
-    let e_cv2 = e_cv * e_cv;
-    let big_w = rf.sum_w[0] * rf.lambda[0] + w;
-    let big_e = rf.sum_e_cv2[nr - 1];
-    let transient = (rf.sum_e2 / (big_e + 1e-10)).powi(4).min(1.0);
-    let mut h = 0.0;
-    let mut sum_pse_h = 0.0;
-    let mut sum_ps2_r = 0.0;
-    let mut s_dot_pse = 0.0;
-    for r in 0..nr {
-        if ok(r) {
-            let ps = rf.s[r] / rf.sss2[r];
-            h += w * rf.s[r] * ps;
-            sum_pse_h += ps * e * rf.trace_h[r];
-            sum_ps2_r += ps * ps * rf.trace_r[r];
-            s_dot_pse += rf.s[r] * ps * e;
+    let cost = LeaveOneOutCost::new(rf, w, e_cv, e);
+    metric_derivatives(rf, config, n, w, penalty, sc);
+    let dj1j1dwdw = if config.meta {
+        cost.second_derivative_in_w(rf, w)
+    } else {
+        0.0
+    };
+    gradient_step_on_m(rf, config, n, w, (&cost, dj1j1dwdw), sc);
+    distance_metric_from_m(rf, config.diag_only, n);
+    update_traces(rf, w, e_cv, &cost);
+}
+
+/// Whether projection `r` has seen enough data (weighted by its forgetting) to take part in
+/// the distance-metric gradient.
+fn projection_has_data(rf: &ReceptiveField, r: usize) -> bool {
+    rf.n_data[r] > 0.1 / (1.0 - rf.lambda[r])
+}
+
+/// The pieces of the penalised weighted leave-one-out cost `J = (1/W) Σ w ‖y − ŷ_{−i}‖² + J2`
+/// (module docs) that one gradient step on M needs, from the incremental traces H and r.
+struct LeaveOneOutCost {
+    /// The error of the updated model, and its square.
+    e: f64,
+    e2: f64,
+    /// The square of the cross-validated error.
+    e_cv2: f64,
+    /// W: the forgotten sum of activations plus this one.
+    big_w: f64,
+    /// E: the forgotten sum of squared cross-validated errors of the last projection.
+    big_e: f64,
+    /// Damping of the step while the model's error is still transient (0..1).
+    transient: f64,
+    /// The leverage Σ w s_r² / SSs2_r of this sample.
+    h: f64,
+    sum_pse_h: f64,
+    s_dot_pse: f64,
+    /// ∂J1/∂w.
+    dj1dw: f64,
+}
+
+impl LeaveOneOutCost {
+    /// The cost's pieces for an RF activated by `w` with errors `e_cv` and `e`.
+    fn new(rf: &ReceptiveField, w: f64, e_cv: f64, e: f64) -> LeaveOneOutCost {
+        let nr = rf.n_reg;
+        let e2 = e * e;
+        let e_cv2 = e_cv * e_cv;
+        let big_w = rf.sum_w[0] * rf.lambda[0] + w;
+        let big_e = rf.sum_e_cv2[nr - 1];
+        let transient = (rf.sum_e2 / (big_e + 1e-10)).powi(4).min(1.0);
+        let mut h = 0.0;
+        let mut sum_pse_h = 0.0;
+        let mut sum_ps2_r = 0.0;
+        let mut s_dot_pse = 0.0;
+        for r in 0..nr {
+            if projection_has_data(rf, r) {
+                let ps = rf.s[r] / rf.sss2[r];
+                h += w * rf.s[r] * ps;
+                sum_pse_h += ps * e * rf.trace_h[r];
+                sum_ps2_r += ps * ps * rf.trace_r[r];
+                s_dot_pse += rf.s[r] * ps * e;
+            }
+        }
+        let dj1dw = -big_e / (big_w * big_w) + (e_cv2 - 2.0 * sum_pse_h - 2.0 * sum_ps2_r) / big_w;
+        LeaveOneOutCost {
+            e,
+            e2,
+            e_cv2,
+            big_w,
+            big_e,
+            transient,
+            h,
+            sum_pse_h,
+            s_dot_pse,
+            dj1dw,
         }
     }
-    let dj1dw = -big_e / (big_w * big_w) + (e_cv2 - 2.0 * sum_pse_h - 2.0 * sum_ps2_r) / big_w;
 
-    // Derivatives of w and of the penalty with respect to the upper-triangular entries of M.
-    // q = ‖M z‖², ∂q/∂M_ab = 2 z_b (M z)_a, ∂J2/∂M_ab = 4γ (M D)_ab.
+    /// ∂²J1/∂w², for meta learning.
+    fn second_derivative_in_w(&self, rf: &ReceptiveField, w: f64) -> f64 {
+        let LeaveOneOutCost {
+            e,
+            e2,
+            e_cv2,
+            big_w,
+            big_e,
+            h,
+            sum_pse_h,
+            s_dot_pse,
+            ..
+        } = *self;
+        let mut term = 0.0;
+        for r in 0..rf.n_reg {
+            if projection_has_data(rf, r) {
+                let ps = rf.s[r] / rf.sss2[r];
+                let pse = ps * e;
+                term += (-pse / big_w - 2.0 * ps * s_dot_pse) * rf.trace_h[r];
+            }
+        }
+        -e_cv2 / (big_w * big_w) - 2.0 / big_w * term + 2.0 / big_w * e2 * h / w
+            - (e_cv2 - 2.0 * sum_pse_h) / (big_w * big_w)
+            + big_e / big_w.powi(3)
+    }
+}
+
+/// Derivatives of w and of the penalty J2 with respect to the upper-triangular entries of M
+/// (and, for meta learning, their second derivatives), into the scratch: with
+/// q = ‖M z‖², ∂q/∂M_ab = 2 z_b (M z)_a and ∂J2/∂M_ab = 4γ (M D)_ab (`penalty` = γ/N).
+fn metric_derivatives(
+    rf: &ReceptiveField,
+    config: &LwprConfig,
+    n: usize,
+    w: f64,
+    penalty: f64,
+    sc: &mut Scratch,
+) {
     let dwdq = -0.5 * w;
     let ddwdqdq = 0.25 * w;
     let z = &sc.xc; // x − c from the activation computation
@@ -884,23 +979,21 @@ fn update_distance_metric(
             }
         }
     }
+}
 
-    let dj1j1dwdw = if config.meta {
-        let mut term = 0.0;
-        for r in 0..nr {
-            if ok(r) {
-                let ps = rf.s[r] / rf.sss2[r];
-                let pse = ps * e;
-                term += (-pse / big_w - 2.0 * ps * s_dot_pse) * rf.trace_h[r];
-            }
-        }
-        -e_cv2 / (big_w * big_w) - 2.0 / big_w * term + 2.0 / big_w * e2 * h / w
-            - (e_cv2 - 2.0 * sum_pse_h) / (big_w * big_w)
-            + big_e / big_w.powi(3)
-    } else {
-        0.0
-    };
-
+/// The gradient step `M ← M − α ∂J/∂M` on the upper-triangular entries (the diagonal with
+/// `diag_only`), with meta learning of the rates α = exp(b) (incremental delta-bar-delta,
+/// `dj1j1dwdw` = ∂²J1/∂w²). An entry whose step would exceed a tenth of M's largest entry is
+/// skipped and its rate halved.
+fn gradient_step_on_m(
+    rf: &mut ReceptiveField,
+    config: &LwprConfig,
+    n: usize,
+    w: f64,
+    (cost, dj1j1dwdw): (&LeaveOneOutCost, f64),
+    sc: &Scratch,
+) {
+    let (dj1dw, big_w, transient) = (cost.dj1dw, cost.big_w, cost.transient);
     let max_m = rf.m.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
     for a in 0..n {
         for bcol in a..n {
@@ -931,8 +1024,11 @@ fn update_distance_metric(
             }
         }
     }
-    // D = Mᵀ M (M upper triangular; diagonal when diag_only).
-    if config.diag_only {
+}
+
+/// D = Mᵀ M (M upper triangular; diagonal when `diag_only`).
+fn distance_metric_from_m(rf: &mut ReceptiveField, diag_only: bool, n: usize) {
+    if diag_only {
         for i in 0..n {
             rf.d[i * n + i] = rf.m[i * n + i] * rf.m[i * n + i];
         }
@@ -948,10 +1044,14 @@ fn update_distance_metric(
             }
         }
     }
-    // Traces for the next gradient (only where the projection has enough data).
-    let denom = 1.0 - h;
-    for r in 0..nr {
-        if ok(r) {
+}
+
+/// The traces H and r for the next gradient (only where the projection has enough data).
+fn update_traces(rf: &mut ReceptiveField, w: f64, e_cv: f64, cost: &LeaveOneOutCost) {
+    let (e_cv2, transient) = (cost.e_cv2, cost.transient);
+    let denom = 1.0 - cost.h;
+    for r in 0..rf.n_reg {
+        if projection_has_data(rf, r) {
             rf.trace_h[r] = rf.lambda[r] * rf.trace_h[r] + (w / denom) * rf.s[r] * e_cv * transient;
             rf.trace_r[r] = rf.lambda[r] * rf.trace_r[r]
                 + (w * w * e_cv2 / denom) * rf.s[r] * rf.s[r] * transient;

@@ -26,7 +26,9 @@ use crate::canonical::{
 };
 use crate::demonstration::{DemonstrationError, OrientationDemonstration};
 use crate::discrete::SpringDamper;
-use crate::integrator::{Integrator, IntegratorWorkspace};
+use crate::integrator::{
+    FlatDynamics, Integrator, IntegratorWorkspace, StepParts, SteppedPrimitive,
+};
 use nalgebra::{DMatrix, DVector, Matrix3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -86,7 +88,9 @@ impl Default for QuaternionDmpConfig {
     }
 }
 
-struct Dynamics<'a> {
+/// Everything the right-hand side needs, borrowed or copied so that the integrator closure
+/// does not alias the mutable state.
+pub(crate) struct Dynamics<'a> {
     gains: SpringDamper,
     alpha: f64,
     tau: f64,
@@ -110,8 +114,13 @@ impl Dynamics<'_> {
             + Vector3::from(f)
             + self.coupling
     }
+}
 
-    fn eval(&self, s: f64, state: &[f64], out: &mut [f64]) {
+impl FlatDynamics for Dynamics<'_> {
+    /// Writes d/dt of `[ξ | η | x]` at time offset `s` into `out`: `ξ̇ = J_l⁻¹(ξ) η/τ` on the
+    /// chart around the step's start orientation, η̇ from the quaternion form of eq. 1/2 with
+    /// eq. 4's coupling, and the decaying phase.
+    fn derivative(&self, s: f64, state: &[f64], out: &mut [f64]) {
         let xi = Vector3::new(state[0], state[1], state[2]);
         let eta = Vector3::new(state[3], state[4], state[5]);
         let x = state[6];
@@ -120,6 +129,15 @@ impl Dynamics<'_> {
         out[..3].copy_from_slice(xi_dot.as_slice());
         out[3..6].copy_from_slice(eta_dot.as_slice());
         out[6] = -self.alpha * x / self.tau;
+    }
+
+    /// Writes the world angular acceleration ω̇ = η̇/τ at the chart's origin (ξ = 0, s = 0)
+    /// into `out` (rad/s²).
+    fn acceleration_into(&self, state: &[f64], out: &mut [f64]) {
+        let eta = Vector3::new(state[3], state[4], state[5]);
+        let angular_acceleration =
+            self.tau_eta_dot(0.0, &Vector3::zeros(), &eta, state[6]) / (self.tau * self.tau);
+        out.copy_from_slice(angular_acceleration.as_slice());
     }
 }
 
@@ -141,20 +159,46 @@ pub struct QuaternionDmp {
     workspace: IntegratorWorkspace,
 }
 
-macro_rules! dynamics {
-    ($s:ident) => {
-        Dynamics {
-            gains: $s.config.gains,
-            alpha: $s.config.phase.alpha,
-            tau: $s.tau,
-            basis: &$s.basis,
-            weights: &$s.weights,
-            step_start: $s.orientation,
-            goal: $s.goal,
-            goal_angular_velocity: $s.goal_angular_velocity,
-            coupling: $s.coupling,
+impl SteppedPrimitive for QuaternionDmp {
+    type Dynamics<'a> = Dynamics<'a>;
+
+    fn parts(&mut self) -> StepParts<'_, Dynamics<'_>> {
+        StepParts {
+            dynamics: Dynamics {
+                gains: self.config.gains,
+                alpha: self.config.phase.alpha,
+                tau: self.tau,
+                basis: &self.basis,
+                weights: &self.weights,
+                step_start: self.orientation,
+                goal: self.goal,
+                goal_angular_velocity: self.goal_angular_velocity,
+                coupling: self.coupling,
+            },
+            integrator: self.config.integrator,
+            num_positions: 3,
+            state: &mut self.state,
+            workspace: &mut self.workspace,
+            acceleration: self.angular_acceleration.as_mut_slice(),
+            time: &mut self.time,
         }
-    };
+    }
+
+    fn coupling_mut(&mut self) -> &mut [f64] {
+        self.coupling.as_mut_slice()
+    }
+
+    /// Re-anchors the chart at the new orientation (renormalised against rounding drift) and
+    /// moves the goal on at its angular velocity ω_g.
+    fn finish_step(&mut self, dt: f64) {
+        let xi = Vector3::new(self.state[0], self.state[1], self.state[2]);
+        self.orientation =
+            UnitQuaternion::new_normalize((exp_map(&xi) * self.orientation).into_inner());
+        for i in 0..3 {
+            self.state[i] = 0.0;
+        }
+        self.goal = exp_map(&(self.goal_angular_velocity * dt)) * self.goal;
+    }
 }
 
 impl QuaternionDmp {
@@ -269,43 +313,14 @@ impl QuaternionDmp {
 
     /// Advances by `dt` seconds on SO(3). Allocation-free.
     pub fn step(&mut self, dt: f64) {
-        self.coupling = Vector3::zeros();
-        self.integrate(dt);
+        self.step_uncoupled(dt);
     }
 
     /// Advances by `dt` with a coupling term C (rad): `scale_C·C` is added to `τ η̇`, so a
     /// constant C rotates the attractor by `scale_C·C/K` independently of τ (eq. 4 form, see
     /// [`crate::ccdmp`]). Allocation-free.
     pub fn step_with_coupling(&mut self, dt: f64, coupling: &Vector3<f64>, coupling_scale: f64) {
-        self.coupling = coupling_scale * coupling;
-        self.integrate(dt);
-    }
-
-    fn integrate(&mut self, dt: f64) {
-        let dynamics = dynamics!(self);
-        self.config
-            .integrator
-            .step(&mut self.workspace, &mut self.state, 3, dt, |s, x, dx| {
-                dynamics.eval(s, x, dx)
-            });
-        let xi = Vector3::new(self.state[0], self.state[1], self.state[2]);
-        // Re-anchor the chart at the new orientation; renormalise against rounding drift.
-        self.orientation =
-            UnitQuaternion::new_normalize((exp_map(&xi) * self.orientation).into_inner());
-        for i in 0..3 {
-            self.state[i] = 0.0;
-        }
-        self.goal = exp_map(&(self.goal_angular_velocity * dt)) * self.goal;
-        self.time += dt;
-        self.update_acceleration();
-    }
-
-    fn update_acceleration(&mut self) {
-        let dynamics = dynamics!(self);
-        let eta = Vector3::new(self.state[3], self.state[4], self.state[5]);
-        self.angular_acceleration =
-            dynamics.tau_eta_dot(0.0, &Vector3::zeros(), &eta, self.state[6])
-                / (self.tau * self.tau);
+        self.step_coupled(dt, coupling.as_slice(), coupling_scale);
     }
 
     /// Current orientation q.

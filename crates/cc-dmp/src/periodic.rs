@@ -19,7 +19,9 @@ use crate::canonical::{
 };
 use crate::demonstration::Demonstration;
 use crate::discrete::SpringDamper;
-use crate::integrator::{Integrator, IntegratorWorkspace};
+use crate::integrator::{
+    FlatDynamics, Integrator, IntegratorWorkspace, StepParts, SteppedPrimitive,
+};
 use nalgebra::{DMatrix, DVector, DVectorView};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
@@ -48,17 +50,22 @@ impl Default for PeriodicDmpConfig {
     }
 }
 
-struct Dynamics<'a> {
+/// Everything the right-hand side needs, borrowed so that the integrator closure does not
+/// alias the mutable state.
+pub(crate) struct Dynamics<'a> {
     gains: SpringDamper,
     tau: f64,
     amplitude: f64,
     basis: &'a VonMisesBasis,
     weights: &'a DMatrix<f64>,
     anchor: &'a DVector<f64>,
+    /// Coupling term scale_C·C of the scaled-velocity equation (already multiplied).
     coupling: &'a DVector<f64>,
 }
 
 impl Dynamics<'_> {
+    /// Writes v̇ = (K (g − y) − D v + r f(φ) + scale_C·C) / τ into `out` (eq. 1 with the
+    /// periodic phase, eq. 4's coupling).
     fn accel_terms(&self, state: &[f64], out: &mut [f64]) {
         let n = self.anchor.len();
         let phase = state[2 * n];
@@ -71,8 +78,11 @@ impl Dynamics<'_> {
             out[j] = tau_vdot / self.tau; // v̇
         }
     }
+}
 
-    fn eval(&self, state: &[f64], out: &mut [f64]) {
+impl FlatDynamics for Dynamics<'_> {
+    /// Writes d/dt of `[y | v | φ]` into `out` (autonomous: independent of the time offset).
+    fn derivative(&self, _s: f64, state: &[f64], out: &mut [f64]) {
         let n = self.anchor.len();
         let (dy, rest) = out.split_at_mut(n);
         let (dv, dphase) = rest.split_at_mut(n);
@@ -81,6 +91,14 @@ impl Dynamics<'_> {
             dy[j] = state[n + j] / self.tau;
         }
         dphase[0] = 1.0 / self.tau;
+    }
+
+    /// Writes ÿ = v̇/τ into `out`.
+    fn acceleration_into(&self, state: &[f64], out: &mut [f64]) {
+        self.accel_terms(state, out);
+        for a in out.iter_mut() {
+            *a /= self.tau; // ÿ = v̇ / τ
+        }
     }
 }
 
@@ -102,18 +120,39 @@ pub struct PeriodicDmp {
     workspace: IntegratorWorkspace,
 }
 
-macro_rules! dynamics {
-    ($s:ident) => {
-        Dynamics {
-            gains: $s.config.gains,
-            tau: $s.tau,
-            amplitude: $s.amplitude,
-            basis: &$s.basis,
-            weights: &$s.weights,
-            anchor: &$s.anchor,
-            coupling: &$s.coupling,
+impl SteppedPrimitive for PeriodicDmp {
+    type Dynamics<'a> = Dynamics<'a>;
+
+    fn parts(&mut self) -> StepParts<'_, Dynamics<'_>> {
+        let num_positions = self.dims();
+        StepParts {
+            dynamics: Dynamics {
+                gains: self.config.gains,
+                tau: self.tau,
+                amplitude: self.amplitude,
+                basis: &self.basis,
+                weights: &self.weights,
+                anchor: &self.anchor,
+                coupling: &self.coupling,
+            },
+            integrator: self.config.integrator,
+            num_positions,
+            state: &mut self.state,
+            workspace: &mut self.workspace,
+            acceleration: self.acceleration.as_mut_slice(),
+            time: &mut self.time,
         }
-    };
+    }
+
+    fn coupling_mut(&mut self) -> &mut [f64] {
+        self.coupling.as_mut_slice()
+    }
+
+    /// The phase wraps back into [0, 2π).
+    fn finish_step(&mut self, _dt: f64) {
+        let n = self.dims();
+        self.state[2 * n] = PhaseOscillator::wrap(self.state[2 * n]);
+    }
 }
 
 impl PeriodicDmp {
@@ -208,39 +247,14 @@ impl PeriodicDmp {
 
     /// Advances by `dt` seconds. Allocation-free.
     pub fn step(&mut self, dt: f64) {
-        self.coupling.fill(0.0);
-        self.integrate(dt);
+        self.step_uncoupled(dt);
     }
 
     /// Advances by `dt` seconds with a local coupling term C: `scale_C·C` is added to `τ v̇`
     /// (eq. 4 in the local frame), so a constant C offsets the oscillation by `scale_C·C/K`
     /// whatever the frequency. Allocation-free.
     pub fn step_with_coupling(&mut self, dt: f64, coupling: &[f64], coupling_scale: f64) {
-        for j in 0..self.dims() {
-            self.coupling[j] = coupling_scale * coupling[j];
-        }
-        self.integrate(dt);
-    }
-
-    fn integrate(&mut self, dt: f64) {
-        let n = self.dims();
-        let dynamics = dynamics!(self);
-        self.config
-            .integrator
-            .step(&mut self.workspace, &mut self.state, n, dt, |_, x, dx| {
-                dynamics.eval(x, dx)
-            });
-        self.state[2 * n] = PhaseOscillator::wrap(self.state[2 * n]);
-        self.time += dt;
-        self.update_acceleration();
-    }
-
-    fn update_acceleration(&mut self) {
-        let dynamics = dynamics!(self);
-        dynamics.accel_terms(self.state.as_slice(), self.acceleration.as_mut_slice());
-        for a in self.acceleration.iter_mut() {
-            *a /= self.tau; // ÿ = v̇ / τ
-        }
+        self.step_coupled(dt, coupling, coupling_scale);
     }
 
     /// Sets the angular frequency Ω (rad/s, > 0; period 2π/Ω) keeping the current velocity ẏ.

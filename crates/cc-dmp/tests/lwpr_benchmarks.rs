@@ -200,7 +200,7 @@ fn lwpr_cross_embedded_in_10d() {
     let projections: usize = model
         .receptive_fields()
         .iter()
-        .map(|rf| rf.num_projections())
+        .map(cc_dmp::ReceptiveField::num_projections)
         .max()
         .unwrap_or(0);
     println!(

@@ -16,6 +16,15 @@ use counting_alloc::allocations;
 fn step_functions_do_not_allocate() {
     // The counter works: a heap allocation is seen.
     assert_eq!(allocations(|| drop(std::hint::black_box(vec![1u8; 16]))), 1);
+    let periodic = dmps_do_not_allocate();
+    leaders_do_not_allocate(&periodic);
+    couplings_do_not_allocate();
+    lwpr_does_not_allocate();
+}
+
+/// The discrete (both integrators), periodic and orientation DMPs' steps; returns the
+/// periodic DMP for the CC-DMP's follower.
+fn dmps_do_not_allocate() -> PeriodicDmp {
     let times: Vec<f64> = (0..=100).map(|k| k as f64 * 0.01).collect();
     let demo = Demonstration::from_fn(times, 3, |t| {
         DVector::from_vec(vec![t * t, t.sin(), 0.1 * t])
@@ -66,7 +75,11 @@ fn step_functions_do_not_allocate() {
         0,
         "QuaternionDmp"
     );
+    periodic
+}
 
+/// The CC-DMP's step with a rotating leader, and the virtual leader's.
+fn leaders_do_not_allocate(periodic: &PeriodicDmp) {
     let mut cc = CcDmp::new(periodic.clone(), LeaderState::default());
     let leader = LeaderState {
         angular_velocity: Vector3::new(0.1, 0.2, 0.3),
@@ -94,7 +107,11 @@ fn step_functions_do_not_allocate() {
         0,
         "VirtualLeader"
     );
+}
 
+/// The kernel coupling's evaluation and the force controller's update (both rate
+/// estimators).
+fn couplings_do_not_allocate() {
     let coupling = KernelCoupling::on_grid(&[-0.1, -0.1], &[0.1, 0.1], &[5, 5], 1.0, 3);
     let mut out = [0.0; 3];
     assert_eq!(
@@ -132,7 +149,10 @@ fn step_functions_do_not_allocate() {
         });
         assert_eq!(n, 0, "ForceController");
     }
+}
 
+/// LWPR's update inside the covered input range, and its predictions.
+fn lwpr_does_not_allocate() {
     // LWPR update allocates only when it creates a receptive field: after the model covers
     // the input range, updates inside it allocate nothing.
     let mut model = Lwpr::new(2, LwprConfig::default());

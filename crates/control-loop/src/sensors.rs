@@ -22,6 +22,7 @@
 //! is the exact observation; [`SensingConfig::realistic`] is the default of every scenario,
 //! its numbers stated field by field.
 
+use controllers::field::{self, Bound, FieldError, Interval, Problem};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -217,83 +218,159 @@ impl SensingConfig {
         }
     }
 
-    /// Checks every field; the error names it (`wrist.noise_force_n must be ...`).
-    pub fn validate(&self) -> Result<(), String> {
-        let w = &self.wrist;
+    /// Checks every field against [`SENSING_BOUNDS`]; the error names it
+    /// (`sensing.wrist.noise_force_n`).
+    pub fn validate(&self) -> Result<(), FieldError> {
+        field::check(self, SENSING_BOUNDS)?;
         let p = &self.perception;
-        for (v, name) in [
-            (w.noise_force_n, "wrist.noise_force_n"),
-            (w.noise_torque_nm, "wrist.noise_torque_nm"),
-            (w.bias_force_n, "wrist.bias_force_n"),
-            (w.bias_torque_nm, "wrist.bias_torque_nm"),
-            (w.drift_force_n_per_sqrt_s, "wrist.drift_force_n_per_sqrt_s"),
-            (
-                w.drift_torque_nm_per_sqrt_s,
-                "wrist.drift_torque_nm_per_sqrt_s",
-            ),
-            (w.resolution_force_n, "wrist.resolution_force_n"),
-            (w.resolution_torque_nm, "wrist.resolution_torque_nm"),
-            (w.latency_ms, "wrist.latency_ms"),
-            (p.noise_mm, "perception.noise_mm"),
-            (p.noise_deg, "perception.noise_deg"),
-            (p.latency_ms, "perception.latency_ms"),
-            (p.bias_mm, "perception.bias_mm"),
-            (p.bias_deg, "perception.bias_deg"),
-            (p.dropout_rate_hz, "perception.dropout_rate_hz"),
-            (p.dropout_min_ms, "perception.dropout_min_ms"),
-            (self.encoders.resolution_rad, "encoders.resolution_rad"),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("{name} must be finite and >= 0, got {v}"));
-            }
-        }
-        for (v, name) in [
-            (w.rate_hz, "wrist.rate_hz"),
-            (p.rate_hz, "perception.rate_hz"),
-        ] {
-            if v.is_nan() || v <= 0.0 {
-                return Err(format!("{name} must be > 0 (inf = every tick), got {v}"));
-            }
-        }
-        if !(1..=1000).contains(&p.velocity_window) {
-            return Err(format!(
-                "perception.velocity_window must be within 1..1000 samples, got {}",
-                p.velocity_window
-            ));
-        }
-        if p.bias_mm > 50.0 || p.bias_deg > 10.0 {
-            return Err(format!(
-                "perception.bias_mm must be at most 50 and perception.bias_deg at most 10 (a calibration, not a mistake), got {} mm and {} deg",
-                p.bias_mm, p.bias_deg
-            ));
-        }
-        if p.dropout_rate_hz > 10.0 {
-            return Err(format!(
-                "perception.dropout_rate_hz must be at most 10, got {}",
-                p.dropout_rate_hz
-            ));
-        }
-        if !(p.dropout_max_ms.is_finite()
-            && p.dropout_max_ms >= p.dropout_min_ms
-            && p.dropout_max_ms <= 10_000.0)
-        {
-            return Err(format!(
-                "perception.dropout_max_ms must be finite, at least dropout_min_ms ({}) and at most 10000, got {}",
-                p.dropout_min_ms, p.dropout_max_ms
-            ));
-        }
-        if w.latency_ms > 1000.0 || p.latency_ms > 1000.0 {
-            return Err("a latency above 1000 ms is not a sensor".into());
-        }
-        if self.command_delay_ticks > 100 {
-            return Err(format!(
-                "command_delay_ticks must be at most 100, got {}",
-                self.command_delay_ticks
+        if p.dropout_max_ms < p.dropout_min_ms {
+            return Err(FieldError::new(
+                "sensing.perception.dropout_max_ms",
+                Problem::Conflict(format!(
+                    "must be at least `sensing.perception.dropout_min_ms` ({}) (got {})",
+                    p.dropout_min_ms, p.dropout_max_ms
+                )),
             ));
         }
         Ok(())
     }
 }
+
+/// The ranges of the `[sensing]` table's fields.
+pub const SENSING_BOUNDS: &[Bound<SensingConfig>] = &[
+    Bound {
+        field: "sensing.wrist.noise_force_n",
+        value: |s| Some(s.wrist.noise_force_n),
+        range: Interval::at_least(0.0, "N"),
+        why: "",
+    },
+    Bound {
+        field: "sensing.wrist.noise_torque_nm",
+        value: |s| Some(s.wrist.noise_torque_nm),
+        range: Interval::at_least(0.0, "N m"),
+        why: "",
+    },
+    Bound {
+        field: "sensing.wrist.bias_force_n",
+        value: |s| Some(s.wrist.bias_force_n),
+        range: Interval::at_least(0.0, "N"),
+        why: "",
+    },
+    Bound {
+        field: "sensing.wrist.bias_torque_nm",
+        value: |s| Some(s.wrist.bias_torque_nm),
+        range: Interval::at_least(0.0, "N m"),
+        why: "",
+    },
+    Bound {
+        field: "sensing.wrist.drift_force_n_per_sqrt_s",
+        value: |s| Some(s.wrist.drift_force_n_per_sqrt_s),
+        range: Interval::at_least(0.0, "N/sqrt(s)"),
+        why: "",
+    },
+    Bound {
+        field: "sensing.wrist.drift_torque_nm_per_sqrt_s",
+        value: |s| Some(s.wrist.drift_torque_nm_per_sqrt_s),
+        range: Interval::at_least(0.0, "N m/sqrt(s)"),
+        why: "",
+    },
+    Bound {
+        field: "sensing.wrist.resolution_force_n",
+        value: |s| Some(s.wrist.resolution_force_n),
+        range: Interval::at_least(0.0, "N"),
+        why: "",
+    },
+    Bound {
+        field: "sensing.wrist.resolution_torque_nm",
+        value: |s| Some(s.wrist.resolution_torque_nm),
+        range: Interval::at_least(0.0, "N m"),
+        why: "",
+    },
+    Bound {
+        field: "sensing.wrist.rate_hz",
+        value: |s| Some(s.wrist.rate_hz),
+        range: Interval::above(0.0, f64::INFINITY, "Hz"),
+        why: "inf: a sample every tick",
+    },
+    Bound {
+        field: "sensing.wrist.latency_ms",
+        value: |s| Some(s.wrist.latency_ms),
+        range: Interval::closed(0.0, 1000.0, "ms"),
+        why: "a latency above 1000 ms is not a sensor",
+    },
+    Bound {
+        field: "sensing.perception.noise_mm",
+        value: |s| Some(s.perception.noise_mm),
+        range: Interval::at_least(0.0, "mm"),
+        why: "",
+    },
+    Bound {
+        field: "sensing.perception.noise_deg",
+        value: |s| Some(s.perception.noise_deg),
+        range: Interval::at_least(0.0, "deg"),
+        why: "",
+    },
+    Bound {
+        field: "sensing.perception.rate_hz",
+        value: |s| Some(s.perception.rate_hz),
+        range: Interval::above(0.0, f64::INFINITY, "Hz"),
+        why: "inf: a sample every tick",
+    },
+    Bound {
+        field: "sensing.perception.latency_ms",
+        value: |s| Some(s.perception.latency_ms),
+        range: Interval::closed(0.0, 1000.0, "ms"),
+        why: "a latency above 1000 ms is not a sensor",
+    },
+    Bound {
+        field: "sensing.perception.velocity_window",
+        value: |s| Some(s.perception.velocity_window as f64),
+        range: Interval::closed(1.0, 1000.0, "samples"),
+        why: "",
+    },
+    Bound {
+        field: "sensing.perception.bias_mm",
+        value: |s| Some(s.perception.bias_mm),
+        range: Interval::closed(0.0, 50.0, "mm"),
+        why: "a calibration, not a mistake",
+    },
+    Bound {
+        field: "sensing.perception.bias_deg",
+        value: |s| Some(s.perception.bias_deg),
+        range: Interval::closed(0.0, 10.0, "deg"),
+        why: "a calibration, not a mistake",
+    },
+    Bound {
+        field: "sensing.perception.dropout_rate_hz",
+        value: |s| Some(s.perception.dropout_rate_hz),
+        range: Interval::closed(0.0, 10.0, "Hz"),
+        why: "",
+    },
+    Bound {
+        field: "sensing.perception.dropout_min_ms",
+        value: |s| Some(s.perception.dropout_min_ms),
+        range: Interval::at_least(0.0, "ms"),
+        why: "",
+    },
+    Bound {
+        field: "sensing.perception.dropout_max_ms",
+        value: |s| Some(s.perception.dropout_max_ms),
+        range: Interval::closed(0.0, 10_000.0, "ms"),
+        why: "",
+    },
+    Bound {
+        field: "sensing.encoders.resolution_rad",
+        value: |s| Some(s.encoders.resolution_rad),
+        range: Interval::at_least(0.0, "rad"),
+        why: "",
+    },
+    Bound {
+        field: "sensing.command_delay_ticks",
+        value: |s| Some(s.command_delay_ticks as f64),
+        range: Interval::closed(0.0, 100.0, "ticks"),
+        why: "",
+    },
+];
 
 /// A fixed-capacity history of the last values, newest last; never allocates after
 /// construction.
@@ -803,10 +880,18 @@ mod tests {
         SensingConfig::realistic().validate().unwrap();
         let mut c = SensingConfig::realistic();
         c.perception.rate_hz = 0.0;
-        assert!(c.validate().unwrap_err().contains("perception.rate_hz"));
+        assert!(c
+            .validate()
+            .unwrap_err()
+            .field
+            .contains("perception.rate_hz"));
         let mut c = SensingConfig::realistic();
         c.wrist.noise_force_n = -1.0;
-        assert!(c.validate().unwrap_err().contains("wrist.noise_force_n"));
+        assert!(c
+            .validate()
+            .unwrap_err()
+            .field
+            .contains("wrist.noise_force_n"));
     }
 
     #[test]

@@ -97,7 +97,7 @@ impl<C: Controller + ?Sized> Controller for Box<C> {
         (**self).reset(execution, obs)
     }
     fn tick(&mut self, obs: &Observation, command: &mut Command) {
-        (**self).tick(obs, command)
+        (**self).tick(obs, command);
     }
     fn end_execution(&mut self) -> Result<(), ControllerError> {
         (**self).end_execution()

@@ -8,7 +8,7 @@ pub enum ControllerError {
     Demonstration(#[from] cc_dmp::DemonstrationError),
     /// The demonstration holds no usable periodic pattern.
     #[error("demonstration: {0}")]
-    Pattern(#[from] crate::wiping::pattern::PatternError),
+    Pattern(#[from] PatternError),
     /// A learned model could not be read or written.
     #[error("learned model: {0}")]
     Model(String),
@@ -16,3 +16,8 @@ pub enum ControllerError {
     #[error("{0}")]
     Config(String),
 }
+
+/// Why a demonstration holds no usable periodic pattern (`wiping::pattern::extract`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct PatternError(pub String);

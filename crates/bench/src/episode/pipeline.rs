@@ -148,7 +148,7 @@ pub(super) fn run_ticks<C, P, S>(
             thread: worker.thread().clone(),
         };
         drive(sim, plan, l, ticks, h, (&worker, probe));
-    })
+    });
 }
 
 /// The driver's side of [`run_execution`].

@@ -308,7 +308,9 @@ pub fn lock(lock_file: &Path, folder: &Path) -> Result<FolderLock> {
 
 /// As [`lock`], with the given access (a shared holder does not write its pid).
 pub fn lock_with(lock_file: &Path, folder: &Path, access: Access) -> Result<FolderLock> {
-    let mut held = HELD.lock().unwrap_or_else(|p| p.into_inner());
+    let mut held = HELD
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
     held.retain(|(_, w)| w.strong_count() > 0);
     if let Some(h) = held
         .iter()
@@ -494,7 +496,7 @@ static STAGING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 pub fn register_staging(dir: &Path) {
     STAGING
         .lock()
-        .unwrap_or_else(|p| p.into_inner())
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
         .push(dir.to_path_buf());
 }
 
@@ -502,7 +504,7 @@ pub fn register_staging(dir: &Path) {
 pub fn unregister_staging(dir: &Path) {
     STAGING
         .lock()
-        .unwrap_or_else(|p| p.into_inner())
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
         .retain(|d| d != dir);
 }
 
@@ -537,11 +539,11 @@ pub fn install_signal_cleanup() -> std::io::Result<()> {
         .name("clean-up-on-signal".into())
         .spawn(move || {
             if let Some(sig) = signals.forever().next() {
-                let dirs = std::mem::take(&mut *STAGING.lock().unwrap_or_else(|p| p.into_inner()));
+                let dirs = std::mem::take(&mut *STAGING.lock().unwrap_or_else(std::sync::PoisonError::into_inner));
                 let removed = dirs.iter().filter(|d| fs::remove_dir_all(d).is_ok()).count();
                 // The locks go with the process; their files are removed as a normal end does.
                 // Only exclusive ones: a shared one (a sweep's shards) may be held by others.
-                for (_, held) in HELD.lock().unwrap_or_else(|p| p.into_inner()).iter() {
+                for (_, held) in HELD.lock().unwrap_or_else(std::sync::PoisonError::into_inner).iter() {
                     if let Some(h) = held.upgrade().filter(|h| h.access == Access::Exclusive) {
                         let _ = fs::remove_file(&h.path);
                     }

@@ -487,7 +487,7 @@ pub fn run(
             "status",
         ]
         .iter()
-        .map(|s| s.to_string())
+        .map(std::string::ToString::to_string)
         .collect(),
         rows,
     }

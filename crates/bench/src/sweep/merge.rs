@@ -103,7 +103,7 @@ pub fn merge(files: &[PathBuf]) -> Result<Table, SweepError> {
             }
         }
     }
-    header.extend(TAIL_COLUMNS.iter().map(|s| s.to_string()));
+    header.extend(TAIL_COLUMNS.iter().map(std::string::ToString::to_string));
     let mut rows: BTreeMap<usize, (String, Vec<String>)> = BTreeMap::new();
     for (f, t) in &tables {
         for (r, _) in t.rows.iter().enumerate() {

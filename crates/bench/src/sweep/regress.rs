@@ -469,9 +469,8 @@ fn judge(
     sd: Option<f64>,
     seeds: u64,
 ) -> (Option<Verdict>, Option<f64>) {
-    let (bv, nv) = match (b.parse::<f64>(), n.parse::<f64>()) {
-        (Ok(x), Ok(y)) => (x, y),
-        _ => return ((b != n).then_some(Verdict::Worse), None),
+    let (Ok(bv), Ok(nv)) = (b.parse::<f64>(), n.parse::<f64>()) else {
+        return ((b != n).then_some(Verdict::Worse), None);
     };
     if bv.is_nan() || nv.is_nan() {
         return ((bv.is_nan() != nv.is_nan()).then_some(Verdict::Worse), None);

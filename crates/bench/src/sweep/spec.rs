@@ -213,6 +213,49 @@ pub(crate) fn parse_scenarios(
     Ok(out)
 }
 
+/// The grid's axes: each path with its non-empty list of values.
+fn grid_axes(
+    spec: &Path,
+    grid: &BTreeMap<String, toml::Value>,
+) -> Result<Vec<(String, Vec<toml::Value>)>, SweepError> {
+    let mut axes = Vec::new();
+    for (path, v) in grid {
+        match v {
+            toml::Value::Array(a) if !a.is_empty() => axes.push((path.clone(), a.clone())),
+            toml::Value::Array(_) => {
+                return Err(SweepError::spec(
+                    spec,
+                    format!("field `grid.\"{path}\"`: the list of values is empty"),
+                ))
+            }
+            other => {
+                return Err(SweepError::spec(
+                    spec,
+                    format!("field `grid.\"{path}\"`: expected a list of values, got {other}"),
+                ))
+            }
+        }
+    }
+    Ok(axes)
+}
+
+/// Refuses two cells with one id (their folders would be one).
+fn distinct_ids(spec: &Path, cells: &[Cell]) -> Result<(), SweepError> {
+    let mut seen = BTreeMap::new();
+    for c in cells {
+        if let Some(prev) = seen.insert(c.id.clone(), c.index) {
+            return Err(SweepError::spec(
+                spec,
+                format!(
+                    "cells {prev} and {} have the same id `{}` (a scenario listed twice? give one a `label`)",
+                    c.index, c.id
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Reads a sweep spec and expands it into its cells (in a fixed order: scenarios in the
 /// order written, then the grid's cartesian product with paths sorted, the last fastest).
 /// Errors name the file and the field; nothing is written.
@@ -233,24 +276,7 @@ pub fn load(spec: &Path) -> Result<Plan, SweepError> {
     flatten(&sf.grid, "", &mut grid);
     // Sorted by path, whatever map the TOML parser uses.
     let grid: BTreeMap<String, toml::Value> = grid.into_iter().collect();
-    let mut axes: Vec<(String, Vec<toml::Value>)> = Vec::new();
-    for (path, v) in &grid {
-        match v {
-            toml::Value::Array(a) if !a.is_empty() => axes.push((path.clone(), a.clone())),
-            toml::Value::Array(_) => {
-                return Err(SweepError::spec(
-                    spec,
-                    format!("field `grid.\"{path}\"`: the list of values is empty"),
-                ))
-            }
-            other => {
-                return Err(SweepError::spec(
-                    spec,
-                    format!("field `grid.\"{path}\"`: expected a list of values, got {other}"),
-                ))
-            }
-        }
-    }
+    let axes = grid_axes(spec, &grid)?;
     for (file, _, own) in &scenarios {
         let mut paths: Vec<(String, toml::Value, String)> = common
             .iter()
@@ -306,15 +332,7 @@ pub fn load(spec: &Path) -> Result<Plan, SweepError> {
             });
         }
     }
-    let mut seen = BTreeMap::new();
-    for c in &cells {
-        if let Some(prev) = seen.insert(c.id.clone(), c.index) {
-            return Err(SweepError::io(spec, format!("cells {prev} and {} have the same id `{}` (a scenario listed twice? give one a `label`)",
-                c.index,
-                c.id
-            )));
-        }
-    }
+    distinct_ids(spec, &cells)?;
     Ok(Plan {
         name,
         description: sf.description,

@@ -80,8 +80,7 @@ impl Table {
     /// The table as CSV text.
     pub fn to_csv(&self) -> Result<Vec<u8>, SweepError> {
         let mut w = csv::Writer::from_writer(Vec::new());
-        w.write_record(&self.header)
-            .map_err(SweepError::csv)?;
+        w.write_record(&self.header).map_err(SweepError::csv)?;
         for r in &self.rows {
             w.write_record(r).map_err(SweepError::csv)?;
         }
@@ -142,7 +141,7 @@ pub fn markdown_header(keys: &[&str], columns: &[String]) -> String {
     let mut s = String::from("|");
     for k in keys
         .iter()
-        .map(|k| k.to_string())
+        .map(std::string::ToString::to_string)
         .chain(columns.iter().cloned())
     {
         s.push(' ');

@@ -20,7 +20,7 @@ thread_local! {
 // writes thread-local cells, which never allocate.
 unsafe impl GlobalAlloc for CountingAllocator {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.with(|c| c.get()) {
+        if COUNTING.with(std::cell::Cell::get) {
             COUNT.with(|c| c.set(c.get() + 1));
         }
         // SAFETY: forwards the caller's layout unchanged to the system allocator, whose
@@ -43,5 +43,5 @@ pub fn allocations(mut f: impl FnMut()) -> usize {
     COUNTING.with(|c| c.set(true));
     f();
     COUNTING.with(|c| c.set(false));
-    COUNT.with(|c| c.get())
+    COUNT.with(std::cell::Cell::get)
 }

@@ -31,13 +31,14 @@ use nalgebra::{
     DVector, Isometry3, Point3, Translation3, UnitQuaternion, Vector2, Vector3, Vector6,
 };
 
+use super::lead_in::LeadIn;
 use super::memory::{CouplingMemory, CouplingModel, CouplingSample};
 use super::{ForceRate, WipingConfig, WipingSetup};
 use crate::align::PadAlignment;
-use crate::approach::{aligned_orientation, approach_fraction, approach_pose};
+use crate::approach::aligned_orientation;
 use crate::{
-    CartesianImpedance, Command, Controller, ControllerError, LowPass, Observation, PoseTarget,
-    SurfaceEstimate, Tare, Telemetry, WristCompensation,
+    Command, Controller, ControllerError, Observation, PoseTarget, SurfaceEstimate, Telemetry,
+    WristCompensation,
 };
 
 /// LWPR trains on one sample per this many seconds (100 Hz: decorrelates the samples and
@@ -142,20 +143,16 @@ struct Execution {
     leader: VirtualLeader,
     /// The leader frame of [`LeaderFrame::FixedAtStart`].
     fixed_leader: LeaderState,
-    start_pose: Isometry3<f64>,
+    /// Reset, tare, filter and approach.
+    lead_in: LeadIn,
     relative: UnitQuaternion<f64>,
     orientation: OrientationRelationshipDmp,
     motion: TwoLayerCcDmp<PeriodicDmp>,
     /// The pattern's normal attractor (leader frame), coming down from the hover height.
     pattern_anchor: DVector<f64>,
-    /// The pattern's first point above the surface (leader frame).
-    start_local: Vector3<f64>,
-    impedance: CartesianImpedance,
     force: ForceController,
-    filter: LowPass,
     /// Whether the memory has a value to start from.
     use_memory: bool,
-    tick: usize,
     period: u32,
     /// Eq. 6's correction at the last tick (K·m).
     last_delta: f64,
@@ -194,6 +191,96 @@ impl Execution {
     /// [`REST_ANGLE_RAD`] of its starting pose.
     fn surface_at_rest(&self) -> bool {
         self.surface_moved.0 < REST_DISPLACEMENT_M && self.surface_moved.1 < REST_ANGLE_RAD
+    }
+
+    /// Eq. 5/6: the coupling C applied this tick along the inward normal, and its
+    /// remembered part: the memory's prediction at the contact position `u` (and the
+    /// pattern's phase) plus the force controller's correction from the filtered normal
+    /// force `filtered` (N), limited during the touch-down
+    /// ([`Execution::touchdown_limited_coupling`]; `ramp_learned` as there). The pattern's normal attractor comes
+    /// down from the hover height at the touch-down speed (m/s) meanwhile;
+    /// `touchdown_rate` is the coupling change per second at that speed (K·m/s).
+    fn coupling(
+        &mut self,
+        (memory, lwpr_input): (&CouplingMemory, &mut DVector<f64>),
+        (u, filtered): (&Vector2<f64>, f64),
+        (tick_period, ramp_learned): (u32, bool),
+        (touchdown_speed, touchdown_rate, dt): (f64, f64, f64),
+    ) -> (f64, f64) {
+        let predicted = if self.use_memory {
+            memory.predict(u, (tick_period, self.last_phase), lwpr_input)
+        } else {
+            0.0
+        };
+        let delta = if memory.has_feedback() {
+            self.force.update(filtered, u, dt)
+        } else {
+            0.0
+        };
+        let step = touchdown_speed * dt;
+        let descent = self.pattern_anchor[2].min(step);
+        let coupling = self.touchdown_limited_coupling(
+            (predicted, delta),
+            (descent, step, touchdown_rate * dt),
+            tick_period,
+            ramp_learned,
+        );
+        if descent > 0.0 {
+            self.pattern_anchor[2] -= descent;
+            self.motion.pattern_mut().set_anchor(&self.pattern_anchor);
+        }
+        (coupling, predicted)
+    }
+
+    /// The impedance target of a wiping tick: the two-layer CC-DMP stepped with the coupling
+    /// `coupling` along the inward normal (eq. 4, leader frame; a wrap of the pattern's
+    /// phase starts the next period), carried into the world by the leader (eq. 3), with
+    /// the pad's orientation from the orientation-relationship DMP on the pad frame that
+    /// the alignment turns from the wrist torque. Returns the target and the pattern's
+    /// position in the leader frame (m). `filtered` is this tick's filtered normal force
+    /// (N), which the alignment compares with the task's target.
+    fn motion_target(
+        &mut self,
+        leader: &LeaderState,
+        coupling: f64,
+        (compensation, obs, filtered): (&WristCompensation, &Observation, f64),
+        w: &WipingConfig,
+        dt: f64,
+    ) -> (PoseTarget, Vector3<f64>) {
+        let local = self.motion.step(dt, &Vector3::new(0.0, 0.0, -coupling));
+        let phase = self.motion.pattern().phase();
+        if phase < self.last_phase - std::f64::consts::PI {
+            self.period += 1;
+            self.force.end_pass();
+        }
+        self.last_phase = phase;
+        let world = cc_dmp::transport(leader, &local);
+        self.align.track(
+            compensation,
+            obs,
+            &leader.pose.rotation,
+            (filtered, w.force_target_n),
+            dt,
+        );
+        let pad_frame = leader.pose.rotation * self.align.correction();
+        self.orientation.step(dt);
+        let rot = self.orientation.follower_orientation(&pad_frame);
+        let mut twist = Vector6::zeros();
+        twist.fixed_rows_mut::<3>(0).copy_from(&world.velocity);
+        twist.fixed_rows_mut::<3>(3).copy_from(
+            &self
+                .orientation
+                .follower_angular_velocity(&pad_frame, &leader.angular_velocity),
+        );
+        let mut accel = Vector6::zeros();
+        accel.fixed_rows_mut::<3>(0).copy_from(&world.acceleration);
+        let target = PoseTarget {
+            pose: Isometry3::from_parts(Translation3::from(world.position), rot),
+            twist,
+            acceleration: accel,
+            wrench: Vector6::zeros(),
+        };
+        (target, local.position)
     }
 
     /// The coupling applied this tick: the remembered one (`predicted`) plus eq. 6's
@@ -249,10 +336,8 @@ pub struct CcDmpWiping {
     setup: WipingSetup,
     frame: LeaderFrame,
     compensation: WristCompensation,
-    tare: Tare,
     /// What it keeps of the coupling between executions.
     memory: CouplingMemory,
-    approach_ticks: usize,
     /// Control ticks between two LWPR training samples.
     train_every: usize,
     /// Coupling change per second that moves the tool at the touch-down speed (K·m/s).
@@ -275,8 +360,6 @@ impl CcDmpWiping {
         CcDmpWiping {
             frame: LeaderFrame::Tracked,
             compensation: WristCompensation::from_robot(&setup.robot),
-            tare: Tare::default(),
-            approach_ticks: setup.approach_ticks(),
             train_every,
             setup,
             memory,
@@ -299,9 +382,8 @@ impl CcDmpWiping {
         let w = &self.setup.config;
         let pose0 = obs.surface.pose;
         let leader = VirtualLeader::new(pose0, VirtualLeaderConfig::default());
-        let start_pose = obs.tcp;
         let relative = pose0.rotation.inverse()
-            * aligned_orientation(&start_pose.rotation, &(pose0.rotation * Vector3::z()));
+            * aligned_orientation(&obs.tcp.rotation, &(pose0.rotation * Vector3::z()));
         // The orientation-relationship DMP: q_tool = q_leader * q_rel, q_rel attracted to
         // the pad-against-the-surface relation (the demonstration has no orientation, so
         // its forcing term is zero).
@@ -313,24 +395,19 @@ impl CcDmpWiping {
         // The pattern's normal attractor starts at the hover height and comes down to the
         // believed surface at the touch-down speed, so the pad meets the surface, known or
         // not, no faster than that.
-        let start_local = self.setup.approach_end();
         let motion = self.setup.motion(w.hover_m);
         let pattern_anchor = DVector::from_vec(vec![0.0, 0.0, w.hover_m]);
         let last_phase = motion.pattern().phase();
         Execution {
             leader,
             fixed_leader: LeaderState::at_rest(pose0),
-            start_pose,
+            lead_in: LeadIn::start(&self.setup, obs),
             relative,
             orientation,
             motion,
             pattern_anchor,
-            start_local,
-            impedance: CartesianImpedance::new(self.setup.impedance, obs.q),
             force: force_controller(w),
-            filter: LowPass::new(self.setup.lowpass_hz, self.setup.robot.control_dt),
             use_memory: self.memory.is_ready(),
-            tick: 0,
             period: 0,
             last_delta: 0.0,
             last_learned: 0.0,
@@ -371,13 +448,8 @@ impl Controller for CcDmpWiping {
         // by the alignment.
         let pad_frame = leader.pose.rotation * ex.align.correction();
         let normal = pad_frame * Vector3::z();
-        let force = self.tare.normal_force(
-            &mut self.compensation,
-            (ex.tick, self.approach_ticks),
-            obs,
-            &normal,
-        );
-        let filtered = ex.filter.update(force);
+        let sensed = ex.lead_in.sense_along(&mut self.compensation, obs, &normal);
+        let filtered = sensed.filtered;
         ex.contact_felt |= filtered > 0.2 * w.force_target_n;
         // The period this tick belongs to (the phase at its start).
         let tick_period = ex.period;
@@ -385,86 +457,38 @@ impl Controller for CcDmpWiping {
             .pose
             .inverse_transform_point(&Point3::from(obs.tcp.translation.vector));
         let u = Vector2::new(tool.x, tool.y);
-        let tick = ex.tick;
-        ex.tick += 1;
 
-        let (target, coupling, predicted, desired) = if tick < self.approach_ticks {
+        let (target, coupling, predicted, desired) = if sensed.approaching {
             // Approach: from the start pose to above the pattern's first point.
-            let above = leader.pose * Point3::from(ex.start_local);
-            let target = PoseTarget::at_rest(approach_pose(
-                &ex.start_pose,
-                &above,
+            let target = ex.lead_in.approach_target(
+                sensed.tick,
+                &leader.pose,
                 &(leader.pose.rotation * ex.align.correction() * ex.relative),
-                approach_fraction(tick, self.approach_ticks),
-            ));
-            (target, f64::NAN, f64::NAN, ex.start_local)
+            );
+            (target, f64::NAN, f64::NAN, ex.lead_in.start_local())
         } else {
-            // Eq. 5/6: learned coupling at u plus the force controller's correction.
             let phase_index = self.memory.phase_index(tick_period, ex.last_phase);
-            let predicted = if ex.use_memory {
-                self.memory
-                    .predict(&u, (tick_period, ex.last_phase), &mut self.lwpr_input)
-            } else {
-                0.0
-            };
-            let delta = if self.memory.has_feedback() {
-                ex.force.update(filtered, &u, dt)
-            } else {
-                0.0
-            };
-            let step = w.touchdown_speed_m_s * dt;
-            let descent = ex.pattern_anchor[2].min(step);
             // A phase table replays the whole execution, touch-down included, in time: its
             // feedforward applies as learned. One over the contact position ramps in.
             let by_phase = matches!(self.memory, CouplingMemory::Phase { .. });
-            let coupling = ex.touchdown_limited_coupling(
-                (predicted, delta),
-                (descent, step, self.touchdown_rate * dt),
-                tick_period,
-                !by_phase,
+            let (coupling, predicted) = ex.coupling(
+                (&self.memory, &mut self.lwpr_input),
+                (&u, filtered),
+                (tick_period, !by_phase),
+                (w.touchdown_speed_m_s, self.touchdown_rate, dt),
             );
-            if descent > 0.0 {
-                ex.pattern_anchor[2] -= descent;
-                ex.motion.pattern_mut().set_anchor(&ex.pattern_anchor);
-            }
-            // Eq. 4 in the leader frame: C along the inward normal.
-            let local = ex.motion.step(dt, &Vector3::new(0.0, 0.0, -coupling));
-            let phase = ex.motion.pattern().phase();
-            if phase < ex.last_phase - std::f64::consts::PI {
-                ex.period += 1;
-                ex.force.end_pass();
-            }
-            ex.last_phase = phase;
-            let world = cc_dmp::transport(&leader, &local);
-            ex.align.track(
-                &self.compensation,
-                obs,
-                &leader.pose.rotation,
-                (filtered, w.force_target_n),
+            let (target, local) = ex.motion_target(
+                &leader,
+                coupling,
+                (&self.compensation, obs, filtered),
+                w,
                 dt,
             );
-            let pad_frame = leader.pose.rotation * ex.align.correction();
-            ex.orientation.step(dt);
-            let rot = ex.orientation.follower_orientation(&pad_frame);
-            let mut twist = Vector6::zeros();
-            twist.fixed_rows_mut::<3>(0).copy_from(&world.velocity);
-            twist.fixed_rows_mut::<3>(3).copy_from(
-                &ex.orientation
-                    .follower_angular_velocity(&pad_frame, &leader.angular_velocity),
-            );
-            let mut accel = Vector6::zeros();
-            accel.fixed_rows_mut::<3>(0).copy_from(&world.acceleration);
-            let target = PoseTarget {
-                pose: Isometry3::from_parts(Translation3::from(world.position), rot),
-                twist,
-                acceleration: accel,
-                wrench: Vector6::zeros(),
-            };
             // LWPR trains on the counted periods in contact only: in the touch-down period
             // C is still rising toward the surface's value, which is no function of the
             // contact position. ILC learns the whole execution in time.
             let counted = ex.contact_felt && tick_period >= 1;
-            if (counted || by_phase) && tick % self.train_every == 0 {
+            if (counted || by_phase) && sensed.tick % self.train_every == 0 {
                 self.samples.push(CouplingSample {
                     contact: u,
                     phase_index,
@@ -472,14 +496,13 @@ impl Controller for CcDmpWiping {
                     feedback: ex.last_delta,
                 });
             }
-            (target, coupling, predicted, local.position)
+            (target, coupling, predicted, local)
         };
-        ex.impedance
-            .torques_into(obs, &target, &mut command.torques);
+        ex.lead_in.torques_into(obs, &target, command);
         self.telemetry = Telemetry {
             period: tick_period,
             phase: ex.last_phase,
-            normal_force: force,
+            normal_force: sensed.force,
             normal_force_filtered: filtered,
             coupling,
             coupling_predicted: predicted,

@@ -23,11 +23,12 @@
 use cc_dmp::{PeriodicDmp, TwoLayerCcDmp};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
+use super::lead_in::LeadIn;
 use super::WipingSetup;
-use crate::approach::{aligned_orientation, approach_fraction, approach_pose};
+use crate::approach::aligned_orientation;
 use crate::{
-    CartesianImpedance, Command, Controller, ControllerError, LowPass, Observation, PoseTarget,
-    Tare, Telemetry, WristCompensation,
+    Command, Controller, ControllerError, LowPass, Observation, PoseTarget, Telemetry,
+    WristCompensation,
 };
 
 /// The tracker's noise the filter assumes (m, one standard deviation per axis): the
@@ -46,9 +47,9 @@ pub const FORCE_DIRECTION_CUTOFF_HZ: f64 = 0.1;
 /// a white acceleration of standard deviation `accel`, measurement noise `noise`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CvFilter {
-    /// Value and rate.
+    /// Value and rate (the coordinate's unit, m or rad, and that unit per second).
     pub x: [f64; 2],
-    /// Covariance.
+    /// Covariance of `x` (the squares and product of its units).
     pub p: [[f64; 2]; 2],
     accel: f64,
     noise: f64,
@@ -173,18 +174,15 @@ impl PoseFilter {
 #[derive(Debug, Clone)]
 struct Execution {
     filter: PoseFilter,
-    start_pose: Isometry3<f64>,
+    /// Reset, tare, filter and approach.
+    lead_in: LeadIn,
     /// The pad's orientation relative to the surface frame (pad against the surface).
     relative: UnitQuaternion<f64>,
     motion: TwoLayerCcDmp<PeriodicDmp>,
-    start_local: Vector3<f64>,
-    impedance: CartesianImpedance,
-    force_filter: LowPass,
     /// The wrist force's direction, low-passed (world, N).
     force_direction: [LowPass; 3],
     /// The PI loop.
     pi: PiDepth,
-    tick: usize,
     period: u32,
     last_phase: f64,
 }
@@ -194,8 +192,6 @@ struct Execution {
 pub struct ImpedancePi {
     setup: WipingSetup,
     compensation: WristCompensation,
-    tare: Tare,
-    approach_ticks: usize,
     exec: Option<Execution>,
     telemetry: Telemetry,
 }
@@ -205,8 +201,6 @@ impl ImpedancePi {
     pub fn new(setup: WipingSetup) -> ImpedancePi {
         ImpedancePi {
             compensation: WristCompensation::from_robot(&setup.robot),
-            tare: Tare::default(),
-            approach_ticks: setup.approach_ticks(),
             setup,
             exec: None,
             telemetry: Telemetry::default(),
@@ -223,17 +217,13 @@ impl ImpedancePi {
         let last_phase = motion.pattern().phase();
         Execution {
             filter: PoseFilter::new(&frame, obs.surface.stamp, w.impedance_pi_filter_accel_m_s2),
-            start_pose: obs.tcp,
+            lead_in: LeadIn::start(&self.setup, obs),
             relative,
             motion,
-            start_local: self.setup.approach_end(),
-            impedance: CartesianImpedance::new(self.setup.impedance, obs.q),
-            force_filter: LowPass::new(self.setup.lowpass_hz, dt),
             force_direction: [0; 3].map(|_| LowPass::new(FORCE_DIRECTION_CUTOFF_HZ, dt)),
             pi: PiDepth {
                 integral: -w.hover_m,
             },
-            tick: 0,
             period: 0,
             last_phase,
         }
@@ -314,12 +304,8 @@ impl Controller for ImpedancePi {
         let frame = ex.filter.pose();
         let (frame_velocity, frame_angular) = ex.filter.velocity();
         let tracked_normal = frame.rotation * Vector3::z();
-        self.tare
-            .track(&mut self.compensation, (ex.tick, self.approach_ticks), obs);
-        let external = self
-            .compensation
-            .external_force(&obs.wrist_force, &obs.wrist_frame);
-        let normal = if ex.tick < self.approach_ticks {
+        let external = ex.lead_in.external_force(&mut self.compensation, obs);
+        let normal = if ex.lead_in.in_approach() {
             tracked_normal
         } else {
             ex.normal(
@@ -329,24 +315,16 @@ impl Controller for ImpedancePi {
                 w.force_target_n,
             )
         };
-        let force = external.dot(&normal);
-        let filtered = ex.force_filter.update(force);
+        let sensed = ex.lead_in.filter(external.dot(&normal));
+        let filtered = sensed.filtered;
         let tick_period = ex.period;
-        let tick = ex.tick;
-        ex.tick += 1;
         // The pad against the pressing normal.
         let turn = UnitQuaternion::rotation_between(&tracked_normal, &normal)
             .unwrap_or_else(UnitQuaternion::identity);
         let rotation = turn * frame.rotation * ex.relative;
-        let (target, desired, depth) = if tick < self.approach_ticks {
-            let above = frame * Point3::from(ex.start_local);
-            let pose = approach_pose(
-                &ex.start_pose,
-                &above,
-                &rotation,
-                approach_fraction(tick, self.approach_ticks),
-            );
-            (PoseTarget::at_rest(pose), ex.start_local, -w.hover_m)
+        let (target, desired, depth) = if sensed.approaching {
+            let target = ex.lead_in.approach_target(sensed.tick, &frame, &rotation);
+            (target, ex.lead_in.start_local(), -w.hover_m)
         } else {
             let error = w.force_target_n - filtered;
             let limit = if tick_period == 0 {
@@ -383,12 +361,11 @@ impl Controller for ImpedancePi {
             );
             (target, local.position - Vector3::z() * depth, depth)
         };
-        ex.impedance
-            .torques_into(obs, &target, &mut command.torques);
+        ex.lead_in.torques_into(obs, &target, command);
         self.telemetry = Telemetry {
             period: tick_period,
             phase: ex.last_phase,
-            normal_force: force,
+            normal_force: sensed.force,
             normal_force_filtered: filtered,
             desired,
             target_depth: depth,

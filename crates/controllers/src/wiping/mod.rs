@@ -8,6 +8,7 @@
 pub mod ccdmp;
 pub mod config;
 pub mod impedance_pi;
+mod lead_in;
 pub mod memory;
 pub mod pattern;
 pub mod primitives;

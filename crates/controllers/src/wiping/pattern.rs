@@ -46,10 +46,7 @@ pub struct PatternExtraction {
 /// of the highest one in the search range and no earlier one is.
 pub const PEAK_FRACTION: f64 = 0.8;
 
-/// Why a demonstration holds no usable periodic pattern.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{0}")]
-pub struct PatternError(pub String);
+pub use crate::error::PatternError;
 
 /// Splits `demo` (3-D: x, y in the surface plane, z along the normal) into anchor,
 /// periods and a normalised pattern. `min_period_s` and `max_period_s` bound the search.
@@ -70,21 +67,62 @@ pub fn extract(
     let dt = (t[n - 1] - t[0]) / (n - 1) as f64;
 
     // 1. Dominant period: autocorrelation of the detrended x and y.
-    let detrended: Vec<[f64; 2]> = {
-        let mut out = Vec::with_capacity(n);
-        for axis in 0..2 {
-            let (a, b) = linear_fit(t, pos.row(axis).iter().copied());
-            for k in 0..n {
-                let v = pos[(axis, k)] - (a + b * t[k]);
-                if axis == 0 {
-                    out.push([v, 0.0]);
-                } else {
-                    out[k][1] = v;
-                }
+    let rough_period = dominant_period(t, pos, dt, (min_period_s, max_period_s))?;
+    // 2. Anchor: centred moving average over one period.
+    let half = ((rough_period / dt) / 2.0).round() as usize;
+    let anchor = moving_average(pos, half);
+    // 3. Pattern, period boundaries, amplitude.
+    let pattern = pos - &anchor;
+    let periods = period_boundaries(t, &pattern, half, rough_period)?;
+    let period_s = periods.iter().map(|(a, b)| b - a).sum::<f64>() / periods.len() as f64;
+    let amplitudes = amplitude_profile(t, &pattern, &periods);
+    let mean_amplitude = amplitudes.iter().sum::<f64>() / amplitudes.len() as f64;
+    // 4. Normalised pattern: each period at unit amplitude, warped onto period_s.
+    let normalised = normalised_pattern(t, &pattern, (&periods, &amplitudes), period_s, dt)?;
+    Ok(PatternExtraction {
+        period_s,
+        periods,
+        amplitudes,
+        mean_amplitude,
+        anchor,
+        anchor_span: (
+            half.min(n - 1),
+            n.saturating_sub(half + 1).max(half.min(n - 1)),
+        ),
+        normalised,
+    })
+}
+
+/// Step 1: the x and y rows of `pos` (samples at times `t`) minus their least-squares
+/// lines.
+fn detrended_in_plane(t: &[f64], pos: &DMatrix<f64>) -> Vec<[f64; 2]> {
+    let n = t.len();
+    let mut out = Vec::with_capacity(n);
+    for axis in 0..2 {
+        let (a, b) = linear_fit(t, pos.row(axis).iter().copied());
+        for k in 0..n {
+            let v = pos[(axis, k)] - (a + b * t[k]);
+            if axis == 0 {
+                out.push([v, 0.0]);
+            } else {
+                out[k][1] = v;
             }
         }
-        out
-    };
+    }
+    out
+}
+
+/// Step 1: the dominant period (s) of the in-plane motion, from the autocorrelation of the
+/// detrended x and y at the lags of `min_period_s..max_period_s` (samples `dt` apart): the
+/// first local maximum at least [`PEAK_FRACTION`] as high as the highest one.
+fn dominant_period(
+    t: &[f64],
+    pos: &DMatrix<f64>,
+    dt: f64,
+    (min_period_s, max_period_s): (f64, f64),
+) -> Result<f64, PatternError> {
+    let n = t.len();
+    let detrended = detrended_in_plane(t, pos);
     let lag_min = (min_period_s / dt).floor().max(1.0) as usize;
     let lag_max = ((max_period_s / dt).ceil() as usize).min(n / 2);
     if lag_min >= lag_max {
@@ -101,14 +139,20 @@ pub fn extract(
         .into_iter()
         .find(|&i| values[i] >= PEAK_FRACTION * highest)
         .ok_or_else(|| PatternError("no periodic motion found in the demonstration".into()))?;
-    let rough_period = (lag_min + best) as f64 * dt;
+    Ok((lag_min + best) as f64 * dt)
+}
 
-    // 2. Anchor: centred moving average over one period.
-    let half = ((rough_period / dt) / 2.0).round() as usize;
-    let anchor = moving_average(pos, half);
-    // 3. Pattern, period boundaries (upward zero crossings of the in-plane axis with the
-    // larger variance, interpolated), amplitude.
-    let pattern = pos - &anchor;
+/// Step 3: the complete periods (start and end time, s) of `pattern` (3 x N at times `t`):
+/// between upward zero crossings of the in-plane axis with the larger variance,
+/// interpolated, at least half a `rough_period` apart, where the anchor's window (`half`
+/// samples either side) is full.
+fn period_boundaries(
+    t: &[f64],
+    pattern: &DMatrix<f64>,
+    half: usize,
+    rough_period: f64,
+) -> Result<Vec<(f64, f64)>, PatternError> {
+    let n = t.len();
     let variance = |axis: usize| pattern.row(axis).iter().map(|v| v * v).sum::<f64>();
     let split = if variance(1) > variance(0) { 1 } else { 0 };
     let mut crossings = Vec::new();
@@ -129,9 +173,14 @@ pub fn extract(
             "fewer than one complete period in the demonstration".into(),
         ));
     }
-    let periods: Vec<(f64, f64)> = crossings.windows(2).map(|w| (w[0], w[1])).collect();
-    let period_s = periods.iter().map(|(a, b)| b - a).sum::<f64>() / periods.len() as f64;
-    let amplitudes: Vec<f64> = periods
+    Ok(crossings.windows(2).map(|w| (w[0], w[1])).collect())
+}
+
+/// Step 3: the amplitude profile: the RMS radius in the surface plane (m) of `pattern`
+/// (3 x N at times `t`) in each of `periods`.
+fn amplitude_profile(t: &[f64], pattern: &DMatrix<f64>, periods: &[(f64, f64)]) -> Vec<f64> {
+    let n = t.len();
+    periods
         .iter()
         .map(|&(a, b)| {
             let (mut s, mut m) = (0.0, 0usize);
@@ -143,14 +192,23 @@ pub fn extract(
             }
             (s / m.max(1) as f64).sqrt()
         })
-        .collect();
-    let mean_amplitude = amplitudes.iter().sum::<f64>() / amplitudes.len() as f64;
+        .collect()
+}
 
-    // 4. Normalised pattern: each period at unit amplitude, warped onto period_s.
+/// Step 4: the demonstration to learn the periodic DMP from: each of `periods` of `pattern`
+/// (3 x N at times `t`) divided by its amplitude, time-warped onto `period_s` at the
+/// demonstration's sample spacing `dt`, concatenated.
+fn normalised_pattern(
+    t: &[f64],
+    pattern: &DMatrix<f64>,
+    (periods, amplitudes): (&[(f64, f64)], &[f64]),
+    period_s: f64,
+    dt: f64,
+) -> Result<Demonstration, PatternError> {
     let per = (period_s / dt).round() as usize;
     let mut times = Vec::with_capacity(per * periods.len() + 1);
     let mut cols: Vec<[f64; 3]> = Vec::with_capacity(per * periods.len() + 1);
-    for (p, (&(a, b), &amp)) in periods.iter().zip(&amplitudes).enumerate() {
+    for (p, (&(a, b), &amp)) in periods.iter().zip(amplitudes).enumerate() {
         let last = p + 1 == periods.len();
         for j in 0..per + usize::from(last) {
             let s = j as f64 / per as f64;
@@ -164,20 +222,7 @@ pub fn extract(
         }
     }
     let data = DMatrix::from_fn(3, cols.len(), |r, c| cols[c][r]);
-    let normalised = Demonstration::new(times, data)
-        .map_err(|e| PatternError(format!("normalised pattern: {e:?}")))?;
-    Ok(PatternExtraction {
-        period_s,
-        periods,
-        amplitudes,
-        mean_amplitude,
-        anchor,
-        anchor_span: (
-            half.min(n - 1),
-            n.saturating_sub(half + 1).max(half.min(n - 1)),
-        ),
-        normalised,
-    })
+    Demonstration::new(times, data).map_err(|e| PatternError(format!("normalised pattern: {e:?}")))
 }
 
 fn linear_fit(t: &[f64], v: impl Iterator<Item = f64>) -> (f64, f64) {

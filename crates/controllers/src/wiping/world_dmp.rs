@@ -13,12 +13,12 @@
 use cc_dmp::{PeriodicDmp, TwoLayerCcDmp};
 use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 
+use super::lead_in::LeadIn;
 use super::WipingSetup;
 use crate::align::PadAlignment;
-use crate::approach::{aligned_orientation, approach_fraction, approach_pose};
+use crate::approach::aligned_orientation;
 use crate::{
-    CartesianImpedance, Command, Controller, ControllerError, LowPass, Observation, PoseTarget,
-    Tare, Telemetry, WristCompensation,
+    Command, Controller, ControllerError, Observation, PoseTarget, Telemetry, WristCompensation,
 };
 
 /// One execution's state.
@@ -26,15 +26,12 @@ use crate::{
 struct Execution {
     /// The surface frame as perceived at the start, fixed for the execution.
     frame: Isometry3<f64>,
-    start_pose: Isometry3<f64>,
+    /// Reset, tare, filter and approach.
+    lead_in: LeadIn,
     rotation: UnitQuaternion<f64>,
     motion: TwoLayerCcDmp<PeriodicDmp>,
-    start_local: Vector3<f64>,
-    impedance: CartesianImpedance,
-    filter: LowPass,
     /// The PI loop's integral depth below the initial surface (m; negative above it).
     integral_depth: f64,
-    tick: usize,
     period: u32,
     last_phase: f64,
     /// The pad's orientation following the surface (wrist torque).
@@ -46,8 +43,6 @@ struct Execution {
 pub struct WorldDmpForce {
     setup: WipingSetup,
     compensation: WristCompensation,
-    tare: Tare,
-    approach_ticks: usize,
     exec: Option<Execution>,
     telemetry: Telemetry,
 }
@@ -57,8 +52,6 @@ impl WorldDmpForce {
     pub fn new(setup: WipingSetup) -> WorldDmpForce {
         WorldDmpForce {
             compensation: WristCompensation::from_robot(&setup.robot),
-            tare: Tare::default(),
-            approach_ticks: setup.approach_ticks(),
             setup,
             exec: None,
             telemetry: Telemetry::default(),
@@ -72,17 +65,12 @@ impl WorldDmpForce {
         // The pattern on the surface; the PI loop's depth starts at the hover height.
         let motion = self.setup.motion(0.0);
         let last_phase = motion.pattern().phase();
-        let start_local = self.setup.approach_end();
         Execution {
             frame,
-            start_pose: obs.tcp,
+            lead_in: LeadIn::start(&self.setup, obs),
             rotation,
             motion,
-            start_local,
-            impedance: CartesianImpedance::new(self.setup.impedance, obs.q),
-            filter: LowPass::new(self.setup.lowpass_hz, self.setup.robot.control_dt),
             integral_depth: -w.hover_m,
-            tick: 0,
             period: 0,
             last_phase,
             align: PadAlignment::new(w.alignment()),
@@ -105,25 +93,14 @@ impl Controller for WorldDmpForce {
         let dt = self.setup.robot.control_dt;
         // Along the pad's commanded axis: the initial normal turned by the alignment.
         let normal = ex.frame.rotation * ex.align.correction() * Vector3::z();
-        let force = self.tare.normal_force(
-            &mut self.compensation,
-            (ex.tick, self.approach_ticks),
-            obs,
-            &normal,
-        );
-        let filtered = ex.filter.update(force);
+        let sensed = ex.lead_in.sense_along(&mut self.compensation, obs, &normal);
+        let filtered = sensed.filtered;
         let tick_period = ex.period;
-        let tick = ex.tick;
-        ex.tick += 1;
-        let (target, desired, depth) = if tick < self.approach_ticks {
-            let above = ex.frame * Point3::from(ex.start_local);
-            let pose = approach_pose(
-                &ex.start_pose,
-                &above,
-                &ex.rotation,
-                approach_fraction(tick, self.approach_ticks),
-            );
-            (PoseTarget::at_rest(pose), ex.start_local, -w.hover_m)
+        let (target, desired, depth) = if sensed.approaching {
+            let target = ex
+                .lead_in
+                .approach_target(sensed.tick, &ex.frame, &ex.rotation);
+            (target, ex.lead_in.start_local(), -w.hover_m)
         } else {
             // PI force loop along the initial normal, rate-limited to the touch-down speed
             // while touching down and to its own limit after.
@@ -160,12 +137,11 @@ impl Controller for WorldDmpForce {
             );
             (target, local.position - Vector3::z() * depth, depth)
         };
-        ex.impedance
-            .torques_into(obs, &target, &mut command.torques);
+        ex.lead_in.torques_into(obs, &target, command);
         self.telemetry = Telemetry {
             period: tick_period,
             phase: ex.last_phase,
-            normal_force: force,
+            normal_force: sensed.force,
             normal_force_filtered: filtered,
             desired,
             target_depth: depth,

@@ -65,7 +65,10 @@ pub fn write(tables: &[Table], mean: &Table, file: &Path) -> Result<String, Swee
         })
         .collect();
     let table = Table {
-        header: SPREAD_COLUMNS.iter().map(|s| s.to_string()).collect(),
+        header: SPREAD_COLUMNS
+            .iter()
+            .map(std::string::ToString::to_string)
+            .collect(),
         rows,
     };
     table.write_atomic(file)?;

@@ -1,0 +1,121 @@
+//! The tasks a scenario runs, one module each ([`press`], [`wiping`]). A task module owns
+//! everything about its table: the ranges of its fields (declared once, with the unit and
+//! the reason), its validation with typed field errors, its run length, its part of the
+//! episode plan and its controller factory. Adding a method touches `controllers` and one
+//! line of [`wiping::controller`]; adding a field touches its task module and the README's
+//! example.
+
+use std::path::{Path, PathBuf};
+
+use controllers::field::FieldError;
+use controllers::{Controller, ImpedanceGains, RobotInfo};
+
+pub use controllers::wiping::{ForceRate, Method, WipingConfig};
+pub use controllers::PressConfig;
+
+use crate::error::Result;
+use crate::record::DemoPeriod;
+
+pub mod press;
+pub mod wiping;
+
+/// The task a scenario runs: its `[press]` or its `[wiping]` table (exactly one).
+// One per scenario, read once: the variants' sizes do not matter.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, PartialEq)]
+pub enum Task {
+    /// Press on one point with a PI force loop (the foundation's task).
+    Press(PressConfig),
+    /// The force-adaptive wiping task (the paper's section V).
+    Wiping(WipingConfig),
+}
+
+/// What every task's controller is built with besides its own table: the scenario's
+/// shared tables, in plain units.
+#[derive(Debug, Clone, Copy)]
+pub struct Common {
+    /// The arm's Cartesian impedance.
+    pub impedance: ImpedanceGains,
+    /// Seconds from the start posture to above the contact point (s).
+    pub approach_time_s: f64,
+    /// Low-pass cutoff of the wrist force the controller uses (Hz; 0 = none).
+    pub lowpass_hz: f64,
+    /// The simulated arm's facts.
+    pub robot: RobotInfo,
+}
+
+/// The files a task reads, resolved, with the scenario file they are named in (for errors).
+#[derive(Debug, Clone, Copy)]
+pub struct TaskFiles<'a> {
+    /// The scenario file.
+    pub scenario: &'a Path,
+    /// The demonstration (wiping).
+    pub demonstration: Option<&'a PathBuf>,
+    /// A learned state to start from (wiping's `coupling_model_in`).
+    pub coupling_model_in: Option<&'a PathBuf>,
+}
+
+/// A task's part of the episode plan, with the controller that runs it.
+pub struct Built {
+    /// The controller.
+    pub controller: Box<dyn Controller + Send>,
+    /// Executions (each from the same start).
+    pub executions: usize,
+    /// Control ticks per execution.
+    pub ticks_per_execution: usize,
+    /// Target normal force (N).
+    pub force_target_n: f64,
+    /// The safety layer's limit on the filtered wrist force (N).
+    pub force_limit_n: Option<f64>,
+    /// The periods found in the demonstration (wiping; empty for press).
+    pub demonstration: Vec<DemoPeriod>,
+}
+
+impl Task {
+    /// Checks the task's table, and `duration_s` (the press task's length; a wiping run's
+    /// length follows from its table).
+    pub fn validate(&self, duration_s: Option<f64>) -> std::result::Result<(), FieldError> {
+        match self {
+            Task::Press(p) => press::validate(p, duration_s),
+            Task::Wiping(w) => wiping::validate(w, duration_s),
+        }
+    }
+
+    /// The run's simulated length (s), all executions, and what it is made of (for a
+    /// message); `duration_s` is the press task's.
+    pub fn run_seconds(&self, approach_time_s: f64, duration_s: f64) -> (f64, &'static str) {
+        match self {
+            Task::Press(_) => (duration_s, "duration_s"),
+            Task::Wiping(w) => (
+                w.executions as f64 * wiping::seconds_per_execution(w, approach_time_s),
+                wiping::RUN_LENGTH,
+            ),
+        }
+    }
+
+    /// Control ticks of the whole run at `control_dt` s per tick.
+    pub fn run_ticks(&self, approach_time_s: f64, duration_s: f64, control_dt: f64) -> usize {
+        match self {
+            Task::Press(_) => press::ticks(duration_s, control_dt),
+            Task::Wiping(w) => {
+                w.executions * wiping::ticks_per_execution(w, approach_time_s, control_dt)
+            }
+        }
+    }
+
+    /// The task's controller and its part of the episode plan.
+    pub fn build(&self, common: Common, duration_s: f64, files: TaskFiles<'_>) -> Result<Built> {
+        match self {
+            Task::Press(p) => Ok(press::build(p, common, duration_s)),
+            Task::Wiping(w) => wiping::build(w, common, files),
+        }
+    }
+
+    /// The wiping table, for a wiping scenario.
+    pub fn wiping(&self) -> Option<&WipingConfig> {
+        match self {
+            Task::Wiping(w) => Some(w),
+            Task::Press(_) => None,
+        }
+    }
+}
