@@ -1,8 +1,9 @@
 <!-- scene_common.xml: the contact pair, servos, sensors and keyframe every wiping scene shares.
-     Included by wiping_scene.xml and wiping_scene_curved.xml after <worldbody>. -->
+     Included last by every wiping_scene*.xml, after the scene's <worldbody>. -->
 <mujoco>
   <contact>
-    <!-- the only collision in the scene; tuned with the Python prototype (README.md):
+    <!-- the pad's only contact (the arm's collision geoms meet the surface only to stop the
+         run, see panda_arm.xml); measured in MuJoCo 3.17 (README.md in this folder):
          condim 3 (normal + 2D sliding friction; torsional friction not needed for a flat pad),
          friction 0.3 (sponge on a smooth surface; 0.2..0.5 gave the same sliding figures),
          solref 0.02 1 (default normal softness, critically damped), elliptic cone (option),

@@ -1,29 +1,12 @@
 <!--
-  wiping_scene.xml : main scene of the force-controlled wiping benchmark (MuJoCo 3.17.0).
-  See README.md in this folder for the name contract, conventions and measured figures.
+  wiping_scene.xml : the wiping scene with the main scene: the flat plate (surface_plane.xml).
+  The shared parts are scene_base.xml (compiler, options, defaults, arm, light, floor) and
+  scene_common.xml (contact pair, servos, sensors, keyframe); see README.md in this folder.
 -->
 <mujoco model="panda_wiping">
-  <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.001" integrator="implicitfast" cone="elliptic"/>
-  <size memory="10M"/>
-
-  <visual>
-    <global offwidth="1280" offheight="720"/>
-  </visual>
-
-  <default>
-    <!-- nothing collides by default: the pad/surface contact is the explicit <pair>; the arm's
-         links and the tool holder collide with the surface only to be caught (contype 2, see
-         panda_arm.xml), and the driver stops the run on such a contact -->
-    <geom contype="0" conaffinity="0"/>
-  </default>
-
-  <include file="panda_arm.xml"/>
+  <include file="scene_base.xml"/>
 
   <worldbody>
-    <light name="top" pos="0.5 0 2.0" dir="0 0 -1" directional="true"/>
-    <geom name="floor" type="plane" size="2 2 0.05" rgba="0.6 0.6 0.6 1" contype="0" conaffinity="0"/>
-
     <include file="surface_plane.xml"/>
   </worldbody>
 

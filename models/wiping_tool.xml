@@ -20,7 +20,9 @@
     <inertial pos="0 0 0.035" mass="0.25" diaginertia="1.41e-4 1.41e-4 7.8e-5"/>
     <site name="wrist_ft" pos="0 0 0" quat="1 0 0 0" size="0.01" rgba="1 0 0 1" group="2"/>
     <geom class="visual_dark" type="cylinder" size="0.04 0.004" pos="0 0 0.004"/>
-    <geom name="tool_holder" class="visual" type="cylinder" size="0.025 0.035" pos="0 0 0.035" rgba="0.3 0.5 0.8 1"/>
+    <geom class="collision" type="cylinder" size="0.04 0.004" pos="0 0 0.004"/>
+    <geom class="visual" type="cylinder" size="0.025 0.035" pos="0 0 0.035" rgba="0.3 0.5 0.8 1"/>
+    <geom name="tool_holder" class="collision" type="cylinder" size="0.025 0.035" pos="0 0 0.035"/>
     <!-- tcp: pad contact face at rest, z out of the pad -->
     <site name="tcp" pos="0 0 0.09" quat="1 0 0 0" size="0.006" rgba="0 1 0 1" group="2"/>
 

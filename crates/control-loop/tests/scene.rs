@@ -232,3 +232,38 @@ fn contact_truth_matches_the_contact_sensor() {
         epsilon = 1e-9
     );
 }
+
+/// The arm loads alone (as a Menagerie robot file does), and its geoms come in two
+/// classes: drawn ones that never touch anything (contype 0, group 2) and collision ones of
+/// the same shapes, hidden (group 3), that meet only the surface (contype 2); every link
+/// body has one of each.
+#[test]
+fn the_arm_loads_alone_with_separate_visual_and_collision_geoms() {
+    use mujoco_rs::prelude::*;
+    let arm = MjModel::from_xml(models().join("panda_arm.xml")).unwrap_or_else(|e| panic!("{e}"));
+    let (contype, group, body) = (arm.geom_contype(), arm.geom_group(), arm.geom_bodyid());
+    let name = |b: i32| {
+        arm.id_to_name(MjtObjBase::mjOBJ_BODY, b as usize)
+            .unwrap_or("")
+            .to_string()
+    };
+    let mut visual = std::collections::BTreeSet::new();
+    let mut collision = std::collections::BTreeSet::new();
+    for g in 0..contype.len() {
+        match (contype[g], group[g]) {
+            (0, 2) => visual.insert(name(body[g])),
+            (2, 3) => collision.insert(name(body[g])),
+            // The pad: its contact is the scene's explicit pair.
+            (0, 1) => false,
+            other => panic!("geom {g} of {}: contype and group {other:?}", name(body[g])),
+        };
+    }
+    let links: std::collections::BTreeSet<String> = (0..8)
+        .map(|i| format!("link{i}"))
+        .chain(["tool".to_string()])
+        .collect();
+    assert_eq!(visual, links, "a drawn geom on every link");
+    assert_eq!(collision, links, "a collision geom on every link");
+    // Joint ranges in radians: the arm's own <compiler angle="radian"> holds alone.
+    assert!((arm.jnt_range()[3][1] - (-0.0698)).abs() < 1e-9);
+}
