@@ -14,10 +14,10 @@
 use std::fmt;
 use std::os::unix::process::ExitStatusExt;
 use std::process::{Command, ExitStatus};
-use std::sync::{Mutex, MutexGuard, OnceLock};
+use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 use std::time::Duration;
 
-use anyhow::{anyhow, Context};
+use anyhow::Context;
 use rustix::process::{Pid, Signal};
 use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
 
@@ -124,11 +124,11 @@ fn name(sig: i32) -> String {
 /// Starts, once per process, the thread that passes the signals on (or, with no child
 /// running, ends the xtask as the signal would have).
 fn install_forwarder() -> anyhow::Result<()> {
-    static INSTALLED: OnceLock<Result<(), String>> = OnceLock::new();
+    // The error is kept for every later call, so shared.
+    static INSTALLED: OnceLock<Result<(), Arc<std::io::Error>>> = OnceLock::new();
     INSTALLED
         .get_or_init(|| {
-            let mut signals =
-                signal_hook::iterator::Signals::new(caught()).map_err(|e| e.to_string())?;
+            let mut signals = signal_hook::iterator::Signals::new(caught()).map_err(Arc::new)?;
             std::thread::Builder::new()
                 .name("signal-forwarder".into())
                 .spawn(move || {
@@ -146,11 +146,11 @@ fn install_forwarder() -> anyhow::Result<()> {
                         }
                     }
                 })
-                .map_err(|e| e.to_string())?;
+                .map_err(Arc::new)?;
             Ok(())
         })
         .clone()
-        .map_err(|e| anyhow!("could not install the xtask's signal forwarding: {e}"))
+        .context("could not install the xtask's signal forwarding")
 }
 
 /// The [`FORWARDED`] signals that this process does not ignore. One ignored when the

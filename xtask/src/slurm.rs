@@ -394,7 +394,14 @@ pub fn check_failing_shard() -> anyhow::Result<()> {
         Ok(_) => Err(anyhow!("slurm-check passed a sweep whose shard 2 fails")),
         Err(e) => {
             let message = format!("{e:#}");
-            if message.contains("shard 2 of 4") && message.contains("press.force_target_n") {
+            // Shard 2 by its number; that the cell's error names the field is read from its
+            // log (the output of another process).
+            let named = e.downcast_ref::<ShardsFailed>().is_some_and(|f| {
+                f.failed
+                    .iter()
+                    .any(|s| s.shard == 2 && s.log_tail.contains("press.force_target_n"))
+            });
+            if named {
                 println!("slurm-check: the failing shard was named, as it must be:\n{message}");
                 // The kept logs of a failure the check expected.
                 let _ = fs::remove_dir_all(cluster_folder());
@@ -825,9 +832,42 @@ pub fn parse_job_states(text: &str) -> Vec<JobState> {
         .collect()
 }
 
+/// Shards of the job array that did not complete.
+#[derive(Debug, thiserror::Error)]
+#[error("{}", failed.iter().map(ToString::to_string).collect::<Vec<_>>().join("\n"))]
+pub struct ShardsFailed {
+    /// Each shard that did not complete, in shard order.
+    pub failed: Vec<FailedShard>,
+}
+
+/// A shard (array task) that did not complete.
+#[derive(Debug, Clone)]
+pub struct FailedShard {
+    /// The shard's index (its array task id).
+    pub shard: usize,
+    /// Shards in the array.
+    pub shards: usize,
+    /// How it ended (`FAILED`, ...; `MISSING` when Slurm does not know it).
+    pub state: String,
+    /// `ExitCode=code:signal` (empty when missing).
+    pub exit_code: String,
+    /// The last lines of its output.
+    pub log_tail: String,
+}
+
+impl std::fmt::Display for FailedShard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "shard {} of {} (array task {}) ended {}, exit code {}:\n{}",
+            self.shard, self.shards, self.shard, self.state, self.exit_code, self.log_tail
+        )
+    }
+}
+
 /// Prints each shard's end and summary file; fails naming every shard that did not
 /// complete, with the end of its output.
-fn report_shards(states: &[JobState], tmp: &Path, shards: usize) -> anyhow::Result<()> {
+fn report_shards(states: &[JobState], tmp: &Path, shards: usize) -> Result<(), ShardsFailed> {
     let mut failed = Vec::new();
     for shard in 0..shards {
         let s = states.iter().find(|s| s.task == Some(shard));
@@ -836,16 +876,19 @@ fn report_shards(states: &[JobState], tmp: &Path, shards: usize) -> anyhow::Resu
         });
         println!("slurm-check: shard {shard}/{shards}: {state} (exit code {code})");
         if state != "COMPLETED" {
-            failed.push(format!(
-                "shard {shard} of {shards} (array task {shard}) ended {state}, exit code {code}:\n{}",
-                tail(&tmp.join(format!("logs/shard-{shard}.out")))
-            ));
+            failed.push(FailedShard {
+                shard,
+                shards,
+                state: state.to_string(),
+                exit_code: code.to_string(),
+                log_tail: tail(&tmp.join(format!("logs/shard-{shard}.out"))),
+            });
         }
     }
     if failed.is_empty() {
         Ok(())
     } else {
-        Err(anyhow!("{}", failed.join("\n")))
+        Err(ShardsFailed { failed })
     }
 }
 
@@ -962,5 +1005,33 @@ mod tests {
             (Some(1), "FAILED", "1:0")
         );
         assert_eq!((s[1].task, s[1].state.as_str()), (Some(0), "COMPLETED"));
+    }
+
+    /// The failed shards read as before (one block per shard, in shard order), and a
+    /// caller finds them by type under the check's context.
+    #[test]
+    fn failed_shards_are_told_by_type_and_read_as_before() {
+        let tmp = std::env::temp_dir().join(format!("slurm-shards-{}", std::process::id()));
+        fs::create_dir_all(tmp.join("logs")).unwrap();
+        fs::write(
+            tmp.join("logs/shard-2.out"),
+            "cell 2\nerror: press.force_target_n\n",
+        )
+        .unwrap();
+        let states = parse_job_states(
+            "JobId=5 ArrayTaskId=0 JobState=COMPLETED ExitCode=0:0\n\
+             JobId=6 ArrayTaskId=2 JobState=FAILED ExitCode=1:0\n",
+        );
+        let failed = report_shards(&states, &tmp, 3).unwrap_err();
+        let _ = fs::remove_dir_all(&tmp);
+        assert_eq!(
+            failed.to_string(),
+            "shard 1 of 3 (array task 1) ended MISSING, exit code :\n\n\
+             shard 2 of 3 (array task 2) ended FAILED, exit code 1:0:\ncell 2\nerror: press.force_target_n"
+        );
+        let e = anyhow::Error::from(failed).context("slurm-check (sweep) failed");
+        let found = e.downcast_ref::<ShardsFailed>().expect("under the context");
+        let shards: Vec<usize> = found.failed.iter().map(|f| f.shard).collect();
+        assert_eq!(shards, [1, 2]);
     }
 }

@@ -34,7 +34,7 @@ pub enum Error {
         source: crate::invalid::PathError,
     },
     /// A file a scenario field names is missing or unusable.
-    #[error("{}: field `{field}`: {}: {message}", scenario.display(), path.display())]
+    #[error("{}: field `{field}`: {}: {source}", scenario.display(), path.display())]
     Input {
         /// The scenario file.
         scenario: PathBuf,
@@ -42,8 +42,10 @@ pub enum Error {
         field: &'static str,
         /// The file.
         path: PathBuf,
-        /// What is wrong with it.
-        message: String,
+        /// What is wrong with it: the I/O, demonstration or controller error itself, or a
+        /// message where nothing failed but the file does not fit.
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
     /// The scene could not be loaded at the scenario's rates.
     #[error("{}: {source}", scenario.display())]

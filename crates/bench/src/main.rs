@@ -374,18 +374,60 @@ fn print_written<E: std::fmt::Display>(r: Result<(String, Vec<PathBuf>), E>) -> 
     }
 }
 
-/// `bench report`: runs the report and prints it with the files written.
+/// Why a command line cannot be acted on.
+#[derive(Debug, thiserror::Error)]
+enum CliError {
+    /// A method name that `--methods` does not know.
+    #[error("unknown method `{name}` (one of {})", method_names())]
+    UnknownMethod {
+        /// The name given.
+        name: String,
+    },
+    /// A method name that `bench tune` does not know.
+    #[error("no method `{name}`; the methods: {}", method_names())]
+    NoMethod {
+        /// The name given.
+        name: String,
+    },
+    /// `--tuned` on a scenario that is not a wiping one.
+    #[error("{}: --tuned applies to a wiping scenario; this one presses", file.display())]
+    TunedPress {
+        /// The scenario file.
+        file: PathBuf,
+    },
+    /// `--tuned` for a method that has no tuned configuration yet.
+    #[error("{}: no tuning of `{method}` yet; run `cargo xtask tune {method}`", file.display())]
+    NotTuned {
+        /// The tuned configuration's file (missing).
+        file: PathBuf,
+        /// The scenario's method.
+        method: controllers::wiping::Method,
+    },
+    /// A scenario could not be loaded.
+    #[error(transparent)]
+    Scenario(#[from] bench::Error),
+    /// The shipped scenarios or the tuned configuration could not be read.
+    #[error(transparent)]
+    Sweep(#[from] bench::sweep::SweepError),
+}
+
+/// Every method's name, comma-separated.
+fn method_names() -> String {
+    let all: Vec<&str> = controllers::wiping::Method::ALL
+        .iter()
+        .map(|m| m.name())
+        .collect();
+    all.join(", ")
+}
+
 /// A method's name on the command line.
-fn parse_method(name: &str) -> Result<controllers::wiping::Method, String> {
-    controllers::wiping::Method::from_name(name).ok_or_else(|| {
-        let all: Vec<&str> = controllers::wiping::Method::ALL
-            .iter()
-            .map(|m| m.name())
-            .collect();
-        format!("unknown method `{name}` (one of {})", all.join(", "))
+fn parse_method(name: &str) -> Result<controllers::wiping::Method, CliError> {
+    controllers::wiping::Method::from_name(name).ok_or_else(|| CliError::UnknownMethod {
+        name: name.to_string(),
     })
 }
 
+/// `bench report`: runs the report and prints it with the files written.
 fn report_cmd(out: Option<PathBuf>, settings: &bench::report::Settings) -> ExitCode {
     let out = out.unwrap_or_else(|| bench::scenario::project_root().join("results/report"));
     if settings.seeds == 0 {
@@ -430,17 +472,12 @@ fn tune_cmd(
     jobs: Option<usize>,
 ) -> ExitCode {
     use controllers::wiping::Method;
-    let chosen: Result<Vec<Method>, String> = if methods.is_empty() {
+    let chosen: Result<Vec<Method>, CliError> = if methods.is_empty() {
         Ok(Method::ALL.to_vec())
     } else {
         methods
             .iter()
-            .map(|n| {
-                Method::from_name(n).ok_or_else(|| {
-                    let all: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
-                    format!("no method `{n}`; the methods: {}", all.join(", "))
-                })
-            })
+            .map(|n| Method::from_name(n).ok_or_else(|| CliError::NoMethod { name: n.clone() }))
             .collect()
     };
     let chosen = match chosen {
@@ -611,37 +648,29 @@ fn run_cmd(
 fn with_tuned(
     file: &Path,
     set: &[bench::scenario::Override],
-) -> Result<Vec<bench::scenario::Override>, String> {
-    let ls = bench::scenario::load_with_overrides(file, set).map_err(|e| e.to_string())?;
+) -> Result<Vec<bench::scenario::Override>, CliError> {
+    let ls = bench::scenario::load_with_overrides(file, set)?;
     let Some(w) = ls.scenario.wiping() else {
-        return Err(format!(
-            "{}: --tuned applies to a wiping scenario; this one presses",
-            file.display()
-        ));
+        return Err(CliError::TunedPress {
+            file: file.to_path_buf(),
+        });
     };
-    let path = bench::tune::tuned_file(w.method);
-    let tuned = bench::tune::load_tuned(w.method)
-        .map_err(|e| e.to_string())?
-        .ok_or_else(|| {
-            format!(
-                "{}: no tuning of `{}` yet; run `cargo xtask tune {}`",
-                path.display(),
-                w.method,
-                w.method
-            )
-        })?;
-    let mut all = bench::tune::under_file(&tuned.overrides(), file).map_err(|e| e.to_string())?;
+    let tuned = bench::tune::load_tuned(w.method)?.ok_or_else(|| CliError::NotTuned {
+        file: bench::tune::tuned_file(w.method),
+        method: w.method,
+    })?;
+    let mut all = bench::tune::under_file(&tuned.overrides(), file)?;
     all.extend(set.iter().cloned());
     Ok(all)
 }
 
 /// Refuses a `--set` that some shipped wiping scenario would reject, before the report runs.
-fn check_set_on_shipped(set: &[bench::scenario::Override]) -> Result<(), String> {
+fn check_set_on_shipped(set: &[bench::scenario::Override]) -> Result<(), CliError> {
     if set.is_empty() {
         return Ok(());
     }
-    for (_, file) in bench::report::shipped_wiping_scenarios().map_err(|e| e.to_string())? {
-        bench::scenario::load_with_overrides(&file, set).map_err(|e| e.to_string())?;
+    for (_, file) in bench::report::shipped_wiping_scenarios()? {
+        bench::scenario::load_with_overrides(&file, set)?;
     }
     Ok(())
 }

@@ -354,7 +354,7 @@ fn resolved(file: &Path, mut scenario: Scenario) -> Result<LoadedScenario, Error
                     scenario: file.to_path_buf(),
                     field,
                     path: p.clone(),
-                    message,
+                    source: message.into(),
                 });
             }
         }

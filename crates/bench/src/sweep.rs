@@ -36,7 +36,7 @@ use rayon::prelude::*;
 
 use crate::output::folder::{self, Replace};
 use crate::scenario::{self, Override};
-pub use error::SweepError;
+pub use error::{SummaryError, SweepError, ToleranceError};
 pub use table::Table;
 
 /// The columns every sweep summary starts with.
@@ -355,7 +355,7 @@ fn cell_inputs(cell: &Cell) -> Result<String, SweepError> {
 }
 
 /// Why a cell is not finished: it must run (again).
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug)]
 pub enum Unfinished {
     /// It has no results yet.
     NotRun,
@@ -363,7 +363,7 @@ pub enum Unfinished {
     Stale,
     /// Its results cannot be trusted: the reason (a summary that does not parse, a column
     /// missing or empty, a value that is not a number).
-    Unreadable(String),
+    Unreadable(SummaryError),
 }
 
 /// Whether a cell's results folder is complete and was computed from the cell's current
@@ -385,47 +385,39 @@ pub fn check_finished(cells_dir: &Path, cell: &Cell) -> Result<Table, Unfinished
 }
 
 /// Reads a cell's `summary.csv`, refusing one that is not a complete runner summary.
-fn read_cell_summary(file: &Path) -> Result<Table, String> {
-    let t = Table::read(file).map_err(|e| format!("summary.csv does not parse: {e}"))?;
+fn read_cell_summary(file: &Path) -> Result<Table, SummaryError> {
+    let t = Table::read(file).map_err(|e| SummaryError::Parse(Box::new(e)))?;
     let expected = crate::metrics::Summary::columns();
     if t.header != expected {
-        let missing: Vec<&str> = expected
-            .iter()
-            .filter(|c| !t.header.contains(c))
-            .map(String::as_str)
-            .collect();
-        let unknown: Vec<&str> = t
-            .header
-            .iter()
-            .filter(|c| !expected.contains(c))
-            .map(String::as_str)
-            .collect();
-        return Err(format!(
-            "summary.csv does not have the runner's columns (missing: {}; unknown: {})",
-            if missing.is_empty() {
-                "none".into()
-            } else {
-                missing.join(", ")
-            },
-            if unknown.is_empty() {
-                "none".into()
-            } else {
-                unknown.join(", ")
-            },
-        ));
+        return Err(SummaryError::Columns {
+            missing: expected
+                .iter()
+                .filter(|c| !t.header.contains(c))
+                .cloned()
+                .collect(),
+            unknown: t
+                .header
+                .iter()
+                .filter(|c| !expected.contains(c))
+                .cloned()
+                .collect(),
+        });
     }
     if t.rows.len() != 1 {
-        return Err(format!("summary.csv has {} rows, not 1", t.rows.len()));
+        return Err(SummaryError::Rows(t.rows.len()));
     }
     for (col, value) in t.header.iter().zip(&t.rows[0]) {
         let text_column = col == "scenario" || col == "stopped_reason";
         if value.is_empty() && col != "stopped_reason" {
-            return Err(format!("summary.csv: column `{col}` is empty"));
+            return Err(SummaryError::Empty {
+                column: col.clone(),
+            });
         }
         if !text_column && value.parse::<f64>().is_err() {
-            return Err(format!(
-                "summary.csv: column `{col}` holds `{value}`, not a number"
-            ));
+            return Err(SummaryError::NotANumber {
+                column: col.clone(),
+                value: value.clone(),
+            });
         }
     }
     Ok(t)

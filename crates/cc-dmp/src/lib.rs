@@ -55,6 +55,6 @@ pub use demonstration::{Demonstration, DemonstrationError, OrientationDemonstrat
 pub use discrete::{DiscreteDmp, DiscreteDmpConfig, SpatialScaling, SpringDamper};
 pub use force::{ForceController, ForceInterpolator, ForceRateEstimator};
 pub use integrator::{Integrator, IntegratorWorkspace};
-pub use lwpr::{Lwpr, LwprConfig, LwprIoError, ReceptiveField};
+pub use lwpr::{InconsistentModel, Lwpr, LwprConfig, LwprIoError, ReceptiveField};
 pub use orientation::{OrientationRelationshipDmp, QuaternionDmp, QuaternionDmpConfig};
 pub use periodic::{PeriodicDmp, PeriodicDmpConfig};

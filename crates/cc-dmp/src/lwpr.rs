@@ -304,27 +304,76 @@ pub struct Lwpr {
 }
 
 /// Why saving or loading a model failed.
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
 pub enum LwprIoError {
     /// File system error.
-    Io(std::io::Error),
+    #[error("io: {0}")]
+    Io(#[source] std::io::Error),
     /// (De)serialisation error.
-    Json(serde_json::Error),
+    #[error("json: {0}")]
+    Json(#[source] serde_json::Error),
     /// The JSON parsed but describes an inconsistent model (what is wrong).
-    Invalid(String),
+    #[error("inconsistent model: {0}")]
+    Invalid(#[source] InconsistentModel),
 }
 
-impl std::fmt::Display for LwprIoError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::Io(e) => write!(f, "io: {e}"),
-            Self::Json(e) => write!(f, "json: {e}"),
-            Self::Invalid(what) => write!(f, "inconsistent model: {what}"),
-        }
-    }
+/// What is wrong with a saved model whose sizes or values disagree (an edited or foreign
+/// file).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum InconsistentModel {
+    /// The model has no inputs.
+    #[error("input_dim is 0")]
+    NoInputs,
+    /// The model has more inputs than [`MAX_INPUT_DIM`].
+    #[error("input_dim is {inputs}, more than the limit of {MAX_INPUT_DIM} inputs")]
+    TooManyInputs {
+        /// The model's `input_dim`.
+        inputs: usize,
+    },
+    /// The input normalisation has another length than the inputs.
+    #[error("norm_in has {entries} entries for {inputs} inputs")]
+    NormInLength {
+        /// Entries of `norm_in`.
+        entries: usize,
+        /// The model's `input_dim`.
+        inputs: usize,
+    },
+    /// An input normalisation that is not a finite number > 0.
+    #[error("norm_in holds {value}: every input normalisation must be a finite number > 0")]
+    NormIn {
+        /// The offending entry.
+        value: f64,
+    },
+    /// The output normalisation is not a finite number > 0.
+    #[error("norm_out is {value}: the output normalisation must be a finite number > 0")]
+    NormOut {
+        /// `norm_out`.
+        value: f64,
+    },
+    /// A receptive field's arrays (or its regression count) do not fit the inputs.
+    #[error("receptive field {field} does not match input_dim {inputs}")]
+    FieldShape {
+        /// The field's index.
+        field: usize,
+        /// The model's `input_dim`.
+        inputs: usize,
+    },
+    /// A receptive field's distance metric is not symmetric positive definite.
+    #[error(
+        "receptive field {field}: its distance metric D is not symmetric positive \
+         definite (a field must shrink with distance)"
+    )]
+    NotPositiveDefinite {
+        /// The field's index.
+        field: usize,
+    },
+    /// A receptive field holds a value that is not finite.
+    #[error("receptive field {field} holds a value that is not finite")]
+    NotFinite {
+        /// The field's index.
+        field: usize,
+    },
 }
-
-impl std::error::Error for LwprIoError {}
 
 /// The most inputs a model read from a file may have (the coupling term has 2: the contact
 /// position u); a larger `input_dim` is refused before the model's scratch space is
@@ -567,31 +616,28 @@ impl Lwpr {
     }
 
     /// The sizes a saved model must agree on (an edited or foreign file may not).
-    fn check_consistency(&self) -> Result<(), String> {
+    fn check_consistency(&self) -> Result<(), InconsistentModel> {
         let n = self.input_dim;
         if n == 0 {
-            return Err("input_dim is 0".into());
+            return Err(InconsistentModel::NoInputs);
         }
         if n > MAX_INPUT_DIM {
-            return Err(format!(
-                "input_dim is {n}, more than the limit of {MAX_INPUT_DIM} inputs"
-            ));
+            return Err(InconsistentModel::TooManyInputs { inputs: n });
         }
         if let Some(norm) = &self.config.norm_in {
             if norm.len() != n {
-                return Err(format!("norm_in has {} entries for {n} inputs", norm.len()));
+                return Err(InconsistentModel::NormInLength {
+                    entries: norm.len(),
+                    inputs: n,
+                });
             }
-            if let Some(v) = norm.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
-                return Err(format!(
-                    "norm_in holds {v}: every input normalisation must be a finite number > 0"
-                ));
+            if let Some(&value) = norm.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+                return Err(InconsistentModel::NormIn { value });
             }
         }
         let norm_out = self.config.norm_out;
         if !(norm_out.is_finite() && norm_out > 0.0) {
-            return Err(format!(
-                "norm_out is {norm_out}: the output normalisation must be a finite number > 0"
-            ));
+            return Err(InconsistentModel::NormOut { value: norm_out });
         }
         for (i, rf) in self.rfs.iter().enumerate() {
             // Every array at the size ReceptiveField::new gives it: n × n, or n.
@@ -627,13 +673,13 @@ impl Lwpr {
                 || rf.n_reg > n
                 || (n > 1 && rf.n_reg < 2);
             if bad {
-                return Err(format!("receptive field {i} does not match input_dim {n}"));
+                return Err(InconsistentModel::FieldShape {
+                    field: i,
+                    inputs: n,
+                });
             }
             if !is_positive_definite(&rf.d, n) {
-                return Err(format!(
-                    "receptive field {i}: its distance metric D is not symmetric positive \
-                     definite (a field must shrink with distance)"
-                ));
+                return Err(InconsistentModel::NotPositiveDefinite { field: i });
             }
             let finite = square
                 .iter()
@@ -641,9 +687,7 @@ impl Lwpr {
                 .all(|v| v.iter().all(|x| x.is_finite()))
                 && rf.beta0.is_finite();
             if !finite {
-                return Err(format!(
-                    "receptive field {i} holds a value that is not finite"
-                ));
+                return Err(InconsistentModel::NotFinite { field: i });
             }
         }
         Ok(())

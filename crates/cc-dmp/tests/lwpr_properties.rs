@@ -133,9 +133,45 @@ fn an_inconsistent_saved_model_is_refused() {
     let edited = json.replacen("\"input_dim\":2", "\"input_dim\":3", 1);
     assert_ne!(edited, json, "the edit must apply");
     match Lwpr::from_json(&edited) {
-        Err(cc_dmp::LwprIoError::Invalid(what)) => assert!(what.contains("input_dim"), "{what}"),
+        Err(cc_dmp::LwprIoError::Invalid(what)) => {
+            assert_eq!(
+                what,
+                cc_dmp::InconsistentModel::FieldShape {
+                    field: 0,
+                    inputs: 3
+                }
+            );
+            assert_eq!(
+                what.to_string(),
+                "receptive field 0 does not match input_dim 3"
+            );
+        }
         other => panic!("expected Invalid, got {:?}", other.map(|m| m.input_dim())),
     }
+}
+
+/// What is wrong with a saved model reads as before, and a load error keeps its cause.
+#[test]
+fn inconsistent_model_messages_and_sources() {
+    use cc_dmp::{InconsistentModel, LwprIoError};
+    use std::error::Error;
+    let e = LwprIoError::Invalid(InconsistentModel::NotPositiveDefinite { field: 3 });
+    assert_eq!(
+        e.to_string(),
+        "inconsistent model: receptive field 3: its distance metric D is not symmetric positive \
+         definite (a field must shrink with distance)"
+    );
+    assert!(e.source().is_some());
+    assert_eq!(
+        LwprIoError::Invalid(InconsistentModel::TooManyInputs { inputs: 65 }).to_string(),
+        "inconsistent model: input_dim is 65, more than the limit of 64 inputs"
+    );
+    let Err(e) = Lwpr::from_json("{") else {
+        panic!("not JSON")
+    };
+    assert!(matches!(e, LwprIoError::Json(_)), "{e}");
+    let cause = e.source().expect("the JSON error").to_string();
+    assert_eq!(e.to_string(), format!("json: {cause}"));
 }
 
 /// `predict_with_support` gives `predict`'s value and the summed activation of the fields

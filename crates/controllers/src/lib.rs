@@ -38,7 +38,7 @@ pub type Jacobian = nalgebra::SMatrix<f64, 6, ARM_DOF>;
 pub type MassMatrix = nalgebra::SMatrix<f64, ARM_DOF, ARM_DOF>;
 
 pub use controller::{Controller, RobotInfo, Telemetry};
-pub use error::ControllerError;
+pub use error::{ControllerError, ModelError};
 pub use impedance::{CartesianImpedance, ImpedanceGains, PoseTarget};
 pub use observation::{Command, Observation, SurfaceEstimate};
 pub use press::{PressConfig, PressController};

@@ -36,7 +36,9 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use super::{table::is_wall_clock, Options, SweepError, Table, LEAD_COLUMNS, TAIL_COLUMNS};
+use super::{
+    table::is_wall_clock, Options, SweepError, Table, ToleranceError, LEAD_COLUMNS, TAIL_COLUMNS,
+};
 
 /// Which way a metric is better.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -142,70 +144,65 @@ fn edit_distance(a: &str, b: &str) -> usize {
 /// unknown field, a negative or non-finite number.
 pub fn load_tolerances(file: &Path) -> Result<Tolerances, SweepError> {
     let text = std::fs::read_to_string(file).map_err(|e| SweepError::io(file, e))?;
-    parse_tolerances(&text).map_err(|m| SweepError::spec(file, m))
+    parse_tolerances(&text).map_err(|e| SweepError::Tolerances {
+        file: file.to_path_buf(),
+        source: Box::new(e),
+    })
 }
 
 /// Parses the text of `tolerances.toml` (see [`load_tolerances`]).
-pub fn parse_tolerances(text: &str) -> Result<Tolerances, String> {
-    let mut doc: toml::Table =
-        toml::from_str(text).map_err(|e| e.to_string().trim_end().to_string())?;
+pub fn parse_tolerances(text: &str) -> Result<Tolerances, ToleranceError> {
+    let mut doc: toml::Table = toml::from_str(text).map_err(ToleranceError::Toml)?;
     let known = metric_columns();
     let seeds = match doc.remove("seeds") {
         None => 1,
         Some(toml::Value::Integer(n)) if (1..=100).contains(&n) => n as u64,
-        Some(v) => {
-            return Err(format!(
-                "field `seeds` must be a whole number within 1..=100 (got {v})"
-            ))
-        }
+        Some(v) => return Err(ToleranceError::Seeds(v)),
     };
     let not_gated: Vec<String> = match doc.remove("not_gated") {
         None => Vec::new(),
-        Some(v) => Vec::<String>::deserialize(v)
-            .map_err(|e| format!("field `not_gated`: {e} (a list of metric names)"))?,
+        Some(v) => Vec::<String>::deserialize(v).map_err(ToleranceError::NotGated)?,
     };
-    let unknown = |name: &str, what: &str| -> String {
-        let hint = closest(name, known.iter().map(String::as_str))
-            .map(|k| format!("; did you mean `{k}`?"))
-            .unwrap_or_default();
-        format!(
-            "{what} `{name}` is not a metric of the runner's summary{hint} (metrics: {})",
-            known.join(", ")
-        )
+    let unknown = |name: &str, in_not_gated: bool| ToleranceError::NotAMetric {
+        name: name.to_string(),
+        in_not_gated,
+        closest: closest(name, known.iter().map(String::as_str)).map(str::to_string),
+        known: known.clone(),
     };
     let mut metrics = BTreeMap::new();
     for (name, value) in doc {
         if !known.contains(&name) {
-            return Err(unknown(&name, "table"));
+            return Err(unknown(&name, false));
         }
-        let tol = Tolerance::deserialize(value)
-            .map_err(|e| format!("table `[{name}]`: {}", e.to_string().trim_end()))?;
+        let tol = Tolerance::deserialize(value).map_err(|source| ToleranceError::Table {
+            metric: name.clone(),
+            source,
+        })?;
         for (field, v) in [("sigmas", tol.sigmas), ("abs", tol.abs), ("rel", tol.rel)] {
             if v.is_some_and(|v| !(v >= 0.0 && v.is_finite())) {
-                return Err(format!("field `{name}.{field}` must be zero or positive"));
+                return Err(ToleranceError::Negative {
+                    metric: name,
+                    field,
+                });
             }
         }
         metrics.insert(name, tol);
     }
     for name in &not_gated {
         if !known.contains(name) {
-            return Err(unknown(name, "`not_gated` entry"));
+            return Err(unknown(name, true));
         }
         if metrics.contains_key(name) {
-            return Err(format!("`{name}` has a table and is listed in `not_gated`"));
+            return Err(ToleranceError::GatedAndNot(name.clone()));
         }
     }
-    let silent: Vec<&str> = known
+    let silent: Vec<String> = known
         .iter()
         .filter(|k| !metrics.contains_key(*k) && !not_gated.contains(k))
-        .map(String::as_str)
+        .cloned()
         .collect();
     if !silent.is_empty() {
-        return Err(format!(
-            "metric(s) {} have no tolerance table and are not listed in `not_gated`: gate them or \
-             say they are not gated",
-            silent.join(", ")
-        ));
+        return Err(ToleranceError::Silent(silent));
     }
     Ok(Tolerances {
         seeds,
@@ -793,6 +790,12 @@ mod tests {
         let text = minimal("").replace("[force_rmse]", "[force_rmes]");
         let err = parse_tolerances(&text).unwrap_err();
         assert!(
+            matches!(&err, ToleranceError::NotAMetric { name, closest: Some(c), in_not_gated: false, .. }
+                if name == "force_rmes" && c == "force_rmse"),
+            "{err}"
+        );
+        let err = err.to_string();
+        assert!(
             err.contains("`force_rmes`") && err.contains("did you mean `force_rmse`"),
             "{err}"
         );
@@ -803,24 +806,85 @@ mod tests {
         let text = minimal("").replace("\"converged_rmse\", ", "");
         let err = parse_tolerances(&text).unwrap_err();
         assert!(
+            matches!(&err, ToleranceError::Silent(m) if m == &["converged_rmse"]),
+            "{err}"
+        );
+        let err = err.to_string();
+        assert!(
             err.contains("converged_rmse") && err.contains("not_gated"),
             "{err}"
         );
         assert!(parse_tolerances(&minimal("")).is_ok());
     }
 
+    /// The tolerance errors read word for word as they always did.
+    #[test]
+    fn tolerance_errors_read_as_before() {
+        let known = metric_columns().join(", ");
+        let text = minimal("").replace("[force_rmse]", "[force_rmes]");
+        assert_eq!(
+            parse_tolerances(&text).unwrap_err().to_string(),
+            format!(
+                "table `force_rmes` is not a metric of the runner's summary; did you mean \
+                 `force_rmse`? (metrics: {known})"
+            )
+        );
+        let text = minimal("").replace("\"steps\"", "\"zzzzzzzzzz\"");
+        assert_eq!(
+            parse_tolerances(&text).unwrap_err().to_string(),
+            format!(
+                "`not_gated` entry `zzzzzzzzzz` is not a metric of the runner's summary \
+                 (metrics: {known})"
+            )
+        );
+        let text = minimal("").replace("\"converged_rmse\", ", "");
+        assert_eq!(
+            parse_tolerances(&text).unwrap_err().to_string(),
+            "metric(s) converged_rmse have no tolerance table and are not listed in \
+             `not_gated`: gate them or say they are not gated"
+        );
+        let text = minimal("").replace("seeds = 4", "seeds = 0");
+        assert_eq!(
+            parse_tolerances(&text).unwrap_err().to_string(),
+            "field `seeds` must be a whole number within 1..=100 (got 0)"
+        );
+        let err = parse_tolerances("x = ").unwrap_err();
+        let toml = toml::from_str::<toml::Table>("x = ")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(err.to_string(), toml.trim_end());
+    }
+
     #[test]
     fn unknown_fields_bad_numbers_and_bad_seeds_are_errors_naming_them() {
         let err = parse_tolerances(&minimal("relative = 0.1\n")).unwrap_err();
+        assert!(matches!(&err, ToleranceError::Table { metric, .. } if metric == "force_rmse"));
+        let err = err.to_string();
         assert!(
             err.contains("[force_rmse]") && err.contains("relative"),
             "{err}"
         );
         let err = parse_tolerances(&minimal("rel = -0.1\n")).unwrap_err();
-        assert!(err.contains("force_rmse.rel"), "{err}");
+        assert!(
+            matches!(&err, ToleranceError::Negative { metric, field: "rel" } if metric == "force_rmse"),
+            "{err}"
+        );
+        assert!(err.to_string().contains("force_rmse.rel"), "{err}");
         let err = parse_tolerances(&minimal("").replace("seeds = 4", "seeds = 0")).unwrap_err();
-        assert!(err.contains("seeds"), "{err}");
+        assert!(matches!(err, ToleranceError::Seeds(_)), "{err}");
+        assert!(err.to_string().contains("seeds"), "{err}");
         let err = parse_tolerances(&minimal("").replace("\"steps\"", "\"stepz\"")).unwrap_err();
+        assert!(
+            matches!(
+                &err,
+                ToleranceError::NotAMetric {
+                    in_not_gated: true,
+                    ..
+                }
+            ),
+            "{err}"
+        );
+        let err = err.to_string();
         assert!(
             err.contains("stepz") && err.contains("did you mean `steps`"),
             "{err}"

@@ -356,19 +356,20 @@ fn controller(
         scenario: scenario.to_path_buf(),
         field: "wiping.coupling_model_in",
         path: path.to_path_buf(),
-        message: e.to_string(),
+        source: e.into(),
     };
     if let (Some((path, _)), false) = (learned, w.method.learns()) {
         return Err(Error::Input {
             scenario: scenario.to_path_buf(),
             field: "wiping.coupling_model_in",
             path: path.to_path_buf(),
-            message: format!(
+            source: format!(
                 "method `{}` learns no coupling, so this file would be ignored; remove the field, \
                  or choose `ccdmp_lwpr`, `ccdmp_lwpr_detail` or `world_dmp_lwpr` (an LWPR \
                  model) or `phase_ilc` (a phase table)",
                 w.method
-            ),
+            )
+            .into(),
         });
     }
     Ok(match w.method {
@@ -431,7 +432,7 @@ fn read_learned<'a>(scenario: &Path, file: &'a Path) -> Result<(&'a Path, String
             scenario: scenario.to_path_buf(),
             field: "wiping.coupling_model_in",
             path: file.to_path_buf(),
-            message: e.to_string(),
+            source: e.into(),
         })
 }
 
@@ -439,12 +440,12 @@ fn learn_primitives(w: &WipingConfig, files: TaskFiles<'_>) -> Result<WipingPrim
     let file = files
         .demonstration
         .expect("wiping scenarios resolve a demonstration");
-    let here = |message: String| Error::Input {
+    let here = |source: Box<dyn std::error::Error + Send + Sync>| Error::Input {
         scenario: files.scenario.to_path_buf(),
         field: "wiping.demonstration",
         path: file.clone(),
-        message,
+        source,
     };
-    let demo = Demonstration::from_csv_path(file).map_err(|e| here(e.to_string()))?;
-    WipingPrimitives::learn(&demo, w.period_s, w.amplitude_m).map_err(|e| here(e.to_string()))
+    let demo = Demonstration::from_csv_path(file).map_err(|e| here(e.into()))?;
+    WipingPrimitives::learn(&demo, w.period_s, w.amplitude_m).map_err(|e| here(e.into()))
 }

@@ -36,6 +36,7 @@ use super::memory::{CouplingMemory, CouplingModel, CouplingSample};
 use super::{ForceRate, WipingConfig, WipingSetup};
 use crate::align::PadAlignment;
 use crate::approach::aligned_orientation;
+use crate::error::ModelError;
 use crate::{
     Command, Controller, ControllerError, Observation, PoseTarget, SurfaceEstimate, Telemetry,
     WristCompensation,
@@ -92,13 +93,13 @@ pub fn new_coupling_model(setup: &WipingSetup, detail: bool) -> CouplingModel {
 /// Reads a coupling model (JSON) saved by an earlier run: a single LWPR model, or a trend
 /// and a detail model.
 pub fn coupling_model_from_json(text: &str) -> Result<CouplingModel, ControllerError> {
-    let model = CouplingModel::from_json(text).map_err(ControllerError::Model)?;
+    let model = CouplingModel::from_json(text)?;
     for m in std::iter::once(&model.trend).chain(&model.detail) {
         if m.input_dim() != 2 {
-            return Err(ControllerError::Model(format!(
-                "a coupling model has 2 inputs (the contact position), this one has {}",
-                m.input_dim()
-            )));
+            return Err(ModelError::CouplingInputs {
+                inputs: m.input_dim(),
+            }
+            .into());
         }
     }
     Ok(model)

@@ -7,6 +7,7 @@ use cc_dmp::Lwpr;
 use nalgebra::{DVector, Vector2};
 use serde::{Deserialize, Serialize};
 
+use crate::error::ModelError;
 use crate::ControllerError;
 
 /// One training sample of the coupling term: for LWPR, taken in a counted period while in
@@ -216,29 +217,25 @@ impl CouplingModel {
 
     /// As JSON: the trend model alone when there is no detail (the format of a single LWPR
     /// model), else `{"trend": ..., "detail": ...}`.
-    pub fn to_json(&self) -> Result<String, String> {
+    pub fn to_json(&self) -> Result<String, ModelError> {
         match &self.detail {
-            None => self.trend.to_json().map_err(|e| e.to_string()),
+            None => self.trend.to_json().map_err(ModelError::Lwpr),
             Some(d) => serde_json::to_string(&serde_json::json!({
                 "trend": &self.trend,
                 "detail": d,
             }))
-            .map_err(|e| e.to_string()),
+            .map_err(ModelError::Json),
         }
     }
 
     /// Reads what [`CouplingModel::to_json`] wrote (a single LWPR model is a trend alone).
-    pub fn from_json(text: &str) -> Result<CouplingModel, String> {
-        let value: serde_json::Value = serde_json::from_str(text).map_err(|e| e.to_string())?;
+    pub fn from_json(text: &str) -> Result<CouplingModel, ModelError> {
+        let value: serde_json::Value = serde_json::from_str(text).map_err(ModelError::Json)?;
         if value.get("bins_per_period").is_some() {
-            return Err(
-                "this is a phase table written by `phase_ilc`, not an LWPR coupling \
-                        model; give it to `wiping.method = \"phase_ilc\"`"
-                    .into(),
-            );
+            return Err(ModelError::PhaseTableGiven);
         }
-        let model = |v: &serde_json::Value, what: &str| {
-            Lwpr::from_json(&v.to_string()).map_err(|e| format!("its {what} model: {e}"))
+        let model = |v: &serde_json::Value, part: &'static str| {
+            Lwpr::from_json(&v.to_string()).map_err(|source| ModelError::Part { part, source })
         };
         match (value.get("trend"), value.get("detail")) {
             (Some(t), Some(d)) => Ok(CouplingModel {
@@ -246,7 +243,7 @@ impl CouplingModel {
                 detail: Some(model(d, "detail")?),
             }),
             _ => Ok(CouplingModel {
-                trend: Lwpr::from_json(text).map_err(|e| e.to_string())?,
+                trend: Lwpr::from_json(text).map_err(ModelError::Lwpr)?,
                 detail: None,
             }),
         }
@@ -337,12 +334,12 @@ impl CouplingMemory {
 
     /// The learned state as JSON (the LWPR model, or the phase table).
     pub fn to_json(&self) -> Result<Option<String>, ControllerError> {
-        let e = |e: String| ControllerError::Model(format!("saving the learned coupling: {e}"));
+        let saving = |e: ModelError| ControllerError::Model(ModelError::Saving(Box::new(e)));
         match self {
-            CouplingMemory::Lwpr { model, .. } => model.to_json().map(Some).map_err(e),
+            CouplingMemory::Lwpr { model, .. } => model.to_json().map(Some).map_err(saving),
             CouplingMemory::Phase { table, .. } => serde_json::to_string(table)
                 .map(Some)
-                .map_err(|x| e(x.to_string())),
+                .map_err(|e| saving(ModelError::Json(e))),
             _ => Ok(None),
         }
     }
@@ -350,21 +347,14 @@ impl CouplingMemory {
 
 /// Reads a phase table saved by an earlier `phase_ilc` run.
 pub fn phase_table_from_json(text: &str) -> Result<PhaseTable, ControllerError> {
-    let value: serde_json::Value = serde_json::from_str(text)
-        .map_err(|e| ControllerError::Model(format!("a phase table (JSON): {e}")))?;
+    let value: serde_json::Value =
+        serde_json::from_str(text).map_err(ModelError::PhaseTableJson)?;
     if value.get("input_dim").is_some() || value.get("trend").is_some() {
-        return Err(ControllerError::Model(
-            "this is an LWPR coupling model written by `ccdmp_lwpr`, not a phase table; give \
-             it to `wiping.method = \"ccdmp_lwpr\"`"
-                .into(),
-        ));
+        return Err(ModelError::LwprGiven.into());
     }
-    let t: PhaseTable = serde_json::from_value(value)
-        .map_err(|e| ControllerError::Model(format!("a phase table (JSON): {e}")))?;
+    let t: PhaseTable = serde_json::from_value(value).map_err(ModelError::PhaseTableJson)?;
     if t.bins_per_period == 0 {
-        return Err(ControllerError::Model(
-            "a phase table needs at least one bin per period".into(),
-        ));
+        return Err(ModelError::NoBins.into());
     }
     Ok(t)
 }
@@ -549,6 +539,36 @@ mod tests {
         assert!(single.detail.is_none());
         assert_eq!(single.predict(&x), m.trend.predict(&x));
         assert!(CouplingModel::from_json("{\"trend\": 1, \"detail\": 2}").is_err());
+    }
+
+    /// A model of the other format is refused by type, with the words it always had, and a
+    /// model that does not read keeps its cause.
+    #[test]
+    fn learned_model_errors_keep_their_text_and_cause() {
+        use std::error::Error;
+        let table = serde_json::to_string(&PhaseTable::new(4, 1.0, 0, 2)).unwrap();
+        let err = CouplingModel::from_json(&table).unwrap_err();
+        assert!(matches!(err, ModelError::PhaseTableGiven));
+        assert_eq!(
+            ControllerError::Model(err).to_string(),
+            "learned model: this is a phase table written by `phase_ilc`, not an LWPR coupling \
+             model; give it to `wiping.method = \"phase_ilc\"`"
+        );
+        let lwpr = trained().trend.to_json().unwrap();
+        let err = phase_table_from_json(&lwpr).unwrap_err();
+        assert!(matches!(err, ControllerError::Model(ModelError::LwprGiven)));
+        assert_eq!(
+            err.to_string(),
+            "learned model: this is an LWPR coupling model written by `ccdmp_lwpr`, not a phase \
+             table; give it to `wiping.method = \"ccdmp_lwpr\"`"
+        );
+        let err = CouplingModel::from_json("{\"trend\": 1, \"detail\": 2}").unwrap_err();
+        assert!(
+            matches!(err, ModelError::Part { part: "trend", .. }),
+            "{err}"
+        );
+        let cause = err.source().expect("the trend's error").to_string();
+        assert_eq!(err.to_string(), format!("its trend model: {cause}"));
     }
 
     /// Between two bins' centres the feedforward is their linear blend; at a centre it is
