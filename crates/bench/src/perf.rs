@@ -97,14 +97,15 @@ pub struct ChosenRun {
 pub struct Loaded {
     /// Busy processes started beside it (`yes > /dev/null`, one per core).
     pub busy: usize,
-    /// Wall time of the sequential loop (s), the best of [`LOADED_REPEATS`].
+    /// Wall time of the sequential loop (s), the median of [`LOADED_REPEATS`].
     pub sequential_s: f64,
-    /// The driver's own choice, the best of [`LOADED_REPEATS`].
+    /// The driver's own choice, the median run of [`LOADED_REPEATS`] by wall time.
     pub chosen: ChosenRun,
 }
 
-/// Runs of each mode under load, alternating (the load's noise is large: the best of each).
-pub const LOADED_REPEATS: usize = 3;
+/// Runs of each mode under load, alternating; each mode's median is reported (the load's
+/// noise is large: two sequential runs differ by up to 8 % there).
+pub const LOADED_REPEATS: usize = 5;
 
 /// What `cargo xtask bench` measured.
 #[derive(Debug, Clone)]
@@ -182,16 +183,17 @@ fn loaded_runs(ls: &LoadedScenario, dir: &std::path::Path) -> Result<Option<Load
     let Some(_load) = Load::start(busy) else {
         return Ok(None);
     };
-    let mut sequential_s = f64::INFINITY;
-    let mut chosen: Option<ChosenRun> = None;
+    let mut sequential = Vec::new();
+    let mut chosen = Vec::new();
     for _ in 0..LOADED_REPEATS {
         let seq = harness_run(ls, Pipelining::Sequential, &mut (), &dir.join("loaded.csv"))?;
-        sequential_s = sequential_s.min(seq.summary.wall_time_s);
-        let c = chosen_run(ls, dir, "loaded-chosen")?;
-        if chosen.is_none_or(|b| c.wall_s < b.wall_s) {
-            chosen = Some(c);
-        }
+        sequential.push(seq.summary.wall_time_s);
+        chosen.push(chosen_run(ls, dir, "loaded-chosen")?);
     }
+    sequential.sort_by(f64::total_cmp);
+    chosen.sort_by(|a, b| a.wall_s.total_cmp(&b.wall_s));
+    let sequential_s = sequential[sequential.len() / 2];
+    let chosen = chosen.get(chosen.len() / 2).copied();
     Ok(chosen.map(|chosen| Loaded {
         busy,
         sequential_s,
@@ -414,7 +416,7 @@ pub fn markdown(name: &str, m: &Measured) -> String {
         );
         let _ = writeln!(
             s,
-            "\n**Under load ({} busy processes, best of {LOADED_REPEATS} runs each): the driver's choice at {:.2} of sequential** (its time series {} the sequential run's).\n",
+            "\n**Under load ({} busy processes, the median of {LOADED_REPEATS} alternating runs each): the driver's choice at {:.2} of sequential** (its time series {} the sequential run's).\n",
             l.busy,
             l.sequential_s / l.chosen.wall_s,
             if l.chosen.same_records { "byte for byte" } else { "DIFFERS from" },

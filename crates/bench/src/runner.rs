@@ -12,7 +12,7 @@ use crate::episode::{self, EpisodePlan, Pipelining};
 use crate::error::{Error, Result};
 use crate::metrics::{self, Summary};
 use crate::record::{DemoPeriod, RecordSink};
-use crate::scenario::{LoadedScenario, Task};
+use crate::scenario::LoadedScenario;
 use crate::task::{Built, Common, TaskFiles};
 
 /// A finished (or stopped) run.
@@ -147,9 +147,10 @@ pub fn run_probed<P: episode::Probe, S: RecordSink + Send>(
         wall_time_s: ep.wall_time_s,
         stopped: ep.stopped,
     });
-    let (periods, executions) = match sc.task() {
-        Task::Press(_) => (Vec::new(), Vec::new()),
-        Task::Wiping(_) => (figures.periods, figures.executions),
+    let (periods, executions) = if built.periodic {
+        (figures.periods, figures.executions)
+    } else {
+        (Vec::new(), Vec::new())
     };
     Ok(RunOutput {
         ticks: ep.ticks,

@@ -69,6 +69,9 @@ pub struct Built {
     pub force_limit_n: Option<f64>,
     /// The periods found in the demonstration (wiping; empty for press).
     pub demonstration: Vec<DemoPeriod>,
+    /// Whether the run has periods and executions to report (`periods.csv`,
+    /// `executions.csv`): wiping does, press does not.
+    pub periodic: bool,
 }
 
 impl Task {

@@ -90,5 +90,6 @@ pub fn build(p: &PressConfig, c: Common, duration_s: f64) -> Built {
         force_target_n: p.force_target_n,
         force_limit_n: None,
         demonstration: Vec::new(),
+        periodic: false,
     }
 }

@@ -342,6 +342,7 @@ pub fn build(w: &WipingConfig, c: Common, files: TaskFiles<'_>) -> Result<Built>
         force_target_n: w.force_target_n,
         force_limit_n: Some(w.force_limit()),
         demonstration,
+        periodic: true,
     })
 }
 
