@@ -17,16 +17,17 @@ use crate::{
 pub struct PressConfig {
     /// Target normal force F_g (N). Typical 2-30. Range (0, 50] N.
     pub force_target_n: f64,
-    /// Contact point in the surface frame (m), x and y. Range -0.15..0.15 m each.
+    /// Contact point in the surface frame (m), x and y. Range [-0.15, 0.15] m each.
     #[serde(default)]
     pub contact_point_m: [f64; 2],
-    /// Height above the surface where the approach ends and the force loop starts (m). Range 0-0.2 m.
+    /// Height above the surface where the approach ends and the force loop starts (m).
+    /// Range [0, 0.2] m.
     #[serde(default = "default_start_height")]
     pub start_height_m: f64,
-    /// Proportional gain of the force loop (m/N). Range 0-1 m/N.
+    /// Proportional gain of the force loop (m/N). Range [0, 1] m/N.
     #[serde(default = "default_kp")]
     pub kp: f64,
-    /// Integral gain of the force loop (m/(N s)). Range 0-100 m/(N s).
+    /// Integral gain of the force loop (m/(N s)). Range [0, 100] m/(N s).
     #[serde(default = "default_ki")]
     pub ki: f64,
     /// Fastest the loop may move the target along the normal (m/s). Range (0, 1] m/s.

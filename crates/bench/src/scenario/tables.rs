@@ -14,27 +14,31 @@ pub struct SceneConfig {
     /// MJCF scene, relative to the scenario file; the default is the project's
     /// `models/wiping_scene.xml`.
     pub model: Option<PathBuf>,
-    /// Physics rate (Hz); the MuJoCo timestep is its inverse. Range 100-100 000 Hz.
+    /// Physics rate (Hz); the MuJoCo timestep is its inverse. Range [100, 100000] Hz.
     pub physics_hz: f64,
     /// Control rate (Hz); must divide `physics_hz`. Default 1000, a Franka's FCI rate (the
-    /// realistic sensing applies each command one such tick late). Range 100-10 000 Hz, at most `physics_hz`.
+    /// realistic sensing applies each command one such tick late). Range [100, 10000] Hz.
     pub control_hz: f64,
-    /// Start posture of the arm's seven joints (rad); the model's `home` keyframe when absent.
+    /// Start posture of the arm's seven joints (rad); the model's `home` keyframe when
+    /// absent. Range [-3.1, 3.8] rad.
     pub initial_q: Option<[f64; 7]>,
-    /// Seconds the arm takes to move from its start pose to above the contact point. Range 0.3-30 s.
+    /// Seconds the arm takes to move from its start pose to above the contact point. Range
+    /// [0.3, 30] s.
     pub approach_time_s: f64,
     /// Sliding friction coefficient of the pad-surface contact (the scene's 0.3, a wet
     /// sponge on a smooth surface, when absent). Typical 0.3-1.2. Range (0, 5].
     pub friction: Option<f64>,
     /// `solreffriction` of the pad-surface contact: time constant (s) and damping ratio
-    /// (the scene's `[0.2, 1.0]` when absent; MuJoCo's default is `[0.02, 1.0]`). Range both above 0.
+    /// (the scene's `[0.2, 1.0]` when absent; MuJoCo's default is `[0.02, 1.0]`). Range
+    /// (0, inf) s and (0, inf).
     pub solreffriction: Option<[f64; 2]>,
     /// Stiffness of the pad's spring (N/m; the scene's 2000, a sponge, when absent; 20000
-    /// is a brush). Range (0, 10^6] N/m.
+    /// is a brush). Range (0, 1000000] N/m.
     pub pad_stiffness_n_per_m: Option<f64>,
-    /// Where the surface rig's hinge stands in the world (m, x y z; the scene's
-    /// `[0.55, 0.0, 0.55]` when absent). A fixture placement, chosen per class of task
-    /// (the rotating surfaces), never per surface. Each coordinate within -2..2 m.
+    /// Where the surface rig's hinge stands in the world (m, x y z; the scene's `[0.55,
+    /// 0.0, 0.55]` when absent). A fixture placement, chosen per class of task (the
+    /// rotating surfaces), never per surface. Each coordinate within -2..2 m. Range [-2, 2]
+    /// m.
     pub rig_pivot_m: Option<[f64; 3]>,
 }
 
@@ -191,23 +195,25 @@ impl SceneConfig {
 #[derive(Debug, Clone, Deserialize, PartialEq, Default)]
 #[serde(deny_unknown_fields)]
 pub struct SurfaceConfig {
-    /// Inclination about the world y axis (deg): 0 horizontal, 90 a vertical wall facing the arm. Range -100..100 deg.
+    /// Inclination about the world y axis (deg): 0 horizontal, 90 a vertical wall facing
+    /// the arm. Range [-100, 100] deg.
     #[serde(default)]
     pub tilt_deg: f64,
-    /// Offset along the surface normal (m). Range -0.05..0.05 m (the slide).
+    /// Offset along the surface normal (m). Range [-0.05, 0.05] m.
     #[serde(default)]
     pub shift_m: f64,
-    /// Rotation during the run: amplitude of a sinusoidal tilt about the same axis (deg). Range 0-90 deg.
+    /// Rotation during the run: amplitude of a sinusoidal tilt about the same axis (deg).
+    /// Range [0, 90] deg.
     #[serde(default)]
     pub tilt_amplitude_deg: f64,
-    /// Frequency of that rotation (Hz). Range 0-5 Hz.
+    /// Frequency of that rotation (Hz). Range [0, 5] Hz.
     #[serde(default)]
     pub tilt_frequency_hz: f64,
     /// Translation during the run: amplitude of a sinusoidal motion along the normal (m),
-    /// like a person's back breathing. Range 0-0.05 m.
+    /// like a person's back breathing. Range [0, 0.05] m.
     #[serde(default)]
     pub shift_amplitude_m: f64,
-    /// Frequency of that translation (Hz). Range 0-5 Hz.
+    /// Frequency of that translation (Hz). Range [0, 5] Hz.
     #[serde(default)]
     pub shift_frequency_hz: f64,
     /// Whether the controller perceives the surface (its leader frame follows the
@@ -216,7 +222,8 @@ pub struct SurfaceConfig {
     /// experiment, and the coupling term has to learn the difference.
     #[serde(default = "perceived_by_default")]
     pub perceived: bool,
-    /// Tilt of the surface the motion was trained on (deg), used when not perceived. Range -100..100 deg.
+    /// Tilt of the surface the motion was trained on (deg), used when not perceived. Range
+    /// [-100, 100] deg.
     #[serde(default)]
     pub trained_tilt_deg: f64,
 }
@@ -289,15 +296,15 @@ impl SurfaceConfig {
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct ImpedanceConfig {
-    /// N/m. Range (0, 10 000] N/m.
+    /// N/m. Range (0, 10000] N/m.
     pub translational_stiffness: f64,
     /// N m/rad. Range (0, 1000] N m/rad.
     pub rotational_stiffness: f64,
-    /// 1 = critical. Range 0-5.
+    /// 1 = critical. Range [0, 5].
     pub damping_ratio: f64,
-    /// N m/rad. Range 0-1000.
+    /// N m/rad. Range [0, 1000] N m/rad.
     pub nullspace_stiffness: f64,
-    /// N m s/rad. Range 0-100.
+    /// N m s/rad. Range [0, 100] N m s/rad.
     pub nullspace_damping: f64,
 }
 
@@ -366,7 +373,7 @@ pub const IMPEDANCE_BOUNDS: &[Bound<ImpedanceConfig>] = &[
 #[serde(deny_unknown_fields, default)]
 pub struct WristConfig {
     /// Low-pass cutoff of the normal force the controller uses (Hz); 0 = no filter. Range
-    /// 0-10 000 Hz.
+    /// [0, 10000] Hz.
     pub lowpass_hz: f64,
 }
 

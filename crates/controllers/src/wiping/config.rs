@@ -123,42 +123,46 @@ pub struct WipingConfig {
     /// Target normal force F_g (N). Typical 2-20. Range (0, 50] N.
     pub force_target_n: f64,
     /// Safety limit on the wrist sensor's normal force (N): above it the execution stops
-    /// and the reason is recorded, as a real robot's safety layer would. Default 4 F_g. Range above the target, at most 200 N.
+    /// and the reason is recorded, as a real robot's safety layer would. Default 4 F_g.
+    /// Range (0, 200] N.
     pub force_limit_n: Option<f64>,
     /// Demonstration CSV `t,x,y,z` (s, m), relative to the scenario file; default the
     /// shipped `scenarios/demos/wiping_circles.csv`.
     pub demonstration: Option<PathBuf>,
-    /// Executions (the first cold, the later ones start from the learned coupling). Range 1-100.
+    /// Executions (the first cold, the later ones start from the learned coupling). Range
+    /// [1, 100].
     pub executions: usize,
     /// Counted wiping periods per execution, after the touch-down period (period 0) in
-    /// which the pad comes into contact. Range 3-10 000.
+    /// which the pad comes into contact. Range [3, 10000].
     pub periods: usize,
-    /// Period of the pattern when executed (s); the demonstration's is time-scaled to it. Range 0.2-20 s.
+    /// Period of the pattern when executed (s); the demonstration's is time-scaled to it.
+    /// Range [0.2, 20] s.
     pub period_s: f64,
     /// RMS radius of the pattern when executed (m); the demonstration's amplitude is
     /// rescaled to it. Range (0, 0.1] m.
     pub amplitude_m: f64,
-    /// Start of the setting-point path in the surface frame (m). Range -0.15..0.15 m each.
+    /// Start of the setting-point path in the surface frame (m). Range [-0.15, 0.15] m
+    /// each.
     pub path_start_m: [f64; 2],
-    /// End of the setting-point path in the surface frame (m). Range -0.15..0.15 m each.
+    /// End of the setting-point path in the surface frame (m). Range [-0.15, 0.15] m each.
     pub path_end_m: [f64; 2],
     /// Height above the (believed) surface where each execution starts (m). The default,
     /// 2.5 cm, is one value for the whole class of task, known or not: the pattern's
     /// amplitude (2.5 cm) times the steepest unknown incline the class covers (20 degrees)
     /// is 9 mm of height change across one pattern circle, plus the 12 mm of the largest
     /// unknown bump, rounded up; a surface anywhere in that range above the believed plane
-    /// is met during the touch-down, not during the approach. Range 0-0.1 m.
+    /// is met during the touch-down, not during the approach. Range [0, 0.1] m.
     pub hover_m: f64,
     /// During the touch-down period (period 0, before the counted periods) the coupling
     /// term may move the tool toward the surface no faster than this (m/s). Range (0, 0.5] m/s.
     pub touchdown_speed_m_s: f64,
-    /// k_C of eq. 6: coupling change per unit of controller output per tick (K·m per N):
-    /// at K = 100 the default 0.002 moves the pressing depth 20 µm per tick per newton of
-    /// error, at any period. Range 0-1.
+    /// k_C of eq. 6: coupling change per unit of controller output per tick (K·m per N): at
+    /// K = 100 the default 0.002 moves the pressing depth 20 µm per tick per newton of
+    /// error, at any period. Range [0, 1].
     pub k_c: f64,
-    /// k_F of eq. 6: proportional gain on the force error. Range 0-100.
+    /// k_F of eq. 6: proportional gain on the force error. Range [0, 100] 1/N.
     pub k_f: f64,
-    /// d_F of eq. 6: derivative gain on the force rate (s). Range 0-10 s.
+    /// d_F of eq. 6: derivative gain on the force rate (s). Range [0, 10] s/N.
     pub d_f: f64,
     /// How dF of eq. 6 is estimated.
     pub force_rate: ForceRate,
@@ -167,17 +171,18 @@ pub struct WipingConfig {
     /// Learn the coupling term with LWPR across executions.
     pub learn: bool,
     /// LWPR's initial distance metric init_D (in inputs normalised by
-    /// `lwpr_input_range_m`): of the single model of `ccdmp_lwpr` and `world_dmp_lwpr`, and of
-    /// the trend model of `ccdmp_lwpr_detail` (see [`crate::wiping::memory::CouplingModel`]).
-    /// The default, 44, gives new receptive fields a width (sigma) of half the pad's radius,
-    /// 1.5 cm = 0.1 m / sqrt(44); the reference library's 25 is 2 cm. The tuned value of
-    /// each method is in `scenarios/tuned/`. Range (0, 10^5].
+    /// `lwpr_input_range_m`): of the single model of `ccdmp_lwpr` and `world_dmp_lwpr`, and
+    /// of the trend model of `ccdmp_lwpr_detail` (see
+    /// [`crate::wiping::memory::CouplingModel`]). The default, 44, gives new receptive
+    /// fields a width (sigma) of half the pad's radius, 1.5 cm = 0.1 m / sqrt(44); the
+    /// reference library's 25 is 2 cm. The tuned value of each method is in
+    /// `scenarios/tuned/`. Range (0, 100000] 1/m^2.
     pub lwpr_init_d: f64,
     /// `ccdmp_lwpr_detail` (this project's extension) only: the initial distance metric of
-    /// the detail model's receptive fields ([`crate::wiping::memory::CouplingModel`]), in the
-    /// trend's normalised inputs. The default, 300, gives a width of 5.8 mm, so the
-    /// pattern's passes of neighbouring periods (1.6 cm apart as the setting point advances)
-    /// fall in different fields. Range `lwpr_init_d`..10^5.
+    /// the detail model's receptive fields ([`crate::wiping::memory::CouplingModel`]), in
+    /// the trend's normalised inputs. The default, 300, gives a width of 5.8 mm, so the
+    /// pattern's passes of neighbouring periods (1.6 cm apart as the setting point
+    /// advances) fall in different fields. Range [0, 100000] 1/m^2.
     pub lwpr_detail_d: f64,
     /// `ccdmp_lwpr_detail` only: the detail model's forgetting factor (LWPR's lambda, held
     /// constant): 0.9999 averages each field's residual over several executions, so that
@@ -195,7 +200,8 @@ pub struct WipingConfig {
     /// (the wide cylinder's converged 0.067 against 0.278 N; no scene worse by more than
     /// 0.013 N).
     pub lwpr_update_d: Option<bool>,
-    /// Half-width of the contact-position range LWPR normalises its input by (m). Range 0.001-1 m.
+    /// Half-width of the contact-position range LWPR normalises its input by (m). Range
+    /// [0.001, 1] m.
     pub lwpr_input_range_m: f64,
     /// LWPR's initial forgetting factor; the reference library's default, 0.999.
     /// Range (0, 1].
@@ -209,52 +215,57 @@ pub struct WipingConfig {
     pub save_coupling_model: bool,
     /// Pad alignment (every CC-DMP method and `world_dmp_force`): turn rate of the pad per
     /// metre of contact offset sensed from the wrist torque (rad/(s m); 0 keeps the pad
-    /// parallel to the believed surface). See `controllers::align`. Range 0-100. The
+    /// parallel to the believed surface). See `controllers::align`. Range [0, 100]. The
     /// default, 5, was chosen once for the class of unknown surfaces (0, 5, 10 and 20
     /// compared on the inclines, the bump, the cylinder and the dome together): it turns a
     /// pad that touches at its rim at 0.15 rad/s, fast enough to settle on an unknown plane
     /// within the first period, slow enough not to chase a hill narrower than the pad.
     pub align_gain: f64,
-    /// The largest alignment correction (deg). Range 0-45.
+    /// The largest alignment correction (deg). Range [0, 45] deg.
     pub align_limit_deg: f64,
-    /// Cutoff of the low-pass on the sensed moment (Hz). Range 0.1-50.
+    /// Cutoff of the low-pass on the sensed moment (Hz). Range [0.1, 50] Hz.
     pub align_cutoff_hz: f64,
-    /// `phase_ilc`: phase bins per period of the pattern's coupling table. Range 1-10 000.
+    /// `phase_ilc`: phase bins per period of the pattern's coupling table. Range [1,
+    /// 10000].
     pub ilc_bins_per_period: usize,
     /// `phase_ilc`: learning gain L of the ILC update (0-1; 1 takes the last execution's
     /// applied coupling). Range (0, 1].
     pub ilc_gain: f64,
-    /// `phase_ilc`: half-width of the zero-phase moving average Q (bins). Range 0-1000.
+    /// `phase_ilc`: half-width of the zero-phase moving average Q (bins). Range [0, 1000].
     pub ilc_smoothing_bins: usize,
     /// `phase_ilc`: the lead of the learning update (s): the correction eq. 6 made at time
-    /// t is learned for time t - lead, so the next execution's feedforward acts ahead of the
-    /// loop's delay (wrist filter, fieldbus and the impedance's lag; Bristow et al. 2006,
-    /// Sec. "Design"). Range 0-1 s.
+    /// t is learned for time t - lead, so the next execution's feedforward acts ahead of
+    /// the loop's delay (wrist filter, fieldbus and the impedance's lag; Bristow et al.
+    /// 2006, Sec. "Design"). Range [0, 1] s.
     pub ilc_lead_s: f64,
-    /// `world_dmp_force`: proportional gain of the PI force loop (m/N). Range 0-1 m/N.
+    /// `world_dmp_force`: proportional gain of the PI force loop (m/N). Range [0, 1] m/N.
     pub world_kp_m_per_n: f64,
-    /// `world_dmp_force`: integral gain of the PI force loop (m/(N s)). Range 0-10 m/(N s).
+    /// `world_dmp_force`: integral gain of the PI force loop (m/(N s)). Range [0, 10] m/(N
+    /// s).
     pub world_ki_m_per_ns: f64,
     /// `world_dmp_force`: the largest rate of the PI loop's integral depth after the
     /// touch-down period (m/s); during the touch-down it is `touchdown_speed_m_s`. Range
     /// (0, 1] m/s.
     pub world_rate_limit_m_s: f64,
-    /// `impedance_pi`: proportional gain of the normal-force PI loop (m/N). Range 0-1 m/N.
+    /// `impedance_pi`: proportional gain of the normal-force PI loop (m/N). Range [0, 1]
+    /// m/N.
     pub impedance_pi_kp_m_per_n: f64,
-    /// `impedance_pi`: integral gain (m/(N s)). Range 0-10 m/(N s).
+    /// `impedance_pi`: integral gain (m/(N s)). Range [0, 10] m/(N s).
     pub impedance_pi_ki_m_per_ns: f64,
     /// `impedance_pi`: the largest rate of the integral depth after the touch-down period
     /// (m/s); during it, `touchdown_speed_m_s`. Range (0, 1] m/s.
     pub impedance_pi_rate_limit_m_s: f64,
     /// `impedance_pi`: the weight of the wrist force's direction in the pressing normal
-    /// while in contact (0: the tracker's normal alone; 1: the force's alone). Range 0-1.
+    /// while in contact (0: the tracker's normal alone; 1: the force's alone). Range [0,
+    /// 1].
     pub impedance_pi_normal_blend: f64,
     /// `impedance_pi`: the acceleration the tracker's constant-velocity Kalman filter
     /// expects of the surface (m/s², the process noise's standard deviation); the angular
-    /// one is this per 0.1 m. Range (0, 1000] m/s².
+    /// one is this per 0.1 m. Range (0, 1000] m/s^2.
     pub impedance_pi_filter_accel_m_s2: f64,
     /// `fixed_offset`: depth the pattern is pressed into the believed surface (m),
-    /// calibrated once so that the perceived flat plane gives the target force. Range 0-0.05 m.
+    /// calibrated once so that the perceived flat plane gives the target force. Range [0,
+    /// 0.05] m.
     pub fixed_offset_depth_m: f64,
 }
 
