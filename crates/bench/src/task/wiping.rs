@@ -295,12 +295,10 @@ pub fn seconds_per_execution(w: &WipingConfig, approach_time_s: f64) -> f64 {
     approach_time_s + (w.periods + 1) as f64 * w.period_s
 }
 
-/// Control ticks of one execution at `control_dt` s per tick: the approach's and the
-/// oscillations' (the touch-down period and the counted ones), each rounded as the
-/// controller counts them ([`WipingSetup::approach_ticks`], [`WipingSetup::wiping_ticks`]).
+/// Control ticks of one execution at `control_dt` s per tick: the approach and the
+/// oscillations, as the controller counts them ([`controllers::wiping::run_ticks`]).
 pub fn ticks_per_execution(w: &WipingConfig, approach_time_s: f64, control_dt: f64) -> usize {
-    let approach = (approach_time_s / control_dt).round() as usize;
-    let oscillations = ((w.periods + 1) as f64 * w.period_s / control_dt).round() as usize;
+    let (approach, oscillations) = controllers::wiping::run_ticks(w, approach_time_s, control_dt);
     approach + oscillations
 }
 
@@ -330,7 +328,6 @@ pub fn build(w: &WipingConfig, c: Common, files: TaskFiles<'_>) -> Result<Built>
         primitives,
     };
     let ticks = ticks_per_execution(w, c.approach_time_s, c.robot.control_dt);
-    debug_assert_eq!(ticks, setup.approach_ticks() + setup.wiping_ticks());
     let learned = files
         .coupling_model_in
         .map(|f| read_learned(files.scenario, f))

@@ -50,7 +50,7 @@ pub struct WipingSetup {
 impl WipingSetup {
     /// Control ticks of the approach.
     pub fn approach_ticks(&self) -> usize {
-        (self.approach_time_s / self.robot.control_dt).round() as usize
+        run_ticks(&self.config, self.approach_time_s, self.robot.control_dt).0
     }
 
     /// Oscillations per execution: the touch-down period plus the counted periods.
@@ -105,6 +105,16 @@ impl WipingSetup {
 
     /// Control ticks of the wiping part of an execution (touch-down and counted periods).
     pub fn wiping_ticks(&self) -> usize {
-        (self.oscillations() as f64 * self.config.period_s / self.robot.control_dt).round() as usize
+        run_ticks(&self.config, self.approach_time_s, self.robot.control_dt).1
     }
+}
+
+/// Control ticks of one execution at `control_dt` s per tick, the one place they are
+/// counted: the approach's, and the oscillations' (the touch-down period and the counted
+/// periods), each rounded.
+pub fn run_ticks(config: &WipingConfig, approach_time_s: f64, control_dt: f64) -> (usize, usize) {
+    let approach = (approach_time_s / control_dt).round() as usize;
+    let oscillations =
+        ((config.periods + 1) as f64 * config.period_s / control_dt).round() as usize;
+    (approach, oscillations)
 }
