@@ -22,6 +22,7 @@ use nalgebra::Point3;
 
 use crate::record::{RecordSink, TickRecord};
 
+mod contention;
 mod pipeline;
 pub(crate) mod stop;
 
@@ -222,6 +223,7 @@ pub fn run_probed<C: Controller + ?Sized + Send, P: Probe, S: RecordSink + Send>
             let (mode, length) = chooser.next();
             let ticks = tick..plan.ticks_per_execution.min(tick.saturating_add(length));
             let started = Instant::now();
+            let waited = contention::waited();
             let parts = (&mut *probe, &mut *sink);
             match mode {
                 Pipelining::Pipelined => {
@@ -239,7 +241,10 @@ pub fn run_probed<C: Controller + ?Sized + Send, P: Probe, S: RecordSink + Send>
                     run_ticks(sim, controller, plan, &mut loop_state, ticks.clone(), parts);
                 }
             }
-            chooser.timed(mode, ticks.len(), started.elapsed());
+            let waited = contention::waited()
+                .zip(waited)
+                .map(|(now, then)| now.saturating_sub(then));
+            chooser.timed(mode, ticks.len(), started.elapsed(), waited);
             tick = ticks.end;
         }
         let ran = episode.stopped.is_none();
@@ -256,25 +261,42 @@ pub fn run_probed<C: Controller + ?Sized + Send, P: Probe, S: RecordSink + Send>
 
 /// Ticks of a stretch in the loop that is faster at present.
 const RUN_TICKS: usize = 1000;
-/// Ticks of a stretch that times the other loop again.
+/// Ticks of a stretch that times the other loop again (and of the first, pipelined one).
 const TRIAL_TICKS: usize = 300;
-/// Stretches in the faster loop between two trials of the other: the trials cost at most
-/// 300 / 8300 = 3.6 % of the run's ticks in the slower loop.
+/// Stretches in the faster loop before the first trial of the other: that trial costs at
+/// most 300 / 8300 = 3.6 % of the ticks in the slower loop.
 const RUNS_PER_TRIAL: usize = 8;
+/// The most stretches between two trials. Each trial that confirms the faster loop
+/// doubles the gap up to this (300 / 64 300 = 0.5 % of the ticks in the slower loop,
+/// which on a loaded machine may be several times slower); a change of choice sets it
+/// back to [`RUNS_PER_TRIAL`].
+const MAX_RUNS_PER_TRIAL: usize = 64;
 
 /// The pipelined loop is chosen only where it takes less than this share of the
 /// sequential loop's time per tick.
 const PIPELINED_MARGIN: f64 = 0.9;
 
 /// Picks the loop for each stretch of ticks where the driver may pipeline: the one whose
-/// last stretch took less wall time per tick (by [`PIPELINED_MARGIN`] for the pipelined), the other timed again every
-/// [`RUNS_PER_TRIAL`] stretches (the load on a machine changes). The two loops record
-/// the same ticks, so the choice changes only the speed.
+/// last stretch took less wall time per tick (by [`PIPELINED_MARGIN`] for the pipelined),
+/// the other timed again after [`RUNS_PER_TRIAL`] stretches, a gap that doubles up to
+/// [`MAX_RUNS_PER_TRIAL`] while the trials confirm the choice and starts again where the
+/// choice changes (the load on a machine changes, but a trial of a loop that loses costs
+/// time). The two loops record the same
+/// ticks, so the choice changes only the speed.
 struct Chooser {
     allowed: bool,
     /// Wall time per tick of the last timed stretch (ns): sequential, pipelined.
     ns_per_tick: [Option<f64>; 2],
     since_trial: usize,
+    /// Stretches in the faster loop between two trials of the other.
+    runs_per_trial: usize,
+    /// Whether the stretch now running is a trial of the slower loop.
+    in_trial: bool,
+    /// The faster loop at the last stretch chosen.
+    last_faster: Option<Pipelining>,
+    /// Whether the driver's thread waited for a core in the last timed stretch
+    /// ([`contention::CONTENDED_WAIT_SHARE`]).
+    contended: bool,
 }
 
 impl Chooser {
@@ -283,26 +305,60 @@ impl Chooser {
             allowed,
             ns_per_tick: [None, None],
             since_trial: 0,
+            runs_per_trial: RUNS_PER_TRIAL,
+            in_trial: false,
+            last_faster: None,
+            contended: false,
+        }
+    }
+
+    /// The faster loop by the last timings, once both are timed.
+    fn faster(&self) -> Option<Pipelining> {
+        match self.ns_per_tick {
+            // Pipelining takes a second core: on a near tie the sequential loop leaves it
+            // to other work.
+            [Some(seq), Some(pipe)] if pipe < PIPELINED_MARGIN * seq => Some(Pipelining::Pipelined),
+            [Some(_), Some(_)] => Some(Pipelining::Sequential),
+            _ => None,
         }
     }
 
     /// The loop for the next stretch, and its length in ticks.
     fn next(&mut self) -> (Pipelining, usize) {
         use Pipelining::{Pipelined, Sequential};
-        match (self.allowed, self.ns_per_tick) {
-            (false, _) => (Sequential, usize::MAX),
-            (true, [_, None]) => (Pipelined, RUN_TICKS),
-            (true, [None, _]) => (Sequential, TRIAL_TICKS),
-            (true, [Some(seq), Some(pipe)]) => {
-                // Pipelining takes a second core: on a near tie the sequential loop leaves
-                // it to other work.
-                let (faster, slower) = if pipe < PIPELINED_MARGIN * seq {
-                    (Pipelined, Sequential)
-                } else {
-                    (Sequential, Pipelined)
-                };
-                if self.since_trial >= RUNS_PER_TRIAL {
+        if !self.allowed {
+            return (Sequential, usize::MAX);
+        }
+        if self.contended {
+            // No core to spare: a second thread would only wait for one. The sequential
+            // stretches go on measuring the wait, and the choice comes back when it ends.
+            self.last_faster = Some(Sequential);
+            self.in_trial = false;
+            return (Sequential, RUN_TICKS);
+        }
+        let faster = self.faster();
+        if faster != self.last_faster {
+            // The load came or went: the other loop is timed again soon.
+            self.runs_per_trial = RUNS_PER_TRIAL;
+            self.since_trial = 0;
+        } else if self.in_trial {
+            // A trial confirmed the choice: the next one waits longer.
+            self.runs_per_trial = (self.runs_per_trial * 2).min(MAX_RUNS_PER_TRIAL);
+        }
+        self.last_faster = faster;
+        self.in_trial = false;
+        match (self.ns_per_tick, faster) {
+            ([_, None], _) => (Pipelined, TRIAL_TICKS),
+            ([None, _], _) | (_, None) => (Sequential, TRIAL_TICKS),
+            (_, Some(faster)) => {
+                if self.since_trial >= self.runs_per_trial {
                     self.since_trial = 0;
+                    self.in_trial = true;
+                    let slower = if faster == Pipelined {
+                        Sequential
+                    } else {
+                        Pipelined
+                    };
                     (slower, TRIAL_TICKS)
                 } else {
                     self.since_trial += 1;
@@ -312,12 +368,21 @@ impl Chooser {
         }
     }
 
-    /// A stretch of `ticks` in `mode` took `wall`; an execution's short last stretch is
-    /// not timed.
-    fn timed(&mut self, mode: Pipelining, ticks: usize, wall: std::time::Duration) {
+    /// A stretch of `ticks` in `mode` took `wall`, the driver's thread `waited` of it for
+    /// a core (where the kernel tells); an execution's short last stretch is not timed.
+    fn timed(
+        &mut self,
+        mode: Pipelining,
+        ticks: usize,
+        wall: std::time::Duration,
+        waited: Option<std::time::Duration>,
+    ) {
         if ticks >= TRIAL_TICKS / 2 {
             let i = usize::from(mode == Pipelining::Pipelined);
             self.ns_per_tick[i] = Some(wall.as_nanos() as f64 / ticks as f64);
+            self.contended = waited.is_some_and(|w| {
+                w.as_secs_f64() >= contention::CONTENDED_WAIT_SHARE * wall.as_secs_f64()
+            });
         }
     }
 }
@@ -507,24 +572,88 @@ mod tests {
                 let (mode, ticks) = c.next();
                 let ns = if mode == Pipelined { pipe_ns } else { seq_ns };
                 let ticks = ticks.min(RUN_TICKS);
-                c.timed(mode, ticks, Duration::from_nanos(ns * ticks as u64));
+                c.timed(mode, ticks, Duration::from_nanos(ns * ticks as u64), None);
                 mode
             })
             .collect()
     }
 
     /// Not allowed: sequential throughout. Allowed: a pipelined stretch and a sequential
-    /// trial, then the faster, with one trial of the slower every `RUNS_PER_TRIAL`; the
-    /// pipelined loop must beat the sequential by the margin.
+    /// trial, then the faster, with a trial of the slower after `RUNS_PER_TRIAL`
+    /// stretches, the gap doubling while the trials confirm the choice; the pipelined loop
+    /// must beat the sequential by the margin.
     #[test]
     fn the_chooser_runs_the_faster_loop_and_times_the_other_now_and_then() {
         assert!(choices(false, 10, 1, 5).iter().all(|&m| m == Sequential));
-        let fast_pipe = choices(true, 36_000, 25_000, 20);
+        let n = 2 + 8 + 1 + 16 + 1 + 32 + 1 + 64 + 1 + 64 + 1;
+        let fast_pipe = choices(true, 36_000, 25_000, n);
         assert_eq!(&fast_pipe[..2], &[Pipelined, Sequential]);
-        let trials: Vec<usize> = (2..20).filter(|&i| fast_pipe[i] == Sequential).collect();
-        assert_eq!(trials, vec![2 + RUNS_PER_TRIAL, 3 + 2 * RUNS_PER_TRIAL]);
+        let trials: Vec<usize> = (2..n).filter(|&i| fast_pipe[i] == Sequential).collect();
+        let r = RUNS_PER_TRIAL;
+        let gaps = [r, 2 * r, 4 * r, MAX_RUNS_PER_TRIAL, MAX_RUNS_PER_TRIAL];
+        let expected: Vec<usize> = gaps
+            .iter()
+            .scan(1, |at, gap| {
+                *at += gap + 1;
+                Some(*at)
+            })
+            .collect();
+        assert_eq!(trials, expected);
         let loaded = choices(true, 36_000, 35_000, 20);
         let pipelined = loaded[2..].iter().filter(|&&m| m == Pipelined).count();
-        assert_eq!(pipelined, 2, "only the trials: {loaded:?}");
+        assert_eq!(pipelined, 1, "only the trials: {loaded:?}");
+    }
+
+    /// A thread that waits for a core runs sequentially, with no trials, until the wait
+    /// ends; then the timings choose again.
+    #[test]
+    fn a_contended_machine_runs_sequentially_until_the_wait_ends() {
+        let mut c = Chooser::new(true);
+        let mut modes = Vec::new();
+        for i in 0..40 {
+            let (mode, ticks) = c.next();
+            let ticks = ticks.min(RUN_TICKS);
+            let ns = if mode == Pipelined { 20_000 } else { 36_000 };
+            let wall = Duration::from_nanos(ns * ticks as u64);
+            // A third of the time waiting for a core in stretches 5..25.
+            let waited = if (5..25).contains(&i) {
+                wall / 3
+            } else {
+                wall / 100
+            };
+            c.timed(mode, ticks, wall, Some(waited));
+            modes.push(mode);
+        }
+        assert!(modes[6..=25].iter().all(|&m| m == Sequential), "{modes:?}");
+        assert_eq!(modes[26], Pipelined, "{modes:?}");
+    }
+
+    /// A change of choice sets the gap back: the load came or went.
+    #[test]
+    fn a_change_of_choice_sets_the_gap_back() {
+        let mut c = Chooser::new(true);
+        let mut modes = Vec::new();
+        for i in 0..60 {
+            let (mode, ticks) = c.next();
+            // The pipelined loop is fast for the first 30 stretches, then slow (load).
+            let ns = match (mode, i < 30) {
+                (Pipelined, true) => 20_000,
+                (Pipelined, false) => 80_000,
+                (Sequential, _) => 36_000,
+            };
+            let ticks = ticks.min(RUN_TICKS);
+            c.timed(mode, ticks, Duration::from_nanos(ns * ticks as u64), None);
+            modes.push(mode);
+        }
+        // Load arrives in a run stretch: the next stretch is sequential at once, and the
+        // pipelined loop is tried again after RUNS_PER_TRIAL stretches, then twice that.
+        assert_eq!(&modes[30..32], &[Pipelined, Sequential], "{modes:?}");
+        let trials: Vec<usize> = (31..60).filter(|&i| modes[i] == Pipelined).collect();
+        let first = 31 + RUNS_PER_TRIAL;
+        assert_eq!(
+            trials,
+            vec![first, first + 2 * RUNS_PER_TRIAL + 1],
+            "{modes:?}"
+        );
     }
 }

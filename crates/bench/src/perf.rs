@@ -101,11 +101,16 @@ pub struct Loaded {
     pub sequential_s: f64,
     /// The driver's own choice, the median run of [`LOADED_REPEATS`] by wall time.
     pub chosen: ChosenRun,
+    /// Sequential wall time / the driver's choice's, per pair of runs one after the
+    /// other: the median, the smallest and the largest.
+    pub ratio: (f64, f64, f64),
 }
 
-/// Runs of each mode under load, alternating; each mode's median is reported (the load's
-/// noise is large: two sequential runs differ by up to 8 % there).
-pub const LOADED_REPEATS: usize = 5;
+/// Pairs of runs under load, a sequential run and one in the driver's choice, the order
+/// alternating from pair to pair. The pairs' median ratio is reported: the load's noise
+/// is large (two sequential runs differ by up to 15 % there), and the two runs of a pair
+/// share most of it.
+pub const LOADED_REPEATS: usize = 9;
 
 /// What `cargo xtask bench` measured.
 #[derive(Debug, Clone)]
@@ -185,19 +190,37 @@ fn loaded_runs(ls: &LoadedScenario, dir: &std::path::Path) -> Result<Option<Load
     };
     let mut sequential = Vec::new();
     let mut chosen = Vec::new();
-    for _ in 0..LOADED_REPEATS {
-        let seq = harness_run(ls, Pipelining::Sequential, &mut (), &dir.join("loaded.csv"))?;
-        sequential.push(seq.summary.wall_time_s);
-        chosen.push(chosen_run(ls, dir, "loaded-chosen")?);
+    let mut ratios = Vec::new();
+    for pair in 0..LOADED_REPEATS {
+        let sequential_run = || {
+            harness_run(ls, Pipelining::Sequential, &mut (), &dir.join("loaded.csv"))
+                .map(|r| r.summary.wall_time_s)
+        };
+        let (seq, choice) = if pair % 2 == 0 {
+            (sequential_run()?, chosen_run(ls, dir, "loaded-chosen")?)
+        } else {
+            let choice = chosen_run(ls, dir, "loaded-chosen")?;
+            (sequential_run()?, choice)
+        };
+        ratios.push(seq / choice.wall_s);
+        sequential.push(seq);
+        chosen.push(choice);
     }
     sequential.sort_by(f64::total_cmp);
     chosen.sort_by(|a, b| a.wall_s.total_cmp(&b.wall_s));
+    ratios.sort_by(f64::total_cmp);
     let sequential_s = sequential[sequential.len() / 2];
     let chosen = chosen.get(chosen.len() / 2).copied();
+    let ratio = (
+        ratios[ratios.len() / 2],
+        ratios[0],
+        ratios[ratios.len() - 1],
+    );
     Ok(chosen.map(|chosen| Loaded {
         busy,
         sequential_s,
         chosen,
+        ratio,
     }))
 }
 
@@ -416,9 +439,11 @@ pub fn markdown(name: &str, m: &Measured) -> String {
         );
         let _ = writeln!(
             s,
-            "\n**Under load ({} busy processes, the median of {LOADED_REPEATS} alternating runs each): the driver's choice at {:.2} of sequential** (its time series {} the sequential run's).\n",
+            "\n**Under load ({} busy processes, {LOADED_REPEATS} pairs of runs one after the other): the driver's choice at {:.2} of sequential**, the pairs' median ({:.2} to {:.2}; its time series {} the sequential run's).\n",
             l.busy,
-            l.sequential_s / l.chosen.wall_s,
+            l.ratio.0,
+            l.ratio.1,
+            l.ratio.2,
             if l.chosen.same_records { "byte for byte" } else { "DIFFERS from" },
         );
     } else {

@@ -43,10 +43,10 @@ fn the_pipelined_driver_records_what_the_sequential_one_does() {
     let overrides = [set("wiping.executions", 2), set("wiping.periods", 3)];
     let (seq, seq_records) = run("wipe_incline_10deg_unknown", &overrides, false);
     let (pipe, pipe_records) = run("wipe_incline_10deg_unknown", &overrides, true);
-    // The first stretch of 1000 ticks is always pipelined; the driver may hand over to the
-    // sequential loop and back after it.
+    // The first stretch of 300 ticks is always pipelined, then a sequential one; the driver
+    // may hand over to the pipelined loop and back after them.
     assert!(
-        seq.pipelined_ticks == 0 && pipe.pipelined_ticks >= 1000,
+        seq.pipelined_ticks == 0 && pipe.pipelined_ticks >= 300,
         "one run of each: {} and {} ticks pipelined",
         seq.pipelined_ticks,
         pipe.pipelined_ticks
