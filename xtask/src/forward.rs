@@ -10,6 +10,29 @@
 //! xtask waits for it and exits with its code; a SIGKILL of the xtask ends the runner too
 //! (`BENCH_EXIT_WITH_PARENT`, see `bench`'s `exit_with_parent`). The runner prints its own errors, so its
 //! failure adds no line of the xtask's.
+//!
+//! The first build (no runner binary yet) says so and shows cargo's progress; later ones,
+//! a few seconds where nothing changed, stay quiet. The runner's `--help` names the xtask
+//! command it was started as (`BENCH_XTASK_COMMAND`).
+
+/// The xtask command a runner subcommand is started as, for its `--help`.
+fn xtask_name(subcommand: &str) -> &str {
+    match subcommand {
+        "run" => "run-scenario",
+        "perf" => "bench",
+        other => other,
+    }
+}
+
+/// Whether the runner binary has been built (in this workspace's target folder, or the one
+/// `CARGO_TARGET_DIR` names).
+fn runner_built() -> bool {
+    let target = std::env::var_os("CARGO_TARGET_DIR").map_or_else(
+        || crate::workspace::project_root().join("target"),
+        Into::into,
+    );
+    target.join("release").join("bench").is_file()
+}
 
 /// Runs `bench SUBCOMMAND ARGS...` through `cargo run --release`.
 pub fn run(subcommand: &str, args: &[String]) -> anyhow::Result<()> {
@@ -17,19 +40,19 @@ pub fn run(subcommand: &str, args: &[String]) -> anyhow::Result<()> {
     let mut cmd = crate::mujoco::cargo(&dir);
     // Stay in the caller's folder (cargo finds the workspace from there).
     cmd.current_dir(std::env::current_dir()?);
-    cmd.args([
-        "run",
-        "--quiet",
-        "--release",
-        "-p",
-        "bench",
-        "--bin",
-        "bench",
-        "--",
-    ]);
+    cmd.arg("run");
+    if runner_built() {
+        cmd.arg("--quiet");
+    } else {
+        eprintln!(
+            "Building the benchmark in release mode (the first time only: about 6 minutes on 2 cores) …"
+        );
+    }
+    cmd.args(["--release", "-p", "bench", "--bin", "bench", "--"]);
     cmd.arg(subcommand).args(args);
     // The runner asks the kernel to end it when this process dies, even by SIGKILL
     // (PR_SET_PDEATHSIG; `bench` reads the pid to know it started under the xtask).
     cmd.env("BENCH_EXIT_WITH_PARENT", std::process::id().to_string());
+    cmd.env("BENCH_XTASK_COMMAND", xtask_name(subcommand));
     crate::child::run_checked(&mut cmd, &format!("`bench {subcommand}`"), true)
 }

@@ -15,8 +15,9 @@ pub enum Error {
         source: std::io::Error,
     },
     /// The scenario does not parse, or holds a value out of range; the problem names the
-    /// field (and the line where the file was parsed directly).
-    #[error("{}: {problem}", file.display())]
+    /// field (and the line where the file was parsed directly). A problem an override
+    /// causes is blamed on the override first, the file named after it.
+    #[error("{}", scenario_text(file, problem))]
     Scenario {
         /// The scenario file.
         file: PathBuf,
@@ -24,11 +25,13 @@ pub enum Error {
         #[source]
         problem: Box<crate::invalid::Invalid>,
     },
-    /// A dotted field path (of an override) that does not lead to a field.
-    #[error("{}: {source}", file.display())]
+    /// An override's dotted path that does not lead to a field: blamed on `--set`.
+    #[error("--set {set}: {} (in the scenario {})", source.without_path(), file.display())]
     FieldPath {
         /// The scenario file.
         file: PathBuf,
+        /// The override as given (`wiping.kc=0.004`).
+        set: String,
         /// What is wrong with the path.
         #[source]
         source: crate::invalid::PathError,
@@ -98,6 +101,15 @@ pub enum Error {
         #[source]
         source: Box<dyn std::error::Error + Send + Sync>,
     },
+}
+
+fn scenario_text(file: &std::path::Path, problem: &crate::invalid::Invalid) -> String {
+    match problem {
+        crate::invalid::Invalid::Override { .. } => {
+            format!("{problem} (in the scenario {})", file.display())
+        }
+        _ => format!("{}: {problem}", file.display()),
+    }
 }
 
 impl Error {

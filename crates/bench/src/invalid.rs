@@ -37,8 +37,8 @@ pub enum Invalid {
         /// Why the limit.
         why: &'static str,
     },
-    /// An override the schema refuses.
-    #[error("field `{path}` (set to {value}): {source}")]
+    /// An override the schema refuses: blamed on `--set`, the field named once.
+    #[error("--set {path}={value}: {}", override_problem(path, source))]
     Override {
         /// The override's path.
         path: String,
@@ -71,8 +71,9 @@ pub enum PathError {
         /// The part that is not a table.
         part: String,
     },
-    /// A field the schema does not have.
-    #[error("unknown field `{path}`; the fields of {} are: {}", table_name(table), known.join(", "))]
+    /// A field the schema does not have: the nearest known name where one is near
+    /// (edit distance, [`did_you_mean`]), else the table's fields.
+    #[error("{}", unknown_text(path, table, known, &format!("unknown field `{path}`")))]
     Unknown {
         /// The path.
         path: String,
@@ -81,6 +82,63 @@ pub enum PathError {
         /// The fields that table has.
         known: Vec<String>,
     },
+}
+
+/// What is wrong with an override's value, without naming its field a second time.
+fn override_problem(path: &str, problem: &Invalid) -> String {
+    let field = match problem {
+        Invalid::Field(e) | Invalid::Preset(PresetTableError::Field(e)) => Some(e),
+        _ => None,
+    };
+    match field {
+        Some(e) if e.field == path => e.problem.to_string(),
+        _ => problem.to_string(),
+    }
+}
+
+/// The known name nearest to `name` where it is near enough to be the one meant: at most
+/// 2 edits, and fewer than half of the name's length (`kc` → `k_c`, `forse_target_n` →
+/// `force_target_n`; `x` suggests nothing).
+pub fn did_you_mean<'a>(name: &str, known: &'a [String]) -> Option<&'a str> {
+    known
+        .iter()
+        .map(|k| (strsim::damerau_levenshtein(name, k), k))
+        .filter(|&(d, k)| d <= 2 && 2 * d < name.chars().count().max(k.chars().count()))
+        .min_by_key(|&(d, _)| d)
+        .map(|(_, k)| k.as_str())
+}
+
+impl PathError {
+    /// The problem without the path, for a message that has named it (`--set PATH=…`).
+    pub fn without_path(&self) -> String {
+        match self {
+            PathError::Empty { .. } => "the path is empty or has an empty part".into(),
+            PathError::NotATable { part, .. } => format!("`{part}` is not a table"),
+            PathError::Unknown { path, table, known } => {
+                unknown_text(path, table, known, "no such field")
+            }
+        }
+    }
+}
+
+/// `head`, then the known name nearest to `path`'s last part or the table's fields.
+fn unknown_text(path: &str, table: &str, known: &[String], head: &str) -> String {
+    let leaf = path.rsplit('.').next().unwrap_or(path);
+    match did_you_mean(leaf, known) {
+        Some(near) => {
+            let full = if table.is_empty() {
+                near.to_string()
+            } else {
+                format!("{table}.{near}")
+            };
+            format!("{head}; did you mean `{full}`?")
+        }
+        None => format!(
+            "{head}; the fields of {} are: {}",
+            table_name(table),
+            known.join(", ")
+        ),
+    }
 }
 
 fn table_name(table: &str) -> String {

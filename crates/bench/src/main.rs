@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
 #[derive(Parser)]
@@ -207,8 +207,40 @@ enum Cmd {
     },
 }
 
+/// The command line, its help naming `cargo xtask COMMAND` where the xtask started this
+/// runner (it sets `BENCH_XTASK_COMMAND`), so that the usage shown is the one to type.
+fn parse_cli() -> Cli {
+    let mut command = Cli::command();
+    if let Ok(xtask) = std::env::var("BENCH_XTASK_COMMAND") {
+        command = command.bin_name("cargo xtask");
+        let own = xtask_subcommand(&xtask).to_string();
+        if own != xtask {
+            // The xtask's name differs from the runner's (`run-scenario` for `run`).
+            command = command.mut_subcommand(&own, |c| {
+                let usage = c.clone().render_usage().to_string();
+                let rest = usage
+                    .trim_start_matches("Usage: ")
+                    .trim_start_matches(own.as_str())
+                    .to_string();
+                c.override_usage(format!("cargo xtask {xtask}{rest}"))
+            });
+        }
+    }
+    let matches = command.get_matches();
+    Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit())
+}
+
+/// The runner's subcommand for an xtask command.
+fn xtask_subcommand(xtask: &str) -> &str {
+    match xtask {
+        "run-scenario" => "run",
+        "bench" => "perf",
+        other => other,
+    }
+}
+
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = parse_cli();
     exit_with_parent();
     if let Err(e) = bench::output::folder::install_signal_cleanup() {
         eprintln!("warning: an interrupted run will not remove its unfinished folder: {e}");

@@ -239,19 +239,18 @@ pub fn load_with_overrides(file: &Path, overrides: &[Override]) -> Result<Loaded
         // Straight from the text, so errors carry the line and column.
         return resolved(file, parse(&text).map_err(here)?);
     }
-    for (path, _) in overrides {
-        overrides::check_path(path).map_err(|source| Error::FieldPath {
-            file: file.to_path_buf(),
-            source,
-        })?;
+    let blamed = |path: &str, v: &toml::Value, source| Error::FieldPath {
+        file: file.to_path_buf(),
+        set: format!("{path}={v}"),
+        source,
+    };
+    for (path, v) in overrides {
+        overrides::check_path(path).map_err(|source| blamed(path, v, source))?;
     }
     let with = |overrides: &[Override]| -> Result<toml::Table, Error> {
         let mut value = base.clone();
         for (path, v) in overrides {
-            set_path(&mut value, path, v.clone()).map_err(|source| Error::FieldPath {
-                file: file.to_path_buf(),
-                source,
-            })?;
+            set_path(&mut value, path, v.clone()).map_err(|source| blamed(path, v, source))?;
         }
         Ok(value)
     };
@@ -529,6 +528,75 @@ mod tests {
         assert!(!err.is_field_path(), "{err}");
         assert!(err.to_string().contains("press.force_target_n"), "{err}");
         let _ = std::fs::remove_dir_all(dir);
+    }
+
+    /// A value from `--set` is blamed on the override, with the field named once, the
+    /// interval in the one notation and the file after it; a typo gets the nearest name.
+    #[test]
+    fn a_bad_override_is_blamed_on_the_override_once() {
+        let file = project_root().join("scenarios").join("wipe_flat.toml");
+        let ov = |p: &str, v: toml::Value| vec![(p.to_string(), v)];
+        let err = |p: &str, v: toml::Value| {
+            load_with_overrides(&file, &ov(p, v))
+                .map(|_| ())
+                .unwrap_err()
+                .to_string()
+        };
+        let far = err("wiping.force_target_n", toml::Value::Integer(80));
+        assert!(
+            far.starts_with("--set wiping.force_target_n=80: must be within (0, 50] N (got 80)"),
+            "{far}"
+        );
+        assert!(
+            far.ends_with(&format!("(in the scenario {})", file.display())),
+            "{far}"
+        );
+        let noise = err("sensing.wrist.noise_force_n", toml::Value::Float(-0.1));
+        assert!(
+            noise.starts_with("--set sensing.wrist.noise_force_n=-0.1: must be within [0, inf) N"),
+            "{noise}"
+        );
+        for text in [&far, &noise] {
+            let field = text.split('=').next().unwrap().trim_start_matches("--set ");
+            assert_eq!(text.matches(field).count(), 1, "named once: {text}");
+        }
+        let typo = err("wiping.kc", toml::Value::Float(0.004));
+        assert!(
+            typo.starts_with("--set wiping.kc=0.004: no such field; did you mean `wiping.k_c`?"),
+            "{typo}"
+        );
+        let far_off = err("wiping.zzz", toml::Value::Integer(1));
+        assert!(
+            far_off.contains("the fields of `[wiping]` are: method,"),
+            "{far_off}"
+        );
+        // A value in the file itself is blamed on the file.
+        let in_file = parse("[wiping]\nforce_target_n = 80.0\n")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            in_file,
+            "field `wiping.force_target_n` must be within (0, 50] N (got 80): the arm presses at \
+             most about 50 N through its joint torque limits"
+        );
+    }
+
+    #[test]
+    fn did_you_mean_suggests_only_near_names() {
+        let known: Vec<String> = ["k_c", "k_f", "force_target_n", "periods"]
+            .map(String::from)
+            .to_vec();
+        assert_eq!(crate::invalid::did_you_mean("kc", &known), Some("k_c"));
+        assert_eq!(
+            crate::invalid::did_you_mean("forse_target_n", &known),
+            Some("force_target_n")
+        );
+        assert_eq!(
+            crate::invalid::did_you_mean("period", &known),
+            Some("periods")
+        );
+        assert_eq!(crate::invalid::did_you_mean("x", &known), None);
+        assert_eq!(crate::invalid::did_you_mean("amplitude", &known), None);
     }
 
     #[test]
