@@ -6,9 +6,9 @@
 //!   record with the ground truth, stop checks, advance.
 //! - [`runner`]: one scenario end to end (simulation, controller, driver, metrics).
 //! - [`record`]: the per-tick record; [`metrics`]: the summary, from MuJoCo's ground-truth
-//!   contact force; [`plot`]: `plot.svg`.
-//! - [`output`]: atomic results folders (`timeseries.csv`, `summary.csv`, and for
-//!   wiping `periods.csv`, `executions.csv`, `plot.svg`, `coupling_model.json`, `demonstration.csv`).
+//!   contact force; [`plot`]: `plot.svg` (every run); [`figure`]: what every figure shares.
+//! - [`output`]: atomic results folders (`timeseries.csv`, `summary.csv`, `plot.svg`, and for
+//!   wiping `periods.csv`, `executions.csv`, `coupling_model.json`, `demonstration.csv`).
 //! - [`sweep`]: sweeps, shards, merge, the regression gate, gain comparison.
 //! - [`report`], [`report_text`]: every method on every case, the transfer cases, and the
 //!   paper's claims (`report.md`).
@@ -18,6 +18,7 @@
 pub mod convergence;
 pub mod episode;
 pub mod error;
+pub mod figure;
 pub mod frames;
 pub mod invalid;
 pub mod metrics;
@@ -69,6 +70,7 @@ pub fn run_loaded_and_write(
         writers: output::Writers::Anyone,
         timeseries: true,
         pipelining: episode::Pipelining::Sequential,
+        record_run: false,
     };
     run_loaded_and_write_to(ls, &dest, progress)
 }
@@ -88,6 +90,47 @@ pub struct Destination<'a> {
     /// The driver's mode: [`episode::Pipelining::for_one_run`] for a run alone on the
     /// machine, sequential for a sweep's cells.
     pub pipelining: episode::Pipelining,
+    /// A run on its own (`bench run`): it writes `config.toml`, records the build,
+    /// MuJoCo's version and the seeds in `run.json`, names its overrides in the `scenario`
+    /// column, and keeps the folder it replaces as `NAME.prev` ([`output::previous_of`]).
+    /// A sweep's cells record their inputs in their own way (`inputs.toml`).
+    pub record_run: bool,
+}
+
+/// What a run on its own records in `run.json` beside the marker's fields: the build (a
+/// hash of the executable, and the source tree's git commit and whether it had changes),
+/// MuJoCo's version and the seeds.
+pub fn run_record(ls: &scenario::LoadedScenario) -> serde_json::Map<String, serde_json::Value> {
+    let git = |args: &[&str]| {
+        std::process::Command::new("git")
+            .arg("-C")
+            .arg(scenario::project_root())
+            .args(args)
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    let commit = git(&["rev-parse", "HEAD"]);
+    let dirty = commit
+        .as_ref()
+        .and_then(|_| git(&["status", "--porcelain", "--untracked-files=no"]))
+        .map(|s| !s.is_empty());
+    let sc = &ls.scenario;
+    let value = serde_json::json!({
+        "scenario": ls.file.file_name().map(|n| n.to_string_lossy().into_owned()),
+        "overrides": ls.overrides.iter().map(|(p, v)| format!("{p}={v}")).collect::<Vec<_>>(),
+        "build": sweep::build_fingerprint(),
+        "git_commit": commit,
+        "git_dirty": dirty,
+        "mujoco_version": control_loop::mujoco_version(),
+        "sensor_seed": sc.sensing.seed,
+        "world_seed": sc.randomize.is_active().then(|| sc.randomize.seed.unwrap_or(sc.sensing.seed)),
+    });
+    match value {
+        serde_json::Value::Object(map) => map,
+        _ => serde_json::Map::new(),
+    }
 }
 
 /// As [`run_loaded_and_write`], into `dest`. The destination is checked and locked before
@@ -114,13 +157,18 @@ pub fn run_loaded_and_write_to(
         .transpose()?;
     let mut plotted = plot::PlotTicks::default();
     let mut frames = frames::FrameCapture::create(staging.dir())?;
-    let result = runner::run_probed(
+    let mut result = runner::run_probed(
         ls,
         dest.pipelining,
         progress,
         &mut frames,
         &mut (&mut timeseries, &mut plotted),
     )?;
+    if dest.record_run {
+        result.summary.scenario = ls.label();
+        let f = staging.file("config.toml");
+        std::fs::write(&f, ls.config_toml()).map_err(|e| Error::output(&f, e))?;
+    }
     if let Some(t) = timeseries {
         t.finish()?;
     }
@@ -129,15 +177,18 @@ pub fn run_loaded_and_write_to(
         &staging.file("summary.csv"),
         std::slice::from_ref(&result.summary),
     )?;
-    if !result.periods.is_empty() {
+    let ticks = plotted.into_ticks();
+    let figure = plot::Run {
+        title: &ls.name,
+        ticks: &ticks,
+        surface_moves: ls.scenario.surface.plan().motion.moves(),
+    };
+    if result.periods.is_empty() {
+        plot::draw_press(&staging.file("plot.svg"), &figure)?;
+    } else {
         output::write_csv(&staging.file("periods.csv"), &result.periods)?;
         output::write_csv(&staging.file("executions.csv"), &result.executions)?;
-        plot::draw(
-            &staging.file("plot.svg"),
-            &ls.name,
-            &plotted.into_ticks(),
-            &result.periods,
-        )?;
+        plot::draw_wiping(&staging.file("plot.svg"), &figure, &result.periods)?;
     }
     if !result.demonstration.is_empty() {
         output::write_csv(&staging.file("demonstration.csv"), &result.demonstration)?;
@@ -146,6 +197,17 @@ pub fn run_loaded_and_write_to(
         let f = staging.file("coupling_model.json");
         std::fs::write(&f, model).map_err(|e| Error::output(&f, e))?;
     }
-    let dir = staging.commit("run")?;
+    let (dir, kept) = if dest.record_run {
+        staging.commit_with("run", run_record(ls), true)?
+    } else {
+        (staging.commit("run")?, None)
+    };
+    if let Some(prev) = kept {
+        eprintln!(
+            "{} held an earlier run: kept as {}",
+            dir.display(),
+            prev.display()
+        );
+    }
     Ok((dir, result.summary))
 }

@@ -656,6 +656,7 @@ fn run_cmd(
         timeseries: true,
         // One run: the controller may tick on a second core beside the physics.
         pipelining: bench::episode::Pipelining::for_one_run(&ls.scenario.sensing),
+        record_run: true,
     };
     match bench::run_loaded_and_write_to(&ls, &dest, Some(&pb)) {
         Ok((dir, s)) => {

@@ -12,6 +12,7 @@ use serde::Serialize;
 use crate::record::TickRecord;
 
 mod accumulator;
+pub mod coverage;
 
 pub use accumulator::{Accumulator, RunMetrics};
 
@@ -77,6 +78,12 @@ pub struct Summary {
     /// surface, which a controller that does not follow a moving surface gets wrong even
     /// when it tracks its own belief (mm).
     pub surface_path_rmse_mm: f64,
+    /// Coverage of the last execution: the share of the path's swept area wiped at half
+    /// the target force or more over its counted periods ([`coverage`]; NaN for press).
+    pub coverage: f64,
+    /// Ticks of the run, every execution's touch-down included, whose contact force
+    /// exceeded the target by more than [`FORCE_EXCESS_SHARE`] (50 %).
+    pub force_limit_ticks: usize,
     /// Smallest manipulability of the arm (`sqrt(det(J J^T))`, see
     /// [`crate::record::manipulability`]) over every tick of the run: how close the path
     /// came to a singularity.
@@ -243,7 +250,15 @@ pub struct RunInfo<'a> {
     pub wall_time_s: f64,
     /// Why the run stopped early, if it did.
     pub stopped: Option<crate::episode::StopReason>,
+    /// The pad's contact radius (m, [`control_loop::Simulation::pad_radius`]): the
+    /// coverage's disc; 0 gives no coverage (NaN).
+    pub pad_radius_m: f64,
 }
+
+/// A tick counts in `force_limit_ticks` where MuJoCo's contact force exceeds the target
+/// by more than this share of it (50 %: 7.5 N at a 5 N target), the overshoot that marks
+/// or damages a surface.
+pub const FORCE_EXCESS_SHARE: f64 = 0.5;
 
 /// The settle time's hold: the error must stay under 10 % of the target this long (s), a
 /// quarter of the default 2 s period.
@@ -268,6 +283,12 @@ pub struct ExecutionRow {
     pub first_period_rmse: f64,
     /// Force RMSE over all counted periods (N).
     pub periods_rmse: f64,
+    /// Share of the path's swept area wiped at half the target force or more, over the
+    /// counted periods ([`coverage`]); NaN without counted periods.
+    pub coverage: f64,
+    /// Ticks of the execution (every one, the touch-down included) whose contact force
+    /// exceeded the target by more than [`FORCE_EXCESS_SHARE`].
+    pub force_limit_ticks: usize,
 }
 
 /// The wiping-only columns of a [`Summary`], and the tilt error over the last
@@ -327,7 +348,7 @@ impl WipingFigures {
 /// The metrics of `records`, all at once (see [`Accumulator`] for a run's ticks as they
 /// come).
 pub fn compute(records: &[TickRecord], info: RunInfo<'_>) -> RunMetrics {
-    let mut acc = Accumulator::new(info.settle_time_s);
+    let mut acc = Accumulator::new(info.settle_time_s, info.pad_radius_m);
     for r in records {
         acc.push(r);
     }
@@ -404,6 +425,8 @@ mod tests {
                         surface_height: 0.0,
                         torque_clipped: 0,
                         manipulability: 0.05,
+                        surface_tilt_deg: 0.0,
+                        surface_shift_mm: 0.0,
                     });
                     t += 0.1;
                 }
@@ -420,6 +443,7 @@ mod tests {
             sim_time_s: 0.0,
             wall_time_s: 0.0,
             stopped: None,
+            pad_radius_m: 0.03,
         }
     }
 

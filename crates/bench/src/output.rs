@@ -163,7 +163,20 @@ impl Staging {
     /// Marks the staging folder as this project's ([`folder::MARKER`]), then moves it into
     /// place, replacing an older `dest`.
     pub fn commit(self, kind: &str) -> Result<PathBuf> {
-        folder::write_marker(&self.staging, kind)?;
+        self.commit_with(kind, serde_json::Map::new(), false)
+            .map(|(dest, _)| dest)
+    }
+
+    /// As [`Staging::commit`], the marker holding `extra` too; with `keep_previous`, the
+    /// replaced folder is kept as `NAME.prev` beside it (one generation: an older
+    /// `NAME.prev` this project wrote is removed), and its path returned.
+    pub fn commit_with(
+        self,
+        kind: &str,
+        extra: serde_json::Map<String, serde_json::Value>,
+        keep_previous: bool,
+    ) -> Result<(PathBuf, Option<PathBuf>)> {
+        folder::write_marker_with(&self.staging, kind, extra)?;
         let old = self.staging.with_file_name(format!(
             "{}.old",
             self.staging
@@ -187,6 +200,11 @@ impl Staging {
             return Err(Error::output(&self.dest, e));
         }
         folder::unregister_staging(&self.staging);
+        let kept = if keep_previous && old.exists() {
+            keep_as_previous(&old, &self.dest)
+        } else {
+            None
+        };
         if old.exists() {
             if let Err(e) = fs::remove_dir_all(&old) {
                 eprintln!(
@@ -197,7 +215,45 @@ impl Staging {
                 );
             }
         }
-        Ok(self.dest.clone())
+        Ok((self.dest.clone(), kept))
+    }
+}
+
+/// `dest`'s previous generation: `NAME.prev` beside it.
+pub fn previous_of(dest: &Path) -> PathBuf {
+    let name = dest
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    dest.with_file_name(format!("{name}.prev"))
+}
+
+/// Moves the replaced results `old` to `NAME.prev`; `None` (with a warning) where a
+/// `NAME.prev` this project did not write is in the way or the move fails.
+fn keep_as_previous(old: &Path, dest: &Path) -> Option<PathBuf> {
+    let prev = previous_of(dest);
+    if prev.exists() {
+        if !(folder::is_marked(&prev) || folder::is_legacy_results(&prev)) {
+            eprintln!(
+                "warning: {} is not this benchmark's, so the replaced results were not kept",
+                prev.display()
+            );
+            return None;
+        }
+        if let Err(e) = fs::remove_dir_all(&prev) {
+            eprintln!("warning: {} could not be replaced: {e}", prev.display());
+            return None;
+        }
+    }
+    match fs::rename(old, &prev) {
+        Ok(()) => Some(prev),
+        Err(e) => {
+            eprintln!(
+                "warning: the replaced results could not be kept as {}: {e}",
+                prev.display()
+            );
+            None
+        }
     }
 }
 

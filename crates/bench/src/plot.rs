@@ -1,16 +1,22 @@
-//! `plot.svg`: force against target and the coupling term over time with the period
-//! boundaries (like the paper's Fig. 4 and 5), and the RMSE of every period.
+//! `plot.svg`. A wiping run's: force against target and the coupling term over time with
+//! the period and execution boundaries (like the paper's Fig. 4 and 5), the RMSE of every
+//! period, the learned coupling against the surface height, and, where the surface moves,
+//! its tilt and shift over time. A press run's: the force against the target over time
+//! (and the surface's motion where it moves). Each panel's legend stands in a column
+//! beside it ([`crate::figure`]); executions are numbered from 1.
 
 use std::path::Path;
 
-use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use crate::figure::{self, Area, Dashes};
 use crate::metrics::PeriodRow;
 use crate::record::TickRecord;
 
-/// The plot draws at most this many ticks (3 MB of them, 184 bytes each): about 16 s at 1 kHz tick by
-/// tick, more than the figure's 1200 pixels can show; a longer run is thinned.
+mod panels;
+
+/// The plot draws at most this many ticks (3.3 MB of them, 200 bytes each): about 16 s at
+/// 1 kHz tick by tick, more than the figure's 1200 pixels can show; a longer run is thinned.
 pub const MAX_PLOTTED_TICKS: usize = 16_384;
 
 /// The ticks the plot draws, in memory bounded by [`MAX_PLOTTED_TICKS`] however long the
@@ -101,8 +107,19 @@ impl crate::record::RecordSink for PlotTicks {
     }
 }
 
-/// A panel of the figure.
-type Panel<'a> = DrawingArea<SVGBackend<'a>, Shift>;
+/// A run as its figure shows it.
+#[derive(Debug, Clone, Copy)]
+pub struct Run<'a> {
+    /// The figure's title (the scenario's name).
+    pub title: &'a str,
+    /// The ticks drawn ([`PlotTicks::into_ticks`]).
+    pub ticks: &'a [TickRecord],
+    /// Whether the surface moves (`SurfaceMotion::moves`): a panel draws its tilt and shift.
+    pub surface_moves: bool,
+}
+
+/// Width of the figure (px), its legend column included.
+const WIDTH: u32 = 1200;
 
 /// One time axis across executions, with the period and execution boundaries on it.
 struct Timeline {
@@ -110,8 +127,8 @@ struct Timeline {
     time: Vec<f64>,
     /// Where the period changes within an execution (s).
     boundaries: Vec<f64>,
-    /// Start of every execution (s).
-    exec_starts: Vec<f64>,
+    /// Start of every execution (s), and its number from 0.
+    exec_starts: Vec<(f64, u32)>,
 }
 
 /// The ranges the panels share.
@@ -128,30 +145,103 @@ struct Ranges {
     c_hi: f64,
 }
 
-/// Draws the run into an SVG file.
-pub fn draw(
-    path: &Path,
-    title: &str,
-    records: &[TickRecord],
-    periods: &[PeriodRow],
-) -> crate::error::Result<()> {
-    let err = |e: String| crate::error::Error::output(path, e);
+/// What every panel of one figure reads.
+struct Data<'a> {
+    /// The ticks.
+    records: &'a [TickRecord],
+    /// Their times on one axis.
+    tl: Timeline,
+    /// The shared ranges.
+    ranges: Ranges,
+    /// Whether executions are laid end to end (wiping) or there is one (press).
+    wiping: bool,
+}
+
+impl Data<'_> {
+    /// The time axis' title.
+    fn time_desc(&self) -> &'static str {
+        if self.wiping {
+            "time across executions (s)"
+        } else {
+            "time (s)"
+        }
+    }
+}
+
+/// A panel: its plotting area and its legend column.
+type Panel<'a> = (Area<'a>, Area<'a>);
+
+/// Draws a wiping run into an SVG file: force, coupling, RMSE per period, coupling against
+/// height and, where the surface moves, its motion.
+pub fn draw_wiping(path: &Path, run: &Run<'_>, periods: &[PeriodRow]) -> crate::error::Result<()> {
+    let d = data(run.ticks, true);
+    let n = if run.surface_moves { 5 } else { 4 };
+    figure_file(path, run.title, n, 300, |panels, dashes| {
+        panels::force(&panels[0], &d, dashes)?;
+        panels::coupling(&panels[1], &d)?;
+        panels::period_rmse(&panels[2], periods, d.ranges.target, dashes)?;
+        panels::coupling_vs_height(&panels[3], &d)?;
+        if run.surface_moves {
+            panels::motion(&panels[4], &d)?;
+        }
+        Ok(())
+    })
+}
+
+/// Draws a press run (or a wiping run stopped before its first period) into an SVG file:
+/// the force against the target over time and, where the surface moves, its motion.
+pub fn draw_press(path: &Path, run: &Run<'_>) -> crate::error::Result<()> {
+    let d = data(run.ticks, false);
+    let n = if run.surface_moves { 2 } else { 1 };
+    figure_file(path, run.title, n, 420, |panels, dashes| {
+        panels::force(&panels[0], &d, dashes)?;
+        if run.surface_moves {
+            panels::motion(&panels[1], &d)?;
+        }
+        Ok(())
+    })
+}
+
+/// The timeline and ranges of `records`.
+fn data(records: &[TickRecord], wiping: bool) -> Data<'_> {
     let tl = timeline(records);
     let ranges = axis_ranges(records, &tl.time);
+    Data {
+        records,
+        tl,
+        ranges,
+        wiping,
+    }
+}
 
-    let root = SVGBackend::new(path, (1200, 1280)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-    let root = root
-        .titled(title, ("sans-serif", 22))
-        .map_err(|e| err(e.to_string()))?;
-    let panels = root.split_evenly((4, 1));
-
-    draw_force(&panels[0], path, records, &tl, &ranges)?;
-    draw_coupling(&panels[1], path, records, &tl, &ranges)?;
-    draw_period_rmse(&panels[2], path, periods, ranges.target)?;
-    draw_coupling_vs_height(&panels[3], path, records, &ranges)?;
-    root.present().map_err(|e| err(e.to_string()))?;
-    Ok(())
+/// A figure of `n` panels of `panel_h` px under `title`, drawn by `draw` and written to
+/// `path` with its dashed lines.
+fn figure_file(
+    path: &Path,
+    title: &str,
+    n: usize,
+    panel_h: u32,
+    draw: impl FnOnce(&[Panel<'_>], &mut Dashes) -> Result<(), String>,
+) -> crate::error::Result<()> {
+    let err = |e: String| crate::error::Error::output(path, e);
+    let mut svg = String::new();
+    let mut dashes = Dashes::default();
+    {
+        let size = (WIDTH, panel_h * n as u32 + 40);
+        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        let root = root
+            .titled(title, ("sans-serif", 22))
+            .map_err(|e| err(e.to_string()))?;
+        let panels: Vec<Panel<'_>> = root
+            .split_evenly((n, 1))
+            .into_iter()
+            .map(|p| p.split_horizontally(WIDTH - figure::LEGEND_WIDTH))
+            .collect();
+        draw(&panels, &mut dashes).map_err(err)?;
+        root.present().map_err(|e| err(e.to_string()))?;
+    }
+    figure::write_svg(path, &dashes.finish(svg)).map_err(|e| crate::error::Error::output(path, e))
 }
 
 /// Lays the executions end to end on one time axis.
@@ -166,7 +256,7 @@ fn timeline(records: &[TickRecord]) -> Timeline {
             if last_exec != u32::MAX {
                 offset += last_t;
             }
-            exec_starts.push(offset);
+            exec_starts.push((offset, r.execution));
             last_exec = r.execution;
             last_period = 0;
         }
@@ -193,7 +283,8 @@ fn axis_ranges(records: &[TickRecord], time: &[f64]) -> Ranges {
         .map(|r| r.force_contact.max(r.force_sensor))
         .filter(|v| v.is_finite())
         .fold(target * 1.5, f64::max)
-        .min(target * 4.0);
+        .min(target * 4.0)
+        .max(1e-3);
     let (c_lo, c_hi) = records
         .iter()
         .flat_map(|r| [r.coupling, r.coupling_predicted])
@@ -206,265 +297,6 @@ fn axis_ranges(records: &[TickRecord], time: &[f64]) -> Ranges {
         c_lo,
         c_hi,
     }
-}
-
-/// Panel 1: the contact and wrist-sensor normal force against the target.
-fn draw_force(
-    area: &Panel<'_>,
-    path: &Path,
-    records: &[TickRecord],
-    tl: &Timeline,
-    ranges: &Ranges,
-) -> crate::error::Result<()> {
-    let err = |e: String| crate::error::Error::output(path, e);
-    let Ranges {
-        t_end,
-        target,
-        f_max,
-        ..
-    } = *ranges;
-    let (time, boundaries, exec_starts) = (&tl.time, &tl.boundaries, &tl.exec_starts);
-    let boundary_style = BLACK.mix(0.25);
-    let mut chart = ChartBuilder::on(area)
-        .margin(8)
-        .x_label_area_size(30)
-        .y_label_area_size(50)
-        .caption(
-            "normal force (MuJoCo contact, wrist sensor) and target",
-            ("sans-serif", 16),
-        )
-        .build_cartesian_2d(0.0..t_end, 0.0..f_max)
-        .map_err(|e| err(e.to_string()))?;
-    chart
-        .configure_mesh()
-        .x_desc("time across executions (s)")
-        .y_desc("force (N)")
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
-    for &b in boundaries {
-        chart
-            .draw_series(LineSeries::new([(b, 0.0), (b, f_max)], boundary_style))
-            .map_err(|e| err(e.to_string()))?;
-    }
-    for &s in exec_starts.iter().skip(1) {
-        chart
-            .draw_series(LineSeries::new(
-                [(s, 0.0), (s, f_max)],
-                BLACK.stroke_width(2),
-            ))
-            .map_err(|e| err(e.to_string()))?;
-    }
-    chart
-        .draw_series(LineSeries::new(
-            time.iter()
-                .zip(records)
-                .map(|(&t, r)| (t, r.force_sensor.clamp(0.0, f_max))),
-            GREEN.mix(0.6),
-        ))
-        .map_err(|e| err(e.to_string()))?
-        .label("wrist sensor")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], GREEN));
-    chart
-        .draw_series(LineSeries::new(
-            time.iter()
-                .zip(records)
-                .map(|(&t, r)| (t, r.force_contact.clamp(0.0, f_max))),
-            BLUE,
-        ))
-        .map_err(|e| err(e.to_string()))?
-        .label("contact (MuJoCo)")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLUE));
-    chart
-        .draw_series(LineSeries::new(
-            [(0.0, target), (t_end, target)],
-            RED.stroke_width(2),
-        ))
-        .map_err(|e| err(e.to_string()))?
-        .label("target")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], RED));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
-    Ok(())
-}
-
-/// Panel 2: the coupling term and its learned part, one line per execution.
-fn draw_coupling(
-    area: &Panel<'_>,
-    path: &Path,
-    records: &[TickRecord],
-    tl: &Timeline,
-    ranges: &Ranges,
-) -> crate::error::Result<()> {
-    let err = |e: String| crate::error::Error::output(path, e);
-    let Ranges {
-        t_end, c_lo, c_hi, ..
-    } = *ranges;
-    let (time, boundaries) = (&tl.time, &tl.boundaries);
-    let boundary_style = BLACK.mix(0.25);
-    let pad = 0.05 * (c_hi - c_lo);
-    let mut chart = ChartBuilder::on(area)
-        .margin(8)
-        .x_label_area_size(30)
-        .y_label_area_size(50)
-        .caption(
-            "coupling term C (eq. 4-6): total and learned (LWPR) part",
-            ("sans-serif", 16),
-        )
-        .build_cartesian_2d(0.0..t_end, (c_lo - pad)..(c_hi + pad))
-        .map_err(|e| err(e.to_string()))?;
-    chart
-        .configure_mesh()
-        .x_desc("time across executions (s)")
-        .y_desc("C (K·m)")
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
-    for &b in boundaries {
-        chart
-            .draw_series(LineSeries::new([(b, c_lo), (b, c_hi)], boundary_style))
-            .map_err(|e| err(e.to_string()))?;
-    }
-    // One line per execution and quantity, so the gaps between executions stay gaps.
-    let mut first = true;
-    for exec in crate::metrics::split_executions(records) {
-        let start = exec.as_ptr() as usize - records.as_ptr() as usize;
-        let start = start / std::mem::size_of::<TickRecord>();
-        let t = &time[start..start + exec.len()];
-        for (learned, colour) in [(false, BLUE), (true, MAGENTA)] {
-            let pts = t.iter().zip(exec).filter_map(|(&t, r)| {
-                let v = if learned {
-                    r.coupling_predicted
-                } else {
-                    r.coupling
-                };
-                v.is_finite().then_some((t, v))
-            });
-            let series = chart
-                .draw_series(LineSeries::new(pts, colour))
-                .map_err(|e| err(e.to_string()))?;
-            if first {
-                series
-                    .label(if learned { "learned C(u)" } else { "C" })
-                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour));
-            }
-        }
-        first = false;
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
-    Ok(())
-}
-
-/// Panel 3: the force RMSE of every period, with a line at 10 % of the target.
-fn draw_period_rmse(
-    area: &Panel<'_>,
-    path: &Path,
-    periods: &[PeriodRow],
-    target: f64,
-) -> crate::error::Result<()> {
-    let err = |e: String| crate::error::Error::output(path, e);
-    let n = periods.len().max(1) as f64;
-    let r_max = periods
-        .iter()
-        .map(|p| p.force_rmse)
-        .filter(|v| v.is_finite())
-        .fold(0.2 * target, f64::max)
-        .min(2.0 * target);
-    let mut chart = ChartBuilder::on(area)
-        .margin(8)
-        .x_label_area_size(30)
-        .y_label_area_size(50)
-        .caption(
-            "force RMSE per period (contact force); dashed: 10 % of the target",
-            ("sans-serif", 16),
-        )
-        .build_cartesian_2d(0.5..n + 0.5, 0.0..r_max * 1.05)
-        .map_err(|e| err(e.to_string()))?;
-    chart
-        .configure_mesh()
-        .x_desc("period (across executions)")
-        .y_desc("RMSE (N)")
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
-    chart
-        .draw_series(LineSeries::new(
-            [(0.5, 0.1 * target), (n + 0.5, 0.1 * target)],
-            RED.mix(0.6),
-        ))
-        .map_err(|e| err(e.to_string()))?;
-    let pts: Vec<(f64, f64)> = periods
-        .iter()
-        .enumerate()
-        .map(|(i, p)| ((i + 1) as f64, p.force_rmse.min(r_max)))
-        .collect();
-    chart
-        .draw_series(LineSeries::new(pts.clone(), BLUE))
-        .map_err(|e| err(e.to_string()))?;
-    chart
-        .draw_series(pts.iter().map(|&p| Circle::new(p, 3, BLUE.filled())))
-        .map_err(|e| err(e.to_string()))?;
-    Ok(())
-}
-
-/// Panel 4: the learned coupling against the surface height at the contact point.
-fn draw_coupling_vs_height(
-    area: &Panel<'_>,
-    path: &Path,
-    records: &[TickRecord],
-    ranges: &Ranges,
-) -> crate::error::Result<()> {
-    let err = |e: String| crate::error::Error::output(path, e);
-    let Ranges { c_lo, c_hi, .. } = *ranges;
-    // The learned coupling against the true height of the contact point over the
-    // leader frame's plane, last execution: a surface that rises needs less pressing.
-    let last = crate::metrics::split_executions(records)
-        .last()
-        .copied()
-        .unwrap_or(&[]);
-    let pts: Vec<(f64, f64)> = last
-        .iter()
-        .step_by(5)
-        .filter(|r| {
-            r.period > 0 && r.surface_height.is_finite() && r.coupling_predicted.is_finite()
-        })
-        .map(|r| (r.surface_height * 1e3, r.coupling_predicted))
-        .collect();
-    let (h_lo, h_hi) = pts
-        .iter()
-        .fold((-1.0f64, 1.0f64), |(lo, hi), p| (lo.min(p.0), hi.max(p.0)));
-    let (y_lo, y_hi) = pts
-        .iter()
-        .fold((c_lo, c_hi), |(lo, hi), p| (lo.min(p.1), hi.max(p.1)));
-    let mut chart = ChartBuilder::on(area)
-        .margin(8)
-        .x_label_area_size(30)
-        .y_label_area_size(50)
-        .caption(
-            "learned C(u) against the surface height at the contact point (last execution)",
-            ("sans-serif", 16),
-        )
-        .build_cartesian_2d(h_lo..h_hi, y_lo..y_hi)
-        .map_err(|e| err(e.to_string()))?;
-    chart
-        .configure_mesh()
-        .x_desc("height of the true surface over the leader frame's plane (mm)")
-        .y_desc("learned C (K·m)")
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
-    chart
-        .draw_series(
-            pts.iter()
-                .map(|&p| Circle::new(p, 2, MAGENTA.mix(0.5).filled())),
-        )
-        .map_err(|e| err(e.to_string()))?;
-    Ok(())
 }
 
 #[cfg(test)]

@@ -75,6 +75,11 @@ pub struct TickRecord {
     /// Yoshikawa's manipulability of the arm at the tool-centre point,
     /// `sqrt(det(J J^T))` of the 6 x 7 Jacobian (m^3 rad^3 scale; 0 at a singularity).
     pub manipulability: f64,
+    /// The surface rig's true tilt about the world y axis (deg): where the rig's servo has
+    /// brought it, constant on a still surface.
+    pub surface_tilt_deg: f64,
+    /// The surface rig's true shift along the surface normal (mm, outward positive).
+    pub surface_shift_mm: f64,
 }
 
 /// Where the episode driver puts each tick's record as it is made: a results file, the
@@ -205,6 +210,8 @@ impl TickRecord {
             surface_height,
             torque_clipped: torque_clipped as u8,
             manipulability: manipulability(&obs.jacobian),
+            surface_tilt_deg: truth.rig_tilt_rad.to_degrees(),
+            surface_shift_mm: truth.rig_shift_m * 1e3,
         }
     }
 }

@@ -852,9 +852,14 @@ pub fn aggregate(t: &Table) -> Table {
     Table { header, rows }
 }
 
-/// `metric` of every method across the (non-transfer) cases, log scale.
+/// `metric` of every method across the (non-transfer) cases, log scale (labelled at 1-2-5
+/// steps over the range the means span): each method one hue and one marker shape, set a
+/// little apart within a case so that none hides another, the legend in a column beside
+/// the plot.
 pub fn plot(t: &Table, metric: &str, file: &Path) -> Result<(), SweepError> {
+    use crate::figure::{self, Dashes, Entry, Line, Mark, Shape};
     use plotters::prelude::*;
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
     let cells = Cells::new(t);
     let names: Vec<String> = cells
         .cases
@@ -863,63 +868,97 @@ pub fn plot(t: &Table, metric: &str, file: &Path) -> Result<(), SweepError> {
         .cloned()
         .collect();
     let err = |e: &dyn std::fmt::Display| SweepError::io(file, e.to_string());
-    let tmp = file.with_extension("svg.tmp");
+    let m = cells.methods.len().max(1) as f64;
+    let series: Vec<Vec<(f64, f64)>> = (cells.methods.iter().enumerate())
+        .map(|(k, method)| {
+            let dodge = 0.5 * (k as f64 - (m - 1.0) / 2.0) / m;
+            (names.iter().enumerate())
+                .map(|(i, c)| (i as f64 + dodge, cells.mean(*method, c, metric)))
+                .filter(|(_, y)| y.is_finite() && *y > 0.0)
+                .collect()
+        })
+        .collect();
+    let (lo, hi) = series
+        .iter()
+        .flatten()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.1), b.max(p.1))
+        });
+    let (lo, hi) = if lo.is_finite() {
+        (lo / 1.5, hi * 1.5)
+    } else {
+        (0.005, 20.0)
+    };
+    let (labelled, minor) = figure::log_ticks(lo, hi);
+    let plot_w = 1000;
+    let mut svg = String::new();
+    let mut dashes = Dashes::default();
     {
-        let root = SVGBackend::new(&tmp, (1000, 520)).into_drawing_area();
+        let size = (plot_w + figure::LEGEND_WIDTH, 620);
+        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(&e))?;
+        let (area, side) = root.split_horizontally(plot_w);
         let n = names.len().max(1);
-        let mut chart = ChartBuilder::on(&root)
+        let y = (lo..hi)
+            .log_scale()
+            .with_key_points(labelled)
+            .with_light_points(minor);
+        let mut chart = ChartBuilder::on(&area)
             .caption(
                 format!("{metric} by case and method (mean over seeds)"),
                 ("sans-serif", 20),
             )
             .margin(15)
-            .x_label_area_size(120)
+            .x_label_area_size(200)
             .y_label_area_size(70)
-            .build_cartesian_2d(-0.5..(n as f64 - 0.5), (0.005f64..20.0).log_scale())
+            .build_cartesian_2d(-0.5..(n as f64 - 0.5), y)
             .map_err(|e| err(&e))?;
         chart
             .configure_mesh()
+            .axis_desc_style(("sans-serif", 15))
+            .label_style(("sans-serif", 13))
+            // The case names are drawn below, each starting at its tick (plotters centres a
+            // rotated label on its tick, across the axis).
             .x_labels(n)
-            .x_label_formatter(&|x| {
-                let i = x.round();
-                if (x - i).abs() < 1e-6 && i >= 0.0 {
-                    names.get(i as usize).cloned().unwrap_or_default()
-                } else {
-                    String::new()
-                }
-            })
-            .x_label_style(
-                ("sans-serif", 11)
-                    .into_font()
-                    .transform(FontTransform::Rotate90),
-            )
-            .y_desc(format!("{metric} (N)"))
+            .x_label_formatter(&|_| String::new())
+            .y_desc(format!("{metric} (N, log scale)"))
+            .y_label_formatter(&|v| figure::tick_label(*v))
             .draw()
             .map_err(|e| err(&e))?;
-        for (k, m) in cells.methods.iter().enumerate() {
-            let color = Palette99::pick(k).to_rgba();
-            let pts: Vec<(f64, f64)> = names
-                .iter()
-                .enumerate()
-                .map(|(i, c)| (i as f64, cells.mean(*m, c, metric)))
-                .filter(|(_, y)| y.is_finite() && *y > 0.0)
-                .collect();
-            chart
-                .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
-                .map_err(|e| err(&e))?
-                .label(m.name())
-                .legend(move |(x, y)| Circle::new((x, y), 4, color.filled()));
+        let name_style = ("sans-serif", 12)
+            .into_font()
+            .transform(FontTransform::Rotate90)
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Left, VPos::Center));
+        for (i, name) in names.iter().enumerate() {
+            let (x, y) = chart.backend_coord(&(i as f64, lo));
+            root.draw(&Text::new(name.clone(), (x, y + 8), name_style.clone()))
+                .map_err(|e| err(&e))?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| err(&e))?;
+        let mut entries = Vec::new();
+        for (k, (method, pts)) in cells.methods.iter().zip(&series).enumerate() {
+            // Five shapes filled, then the same five open: ten methods apart.
+            let mark = Mark {
+                shape: Shape::nth(k),
+                filled: k < Shape::ALL.len(),
+                size: 4,
+            };
+            let colour = figure::hue(k);
+            chart
+                .draw_series(pts.iter().map(|&p| figure::marker(mark, p, colour)))
+                .map_err(|e| err(&e))?;
+            entries.push(Entry {
+                label: method.name().to_string(),
+                color: colour,
+                line: Line::None,
+                width: 1,
+                mark: Some(mark),
+            });
+        }
+        figure::legend(&side, &entries, &mut dashes).map_err(|e| err(&e))?;
         root.present().map_err(|e| err(&e))?;
     }
-    std::fs::rename(&tmp, file).map_err(|e| err(&e))
+    figure::write_svg(file, &dashes.finish(svg)).map_err(|e| SweepError::io(file, e))
 }
 
 #[cfg(test)]
@@ -971,6 +1010,78 @@ mod tests {
             header: header.map(String::from).to_vec(),
             rows,
         }
+    }
+
+    /// `converged_rmse.svg` from a made-up table (every method on the unknown cases, its
+    /// RMSE spread over two decades): a marker per method and case, each method a shape
+    /// and hue of its own, the legend in the column beside the plot, and the log axis
+    /// labelled at three values at least. With `FIGURES_OUT=DIR` set, the figure is copied
+    /// there to be looked at.
+    #[test]
+    fn the_converged_rmse_plot_has_markers_a_legend_column_and_log_labels() {
+        let header = ["method", "case", "seed", "status", "converged_rmse"];
+        let mut rows = Vec::new();
+        for (i, case) in UNKNOWN.iter().enumerate() {
+            for (k, m) in Method::ALL.iter().enumerate() {
+                let v = 0.01 * 1.8f64.powi((k + i) as i32);
+                rows.push(
+                    [m.name(), case, "1", "ok", &v.to_string()]
+                        .map(String::from)
+                        .to_vec(),
+                );
+            }
+        }
+        let t = Table {
+            header: header.map(String::from).to_vec(),
+            rows,
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("converged_rmse.svg");
+        plot(&t, "converged_rmse", &file).unwrap();
+        let text = std::fs::read_to_string(&file).unwrap();
+        if let Some(out) = std::env::var_os("FIGURES_OUT") {
+            std::fs::create_dir_all(&out).unwrap();
+            std::fs::write(Path::new(&out).join("converged_rmse.svg"), &text).unwrap();
+        }
+        let doc = roxmltree::Document::parse(&text).unwrap();
+        let elements: Vec<_> = doc
+            .descendants()
+            .filter(roxmltree::Node::is_element)
+            .collect();
+        let texts: Vec<(String, f64, &str)> = (elements.iter())
+            .filter(|n| n.has_tag_name("text"))
+            .map(|n| {
+                let x = n.attribute("x").and_then(|v| v.parse().ok()).unwrap_or(0.0);
+                let anchor = n.attribute("text-anchor").unwrap_or("start");
+                (n.text().unwrap_or("").trim().to_string(), x, anchor)
+            })
+            .collect();
+        let find = |label: &str| texts.iter().find(|t| t.0 == label);
+        assert!(find("converged_rmse (N, log scale)").is_some());
+        for m in Method::ALL {
+            let entry = find(m.name()).unwrap_or_else(|| panic!("no legend entry {m}"));
+            assert!(
+                entry.1 > 1000.0,
+                "{m}'s entry at x = {}: on the plot",
+                entry.1
+            );
+        }
+        let log = texts
+            .iter()
+            .filter(|t| t.2 == "end" && t.0.parse::<f64>().is_ok());
+        assert!(log.count() >= 3, "{texts:?}");
+        // Markers: circles, squares, triangles, diamonds and crosses.
+        let count = |tag: &str| elements.iter().filter(|n| n.has_tag_name(tag)).count();
+        let markers = count("circle") + count("rect") + count("polygon") + count("polyline");
+        let points = Method::ALL.len() * (UNKNOWN.len() + 1);
+        assert!(
+            markers >= points,
+            "{markers} markers for {points} points and entries"
+        );
+        assert!(
+            count("circle") > 0 && count("polygon") > 0,
+            "several shapes"
+        );
     }
 
     fn verdict_of(md: &str, claim: &str) -> String {

@@ -128,7 +128,7 @@ pub fn run_probed<P: episode::Probe, S: RecordSink + Send>(
         world: ls.world.as_ref(),
         pipelining,
     };
-    let mut acc = metrics::Accumulator::new(sc.settle_time_s);
+    let mut acc = metrics::Accumulator::new(sc.settle_time_s, sim.pad_radius());
     let ep = episode::run_probed(
         &mut sim,
         &mut built.controller,
@@ -146,6 +146,7 @@ pub fn run_probed<P: episode::Probe, S: RecordSink + Send>(
         sim_time_s: ep.sim_time_s,
         wall_time_s: ep.wall_time_s,
         stopped: ep.stopped,
+        pad_radius_m: sim.pad_radius(),
     });
     let (periods, executions) = if built.periodic {
         (figures.periods, figures.executions)

@@ -196,6 +196,52 @@ pub struct LoadedScenario {
     pub scenario: Scenario,
     /// The world drawn from `[randomize]`, when it randomises anything.
     pub world: Option<crate::randomize::World>,
+    /// The overrides applied to the file (`--set`, `--tuned`), in order.
+    pub overrides: Vec<Override>,
+    /// The file's table with the overrides applied: what was run, before the defaults.
+    pub composed: toml::Table,
+}
+
+impl LoadedScenario {
+    /// What the `scenario` column says: the name, and the overrides where there are any
+    /// (`wipe_flat [wiping.k_c=0.004 surface.tilt_deg=25]`).
+    pub fn label(&self) -> String {
+        if self.overrides.is_empty() {
+            return self.name.clone();
+        }
+        let set: Vec<String> = self
+            .overrides
+            .iter()
+            .map(|(p, v)| format!("{p}={v}"))
+            .collect();
+        format!("{} [{}]", self.name, set.join(" "))
+    }
+
+    /// `config.toml`: the scenario as run, the overrides applied and listed at the top.
+    /// Paths in it are relative to the scenario file's folder, as in the file.
+    pub fn config_toml(&self) -> String {
+        let mut s = format!(
+            "# The scenario as run: {} with the overrides below applied.\n\
+             # Paths are relative to the scenario's folder ({}); fields not written take\n\
+             # their defaults (docs/scenarios.md).\n",
+            self.file
+                .file_name()
+                .map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
+            self.file
+                .parent()
+                .and_then(|d| d.file_name())
+                .map_or_else(|| ".".into(), |n| n.to_string_lossy().into_owned()),
+        );
+        if self.overrides.is_empty() {
+            s.push_str("# overrides: none\n");
+        }
+        for (p, v) in &self.overrides {
+            s.push_str(&format!("# override: --set {p}={v}\n"));
+        }
+        s.push('\n');
+        s.push_str(&toml::to_string_pretty(&self.composed).unwrap_or_default());
+        s
+    }
 }
 
 /// The project's root (two levels above this crate).
@@ -237,7 +283,8 @@ pub fn load_with_overrides(file: &Path, overrides: &[Override]) -> Result<Loaded
     overrides::check_keys(&base).map_err(|e| here(e.into()))?;
     if overrides.is_empty() {
         // Straight from the text, so errors carry the line and column.
-        return resolved(file, parse(&text).map_err(here)?);
+        return resolved(file, parse(&text).map_err(here)?)
+            .map(|ls| with_record(ls, overrides, base));
     }
     let blamed = |path: &str, v: &toml::Value, source| Error::FieldPath {
         file: file.to_path_buf(),
@@ -260,8 +307,9 @@ pub fn load_with_overrides(file: &Path, overrides: &[Override]) -> Result<Loaded
             .map_err(Invalid::Decode)?;
         f.into_scenario()
     };
-    match decode(with(overrides)?) {
-        Ok(scenario) => resolved(file, scenario),
+    let composed = with(overrides)?;
+    match decode(composed.clone()) {
+        Ok(scenario) => resolved(file, scenario).map(|ls| with_record(ls, overrides, composed)),
         Err(problem) => {
             // Name the override that the schema refuses (a value decoded without its path
             // says only what it expected); when the file itself does not decode, every
@@ -281,6 +329,19 @@ pub fn load_with_overrides(file: &Path, overrides: &[Override]) -> Result<Loaded
                 None => Invalid::WithOverrides(Box::new(problem)),
             }))
         }
+    }
+}
+
+/// `ls` with what was run recorded: the overrides and the composed table.
+fn with_record(
+    ls: LoadedScenario,
+    overrides: &[Override],
+    composed: toml::Table,
+) -> LoadedScenario {
+    LoadedScenario {
+        overrides: overrides.to_vec(),
+        composed,
+        ..ls
     }
 }
 
@@ -366,6 +427,8 @@ fn resolved(file: &Path, mut scenario: Scenario) -> Result<LoadedScenario, Error
         coupling_model_in,
         scenario,
         world,
+        overrides: Vec::new(),
+        composed: toml::Table::new(),
     })
 }
 

@@ -293,6 +293,7 @@ fn run_cell(cell: &Cell, cells_dir: &Path, timeseries: bool) -> Outcome {
             writers: crate::output::Writers::CallerHoldsParent,
             timeseries,
             pipelining: crate::episode::Pipelining::Sequential,
+            record_run: false,
         };
         crate::run_loaded_and_write_to(&ls, &dest, None)?;
         // Recorded after the results are in place: an interruption in between only means

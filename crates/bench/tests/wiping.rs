@@ -598,3 +598,49 @@ fn world_dmp_force_follows_a_fast_surface_once_the_touch_down_clamp_is_lifted() 
     assert!(r.contact_loss_fraction < 0.01, "{r:?}");
     assert!(r.converged_rmse < 0.25 * c.converged_rmse);
 }
+
+/// Coverage can fail: of the path a run sweeps at the scenario's amplitude, the same run
+/// with the pattern at half its amplitude wipes less, and the same pad path with no
+/// contact force (lifted off the surface) wipes nothing.
+#[test]
+fn coverage_falls_for_a_smaller_pattern_and_is_zero_off_the_surface() {
+    use bench::metrics::coverage::Coverage;
+    let run = |extra: &[(&str, toml::Value)]| {
+        let file = bench::scenario::project_root().join("scenarios/wipe_flat.toml");
+        let mut set = vec![
+            ("wiping.executions".to_string(), toml::Value::Integer(1)),
+            ("wiping.periods".to_string(), toml::Value::Integer(3)),
+        ];
+        set.extend(extra.iter().map(|(k, v)| (k.to_string(), v.clone())));
+        let ls = bench::scenario::load_with_overrides(&file, &set).unwrap();
+        let mut records = Vec::new();
+        let out = bench::runner::run_probed(
+            &ls,
+            bench::episode::Pipelining::Sequential,
+            None,
+            &mut (),
+            &mut records,
+        )
+        .unwrap();
+        (out, records)
+    };
+    let (full, full_ticks) = run(&[]);
+    assert!(full.summary.coverage > 0.9, "{}", full.summary.coverage);
+    let (_, half_ticks) = run(&[("wiping.amplitude_m", toml::Value::Float(0.0125))]);
+    let mut c = Coverage::new(0.03);
+    full_ticks.iter().for_each(|r| c.add_swept(r));
+    half_ticks.iter().for_each(|r| c.add_wiped(r));
+    let half = c.value();
+    assert!(
+        half < 0.8 * full.summary.coverage,
+        "{half} of the full path"
+    );
+    let mut off = Coverage::new(0.03);
+    full_ticks.iter().for_each(|r| off.add_swept(r));
+    let lifted = full_ticks.iter().map(|r| bench::record::TickRecord {
+        force_contact: 0.0,
+        ..*r
+    });
+    lifted.for_each(|r| off.add_wiped(&r));
+    assert_eq!(off.value(), 0.0);
+}

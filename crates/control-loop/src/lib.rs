@@ -31,3 +31,8 @@ pub use controllers::{JointVector, Observation, SurfaceEstimate, ARM_DOF};
 pub use scene::{ModelMismatch, ModelOverrides, Scene, SceneError, SceneNames};
 pub use sensors::{CommandDelay, SensingConfig, Sensors};
 pub use sim::{ContactTruth, LoadError, Rates, SimError, Simulation};
+
+/// The version of the MuJoCo library loaded at run time (`mj_versionString`, "3.17.0").
+pub fn mujoco_version() -> &'static str {
+    mujoco_rs::mujoco_version()
+}

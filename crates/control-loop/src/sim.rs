@@ -78,6 +78,11 @@ pub struct ContactTruth {
     /// A contact that is not the pad's with the surface: an arm link or the tool holder
     /// touching the surface (geom ids: the toucher, then the surface). `None` normally.
     pub collision: Option<(usize, usize)>,
+    /// The rig's tilt joint as it is (rad): the surface's true inclination about world y,
+    /// where its servo has brought it.
+    pub rig_tilt_rad: f64,
+    /// The rig's shift joint as it is (m, along the surface normal, outward positive).
+    pub rig_shift_m: f64,
 }
 
 impl ContactTruth {
@@ -489,6 +494,12 @@ impl Simulation {
         Ok(())
     }
 
+    /// The radius of the pad's contact face (m): the pad geom's first size (a cylinder's
+    /// radius; 0.03 m in `models/wiping_tool.xml`).
+    pub fn pad_radius(&self) -> f64 {
+        self.scene.model().geom_size()[self.scene.ids.pad_geom][0]
+    }
+
     /// The name of geom `id`, or `a geom of body NAME` when it has none (for messages).
     pub fn geom_name(&self, id: usize) -> String {
         let model = self.scene.model();
@@ -567,6 +578,8 @@ impl Simulation {
             surface_pose,
             tool_pose: site_pose(data, ids.tcp_site),
             collision,
+            rig_tilt_rad: data.qpos()[ids.surface_tilt_qpos],
+            rig_shift_m: data.qpos()[ids.surface_shift_qpos],
         }
     }
 }

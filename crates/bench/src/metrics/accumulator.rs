@@ -100,11 +100,15 @@ struct ExecutionSums {
     last_second: VecDeque<(f64, f64)>,
     /// Time of the execution's latest tick (s).
     end: f64,
+    coverage: super::coverage::Coverage,
+    force_limit_ticks: usize,
 }
 
 impl ExecutionSums {
-    fn new(execution: u32) -> Self {
+    fn new(execution: u32, pad_radius: f64) -> Self {
         ExecutionSums {
+            coverage: super::coverage::Coverage::new(pad_radius),
+            force_limit_ticks: 0,
             execution,
             first_contact: None,
             touchdown_force_max: 0.0,
@@ -126,6 +130,10 @@ impl ExecutionSums {
     /// Adds a tick; returns a finished period's row when this tick starts a new one.
     fn add(&mut self, r: &TickRecord) -> Option<PeriodRow> {
         self.end = r.t;
+        self.coverage.add(r);
+        if r.force_contact > (1.0 + super::FORCE_EXCESS_SHARE) * r.force_target {
+            self.force_limit_ticks += 1;
+        }
         if r.period == 0 {
             self.touchdown_force_max = self.touchdown_force_max.max(r.force_contact);
         }
@@ -215,6 +223,8 @@ impl ExecutionSums {
             touchdown_settle_s: self.settle.unwrap_or(nan),
             first_period_rmse: self.first_period.value(),
             periods_rmse: self.periods.value(),
+            coverage: self.coverage.value(),
+            force_limit_ticks: self.force_limit_ticks,
         }
     }
 
@@ -257,6 +267,7 @@ pub struct RunMetrics {
 #[derive(Debug, Clone)]
 pub struct Accumulator {
     settle_time_s: f64,
+    pad_radius: f64,
     target: f64,
     wiping: bool,
     force_max: f64,
@@ -271,10 +282,11 @@ pub struct Accumulator {
 
 impl Accumulator {
     /// An accumulator whose metric window starts `settle_time_s` after each execution's
-    /// first contact.
-    pub fn new(settle_time_s: f64) -> Self {
+    /// first contact, its coverage wiped by a pad of `pad_radius` (m).
+    pub fn new(settle_time_s: f64, pad_radius: f64) -> Self {
         Accumulator {
             settle_time_s,
+            pad_radius,
             target: f64::NAN,
             wiping: false,
             force_max: 0.0,
@@ -303,7 +315,7 @@ impl Accumulator {
         let first_execution = self.executions.is_empty();
         let exec = self
             .current
-            .get_or_insert_with(|| ExecutionSums::new(r.execution));
+            .get_or_insert_with(|| ExecutionSums::new(r.execution, self.pad_radius));
         self.wiping |= r.period > 0;
         self.force_max = self.force_max.max(r.force_contact);
         self.manipulability_min = self.manipulability_min.min(r.manipulability);
@@ -396,6 +408,12 @@ impl Accumulator {
                 win.tilt.value()
             },
             surface_path_rmse_mm: w.surface_path_rmse_mm,
+            coverage: if self.wiping {
+                self.executions.last().map_or(nan, |e| e.coverage)
+            } else {
+                nan
+            },
+            force_limit_ticks: self.executions.iter().map(|e| e.force_limit_ticks).sum(),
             manipulability_min: self.manipulability_min,
             touchdown_force_max: w.touchdown_force_max,
             touchdown_rmse: w.touchdown_rmse,

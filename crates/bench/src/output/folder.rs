@@ -53,21 +53,39 @@ impl Replace {
 
 /// The marker's text: the project, what wrote the folder, and the command line.
 pub fn marker_text(kind: &str) -> String {
+    marker_text_with(kind, serde_json::Map::new())
+}
+
+/// [`marker_text`] with more fields (a run's record: the build, MuJoCo's version, the
+/// seeds).
+pub fn marker_text_with(kind: &str, extra: serde_json::Map<String, serde_json::Value>) -> String {
     let args: Vec<String> = std::env::args().collect();
-    let value = serde_json::json!({
+    let mut value = serde_json::json!({
         "tool": PROJECT,
         "kind": kind,
         "version": env!("CARGO_PKG_VERSION"),
         "pid": std::process::id(),
         "command": args,
     });
+    if let Some(map) = value.as_object_mut() {
+        map.extend(extra);
+    }
     format!("{value:#}\n")
 }
 
 /// Writes the marker into `dir`.
 pub fn write_marker(dir: &Path, kind: &str) -> Result<()> {
+    write_marker_with(dir, kind, serde_json::Map::new())
+}
+
+/// Writes the marker with more fields into `dir`.
+pub fn write_marker_with(
+    dir: &Path,
+    kind: &str,
+    extra: serde_json::Map<String, serde_json::Value>,
+) -> Result<()> {
     let f = dir.join(MARKER);
-    fs::write(&f, marker_text(kind)).map_err(|e| Error::output(&f, e))
+    fs::write(&f, marker_text_with(kind, extra)).map_err(|e| Error::output(&f, e))
 }
 
 /// Whether `dir` carries this project's marker.

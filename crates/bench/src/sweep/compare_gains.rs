@@ -493,7 +493,7 @@ pub fn run(
     }
     .write_atomic(&csv_file)?;
     let svg = out.join("rmse_vs_inclination.svg");
-    plot(c, &rmse_metric, &points, &svg)?;
+    plot(&rmse_metric, &points, &svg)?;
     Ok(Outcome {
         rmse_metric,
         points,
@@ -563,45 +563,70 @@ fn short(v: f64) -> String {
     }
 }
 
-fn plot(
-    c: &Comparison,
-    rmse_metric: &str,
-    points: &[Point],
-    file: &Path,
-) -> Result<(), SweepError> {
+/// The series of a comparison's plot, in the order the points first name them: a gain set
+/// and a surface condition each, with the gain set's index (its hue and marker shape) and
+/// the surface's (solid or dashed, filled or open markers).
+fn plot_series(points: &[Point]) -> Vec<(String, String, usize, usize)> {
+    let (mut gains, mut surfaces) = (Vec::<&str>::new(), Vec::<&str>::new());
+    let mut series = Vec::new();
+    fn index<'a>(names: &mut Vec<&'a str>, name: &'a str) -> usize {
+        names.iter().position(|n| *n == name).unwrap_or_else(|| {
+            names.push(name);
+            names.len() - 1
+        })
+    }
+    for p in points {
+        let g = index(&mut gains, p.gain_set.as_str());
+        let s = index(&mut surfaces, p.surface.as_str());
+        if !series.iter().any(|&(_, _, sg, ss)| (sg, ss) == (g, s)) {
+            series.push((p.gain_set.clone(), p.surface.clone(), g, s));
+        }
+    }
+    series
+}
+
+/// `rmse_vs_inclination.svg`: the RMSE against the inclination on a log axis (labelled at
+/// 1-2-5 steps), one line per gain set and surface condition: each gain set one hue and
+/// one marker shape, its first surface condition (perceived) solid with filled markers,
+/// the others (unknown) dashed with open markers in a lighter shade; the legend in a
+/// column beside the plot. Points whose RMSE is not a positive number are left out.
+pub fn plot(rmse_metric: &str, points: &[Point], file: &Path) -> Result<(), SweepError> {
+    use crate::figure::{self, Dashes, Entry, Line, Mark, Shape};
     use plotters::prelude::*;
-    let finite: Vec<f64> = points
+    let err = |e: &dyn std::fmt::Display| SweepError::io(file, e.to_string());
+    let finite = |p: &&Point| p.rmse.is_finite() && p.rmse > 0.0;
+    let (lo, hi) = points
         .iter()
-        .map(|p| p.rmse)
-        .filter(|v| v.is_finite() && *v > 0.0)
-        .collect();
-    let (lo, hi) = finite
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-            (a.min(v), b.max(v))
+        .filter(finite)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.rmse), b.max(p.rmse))
         });
     let (lo, hi) = if lo.is_finite() {
         (lo / 2.0, hi * 2.0)
     } else {
         (1e-4, 1.0)
     };
-    let x0 = c.inclinations.iter().cloned().fold(f64::INFINITY, f64::min);
-    let x1 = c
-        .inclinations
+    let (x0, x1) = points
         .iter()
-        .cloned()
-        .fold(f64::NEG_INFINITY, f64::max);
-    let (x0, x1) = if x1 > x0 {
-        (x0, x1)
-    } else {
-        (x0 - 1.0, x0 + 1.0)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.inclination_deg), b.max(p.inclination_deg))
+        });
+    let (x0, x1) = match (x0.is_finite(), x1 > x0) {
+        (true, true) => (x0 - 0.03 * (x1 - x0), x1 + 0.03 * (x1 - x0)),
+        (true, false) => (x0 - 1.0, x0 + 1.0),
+        _ => (0.0, 1.0),
     };
-    let tmp = file.with_extension("svg.tmp");
+    let series = plot_series(points);
+    let several = series.iter().any(|s| s.3 > 0);
+    let (labelled, minor) = figure::log_ticks(lo, hi);
+    let (width, height) = (800 + figure::LEGEND_WIDTH, 520);
+    let mut svg = String::new();
+    let mut dashes = Dashes::default();
     {
-        let root = SVGBackend::new(&tmp, (800, 500)).into_drawing_area();
-        let err = |e: &dyn std::fmt::Display| SweepError::io(file, e.to_string());
+        let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(&e))?;
-        let mut chart = ChartBuilder::on(&root)
+        let (area, side) = root.split_horizontally(800);
+        let mut chart = ChartBuilder::on(&area)
             .caption(
                 format!("{rmse_metric} against inclination"),
                 ("sans-serif", 20),
@@ -609,38 +634,68 @@ fn plot(
             .margin(15)
             .x_label_area_size(40)
             .y_label_area_size(70)
-            .build_cartesian_2d(x0..x1, (lo..hi).log_scale())
+            .build_cartesian_2d(
+                x0..x1,
+                (lo..hi)
+                    .log_scale()
+                    .with_key_points(labelled)
+                    .with_light_points(minor),
+            )
             .map_err(|e| err(&e))?;
         chart
             .configure_mesh()
+            .axis_desc_style(("sans-serif", 15))
+            .label_style(("sans-serif", 13))
             .x_desc("inclination (deg)")
-            .y_desc(format!("{rmse_metric} (N)"))
+            .y_desc(format!("{rmse_metric} (N, log scale)"))
+            .x_label_formatter(&|v| figure::tick_label(*v))
+            .y_label_formatter(&|v| figure::tick_label(*v))
             .draw()
             .map_err(|e| err(&e))?;
-        for (i, (g, surf, label)) in row_labels(c).into_iter().enumerate() {
-            let color = Palette99::pick(i).to_rgba();
-            let series: Vec<(f64, f64)> = points
+        let mut entries = Vec::new();
+        for (g, surf, gi, si) in &series {
+            let base = figure::hue(*gi);
+            let (colour, line) = if *si == 0 {
+                (base, Line::Solid)
+            } else {
+                (figure::lighter(base, 0.35), Line::Dashed)
+            };
+            let mark = Mark {
+                shape: Shape::nth(*gi),
+                filled: *si == 0,
+                size: 4,
+            };
+            let pts: Vec<(f64, f64)> = points
                 .iter()
-                .filter(|p| {
-                    p.gain_set == g && p.surface == surf && p.rmse.is_finite() && p.rmse > 0.0
-                })
+                .filter(finite)
+                .filter(|p| &p.gain_set == g && &p.surface == surf)
                 .map(|p| (p.inclination_deg, p.rmse))
                 .collect();
+            if line == Line::Solid {
+                chart
+                    .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))
+                    .map_err(|e| err(&e))?;
+            } else {
+                let px: Vec<(i32, i32)> = pts.iter().map(|p| chart.backend_coord(p)).collect();
+                dashes.polyline(&px, colour, 2);
+            }
             chart
-                .draw_series(LineSeries::new(series, color.stroke_width(2)))
-                .map_err(|e| err(&e))?
-                .label(label)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
+                .draw_series(pts.iter().map(|&p| figure::marker(mark, p, colour)))
+                .map_err(|e| err(&e))?;
+            entries.push(Entry {
+                label: if several {
+                    format!("{g} ({surf})")
+                } else {
+                    g.clone()
+                },
+                color: colour,
+                line,
+                width: 2,
+                mark: Some(mark),
+            });
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| err(&e))?;
+        figure::legend(&side, &entries, &mut dashes).map_err(|e| err(&e))?;
         root.present().map_err(|e| err(&e))?;
     }
-    std::fs::rename(&tmp, file).map_err(|e| SweepError::io(file, e))
+    figure::write_svg(file, &dashes.finish(svg)).map_err(|e| SweepError::io(file, e))
 }

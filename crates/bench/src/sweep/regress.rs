@@ -28,6 +28,7 @@
 //! tolerance. Ungated metrics, new cells and new metrics are reported only. Wall-clock
 //! columns are never compared (nor written to the baseline).
 
+pub mod junit;
 pub mod sensitivity;
 pub mod spread;
 
@@ -765,6 +766,14 @@ pub fn run(
         baseline_file.display(),
         wall_s
     ));
+    // For CI: the table as Markdown, the findings as JUnit XML.
+    for (name, body) in [
+        ("regress.md", text.clone()),
+        ("regress.junit.xml", junit::render(&outcome)),
+    ] {
+        let f = out.join(name);
+        std::fs::write(&f, body).map_err(|e| SweepError::io(&f, e))?;
+    }
     Ok((outcome, text))
 }
 
