@@ -34,7 +34,7 @@ pub enum Error {
         set: String,
         /// What is wrong with the path.
         #[source]
-        source: crate::invalid::PathError,
+        source: Box<crate::invalid::PathError>,
     },
     /// A file a scenario field names is missing or unusable.
     #[error("{}: field `{field}`: {}: {source}", scenario.display(), path.display())]

@@ -82,7 +82,7 @@ pub const PENALTY_N: f64 = crate::tune::PENALTY_N;
 pub const PENALTY_MM: f64 = 100.0;
 
 /// The metrics of the method-by-case table: (column, heading).
-pub const TABLE_METRICS: [(&str, &str); 10] = [
+pub const TABLE_METRICS: [(&str, &str); 12] = [
     ("converged_rmse", "converged RMSE (N)"),
     ("force_p95_abs_err", "p95 error (N)"),
     ("touchdown_force_max", "touch-down peak (N)"),
@@ -93,17 +93,21 @@ pub const TABLE_METRICS: [(&str, &str); 10] = [
     ("periods_to_converge", "periods to converge"),
     ("surface_path_rmse_mm", "path on the surface (mm)"),
     ("contact_loss_fraction", "contact loss"),
+    ("coverage", "coverage"),
+    ("force_limit_ticks", "ticks over +50 %"),
 ];
 
 /// The columns of the report's main table, with their interval (the rest are in
 /// `aggregate.csv`).
-const SHOWN: [(&str, &str); 6] = [
+const SHOWN: [(&str, &str); 8] = [
     ("converged_rmse", "converged RMSE (N)"),
     ("first_period_rmse", "first period (N)"),
     ("learned_first_period_rmse", "learned first period (N)"),
     ("learned_touchdown_force_max", "learned touch-down peak (N)"),
     ("surface_path_rmse_mm", "path on the surface (mm)"),
     ("contact_loss_fraction", "contact loss"),
+    ("coverage", "coverage"),
+    ("force_limit_ticks", "ticks over +50 %"),
 ];
 
 /// One run: its seed, how it ended, its row.

@@ -289,7 +289,7 @@ pub fn load_with_overrides(file: &Path, overrides: &[Override]) -> Result<Loaded
     let blamed = |path: &str, v: &toml::Value, source| Error::FieldPath {
         file: file.to_path_buf(),
         set: format!("{path}={v}"),
-        source,
+        source: Box::new(source),
     };
     for (path, v) in overrides {
         overrides::check_path(path).map_err(|source| blamed(path, v, source))?;

@@ -145,6 +145,7 @@ fn a_users_controller_runs_through_the_driver_and_is_judged_by_contact_force() {
             sim_time_s: ep.sim_time_s,
             wall_time_s: ep.wall_time_s,
             stopped: ep.stopped.clone(),
+            pad_radius_m: sim.pad_radius(),
         },
     );
     println!(

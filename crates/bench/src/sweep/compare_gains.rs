@@ -585,6 +585,33 @@ fn plot_series(points: &[Point]) -> Vec<(String, String, usize, usize)> {
     series
 }
 
+/// The plot's RMSE range (a factor 2 beyond the positive values) and inclination range
+/// (3 % beyond the points).
+fn plot_ranges(points: &[Point]) -> ((f64, f64), (f64, f64)) {
+    let (lo, hi) = points
+        .iter()
+        .filter(|p| p.rmse.is_finite() && p.rmse > 0.0)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.rmse), b.max(p.rmse))
+        });
+    let y = if lo.is_finite() {
+        (lo / 2.0, hi * 2.0)
+    } else {
+        (1e-4, 1.0)
+    };
+    let (x0, x1) = points
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.inclination_deg), b.max(p.inclination_deg))
+        });
+    let x = match (x0.is_finite(), x1 > x0) {
+        (true, true) => (x0 - 0.03 * (x1 - x0), x1 + 0.03 * (x1 - x0)),
+        (true, false) => (x0 - 1.0, x0 + 1.0),
+        _ => (0.0, 1.0),
+    };
+    (y, x)
+}
+
 /// `rmse_vs_inclination.svg`: the RMSE against the inclination on a log axis (labelled at
 /// 1-2-5 steps), one line per gain set and surface condition: each gain set one hue and
 /// one marker shape, its first surface condition (perceived) solid with filled markers,
@@ -595,27 +622,7 @@ pub fn plot(rmse_metric: &str, points: &[Point], file: &Path) -> Result<(), Swee
     use plotters::prelude::*;
     let err = |e: &dyn std::fmt::Display| SweepError::io(file, e.to_string());
     let finite = |p: &&Point| p.rmse.is_finite() && p.rmse > 0.0;
-    let (lo, hi) = points
-        .iter()
-        .filter(finite)
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-            (a.min(p.rmse), b.max(p.rmse))
-        });
-    let (lo, hi) = if lo.is_finite() {
-        (lo / 2.0, hi * 2.0)
-    } else {
-        (1e-4, 1.0)
-    };
-    let (x0, x1) = points
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-            (a.min(p.inclination_deg), b.max(p.inclination_deg))
-        });
-    let (x0, x1) = match (x0.is_finite(), x1 > x0) {
-        (true, true) => (x0 - 0.03 * (x1 - x0), x1 + 0.03 * (x1 - x0)),
-        (true, false) => (x0 - 1.0, x0 + 1.0),
-        _ => (0.0, 1.0),
-    };
+    let ((lo, hi), (x0, x1)) = plot_ranges(points);
     let series = plot_series(points);
     let several = series.iter().any(|s| s.3 > 0);
     let (labelled, minor) = figure::log_ticks(lo, hi);
