@@ -6,9 +6,15 @@ this needs; reads from the results folder:
 - frames.csv: execution, t, qpos0.. at 30 frames per simulated second;
 - timeseries.csv: execution, t, force_contact, force_target (the trace).
 
-Writes render.gif (the animation), still.png (one frame) and render.json (what was drawn,
-and per frame how many pixels show the pad and how much the picture varies, from
-MuJoCo's segmentation rendering and the frame's own pixels).
+Writes render.gif (the animation), still.png (one frame) and render.json (what was drawn:
+the camera, and per frame how many pixels show the pad and how much the picture varies,
+from MuJoCo's segmentation rendering and the frame's own pixels; `execution` there counts
+from 0, as in the CSV files, while every picture numbers executions from 1).
+
+--camera auto (the default) faces the surface: its view makes 62 degrees with the
+surface's normal (28 degrees above the surface's plane), toward the side the default
+view looks from, so a tilted plate is never seen edge-on; --camera AZIMUTH,ELEVATION,DISTANCE
+(degrees, degrees, metres) sets MuJoCo's free camera itself.
 """
 
 import argparse
@@ -24,7 +30,7 @@ os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
-from PIL import Image, ImageDraw  # noqa: E402
+from PIL import Image, ImageDraw, ImageFont  # noqa: E402
 
 TRACE_WIDTH = 480
 BACKGROUND = (255, 255, 255)
@@ -32,6 +38,13 @@ AXIS = (60, 60, 60)
 FORCE = (31, 119, 180)
 TARGET = (214, 39, 40)
 NOW = (44, 160, 44)
+# A scalable font at a legible size: Pillow's default (10 px) advances a space by 2 px,
+# which its hinting then swallows ("executionsend toend").
+FONT = ImageFont.load_default(size=13)
+# The view of the default camera (MuJoCo's free camera, degrees) and how far it stands (m).
+DEFAULT_AZIMUTH, DEFAULT_ELEVATION, DEFAULT_DISTANCE = 140.0, -20.0, 1.4
+# Auto camera: the angle between its view and the surface's normal (degrees).
+AUTO_FROM_NORMAL = 62.0
 
 
 def fail(message):
@@ -78,9 +91,48 @@ def execution_ends(executions, times):
     return np.array([times[executions == e].max() if np.any(executions == e) else 0.0 for e in range(n)])
 
 
-def camera_for(model, data, frames_q):
-    """A fixed free camera looking at the middle between the surface frame and the pad,
-    far enough to show the arm; the same for every frame."""
+def parse_camera(spec):
+    """`auto`, or (azimuth, elevation, distance) from AZIMUTH,ELEVATION,DISTANCE."""
+    if spec == "auto":
+        return None
+    parts = spec.split(",")
+    try:
+        az, el, dist = (float(p) for p in parts)
+    except ValueError:
+        fail(f"--camera {spec!r}: expected `auto` or AZIMUTH,ELEVATION,DISTANCE (degrees, degrees, metres)")
+    if not (np.isfinite(az) and -360.0 <= az <= 360.0):
+        fail(f"--camera {spec!r}: the azimuth must be in [-360, 360] degrees")
+    if not (-90.0 <= el <= 90.0):
+        fail(f"--camera {spec!r}: the elevation must be in [-90, 90] degrees")
+    if not (0.0 < dist <= 20.0):
+        fail(f"--camera {spec!r}: the distance must be in (0, 20] m")
+    return az, el, dist
+
+
+def forward(azimuth, elevation):
+    """The direction MuJoCo's free camera looks along (world), from its angles in degrees."""
+    a, e = np.radians(azimuth), np.radians(elevation)
+    return np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
+
+
+def facing(normal):
+    """Azimuth and elevation (degrees) of a view that makes AUTO_FROM_NORMAL degrees with
+    the surface's outward `normal`, turned toward the side the default view looks from."""
+    n = normal / np.linalg.norm(normal)
+    toward = -forward(DEFAULT_AZIMUTH, DEFAULT_ELEVATION)  # from the target to the camera
+    side = toward - np.dot(toward, n) * n
+    if np.linalg.norm(side) < 1e-6:
+        side = np.array([1.0, 0.0, 0.0]) - n[0] * n
+    side /= np.linalg.norm(side)
+    k = np.radians(AUTO_FROM_NORMAL)
+    view = -(np.cos(k) * n + np.sin(k) * side)
+    return float(np.degrees(np.arctan2(view[1], view[0]))), float(np.degrees(np.arcsin(np.clip(view[2], -1.0, 1.0))))
+
+
+def camera_for(model, data, frames_q, fixed):
+    """A fixed free camera looking at the middle between the surface frame and the pad, the
+    same for every frame: `fixed` (azimuth, elevation, distance), or facing the surface
+    as it is in the first frame (`None`, --camera auto)."""
     surface = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "surface_frame")
     tcp = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "tcp")
     data.qpos[:] = frames_q[0]
@@ -91,10 +143,33 @@ def camera_for(model, data, frames_q):
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
     cam.lookat[:] = np.mean(points, axis=0)
-    cam.distance = 1.4
-    cam.azimuth = 140.0
-    cam.elevation = -20.0
+    if fixed is None:
+        normal = data.site_xmat[surface].reshape(3, 3)[:, 2]
+        cam.azimuth, cam.elevation = facing(normal)
+        cam.distance = DEFAULT_DISTANCE
+    else:
+        cam.azimuth, cam.elevation, cam.distance = fixed
     return cam
+
+
+def text(d, xy, s, fill, font=FONT):
+    """Draws `s` word by word, each space at least a third of the font's size wide, so
+    no space is lost; returns the x where the text ends."""
+    x, y = xy
+    gap = max(d.textlength(" ", font=font), 0.33 * font.size)
+    for i, word in enumerate(s.split(" ")):
+        if i:
+            x += gap
+        d.text((x, y), word, fill=fill, font=font)
+        x += d.textlength(word, font=font)
+    return x
+
+
+def text_width(d, s, font=FONT):
+    """The width `text` gives `s`."""
+    gap = max(d.textlength(" ", font=font), 0.33 * font.size)
+    words = s.split(" ")
+    return sum(d.textlength(w, font=font) for w in words) + gap * (len(words) - 1)
 
 
 def draw_trace(size, t_all, f_all, target_all, now, f_max, t_end):
@@ -102,7 +177,7 @@ def draw_trace(size, t_all, f_all, target_all, now, f_max, t_end):
     w, h = size
     img = Image.new("RGB", (w, h), BACKGROUND)
     d = ImageDraw.Draw(img)
-    left, right, top, bottom = 50, w - 15, 30, h - 40
+    left, right, top, bottom = 50, w - 15, 48, h - 40
     d.rectangle([left, top, right, bottom], outline=AXIS)
 
     def xy(t, f):
@@ -113,13 +188,15 @@ def draw_trace(size, t_all, f_all, target_all, now, f_max, t_end):
     for k in range(0, int(f_max) + 1, max(1, int(f_max // 5))):
         _, y = xy(0.0, k)
         d.line([left - 4, y, left, y], fill=AXIS)
-        d.text((left - 40, y - 6), f"{k} N", fill=AXIS)
-    d.text((left, bottom + 8), "0 s", fill=AXIS)
-    d.text((left + 60, bottom + 8), "MuJoCo contact force", fill=FORCE)
-    d.text((left + 200, bottom + 8), "target", fill=TARGET)
-    d.text((left + 250, bottom + 8), "now", fill=NOW)
-    d.text((right - 130, 8), "executions end to end", fill=AXIS)
-    d.text((right - 30, bottom + 8), f"{t_end:.0f} s", fill=AXIS)
+        text(d, (left - 8 - text_width(d, f"{k} N"), y - 7), f"{k} N", AXIS)
+    text(d, (left, bottom + 6), "0 s", AXIS)
+    end = f"{t_end:.0f} s"
+    text(d, (right - text_width(d, end), bottom + 6), end, AXIS)
+    x = left + 40
+    for label, colour in (("MuJoCo contact force", FORCE), ("target", TARGET), ("now", NOW)):
+        x = text(d, (x, bottom + 6), label, colour) + 14
+    title = "executions end to end"
+    text(d, (right - text_width(d, title), 26 - 16), title, AXIS)
     shown = t_all <= now
     if np.any(shown):
         idx = np.nonzero(shown)[0]
@@ -133,7 +210,7 @@ def draw_trace(size, t_all, f_all, target_all, now, f_max, t_end):
         if len(tg) > 1:
             d.line(tg, fill=TARGET, width=1)
         i = idx[-1]
-        d.text((left + 5, 8), f"contact force {f_all[i]:.2f} N (target {target_all[i]:.1f} N)", fill=AXIS)
+        text(d, (left, 28), f"contact force {f_all[i]:.2f} N (target {target_all[i]:.1f} N)", AXIS)
     x, _ = xy(now, 0.0)
     d.line([x, top, x, bottom], fill=NOW)
     return img
@@ -191,7 +268,9 @@ def main():
     ap.add_argument("--width", type=int, default=640)
     ap.add_argument("--height", type=int, default=480)
     ap.add_argument("--still-at", type=float, default=0.6, help="fraction of the run (0-1)")
+    ap.add_argument("--camera", default="auto", help="auto, or AZIMUTH,ELEVATION,DISTANCE (deg, deg, m)")
     args = ap.parse_args()
+    fixed_camera = parse_camera(args.camera)
     folder = args.results
     for name in ("scene.mjb", "frames.csv", "timeseries.csv"):
         if not os.path.isfile(os.path.join(folder, name)):
@@ -212,7 +291,7 @@ def main():
     f_max = max(2.0 * float(np.nanmax(s_target)), float(finite.max()) if len(finite) else 0.0) * 1.05
 
     pad = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "pad_geom")
-    cam = camera_for(model, data, f_q)
+    cam = camera_for(model, data, f_q, fixed_camera)
     model.vis.global_.offwidth = max(model.vis.global_.offwidth, args.width)
     model.vis.global_.offheight = max(model.vis.global_.offheight, args.height)
     renderer = mujoco.Renderer(model, args.height, args.width)
@@ -245,7 +324,8 @@ def main():
             img = Image.new("RGB", (args.width + TRACE_WIDTH, args.height), BACKGROUND)
             img.paste(Image.fromarray(rgb), (0, 0))
             img.paste(trace, (args.width, 0))
-            ImageDraw.Draw(img).text((8, 8), f"execution {f_ex[i]}  t = {f_t[i]:.2f} s", fill=(255, 255, 255))
+            # Executions are numbered from 1 where a person reads them (0-based in the CSVs).
+            text(ImageDraw.Draw(img), (8, 8), f"execution {f_ex[i] + 1}, t = {f_t[i]:.2f} s", (255, 255, 255))
             if i == still_index:
                 still = os.path.join(folder, "still.png.partial")
                 img.save(still, format="PNG", optimize=True)
@@ -271,6 +351,12 @@ def main():
         "height": args.height,
         "still_t": float(f_t[still_index]),
         "still_execution": int(f_ex[still_index]),
+        "camera": {
+            "mode": "auto" if fixed_camera is None else "fixed",
+            "azimuth_deg": float(cam.azimuth),
+            "elevation_deg": float(cam.elevation),
+            "distance_m": float(cam.distance),
+        },
         "pad_geom": int(pad),
         "min_pad_pixels": min(s["pad_pixels"] for s in stats),
         "min_pixel_std": min(s["pixel_std"] for s in stats),
@@ -280,7 +366,8 @@ def main():
     with open(os.path.join(folder, "render.json"), "w") as fh:
         json.dump(summary, fh, indent=1)
     print(
-        f"render: {len(stats)} frames at {30.0 / step:.0f} fps in {summary['seconds']:.1f} s; "
+        f"render: camera azimuth {cam.azimuth:.1f} deg, elevation {cam.elevation:.1f} deg, distance {cam.distance:.2f} m; "
+        f"{len(stats)} frames at {30.0 / step:.0f} fps in {summary['seconds']:.1f} s; "
         f"pad in view in every frame: {summary['min_pad_pixels']} pixels at least"
     )
 

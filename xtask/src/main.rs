@@ -13,6 +13,7 @@ mod render;
 mod slurm;
 mod system;
 mod test;
+mod view;
 mod workspace;
 
 use std::path::PathBuf;
@@ -117,9 +118,14 @@ enum Cmd {
         args: Vec<String>,
     },
     /// Draw a finished run with MuJoCo's renderer (headless) beside its force trace:
-    /// `render NAME|DIR [--fps F] [--width W] [--height H] [--still-at X]`; writes
-    /// render.gif, still.png and render.json into the results folder.
+    /// `render NAME|DIR [--fps F] [--width W] [--height H] [--still-at X]
+    /// [--camera auto|AZIMUTH,ELEVATION,DISTANCE]`; writes render.gif, still.png and
+    /// render.json into the results folder.
     Render(render::RenderArgs),
+    /// Replay a finished run in MuJoCo's interactive viewer at real time, the contact force
+    /// and the target beside the arm (space pauses, the arrows step): `view NAME|DIR
+    /// [--speed S]`. Needs a display; without one it says so and fails.
+    View(view::ViewArgs),
     /// Run the README's Slurm job array for real on a throwaway single-node Slurm (as
     /// root; installs slurm-wlm and munge with apt): `slurm-check [--sweep S] [--shards N]`.
     SlurmCheck(slurm::CheckArgs),
@@ -154,6 +160,7 @@ fn main() -> ExitCode {
         Cmd::Tune { args } => forward::run("tune", &args),
         Cmd::Convergence { args } => forward::run("convergence", &args),
         Cmd::Render(args) => render::run(&args),
+        Cmd::View(args) => view::run(&args),
         Cmd::SlurmCheck(args) => slurm::run(&args),
         Cmd::GenDemo { shape, seed, out } => gen_demo::run(shape, seed, out.as_deref()),
     };

@@ -188,6 +188,85 @@ pub struct RenderArgs {
     /// Where in the run the still is taken, as a fraction of its frames (0-1).
     #[arg(long, default_value_t = 0.6)]
     pub still_at: f64,
+    /// The camera: `auto` (facing the surface: its view 62 degrees from the surface's
+    /// normal, so a tilted plate is not seen edge-on) or `AZIMUTH,ELEVATION,DISTANCE`
+    /// (MuJoCo's free camera: degrees, degrees, metres; e.g. `140,-25,1.4`).
+    #[arg(long, default_value = "auto", value_parser = parse_camera, allow_hyphen_values = true)]
+    pub camera: Camera,
+}
+
+/// Where the renderer's camera stands ([`RenderArgs::camera`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Camera {
+    /// Facing the surface, from its normal in the run's first frame.
+    Auto,
+    /// MuJoCo's free camera at these angles and distance, looking at the pad.
+    Fixed {
+        /// Azimuth (deg, about the world z axis), in [-360, 360].
+        azimuth_deg: f64,
+        /// Elevation (deg; negative looks down), in [-90, 90].
+        elevation_deg: f64,
+        /// Distance from the point looked at (m), in (0, 20].
+        distance_m: f64,
+    },
+}
+
+impl std::fmt::Display for Camera {
+    /// As `--camera` takes it (and `render.py` too).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Camera::Auto => f.write_str("auto"),
+            Camera::Fixed {
+                azimuth_deg,
+                elevation_deg,
+                distance_m,
+            } => write!(f, "{azimuth_deg},{elevation_deg},{distance_m}"),
+        }
+    }
+}
+
+/// Reads `--camera`: `auto`, or three numbers within their ranges. clap's error names the
+/// option and the value refused, with this reason.
+pub fn parse_camera(text: &str) -> Result<Camera, String> {
+    if text.trim() == "auto" {
+        return Ok(Camera::Auto);
+    }
+    let usage = "expected `auto` or AZIMUTH,ELEVATION,DISTANCE in degrees, degrees and metres (e.g. 140,-25,1.4)";
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    let [az, el, dist] = parts[..] else {
+        return Err(format!("{usage}; got {} value(s)", parts.len()));
+    };
+    let number = |name: &str, v: &str| {
+        v.parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| format!("{usage}; the {name} `{v}` is not a number"))
+    };
+    let (azimuth_deg, elevation_deg, distance_m) = (
+        number("azimuth", az)?,
+        number("elevation", el)?,
+        number("distance", dist)?,
+    );
+    if !(-360.0..=360.0).contains(&azimuth_deg) {
+        return Err(format!(
+            "the azimuth must be in [-360, 360] degrees (got {azimuth_deg})"
+        ));
+    }
+    if !(-90.0..=90.0).contains(&elevation_deg) {
+        return Err(format!(
+            "the elevation must be in [-90, 90] degrees (got {elevation_deg})"
+        ));
+    }
+    if !(distance_m > 0.0 && distance_m <= 20.0) {
+        return Err(format!(
+            "the distance must be in (0, 20] m (got {distance_m})"
+        ));
+    }
+    Ok(Camera::Fixed {
+        azimuth_deg,
+        elevation_deg,
+        distance_m,
+    })
 }
 
 /// What `render.json` says of the frames drawn.
@@ -221,7 +300,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
 }
 
 /// `results/NAME/`, or the path itself when it is a folder.
-fn results_folder(arg: &str) -> anyhow::Result<PathBuf> {
+pub fn results_folder(arg: &str) -> anyhow::Result<PathBuf> {
     let path = Path::new(arg);
     if path.is_dir() {
         return Ok(path.to_path_buf());
@@ -260,6 +339,8 @@ pub fn render(folder: &Path, args: &RenderArgs) -> anyhow::Result<Rendered> {
         .args(["--width", &args.width.to_string()])
         .args(["--height", &args.height.to_string()])
         .args(["--still-at", &args.still_at.to_string()])
+        // One argument: a negative azimuth would read as an option of its own.
+        .arg(format!("--camera={}", args.camera))
         .env("PYTHONPATH", &site)
         .env("MUJOCO_GL", "osmesa")
         .env("PYOPENGL_PLATFORM", "osmesa");
@@ -288,6 +369,12 @@ pub fn render(folder: &Path, args: &RenderArgs) -> anyhow::Result<Rendered> {
 /// OSMesa and the packages first when they are missing.
 pub fn ensure() -> anyhow::Result<(String, PathBuf)> {
     ensure_osmesa()?;
+    ensure_packages()
+}
+
+/// The Python interpreter and the renderer's package folder, installing the packages (not
+/// OSMesa: the interactive viewer draws with the display's OpenGL) when they are missing.
+pub fn ensure_packages() -> anyhow::Result<(String, PathBuf)> {
     let python = crate::mujoco::find_python()?;
     let site = crate::workspace::project_root()
         .join("target")
@@ -425,6 +512,35 @@ mod tests {
         assert_eq!(text.matches("--hash=sha256:").count(), 24, "{text}");
     }
 
+    /// `--camera`: `auto`, three numbers in range, or a refusal that says what it wants.
+    #[test]
+    fn the_camera_is_auto_or_three_numbers_in_range() {
+        assert_eq!(parse_camera("auto"), Ok(Camera::Auto));
+        let fixed = parse_camera("140, -25, 1.6").unwrap();
+        assert_eq!(
+            fixed,
+            Camera::Fixed {
+                azimuth_deg: 140.0,
+                elevation_deg: -25.0,
+                distance_m: 1.6
+            }
+        );
+        assert_eq!(fixed.to_string(), "140,-25,1.6");
+        for (bad, why) in [
+            ("front", "expected `auto`"),
+            ("140,-25", "got 2 value(s)"),
+            ("140,-25,1.6,2", "got 4 value(s)"),
+            ("140,x,1.6", "the elevation `x` is not a number"),
+            ("140,-25,nan", "the distance `nan` is not a number"),
+            ("400,-25,1.6", "azimuth must be in [-360, 360]"),
+            ("140,-95,1.6", "elevation must be in [-90, 90]"),
+            ("140,-25,0", "distance must be in (0, 20]"),
+        ] {
+            let e = parse_camera(bad).unwrap_err();
+            assert!(e.contains(why), "{bad}: {e}");
+        }
+    }
+
     /// A scratch folder of this test, removed when it ends.
     struct Scratch(PathBuf);
 
@@ -516,8 +632,9 @@ mod tests {
     /// A short wiping run drawn at 5 fps: every frame shows the pad (at least 10 pixels of
     /// it in MuJoCo's segmentation rendering at 320 x 240; a pad out of view or hidden
     /// behind the arm has 0, and the pad's 6 cm face, seen obliquely under the holder,
-    /// measured 25 at least here) and none is blank (a single-colour frame has a pixel
-    /// standard deviation of 0; the scene's measured 69).
+    /// measured 29 at least from the auto camera) and none is blank (a single-colour frame
+    /// has a pixel standard deviation of 0; the scene's measured 69). The auto camera looks
+    /// down on the flat plate at 28 degrees.
     #[test]
     fn the_rendered_run_shows_the_pad_in_every_frame() {
         if let Some(why) = unavailable() {
@@ -555,9 +672,16 @@ mod tests {
             width: 320,
             height: 240,
             still_at: 0.6,
+            camera: Camera::Auto,
         };
         let r = render(&dir, &args).unwrap_or_else(|e| panic!("{e:#}"));
         println!("{r:?}");
+        // The auto camera faces the flat plate 62 degrees from its normal: 28 degrees down.
+        let json = fs::read_to_string(dir.join("render.json")).unwrap();
+        let camera = &serde_json::from_str::<serde_json::Value>(&json).unwrap()["camera"];
+        assert_eq!(camera["mode"], "auto", "{camera}");
+        let elevation = camera["elevation_deg"].as_f64().unwrap();
+        assert!((elevation + 28.0).abs() < 0.5, "{camera}");
         let png = fs::read(dir.join("still.png")).unwrap();
         let gif = fs::read(dir.join("render.gif")).unwrap();
         let _ = fs::remove_dir_all(&dir);

@@ -40,6 +40,10 @@ pub enum Pipelining {
     /// faster ([`Chooser`]): where the second thread gets no core of its own (a machine
     /// busy with other work), that is the sequential one.
     Pipelined,
+    /// Stretches pipelined and sequential in turn, whatever their speed (the pipelined
+    /// first): the hand-overs between the two loops, every one, for the tests that check
+    /// the two record the same. Needs the fieldbus delay as `Pipelined` does.
+    Alternating,
 }
 
 impl Pipelining {
@@ -176,9 +180,11 @@ pub fn run_probed<C: Controller + ?Sized + Send, P: Probe, S: RecordSink + Send>
     probe: &mut P,
     sink: &mut S,
 ) -> Result<Episode, ControllerError> {
-    let mut chooser = Chooser::new(
-        plan.pipelining == Pipelining::Pipelined && plan.sensing.command_delay_ticks >= 1,
-    );
+    let mut chooser = Chooser::new(if plan.sensing.command_delay_ticks >= 1 {
+        plan.pipelining
+    } else {
+        Pipelining::Sequential
+    });
     let mut episode = Episode {
         ticks: 0,
         pipelined_ticks: 0,
@@ -226,7 +232,7 @@ pub fn run_probed<C: Controller + ?Sized + Send, P: Probe, S: RecordSink + Send>
             let waited = contention::waited();
             let parts = (&mut *probe, &mut *sink);
             match mode {
-                Pipelining::Pipelined => {
+                Pipelining::Pipelined | Pipelining::Alternating => {
                     loop_state.episode.pipelined_ticks += ticks.len();
                     pipeline::run_ticks(
                         sim,
@@ -284,7 +290,10 @@ const PIPELINED_MARGIN: f64 = 0.9;
 /// time). The two loops record the same
 /// ticks, so the choice changes only the speed.
 struct Chooser {
-    allowed: bool,
+    /// What the plan allows.
+    plan: Pipelining,
+    /// Stretches chosen so far (for [`Pipelining::Alternating`]).
+    stretches: usize,
     /// Wall time per tick of the last timed stretch (ns): sequential, pipelined.
     ns_per_tick: [Option<f64>; 2],
     since_trial: usize,
@@ -300,9 +309,10 @@ struct Chooser {
 }
 
 impl Chooser {
-    fn new(allowed: bool) -> Chooser {
+    fn new(plan: Pipelining) -> Chooser {
         Chooser {
-            allowed,
+            plan,
+            stretches: 0,
             ns_per_tick: [None, None],
             since_trial: 0,
             runs_per_trial: RUNS_PER_TRIAL,
@@ -325,9 +335,19 @@ impl Chooser {
 
     /// The loop for the next stretch, and its length in ticks.
     fn next(&mut self) -> (Pipelining, usize) {
-        use Pipelining::{Pipelined, Sequential};
-        if !self.allowed {
-            return (Sequential, usize::MAX);
+        use Pipelining::{Alternating, Pipelined, Sequential};
+        match self.plan {
+            Sequential => return (Sequential, usize::MAX),
+            Alternating => {
+                self.stretches += 1;
+                let mode = if self.stretches % 2 == 1 {
+                    Pipelined
+                } else {
+                    Sequential
+                };
+                return (mode, RUN_TICKS);
+            }
+            Pipelined => {}
         }
         if self.contended {
             // No core to spare: a second thread would only wait for one. The sequential
@@ -348,8 +368,9 @@ impl Chooser {
         self.last_faster = faster;
         self.in_trial = false;
         match (self.ns_per_tick, faster) {
-            ([_, None], _) => (Pipelined, TRIAL_TICKS),
-            ([None, _], _) | (_, None) => (Sequential, TRIAL_TICKS),
+            // The sequential loop first: it measures whether a core is free at all.
+            ([None, _], _) => (Sequential, TRIAL_TICKS),
+            ([_, None], _) | (_, None) => (Pipelined, TRIAL_TICKS),
             (_, Some(faster)) => {
                 if self.since_trial >= self.runs_per_trial {
                     self.since_trial = 0;
@@ -378,7 +399,7 @@ impl Chooser {
         waited: Option<std::time::Duration>,
     ) {
         if ticks >= TRIAL_TICKS / 2 {
-            let i = usize::from(mode == Pipelining::Pipelined);
+            let i = usize::from(mode != Pipelining::Sequential);
             self.ns_per_tick[i] = Some(wall.as_nanos() as f64 / ticks as f64);
             self.contended = waited.is_some_and(|w| {
                 w.as_secs_f64() >= contention::CONTENDED_WAIT_SHARE * wall.as_secs_f64()
@@ -561,12 +582,12 @@ fn stop_reason(
 mod tests {
     use super::*;
     use std::time::Duration;
-    use Pipelining::{Pipelined, Sequential};
+    use Pipelining::{Alternating, Pipelined, Sequential};
 
     /// Times stretch after stretch at `seq_ns` and `pipe_ns` per tick, and returns the
     /// modes chosen.
     fn choices(allowed: bool, seq_ns: u64, pipe_ns: u64, stretches: usize) -> Vec<Pipelining> {
-        let mut c = Chooser::new(allowed);
+        let mut c = Chooser::new(if allowed { Pipelined } else { Sequential });
         (0..stretches)
             .map(|_| {
                 let (mode, ticks) = c.next();
@@ -587,7 +608,7 @@ mod tests {
         assert!(choices(false, 10, 1, 5).iter().all(|&m| m == Sequential));
         let n = 2 + 8 + 1 + 16 + 1 + 32 + 1 + 64 + 1 + 64 + 1;
         let fast_pipe = choices(true, 36_000, 25_000, n);
-        assert_eq!(&fast_pipe[..2], &[Pipelined, Sequential]);
+        assert_eq!(&fast_pipe[..2], &[Sequential, Pipelined]);
         let trials: Vec<usize> = (2..n).filter(|&i| fast_pipe[i] == Sequential).collect();
         let r = RUNS_PER_TRIAL;
         let gaps = [r, 2 * r, 4 * r, MAX_RUNS_PER_TRIAL, MAX_RUNS_PER_TRIAL];
@@ -608,7 +629,7 @@ mod tests {
     /// ends; then the timings choose again.
     #[test]
     fn a_contended_machine_runs_sequentially_until_the_wait_ends() {
-        let mut c = Chooser::new(true);
+        let mut c = Chooser::new(Pipelined);
         let mut modes = Vec::new();
         for i in 0..40 {
             let (mode, ticks) = c.next();
@@ -628,10 +649,31 @@ mod tests {
         assert_eq!(modes[26], Pipelined, "{modes:?}");
     }
 
+    /// Alternating: pipelined and sequential in turn from the first stretch, whatever the
+    /// timings say.
+    #[test]
+    fn alternating_takes_turns_whatever_the_timings() {
+        let mut c = Chooser::new(Alternating);
+        let modes: Vec<Pipelining> = (0..6)
+            .map(|_| {
+                let (mode, ticks) = c.next();
+                assert_eq!(ticks, RUN_TICKS);
+                c.timed(
+                    mode,
+                    ticks,
+                    Duration::from_secs(if mode == Pipelined { 9 } else { 1 }),
+                    None,
+                );
+                mode
+            })
+            .collect();
+        assert_eq!(modes, [Pipelined, Sequential].repeat(3));
+    }
+
     /// A change of choice sets the gap back: the load came or went.
     #[test]
     fn a_change_of_choice_sets_the_gap_back() {
-        let mut c = Chooser::new(true);
+        let mut c = Chooser::new(Pipelined);
         let mut modes = Vec::new();
         for i in 0..60 {
             let (mode, ticks) = c.next();
@@ -639,7 +681,7 @@ mod tests {
             let ns = match (mode, i < 30) {
                 (Pipelined, true) => 20_000,
                 (Pipelined, false) => 80_000,
-                (Sequential, _) => 36_000,
+                (Sequential | Alternating, _) => 36_000,
             };
             let ticks = ticks.min(RUN_TICKS);
             c.timed(mode, ticks, Duration::from_nanos(ns * ticks as u64), None);

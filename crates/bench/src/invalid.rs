@@ -90,8 +90,17 @@ fn override_problem(path: &str, problem: &Invalid) -> String {
         Invalid::Field(e) | Invalid::Preset(PresetTableError::Field(e)) => Some(e),
         _ => None,
     };
-    match field {
-        Some(e) if e.field == path => e.problem.to_string(),
+    match (field, problem) {
+        (Some(e), _) if e.field == path => e.problem.to_string(),
+        // toml names the field on a line of its own (`in `wiping.periods``): once is enough.
+        (_, Invalid::Decode(e)) => {
+            let text = e.to_string();
+            let text = text.trim_end();
+            text.strip_suffix(&format!("in `{path}`"))
+                .unwrap_or(text)
+                .trim_end()
+                .to_string()
+        }
         _ => problem.to_string(),
     }
 }

@@ -856,6 +856,36 @@ pub fn aggregate(t: &Table) -> Table {
     Table { header, rows }
 }
 
+/// Points of a figure: per series, its (x, y) points.
+type Series = Vec<Vec<(f64, f64)>>;
+
+/// The points of [`plot`]: per method, `metric`'s mean on each case (x: the case's index,
+/// each method set a little apart), positive values only; and the log axis' range.
+fn plot_points(cells: &Cells<'_>, names: &[String], metric: &str) -> (Series, (f64, f64)) {
+    let m = cells.methods.len().max(1) as f64;
+    let series: Series = (cells.methods.iter().enumerate())
+        .map(|(k, method)| {
+            let dodge = 0.5 * (k as f64 - (m - 1.0) / 2.0) / m;
+            (names.iter().enumerate())
+                .map(|(i, c)| (i as f64 + dodge, cells.mean(*method, c, metric)))
+                .filter(|(_, y)| y.is_finite() && *y > 0.0)
+                .collect()
+        })
+        .collect();
+    let (lo, hi) = series
+        .iter()
+        .flatten()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.1), b.max(p.1))
+        });
+    let range = if lo.is_finite() {
+        (lo / 1.5, hi * 1.5)
+    } else {
+        (0.005, 20.0)
+    };
+    (series, range)
+}
+
 /// `metric` of every method across the (non-transfer) cases, log scale (labelled at 1-2-5
 /// steps over the range the means span): each method one hue and one marker shape, set a
 /// little apart within a case so that none hides another, the legend in a column beside
@@ -872,27 +902,7 @@ pub fn plot(t: &Table, metric: &str, file: &Path) -> Result<(), SweepError> {
         .cloned()
         .collect();
     let err = |e: &dyn std::fmt::Display| SweepError::io(file, e.to_string());
-    let m = cells.methods.len().max(1) as f64;
-    let series: Vec<Vec<(f64, f64)>> = (cells.methods.iter().enumerate())
-        .map(|(k, method)| {
-            let dodge = 0.5 * (k as f64 - (m - 1.0) / 2.0) / m;
-            (names.iter().enumerate())
-                .map(|(i, c)| (i as f64 + dodge, cells.mean(*method, c, metric)))
-                .filter(|(_, y)| y.is_finite() && *y > 0.0)
-                .collect()
-        })
-        .collect();
-    let (lo, hi) = series
-        .iter()
-        .flatten()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-            (a.min(p.1), b.max(p.1))
-        });
-    let (lo, hi) = if lo.is_finite() {
-        (lo / 1.5, hi * 1.5)
-    } else {
-        (0.005, 20.0)
-    };
+    let (series, (lo, hi)) = plot_points(&cells, &names, metric);
     let (labelled, minor) = figure::log_ticks(lo, hi);
     let plot_w = 1000;
     let mut svg = String::new();

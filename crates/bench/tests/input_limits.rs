@@ -39,10 +39,16 @@ fn oversized_and_absurd_runs_are_refused_before_they_start() {
             "wiping.executions=100 wiping.periods=10000",
             "physics steps",
         ),
-        // A value of the wrong type, among valid overrides: the message names the field
-        // (a value decoded without its path once said only "expected f64").
-        ("wiping.periods=4 wiping.k_c=abc", "field `wiping.k_c`"),
-        ("wiping.periods=-3", "field `wiping.periods`"),
+        // A value of the wrong type, among valid overrides: the message blames that
+        // override (a value decoded without its path once said only "expected f64").
+        (
+            "wiping.periods=4 wiping.k_c=abc",
+            "--set wiping.k_c=\"abc\": invalid type",
+        ),
+        (
+            "wiping.periods=-3",
+            "--set wiping.periods=-3: invalid value: integer `-3`, expected usize (in the scenario",
+        ),
     ] {
         let (code, stderr, written) = run_with(set);
         println!("{set}: exit {code:?}: {}", stderr.trim());
@@ -311,6 +317,6 @@ fn a_broken_file_is_not_blamed_on_a_valid_override() {
     };
     let err = err.to_string();
     assert!(err.contains("broken.toml"), "{err}");
-    assert!(!err.contains("field `wiping.periods`"), "{err}");
+    assert!(!err.contains("wiping.periods"), "{err}");
     assert!(err.contains("expected f64"), "{err}");
 }

@@ -1,6 +1,7 @@
 //! The pipelined driver (the controller's tick on a second thread beside the physics,
 //! `bench::episode::Pipelining::Pipelined`) records exactly what the sequential one does,
-//! through the driver's hand-overs between the two loops.
+//! through the driver's hand-overs between the two loops (`Pipelining::Alternating`: a
+//! hand-over every stretch, whatever the timings).
 
 use bench::episode::Pipelining;
 use bench::record::TickRecord;
@@ -16,7 +17,7 @@ fn run(
         .join(format!("{name}.toml"));
     let ls = scenario::load_with_overrides(&file, overrides).unwrap();
     let mode = if pipelined {
-        Pipelining::Pipelined
+        Pipelining::Alternating
     } else {
         Pipelining::Sequential
     };
@@ -43,10 +44,11 @@ fn the_pipelined_driver_records_what_the_sequential_one_does() {
     let overrides = [set("wiping.executions", 2), set("wiping.periods", 3)];
     let (seq, seq_records) = run("wipe_incline_10deg_unknown", &overrides, false);
     let (pipe, pipe_records) = run("wipe_incline_10deg_unknown", &overrides, true);
-    // The first stretch of 300 ticks is always pipelined, then a sequential one; the driver
-    // may hand over to the pipelined loop and back after them.
+    // Stretches of 1000 ticks in turn, the pipelined first: about half the ticks pipelined.
     assert!(
-        seq.pipelined_ticks == 0 && pipe.pipelined_ticks >= 300,
+        seq.pipelined_ticks == 0
+            && pipe.pipelined_ticks >= 1000
+            && 3 * pipe.pipelined_ticks >= pipe.ticks,
         "one run of each: {} and {} ticks pipelined",
         seq.pipelined_ticks,
         pipe.pipelined_ticks
@@ -150,7 +152,7 @@ fn a_driver_waiting_for_a_slow_controller_parks_instead_of_spinning() {
         force_limit: None,
         sensing: &ls.scenario.sensing,
         world: None,
-        pipelining: Pipelining::Pipelined,
+        pipelining: Pipelining::Alternating,
     };
     assert!(ls.scenario.sensing.command_delay_ticks >= 1);
     let cpu = thread_cpu_s();

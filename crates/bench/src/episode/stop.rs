@@ -3,7 +3,8 @@
 use std::fmt;
 
 /// Why a run stopped early. Its text is the `stopped_reason` column of `summary.csv`
-/// (empty there for a run that ran to its end).
+/// (empty there for a run that ran to its end); it numbers executions from 1, as every
+/// text a person reads does (the fields count from 0, as the CSV columns do).
 #[derive(Debug, Clone, PartialEq)]
 pub enum StopReason {
     /// A link or the pad's holder touched the surface: only the pad may.
@@ -49,7 +50,8 @@ impl fmt::Display for StopReason {
                 execution,
             } => write!(
                 f,
-                "collision: {toucher} touched {surface} at t={time_s:.3} s of execution {execution} (only the pad may touch the surface)"
+                "collision: {toucher} touched {surface} at t={time_s:.3} s of execution {} (only the pad may touch the surface)",
+                execution + 1
             ),
             StopReason::ForceLimit {
                 limit_n,
@@ -58,10 +60,11 @@ impl fmt::Display for StopReason {
                 execution,
             } => write!(
                 f,
-                "force limit {limit_n:.1} N exceeded (wrist sensor {force_n:.1} N) at t={time_s:.3} s of execution {execution}"
+                "force limit {limit_n:.1} N exceeded (wrist sensor {force_n:.1} N) at t={time_s:.3} s of execution {}",
+                execution + 1
             ),
             StopReason::Physics { error, execution } => {
-                write!(f, "{error} (execution {execution})")
+                write!(f, "{error} (execution {})", execution + 1)
             }
             StopReason::NeverTouched => f.write_str("the pad never touched the surface"),
         }
@@ -73,5 +76,25 @@ pub fn serialize<S: serde::Serializer>(stop: &Option<StopReason>, s: S) -> Resul
     match stop {
         Some(reason) => s.collect_str(reason),
         None => s.serialize_str(""),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The text a person reads numbers executions from 1; the field counts from 0.
+    #[test]
+    fn the_stop_text_numbers_executions_from_one() {
+        let stop = StopReason::ForceLimit {
+            limit_n: 20.0,
+            force_n: 21.5,
+            time_s: 3.25,
+            execution: 0,
+        };
+        assert_eq!(
+            stop.to_string(),
+            "force limit 20.0 N exceeded (wrist sensor 21.5 N) at t=3.250 s of execution 1"
+        );
     }
 }
