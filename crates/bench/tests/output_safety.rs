@@ -274,10 +274,29 @@ fn kill(signal: &str, pid: u32) {
     assert!(k.success());
 }
 
+/// Whether signal `number` is ignored in this process (`SigIgn` in `/proc/self/status`): a
+/// child inherits that, and the runner keeps a signal ignored at its start ignored, as
+/// `nohup` relies on. A test started in the background by a shell without job control has
+/// SIGINT ignored.
+fn ignored_here(number: i32) -> bool {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("SigIgn:"))
+        .and_then(|hex| u64::from_str_radix(hex.trim(), 16).ok())
+        .is_some_and(|mask| mask & (1u64 << (number - 1)) != 0)
+}
+
 #[test]
 fn a_signal_ends_the_run_and_removes_its_staging_folder() {
     let dir = tempfile::tempdir().unwrap();
     for (signal, number) in [("TERM", 15), ("INT", 2), ("HUP", 1)] {
+        if ignored_here(number) {
+            println!(
+                "SIG{signal} is ignored in this test process (and so in its child): not tested"
+            );
+            continue;
+        }
         let (mut child, staging) = start_long_run(dir.path(), false);
         kill(signal, child.id());
         let status = child.wait().unwrap();

@@ -1,5 +1,6 @@
 //! The panels of `plot.svg`, each with its legend in the column beside it.
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use super::{Data, Panel, Ranges};
@@ -29,6 +30,35 @@ const SENSOR: RGBColor = figure::PALETTE[2];
 /// The target's colour (and the 10 % line's).
 const TARGET: RGBColor = figure::PALETTE[3];
 
+/// A panel's chart in the house style: the margins, the caption, the ranges, the axis
+/// titles (x, y) and tick labels without a trailing ".0", its mesh drawn.
+fn chart<'a, 'b>(
+    area: &'a figure::Area<'b>,
+    caption: &str,
+    (x, y): (std::ops::Range<f64>, std::ops::Range<f64>),
+    (x_title, y_title): (&str, &str),
+) -> Result<ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>, String> {
+    let mut chart = ChartBuilder::on(area)
+        .margin(8)
+        .margin_right(20)
+        .x_label_area_size(35)
+        .y_label_area_size(55)
+        .caption(caption, CAPTION)
+        .build_cartesian_2d(x, y)
+        .map_err(s)?;
+    chart
+        .configure_mesh()
+        .axis_desc_style(AXIS_TITLE)
+        .label_style(TICK)
+        .x_desc(x_title)
+        .y_desc(y_title)
+        .x_label_formatter(&|v| figure::tick_label(*v))
+        .y_label_formatter(&|v| figure::tick_label(*v))
+        .draw()
+        .map_err(s)?;
+    Ok(chart)
+}
+
 /// The label of execution `e` (0-based in the records): numbered from 1.
 fn execution_label(e: u32) -> String {
     format!("execution {}", e + 1)
@@ -57,27 +87,12 @@ pub(super) fn force(panel: &Panel<'_>, d: &Data<'_>, dashes: &mut Dashes) -> R {
         f_max,
         ..
     } = d.ranges;
-    let mut chart = ChartBuilder::on(area)
-        .margin(8)
-        .margin_right(20)
-        .x_label_area_size(35)
-        .y_label_area_size(55)
-        .caption(
-            "normal force (MuJoCo contact, wrist sensor) and target",
-            CAPTION,
-        )
-        .build_cartesian_2d(0.0..t_end, 0.0..f_max)
-        .map_err(s)?;
-    chart
-        .configure_mesh()
-        .axis_desc_style(AXIS_TITLE)
-        .label_style(TICK)
-        .x_desc(d.time_desc())
-        .y_desc("force (N)")
-        .x_label_formatter(&|v| figure::tick_label(*v))
-        .y_label_formatter(&|v| figure::tick_label(*v))
-        .draw()
-        .map_err(s)?;
+    let mut chart = chart(
+        area,
+        "normal force (MuJoCo contact, wrist sensor) and target",
+        (0.0..t_end, 0.0..f_max),
+        (d.time_desc(), "force (N)"),
+    )?;
     let boundary = BLACK.mix(0.25);
     for &b in &d.tl.boundaries {
         chart
@@ -145,27 +160,12 @@ pub(super) fn coupling(panel: &Panel<'_>, d: &Data<'_>) -> R {
         t_end, c_lo, c_hi, ..
     } = d.ranges;
     let pad = 0.05 * (c_hi - c_lo);
-    let mut chart = ChartBuilder::on(area)
-        .margin(8)
-        .margin_right(20)
-        .x_label_area_size(35)
-        .y_label_area_size(55)
-        .caption(
-            "coupling term C (eq. 4-6): total and learned (LWPR) part",
-            CAPTION,
-        )
-        .build_cartesian_2d(0.0..t_end, (c_lo - pad)..(c_hi + pad))
-        .map_err(s)?;
-    chart
-        .configure_mesh()
-        .axis_desc_style(AXIS_TITLE)
-        .label_style(TICK)
-        .x_desc(d.time_desc())
-        .y_desc("C (K·m)")
-        .x_label_formatter(&|v| figure::tick_label(*v))
-        .y_label_formatter(&|v| figure::tick_label(*v))
-        .draw()
-        .map_err(s)?;
+    let mut chart = chart(
+        area,
+        "coupling term C (eq. 4-6): total and learned (LWPR) part",
+        (0.0..t_end, (c_lo - pad)..(c_hi + pad)),
+        (d.time_desc(), "C (K·m)"),
+    )?;
     for &b in &d.tl.boundaries {
         chart
             .draw_series(LineSeries::new([(b, c_lo), (b, c_hi)], BLACK.mix(0.25)))
@@ -330,27 +330,15 @@ pub(super) fn coupling_vs_height(panel: &Panel<'_>, d: &Data<'_>) -> R {
         || "last execution".to_string(),
         |r| execution_label(r.execution),
     );
-    let mut chart = ChartBuilder::on(area)
-        .margin(8)
-        .margin_right(20)
-        .x_label_area_size(35)
-        .y_label_area_size(55)
-        .caption(
-            format!("learned C(u) against the surface height at the contact point ({which})"),
-            CAPTION,
-        )
-        .build_cartesian_2d(h_lo..h_hi, y_lo..y_hi)
-        .map_err(s)?;
-    chart
-        .configure_mesh()
-        .axis_desc_style(AXIS_TITLE)
-        .label_style(TICK)
-        .x_desc("height of the true surface over the leader frame's plane (mm)")
-        .y_desc("learned C (K·m)")
-        .x_label_formatter(&|v| figure::tick_label(*v))
-        .y_label_formatter(&|v| figure::tick_label(*v))
-        .draw()
-        .map_err(s)?;
+    let mut chart = chart(
+        area,
+        &format!("learned C(u) against the surface height at the contact point ({which})"),
+        (h_lo..h_hi, y_lo..y_hi),
+        (
+            "height of the true surface over the leader frame's plane (mm)",
+            "learned C (K·m)",
+        ),
+    )?;
     let colour = hue(4);
     chart
         .draw_series(
