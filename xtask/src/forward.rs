@@ -45,7 +45,7 @@ pub fn run(subcommand: &str, args: &[String]) -> anyhow::Result<()> {
         cmd.arg("--quiet");
     } else {
         eprintln!(
-            "Building the benchmark in release mode (the first time only: about 6 minutes on 2 cores) …"
+            "Building the benchmark in release mode (the first time only: a few minutes; about 3 on 2 cores) …"
         );
     }
     cmd.args(["--release", "-p", "bench", "--bin", "bench", "--"]);

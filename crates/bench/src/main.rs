@@ -150,7 +150,7 @@ enum Cmd {
         #[arg(long)]
         jobs: Option<usize>,
     },
-    /// Every wiping method against the wrist sensor's noise (0-1 N) and latency (0-20 ms):
+    /// Five wiping methods against the wrist sensor's noise (0-1 N) and latency (0-20 ms):
     /// runs scenarios/sweeps/robustness.toml, writes results/robustness/ (summary.csv,
     /// robustness.md, robustness.svg).
     Robustness {
