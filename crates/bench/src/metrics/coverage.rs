@@ -29,14 +29,26 @@ pub const COVERAGE_FORCE_SHARE: f64 = 0.5;
 /// How far the point moves between two stamps, as a share of a cell (a quarter).
 pub const STAMP_STEP_SHARE: f64 = 0.25;
 
+/// Cells reserved per set before the run, so that stamping does not allocate in the
+/// control loop: the default path sweeps about 105 cells (its coverage moves in steps of
+/// about 0.01), 40 times fewer; a larger path only grows the set a few times.
+const RESERVED_CELLS: usize = 4096;
+
 /// Cells under the pad's disc, stamped as the point moves.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 struct Stamps {
     cells: HashSet<(i32, i32)>,
     last: Option<(f64, f64)>,
 }
 
 impl Stamps {
+    fn new() -> Stamps {
+        Stamps {
+            cells: HashSet::with_capacity(RESERVED_CELLS),
+            last: None,
+        }
+    }
+
     /// Stamps the disc of `radius` at `(x, y)` where it has moved far enough since the last
     /// stamp.
     fn stamp(&mut self, x: f64, y: f64, radius: f64, cell: f64) {
@@ -80,8 +92,8 @@ impl Coverage {
         Coverage {
             radius,
             cell: 2.0 * radius * CELL_SHARE,
-            swept: Stamps::default(),
-            wiped: Stamps::default(),
+            swept: Stamps::new(),
+            wiped: Stamps::new(),
         }
     }
 
