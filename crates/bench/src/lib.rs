@@ -124,6 +124,14 @@ pub fn run_record(ls: &scenario::LoadedScenario) -> serde_json::Map<String, serd
         "git_commit": commit,
         "git_dirty": dirty,
         "mujoco_version": control_loop::mujoco_version(),
+        "method": sc.task.method_name(),
+        "tuned": ls.tuned.as_ref().map(|t| serde_json::json!({
+            "file": t.file.to_string_lossy(),
+            "values": ls.overrides.iter()
+                .filter(|(p, _)| t.fields.contains(p))
+                .map(|(p, v)| (p.clone(), serde_json::Value::String(v.to_string())))
+                .collect::<serde_json::Map<_, _>>(),
+        })),
         "sensor_seed": sc.sensing.seed,
         "world_seed": sc.randomize.is_active().then(|| sc.randomize.seed.unwrap_or(sc.sensing.seed)),
     });
@@ -178,8 +186,10 @@ pub fn run_loaded_and_write_to(
         std::slice::from_ref(&result.summary),
     )?;
     let ticks = plotted.into_ticks();
+    let title = format!("{} ({})", ls.name, ls.scenario.task.method_name());
     let figure = plot::Run {
-        title: &ls.name,
+        title: &title,
+        method: ls.scenario.wiping().map(|w| w.method),
         ticks: &ticks,
         surface_moves: ls.scenario.surface.plan().motion.moves(),
     };

@@ -435,6 +435,16 @@ enum CliError {
         /// The scenario's method.
         method: controllers::wiping::Method,
     },
+    /// `--tuned` for a method whose tuning is of an earlier protocol.
+    #[error("{}: the tuning of `{method}` is of protocol {protocol}, before the present {}, and is not applied; run `cargo xtask tune {method}`", file.display(), bench::tune::PROTOCOL)]
+    StaleTuning {
+        /// The tuned configuration's file.
+        file: PathBuf,
+        /// The scenario's method.
+        method: controllers::wiping::Method,
+        /// Its protocol.
+        protocol: u32,
+    },
     /// A scenario could not be loaded.
     #[error(transparent)]
     Scenario(#[from] bench::Error),
@@ -625,19 +635,22 @@ fn run_cmd(
     if !file.is_file() {
         return no_such_scenario(&arg, &file);
     }
-    let set = if tuned {
+    let (set, record) = if tuned {
         match with_tuned(&file, set) {
-            Ok(s) => s,
+            Ok((s, r)) => (s, Some(r)),
             Err(e) => {
                 eprintln!("error: {e}");
                 return ExitCode::FAILURE;
             }
         }
     } else {
-        set.to_vec()
+        (set.to_vec(), None)
     };
     let ls = match bench::scenario::load_with_overrides(&file, &set) {
-        Ok(ls) => ls,
+        Ok(ls) => bench::scenario::LoadedScenario {
+            tuned: record,
+            ..ls
+        },
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::FAILURE;
@@ -677,24 +690,46 @@ fn run_cmd(
     }
 }
 
-/// The tuned configuration of the wiping method `file` with `set` runs, then `set`.
+/// The tuned configuration of the wiping method `file` with `set` runs, then `set`; and
+/// which fields the tuned values set (those `set` does not set again).
 fn with_tuned(
     file: &Path,
     set: &[bench::scenario::Override],
-) -> Result<Vec<bench::scenario::Override>, CliError> {
+) -> Result<(Vec<bench::scenario::Override>, bench::scenario::TunedRecord), CliError> {
     let ls = bench::scenario::load_with_overrides(file, set)?;
     let Some(w) = ls.scenario.wiping() else {
         return Err(CliError::TunedPress {
             file: file.to_path_buf(),
         });
     };
-    let tuned = bench::tune::load_tuned(w.method)?.ok_or_else(|| CliError::NotTuned {
-        file: bench::tune::tuned_file(w.method),
-        method: w.method,
-    })?;
+    let file_of = || bench::tune::tuned_file(w.method);
+    let tuned = match bench::tune::load_tuned_file(w.method)? {
+        None => {
+            return Err(CliError::NotTuned {
+                file: file_of(),
+                method: w.method,
+            })
+        }
+        Some(t) if t.protocol != bench::tune::PROTOCOL => {
+            return Err(CliError::StaleTuning {
+                file: file_of(),
+                method: w.method,
+                protocol: t.protocol,
+            })
+        }
+        Some(t) => t,
+    };
     let mut all = bench::tune::under_file(&tuned.overrides(), file)?;
+    let record = bench::scenario::TunedRecord {
+        file: Path::new("scenarios/tuned").join(format!("{}.toml", w.method)),
+        fields: all
+            .iter()
+            .map(|(p, _)| p.clone())
+            .filter(|p| set.iter().all(|(q, _)| q != p))
+            .collect(),
+    };
     all.extend(set.iter().cloned());
-    Ok(all)
+    Ok((all, record))
 }
 
 /// Refuses a `--set` that some shipped wiping scenario would reject, before the report runs.

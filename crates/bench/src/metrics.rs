@@ -22,6 +22,9 @@ pub use accumulator::{Accumulator, RunMetrics};
 pub struct Summary {
     /// Scenario name.
     pub scenario: String,
+    /// Who performed the task: the wiping method (`ccdmp_lwpr`, ...), `press` for the
+    /// press task, empty for a caller's own controller.
+    pub method: String,
     /// Target force (N).
     pub force_target: f64,
     /// RMS of `force_contact - force_target` over the metric windows (N).
@@ -118,6 +121,9 @@ pub struct Summary {
 }
 
 impl Summary {
+    /// The columns that hold text, not figures.
+    pub const TEXT_COLUMNS: [&'static str; 3] = ["scenario", "method", "stopped_reason"];
+
     /// The columns of `summary.csv`, in order.
     pub fn columns() -> Vec<String> {
         let mut w = csv::Writer::from_writer(Vec::new());

@@ -116,6 +116,10 @@ pub struct Run<'a> {
     pub ticks: &'a [TickRecord],
     /// Whether the surface moves (`SurfaceMotion::moves`): a panel draws its tilt and shift.
     pub surface_moves: bool,
+    /// The wiping method (`None` for a press run or a caller's controller): the coupling
+    /// panel is drawn for a method with a coupling term, the learned coupling against the
+    /// height for one that learns it.
+    pub method: Option<controllers::wiping::Method>,
 }
 
 /// Width of the figure (px), its legend column included.
@@ -175,14 +179,24 @@ type Panel<'a> = (Area<'a>, Area<'a>);
 /// height and, where the surface moves, its motion.
 pub fn draw_wiping(path: &Path, run: &Run<'_>, periods: &[PeriodRow]) -> crate::error::Result<()> {
     let d = data(run.ticks, true);
-    let n = if run.surface_moves { 5 } else { 4 };
+    let coupling = run
+        .method
+        .is_none_or(controllers::wiping::Method::has_coupling);
+    let learned = run.method.is_none_or(controllers::wiping::Method::learns);
+    let n = 2 + usize::from(coupling) + usize::from(learned) + usize::from(run.surface_moves);
     figure_file(path, run.title, n, 300, |panels, dashes| {
-        panels::force(&panels[0], &d, dashes)?;
-        panels::coupling(&panels[1], &d)?;
-        panels::period_rmse(&panels[2], periods, d.ranges.target, dashes)?;
-        panels::coupling_vs_height(&panels[3], &d)?;
+        let mut next = panels.iter();
+        let mut panel = || next.next().ok_or_else(|| "a panel too few".to_string());
+        panels::force(panel()?, &d, dashes)?;
+        if coupling {
+            panels::coupling(panel()?, &d)?;
+        }
+        panels::period_rmse(panel()?, periods, d.ranges.target, dashes)?;
+        if learned {
+            panels::coupling_vs_height(panel()?, &d)?;
+        }
         if run.surface_moves {
-            panels::motion(&panels[4], &d)?;
+            panels::motion(panel()?, &d)?;
         }
         Ok(())
     })

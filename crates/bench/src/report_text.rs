@@ -197,18 +197,34 @@ impl<'a> Cells<'a> {
             .collect()
     }
 
-    /// `column` per seed, a stopped run scoring `penalty` (a run that could not run at
-    /// all, or a value missing, is left out).
+    /// `column` per seed, a stopped run scoring `penalty` or the worst completed run of
+    /// its case (every method, every seed), whichever is larger, so that stopping never
+    /// scores better than finishing (a run that could not run at all, or a value missing,
+    /// is left out).
     fn per_seed(&self, m: Method, case: &str, column: &str, penalty: f64) -> BTreeMap<usize, f64> {
+        let stopped = penalty.max(self.worst_completed(case, column));
         self.runs(m, case)
             .iter()
             .filter_map(|r| match r.status {
                 CellStatus::Ok => Some((r.seed, self.number(r, column))),
-                CellStatus::Failed => Some((r.seed, penalty)),
+                CellStatus::Failed => Some((r.seed, stopped)),
                 _ => None,
             })
             .filter(|(_, v)| v.is_finite())
             .collect()
+    }
+
+    /// The largest `column` of a completed run of `case`, any method and seed (-inf when
+    /// none completed).
+    fn worst_completed(&self, case: &str, column: &str) -> f64 {
+        self.runs
+            .iter()
+            .filter(|((_, c), _)| c == case)
+            .flat_map(|(_, runs)| runs)
+            .filter(|r| r.status == CellStatus::Ok)
+            .map(|r| self.number(r, column))
+            .filter(|v| v.is_finite())
+            .fold(f64::NEG_INFINITY, f64::max)
     }
 
     /// Runs of `m` on `case`: (completed, stopped, could not run).
@@ -358,15 +374,22 @@ fn case_table(c: &Cells<'_>) -> String {
 /// Each method's tuning: parameter, final range, chosen value, objective and budget.
 fn tuning_table(tuned: &[(Method, Option<Tuned>)]) -> String {
     let mut s = format!(
-        "\n## Tuning\n\n`cargo xtask tune` ({}): seeded random search, {} evaluations a method ({} a round: the first uniform over the ranges, its first candidate the defaults; later rounds perturb the best; a range whose best value sits at its edge is widened before the next round, and such a round may extend the budget). Tuning set: `scenarios/tuning/` (never a case below). Objective: the mean over the set of (converged RMSE + learned first-period RMSE) / 2, a stopped run scoring {} N in both.\n\n| method | parameter | range searched | chosen | objective (N), defaults → tuned | evaluations |\n|---|---|---|---|---|---|\n",
+        "\n## Tuning\n\n`cargo xtask tune` ({}): seeded random search, {} evaluations a method ({} a round: the first uniform over the ranges, its first candidate the defaults; later rounds perturb the best; a range whose best value sits at its edge is widened before the next round, and such a round may extend the budget). Tuning set: `scenarios/tuning/` (never a case below), each scene in the world seeds {:?} of the standard `[randomize]` preset (protocol {}). Objective: the mean over the set of (converged RMSE + learned first-period RMSE) / 2, a stopped or limit-cycling run (converged above {} N) scoring {} N or the worst completed run of its scene, whichever is larger, in both.\n\n| method | parameter | range searched | chosen | objective (N), defaults → tuned | evaluations |\n|---|---|---|---|---|---|\n",
         "`bench::tune`",
         crate::tune::BUDGET,
         crate::tune::ROUND,
+        crate::tune::WORLD_SEEDS,
+        crate::tune::PROTOCOL,
+        crate::tune::LIMIT_CYCLE_N,
         crate::tune::PENALTY_N
     );
     for (m, t) in tuned {
         let Some(t) = t else {
-            let _ = writeln!(s, "| {m} | not tuned: its defaults | | | | |");
+            let _ = writeln!(
+                s,
+                "| {m} | not tuned under protocol {}: its defaults | | | | |",
+                crate::tune::PROTOCOL
+            );
             continue;
         };
         for (i, (field, value)) in t.wiping.iter().enumerate() {

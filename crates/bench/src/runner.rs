@@ -148,6 +148,8 @@ pub fn run_probed<P: episode::Probe, S: RecordSink + Send>(
         stopped: ep.stopped,
         pad_radius_m: sim.pad_radius(),
     });
+    let mut summary = figures.summary;
+    summary.method = sc.task.method_name().to_string();
     let (periods, executions) = if built.periodic {
         (figures.periods, figures.executions)
     } else {
@@ -156,7 +158,7 @@ pub fn run_probed<P: episode::Probe, S: RecordSink + Send>(
     Ok(RunOutput {
         ticks: ep.ticks,
         pipelined_ticks: ep.pipelined_ticks,
-        summary: figures.summary,
+        summary,
         periods,
         executions,
         coupling_model: learned,

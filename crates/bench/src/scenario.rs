@@ -200,6 +200,20 @@ pub struct LoadedScenario {
     pub overrides: Vec<Override>,
     /// The file's table with the overrides applied: what was run, before the defaults.
     pub composed: toml::Table,
+    /// The scenario as stated, every default resolved, before its world is drawn: what
+    /// `config.toml` writes (parsed back, it draws the same world and runs the same run).
+    pub stated: Scenario,
+    /// The overrides that came from a tuned configuration (`--tuned`), and its file.
+    pub tuned: Option<TunedRecord>,
+}
+
+/// Where a run's tuned values came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TunedRecord {
+    /// `scenarios/tuned/METHOD.toml`.
+    pub file: PathBuf,
+    /// The override paths it set (`wiping.k_c`, ...).
+    pub fields: Vec<String>,
 }
 
 impl LoadedScenario {
@@ -217,13 +231,15 @@ impl LoadedScenario {
         format!("{} [{}]", self.name, set.join(" "))
     }
 
-    /// `config.toml`: the scenario as run, the overrides applied and listed at the top.
-    /// Paths in it are relative to the scenario file's folder, as in the file.
+    /// `config.toml`: the scenario as run, every field resolved (defaults, presets, the
+    /// method's own choices), the overrides listed at the top and the tuned values marked.
+    /// It parses back as a scenario that runs the same run. Paths in it are relative to the
+    /// scenario file's folder, as in the file; an absent path is the project's default.
     pub fn config_toml(&self) -> String {
         let mut s = format!(
-            "# The scenario as run: {} with the overrides below applied.\n\
-             # Paths are relative to the scenario's folder ({}); fields not written take\n\
-             # their defaults (docs/scenarios.md).\n",
+            "# The scenario as run: {} with the overrides below applied, every field\n\
+             # resolved. Paths are relative to the scenario's folder ({}); an absent\n\
+             # path is the project's default (docs/scenarios.md).\n",
             self.file
                 .file_name()
                 .map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
@@ -238,8 +254,32 @@ impl LoadedScenario {
         for (p, v) in &self.overrides {
             s.push_str(&format!("# override: --set {p}={v}\n"));
         }
+        let tuned = self.tuned.as_ref();
+        if let Some(t) = tuned {
+            s.push_str(&format!(
+                "# tuned: the fields marked `# tuned` come from {}\n",
+                t.file.display()
+            ));
+        }
         s.push('\n');
-        s.push_str(&toml::to_string_pretty(&self.composed).unwrap_or_default());
+        let text = self
+            .stated
+            .file_table()
+            .and_then(|t| toml::to_string(&t))
+            .unwrap_or_default();
+        let mut table = String::new();
+        for line in text.lines() {
+            if let Some(name) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+                table = name.to_string();
+            }
+            s.push_str(line);
+            let key = line.split(" = ").next().unwrap_or("");
+            let path = format!("{table}.{key}");
+            if line.contains(" = ") && tuned.is_some_and(|t| t.fields.contains(&path)) {
+                s.push_str(" # tuned");
+            }
+            s.push('\n');
+        }
         s
     }
 }
@@ -373,6 +413,7 @@ fn resolved(file: &Path, mut scenario: Scenario) -> Result<LoadedScenario, Error
         let seed = scenario.randomize.seed.unwrap_or(scenario.sensing.seed);
         crate::randomize::draw(&scenario.randomize, seed)
     });
+    let stated = scenario.clone();
     if let Some(w) = &world {
         apply_world(w, &mut scenario);
     }
@@ -429,6 +470,8 @@ fn resolved(file: &Path, mut scenario: Scenario) -> Result<LoadedScenario, Error
         world,
         overrides: Vec::new(),
         composed: toml::Table::new(),
+        stated,
+        tuned: None,
     })
 }
 
@@ -441,6 +484,32 @@ pub fn parse(text: &str) -> Result<Scenario, Invalid> {
 }
 
 impl Scenario {
+    /// The scenario as a file's tables, every field resolved (the sensing and randomize
+    /// presets expanded, a wiping method's own defaults written out): parsed back, the same
+    /// scenario and the same run.
+    pub fn file_table(&self) -> Result<toml::Table, toml::ser::Error> {
+        let mut t = toml::Table::new();
+        let mut put = |k: &str, v: toml::Value| {
+            t.insert(k.to_string(), v);
+        };
+        put("description", self.description.clone().into());
+        if let Some(d) = self.duration_s {
+            put("duration_s", d.into());
+        }
+        put("settle_time_s", self.settle_time_s.into());
+        put("scene", toml::Value::try_from(&self.scene)?);
+        put("surface", toml::Value::try_from(&self.surface)?);
+        match &self.task {
+            Task::Press(p) => put("press", toml::Value::try_from(p)?),
+            Task::Wiping(w) => put("wiping", toml::Value::try_from(w.resolved())?),
+        }
+        put("impedance", toml::Value::try_from(&self.impedance)?);
+        put("wrist", toml::Value::try_from(&self.wrist)?);
+        put("sensing", toml::Value::try_from(self.sensing)?);
+        put("randomize", toml::Value::try_from(&self.randomize)?);
+        Ok(t)
+    }
+
     /// The task.
     pub fn task(&self) -> &Task {
         &self.task

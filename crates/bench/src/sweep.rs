@@ -408,7 +408,7 @@ fn read_cell_summary(file: &Path) -> Result<Table, SummaryError> {
         return Err(SummaryError::Rows(t.rows.len()));
     }
     for (col, value) in t.header.iter().zip(&t.rows[0]) {
-        let text_column = col == "scenario" || col == "stopped_reason";
+        let text_column = crate::metrics::Summary::TEXT_COLUMNS.contains(&col.as_str());
         if value.is_empty() && col != "stopped_reason" {
             return Err(SummaryError::Empty {
                 column: col.clone(),

@@ -114,6 +114,14 @@ impl Task {
         }
     }
 
+    /// Who performs the task: the wiping method's name, or `press` (the PI press loop).
+    pub fn method_name(&self) -> &'static str {
+        match self {
+            Task::Wiping(w) => w.method.name(),
+            Task::Press(_) => "press",
+        }
+    }
+
     /// The wiping table, for a wiping scenario.
     pub fn wiping(&self) -> Option<&WipingConfig> {
         match self {

@@ -4,11 +4,15 @@
 //! - **Parameters**: the method's [`Method::tunables`], with the ranges declared there.
 //! - **Tuning set**: the scenarios of `scenarios/tuning/` (a perceived 20 degree plane,
 //!   unknown 5 and 15 degree inclines, a wide hill, a wider cylinder, a plane translating
-//!   and one rotating at other amplitudes and frequencies). No report table and no gate cell
-//!   uses them (`tests/tuning.rs` fails if one does).
+//!   and one rotating at other amplitudes and frequencies), each in the worlds the report
+//!   judges in: `[randomize] preset = "standard"` (occlusions, calibration error, pad
+//!   stiffness, friction, masses, a phase per execution), in the [`WORLD_SEEDS`], which
+//!   no report or gate cell uses. No report table and no gate cell uses the scenes
+//!   (`tests/tuning.rs` fails if one does).
 //! - **Objective** (N, lower is better): the mean over the set of
-//!   `(converged_rmse + learned_first_period_rmse) / 2`; a run that stopped early or could
-//!   not run scores [`PENALTY_N`] in both.
+//!   `(converged_rmse + learned_first_period_rmse) / 2`; a run that stopped early, could
+//!   not run or limit-cycled (converged above [`LIMIT_CYCLE_N`]) scores [`PENALTY_N`] or
+//!   the worst completed run of its scene in the round, whichever is larger, in each.
 //! - **Search**: seeded random search in [`ROUND`]-evaluation rounds, [`BUDGET`] evaluations
 //!   in all unless a range is widened. The first round samples the ranges uniformly (in the
 //!   logarithm for a log-scaled parameter), its first candidate the defaults; each later
@@ -32,6 +36,17 @@ use serde::{Deserialize, Serialize};
 use crate::scenario::{self, Override};
 use crate::sweep::{self, Cell, CellStatus, Plan, SweepError, Table};
 
+/// The tuning protocol's version, recorded in every tuned file. A tuning of an earlier
+/// protocol is kept in the repository for the record but never applied (the report runs
+/// such a method at its defaults and says so; `--tuned` refuses it):
+/// - 1: the tuning set in the nominal world with ideal-free realistic sensing but no
+///   `[randomize]` (no occlusions, nominal pad stiffness, lockstep phases), a stop scoring
+///   5 N, `update_D` and the virtual leader's time constant not tuned.
+/// - 2: each scene in the [`WORLD_SEEDS`] of the standard `[randomize]` preset, a stop or
+///   a limit cycle scoring no better than the worst completed run of its scene, `update_D`
+///   tuned for every LWPR method and the leader's time constant for every CC-DMP method.
+pub const PROTOCOL: u32 = 2;
+
 /// Evaluations per method (before any widening).
 pub const BUDGET: usize = 40;
 /// Evaluations per round.
@@ -47,6 +62,11 @@ pub const STEP: f64 = 0.15;
 /// The score of a metric whose run stopped early or could not run (N): the target force
 /// of the tuning set, what losing contact costs.
 pub const PENALTY_N: f64 = 5.0;
+
+/// The world seeds every tuning scene runs in (each the sensing seed and the world drawn
+/// from the scene's `[randomize]`, the standard preset): worlds no report cell (seeds 1 to
+/// the report's seed count, at most 100) and no gate cell (seeds 1 to 8) meets.
+pub const WORLD_SEEDS: [u64; 2] = [1001, 1002];
 
 /// The tuning set: `scenarios/tuning/*.toml`, sorted.
 pub fn tuning_scenarios() -> Result<Vec<(String, PathBuf)>, SweepError> {
@@ -77,6 +97,9 @@ pub fn tuned_file(method: Method) -> PathBuf {
 pub struct Tuned {
     /// The method.
     pub method: String,
+    /// The protocol it was tuned under ([`PROTOCOL`]; 1 where a file predates the field).
+    #[serde(default = "first_protocol")]
+    pub protocol: u32,
     /// The objective of the chosen values on the tuning set (N).
     pub objective_n: f64,
     /// The objective of the defaults (N).
@@ -87,6 +110,9 @@ pub struct Tuned {
     pub seed: u64,
     /// The tuning set's scenarios.
     pub tuning_set: Vec<String>,
+    /// The world seeds each scene of the set ran in ([`WORLD_SEEDS`]).
+    #[serde(default)]
+    pub world_seeds: Vec<u64>,
     /// Fields whose chosen value sits at an edge of its final range: at a limit it cannot
     /// cross, or where the rounds ran out.
     pub at_edge: Vec<String>,
@@ -94,6 +120,10 @@ pub struct Tuned {
     pub ranges: BTreeMap<String, [f64; 2]>,
     /// The chosen values, as `[wiping]` fields.
     pub wiping: toml::Table,
+}
+
+fn first_protocol() -> u32 {
+    1
 }
 
 impl Tuned {
@@ -106,8 +136,14 @@ impl Tuned {
     }
 }
 
-/// Reads `method`'s tuned configuration, if it has been tuned.
+/// Reads `method`'s tuned configuration, if it has been tuned under the present
+/// [`PROTOCOL`] (a tuning of an earlier protocol is never applied).
 pub fn load_tuned(method: Method) -> Result<Option<Tuned>, SweepError> {
+    Ok(load_tuned_file(method)?.filter(|t| t.protocol == PROTOCOL))
+}
+
+/// Reads `method`'s tuned file whatever its protocol, if there is one.
+pub fn load_tuned_file(method: Method) -> Result<Option<Tuned>, SweepError> {
     let path = tuned_file(method);
     let text = match std::fs::read_to_string(&path) {
         Ok(t) => t,
@@ -174,6 +210,7 @@ impl Axis {
         let v = match self.tunable.scale {
             Scale::Linear => lo + u * (hi - lo),
             Scale::Integer => return (lo + u * (hi - lo)).round(),
+            Scale::Bool => return if u >= 0.5 { 1.0 } else { 0.0 },
             Scale::Log => (lo.ln() + u * (hi.ln() - lo.ln())).exp(),
         };
         significant(v, 3).clamp(lo, hi)
@@ -183,14 +220,17 @@ impl Axis {
     pub fn unit(&self, v: f64) -> f64 {
         let (lo, hi) = self.range;
         match self.tunable.scale {
-            Scale::Linear | Scale::Integer => (v - lo) / (hi - lo),
+            Scale::Linear | Scale::Integer | Scale::Bool => (v - lo) / (hi - lo),
             Scale::Log => (v.ln() - lo.ln()) / (hi.ln() - lo.ln()),
         }
     }
 
     /// Widens the side of the range that `v` sits at the edge of, within the field's
-    /// limits. Returns (at an edge, widened).
+    /// limits. Returns (at an edge, widened); a switch has no edge.
     pub fn widen_at(&mut self, v: f64) -> (bool, bool) {
+        if self.tunable.scale == Scale::Bool {
+            return (false, false);
+        }
         let u = self.unit(v);
         let (lo, hi) = self.range;
         let (min, max) = self.tunable.limits;
@@ -215,6 +255,7 @@ impl Axis {
     fn toml(&self, v: f64) -> toml::Value {
         match self.tunable.scale {
             Scale::Integer => toml::Value::Integer(v.round() as i64),
+            Scale::Bool => toml::Value::Boolean(v >= 0.5),
             _ => toml::Value::Float(v),
         }
     }
@@ -269,13 +310,18 @@ fn defaults(
         .scenario
         .wiping()
         .ok_or_else(|| SweepError::io(first, "a tuning scenario must be a wiping scenario"))?;
-    let table = toml::Value::try_from(w).map_err(|e| SweepError::io(first, e))?;
+    // Resolved: a field that defaults to its method's choice (`lwpr_update_d`) is written.
+    let table = toml::Value::try_from(w.resolved()).map_err(|e| SweepError::io(first, e))?;
     axes.iter()
         .map(|a| {
             let f = a.tunable.field;
             table
                 .get(f)
-                .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
+                .and_then(|v| {
+                    v.as_float()
+                        .or_else(|| v.as_integer().map(|i| i as f64))
+                        .or_else(|| v.as_bool().map(f64::from))
+                })
                 .ok_or_else(|| SweepError::io(first, format!("no numeric field `wiping.{f}`")))
         })
         .collect()
@@ -288,7 +334,8 @@ fn method_override(method: Method) -> Override {
     )
 }
 
-/// The round's cells: every candidate on every scenario of the set.
+/// The round's cells: every candidate on every scenario of the set, in each of the
+/// [`WORLD_SEEDS`].
 fn round_plan(
     method: Method,
     round: usize,
@@ -300,12 +347,17 @@ fn round_plan(
     let mut cells = Vec::new();
     for (k, values) in candidates.iter().enumerate() {
         let candidate = format!("r{round}-c{k:02}");
-        for (name, file) in scenes {
+        for ((name, file), seed) in scenes
+            .iter()
+            .flat_map(|s| WORLD_SEEDS.iter().map(move |&k| (s, k)))
+        {
             let mut overrides = base.to_vec();
             overrides.push(method_override(method));
+            overrides.push(("sensing.seed".into(), toml::Value::Integer(seed as i64)));
             let mut params = vec![
                 ("candidate".to_string(), candidate.clone()),
                 ("case".to_string(), name.clone()),
+                ("seed".to_string(), seed.to_string()),
             ];
             for (a, &v) in axes.iter().zip(values) {
                 overrides.push((format!("wiping.{}", a.tunable.field), a.toml(v)));
@@ -313,7 +365,7 @@ fn round_plan(
             }
             cells.push(Cell {
                 index: cells.len(),
-                id: format!("{candidate}__{name}"),
+                id: format!("{candidate}__{name}__s{seed}"),
                 scenario: name.clone(),
                 file: file.clone(),
                 params,
@@ -321,7 +373,11 @@ fn round_plan(
             });
         }
     }
-    let mut param_columns = vec!["candidate".to_string(), "case".to_string()];
+    let mut param_columns = vec![
+        "candidate".to_string(),
+        "case".to_string(),
+        "seed".to_string(),
+    ];
     param_columns.extend(axes.iter().map(|a| a.tunable.field.to_string()));
     Plan {
         name: format!("tune-{method}-round-{round}"),
@@ -332,20 +388,59 @@ fn round_plan(
     }
 }
 
-/// A metric of row `r` for the objective: the penalty where the run stopped or failed.
-fn scored(t: &Table, r: usize, column: &str) -> f64 {
-    if t.status(r) != CellStatus::Ok {
-        return PENALTY_N;
-    }
-    t.get(r, column)
-        .and_then(|v| v.parse::<f64>().ok())
-        .filter(|v| v.is_finite())
-        .unwrap_or(PENALTY_N)
+/// A completed run whose converged RMSE is above this (N, a fifth of the tuning set's 5 N
+/// target; the defaults of every feedback method converge within 0.2 N on every scene)
+/// limit-cycled or lost the surface: the objective scores it as a stop.
+pub const LIMIT_CYCLE_N: f64 = 1.0;
+
+/// `column` of row `r` where the run completed without limit-cycling.
+fn completed(t: &Table, r: usize, column: &str) -> Option<f64> {
+    let number = |c: &str| {
+        t.get(r, c)
+            .and_then(|v| v.parse::<f64>().ok())
+            .filter(|v| v.is_finite())
+    };
+    let cycled = number("converged_rmse").is_none_or(|v| v > LIMIT_CYCLE_N);
+    (t.status(r) == CellStatus::Ok && !cycled)
+        .then(|| number(column))
+        .flatten()
 }
+
+/// A metric of row `r` for the objective: where the run stopped, failed or limit-cycled,
+/// the penalty or the worst completed run of its case in the table (`worst`), whichever is
+/// larger, so that stopping never scores better than finishing.
+fn scored(t: &Table, r: usize, column: &str, worst: &BTreeMap<(String, String), f64>) -> f64 {
+    completed(t, r, column).unwrap_or_else(|| {
+        let case = t.get(r, "case").unwrap_or("").to_string();
+        let w = worst.get(&(case, column.to_string())).copied();
+        PENALTY_N.max(w.unwrap_or(PENALTY_N))
+    })
+}
+
+/// The worst completed figure of each (case, column) of the objective in `t`.
+fn worst_completed(t: &Table) -> BTreeMap<(String, String), f64> {
+    let mut worst = BTreeMap::new();
+    for r in 0..t.rows.len() {
+        for column in OBJECTIVE {
+            if let Some(v) = completed(t, r, column) {
+                let case = t.get(r, "case").unwrap_or("").to_string();
+                let e = worst
+                    .entry((case, column.to_string()))
+                    .or_insert(f64::NEG_INFINITY);
+                *e = f64::max(*e, v);
+            }
+        }
+    }
+    worst
+}
+
+/// The two figures the objective averages.
+const OBJECTIVE: [&str; 2] = ["converged_rmse", "learned_first_period_rmse"];
 
 /// The objective of each candidate of a round's table over `scenes` scenarios: (objective,
 /// runs that stopped, failed or are missing from the table; each scores the penalty).
 fn objectives(t: &Table, (candidates, scenes): (usize, usize), round: usize) -> Vec<(f64, usize)> {
+    let worst = worst_completed(t);
     (0..candidates)
         .map(|k| {
             let id = format!("r{round}-c{k:02}");
@@ -358,14 +453,16 @@ fn objectives(t: &Table, (candidates, scenes): (usize, usize), round: usize) -> 
                 + rows
                     .iter()
                     .map(|&r| {
-                        0.5 * (scored(t, r, "converged_rmse")
-                            + scored(t, r, "learned_first_period_rmse"))
+                        0.5 * OBJECTIVE
+                            .iter()
+                            .map(|c| scored(t, r, c, &worst))
+                            .sum::<f64>()
                     })
                     .sum::<f64>();
             let stopped = missing
                 + rows
                     .iter()
-                    .filter(|&&r| t.status(r) != CellStatus::Ok)
+                    .filter(|&&r| completed(t, r, "converged_rmse").is_none())
                     .count();
             (sum / n, stopped)
         })
@@ -410,11 +507,14 @@ pub fn run(
             &opts,
         )?;
         prune_cells(&opts.out.join("cells"))?;
-        for (k, ((objective, stopped), values)) in
-            objectives(&report.table, (ROUND, scenes.len()), round)
-                .into_iter()
-                .zip(&candidates)
-                .enumerate()
+        for (k, ((objective, stopped), values)) in objectives(
+            &report.table,
+            (ROUND, scenes.len() * WORLD_SEEDS.len()),
+            round,
+        )
+        .into_iter()
+        .zip(&candidates)
+        .enumerate()
         {
             if round == 0 && k == 0 {
                 default_objective = objective;
@@ -443,17 +543,19 @@ pub fn run(
         .zip(&values)
         .filter(|(a, &v)| {
             let u = a.unit(v);
-            u <= EDGE || u >= 1.0 - EDGE
+            a.tunable.scale != Scale::Bool && (u <= EDGE || u >= 1.0 - EDGE)
         })
         .map(|(a, _)| a.tunable.field.to_string())
         .collect();
     let tuned = Tuned {
         method: method.name().into(),
+        protocol: PROTOCOL,
         objective_n: objective,
         default_objective_n: default_objective,
         evaluations: evaluations.len(),
         seed: SEED,
         tuning_set: scenes.iter().map(|(n, _)| n.clone()).collect(),
+        world_seeds: WORLD_SEEDS.to_vec(),
         at_edge,
         ranges: axes
             .iter()
@@ -509,7 +611,11 @@ fn candidates(
             Some(b) => axes
                 .iter()
                 .zip(b)
-                .map(|(a, &v)| a.value(a.unit(v) + STEP * rng.normal()))
+                .map(|(a, &v)| match a.tunable.scale {
+                    Scale::Bool if rng.uniform() < STEP => 1.0 - v,
+                    Scale::Bool => v,
+                    _ => a.value(a.unit(v) + STEP * rng.normal()),
+                })
                 .collect(),
         })
         .collect()
@@ -656,6 +762,43 @@ mod tests {
             (o[2].0 - (0.1 + PENALTY_N) / 2.0).abs() < 1e-12 && o[2].1 == 1,
             "{o:?}"
         );
+    }
+
+    /// Stopping never scores better than finishing: a stopped run scores the worst
+    /// completed figure of its case where that is above the penalty, and a completed run
+    /// that limit-cycled (converged RMSE above [`LIMIT_CYCLE_N`]) scores as a stop.
+    #[test]
+    fn a_stop_scores_no_better_than_the_worst_completed_run_of_its_case() {
+        let header = [
+            "candidate",
+            "case",
+            "status",
+            "converged_rmse",
+            "learned_first_period_rmse",
+        ];
+        let row = |c: &str, case: &str, s: &str, a: &str, b: &str| {
+            [c, case, s, a, b].map(String::from).to_vec()
+        };
+        let t = Table {
+            header: header.map(String::from).to_vec(),
+            rows: vec![
+                // Case y: one completed run with a 7 N learned first period.
+                row("r0-c00", "y", "ok", "0.9", "7.0"),
+                row("r0-c01", "y", "failed", "", ""),
+                // A limit cycle: it completed, converged at 5.44 N.
+                row("r0-c02", "y", "ok", "5.44", "0.5"),
+            ],
+        };
+        let o = objectives(&t, (3, 1), 0);
+        assert!((o[0].0 - (0.9 + 7.0) / 2.0).abs() < 1e-12, "{o:?}");
+        // The stop: 5 N converged (the penalty, above 0.9), 7 N first period (the worst).
+        assert!(
+            (o[1].0 - (PENALTY_N + 7.0) / 2.0).abs() < 1e-12 && o[1].1 == 1,
+            "{o:?}"
+        );
+        assert!(o[1].0 >= o[0].0, "{o:?}");
+        // The limit cycle scores as the stop does.
+        assert_eq!(o[2], o[1], "{o:?}");
     }
 
     #[test]

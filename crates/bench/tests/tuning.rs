@@ -78,6 +78,7 @@ fn every_committed_tuning_is_its_methods_and_loads() {
             let v = value
                 .as_float()
                 .or_else(|| value.as_integer().map(|i| i as f64))
+                .or_else(|| value.as_bool().map(f64::from))
                 .unwrap();
             let [lo, hi] = t.ranges[field];
             assert!(
@@ -94,5 +95,34 @@ fn every_committed_tuning_is_its_methods_and_loads() {
         overrides.push(("wiping.method".into(), toml::Value::String(m.name().into())));
         scenario::load_with_overrides(first, &overrides)
             .unwrap_or_else(|e| panic!("{m}: its tuning does not load: {e}"));
+    }
+}
+
+/// Tuning happens in the worlds the report judges in: every tuning scene draws its world
+/// from the standard `[randomize]` ranges (occlusions, calibration error, pad stiffness,
+/// a phase per execution), and the tuner's world seeds are none that a report cell (seeds
+/// 1 to 100 at most) or a gate cell (the tolerances' seeds) runs.
+#[test]
+fn tuning_runs_in_randomised_worlds_no_report_cell_meets() {
+    let standard = bench::randomize::RandomizeConfig::standard();
+    for (name, file) in bench::tune::tuning_scenarios().unwrap() {
+        let ls = scenario::load(&file).unwrap();
+        assert_eq!(
+            ls.scenario.randomize, standard,
+            "{name}: not the standard ranges"
+        );
+        assert!(ls.world.is_some(), "{name}: draws no world");
+    }
+    for seed in bench::tune::WORLD_SEEDS {
+        assert!(seed > 100, "world seed {seed} is a report seed");
+    }
+    let tolerances =
+        std::fs::read_to_string(scenario::project_root().join("results/baseline/tolerances.toml"))
+            .unwrap();
+    for seed in bench::tune::WORLD_SEEDS {
+        assert!(
+            !tolerances.contains(&seed.to_string()),
+            "world seed {seed} in the gate's tolerances"
+        );
     }
 }

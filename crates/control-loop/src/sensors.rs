@@ -463,6 +463,8 @@ pub struct Sensors {
     glance: Isometry3<f64>,
     /// The end of the present occlusion (s; `-inf` when none).
     occluded_until: f64,
+    /// The start of the present (or last) occlusion (s; `-inf` when none).
+    occluded_since: f64,
 }
 
 /// Stream offset of [`Sensors`]'s event draws from its seed.
@@ -506,6 +508,7 @@ impl Sensors {
             calibration: Isometry3::identity(),
             glance: Isometry3::identity(),
             occluded_until: f64::NEG_INFINITY,
+            occluded_since: f64::NEG_INFINITY,
             config,
         }
         .with_event_draws()
@@ -543,8 +546,12 @@ impl Sensors {
     }
 
     /// After the world was reset: the sensors see the new state as if it had always been
-    /// there (no stale readings of the previous execution). Bias and drift carry on.
+    /// there (no stale readings of the previous execution), and no occlusion of the last
+    /// execution outlives it (the simulation's clock starts again at 0). Bias, drift, the
+    /// calibration error and the random streams carry on: they are the run's.
     pub fn start_execution(&mut self, truth: &Observation) {
+        self.occluded_until = f64::NEG_INFINITY;
+        self.occluded_since = f64::NEG_INFINITY;
         let w = WristSample {
             time: truth.time,
             force: truth.wrist_force,
@@ -645,6 +652,7 @@ impl Sensors {
         if u < (p.dropout_rate_hz * per_sample).min(1.0) {
             let v: f64 = rand::distr::StandardUniform.sample(&mut self.events);
             let ms = p.dropout_min_ms + v * (p.dropout_max_ms - p.dropout_min_ms);
+            self.occluded_since = time;
             self.occluded_until = time + ms * 1e-3;
             return true;
         }
@@ -962,6 +970,91 @@ mod tests {
             "{} occlusions",
             long.len()
         );
+    }
+
+    /// The tracker's state over every execution of many runs: the simulation's clock starts
+    /// at 0 in each execution, and an occlusion drawn in one must not outlive it. Realistic
+    /// tracker (100 Hz, 10 ms late) with occlusions at the top of the `[randomize]` range
+    /// (0.2 Hz, the sensing stress stage's) and at ten times that; 40 seeds, 4 executions of
+    /// 8 s each, every execution checked.
+    /// - The first tick of every execution reports a pose taken at its start.
+    /// - Every occlusion in force began in this execution and lasts within its stated range
+    ///   (`dropout_min_ms` to `dropout_max_ms`).
+    /// - A blackout is made of occlusions only: at every tick the reported pose is at most
+    ///   `latency + 1 / rate + n (dropout_max + dt)` old, `n` the occlusions drawn since the
+    ///   last sample (a sample falls due one period after the last, the first due tick after
+    ///   an occlusion sends one unless it draws the next occlusion).
+    #[test]
+    fn no_occlusion_outlives_its_execution() {
+        for rate_hz in [0.2, 2.0] {
+            let mut cfg = SensingConfig::realistic();
+            cfg.perception.dropout_rate_hz = rate_hz;
+            let p = cfg.perception;
+            let dt = 0.001;
+            let period = 1.0 / p.rate_hz;
+            let latency = p.latency_ms * 1e-3;
+            let mut occlusions = 0;
+            for seed in 1..=40 {
+                cfg.seed = seed;
+                let mut s = Sensors::new(cfg, dt);
+                for execution in 0..4 {
+                    s.start_execution(&obs_at(0.0, 0.0));
+                    let (mut last_until, mut last_stamp, mut since_sample) =
+                        (f64::NEG_INFINITY, 0.0, 0);
+                    for k in 1..=8000 {
+                        let mut o = obs_at(k as f64 * dt, 0.0);
+                        o.surface = SurfaceEstimate::at_rest(Isometry3::identity(), o.time);
+                        s.measure(&mut o);
+                        let what = format!(
+                            "rate {rate_hz} Hz, seed {seed}, execution {execution}, t {:.3} s",
+                            o.time
+                        );
+                        if k == 1 {
+                            assert!(
+                                o.surface.stamp.abs() < 1e-12,
+                                "{what}: the first pose is from {} s",
+                                o.surface.stamp
+                            );
+                        }
+                        if o.surface.stamp != last_stamp {
+                            (last_stamp, since_sample) = (o.surface.stamp, 0);
+                        }
+                        // Occlusions are drawn on the samples' own times, `latency` behind.
+                        let sampled = (o.time - latency).max(0.0);
+                        if sampled < s.occluded_until {
+                            let (from, until) = (s.occluded_since, s.occluded_until);
+                            assert!(
+                                from >= 0.0 && from <= sampled + 1e-9,
+                                "{what}: occluded since {from:.3} s"
+                            );
+                            let ms = (until - from) * 1e3;
+                            assert!(
+                                ms >= p.dropout_min_ms - 1e-6 && ms <= p.dropout_max_ms + 1e-6,
+                                "{what}: {ms} ms"
+                            );
+                            if until != last_until {
+                                occlusions += 1;
+                                since_sample += 1;
+                                last_until = until;
+                            }
+                        }
+                        let n = f64::from(since_sample);
+                        let most = latency + period + n * (p.dropout_max_ms * 1e-3 + dt) + 1e-9;
+                        let age = o.time - o.surface.stamp;
+                        assert!(
+                            age <= most,
+                            "{what}: the pose is {age:.3} s old after {since_sample} occlusions (at most {most:.3})"
+                        );
+                    }
+                }
+            }
+            // 40 x 4 x 8 s at the rate, less the time occluded: many occlusions checked.
+            let expected = 1280.0 * rate_hz / (1.0 + rate_hz * 0.2);
+            assert!(
+                occlusions as f64 > 0.7 * expected,
+                "{occlusions} occlusions at {rate_hz} Hz"
+            );
+        }
     }
 
     #[test]

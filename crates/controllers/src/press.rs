@@ -3,7 +3,7 @@
 //! into the surface.
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::approach::{aligned_orientation, approach_fraction, approach_pose};
 use crate::{
@@ -12,7 +12,7 @@ use crate::{
 };
 
 /// The `[press]` table of a scenario.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct PressConfig {
     /// Target normal force F_g (N). Typical 2-30. Range (0, 50] N.

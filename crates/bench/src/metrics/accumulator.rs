@@ -375,6 +375,7 @@ impl Accumulator {
         let win = &self.window;
         let summary = Summary {
             scenario: info.scenario.to_string(),
+            method: String::new(),
             force_target: target,
             force_rmse: win.err.value(),
             force_rmse_sensor: win.err_sensor.value(),

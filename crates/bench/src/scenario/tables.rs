@@ -5,10 +5,10 @@
 use std::path::PathBuf;
 
 use controllers::field::{self, Bound, FieldError, Interval, Problem};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// Scene file and rates.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct SceneConfig {
     /// MJCF scene, relative to the scenario file; the default is the project's
@@ -192,40 +192,50 @@ impl SceneConfig {
 }
 
 /// Where the surface is.
-#[derive(Debug, Clone, Deserialize, PartialEq, Default)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
 pub struct SurfaceConfig {
     /// Inclination about the world y axis (deg): 0 horizontal, 90 a vertical wall facing
     /// the arm. Range [-100, 100] deg.
-    #[serde(default)]
     pub tilt_deg: f64,
     /// Offset along the surface normal (m). Range [-0.05, 0.05] m.
-    #[serde(default)]
     pub shift_m: f64,
     /// Rotation during the run: amplitude of a sinusoidal tilt about the same axis (deg).
     /// Range [0, 90] deg.
-    #[serde(default)]
     pub tilt_amplitude_deg: f64,
     /// Frequency of that rotation (Hz). Range [0, 5] Hz.
-    #[serde(default)]
     pub tilt_frequency_hz: f64,
     /// Translation during the run: amplitude of a sinusoidal motion along the normal (m),
     /// like a person's back breathing. Range [0, 0.05] m.
-    #[serde(default)]
     pub shift_amplitude_m: f64,
     /// Frequency of that translation (Hz). Range [0, 5] Hz.
-    #[serde(default)]
     pub shift_frequency_hz: f64,
     /// Whether the controller perceives the surface (its leader frame follows the
     /// surface's frame sensors). When false, the leader frame stays where the surface was
     /// during training (`trained_tilt_deg`, shift 0), as in the paper's inclined-plane
-    /// experiment, and the coupling term has to learn the difference.
-    #[serde(default = "perceived_by_default")]
+    /// experiment, and the coupling term has to learn the difference. Default true,
+    /// whether the `[surface]` table is written or not.
     pub perceived: bool,
     /// Tilt of the surface the motion was trained on (deg), used when not perceived. Range
     /// [-100, 100] deg.
-    #[serde(default)]
     pub trained_tilt_deg: f64,
+}
+
+/// The one default of every `[surface]` field, whether the table is written, empty or
+/// absent: a horizontal, still, perceived plane.
+impl Default for SurfaceConfig {
+    fn default() -> Self {
+        SurfaceConfig {
+            tilt_deg: 0.0,
+            shift_m: 0.0,
+            tilt_amplitude_deg: 0.0,
+            tilt_frequency_hz: 0.0,
+            shift_amplitude_m: 0.0,
+            shift_frequency_hz: 0.0,
+            perceived: true,
+            trained_tilt_deg: 0.0,
+        }
+    }
 }
 
 /// The ranges of the `[surface]` table's fields.
@@ -293,7 +303,7 @@ impl SurfaceConfig {
 }
 
 /// Cartesian impedance gains (see `controllers::ImpedanceGains`).
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct ImpedanceConfig {
     /// N/m. Range (0, 10000] N/m.
@@ -369,7 +379,7 @@ pub const IMPEDANCE_BOUNDS: &[Bound<ImpedanceConfig>] = &[
 ];
 
 /// Wrist force processing.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct WristConfig {
     /// Low-pass cutoff of the normal force the controller uses (Hz); 0 = no filter. Range
@@ -389,8 +399,4 @@ impl Default for WristConfig {
     fn default() -> Self {
         WristConfig { lowpass_hz: 50.0 }
     }
-}
-
-fn perceived_by_default() -> bool {
-    true
 }

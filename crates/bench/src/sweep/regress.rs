@@ -106,11 +106,13 @@ impl Tolerances {
 }
 
 /// The metric columns of the runner's summary: every column but its text ones (scenario,
-/// stop reason) and wall-clock ones.
+/// method, stop reason) and wall-clock ones.
 pub fn metric_columns() -> Vec<String> {
     crate::metrics::Summary::columns()
         .into_iter()
-        .filter(|c| c != "scenario" && c != "stopped_reason" && !is_wall_clock(c))
+        .filter(|c| {
+            !crate::metrics::Summary::TEXT_COLUMNS.contains(&c.as_str()) && !is_wall_clock(c)
+        })
         .collect()
 }
 

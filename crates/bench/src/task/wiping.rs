@@ -128,6 +128,12 @@ pub const BOUNDS: &[Bound<WipingConfig>] = &[
         why: "0: no detail model",
     },
     Bound {
+        field: "wiping.leader_time_constant_s",
+        value: |w| Some(w.leader_time_constant_s),
+        range: Interval::closed(0.005, 2.0, "s"),
+        why: "from five control ticks to a leader slower than any surface motion",
+    },
+    Bound {
         field: "wiping.lwpr_input_range_m",
         value: |w| Some(w.lwpr_input_range_m),
         range: Interval::closed(0.001, 1.0, "m"),

@@ -20,7 +20,9 @@
 //!   wide-field LWPR for the surface's trend and a narrow-field one for the detail a
 //!   repeated path needs.
 //! - **Touch-down** (period 0): the pattern's normal attractor comes down from the hover
-//!   height at the touch-down speed, and `C` may change no faster than that speed allows.
+//!   height at the touch-down speed, and `C` may press no faster than that speed allows;
+//!   eq. 6 may relieve force at any rate (a retreat is never the unsafe direction, and a
+//!   surface moving into the pad must not build force the loop may not take back).
 
 use cc_dmp::{
     ForceController, ForceInterpolator, ForceRateEstimator, LeaderState, Lwpr, LwprConfig,
@@ -290,9 +292,9 @@ impl Execution {
     /// remembered coupling ramps in at that speed too (`full` per tick), until it has caught
     /// up with the prediction; from then on it follows the learned profile unlimited
     /// (pulling back is never limited). Eq. 6's correction may press only with what the
-    /// descent and the ramp leave of one touch-down speed (pulling back is allowed at that
-    /// speed), so it cannot wind up before contact, and the pad meets the surface at no more
-    /// than the touch-down speed once the ramp is done. The force controller's state follows
+    /// descent and the ramp leave of one touch-down speed, so it cannot wind up before
+    /// contact, and the pad meets the surface at no more than the touch-down speed once the
+    /// ramp is done; pulling back is not limited. The force controller's state follows
     /// the limited value. With `ramp_learned` false (a feedforward over time, `phase_ilc`)
     /// the remembered coupling applies unramped, and what it presses counts as the ramp.
     fn touchdown_limited_coupling(
@@ -318,7 +320,7 @@ impl Execution {
         self.last_learned = learned;
         if tick_period == 0 {
             let press = (full * (1.0 - descent / step) - ramp).max(0.0);
-            let limited = delta.clamp(self.last_delta - full, self.last_delta + press);
+            let limited = delta.min(self.last_delta + press);
             if limited != delta {
                 delta = limited;
                 self.force.set_coupling(delta);
@@ -326,6 +328,16 @@ impl Execution {
         }
         self.last_delta = delta;
         learned + delta
+    }
+}
+
+/// The virtual leader (eq. 3) of time constant `time_constant_s` (s): the library's
+/// critically damped gains (K = 100) with τ = time constant × √K.
+fn leader_config(time_constant_s: f64) -> VirtualLeaderConfig {
+    let d = VirtualLeaderConfig::default();
+    VirtualLeaderConfig {
+        tau: time_constant_s * d.gains.stiffness.sqrt(),
+        ..d
     }
 }
 
@@ -382,7 +394,7 @@ impl CcDmpWiping {
     fn start_execution(&self, obs: &Observation) -> Execution {
         let w = &self.setup.config;
         let pose0 = obs.surface.pose;
-        let leader = VirtualLeader::new(pose0, VirtualLeaderConfig::default());
+        let leader = VirtualLeader::new(pose0, leader_config(w.leader_time_constant_s));
         let relative = pose0.rotation.inverse()
             * aligned_orientation(&obs.tcp.rotation, &(pose0.rotation * Vector3::z()));
         // The orientation-relationship DMP: q_tool = q_leader * q_rel, q_rel attracted to

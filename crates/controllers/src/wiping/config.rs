@@ -96,6 +96,18 @@ impl Method {
         )
     }
 
+    /// Whether it presses through the coupling term C of eq. 4-6 (the CC-DMP family and
+    /// the ablation); `impedance_pi` and `world_dmp_force` press through a PI depth.
+    pub fn has_coupling(self) -> bool {
+        !matches!(self, Method::ImpedancePi | Method::WorldDmpForce)
+    }
+
+    /// Whether it follows the tracked surface every tick through a virtual leader (eq. 3):
+    /// the CC-DMP methods, whose leader's time constant is theirs to tune.
+    pub fn has_virtual_leader(self) -> bool {
+        self.has_coupling() && self != Method::WorldDmpLwpr
+    }
+
     /// Whether what it learns is an LWPR model over the contact position.
     pub fn learns_lwpr(self) -> bool {
         matches!(
@@ -154,7 +166,8 @@ pub struct WipingConfig {
     /// is met during the touch-down, not during the approach. Range [0, 0.1] m.
     pub hover_m: f64,
     /// During the touch-down period (period 0, before the counted periods) the coupling
-    /// term may move the tool toward the surface no faster than this (m/s). Range (0, 0.5] m/s.
+    /// term may move the tool toward the surface no faster than this (m/s); away from it,
+    /// eq. 6 is not limited. Range (0, 0.5] m/s.
     pub touchdown_speed_m_s: f64,
     /// k_C of eq. 6: coupling change per unit of controller output per tick (K·m per N): at
     /// K = 100 the default 0.002 moves the pressing depth 20 µm per tick per newton of
@@ -200,6 +213,13 @@ pub struct WipingConfig {
     /// (the wide cylinder's converged 0.067 against 0.278 N; no scene worse by more than
     /// 0.013 N).
     pub lwpr_update_d: Option<bool>,
+    /// The virtual leader's time constant (s): every CC-DMP method's leader (eq. 3, a
+    /// critically damped PD attractor with K = 100) follows a step of the perceived surface
+    /// pose with this time constant, τ/√K. The paper leaves the leader's gains open; 0.1 s
+    /// (τ = 1) is the library's default, and each CC-DMP method's tuning chooses its own.
+    /// A shorter one follows a moving surface closer and passes more of the tracker's noise
+    /// into the motion. Range [0.005, 2] s.
+    pub leader_time_constant_s: f64,
     /// Half-width of the contact-position range LWPR normalises its input by (m). Range
     /// [0.001, 1] m.
     pub lwpr_input_range_m: f64,
@@ -243,17 +263,18 @@ pub struct WipingConfig {
     /// `world_dmp_force`: integral gain of the PI force loop (m/(N s)). Range [0, 10] m/(N
     /// s).
     pub world_ki_m_per_ns: f64,
-    /// `world_dmp_force`: the largest rate of the PI loop's integral depth after the
-    /// touch-down period (m/s); during the touch-down it is `touchdown_speed_m_s`. Range
-    /// (0, 1] m/s.
+    /// `world_dmp_force`: the largest rate of the PI loop's integral depth (m/s); during the
+    /// touch-down period it presses no faster than `touchdown_speed_m_s` and retreats at
+    /// this limit or that speed, the faster. Range (0, 1] m/s.
     pub world_rate_limit_m_s: f64,
     /// `impedance_pi`: proportional gain of the normal-force PI loop (m/N). Range [0, 1]
     /// m/N.
     pub impedance_pi_kp_m_per_n: f64,
     /// `impedance_pi`: integral gain (m/(N s)). Range [0, 10] m/(N s).
     pub impedance_pi_ki_m_per_ns: f64,
-    /// `impedance_pi`: the largest rate of the integral depth after the touch-down period
-    /// (m/s); during it, `touchdown_speed_m_s`. Range (0, 1] m/s.
+    /// `impedance_pi`: the largest rate of the integral depth (m/s); during the touch-down
+    /// period it presses no faster than `touchdown_speed_m_s` and retreats at this limit or
+    /// that speed, the faster. Range (0, 1] m/s.
     pub impedance_pi_rate_limit_m_s: f64,
     /// `impedance_pi`: the weight of the wrist force's direction in the pressing normal
     /// while in contact (0: the tracker's normal alone; 1: the force's alone). Range [0,
@@ -294,6 +315,7 @@ impl Default for WipingConfig {
             lwpr_update_d: None,
             lwpr_detail_d: 300.0,
             lwpr_detail_lambda: 0.9999,
+            leader_time_constant_s: 0.1,
             lwpr_input_range_m: 0.1,
             lwpr_init_lambda: 0.999,
             lwpr_final_lambda: 0.99999,
@@ -338,6 +360,28 @@ impl WipingConfig {
     pub fn lwpr_update_d(&self) -> bool {
         self.lwpr_update_d
             .unwrap_or(self.method != Method::CcdmpLwprDetail)
+    }
+
+    /// The rate limits (retreat, press) of a PI depth loop (m/s) whose own limit is `own`:
+    /// in the touch-down period (`period` 0) it presses no faster than the touch-down speed
+    /// and retreats at its own limit or that speed, whichever is faster (a retreat is never
+    /// the unsafe direction); after it, its own limit both ways.
+    pub fn depth_rate_limits(&self, period: u32, own: f64) -> (f64, f64) {
+        if period == 0 {
+            (own.max(self.touchdown_speed_m_s), self.touchdown_speed_m_s)
+        } else {
+            (own, own)
+        }
+    }
+
+    /// The table with every field that defaults to its method's or its target's value
+    /// resolved (`lwpr_update_d`, `force_limit_n`): the same run, written out in full.
+    pub fn resolved(&self) -> WipingConfig {
+        WipingConfig {
+            lwpr_update_d: Some(self.lwpr_update_d()),
+            force_limit_n: Some(self.force_limit()),
+            ..self.clone()
+        }
     }
 
     /// The force limit (N).

@@ -265,18 +265,18 @@ pub struct PiDepth {
 
 impl PiDepth {
     /// The depth for `error` (N) with gains `(kp, ki)` (m/N, m/(N s)), the integral's rate
-    /// limited to `limit` (m/s) and anti-windup: the output saturates at `hover` above the
+    /// limited to `retreat` away from the surface and `press` into it (m/s), and anti-windup: the output saturates at `hover` above the
     /// surface and [`MAX_DEPTH_M`] below it, and the integral moves only while the output
     /// is not saturated in the direction it would move (conditional integration).
     pub fn depth(
         &mut self,
         error: f64,
         (kp, ki): (f64, f64),
-        limit: f64,
+        (retreat, press): (f64, f64),
         hover: f64,
         dt: f64,
     ) -> f64 {
-        let rate = (ki * error).clamp(-limit, limit);
+        let rate = (ki * error).clamp(-retreat, press);
         let unclamped = self.integral + rate * dt + kp * error;
         let saturated =
             (unclamped > MAX_DEPTH_M && rate > 0.0) || (unclamped < -hover && rate < 0.0);
@@ -327,15 +327,11 @@ impl Controller for ImpedancePi {
             (target, ex.lead_in.start_local(), -w.hover_m)
         } else {
             let error = w.force_target_n - filtered;
-            let limit = if tick_period == 0 {
-                w.touchdown_speed_m_s
-            } else {
-                w.impedance_pi_rate_limit_m_s
-            };
+            let limits = w.depth_rate_limits(tick_period, w.impedance_pi_rate_limit_m_s);
             let depth = ex.pi.depth(
                 error,
                 (w.impedance_pi_kp_m_per_n, w.impedance_pi_ki_m_per_ns),
-                limit,
+                limits,
                 w.hover_m,
                 dt,
             );
@@ -421,10 +417,10 @@ mod tests {
         let mut pi = PiDepth { integral: 0.0 };
         let gains = (1e-3, 0.1);
         for _ in 0..100_000 {
-            assert!(pi.depth(10.0, gains, 0.15, 0.025, 0.001) <= MAX_DEPTH_M);
+            assert!(pi.depth(10.0, gains, (0.15, 0.15), 0.025, 0.001) <= MAX_DEPTH_M);
         }
         assert!(pi.integral <= MAX_DEPTH_M - 1e-2 + 1e-3, "{}", pi.integral);
-        let back = pi.depth(-10.0, gains, 0.15, 0.025, 0.001);
+        let back = pi.depth(-10.0, gains, (0.15, 0.15), 0.025, 0.001);
         assert!(back < MAX_DEPTH_M - 1.9e-2, "{back}");
     }
 }

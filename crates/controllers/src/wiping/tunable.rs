@@ -13,6 +13,9 @@ pub enum Scale {
     Log,
     /// Uniform in the value, rounded to an integer.
     Integer,
+    /// A switch (a `bool` field): off or on with equal chance in a uniform round, flipped
+    /// with probability `STEP` when a later round perturbs the best.
+    Bool,
 }
 
 /// One tunable parameter of a method.
@@ -47,8 +50,28 @@ const D_F: Tunable = t("d_f", (0.0, 0.2), (0.0, 10.0), Scale::Linear);
 const LWPR_INIT_D: Tunable = t("lwpr_init_d", (5.0, 200.0), (0.1, 1e4), Scale::Log);
 /// The pad alignment's gain (rad/(s m)): off to four times the default.
 const ALIGN_GAIN: Tunable = t("align_gain", (0.0, 20.0), (0.0, 100.0), Scale::Linear);
+/// LWPR's distance-metric adaptation (the reference library's `update_D`), which the paper
+/// does not state: a choice it leaves open, tuned for every LWPR method.
+const LWPR_UPDATE_D: Tunable = t("lwpr_update_d", (0.0, 1.0), (0.0, 1.0), Scale::Bool);
+/// The virtual leader's time constant (s), which the paper leaves open: 20 ms to 0.5 s
+/// around the library's 0.1 s, for every method with a virtual leader.
+const LEADER_TIME_CONSTANT: Tunable = t(
+    "leader_time_constant_s",
+    (0.02, 0.5),
+    (0.005, 2.0),
+    Scale::Log,
+);
 
-const LWPR: &[Tunable] = &[K_C, D_F, LWPR_INIT_D, ALIGN_GAIN];
+const LWPR: &[Tunable] = &[
+    K_C,
+    D_F,
+    LWPR_INIT_D,
+    LWPR_UPDATE_D,
+    LEADER_TIME_CONSTANT,
+    ALIGN_GAIN,
+];
+/// The ablation: the paper's tunables less the leader, which its fixed frame does not have.
+const WORLD_LWPR: &[Tunable] = &[K_C, D_F, LWPR_INIT_D, LWPR_UPDATE_D, ALIGN_GAIN];
 const LWPR_DETAIL: &[Tunable] = &[
     K_C,
     D_F,
@@ -56,9 +79,11 @@ const LWPR_DETAIL: &[Tunable] = &[
     // Its validation asks for at least `lwpr_init_d`; a candidate below it cannot run and
     // scores the penalty, so the limit is the lowest `lwpr_init_d` can be.
     t("lwpr_detail_d", (200.0, 3000.0), (0.1, 1e5), Scale::Log),
+    LWPR_UPDATE_D,
+    LEADER_TIME_CONSTANT,
     ALIGN_GAIN,
 ];
-const CCDMP: &[Tunable] = &[K_C, D_F, ALIGN_GAIN];
+const CCDMP: &[Tunable] = &[K_C, D_F, LEADER_TIME_CONSTANT, ALIGN_GAIN];
 const IMPEDANCE_PI: &[Tunable] = &[
     t(
         "impedance_pi_kp_m_per_n",
@@ -107,6 +132,7 @@ const PHASE_ILC: &[Tunable] = &[
         Scale::Integer,
     ),
     t("ilc_lead_s", (0.0, 0.12), (0.0, 1.0), Scale::Linear),
+    LEADER_TIME_CONSTANT,
     ALIGN_GAIN,
 ];
 const FIXED_OFFSET: &[Tunable] = &[
@@ -116,6 +142,7 @@ const FIXED_OFFSET: &[Tunable] = &[
         (0.0, 0.05),
         Scale::Linear,
     ),
+    LEADER_TIME_CONSTANT,
     ALIGN_GAIN,
 ];
 
@@ -125,7 +152,8 @@ impl Method {
     /// hover height) are the task's and stay at their defaults for every method.
     pub fn tunables(self) -> &'static [Tunable] {
         match self {
-            Method::CcdmpLwpr | Method::WorldDmpLwpr => LWPR,
+            Method::CcdmpLwpr => LWPR,
+            Method::WorldDmpLwpr => WORLD_LWPR,
             Method::CcdmpLwprDetail => LWPR_DETAIL,
             Method::Ccdmp => CCDMP,
             Method::ImpedancePi => IMPEDANCE_PI,
@@ -139,6 +167,18 @@ impl Method {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The choices the paper leaves open are tuned for every method that has them: LWPR's
+    /// `update_D` for every LWPR method, the virtual leader's time constant for every
+    /// method with a virtual leader, and no method tunes a choice it does not have.
+    #[test]
+    fn the_papers_open_choices_are_tuned_for_every_method_that_has_them() {
+        for m in Method::ALL {
+            let has = |f: &str| m.tunables().iter().any(|t| t.field == f);
+            assert_eq!(has("lwpr_update_d"), m.learns_lwpr(), "{m}");
+            assert_eq!(has("leader_time_constant_s"), m.has_virtual_leader(), "{m}");
+        }
+    }
 
     /// Every range lies inside its limits, is not empty, and a log-scaled one stays above 0;
     /// every method has something to tune and names each field once.

@@ -102,15 +102,11 @@ impl Controller for WorldDmpForce {
                 .approach_target(sensed.tick, &ex.frame, &ex.rotation);
             (target, ex.lead_in.start_local(), -w.hover_m)
         } else {
-            // PI force loop along the initial normal, rate-limited to the touch-down speed
-            // while touching down and to its own limit after.
+            // PI force loop along the initial normal, pressing no faster than the
+            // touch-down speed while touching down, and otherwise at its own limit.
             let error = w.force_target_n - filtered;
-            let limit = if tick_period == 0 {
-                w.touchdown_speed_m_s
-            } else {
-                w.world_rate_limit_m_s
-            };
-            let rate = (w.world_ki_m_per_ns * error).clamp(-limit, limit);
+            let (retreat, press) = w.depth_rate_limits(tick_period, w.world_rate_limit_m_s);
+            let rate = (w.world_ki_m_per_ns * error).clamp(-retreat, press);
             ex.integral_depth += rate * dt;
             let depth = ex.integral_depth + w.world_kp_m_per_n * error;
             let local = ex.motion.step(dt, &Vector3::zeros());
