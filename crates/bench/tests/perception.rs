@@ -1,6 +1,6 @@
 //! The surface a tracker-following controller perceives stays near the truth in every
 //! execution of a moving-surface run, in randomised worlds (occlusions, calibration error,
-//! a phase per execution).
+//! a phase per execution), and under the report's sensing stress.
 //!
 //! A controller that holds the arm still records what it perceives each tick; a probe
 //! records MuJoCo's true surface pose at the same tick. The perceived pose is the truth
@@ -82,14 +82,15 @@ fn normal(p: &Isometry3<f64>) -> Vector3<f64> {
     p.rotation * Vector3::z()
 }
 
-/// Runs `name` in world `seed` (4 executions of 8 s, the arm held still) and checks every
+/// Runs `name` in world `seed` with the overrides `stress` (4 executions of 8 s, the arm held still) and checks every
 /// tick of every execution. Returns the executions checked and the blackout ticks of the
 /// later executions.
-fn check(name: &str, seed: u64) -> (usize, usize) {
-    let overrides = [
+fn check(name: &str, seed: u64, stress: &[&str]) -> (usize, usize) {
+    let mut overrides = vec![
         scenario::parse_set("randomize.preset=\"standard\"").unwrap(),
         scenario::parse_set(&format!("sensing.seed={seed}")).unwrap(),
     ];
+    overrides.extend(stress.iter().map(|s| scenario::parse_set(s).unwrap()));
     let ls = scenario::load_with_overrides(&scenario::resolve(name), &overrides).unwrap();
     let (mut sim, robot) = runner::load_simulation(&ls).unwrap();
     let sensing = ls.scenario.sensing;
@@ -141,14 +142,14 @@ fn check(name: &str, seed: u64) -> (usize, usize) {
             let most_angle = cal_rad + noise_rad + turned;
             assert!(
                 angle <= most_angle,
-                "{what}: the perceived normal is {:.2} deg off (at most {:.2})",
+                "{what}: the perceived normal is {:.3} deg off (at most {:.3})",
                 angle.to_degrees(),
                 most_angle.to_degrees()
             );
             let most_distance = p.bias_mm * 1e-3 + cal_rad * lever + noise_m + moved;
             assert!(
                 distance <= most_distance,
-                "{what}: the perceived surface is {:.1} mm off (at most {:.1})",
+                "{what}: the perceived surface is {:.2} mm off (at most {:.2})",
                 distance * 1e3,
                 most_distance * 1e3
             );
@@ -162,13 +163,26 @@ fn a_tracked_moving_surface_is_seen_near_the_truth_in_every_execution() {
     let (mut executions, mut blackouts) = (0, 0);
     for name in ["wipe_rotating", "wipe_translating"] {
         for seed in 1..=4 {
-            let (e, b) = check(name, seed);
+            let (e, b) = check(name, seed, &[]);
             executions += e;
             blackouts += b;
         }
     }
-    assert_eq!(executions, 32);
-    // Occlusions of 100-300 ms at up to 0.2 Hz over 8 x 24 s of later executions: some
+    // The report's sensing stress: calibration error at the top of its range, an
+    // occlusion every 5 s on average, five times the drift.
+    let stress = bench::report_text::STRESSES
+        .iter()
+        .find(|s| s.suffix == "_sensing")
+        .expect("the sensing stress stage");
+    for name in ["wipe_rotating", "wipe_translating"] {
+        for seed in 5..=6 {
+            let (e, b) = check(name, seed, stress.sets);
+            executions += e;
+            blackouts += b;
+        }
+    }
+    assert_eq!(executions, 48);
+    // Occlusions of 100-300 ms at up to 0.2 Hz over 12 x 24 s of later executions: some
     // hundreds of ticks at least (a blackout of 100 ms is 50 ticks past 50 ms).
     assert!(
         blackouts >= 100,
