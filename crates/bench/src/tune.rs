@@ -730,20 +730,22 @@ mod tests {
         assert_eq!(b.range, (-1.0, 2.0));
     }
 
+    /// The columns of an evaluations table the objective reads.
+    const HEADER: [&str; 5] = [
+        "candidate",
+        "case",
+        "status",
+        "converged_rmse",
+        "learned_first_period_rmse",
+    ];
+
     /// A candidate's objective is the mean over the set of (converged + learned first
     /// period) / 2; a stopped run and a missing one score the penalty.
     #[test]
     fn the_objective_penalises_stopped_and_missing_runs() {
-        let header = [
-            "candidate",
-            "case",
-            "status",
-            "converged_rmse",
-            "learned_first_period_rmse",
-        ];
         let row = |c: &str, s: &str, a: &str, b: &str| [c, "x", s, a, b].map(String::from).to_vec();
         let t = Table {
-            header: header.map(String::from).to_vec(),
+            header: HEADER.map(String::from).to_vec(),
             rows: vec![
                 row("r0-c00", "ok", "0.1", "0.3"),
                 row("r0-c00", "ok", "0.2", "0.2"),
@@ -769,18 +771,11 @@ mod tests {
     /// that limit-cycled (converged RMSE above [`LIMIT_CYCLE_N`]) scores as a stop.
     #[test]
     fn a_stop_scores_no_better_than_the_worst_completed_run_of_its_case() {
-        let header = [
-            "candidate",
-            "case",
-            "status",
-            "converged_rmse",
-            "learned_first_period_rmse",
-        ];
         let row = |c: &str, case: &str, s: &str, a: &str, b: &str| {
             [c, case, s, a, b].map(String::from).to_vec()
         };
         let t = Table {
-            header: header.map(String::from).to_vec(),
+            header: HEADER.map(String::from).to_vec(),
             rows: vec![
                 // Case y: one completed run with a 7 N learned first period.
                 row("r0-c00", "y", "ok", "0.9", "7.0"),

@@ -835,6 +835,47 @@ mod tests {
         assert_eq!(seen, vec![0.0, 0.0, 0.0, 4.0, 4.0, 4.0, 4.0, 8.0, 8.0]);
     }
 
+    /// A new execution flushes what belongs to the last one (a reading still in the
+    /// latency's pipe, the held sample, the next sample's time) and keeps what belongs to
+    /// the run: the bias and the drift's random walk, which go on where they were.
+    #[test]
+    fn a_new_execution_flushes_the_pipe_and_keeps_the_bias_and_drift() {
+        let mut cfg = SensingConfig::ideal();
+        cfg.seed = 3;
+        cfg.wrist.latency_ms = 20.0; // 10 ticks at 500 Hz
+        cfg.wrist.rate_hz = 100.0;
+        cfg.wrist.bias_force_n = 0.5;
+        cfg.wrist.drift_force_n_per_sqrt_s = 0.05;
+        let dt = 0.002;
+        let mut s = Sensors::new(cfg, dt);
+        s.start_execution(&obs_at(0.0, 0.0));
+        let mut last = Vector3::zeros();
+        for k in 1..=1000 {
+            // A force that ends high: the last execution's readings in the pipe are 9 N.
+            let mut o = obs_at(k as f64 * dt, if k > 900 { 9.0 } else { 0.0 });
+            s.measure(&mut o);
+            last = o.wrist_force;
+        }
+        let walked = s.force_bias + s.force_drift;
+        assert!(s.force_bias.norm() > 0.0, "the bias is drawn");
+        assert!(s.force_drift.norm() > 0.0, "the drift walked");
+        assert!(last.z > 8.0, "the last execution ended pressing: {last}");
+        // The next execution at rest: every reading is the unloaded sensor plus the run's
+        // bias and drift, none of the last execution's 9 N.
+        s.start_execution(&obs_at(0.0, 0.0));
+        let mut o = obs_at(dt, 0.0);
+        s.measure(&mut o);
+        assert!(
+            (o.wrist_force - walked).norm() < 1e-12,
+            "{} against the carried bias and drift {walked}",
+            o.wrist_force
+        );
+        assert_eq!(
+            s.wrist_held.time, 0.0,
+            "the held sample is this execution's"
+        );
+    }
+
     #[test]
     fn noise_has_its_standard_deviation_and_the_seed_reproduces_it() {
         let mut cfg = SensingConfig::ideal();
