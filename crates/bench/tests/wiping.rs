@@ -111,10 +111,16 @@ fn friction_and_stiff_tool_scenarios_hold_the_force() {
 /// combined motions (+-30 degrees at 0.5 Hz, +-3 cm at 0.5 Hz, both at once): converged
 /// RMSE <= 0.8 N (issue 10's bounds). A translation along the normal leaves the path on the
 /// surface alone, so the fast one is held to the same 3 mm; the rotating ones' path is held
-/// to what following the surface is for: at most half the path of the ablation that wipes
-/// the same motion in the frame the surface had at the start (`world_dmp_lwpr`, the leader
-/// frame frozen), on the same seed, or that ablation could not finish; the virtual
-/// leader's lag behind the tracker still shows in it at 0.5 Hz (6-7 mm).
+/// to what following a rotating surface is for, the pad's tilt against the true surface:
+/// at most half the tilt error of the ablation that wipes the same motion in the frame the
+/// surface had at the start (`world_dmp_lwpr`, the leader frame frozen, its pad turned only
+/// by the wrist moment), on the same seed, or that ablation could not finish. Since period
+/// 0 may relieve force at any rate (issue 30) it finishes the fast rotation (measured: tilt
+/// 6.0 against 22.1 deg, converged 0.40 against 1.19 N); its path is short in its own
+/// frozen frame and on the surface within a few mm of the paper's (a point 4 cm from the
+/// axis of a plane turned 30 degrees moves 5 mm along it), so the path does not separate
+/// them. The virtual leader's lag behind the tracker still shows in the leader-frame path at
+/// 0.5 Hz (6-7 mm).
 #[test]
 fn moving_surfaces_are_followed() {
     for (name, force, path) in [
@@ -139,19 +145,23 @@ fn moving_surfaces_are_followed() {
             bench::runner::run(&ls, None).unwrap().summary
         });
         println!(
-            "{name}: converged {:.3} N, path {:.2} mm (frozen frame: {:?} mm)",
+            "{name}: converged {:.3} N, path {:.2} mm, on the surface {:.2} mm, tilt {:.2} deg; frozen frame (path on the surface mm, tilt deg, stop): {:?}",
             s.converged_rmse,
             s.path_rmse_mm,
-            frozen.as_ref().map(|f| (f.path_rmse_mm, f.stopped.clone()))
+            s.surface_path_rmse_mm,
+            s.tilt_error_deg,
+            frozen
+                .as_ref()
+                .map(|f| (f.surface_path_rmse_mm, f.tilt_error_deg, f.stopped.clone()))
         );
         assert!(s.converged_rmse <= force, "{name}: {s:?}");
         match (path, &frozen) {
             (Some(p), _) => assert!(s.path_rmse_mm <= p, "{name}: {s:?}"),
             (None, Some(f)) => assert!(
-                f.stopped.is_some() || s.path_rmse_mm <= 0.5 * f.path_rmse_mm,
-                "{name}: path {:.2} mm against the frozen frame's {:.2} mm",
-                s.path_rmse_mm,
-                f.path_rmse_mm
+                f.stopped.is_some() || s.tilt_error_deg <= 0.5 * f.tilt_error_deg,
+                "{name}: pad tilt error {:.2} deg against the frozen frame's {:.2} deg",
+                s.tilt_error_deg,
+                f.tilt_error_deg
             ),
             (None, None) => unreachable!(),
         }
@@ -184,16 +194,21 @@ impl Height {
 }
 
 /// Unknown surfaces, with the shared configuration: the per-period RMSE falls across
-/// executions, the learned first period is at most `ratio` times the cold one, the last
+/// executions, the part of the learned first period's error the unknown surface causes is
+/// at most `ratio` times the cold one's, the last
 /// execution's touch-down peaks at most `peak` times the target (it starts from what it
 /// learned), and the learned coupling term falls where the surface rises (it presses less
 /// on the higher part, the paper's Fig. 5).
 ///
 /// Both the paper's method as published (`ccdmp_lwpr`, one LWPR with the reference
 /// library's configuration) and this project's extension (`ccdmp_lwpr_detail`) are held to
-/// issues 9 and 10's target of 0.4 on every unknown surface, at the shipped defaults
-/// (measured: the paper's 0.08, 0.15, 0.23, 0.28 and 0.37; the extension's 0.08, 0.05,
-/// 0.31, 0.23 and 0.26; the dome is the paper's method's closest call). The touch-down peak
+/// issues 9 and 10's target of 0.4 on every unknown surface, at the shipped defaults. Where
+/// the frame is perceived (the bump, the cylinder, the dome: the tracker's noise moves the
+/// leader), each first period also carries the error a perceived plane the method knows
+/// has (`wipe_flat`'s learned first period, the same method and sensing: the floor), which
+/// no learning removes; uncorrelated errors add in variance, so the surface's part of an
+/// RMSE `e` is `sqrt(e^2 - floor^2)` and the ratio is taken between those parts (issue 30:
+/// these scenarios ran unperceived until their `[surface]` default was repaired). The touch-down peak
 /// of the last execution is held to 1.2 times the target on the inclines and the dome
 /// (issue 9's bound). On the bump and the cylinder it is reported, not bounded: there the
 /// pad's rim on a flank presses harder than the wrist sees along the pad's axis (the honest
@@ -208,6 +223,15 @@ impl Height {
 /// tool-centre point (`sqrt(R^2 - r^2) - R`, R 0.2 and 0.3 m), because there the pad tilts
 /// only about half the slope and touches nearer the apex, so the contact's height varies by
 /// 1-2 mm while the coupling follows the tool's position (`< -0.5`, as on the bump).
+/// Whether scenario `name` perceives its surface's frame.
+fn perceives_its_frame(name: &str) -> bool {
+    scenario::load(&file(name))
+        .unwrap()
+        .scenario
+        .surface
+        .perceived
+}
+
 #[test]
 fn unknown_surfaces_are_learned_and_the_coupling_follows_the_height() {
     for (method, (name, ratio_bound, peak, corr_bound)) in ["ccdmp_lwpr", "ccdmp_lwpr_detail"]
@@ -256,7 +280,15 @@ fn unknown_surfaces_are_learned_and_the_coupling_follows_the_height() {
             rows.iter().sum::<f64>() / rows.len() as f64
         };
         let last = (s.executions - 1) as u32;
-        let ratio = s.learned_first_period_rmse / s.first_period_rmse;
+        let floor = if perceives_its_frame(name) {
+            run("wipe_flat", &[set("wiping.method", method)])
+                .summary
+                .learned_first_period_rmse
+        } else {
+            0.0
+        };
+        let part = |e: f64| (e * e - floor * floor).max(0.0).sqrt();
+        let ratio = part(s.learned_first_period_rmse) / part(s.first_period_rmse);
         let ticks: Vec<_> = records
             .iter()
             .filter(|r| r.execution == last && r.period > 0)
@@ -267,7 +299,7 @@ fn unknown_surfaces_are_learned_and_the_coupling_follows_the_height() {
         let c: Vec<f64> = ticks.iter().map(|r| r.coupling_predicted).collect();
         let corr = correlation(&h, &c);
         println!(
-            "{method} on {name}: period RMSE {:.3} -> {:.3} N, first {:.3} -> learned first {:.3} N (ratio {ratio:.2}), touch-down peak {:.2} -> {:.2} N, corr(C, height) {corr:.3}",
+            "{method} on {name}: period RMSE {:.3} -> {:.3} N, first {:.3} -> learned first {:.3} N (floor {floor:.3} N, ratio {ratio:.2}), touch-down peak {:.2} -> {:.2} N, corr(C, height) {corr:.3}",
             mean_rmse(0),
             mean_rmse(last),
             s.first_period_rmse,
