@@ -189,6 +189,33 @@ fn a_wiping_plot_has_its_panels_legends_and_a_dashed_ten_percent_line() {
     );
 }
 
+/// The title names the scenario and its method, and a plot draws only the panels its
+/// method fills: `world_dmp_force` has no coupling term (no `C` panel, no learned `C(u)`
+/// against the height), `ccdmp` has a coupling but learns none (its `C` panel only).
+#[test]
+fn a_plot_names_its_method_and_draws_only_the_panels_it_fills() {
+    let short = [("wiping.executions", int(2)), ("wiping.periods", int(3))];
+    let with = |method: &str| {
+        let mut o: Vec<(&str, toml::Value)> = short.to_vec();
+        o.push(("wiping.method", toml::Value::String(method.into())));
+        run_plot("wipe_flat", &o)
+    };
+    let paper = run_plot("wipe_flat", &short);
+    assert!(
+        paper.has("wipe_flat (ccdmp_lwpr)"),
+        "the title names the method"
+    );
+    let force_loop = with("world_dmp_force");
+    assert!(force_loop.has("wipe_flat (world_dmp_force)"));
+    assert!(!force_loop.has("C (K·m)") && !force_loop.has("learned C (K·m)"));
+    assert!(
+        force_loop.has("RMSE (N)"),
+        "its force and period panels stay"
+    );
+    let cold = with("ccdmp");
+    assert!(cold.has("C (K·m)") && !cold.has("learned C (K·m)"));
+}
+
 /// A press run: one force panel against time with its target and legend.
 #[test]
 fn a_press_run_draws_its_force_against_the_target() {
