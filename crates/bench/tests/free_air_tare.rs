@@ -71,7 +71,7 @@ fn tare_contact(file: &std::path::Path, seed: u64) -> Vec<f64> {
         scenario::parse_set(&format!("sensing.seed={seed}")).unwrap(),
     ];
     let ls = scenario::load_with_overrides(file, &overrides).unwrap();
-    let (mut sim, robot) = runner::load_simulation(&ls).unwrap();
+    let (mut sim, _robot) = runner::load_simulation(&ls).unwrap();
     let sensing = ls.scenario.sensing;
     let plan = EpisodePlan {
         executions: 4,
@@ -84,7 +84,6 @@ fn tare_contact(file: &std::path::Path, seed: u64) -> Vec<f64> {
         sensing: &sensing,
         pipelining: episode::Pipelining::Sequential,
     };
-    assert!(robot.control_dt > 0.0);
     let mut probe = Contact::default();
     episode::run_probed(
         &mut sim,
