@@ -14,23 +14,26 @@
 //!
 //! The observation and command types, the impedance law and the wrist processing belong
 //! to the robot side and live in the MuJoCo-free crate `controllers`.
-//! - [`sensors`]: what the robot's sensors and fieldbus do to the truth: wrist noise, bias,
-//!   drift, resolution, rate and latency; the tracker's noise, rate and latency; encoder
-//!   resolution; the command applied a tick late. Seeded; [`SensingConfig::ideal`] is the
-//!   exact observation.
+//! - [`sensors`] (from the MuJoCo-free crate `world-model`, re-exported): what the robot's
+//!   sensors and fieldbus do to the truth: wrist noise, bias, drift, resolution, rate and
+//!   latency; the tracker's noise, rate and latency; encoder resolution; the command
+//!   applied a tick late. Seeded; [`SensingConfig::ideal`] is the exact observation.
+//!   [`ModelOverrides`] and [`Rates`] come from there too: the world as data, which the
+//!   scenario schema states without MuJoCo.
 //! - [`ffi`]: the one small module with `unsafe`.
 
 #![warn(missing_docs)]
 
 pub mod ffi;
 pub mod scene;
-pub mod sensors;
 pub mod sim;
+
+pub use world_model::sensors;
 
 pub use controllers::{JointVector, Observation, SurfaceEstimate, ARM_DOF};
 pub use scene::{ModelMismatch, ModelOverrides, Scene, SceneError, SceneNames};
 pub use sensors::{CommandDelay, SensingConfig, Sensors};
-pub use sim::{ContactTruth, LoadError, Rates, SimError, Simulation};
+pub use sim::{ContactTruth, LoadError, Rates, RatesError, SimError, Simulation};
 
 /// The version of the MuJoCo library loaded at run time (`mj_versionString`, "3.17.0").
 pub fn mujoco_version() -> &'static str {

@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use mujoco_rs::prelude::*;
 
 use crate::ARM_DOF;
+pub use world_model::model::{ModelMismatch, ModelOverrides};
 
 /// The names a scene must define (the contract between `models/` and this crate).
 #[derive(Debug, Clone)]
@@ -179,63 +180,6 @@ pub struct SceneIds {
     pub surface_shift_servo: usize,
     /// Home keyframe.
     pub home_key: usize,
-}
-
-/// Changes to the loaded model's physics, applied before the first step: the pad-surface
-/// contact pair's friction and frictional impedance, and the pad's spring. `None` keeps
-/// the MJCF's value.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct ModelOverrides {
-    /// Sliding friction coefficient of the pad-surface pair (both tangential directions;
-    /// the MJCF's 0.3 is a wet sponge on a smooth surface).
-    pub friction: Option<f64>,
-    /// `solreffriction` of the pair: time constant (s) and damping ratio. The MJCF's
-    /// `0.2 1` is ten times softer than MuJoCo's default `0.02 1`.
-    pub solreffriction: Option<[f64; 2]>,
-    /// Stiffness of the pad's slide joint `pad_slide` (N/m; the MJCF's 2000 is a sponge).
-    pub pad_stiffness_n_per_m: Option<f64>,
-    /// Where the surface rig's hinge sits in the world (m): the position of the body
-    /// `surface_mount` (the MJCF's `0.55 0 0.55` when absent). Moving it is moving the
-    /// workpiece's fixture relative to the robot's base.
-    pub rig_pivot_m: Option<[f64; 3]>,
-    /// Multiplies the pad's stiffness, after `pad_stiffness_n_per_m` (a pad that is not the
-    /// datasheet's).
-    pub pad_stiffness_scale: Option<f64>,
-    /// Moves the rig's hinge by this much (m, world x y z), after `rig_pivot_m` (a fixture
-    /// placed by hand).
-    pub rig_pivot_offset_m: Option<[f64; 3]>,
-    /// The simulated arm's masses against the model the controller holds (see
-    /// [`ModelMismatch`]); `None`: they are the same.
-    pub mismatch: Option<ModelMismatch>,
-    /// Coulomb friction of the arm's seven joints (N m: MuJoCo's `frictionloss`, a soft
-    /// constraint that opposes the joint's motion up to this torque). `None`: the MJCF's 0.
-    pub joint_frictionloss_nm: Option<[f64; ARM_DOF]>,
-    /// Multiplies the arm joints' viscous damping (the MJCF's 0.5 N m s/rad on joints 1-4,
-    /// 0.2 on 5-7). `None`: 1.
-    pub joint_damping_scale: Option<f64>,
-}
-
-/// How the simulated arm differs from the model the controller holds (the controller's
-/// mass matrix, bias forces and tool load come from the MJCF as written; the physics runs
-/// on the changed one). Masses and inertias of a body scale together.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ModelMismatch {
-    /// Factor on the mass of the body each arm joint moves (link 1 to 7).
-    pub link_mass_scale: [f64; ARM_DOF],
-    /// Factor on the mass of every body of the tool (the subtree below the wrist sensor).
-    pub tool_mass_scale: f64,
-    /// Shift of the tool body's centre of mass (m, in its own frame).
-    pub tool_com_shift_m: [f64; 3],
-}
-
-impl ModelOverrides {
-    /// These overrides without the mass mismatch: the model the controller holds.
-    pub fn nominal(&self) -> ModelOverrides {
-        ModelOverrides {
-            mismatch: None,
-            ..*self
-        }
-    }
 }
 
 /// A loaded scene: MuJoCo model and data plus the resolved indices.

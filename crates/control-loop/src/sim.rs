@@ -18,40 +18,7 @@ use controllers::{JointVector, Observation, SurfaceEstimate, ARM_DOF};
 
 use crate::ffi;
 use crate::scene::{Scene, SceneError, SceneIds};
-
-/// Physics and control rates.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Rates {
-    /// Physics rate (Hz): the MuJoCo timestep is its inverse. Typical 1000-2000.
-    pub physics_hz: f64,
-    /// Control rate (Hz): torques are recomputed this often and held in between.
-    /// Must divide `physics_hz`. Typical 500-1000.
-    pub control_hz: f64,
-}
-
-impl Default for Rates {
-    fn default() -> Self {
-        Rates {
-            physics_hz: 1000.0,
-            control_hz: 1000.0,
-        }
-    }
-}
-
-impl Rates {
-    /// Physics steps per control period, or an error when the rates do not divide.
-    pub fn substeps(&self) -> Result<usize, LoadError> {
-        if !(self.physics_hz > 0.0 && self.control_hz > 0.0) {
-            return Err(LoadError::Rates(*self));
-        }
-        let n = self.physics_hz / self.control_hz;
-        let rounded = n.round();
-        if rounded < 1.0 || (n - rounded).abs() > 1e-9 {
-            return Err(LoadError::Rates(*self));
-        }
-        Ok(rounded as usize)
-    }
-}
+pub use world_model::model::{Rates, RatesError};
 
 /// Ground truth about the pad-surface contact, from MuJoCo's own contact forces
 /// (`mj_contactForce` over the active contacts between the pad and surface geoms).
@@ -99,8 +66,8 @@ pub enum LoadError {
     #[error(transparent)]
     Scene(#[from] SceneError),
     /// The rates are not positive, or the control rate does not divide the physics rate.
-    #[error("control_hz ({}) must be positive and divide physics_hz ({})", .0.control_hz, .0.physics_hz)]
-    Rates(Rates),
+    #[error(transparent)]
+    Rates(#[from] RatesError),
     /// The model's timestep is not the physics rate's.
     #[error("{file}: the model's timestep is {timestep} s but physics_hz is {physics_hz} (load the scene with Scene::load(file, Some(1.0 / physics_hz)))")]
     Timestep {

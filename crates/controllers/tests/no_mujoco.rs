@@ -67,8 +67,8 @@ fn normal_closure(root_name: &str) -> BTreeSet<String> {
 }
 
 #[test]
-fn controllers_and_cc_dmp_never_depend_on_mujoco_or_the_simulator() {
-    for krate in ["controllers", "cc-dmp"] {
+fn controllers_cc_dmp_and_the_world_model_never_depend_on_mujoco_or_the_simulator() {
+    for krate in ["controllers", "cc-dmp", "world-model"] {
         let deps = normal_closure(krate);
         assert!(
             deps.contains("nalgebra"),

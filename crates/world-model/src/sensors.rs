@@ -1,7 +1,7 @@
 //! What the simulated robot's sensors and fieldbus do to the truth before the controller
 //! sees it, and to the command before the motors apply it.
 //!
-//! [`Simulation::observe`](crate::Simulation::observe) reads MuJoCo exactly; a real robot
+//! `control_loop::Simulation::observe` reads MuJoCo exactly; a real robot
 //! does not. [`Sensors`] turns that exact observation into a measured one, seeded and
 //! reproducible:
 //!
@@ -29,7 +29,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
-use crate::{JointVector, Observation, SurfaceEstimate, ARM_DOF};
+use controllers::{JointVector, Observation, SurfaceEstimate, ARM_DOF};
 
 /// The wrist force/torque sensor. The realistic numbers are those of an ATI Mini45
 /// (calibration SI-145-5) read through ATI's Net F/T box: its specification table gives a
