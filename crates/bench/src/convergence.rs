@@ -17,7 +17,7 @@ const RATE: &str = "scene.physics_hz";
 
 /// The spec run by `bench convergence`.
 pub fn default_spec() -> PathBuf {
-    crate::scenario::project_root().join("scenarios/sweeps/convergence.toml")
+    scenario::project_root().join("scenarios/sweeps/convergence.toml")
 }
 
 /// The table of a convergence sweep's summary.

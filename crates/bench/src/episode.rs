@@ -26,7 +26,7 @@ mod contention;
 mod pipeline;
 pub(crate) mod stop;
 
-pub use crate::rig::{MotionPhase, SurfaceMotion, SurfacePlan, SurfaceState};
+pub use scenario::rig::{MotionPhase, SurfaceMotion, SurfacePlan, SurfaceState};
 pub use stop::StopReason;
 
 /// How the driver runs the controller's tick against the physics step.
@@ -81,8 +81,8 @@ pub struct EpisodePlan<'a> {
     /// The sensor models and the fieldbus delay.
     pub sensing: &'a SensingConfig,
     /// The randomised world's start posture, motion phases and believed pose
-    /// ([`crate::randomize`]); `None`: the scenario's exact world.
-    pub world: Option<&'a crate::randomize::World>,
+    /// ([`scenario::randomize`]); `None`: the scenario's exact world.
+    pub world: Option<&'a scenario::randomize::World>,
     /// Whether the controller may tick beside the physics ([`Pipelining::for_one_run`]).
     pub pipelining: Pipelining,
 }

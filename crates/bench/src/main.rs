@@ -32,8 +32,8 @@ enum Cmd {
         force: bool,
         /// Set one scenario field for this run, as if written in the file:
         /// `--set wiping.k_c=0.05 --set surface.tilt_deg=25` (validated like the file).
-        #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = bench::scenario::parse_set)]
-        set: Vec<bench::scenario::Override>,
+        #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = scenario::parse_set)]
+        set: Vec<scenario::Override>,
         /// Run the wiping method with its tuned configuration (scenarios/tuned/METHOD.toml,
         /// what the report uses): its fields replace the defaults, not what the file sets,
         /// and any --set wins.
@@ -61,8 +61,8 @@ enum Cmd {
         out: Option<PathBuf>,
         /// Set one scenario field in every cell, as if written in the file (the spec's own overrides and varied values win):
         /// `--set wiping.k_c=0.05 --set surface.tilt_deg=25` (validated like the file).
-        #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = bench::scenario::parse_set)]
-        set: Vec<bench::scenario::Override>,
+        #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = scenario::parse_set)]
+        set: Vec<scenario::Override>,
     },
     /// Join the shard summaries of a sharded sweep into one summary.csv.
     Merge {
@@ -130,8 +130,8 @@ enum Cmd {
         jobs: Option<usize>,
         /// Set one scenario field in every cell, as if written in the file:
         /// `--set wiping.k_c=0.05 --set surface.tilt_deg=25` (validated like the file).
-        #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = bench::scenario::parse_set)]
-        set: Vec<bench::scenario::Override>,
+        #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = scenario::parse_set)]
+        set: Vec<scenario::Override>,
     },
     /// Tunes wiping methods by one protocol (the same budget, search, tuning set and
     /// objective for every method; see `bench::tune`): writes scenarios/tuned/METHOD.toml,
@@ -295,8 +295,7 @@ fn main() -> ExitCode {
             jobs,
         } => {
             let spec = spec.unwrap_or_else(bench::convergence::default_spec);
-            let out =
-                out.unwrap_or_else(|| bench::scenario::project_root().join("results/convergence"));
+            let out = out.unwrap_or_else(|| scenario::project_root().join("results/convergence"));
             print_written(bench::convergence::run(&spec, &out, force, jobs))
         }
         Cmd::CompareGains {
@@ -372,7 +371,7 @@ fn robustness_cmd(
     jobs: Option<usize>,
 ) -> ExitCode {
     let spec = spec.unwrap_or_else(bench::robustness::default_spec);
-    let out = out.unwrap_or_else(|| bench::scenario::project_root().join("results/robustness"));
+    let out = out.unwrap_or_else(|| scenario::project_root().join("results/robustness"));
     match bench::robustness::run(&spec, &out, force, jobs) {
         Ok(r) => {
             for (id, why) in &r.failed {
@@ -453,6 +452,12 @@ enum CliError {
     Sweep(#[from] bench::sweep::SweepError),
 }
 
+impl From<scenario::Error> for CliError {
+    fn from(e: scenario::Error) -> CliError {
+        CliError::Scenario(e.into())
+    }
+}
+
 /// Every method's name, comma-separated.
 fn method_names() -> String {
     let all: Vec<&str> = controllers::wiping::Method::ALL
@@ -471,7 +476,7 @@ fn parse_method(name: &str) -> Result<controllers::wiping::Method, CliError> {
 
 /// `bench report`: runs the report and prints it with the files written.
 fn report_cmd(out: Option<PathBuf>, settings: &bench::report::Settings) -> ExitCode {
-    let out = out.unwrap_or_else(|| bench::scenario::project_root().join("results/report"));
+    let out = out.unwrap_or_else(|| scenario::project_root().join("results/report"));
     if settings.seeds == 0 {
         eprintln!("error: --seeds must be at least 1");
         return ExitCode::FAILURE;
@@ -529,7 +534,7 @@ fn tune_cmd(
             return ExitCode::FAILURE;
         }
     };
-    let out = out.unwrap_or_else(|| bench::scenario::project_root().join("results/tune"));
+    let out = out.unwrap_or_else(|| scenario::project_root().join("results/tune"));
     for m in chosen {
         match bench::tune::run(m, &out.join(m.name()), force, jobs, &[]) {
             Ok(o) => {
@@ -557,7 +562,7 @@ fn compare_gains_cmd(
     use bench::sweep::compare_gains as cg;
     let spec = spec.unwrap_or_else(cg::default_spec);
     let out = out.unwrap_or_else(|| {
-        bench::scenario::project_root()
+        scenario::project_root()
             .join("results")
             .join("compare-gains")
     });
@@ -597,12 +602,12 @@ fn regress_cmd(
 /// `bench perf`: the harness against bare MuJoCo.
 fn perf_cmd(scenario: Option<String>, sweep_cells: usize) -> ExitCode {
     let arg = scenario.unwrap_or_else(|| bench::DEFAULT_SCENARIO.to_string());
-    let file = bench::scenario::resolve(&arg);
+    let file = scenario::resolve(&arg);
     if !file.is_file() {
         return no_such_scenario(&arg, &file);
     }
     let result = (|| -> Result<String, bench::perf::SpeedupError> {
-        let ls = bench::scenario::load(&file)?;
+        let ls = scenario::load(&file)?;
         let mut m = bench::perf::measure(&ls)?;
         // The speedup sweep runs short wiping copies; a press scenario skips it.
         if sweep_cells > 0 && ls.scenario.wiping().is_some() {
@@ -627,11 +632,11 @@ fn run_cmd(
     scenario: Option<String>,
     out: Option<&Path>,
     force: bool,
-    set: &[bench::scenario::Override],
+    set: &[scenario::Override],
     tuned: bool,
 ) -> ExitCode {
     let arg = scenario.unwrap_or_else(|| bench::DEFAULT_SCENARIO.to_string());
-    let file = bench::scenario::resolve(&arg);
+    let file = scenario::resolve(&arg);
     if !file.is_file() {
         return no_such_scenario(&arg, &file);
     }
@@ -646,8 +651,8 @@ fn run_cmd(
     } else {
         (set.to_vec(), None)
     };
-    let ls = match bench::scenario::load_with_overrides(&file, &set) {
-        Ok(ls) => bench::scenario::LoadedScenario {
+    let ls = match scenario::load_with_overrides(&file, &set) {
+        Ok(ls) => scenario::LoadedScenario {
             tuned: record,
             ..ls
         },
@@ -694,9 +699,9 @@ fn run_cmd(
 /// which fields the tuned values set (those `set` does not set again).
 fn with_tuned(
     file: &Path,
-    set: &[bench::scenario::Override],
-) -> Result<(Vec<bench::scenario::Override>, bench::scenario::TunedRecord), CliError> {
-    let ls = bench::scenario::load_with_overrides(file, set)?;
+    set: &[scenario::Override],
+) -> Result<(Vec<scenario::Override>, scenario::TunedRecord), CliError> {
+    let ls = scenario::load_with_overrides(file, set)?;
     let Some(w) = ls.scenario.wiping() else {
         return Err(CliError::TunedPress {
             file: file.to_path_buf(),
@@ -720,7 +725,7 @@ fn with_tuned(
         Some(t) => t,
     };
     let mut all = bench::tune::under_file(&tuned.overrides(), file)?;
-    let record = bench::scenario::TunedRecord {
+    let record = scenario::TunedRecord {
         file: Path::new("scenarios/tuned").join(format!("{}.toml", w.method)),
         fields: all
             .iter()
@@ -733,12 +738,12 @@ fn with_tuned(
 }
 
 /// Refuses a `--set` that some shipped wiping scenario would reject, before the report runs.
-fn check_set_on_shipped(set: &[bench::scenario::Override]) -> Result<(), CliError> {
+fn check_set_on_shipped(set: &[scenario::Override]) -> Result<(), CliError> {
     if set.is_empty() {
         return Ok(());
     }
     for (_, file) in bench::report::shipped_wiping_scenarios()? {
-        bench::scenario::load_with_overrides(&file, set)?;
+        scenario::load_with_overrides(&file, set)?;
     }
     Ok(())
 }
@@ -757,7 +762,7 @@ fn no_such_scenario(arg: &str, file: &Path) -> ExitCode {
         }
         _ => {}
     }
-    let dir = bench::scenario::project_root().join("scenarios");
+    let dir = scenario::project_root().join("scenarios");
     let mut names: Vec<String> = std::fs::read_dir(&dir)
         .map(|d| {
             d.filter_map(std::result::Result::ok)
@@ -831,7 +836,7 @@ fn sweep_cmd(
     shard: Option<bench::sweep::Shard>,
     jobs: Option<usize>,
     out: Option<PathBuf>,
-    set: &[bench::scenario::Override],
+    set: &[scenario::Override],
 ) -> ExitCode {
     use bench::sweep;
     let file = sweep::spec::resolve(spec);
@@ -845,7 +850,7 @@ fn sweep_cmd(
     // A bad --set is refused before any cell runs (and before anything is written).
     if !set.is_empty() {
         for cell in &plan.cells {
-            if let Err(e) = bench::scenario::load_with_overrides(&cell.file, &cell.overrides) {
+            if let Err(e) = scenario::load_with_overrides(&cell.file, &cell.overrides) {
                 eprintln!("error: cell {}: {e}", cell.id);
                 return ExitCode::FAILURE;
             }

@@ -16,7 +16,7 @@ use control_loop::Simulation;
 
 use crate::episode::{Phase, Pipelining, Probe};
 use crate::error::Result;
-use crate::scenario::LoadedScenario;
+use scenario::LoadedScenario;
 
 /// One execution as the probe saw it.
 #[derive(Debug, Clone, Default)]
@@ -308,6 +308,12 @@ pub enum SpeedupError {
         /// How many.
         failed: usize,
     },
+}
+
+impl From<scenario::Error> for SpeedupError {
+    fn from(e: scenario::Error) -> SpeedupError {
+        SpeedupError::Run(e.into())
+    }
 }
 
 /// The sweep speedup: `cells` copies of `ls`'s scenario (one short execution each) on one

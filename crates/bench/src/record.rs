@@ -129,22 +129,6 @@ pub fn manipulability(jacobian: &controllers::Jacobian) -> f64 {
         .sqrt()
 }
 
-/// One period of the demonstration, as written to `demonstration.csv`: what
-/// `controllers::wiping::pattern::extract` found (the amplitude profile of the human motion).
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
-pub struct DemoPeriod {
-    /// Period number (1-based).
-    pub period: u32,
-    /// Start (s, demonstration time).
-    pub start_s: f64,
-    /// End (s).
-    pub end_s: f64,
-    /// Duration (s).
-    pub duration_s: f64,
-    /// RMS radius of the pattern in this period (m).
-    pub amplitude_m: f64,
-}
-
 impl TickRecord {
     /// A tick's record: the robot's measurement, the controller's telemetry and the
     /// ground truth (contact force and point, the tool in the true surface frame, the pad's

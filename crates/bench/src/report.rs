@@ -7,7 +7,7 @@
 //!
 //! **Seeds.** Every case runs `seeds` times (default [`DEFAULT_SEEDS`]); seed K is the
 //! sensing seed K and the world drawn from `[randomize] preset = "standard"` with seed K
-//! (see [`crate::randomize`]): the surface's pose, friction, pad, start posture, the
+//! (see [`scenario::randomize`]): the surface's pose, friction, pad, start posture, the
 //! simulated arm against the controller's model, joint friction, the tracker's calibration
 //! and occlusions, the believed pose of an unknown surface, and each execution's phase of a
 //! moving surface's motion.
@@ -42,8 +42,8 @@ use std::time::Instant;
 
 use controllers::wiping::Method;
 
-use crate::scenario::{self, Override};
 use crate::sweep::{self, Cell, CellStatus, Options, Plan, Shard, SweepError, Table};
+use scenario::{self, Override};
 
 /// The scenarios transfer cases learn on.
 pub const TRANSFER_SOURCES: [&str; 2] = ["wipe_incline_10deg_unknown", "wipe_dome_unknown"];

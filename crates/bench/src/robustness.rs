@@ -20,7 +20,7 @@ const LATENCY: &str = "sensing.wrist.latency_ms";
 
 /// The spec run by `bench robustness`.
 pub fn default_spec() -> PathBuf {
-    crate::scenario::project_root().join("scenarios/sweeps/robustness.toml")
+    scenario::project_root().join("scenarios/sweeps/robustness.toml")
 }
 
 /// One cell of the sweep, as read from its summary.

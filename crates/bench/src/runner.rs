@@ -11,9 +11,10 @@ use nalgebra::Vector3;
 use crate::episode::{self, EpisodePlan, Pipelining};
 use crate::error::{Error, Result};
 use crate::metrics::{self, Summary};
-use crate::record::{DemoPeriod, RecordSink};
-use crate::scenario::LoadedScenario;
-use crate::task::{Built, Common, TaskFiles};
+use crate::record::RecordSink;
+use scenario::task::DemoPeriod;
+use scenario::task::{Built, Common, TaskFiles};
+use scenario::LoadedScenario;
 
 /// A finished (or stopped) run.
 #[derive(Debug, Clone)]
@@ -81,7 +82,7 @@ pub fn build_task(ls: &LoadedScenario, robot: controllers::RobotInfo) -> Result<
         demonstration: ls.demonstration.as_ref(),
         coupling_model_in: ls.coupling_model_in.as_ref(),
     };
-    sc.task.build(common, sc.press_duration_s(), files)
+    Ok(sc.task.build(common, sc.press_duration_s(), files)?)
 }
 
 /// Runs the scenario (press or wiping). `progress`, when given, advances once per

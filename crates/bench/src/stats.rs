@@ -8,7 +8,7 @@
 //! sample; `tests` measures it): a verdict it separates is not an overstatement by much, and
 //! one it does not separate is not a result.
 
-use crate::rng::Rng;
+use scenario::rng::Rng;
 
 /// Bootstrap resamples per interval.
 pub const RESAMPLES: usize = 4000;

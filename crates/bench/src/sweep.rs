@@ -35,8 +35,8 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 
 use crate::output::folder::{self, Replace};
-use crate::scenario::{self, Override};
 pub use error::{SummaryError, SweepError, ToleranceError};
+use scenario::{self, Override};
 pub use table::Table;
 
 /// The columns every sweep summary starts with.

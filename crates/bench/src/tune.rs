@@ -29,12 +29,12 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use crate::rng::Rng;
 use controllers::wiping::{Method, Scale, Tunable};
+use scenario::rng::Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::scenario::{self, Override};
 use crate::sweep::{self, Cell, CellStatus, Plan, SweepError, Table};
+use scenario::{self, Override};
 
 /// The tuning protocol's version, recorded in every tuned file. A tuning of an earlier
 /// protocol is kept in the repository for the record but never applied (the report runs

@@ -7,9 +7,9 @@
 
 use std::path::Path;
 
-use bench::scenario::{self, Override};
 use bench::sweep::compare_gains::{self, Point};
 use bench::sweep::CellStatus;
+use scenario::{self, Override};
 
 /// What a test reads of an SVG: its texts with their position and anchor, and its
 /// polylines with their stroke, dash pattern and points.

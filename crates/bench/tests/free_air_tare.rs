@@ -15,7 +15,7 @@
 //! execution.
 
 use bench::episode::{self, EpisodePlan, Probe};
-use bench::{runner, scenario};
+use bench::runner;
 use control_loop::Simulation;
 use controllers::{Command, Controller, ControllerError, Observation, Telemetry};
 use nalgebra::Point3;

@@ -272,7 +272,7 @@ proptest! {
 /// The shipped tolerances parse (and so cover every metric).
 #[test]
 fn the_shipped_tolerances_cover_every_metric() {
-    let file = bench::scenario::project_root().join("results/baseline/tolerances.toml");
+    let file = scenario::project_root().join("results/baseline/tolerances.toml");
     let t = bench::sweep::regress::load_tolerances(&file).unwrap();
     assert!(t.seeds >= 2, "the gate compares means over seeds");
 }
@@ -296,7 +296,7 @@ fn run_with(dir: &Path, sets: &[String]) -> (Option<i32>, String, bool) {
 
 /// The shipped circles demonstration with line `line` (1-based) column `col` replaced.
 fn demo_with(dir: &Path, line: usize, col: usize, value: &str) -> String {
-    let file = bench::scenario::project_root().join("scenarios/demos/wiping_circles.csv");
+    let file = scenario::project_root().join("scenarios/demos/wiping_circles.csv");
     let text = std::fs::read_to_string(file).unwrap();
     let mut lines: Vec<String> = text.lines().map(String::from).collect();
     let mut fields: Vec<String> = lines[line - 1].split(',').map(String::from).collect();

@@ -262,7 +262,7 @@ proptest! {
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("fuzz.toml");
         std::fs::write(&file, &text).unwrap();
-        match bench::scenario::load(&file) {
+        match scenario::load(&file) {
             Ok(ls) => {
                 let robot = controllers::RobotInfo {
                     control_dt: 1.0 / ls.scenario.scene.control_hz,
@@ -295,7 +295,7 @@ fn the_generated_documents_are_both_accepted_and_refused() {
     for _ in 0..n {
         let text = strategy.new_tree(&mut runner).unwrap().current();
         std::fs::write(&file, &text).unwrap();
-        accepted += usize::from(bench::scenario::load(&file).is_ok());
+        accepted += usize::from(scenario::load(&file).is_ok());
     }
     println!("{accepted} of {n} generated documents accepted");
     assert!(
@@ -312,7 +312,7 @@ fn a_broken_file_is_not_blamed_on_a_valid_override() {
     let file = dir.path().join("broken.toml");
     std::fs::write(&file, "[wiping]\nk_c = \"abc\"\n").unwrap();
     let set = ("wiping.periods".to_string(), toml::Value::Integer(4));
-    let Err(err) = bench::scenario::load_with_overrides(&file, &[set]) else {
+    let Err(err) = scenario::load_with_overrides(&file, &[set]) else {
         panic!("the file is refused");
     };
     let err = err.to_string();

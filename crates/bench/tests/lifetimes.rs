@@ -10,7 +10,7 @@
 //!   learns does not (the check can tell).
 
 use bench::episode::{Pipelining, Probe};
-use bench::{runner, scenario};
+use bench::runner;
 use control_loop::Simulation;
 use nalgebra::Point3;
 

@@ -80,7 +80,7 @@ fn the_working_folder_its_parents_a_root_and_the_project_are_refused_even_with_f
     let cwd = dir.path().join("work");
     std::fs::create_dir(&cwd).unwrap();
     std::fs::write(cwd.join("notes.txt"), "keep").unwrap();
-    let root = bench::scenario::project_root();
+    let root = scenario::project_root();
     let results = root.join("results");
     let results = results.to_str().unwrap();
     let sources = root.join("crates").join("bench");

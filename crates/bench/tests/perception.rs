@@ -21,7 +21,7 @@
 //! 0.2 %; three in a row about 4e-6, over the some 50 occlusions these seeds draw).
 
 use bench::episode::{self, EpisodePlan, Probe};
-use bench::{runner, scenario};
+use bench::runner;
 use control_loop::Simulation;
 use controllers::{Command, Controller, ControllerError, Observation, Telemetry};
 use nalgebra::{Isometry3, Point3, Vector3};

@@ -5,7 +5,7 @@
 
 use bench::episode::Pipelining;
 use bench::record::TickRecord;
-use bench::scenario::{self, Override};
+use scenario::{self, Override};
 
 fn run(
     name: &str,

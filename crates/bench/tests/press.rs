@@ -4,8 +4,6 @@
 use std::path::PathBuf;
 use std::process::Command;
 
-use bench::scenario;
-
 fn scenario_file(name: &str) -> PathBuf {
     scenario::project_root()
         .join("scenarios")
@@ -93,7 +91,10 @@ fn an_existing_results_folder_survives_a_failed_run() {
     let file = dir.path().join("bad.toml");
     std::fs::write(&file, "duration_s = -1.0\n[press]\nforce_target_n = 5.0\n").unwrap();
     let err = bench::run_and_write(&file, Some(&out), None).unwrap_err();
-    assert!(matches!(err, bench::Error::Scenario { .. }), "{err}");
+    assert!(
+        matches!(err, bench::Error::Scenario(scenario::Error::Invalid { .. })),
+        "{err}"
+    );
     assert!(err.to_string().contains("duration_s"), "{err}");
     assert_eq!(
         std::fs::read_to_string(out.join("summary.csv")).unwrap(),

@@ -3,9 +3,9 @@
 
 use std::path::PathBuf;
 
-use bench::randomize::{self, RandomizeConfig};
-use bench::scenario::{self, Override};
 use control_loop::{ModelMismatch, ModelOverrides, Observation, Rates, Simulation};
+use scenario::randomize::{self, RandomizeConfig};
+use scenario::{self, Override};
 
 fn file(name: &str) -> PathBuf {
     scenario::project_root()

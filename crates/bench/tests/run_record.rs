@@ -45,7 +45,7 @@ fn a_run_records_what_it_ran_and_keeps_the_one_it_replaces() {
         .filter(|l| !l.starts_with('#'))
         .collect::<Vec<_>>()
         .join("\n");
-    let ran = bench::scenario::parse(&body).unwrap();
+    let ran = scenario::parse(&body).unwrap();
     assert_eq!(ran.surface.tilt_deg, 25.0);
     assert_eq!(ran.press_duration_s(), 3.0);
     let record = json(&out);

@@ -316,7 +316,7 @@ fn the_regression_gate_fails_on_a_worse_gain_and_passes_on_main() {
     // On a copy: a baseline made with the good gains, then a worse integral gain.
     let base = dir.path().join("baseline");
     std::fs::create_dir_all(&base).unwrap();
-    let committed = bench::scenario::project_root().join("results/baseline/tolerances.toml");
+    let committed = scenario::project_root().join("results/baseline/tolerances.toml");
     std::fs::copy(committed, base.join("tolerances.toml")).unwrap();
     let good = write(dir.path(), "good.toml", SUITE_GOOD);
     let bad = write(
@@ -395,7 +395,7 @@ fn the_regression_gate_fails_on_a_worse_gain_and_passes_on_main() {
 #[test]
 fn the_same_scenario_gives_a_byte_identical_timeseries() {
     let dir = tempfile::tempdir().unwrap();
-    let file = bench::scenario::resolve("press_10N_30deg");
+    let file = scenario::resolve("press_10N_30deg");
     let a = dir.path().join("a");
     let b = dir.path().join("b");
     bench::run_and_write(&file, Some(&a), None).unwrap();
@@ -483,7 +483,7 @@ settle_time_s = 1.0
 #[test]
 fn a_cell_whose_scenario_changed_is_run_again() {
     let dir = tempfile::tempdir().unwrap();
-    let root = bench::scenario::project_root();
+    let root = scenario::project_root();
     let original = std::fs::read_to_string(root.join("scenarios/press_5N_0deg.toml")).unwrap();
     let scenario = write(dir.path(), "mine.toml", &original);
     let spec = write(

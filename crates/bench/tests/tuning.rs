@@ -5,8 +5,8 @@
 
 use std::path::PathBuf;
 
-use bench::scenario::{self, LoadedScenario};
 use controllers::wiping::Method;
+use scenario::{self, LoadedScenario};
 
 /// The world a scenario puts the arm in: the scene file and the surface's placement and
 /// motion.
@@ -104,7 +104,7 @@ fn every_committed_tuning_is_its_methods_and_loads() {
 /// 1 to 100 at most) or a gate cell (the tolerances' seeds) runs.
 #[test]
 fn tuning_runs_in_randomised_worlds_no_report_cell_meets() {
-    let standard = bench::randomize::RandomizeConfig::standard();
+    let standard = scenario::randomize::RandomizeConfig::standard();
     for (name, file) in bench::tune::tuning_scenarios().unwrap() {
         let ls = scenario::load(&file).unwrap();
         assert_eq!(

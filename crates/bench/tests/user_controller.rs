@@ -9,7 +9,7 @@
 //! (the period it is in, its force reading, what it wanted), for the records.
 
 use bench::episode::{self, EpisodePlan};
-use bench::{metrics, runner, scenario};
+use bench::{metrics, runner};
 use controllers::approach::{aligned_orientation, approach_pose};
 use controllers::{
     CartesianImpedance, Command, Controller, ControllerError, ImpedanceGains, LowPass, Observation,

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use bench::record::TickRecord;
 use bench::runner::RunOutput;
-use bench::scenario::{self, Override};
+use scenario::{self, Override};
 
 fn file(name: &str) -> PathBuf {
     scenario::project_root()
@@ -540,10 +540,10 @@ fn a_malformed_demonstration_is_refused_with_its_file_named() {
     assert!(
         matches!(
             err,
-            bench::Error::Input {
+            bench::Error::Scenario(scenario::Error::Input {
                 field: "wiping.demonstration",
                 ..
-            }
+            })
         ),
         "{err}"
     );
@@ -638,13 +638,13 @@ fn world_dmp_force_follows_a_fast_surface_once_the_touch_down_clamp_is_lifted() 
 fn coverage_falls_for_a_smaller_pattern_and_is_zero_off_the_surface() {
     use bench::metrics::coverage::Coverage;
     let run = |extra: &[(&str, toml::Value)]| {
-        let file = bench::scenario::project_root().join("scenarios/wipe_flat.toml");
+        let file = scenario::project_root().join("scenarios/wipe_flat.toml");
         let mut set = vec![
             ("wiping.executions".to_string(), toml::Value::Integer(1)),
             ("wiping.periods".to_string(), toml::Value::Integer(3)),
         ];
         set.extend(extra.iter().map(|(k, v)| (k.to_string(), v.clone())));
-        let ls = bench::scenario::load_with_overrides(&file, &set).unwrap();
+        let ls = scenario::load_with_overrides(&file, &set).unwrap();
         let mut records = Vec::new();
         let out = bench::runner::run_probed(
             &ls,

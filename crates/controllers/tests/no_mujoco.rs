@@ -1,6 +1,7 @@
 //! The architecture invariant that makes "the controller cannot see ground truth" true by
 //! construction: neither this crate nor `cc-dmp` depends, directly or through another
-//! crate, on MuJoCo, `control-loop` or the benchmark. Read from `cargo metadata`'s resolved
+//! crate, on MuJoCo, `control-loop` or the benchmark; nor do the world model (the sensor
+//! models) and the scenario schema, so the schema's tests run without the MuJoCo library. Read from `cargo metadata`'s resolved
 //! dependency graph (normal dependencies only).
 
 use std::collections::{BTreeSet, HashMap};
@@ -67,8 +68,8 @@ fn normal_closure(root_name: &str) -> BTreeSet<String> {
 }
 
 #[test]
-fn controllers_cc_dmp_and_the_world_model_never_depend_on_mujoco_or_the_simulator() {
-    for krate in ["controllers", "cc-dmp", "world-model"] {
+fn the_robot_side_the_world_model_and_the_schema_never_depend_on_mujoco_or_the_simulator() {
+    for krate in ["controllers", "cc-dmp", "world-model", "scenario"] {
         let deps = normal_closure(krate);
         assert!(
             deps.contains("nalgebra"),

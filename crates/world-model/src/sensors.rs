@@ -572,7 +572,7 @@ impl Sensors {
     }
 
     /// Turns the exact observation `obs` into what the sensors report this tick. Call once
-    /// per control tick, after [`Simulation::observe`](crate::Simulation::observe).
+    /// per control tick, after `control_loop::Simulation::observe`.
     /// Allocates nothing.
     pub fn measure(&mut self, obs: &mut Observation) {
         self.drift();

@@ -181,7 +181,7 @@ fn refuse_never_replaceable(dest: &Path) -> Result<()> {
             "the home folder is never a results folder",
         ));
     }
-    if let Ok(root) = fs::canonicalize(crate::scenario::project_root()) {
+    if let Ok(root) = fs::canonicalize(scenario::project_root()) {
         if root.starts_with(dest) {
             return Err(Error::refused(
                 dest,

@@ -27,7 +27,7 @@ use serde::Deserialize;
 
 use super::spec::{check_paths, flatten, format_value, resolve_scenario, sanitize_id};
 use super::{Cell, CellStatus, Options, Plan, SweepError, Table};
-use crate::scenario::Override;
+use scenario::Override;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -88,7 +88,7 @@ pub struct Comparison {
 
 /// The default spec, `scenarios/sweeps/compare-gains.toml`.
 pub fn default_spec() -> PathBuf {
-    crate::scenario::project_root()
+    scenario::project_root()
         .join("scenarios")
         .join("sweeps")
         .join("compare-gains.toml")

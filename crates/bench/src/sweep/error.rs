@@ -58,6 +58,12 @@ pub enum SweepError {
     Pool(#[from] rayon::ThreadPoolBuildError),
 }
 
+impl From<scenario::Error> for SweepError {
+    fn from(e: scenario::Error) -> SweepError {
+        SweepError::Run(e.into())
+    }
+}
+
 impl SweepError {
     /// A spec error in `file`.
     pub fn spec(file: &Path, message: impl Into<String>) -> SweepError {

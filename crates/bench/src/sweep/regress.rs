@@ -578,7 +578,7 @@ impl Paths {
         suite: Option<PathBuf>,
         out: Option<PathBuf>,
     ) -> Paths {
-        let root = crate::scenario::project_root();
+        let root = scenario::project_root();
         let baseline = baseline.unwrap_or_else(|| root.join("results").join("baseline"));
         Paths {
             suite: suite.unwrap_or_else(|| baseline.join("suite.toml")),

@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use super::{Cell, Plan, SweepError};
-use crate::scenario::{self, Override};
+use scenario::{self, Override};
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -8,8 +8,8 @@ use std::collections::BTreeMap;
 use controllers::wiping::Method;
 
 use super::{compare, load_spread, load_tolerances, Finding, Paths};
-use crate::scenario::{self, Override, Task};
 use crate::sweep::{Cell, Options, Plan, SweepError, Table};
+use scenario::{self, Override, Task};
 
 /// The gains a cell's controller is tuned by, as (field, value): the press loop's `kp` and
 /// `ki`; the coupling gain `k_c` of eq. 6 for the methods that adapt through it; the depth

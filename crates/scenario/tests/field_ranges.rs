@@ -60,34 +60,26 @@ fn check<T>(bounds: &[Bound<T>], file: &str, wrong: &mut Vec<String>) -> usize {
 
 #[test]
 fn every_fields_doc_states_its_declared_range() {
-    use bench::scenario::tables as t;
-    use bench::task::{press, wiping};
+    use scenario::tables as t;
+    use scenario::task::{press, wiping};
     let mut wrong = Vec::new();
     let n = check(
         wiping::BOUNDS,
         "crates/controllers/src/wiping/config.rs",
         &mut wrong,
     ) + check(press::BOUNDS, "crates/controllers/src/press.rs", &mut wrong)
-        + check(
-            t::SCENE_BOUNDS,
-            "crates/bench/src/scenario/tables.rs",
-            &mut wrong,
-        )
+        + check(t::SCENE_BOUNDS, "crates/scenario/src/tables.rs", &mut wrong)
         + check(
             t::SURFACE_BOUNDS,
-            "crates/bench/src/scenario/tables.rs",
+            "crates/scenario/src/tables.rs",
             &mut wrong,
         )
         + check(
             t::IMPEDANCE_BOUNDS,
-            "crates/bench/src/scenario/tables.rs",
+            "crates/scenario/src/tables.rs",
             &mut wrong,
         )
-        + check(
-            t::WRIST_BOUNDS,
-            "crates/bench/src/scenario/tables.rs",
-            &mut wrong,
-        );
+        + check(t::WRIST_BOUNDS, "crates/scenario/src/tables.rs", &mut wrong);
     assert!(n > 60, "{n} bounds checked");
     assert!(wrong.is_empty(), "{}", wrong.join("\n"));
 }

@@ -14,7 +14,7 @@ use controllers::Controller;
 
 use super::{Built, Common, TaskFiles};
 use crate::error::{Error, Result};
-use crate::record::DemoPeriod;
+use crate::task::DemoPeriod;
 
 /// The ranges of the `[wiping]` table's numeric fields (the method's gains where the
 /// paper gives none are bounded by what the arm can follow).

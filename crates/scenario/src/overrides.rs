@@ -2,11 +2,11 @@
 //! against which every path (and every key of a scenario file) is checked before anything
 //! decodes, so a typo is an [`PathError::Unknown`] by type, not a message to match.
 
-use control_loop::sensors::{EncoderModel, PerceptionModel, WristSensorModel};
-use control_loop::SensingConfig;
 use controllers::wiping::WipingConfig;
 use controllers::PressConfig;
 use serde::de::{self, Deserialize, Visitor};
+use world_model::sensors::{EncoderModel, PerceptionModel, WristSensorModel};
+use world_model::SensingConfig;
 
 use super::tables::{ImpedanceConfig, SceneConfig, SurfaceConfig, WristConfig};
 use crate::invalid::PathError;

@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use bench::scenario::{self, Scenario, TunedRecord};
+use scenario::{self, Scenario, TunedRecord};
 
 /// A wiping scenario with nothing but its task.
 const BARE: &str = "[wiping]\nforce_target_n = 5.0\n";
@@ -106,7 +106,7 @@ fn every_shipped_scenarios_config_toml_parses_back_to_the_same_run() {
         );
         let world = back.randomize.is_active().then(|| {
             let seed = back.randomize.seed.unwrap_or(back.sensing.seed);
-            bench::randomize::draw(&back.randomize, seed)
+            scenario::randomize::draw(&back.randomize, seed)
         });
         same(&world, &ls.world, &format!("{}: world", file.display()));
         if ls.scenario.wiping().is_some() {

@@ -44,8 +44,8 @@ pub struct SceneConfig {
 
 impl SceneConfig {
     /// The changes to the loaded model this table asks for.
-    pub fn model_overrides(&self) -> control_loop::ModelOverrides {
-        control_loop::ModelOverrides {
+    pub fn model_overrides(&self) -> world_model::ModelOverrides {
+        world_model::ModelOverrides {
             friction: self.friction,
             solreffriction: self.solreffriction,
             pad_stiffness_n_per_m: self.pad_stiffness_n_per_m,
@@ -181,7 +181,7 @@ impl SceneConfig {
     /// Checks every range, and that the control rate divides the physics rate.
     pub fn validate(&self) -> Result<(), FieldError> {
         field::check(self, SCENE_BOUNDS)?;
-        control_loop::Rates {
+        world_model::Rates {
             physics_hz: self.physics_hz,
             control_hz: self.control_hz,
         }

@@ -268,7 +268,7 @@ pub struct World {
     pub tracker: (Option<f64>, Option<f64>, Option<f64>),
     /// The model changes of the simulated arm and the scene (the runner lays them over the
     /// scenario's `[scene]`).
-    pub model: control_loop::ModelOverrides,
+    pub model: world_model::ModelOverrides,
     /// Added to the start posture (rad).
     pub posture_offset_rad: [f64; 7],
     /// The seed of each execution's motion phase, when drawn per execution.
@@ -308,7 +308,7 @@ pub fn draw(config: &RandomizeConfig, seed: u64) -> World {
     let frequency = one(config.motion_frequency_scale, 1.0).unwrap_or(1.0);
     let phase_seed = rng.next_u64();
     let mismatched = links.iter().any(Option::is_some) || tool.is_some() || com[0].is_some();
-    let mismatch = mismatched.then(|| control_loop::ModelMismatch {
+    let mismatch = mismatched.then(|| world_model::ModelMismatch {
         link_mass_scale: links.map(|k| k.unwrap_or(1.0)),
         tool_mass_scale: tool.unwrap_or(1.0),
         tool_com_shift_m: com.map(|c| c.unwrap_or(0.0)),
@@ -320,7 +320,7 @@ pub fn draw(config: &RandomizeConfig, seed: u64) -> World {
         motion_scale: (amplitude, frequency),
         friction,
         tracker: (bias_mm, bias_deg, dropouts),
-        model: control_loop::ModelOverrides {
+        model: world_model::ModelOverrides {
             pad_stiffness_scale: pad,
             rig_pivot_offset_m: pivot[0].map(|_| pivot.map(|p| p.unwrap_or(0.0))),
             mismatch,

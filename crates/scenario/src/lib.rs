@@ -1,6 +1,14 @@
-//! Scenario files (`scenarios/*.toml`): the schema's top level, loading, and dotted
-//! overrides ([`overrides`]). The shared tables are in [`tables`], the task tables in the
-//! task modules ([`crate::task`]).
+//! The scenario schema: scenario files (`scenarios/*.toml`), their tables, bounds and
+//! dotted overrides, the randomised world, and each task's validation. This root holds the
+//! schema's top level and loading; dotted overrides are in [`overrides`], the shared tables
+//! in [`tables`], the task tables in the task modules ([`task`]), why a scenario is refused
+//! in [`invalid`], the seeded world in [`randomize`] (drawn with [`rng`]), the surface
+//! rig's plan in plain units in [`rig`].
+//!
+//! Owns: what a scenario says and whether it may run. May import `controllers`,
+//! `cc-dmp` and `world-model` (all MuJoCo-free); never MuJoCo, `control-loop` or the
+//! harness above it, so its tests run without the MuJoCo library
+//! (`controllers/tests/no_mujoco.rs` reads the dependency graph).
 //!
 //! Every key of a file and every override's path is checked against the schema's fields
 //! before anything decodes ([`overrides::check_keys`]), so a typo is an error that names
@@ -13,17 +21,24 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 pub use crate::invalid::{Invalid, PathError};
-pub use control_loop::SensingConfig;
 pub use overrides::{parse_set, set_path, Override, SetError};
 pub use tables::{ImpedanceConfig, SceneConfig, SurfaceConfig, WristConfig};
+pub use world_model::SensingConfig;
 
 pub use crate::task::{ForceRate, Method, PressConfig, Task, WipingConfig};
 
-use crate::error::Error;
 use crate::randomize::PresetTableError;
 
+pub mod error;
+pub mod invalid;
 pub mod overrides;
+pub mod randomize;
+pub mod rig;
+pub mod rng;
 pub mod tables;
+pub mod task;
+
+pub use error::{Error, Result};
 
 /// A scenario: what scene, which surface, which task, which gains.
 #[derive(Debug, Clone, PartialEq)]
@@ -311,7 +326,7 @@ pub fn load(file: &Path) -> Result<LoadedScenario, Error> {
 /// checked, so an override is validated like a field written in the file. A path whose
 /// parent is not a table, or a field the scenario does not know, is an error naming it.
 pub fn load_with_overrides(file: &Path, overrides: &[Override]) -> Result<LoadedScenario, Error> {
-    let here = |problem: Invalid| Error::Scenario {
+    let here = |problem: Invalid| Error::Invalid {
         file: file.to_path_buf(),
         problem: Box::new(problem),
     };

@@ -1,4 +1,4 @@
-//! Why a scenario is refused: the problem, typed, that [`crate::error::Error::Scenario`]
+//! Why a scenario is refused: the problem, typed, that [`crate::error::Error::Invalid`]
 //! carries with the file's name. A leaf module, so that the error type and the scenario
 //! loader need not import each other.
 

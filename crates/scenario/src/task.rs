@@ -2,7 +2,7 @@
 //! everything about its table: the ranges of its fields (declared once, with the unit and
 //! the reason), its validation with typed field errors, its run length, its part of the
 //! episode plan and its controller factory. Adding a method touches `controllers` and one
-//! line of [`wiping::controller`]; adding a field touches its task module and the README's
+//! line of `wiping::controller` (called by [`wiping::build`]); adding a field touches its task module and the README's
 //! example.
 
 use std::path::{Path, PathBuf};
@@ -14,10 +14,25 @@ pub use controllers::wiping::{ForceRate, Method, WipingConfig};
 pub use controllers::PressConfig;
 
 use crate::error::Result;
-use crate::record::DemoPeriod;
 
 pub mod press;
 pub mod wiping;
+
+/// One period of the demonstration, as written to `demonstration.csv`: what
+/// `controllers::wiping::pattern::extract` found (the amplitude profile of the human motion).
+#[derive(Debug, Clone, Copy, serde::Serialize, PartialEq)]
+pub struct DemoPeriod {
+    /// Period number (1-based).
+    pub period: u32,
+    /// Start (s, demonstration time).
+    pub start_s: f64,
+    /// End (s).
+    pub end_s: f64,
+    /// Duration (s).
+    pub duration_s: f64,
+    /// RMS radius of the pattern in this period (m).
+    pub amplitude_m: f64,
+}
 
 /// The task a scenario runs: its `[press]` or its `[wiping]` table (exactly one).
 // One per scenario, read once: the variants' sizes do not matter.
