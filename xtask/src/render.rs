@@ -28,7 +28,7 @@ const fn pin(file: &'static str, sha256: &'static str) -> Pinned {
 /// Everything pip installs into `target/render-py/`, pinned by version and by the SHA-256
 /// of every file accepted, so every machine draws alike and nothing else is installed: the
 /// `mujoco` wheel of the run's own release ([`crate::mujoco::VERSION`]), numpy, PyOpenGL and
-/// Pillow, then what `mujoco` 3.17.0 requires (absl-py, etils[epath] with fsspec,
+/// Pillow, then what `mujoco` 3.17.0 requires (absl-py, etils\[epath\] with fsspec,
 /// typing_extensions and zipp, glfw, websockets; none of it behind a marker), which pip's
 /// hash-checking mode needs pinned too. Compiled packages: the x86_64 Linux wheels of
 /// CPython 3.11-3.14 (numpy 2.4.6, Pillow 13.0.0, websockets 17.4 and etils 1.15.0 need

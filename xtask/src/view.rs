@@ -6,7 +6,7 @@
 //! (`target/render-py/`): the same MuJoCo 3.17.0 as the benchmark, and no second build of
 //! it. mujoco-rs's own `viewer` feature would build GLFW from source into the workspace
 //! for one command. The replay logic (which frame shows when, pause, stepping, the text) is
-//! `xtask/render/replay.py`, tested headless by [`tests`]. Without a display (no `DISPLAY`
+//! `xtask/render/replay.py`, tested headless by its `tests`. Without a display (no `DISPLAY`
 //! or `WAYLAND_DISPLAY`) the command says so and exits non-zero before installing anything.
 
 use anyhow::anyhow;

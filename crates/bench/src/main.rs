@@ -52,7 +52,7 @@ enum Cmd {
         force: bool,
         /// Run only slice I of N (I from 0), e.g. --shard 0/4; writes summary.shard-I-of-N.csv.
         #[arg(long)]
-        shard: Option<bench::sweep::Shard>,
+        shard: Option<studies::sweep::Shard>,
         /// Worker threads (default: all cores).
         #[arg(long)]
         jobs: Option<usize>,
@@ -109,12 +109,12 @@ enum Cmd {
         #[arg(long)]
         out: Option<PathBuf>,
         /// Seeds per case (each a sensing seed and a randomised world).
-        #[arg(long, default_value_t = bench::report::DEFAULT_SEEDS)]
+        #[arg(long, default_value_t = studies::report::DEFAULT_SEEDS)]
         seeds: usize,
         /// Run only the seeds K with K mod N = I, as I/N (e.g. 0/4), into the same folder;
         /// the report run again unsharded writes the files from the finished cells.
         #[arg(long)]
-        shard: Option<bench::sweep::Shard>,
+        shard: Option<studies::sweep::Shard>,
         /// Only these shipped wiping scenarios, comma-separated (a smaller report: the
         /// transfer, ideal and stress stages keep theirs among them).
         #[arg(long, value_delimiter = ',')]
@@ -134,7 +134,7 @@ enum Cmd {
         set: Vec<scenario::Override>,
     },
     /// Tunes wiping methods by one protocol (the same budget, search, tuning set and
-    /// objective for every method; see `bench::tune`): writes scenarios/tuned/METHOD.toml,
+    /// objective for every method; see `studies::tune`): writes scenarios/tuned/METHOD.toml,
     /// which the report applies (the committed file is replaced: git keeps the earlier one),
     /// and results/tune/METHOD/ (evaluations.csv, tuning.md).
     Tune {
@@ -242,7 +242,7 @@ fn xtask_subcommand(xtask: &str) -> &str {
 fn main() -> ExitCode {
     let cli = parse_cli();
     exit_with_parent();
-    if let Err(e) = bench::output::folder::install_signal_cleanup() {
+    if let Err(e) = harness::output::folder::install_signal_cleanup() {
         eprintln!("warning: an interrupted run will not remove its unfinished folder: {e}");
     }
     match cli.command {
@@ -266,7 +266,7 @@ fn main() -> ExitCode {
             set,
         } => report_cmd(
             out,
-            &bench::report::Settings {
+            &studies::report::Settings {
                 seeds,
                 shard,
                 force,
@@ -294,9 +294,9 @@ fn main() -> ExitCode {
             force,
             jobs,
         } => {
-            let spec = spec.unwrap_or_else(bench::convergence::default_spec);
+            let spec = spec.unwrap_or_else(studies::convergence::default_spec);
             let out = out.unwrap_or_else(|| scenario::project_root().join("results/convergence"));
-            print_written(bench::convergence::run(&spec, &out, force, jobs))
+            print_written(studies::convergence::run(&spec, &out, force, jobs))
         }
         Cmd::CompareGains {
             spec,
@@ -313,11 +313,11 @@ fn main() -> ExitCode {
             force,
             jobs,
         } => {
-            let mut paths = bench::sweep::regress::Paths::resolve(baseline, suite, out);
-            paths.replace = bench::output::folder::Replace::forced(force);
+            let mut paths = studies::sweep::regress::Paths::resolve(baseline, suite, out);
+            paths.replace = harness::output::folder::Replace::forced(force);
             if sensitivity {
                 print_written(
-                    bench::sweep::regress::sensitivity::run(&paths, &[0.9, 0.75, 0.5], jobs)
+                    studies::sweep::regress::sensitivity::run(&paths, &[0.9, 0.75, 0.5], jobs)
                         .map(|(_, t)| (t, Vec::new())),
                 )
             } else {
@@ -370,9 +370,9 @@ fn robustness_cmd(
     force: bool,
     jobs: Option<usize>,
 ) -> ExitCode {
-    let spec = spec.unwrap_or_else(bench::robustness::default_spec);
+    let spec = spec.unwrap_or_else(studies::robustness::default_spec);
     let out = out.unwrap_or_else(|| scenario::project_root().join("results/robustness"));
-    match bench::robustness::run(&spec, &out, force, jobs) {
+    match studies::robustness::run(&spec, &out, force, jobs) {
         Ok(r) => {
             for (id, why) in &r.failed {
                 eprintln!("  could not run: {id}: {why}");
@@ -435,7 +435,7 @@ enum CliError {
         method: controllers::wiping::Method,
     },
     /// `--tuned` for a method whose tuning is of an earlier protocol.
-    #[error("{}: the tuning of `{method}` is of protocol {protocol}, before the present {}, and is not applied; run `cargo xtask tune {method}`", file.display(), bench::tune::PROTOCOL)]
+    #[error("{}: the tuning of `{method}` is of protocol {protocol}, before the present {}, and is not applied; run `cargo xtask tune {method}`", file.display(), studies::tune::PROTOCOL)]
     StaleTuning {
         /// The tuned configuration's file.
         file: PathBuf,
@@ -446,10 +446,10 @@ enum CliError {
     },
     /// A scenario could not be loaded.
     #[error(transparent)]
-    Scenario(#[from] bench::Error),
+    Scenario(#[from] harness::Error),
     /// The shipped scenarios or the tuned configuration could not be read.
     #[error(transparent)]
-    Sweep(#[from] bench::sweep::SweepError),
+    Sweep(#[from] studies::sweep::SweepError),
 }
 
 impl From<scenario::Error> for CliError {
@@ -475,7 +475,7 @@ fn parse_method(name: &str) -> Result<controllers::wiping::Method, CliError> {
 }
 
 /// `bench report`: runs the report and prints it with the files written.
-fn report_cmd(out: Option<PathBuf>, settings: &bench::report::Settings) -> ExitCode {
+fn report_cmd(out: Option<PathBuf>, settings: &studies::report::Settings) -> ExitCode {
     let out = out.unwrap_or_else(|| scenario::project_root().join("results/report"));
     if settings.seeds == 0 {
         eprintln!("error: --seeds must be at least 1");
@@ -485,7 +485,7 @@ fn report_cmd(out: Option<PathBuf>, settings: &bench::report::Settings) -> ExitC
         eprintln!("error: {e}");
         return ExitCode::FAILURE;
     }
-    match bench::report::run(&out, settings) {
+    match studies::report::run(&out, settings) {
         Ok(r) => {
             if settings.shard.is_some() {
                 println!("report shard done: run `bench report` unsharded (same --seeds and --set) to write the files");
@@ -536,7 +536,7 @@ fn tune_cmd(
     };
     let out = out.unwrap_or_else(|| scenario::project_root().join("results/tune"));
     for m in chosen {
-        match bench::tune::run(m, &out.join(m.name()), force, jobs, &[]) {
+        match studies::tune::run(m, &out.join(m.name()), force, jobs, &[]) {
             Ok(o) => {
                 println!("{}", o.markdown);
                 for f in &o.files {
@@ -559,7 +559,7 @@ fn compare_gains_cmd(
     force: bool,
     jobs: Option<usize>,
 ) -> ExitCode {
-    use bench::sweep::compare_gains as cg;
+    use studies::sweep::compare_gains as cg;
     let spec = spec.unwrap_or_else(cg::default_spec);
     let out = out.unwrap_or_else(|| {
         scenario::project_root()
@@ -569,7 +569,7 @@ fn compare_gains_cmd(
     print_written(
         cg::load(&spec)
             .and_then(|c| {
-                let replace = bench::output::folder::Replace::forced(force);
+                let replace = harness::output::folder::Replace::forced(force);
                 cg::run(&c, &out, jobs, true, replace)
             })
             .map(|r| (r.markdown, r.files)),
@@ -579,10 +579,10 @@ fn compare_gains_cmd(
 /// `bench regress`: runs the regression gate (or updates the baseline).
 fn regress_cmd(
     update: bool,
-    paths: &bench::sweep::regress::Paths,
+    paths: &studies::sweep::regress::Paths,
     jobs: Option<usize>,
 ) -> ExitCode {
-    match bench::sweep::regress::run(paths, update, jobs, true) {
+    match studies::sweep::regress::run(paths, update, jobs, true) {
         Ok((outcome, text)) => {
             print!("{text}");
             if outcome.failures() == 0 {
@@ -601,19 +601,19 @@ fn regress_cmd(
 
 /// `bench perf`: the harness against bare MuJoCo.
 fn perf_cmd(scenario: Option<String>, sweep_cells: usize) -> ExitCode {
-    let arg = scenario.unwrap_or_else(|| bench::DEFAULT_SCENARIO.to_string());
+    let arg = scenario.unwrap_or_else(|| scenario::DEFAULT_SCENARIO.to_string());
     let file = scenario::resolve(&arg);
     if !file.is_file() {
         return no_such_scenario(&arg, &file);
     }
-    let result = (|| -> Result<String, bench::perf::SpeedupError> {
+    let result = (|| -> Result<String, studies::perf::SpeedupError> {
         let ls = scenario::load(&file)?;
-        let mut m = bench::perf::measure(&ls)?;
+        let mut m = studies::perf::measure(&ls)?;
         // The speedup sweep runs short wiping copies; a press scenario skips it.
         if sweep_cells > 0 && ls.scenario.wiping().is_some() {
-            m.sweep = Some(bench::perf::sweep_speedup(&ls, sweep_cells)?);
+            m.sweep = Some(studies::perf::sweep_speedup(&ls, sweep_cells)?);
         }
-        Ok(bench::perf::markdown(&ls.name, &m))
+        Ok(studies::perf::markdown(&ls.name, &m))
     })();
     match result {
         Ok(md) => {
@@ -635,7 +635,7 @@ fn run_cmd(
     set: &[scenario::Override],
     tuned: bool,
 ) -> ExitCode {
-    let arg = scenario.unwrap_or_else(|| bench::DEFAULT_SCENARIO.to_string());
+    let arg = scenario.unwrap_or_else(|| scenario::DEFAULT_SCENARIO.to_string());
     let file = scenario::resolve(&arg);
     if !file.is_file() {
         return no_such_scenario(&arg, &file);
@@ -667,16 +667,16 @@ fn run_cmd(
             .expect("valid template")
             .progress_chars("=> "),
     );
-    let dest = bench::Destination {
+    let dest = harness::Destination {
         path: out,
-        replace: bench::output::folder::Replace::forced(force),
-        writers: bench::output::Writers::Anyone,
+        replace: harness::output::folder::Replace::forced(force),
+        writers: harness::output::Writers::Anyone,
         timeseries: true,
         // One run: the controller may tick on a second core beside the physics.
-        pipelining: bench::episode::Pipelining::for_one_run(&ls.scenario.sensing),
+        pipelining: harness::episode::Pipelining::for_one_run(&ls.scenario.sensing),
         record_run: true,
     };
-    match bench::run_loaded_and_write_to(&ls, &dest, Some(&pb)) {
+    match harness::run_loaded_and_write_to(&ls, &dest, Some(&pb)) {
         Ok((dir, s)) => {
             pb.finish_and_clear();
             print_summary(&file, &dir, &s);
@@ -707,15 +707,15 @@ fn with_tuned(
             file: file.to_path_buf(),
         });
     };
-    let file_of = || bench::tune::tuned_file(w.method);
-    let tuned = match bench::tune::load_tuned_file(w.method)? {
+    let file_of = || studies::tune::tuned_file(w.method);
+    let tuned = match studies::tune::load_tuned_file(w.method)? {
         None => {
             return Err(CliError::NotTuned {
                 file: file_of(),
                 method: w.method,
             })
         }
-        Some(t) if t.protocol != bench::tune::PROTOCOL => {
+        Some(t) if t.protocol != studies::tune::PROTOCOL => {
             return Err(CliError::StaleTuning {
                 file: file_of(),
                 method: w.method,
@@ -724,7 +724,7 @@ fn with_tuned(
         }
         Some(t) => t,
     };
-    let mut all = bench::tune::under_file(&tuned.overrides(), file)?;
+    let mut all = studies::tune::under_file(&tuned.overrides(), file)?;
     let record = scenario::TunedRecord {
         file: Path::new("scenarios/tuned").join(format!("{}.toml", w.method)),
         fields: all
@@ -742,7 +742,7 @@ fn check_set_on_shipped(set: &[scenario::Override]) -> Result<(), CliError> {
     if set.is_empty() {
         return Ok(());
     }
-    for (_, file) in bench::report::shipped_wiping_scenarios()? {
+    for (_, file) in studies::report::shipped_wiping_scenarios()? {
         scenario::load_with_overrides(&file, set)?;
     }
     Ok(())
@@ -783,7 +783,7 @@ fn no_such_scenario(arg: &str, file: &Path) -> ExitCode {
 }
 
 /// Prints the summary of a finished `bench run` (results in `dir`).
-fn print_summary(file: &Path, dir: &Path, s: &bench::metrics::Summary) {
+fn print_summary(file: &Path, dir: &Path, s: &harness::metrics::Summary) {
     println!("scenario {}: {}", s.scenario, file.display());
     println!(
         "  force target {:.2} N, steady-state contact force {:.3} N (error {:+.3} N)",
@@ -824,7 +824,7 @@ fn print_summary(file: &Path, dir: &Path, s: &bench::metrics::Summary) {
         "  {} physics steps, {:.2} s simulated in {:.2} s",
         s.steps, s.sim_time_s, s.wall_time_s
     );
-    if let Some(kib) = bench::output::peak_memory_kib() {
+    if let Some(kib) = harness::output::peak_memory_kib() {
         println!("  peak memory {:.1} MB (resident)", kib as f64 / 1024.0);
     }
     println!("  results: {}", dir.display());
@@ -833,12 +833,12 @@ fn print_summary(file: &Path, dir: &Path, s: &bench::metrics::Summary) {
 fn sweep_cmd(
     spec: &str,
     force: bool,
-    shard: Option<bench::sweep::Shard>,
+    shard: Option<studies::sweep::Shard>,
     jobs: Option<usize>,
     out: Option<PathBuf>,
     set: &[scenario::Override],
 ) -> ExitCode {
-    use bench::sweep;
+    use studies::sweep;
     let file = sweep::spec::resolve(spec);
     let plan = match sweep::spec::load(&file) {
         Ok(p) => p.with_base_overrides(set),
@@ -862,7 +862,7 @@ fn sweep_cmd(
         shard,
         jobs,
         progress: true,
-        replace: bench::output::folder::Replace::forced(force),
+        replace: harness::output::folder::Replace::forced(force),
         timeseries: true,
     };
     match sweep::run(&plan, &opts) {
@@ -882,7 +882,7 @@ fn sweep_cmd(
 }
 
 fn merge_cmd(inputs: &[String], out: Option<PathBuf>) -> ExitCode {
-    use bench::sweep;
+    use studies::sweep;
     let paths: Vec<PathBuf> = inputs
         .iter()
         .map(|a| {
@@ -903,9 +903,11 @@ fn merge_cmd(inputs: &[String], out: Option<PathBuf>) -> ExitCode {
         }
     };
     // Into a sweep's own folder: not while its shards (or the whole sweep) still write it.
-    let folder = out.parent().filter(|p| bench::output::folder::is_marked(p));
+    let folder = out
+        .parent()
+        .filter(|p| harness::output::folder::is_marked(p));
     let _lock = match folder
-        .map(|f| bench::output::folder::lock(&f.join(bench::output::folder::LOCK), f))
+        .map(|f| harness::output::folder::lock(&f.join(harness::output::folder::LOCK), f))
     {
         Some(Err(e)) => {
             eprintln!("error: {e}");

@@ -71,7 +71,7 @@ fn a_folder_this_project_did_not_write_is_refused_before_the_run_and_kept() {
     let o = run_press(dir.path(), "mine", &["--force"]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(!user.join("thesis.tex").exists());
-    assert!(bench::output::folder::is_marked(&user));
+    assert!(harness::output::folder::is_marked(&user));
 }
 
 #[test]
@@ -121,7 +121,7 @@ fn results_an_earlier_build_wrote_are_replaced_but_a_lookalike_name_is_not_enoug
     let o = run_press(dir.path(), "old", &[]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(
-        bench::output::folder::is_marked(&old),
+        harness::output::folder::is_marked(&old),
         "replaced by a marked folder"
     );
     assert!(std::fs::metadata(old.join("timeseries.csv")).unwrap().len() > 1000);
@@ -160,7 +160,7 @@ fn a_second_writer_is_refused_naming_the_holder() {
     let dir = tempfile::tempdir().unwrap();
     // This process holds the lock a run into `r` takes.
     let _held =
-        bench::output::folder::lock(&dir.path().join(".r.lock"), &dir.path().join("r")).unwrap();
+        harness::output::folder::lock(&dir.path().join(".r.lock"), &dir.path().join("r")).unwrap();
     let o = run_press(dir.path(), "r", &[]);
     assert!(!o.status.success());
     let msg = text(&o);
@@ -171,10 +171,10 @@ fn a_second_writer_is_refused_naming_the_holder() {
     assert!(!dir.path().join("r").exists());
     // A sweep folder is locked the same way.
     let sweep_dir = dir.path().join("s");
-    let (_, _held_sweep) = bench::output::folder::claim(
+    let (_, _held_sweep) = harness::output::folder::claim(
         &sweep_dir,
         "sweep",
-        bench::output::folder::Replace::IfMarked,
+        harness::output::folder::Replace::IfMarked,
     )
     .unwrap();
     let o = bench_in(
@@ -198,7 +198,7 @@ fn what_interrupted_runs_left_is_removed_or_put_back() {
     assert!(o.status.success(), "{}", text(&o));
     std::fs::create_dir_all(d.join(".r.partial-999999999").join("x")).unwrap();
     std::fs::create_dir_all(d.join(".r.old")).unwrap();
-    bench::output::folder::write_marker(&d.join(".r.old"), "run").unwrap();
+    harness::output::folder::write_marker(&d.join(".r.old"), "run").unwrap();
     // A folder of the user's that only happens to be named like one is kept.
     std::fs::create_dir_all(d.join(".q.old").join("mine")).unwrap();
     let o = run_press(d, "r", &[]);
@@ -215,10 +215,10 @@ fn what_interrupted_runs_left_is_removed_or_put_back() {
     std::fs::remove_dir_all(d.join(".r.old")).unwrap();
     // A commit interrupted between its renames: the results set aside come back.
     std::fs::rename(d.join("r"), d.join(".r.partial-999999998.old")).unwrap();
-    let held = bench::output::Staging::new(
+    let held = harness::output::Staging::new(
         &d.join("r"),
-        bench::output::folder::Replace::IfMarked,
-        bench::output::Writers::Anyone,
+        harness::output::folder::Replace::IfMarked,
+        harness::output::Writers::Anyone,
     )
     .unwrap();
     assert!(d.join("r").join("summary.csv").is_file());
@@ -333,10 +333,10 @@ fn the_shards_of_a_sweep_share_its_folder_and_keep_out_everyone_else() {
     std::fs::write(&spec, TWO_CELLS).unwrap();
     let spec = spec.to_str().unwrap();
     // This process runs shard 0 of 2 (it holds its locks).
-    let (_, _shard0) = bench::output::folder::claim_shard(
+    let (_, _shard0) = harness::output::folder::claim_shard(
         &dir.path().join("s"),
         "sweep",
-        bench::output::folder::Replace::IfMarked,
+        harness::output::folder::Replace::IfMarked,
         "shard-0-of-2",
     )
     .unwrap();
@@ -411,7 +411,7 @@ fn a_sweep_runs_again_a_cell_whose_summary_it_cannot_read_and_says_why() {
         .unwrap();
     let summary = cell.join("summary.csv");
     let good = std::fs::read_to_string(&summary).unwrap();
-    let good_table = bench::sweep::Table::read(&summary).unwrap();
+    let good_table = studies::sweep::Table::read(&summary).unwrap();
     let header = good.lines().next().unwrap().to_string();
     let mut emptied_row: Vec<String> = good
         .lines()
@@ -441,8 +441,8 @@ fn a_sweep_runs_again_a_cell_whose_summary_it_cannot_read_and_says_why() {
             "{what}: {msg}"
         );
         assert!(msg.contains("runs again"), "{what}: {msg}");
-        let now = bench::sweep::Table::read(&summary).unwrap();
-        let wall = bench::sweep::table::is_wall_clock;
+        let now = studies::sweep::Table::read(&summary).unwrap();
+        let wall = studies::sweep::table::is_wall_clock;
         assert_eq!(
             now.without_columns(wall),
             good_table.without_columns(wall),

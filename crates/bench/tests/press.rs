@@ -32,7 +32,7 @@ fn press_scenarios_hold_the_target_and_the_wrist_agrees_with_physics() {
                 (realistic, "realistic", 0.1, (0.04, 0.15)),
                 (ideal, "ideal", 0.05, (0.0, 0.05)),
             ] {
-                let out = bench::runner::run(&ls, None).unwrap();
+                let out = harness::runner::run(&ls, None).unwrap();
                 let s = &out.summary;
                 println!(
                     "{name} ({sensing}): steady error {:+.4} N, sensor-vs-contact RMS {:.4} N, contact loss {:.3}",
@@ -90,9 +90,12 @@ fn an_existing_results_folder_survives_a_failed_run() {
     std::fs::write(out.join("summary.csv"), "earlier results\n").unwrap();
     let file = dir.path().join("bad.toml");
     std::fs::write(&file, "duration_s = -1.0\n[press]\nforce_target_n = 5.0\n").unwrap();
-    let err = bench::run_and_write(&file, Some(&out), None).unwrap_err();
+    let err = harness::run_and_write(&file, Some(&out), None).unwrap_err();
     assert!(
-        matches!(err, bench::Error::Scenario(scenario::Error::Invalid { .. })),
+        matches!(
+            err,
+            harness::Error::Scenario(scenario::Error::Invalid { .. })
+        ),
         "{err}"
     );
     assert!(err.to_string().contains("duration_s"), "{err}");

@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use bench::sweep::{self, table::is_wall_clock, Table};
+use studies::sweep::{self, table::is_wall_clock, Table};
 
 fn bench(args: &[&dyn AsRef<std::ffi::OsStr>]) -> Output {
     bench_in(&std::env::temp_dir(), args)
@@ -129,7 +129,7 @@ fn an_interrupted_sweep_resumes_without_redoing_finished_cells() {
     // And one cell computed by another build of the code.
     let inputs = cells.join(&ids[5]).join(sweep::CELL_INPUTS);
     let recorded = std::fs::read_to_string(&inputs).unwrap();
-    let build = format!("# build {}\n", sweep::build_fingerprint());
+    let build = format!("# build {}\n", harness::provenance::build_fingerprint());
     assert!(recorded.contains(&build), "a cell records its build");
     std::fs::write(
         &inputs,
@@ -398,8 +398,8 @@ fn the_same_scenario_gives_a_byte_identical_timeseries() {
     let file = scenario::resolve("press_10N_30deg");
     let a = dir.path().join("a");
     let b = dir.path().join("b");
-    bench::run_and_write(&file, Some(&a), None).unwrap();
-    bench::run_and_write(&file, Some(&b), None).unwrap();
+    harness::run_and_write(&file, Some(&a), None).unwrap();
+    harness::run_and_write(&file, Some(&b), None).unwrap();
     let x = std::fs::read(a.join("timeseries.csv")).unwrap();
     let y = std::fs::read(b.join("timeseries.csv")).unwrap();
     assert!(x.len() > 100_000, "a real timeseries ({} bytes)", x.len());
@@ -448,7 +448,7 @@ settle_time_s = 1.0
         &out,
         Some(2),
         false,
-        bench::output::folder::Replace::IfMarked,
+        harness::output::folder::Replace::IfMarked,
     )
     .unwrap();
     assert_eq!(r.rmse_metric, "force_rmse");
@@ -534,7 +534,7 @@ scenarios = [
 "#,
     );
     let mut paths = sweep::regress::Paths::resolve(None, Some(suite), Some(dir.path().join("out")));
-    paths.replace = bench::output::folder::Replace::IfMarked;
+    paths.replace = harness::output::folder::Replace::IfMarked;
     let (probes, text) = sweep::regress::sensitivity::run(&paths, &[0.9, 0.75], Some(2)).unwrap();
     println!("{text}");
     let fails = |cell: &str, factor: f64| {

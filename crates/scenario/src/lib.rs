@@ -40,6 +40,9 @@ pub mod task;
 
 pub use error::{Error, Result};
 
+/// The scenario run when none is named.
+pub const DEFAULT_SCENARIO: &str = "wipe_incline_10deg_unknown";
+
 /// A scenario: what scene, which surface, which task, which gains.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {

@@ -108,10 +108,10 @@ impl Tolerances {
 /// The metric columns of the runner's summary: every column but its text ones (scenario,
 /// method, stop reason) and wall-clock ones.
 pub fn metric_columns() -> Vec<String> {
-    crate::metrics::Summary::columns()
+    harness::metrics::Summary::columns()
         .into_iter()
         .filter(|c| {
-            !crate::metrics::Summary::TEXT_COLUMNS.contains(&c.as_str()) && !is_wall_clock(c)
+            !harness::metrics::Summary::TEXT_COLUMNS.contains(&c.as_str()) && !is_wall_clock(c)
         })
         .collect()
 }
@@ -567,7 +567,7 @@ pub struct Paths {
     /// Where the suite's cells are written.
     pub out: PathBuf,
     /// Which existing `out` may be written into (`--force`: one this project did not write).
-    pub replace: crate::output::folder::Replace,
+    pub replace: harness::output::folder::Replace,
 }
 
 impl Paths {
@@ -584,7 +584,7 @@ impl Paths {
             suite: suite.unwrap_or_else(|| baseline.join("suite.toml")),
             out: out.unwrap_or_else(|| root.join("results").join("regress")),
             baseline,
-            replace: crate::output::folder::Replace::IfMarked,
+            replace: harness::output::folder::Replace::IfMarked,
         }
     }
 }
@@ -616,7 +616,7 @@ pub fn run_seeds(
             .with_base_overrides(&[("sensing.seed".into(), toml::Value::Integer(seed as i64))]);
         let mut o = opts.clone();
         o.out = out.join(format!("seed-{seed}"));
-        o.replace = crate::output::folder::Replace::Any;
+        o.replace = harness::output::folder::Replace::Any;
         let report = super::run(&seeded, &o)?;
         wall_s += report.wall_s;
         failed.extend(
@@ -709,7 +709,7 @@ pub fn run(
             )
         })?)
     };
-    let (out, _lock) = crate::output::folder::claim(&paths.out, "regress", paths.replace)?;
+    let (out, _lock) = harness::output::folder::claim(&paths.out, "regress", paths.replace)?;
     let mut opts = Options::new(&out);
     opts.force = true;
     opts.jobs = jobs;

@@ -126,7 +126,7 @@ pub fn sanitize_id(raw: &str) -> String {
     }
     if s.len() > 150 {
         // A hash of the full id keeps shortened ids distinct.
-        let h = super::fnv1a(raw.as_bytes());
+        let h = harness::provenance::fnv1a(raw.as_bytes());
         s.truncate(120);
         s = format!("{s}~{h:016x}");
     }

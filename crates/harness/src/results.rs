@@ -1,44 +1,12 @@
-//! The benchmark harness: scenario files, the episode driver, metrics and CSV output.
-//!
-//! - [`scenario`]: `scenarios/*.toml` (serde, unknown fields rejected with file and field).
-//! - [`methods`]: the controller a scenario asks for (press, or a wiping method).
-//! - [`episode`]: the episode driver, generic over the controller: observe, tick, apply,
-//!   record with the ground truth, stop checks, advance.
-//! - [`runner`]: one scenario end to end (simulation, controller, driver, metrics).
-//! - [`record`]: the per-tick record; [`metrics`]: the summary, from MuJoCo's ground-truth
-//!   contact force; [`plot`]: `plot.svg` (every run); [`figure`]: what every figure shares.
-//! - [`output`]: atomic results folders (`timeseries.csv`, `summary.csv`, `plot.svg`, and for
-//!   wiping `periods.csv`, `executions.csv`, `coupling_model.json`, `demonstration.csv`).
-//! - [`sweep`]: sweeps, shards, merge, the regression gate, gain comparison.
-//! - [`report`], [`report_text`]: every method on every case, the transfer cases, and the
-//!   paper's claims (`report.md`).
+//! One scenario's results folder: run it and write `timeseries.csv`, `summary.csv`,
+//! `plot.svg` (and for wiping `periods.csv`, `executions.csv`, `demonstration.csv`,
+//! `coupling_model.json`) into a staging folder that replaces the destination atomically;
+//! a run on its own also records its configuration and provenance (`config.toml`,
+//! `run.json`).
 
-#![warn(missing_docs)]
-
-pub mod convergence;
-pub mod episode;
-pub mod error;
-pub mod figure;
-pub mod frames;
-pub mod metrics;
-pub mod output;
-pub mod perf;
-pub mod plot;
-pub mod record;
-pub mod report;
-pub mod report_text;
-pub mod robustness;
-pub mod runner;
-pub mod stats;
-pub mod sweep;
-pub mod tune;
-
-pub use error::Error;
-
+use crate::error::Error;
+use crate::{episode, frames, metrics, output, plot, runner};
 use std::path::{Path, PathBuf};
-
-/// The scenario run when none is named.
-pub const DEFAULT_SCENARIO: &str = "wipe_incline_10deg_unknown";
 
 /// Runs the scenario file `file` and writes `timeseries.csv` and `summary.csv` into
 /// `out` (default `results/NAME/`). Nothing is written when the scenario is invalid.
@@ -114,7 +82,7 @@ pub fn run_record(ls: &scenario::LoadedScenario) -> serde_json::Map<String, serd
     let value = serde_json::json!({
         "scenario": ls.file.file_name().map(|n| n.to_string_lossy().into_owned()),
         "overrides": ls.overrides.iter().map(|(p, v)| format!("{p}={v}")).collect::<Vec<_>>(),
-        "build": sweep::build_fingerprint(),
+        "build": crate::provenance::build_fingerprint(),
         "git_commit": commit,
         "git_dirty": dirty,
         "mujoco_version": control_loop::mujoco_version(),

@@ -411,12 +411,12 @@ pub fn run(
     out: &Path,
     jobs: Option<usize>,
     progress: bool,
-    replace: crate::output::folder::Replace,
+    replace: harness::output::folder::Replace,
 ) -> Result<Outcome, SweepError> {
-    let (out, _lock) = crate::output::folder::claim(out, "compare-gains", replace)?;
+    let (out, _lock) = harness::output::folder::claim(out, "compare-gains", replace)?;
     let out = out.as_path();
     let mut opts = Options::new(out);
-    opts.replace = crate::output::folder::Replace::Any;
+    opts.replace = harness::output::folder::Replace::Any;
     opts.force = true;
     opts.jobs = jobs;
     opts.progress = progress;
@@ -618,7 +618,7 @@ fn plot_ranges(points: &[Point]) -> ((f64, f64), (f64, f64)) {
 /// the others (unknown) dashed with open markers in a lighter shade; the legend in a
 /// column beside the plot. Points whose RMSE is not a positive number are left out.
 pub fn plot(rmse_metric: &str, points: &[Point], file: &Path) -> Result<(), SweepError> {
-    use crate::figure::{self, Dashes, Entry, Line, Mark, Shape};
+    use harness::figure::{self, Dashes, Entry, Line, Mark, Shape};
     use plotters::prelude::*;
     let err = |e: &dyn std::fmt::Display| SweepError::io(file, e.to_string());
     let finite = |p: &&Point| p.rmse.is_finite() && p.rmse > 0.0;

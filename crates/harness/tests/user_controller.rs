@@ -8,13 +8,13 @@
 //! since the `controllers` crate does not depend on it. What it reports: [`Telemetry`]
 //! (the period it is in, its force reading, what it wanted), for the records.
 
-use bench::episode::{self, EpisodePlan};
-use bench::{metrics, runner};
 use controllers::approach::{aligned_orientation, approach_pose};
 use controllers::{
     CartesianImpedance, Command, Controller, ControllerError, ImpedanceGains, LowPass, Observation,
     PoseTarget, RobotInfo, Telemetry, WristCompensation,
 };
+use harness::episode::{self, EpisodePlan};
+use harness::{metrics, runner};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 /// Circles with a PI force loop.

@@ -577,7 +577,7 @@ fn prune_cells(cells: &Path) -> Result<(), SweepError> {
     let keep = [
         "summary.csv",
         sweep::CELL_INPUTS,
-        crate::output::folder::MARKER,
+        harness::output::folder::MARKER,
     ];
     let dirs = std::fs::read_dir(cells).map_err(|e| SweepError::io(cells, e))?;
     for dir in dirs
@@ -639,7 +639,7 @@ fn write(
         std::fs::create_dir_all(dir).map_err(|e| SweepError::io(dir, e))?;
     }
     let text = format!(
-        "# Written by `cargo xtask tune {method}` (bench::tune): seeded random search over the\n\
+        "# Written by `cargo xtask tune {method}` (studies::tune): seeded random search over the\n\
          # tuning set (scenarios/tuning/), objective the mean of the converged and the learned\n\
          # first-period RMSE. The report applies `[wiping]` to every cell of the method.\n{}",
         toml::to_string(&tuned).map_err(|e| SweepError::io(&file, e))?

@@ -397,10 +397,10 @@ pub fn run(out: &Path, settings: &Settings) -> Result<Outcome, SweepError> {
     if let Some(only) = &settings.methods {
         methods.retain(|(m, _)| only.contains(m));
     }
-    let replace = crate::output::folder::Replace::forced(settings.force);
+    let replace = harness::output::folder::Replace::forced(settings.force);
     let (out, _lock) = match settings.shard {
-        None => crate::output::folder::claim(out, "report", replace)?,
-        Some(s) => crate::output::folder::claim_shard(
+        None => harness::output::folder::claim(out, "report", replace)?,
+        Some(s) => harness::output::folder::claim_shard(
             out,
             "report",
             replace,
@@ -410,7 +410,7 @@ pub fn run(out: &Path, settings: &Settings) -> Result<Outcome, SweepError> {
     let out = out.as_path();
     let mut opts = Options::new(out.join("stage-scenarios"));
     // The report holds its folder; its stages are its own.
-    opts.replace = crate::output::folder::Replace::Any;
+    opts.replace = harness::output::folder::Replace::Any;
     opts.force = settings.force;
     opts.jobs = settings.jobs;
     opts.progress = true;

@@ -14,10 +14,10 @@
 //! contact between pad and surface must be zero through the tare window of every
 //! execution.
 
-use bench::episode::{self, EpisodePlan, Probe};
-use bench::runner;
 use control_loop::Simulation;
 use controllers::{Command, Controller, ControllerError, Observation, Telemetry};
+use harness::episode::{self, EpisodePlan, Probe};
+use harness::runner;
 use nalgebra::Point3;
 
 /// Holds the arm where each execution starts (gravity and Coriolis terms plus a stiff
@@ -120,7 +120,7 @@ fn the_pad_is_in_free_air_for_the_tare_in_every_execution_of_every_world() {
         // The worlds each runs in: a tuning scene its protocol's; a shipped scenario the
         // report's and the gate's (1 to 10 by default, 1 to 8) and more.
         let seeds: Vec<u64> = if *tuning {
-            bench::tune::WORLD_SEEDS.to_vec()
+            studies::tune::WORLD_SEEDS.to_vec()
         } else {
             (1..=40).collect()
         };

@@ -4,10 +4,10 @@
 //! read from a spec file by [`spec::load`]. [`run`] runs the cells that are not finished
 //! yet on a rayon pool (each cell builds its own simulation inside its worker thread),
 //! writes each cell's results folder `OUT/cells/CELL/` through
-//! [`crate::run_loaded_and_write`] (atomic: a staging folder renamed into place) and then
+//! [`harness::run_loaded_and_write`] (atomic: a staging folder renamed into place) and then
 //! rebuilds `OUT/summary.csv` (one row per cell) from the cells' own `summary.csv` files,
 //! atomically. A cell is finished when `OUT/cells/CELL/summary.csv` exists and its
-//! `inputs.toml` matches the running build ([`build_fingerprint`]), the cell's scenario text
+//! `inputs.toml` matches the running build ([`harness::provenance::build_fingerprint`]), the cell's scenario text
 //! and overrides, so a sweep run again after an interruption only runs the missing cells,
 //! and one run after the code changed runs them all.
 //!
@@ -34,8 +34,8 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 
-use crate::output::folder::{self, Replace};
 pub use error::{SummaryError, SweepError, ToleranceError};
+use harness::output::folder::{self, Replace};
 use scenario::{self, Override};
 pub use table::Table;
 
@@ -287,15 +287,15 @@ fn run_cell(cell: &Cell, cells_dir: &Path, timeseries: bool) -> Outcome {
         let inputs = cell_inputs(cell)?;
         let dir = cells_dir.join(&cell.id);
         // The sweep holds its folder, and a cell's folder is the sweep's own to replace.
-        let dest = crate::Destination {
+        let dest = harness::Destination {
             path: Some(&dir),
-            replace: crate::output::folder::Replace::Any,
-            writers: crate::output::Writers::CallerHoldsParent,
+            replace: harness::output::folder::Replace::Any,
+            writers: harness::output::Writers::CallerHoldsParent,
             timeseries,
-            pipelining: crate::episode::Pipelining::Sequential,
+            pipelining: harness::episode::Pipelining::Sequential,
             record_run: false,
         };
-        crate::run_loaded_and_write_to(&ls, &dest, None)?;
+        harness::run_loaded_and_write_to(&ls, &dest, None)?;
         // Recorded after the results are in place: an interruption in between only means
         // the cell runs again.
         let tmp = dir.join(format!(".{CELL_INPUTS}.partial"));
@@ -323,31 +323,13 @@ fn run_cell(cell: &Cell, cells_dir: &Path, timeseries: bool) -> Outcome {
 /// The file in a cell's folder recording what the cell was computed from.
 pub const CELL_INPUTS: &str = "inputs.toml";
 
-/// The running build: a hash of this executable's bytes, read once. A cell records it, so
-/// a cell computed by another build of the code (a changed controller, another default) is
-/// run again instead of being reused; a binary that cannot be read is `unknown`.
-pub fn build_fingerprint() -> &'static str {
-    static FINGERPRINT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
-    FINGERPRINT.get_or_init(|| match std::env::current_exe().and_then(std::fs::read) {
-        Ok(bytes) => format!("{:016x} ({} bytes)", fnv1a(&bytes), bytes.len()),
-        Err(_) => "unknown".into(),
-    })
-}
-
-/// FNV-1a (64 bit) of `bytes`: a stable hash for names and fingerprints.
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-    })
-}
-
 /// What a cell is computed from: the build, its scenario file's text and its overrides (the
 /// model and demonstration files it names are not included).
 fn cell_inputs(cell: &Cell) -> Result<String, SweepError> {
     let text = std::fs::read_to_string(&cell.file).map_err(|e| SweepError::io(&cell.file, e))?;
     let mut s = format!(
         "# The build, scenario file and overrides this cell was computed from.\n# build {}\n{text}\n# overrides\n",
-        build_fingerprint()
+        harness::provenance::build_fingerprint()
     );
     for (path, value) in &cell.overrides {
         s.push_str(&format!("# {path} = {value}\n"));
@@ -388,7 +370,7 @@ pub fn check_finished(cells_dir: &Path, cell: &Cell) -> Result<Table, Unfinished
 /// Reads a cell's `summary.csv`, refusing one that is not a complete runner summary.
 fn read_cell_summary(file: &Path) -> Result<Table, SummaryError> {
     let t = Table::read(file).map_err(|e| SummaryError::Parse(Box::new(e)))?;
-    let expected = crate::metrics::Summary::columns();
+    let expected = harness::metrics::Summary::columns();
     if t.header != expected {
         return Err(SummaryError::Columns {
             missing: expected
@@ -408,7 +390,7 @@ fn read_cell_summary(file: &Path) -> Result<Table, SummaryError> {
         return Err(SummaryError::Rows(t.rows.len()));
     }
     for (col, value) in t.header.iter().zip(&t.rows[0]) {
-        let text_column = crate::metrics::Summary::TEXT_COLUMNS.contains(&col.as_str());
+        let text_column = harness::metrics::Summary::TEXT_COLUMNS.contains(&col.as_str());
         if value.is_empty() && col != "stopped_reason" {
             return Err(SummaryError::Empty {
                 column: col.clone(),

@@ -110,7 +110,7 @@ pub fn run(
         cells,
         shard_by: None,
     };
-    let (out, _lock) = crate::output::folder::claim(&paths.out, "regress", paths.replace)?;
+    let (out, _lock) = harness::output::folder::claim(&paths.out, "regress", paths.replace)?;
     let dir = out.join("sensitivity");
     let mut opts = Options::new(&dir);
     opts.jobs = jobs;

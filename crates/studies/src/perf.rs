@@ -14,8 +14,8 @@ use std::time::{Duration, Instant};
 
 use control_loop::Simulation;
 
-use crate::episode::{Phase, Pipelining, Probe};
-use crate::error::Result;
+use harness::episode::{Phase, Pipelining, Probe};
+use harness::error::Result;
 use scenario::LoadedScenario;
 
 /// One execution as the probe saw it.
@@ -143,10 +143,11 @@ fn harness_run<P: Probe>(
     pipelining: Pipelining,
     probe: &mut P,
     timeseries: &std::path::Path,
-) -> Result<crate::runner::RunOutput> {
-    let mut csv = crate::output::TickCsv::create(timeseries)?;
-    let mut plotted = crate::plot::PlotTicks::default();
-    let out = crate::runner::run_probed(ls, pipelining, None, probe, &mut (&mut csv, &mut plotted));
+) -> Result<harness::runner::RunOutput> {
+    let mut csv = harness::output::TickCsv::create(timeseries)?;
+    let mut plotted = harness::plot::PlotTicks::default();
+    let out =
+        harness::runner::run_probed(ls, pipelining, None, probe, &mut (&mut csv, &mut plotted));
     let written = csv.finish();
     let out = out?;
     written?;
@@ -174,7 +175,7 @@ fn chosen_run(ls: &LoadedScenario, dir: &std::path::Path, name: &str) -> Result<
         &file,
     )?;
     let read =
-        |f: &std::path::Path| std::fs::read(f).map_err(|e| crate::error::Error::output(f, e));
+        |f: &std::path::Path| std::fs::read(f).map_err(|e| harness::error::Error::output(f, e));
     Ok(ChosenRun {
         wall_s: run.summary.wall_time_s,
         pipelined_ticks: (run.pipelined_ticks, run.ticks),
@@ -261,7 +262,7 @@ fn measure_into(ls: &LoadedScenario, dir: &std::path::Path) -> Result<Measured> 
     )?;
     let chosen = chosen_run(ls, dir, "chosen")?;
     let loaded = loaded_runs(ls, dir)?;
-    let (mut sim, _) = crate::runner::load_simulation(ls)?;
+    let (mut sim, _) = harness::runner::load_simulation(ls)?;
     let nu = sim.controls().len();
     let mut worst: f64 = 0.0;
     let start = Instant::now();
@@ -301,7 +302,7 @@ pub enum SpeedupError {
     Sweep(#[from] crate::sweep::SweepError),
     /// The scratch folder could not be made.
     #[error(transparent)]
-    Run(#[from] crate::error::Error),
+    Run(#[from] harness::error::Error),
     /// Some of its cells failed (their errors are in their summary rows).
     #[error("{failed} of the speedup sweep's cells failed")]
     CellsFailed {
@@ -366,7 +367,7 @@ pub fn sweep_speedup(
 /// A scratch folder of this process's for `what`.
 fn tempfile_dir(what: &str) -> Result<std::path::PathBuf> {
     let dir = std::env::temp_dir().join(format!("bench-perf-{what}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).map_err(|e| crate::error::Error::output(&dir, e))?;
+    std::fs::create_dir_all(&dir).map_err(|e| harness::error::Error::output(&dir, e))?;
     Ok(dir)
 }
 

@@ -6,7 +6,7 @@
 //!   [`MAX_PRODUCT_FN_LINES`], and no test function longer than [`MAX_TEST_FN_LINES`];
 //! - in every crate the top-level modules import each other without cycles.
 //!
-//! `cargo test -p bench --test tidy -- --nocapture` prints each crate's module map and
+//! `cargo test -p xtask --test tidy -- --nocapture` prints each crate's module map and
 //! its longest function.
 
 use std::collections::{BTreeMap, BTreeSet};
@@ -21,7 +21,7 @@ const MAX_PRODUCT_FN_LINES: usize = 100;
 const MAX_TEST_FN_LINES: usize = 120;
 
 fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
 /// Every crate of the workspace: (name, its folder).
@@ -379,7 +379,7 @@ fn every_crates_modules_import_each_other_without_cycles() {
             let list: Vec<&str> = deps.iter().map(String::as_str).collect();
             println!("  {m} -> {}", list.join(", "));
         }
-        if name == "bench" {
+        if name == "harness" {
             assert!(
                 graph["runner"].contains("episode"),
                 "the scan finds imports"

@@ -7,9 +7,9 @@
 
 use std::path::Path;
 
-use bench::sweep::compare_gains::{self, Point};
-use bench::sweep::CellStatus;
 use scenario::{self, Override};
+use studies::sweep::compare_gains::{self, Point};
+use studies::sweep::CellStatus;
 
 /// What a test reads of an SVG: its texts with their position and anchor, and its
 /// polylines with their stroke, dash pattern and points.
@@ -120,7 +120,7 @@ fn run_plot(name: &str, overrides: &[(&str, toml::Value)]) -> Svg {
     let ls = scenario::load_with_overrides(&file, &overrides).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join(name);
-    bench::run_loaded_and_write(&ls, Some(&out), None).unwrap();
+    harness::run_loaded_and_write(&ls, Some(&out), None).unwrap();
     Svg::parse(&out.join("plot.svg"), &format!("{name}.svg"))
 }
 

@@ -41,7 +41,7 @@ pub enum SweepError {
     Argument(String),
     /// A scenario could not be loaded or run (a cell's error, recorded in its summary row).
     #[error(transparent)]
-    Run(#[from] crate::error::Error),
+    Run(#[from] harness::error::Error),
     /// A table could not be encoded as CSV in memory.
     #[error("CSV: {0}")]
     Csv(#[source] Box<dyn std::error::Error + Send + Sync>),

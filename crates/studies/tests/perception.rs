@@ -20,10 +20,10 @@
 //! when the first sample due after one draws the next: probability rate/100 Hz, at most
 //! 0.2 %; three in a row about 4e-6, over the some 50 occlusions these seeds draw).
 
-use bench::episode::{self, EpisodePlan, Probe};
-use bench::runner;
 use control_loop::Simulation;
 use controllers::{Command, Controller, ControllerError, Observation, Telemetry};
+use harness::episode::{self, EpisodePlan, Probe};
+use harness::runner;
 use nalgebra::{Isometry3, Point3, Vector3};
 
 /// Holds the arm where each execution starts (gravity and Coriolis terms plus a stiff
@@ -170,7 +170,7 @@ fn a_tracked_moving_surface_is_seen_near_the_truth_in_every_execution() {
     }
     // The report's sensing stress: calibration error at the top of its range, an
     // occlusion every 5 s on average, five times the drift.
-    let stress = bench::report_text::STRESSES
+    let stress = studies::report_text::STRESSES
         .iter()
         .find(|s| s.suffix == "_sensing")
         .expect("the sensing stress stage");

@@ -196,7 +196,7 @@ fn the_controller_holds_the_nominal_model_while_the_arm_differs() {
 #[test]
 fn a_sharded_report_merges_to_the_unsharded_one() {
     let tmp = tempfile::tempdir().unwrap();
-    let settings = |shard: Option<bench::sweep::Shard>| bench::report::Settings {
+    let settings = |shard: Option<studies::sweep::Shard>| studies::report::Settings {
         seeds: 2,
         shard,
         force: false,
@@ -209,16 +209,17 @@ fn a_sharded_report_merges_to_the_unsharded_one() {
         ]),
     };
     let once = tmp.path().join("once");
-    let whole = bench::report::run(&once, &settings(None)).unwrap();
+    let whole = studies::report::run(&once, &settings(None)).unwrap();
     assert!(whole.failed.is_empty(), "{:?}", whole.failed);
     let sharded = tmp.path().join("sharded");
     for index in 0..2 {
-        let shard = bench::sweep::Shard { index, count: 2 };
-        let r = bench::report::run(&sharded, &settings(Some(shard))).unwrap();
+        let shard = studies::sweep::Shard { index, count: 2 };
+        let r = studies::report::run(&sharded, &settings(Some(shard))).unwrap();
         assert!(r.files.is_empty(), "a shard writes only its cells");
     }
-    let merged = bench::report::run(&sharded, &settings(None)).unwrap();
-    let read = |dir: &std::path::Path| bench::sweep::Table::read(&dir.join("summary.csv")).unwrap();
+    let merged = studies::report::run(&sharded, &settings(None)).unwrap();
+    let read =
+        |dir: &std::path::Path| studies::sweep::Table::read(&dir.join("summary.csv")).unwrap();
     let (a, b) = (read(&once), read(&sharded));
     assert_eq!(a.header, b.header);
     assert_eq!(a.rows.len(), b.rows.len());
@@ -242,5 +243,5 @@ fn a_sharded_report_merges_to_the_unsharded_one() {
     let seeds = a.distinct("seed");
     assert_eq!(seeds, ["1", "2"]);
     assert!(merged.markdown.contains("## Stress: physics"));
-    assert!(bench::sweep::Table::read(&sharded.join("aggregate.csv")).is_ok());
+    assert!(studies::sweep::Table::read(&sharded.join("aggregate.csv")).is_ok());
 }

@@ -375,7 +375,7 @@ fn case_table(c: &Cells<'_>) -> String {
 fn tuning_table(tuned: &[(Method, Option<Tuned>)]) -> String {
     let mut s = format!(
         "\n## Tuning\n\n`cargo xtask tune` ({}): seeded random search, {} evaluations a method ({} a round: the first uniform over the ranges, its first candidate the defaults; later rounds perturb the best; a range whose best value sits at its edge is widened before the next round, and such a round may extend the budget). Tuning set: `scenarios/tuning/` (never a case below), each scene in the world seeds {:?} of the standard `[randomize]` preset (protocol {}). Objective: the mean over the set of (converged RMSE + learned first-period RMSE) / 2, a stopped or limit-cycling run (converged above {} N) scoring {} N or the worst completed run of its scene, whichever is larger, in both.\n\n| method | parameter | range searched | chosen | objective (N), defaults → tuned | evaluations |\n|---|---|---|---|---|---|\n",
-        "`bench::tune`",
+        "`studies::tune`",
         crate::tune::BUDGET,
         crate::tune::ROUND,
         crate::tune::WORLD_SEEDS,
@@ -914,7 +914,7 @@ fn plot_points(cells: &Cells<'_>, names: &[String], metric: &str) -> (Series, (f
 /// little apart within a case so that none hides another, the legend in a column beside
 /// the plot.
 pub fn plot(t: &Table, metric: &str, file: &Path) -> Result<(), SweepError> {
-    use crate::figure::{self, Dashes, Entry, Line, Mark, Shape};
+    use harness::figure::{self, Dashes, Entry, Line, Mark, Shape};
     use plotters::prelude::*;
     use plotters::style::text_anchor::{HPos, Pos, VPos};
     let cells = Cells::new(t);

@@ -33,7 +33,7 @@ fn evaluation_scenarios() -> Vec<(String, PathBuf)> {
 
 #[test]
 fn no_tuning_scenario_is_an_evaluation_case() {
-    let tuning = bench::tune::tuning_scenarios().unwrap();
+    let tuning = studies::tune::tuning_scenarios().unwrap();
     assert!(tuning.len() >= 5, "the tuning set: {tuning:?}");
     let evaluation = evaluation_scenarios();
     assert!(evaluation.len() >= 20);
@@ -63,9 +63,9 @@ fn no_tuning_scenario_is_an_evaluation_case() {
 
 #[test]
 fn every_committed_tuning_is_its_methods_and_loads() {
-    let first = &bench::tune::tuning_scenarios().unwrap()[0].1;
+    let first = &studies::tune::tuning_scenarios().unwrap()[0].1;
     for m in Method::ALL {
-        let Some(t) = bench::tune::load_tuned(m).unwrap() else {
+        let Some(t) = studies::tune::load_tuned(m).unwrap() else {
             continue;
         };
         let fields: Vec<&str> = m.tunables().iter().map(|u| u.field).collect();
@@ -90,7 +90,7 @@ fn every_committed_tuning_is_its_methods_and_loads() {
             t.objective_n <= t.default_objective_n,
             "{m}: tuned worse than defaults"
         );
-        assert!(t.evaluations >= bench::tune::BUDGET, "{m}: budget");
+        assert!(t.evaluations >= studies::tune::BUDGET, "{m}: budget");
         let mut overrides = t.overrides();
         overrides.push(("wiping.method".into(), toml::Value::String(m.name().into())));
         scenario::load_with_overrides(first, &overrides)
@@ -105,7 +105,7 @@ fn every_committed_tuning_is_its_methods_and_loads() {
 #[test]
 fn tuning_runs_in_randomised_worlds_no_report_cell_meets() {
     let standard = scenario::randomize::RandomizeConfig::standard();
-    for (name, file) in bench::tune::tuning_scenarios().unwrap() {
+    for (name, file) in studies::tune::tuning_scenarios().unwrap() {
         let ls = scenario::load(&file).unwrap();
         assert_eq!(
             ls.scenario.randomize, standard,
@@ -113,13 +113,13 @@ fn tuning_runs_in_randomised_worlds_no_report_cell_meets() {
         );
         assert!(ls.world.is_some(), "{name}: draws no world");
     }
-    for seed in bench::tune::WORLD_SEEDS {
+    for seed in studies::tune::WORLD_SEEDS {
         assert!(seed > 100, "world seed {seed} is a report seed");
     }
     let tolerances =
         std::fs::read_to_string(scenario::project_root().join("results/baseline/tolerances.toml"))
             .unwrap();
-    for seed in bench::tune::WORLD_SEEDS {
+    for seed in studies::tune::WORLD_SEEDS {
         assert!(
             !tolerances.contains(&seed.to_string()),
             "world seed {seed} in the gate's tolerances"

@@ -1,11 +1,11 @@
 //! The wiping system's figures (issue 4), judged by MuJoCo's contact force. Each test runs
 //! the shipped scenario, some with fewer executions where learning is not what is tested.
 
-use bench::episode::StopReason;
+use harness::episode::StopReason;
 use std::path::PathBuf;
 
-use bench::record::TickRecord;
-use bench::runner::RunOutput;
+use harness::record::TickRecord;
+use harness::runner::RunOutput;
 use scenario::{self, Override};
 
 fn file(name: &str) -> PathBuf {
@@ -22,11 +22,11 @@ fn run(name: &str, overrides: &[Override]) -> RunOutput {
 fn run_recording(
     name: &str,
     overrides: &[Override],
-    sink: &mut (impl bench::record::RecordSink + Send),
+    sink: &mut (impl harness::record::RecordSink + Send),
 ) -> RunOutput {
     let ls =
         scenario::load_with_overrides(&file(name), overrides).unwrap_or_else(|e| panic!("{e}"));
-    let out = bench::runner::run_recording(&ls, None, sink).unwrap_or_else(|e| panic!("{e}"));
+    let out = harness::runner::run_recording(&ls, None, sink).unwrap_or_else(|e| panic!("{e}"));
     assert!(
         out.summary.stopped.is_none(),
         "{name}: {:?}",
@@ -142,7 +142,7 @@ fn moving_surfaces_are_followed() {
                 ],
             )
             .unwrap();
-            bench::runner::run(&ls, None).unwrap().summary
+            harness::runner::run(&ls, None).unwrap().summary
         });
         println!(
             "{name}: converged {:.3} N, path {:.2} mm, on the surface {:.2} mm, tilt {:.2} deg; frozen frame (path on the surface mm, tilt deg, stop): {:?}",
@@ -342,13 +342,13 @@ fn the_force_limit_stops_the_run_and_records_why() {
     )
     .unwrap();
     let mut records: Vec<TickRecord> = Vec::new();
-    let out = bench::runner::run_recording(&ls, None, &mut records).unwrap();
+    let out = harness::runner::run_recording(&ls, None, &mut records).unwrap();
     assert!(
         matches!(out.summary.stopped, Some(StopReason::ForceLimit { .. })),
         "{:?}",
         out.summary.stopped
     );
-    let ticks = bench::runner::total_ticks(&ls) as usize;
+    let ticks = harness::runner::total_ticks(&ls) as usize;
     assert!(records.len() < ticks, "the run stopped early");
     assert_eq!(
         out.ticks,
@@ -366,7 +366,7 @@ fn the_force_limit_stops_the_run_and_records_why() {
 #[test]
 fn a_saved_coupling_model_starts_the_next_run_learned() {
     let dir = tempfile::tempdir().unwrap();
-    let (results, _) = bench::run_loaded_and_write(
+    let (results, _) = harness::run_loaded_and_write(
         &scenario::load_with_overrides(
             &file("wipe_incline_10deg_unknown"),
             &[set("wiping.executions", 3)],
@@ -406,7 +406,7 @@ fn a_saved_coupling_model_starts_the_next_run_learned() {
 #[test]
 fn a_coupling_learned_at_one_speed_serves_another() {
     let dir = tempfile::tempdir().unwrap();
-    let (results, _) = bench::run_loaded_and_write(
+    let (results, _) = harness::run_loaded_and_write(
         &scenario::load(&file("wipe_incline_10deg_unknown")).unwrap(),
         Some(&dir.path().join("train")),
         None,
@@ -505,7 +505,7 @@ fn the_default_force_rate_is_the_better_one() {
 #[test]
 fn a_link_touching_the_surface_stops_the_run_and_says_which() {
     let ls = scenario::load(&file("wipe_wall_believed_flat")).unwrap();
-    let out = bench::runner::run(&ls, None).unwrap();
+    let out = harness::runner::run(&ls, None).unwrap();
     let why = out.summary.stopped.clone().expect("stopped");
     println!("{why}");
     let StopReason::Collision {
@@ -536,11 +536,11 @@ fn a_malformed_demonstration_is_refused_with_its_file_named() {
         )],
     )
     .unwrap();
-    let err = bench::runner::run(&ls, None).expect_err("must fail");
+    let err = harness::runner::run(&ls, None).expect_err("must fail");
     assert!(
         matches!(
             err,
-            bench::Error::Scenario(scenario::Error::Input {
+            harness::Error::Scenario(scenario::Error::Input {
                 field: "wiping.demonstration",
                 ..
             })
@@ -556,8 +556,8 @@ fn wiping_is_deterministic() {
     let dir = tempfile::tempdir().unwrap();
     let ls = scenario::load_with_overrides(&file("wipe_rotating"), &[set("wiping.executions", 1)])
         .unwrap();
-    let (a, _) = bench::run_loaded_and_write(&ls, Some(&dir.path().join("a")), None).unwrap();
-    let (b, _) = bench::run_loaded_and_write(&ls, Some(&dir.path().join("b")), None).unwrap();
+    let (a, _) = harness::run_loaded_and_write(&ls, Some(&dir.path().join("a")), None).unwrap();
+    let (b, _) = harness::run_loaded_and_write(&ls, Some(&dir.path().join("b")), None).unwrap();
     let read = |d: &std::path::Path| std::fs::read(d.join("timeseries.csv")).unwrap();
     assert_eq!(read(&a), read(&b));
 }
@@ -636,7 +636,7 @@ fn world_dmp_force_follows_a_fast_surface_once_the_touch_down_clamp_is_lifted() 
 /// contact force (lifted off the surface) wipes nothing.
 #[test]
 fn coverage_falls_for_a_smaller_pattern_and_is_zero_off_the_surface() {
-    use bench::metrics::coverage::Coverage;
+    use harness::metrics::coverage::Coverage;
     let run = |extra: &[(&str, toml::Value)]| {
         let file = scenario::project_root().join("scenarios/wipe_flat.toml");
         let mut set = vec![
@@ -646,9 +646,9 @@ fn coverage_falls_for_a_smaller_pattern_and_is_zero_off_the_surface() {
         set.extend(extra.iter().map(|(k, v)| (k.to_string(), v.clone())));
         let ls = scenario::load_with_overrides(&file, &set).unwrap();
         let mut records = Vec::new();
-        let out = bench::runner::run_probed(
+        let out = harness::runner::run_probed(
             &ls,
-            bench::episode::Pipelining::Sequential,
+            harness::episode::Pipelining::Sequential,
             None,
             &mut (),
             &mut records,
@@ -669,7 +669,7 @@ fn coverage_falls_for_a_smaller_pattern_and_is_zero_off_the_surface() {
     );
     let mut off = Coverage::new(0.03);
     full_ticks.iter().for_each(|r| off.add_swept(r));
-    let lifted = full_ticks.iter().map(|r| bench::record::TickRecord {
+    let lifted = full_ticks.iter().map(|r| harness::record::TickRecord {
         force_contact: 0.0,
         ..*r
     });

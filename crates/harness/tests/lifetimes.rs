@@ -9,9 +9,9 @@
 //!   the driver or the controller leaks from one execution into the next. A method that
 //!   learns does not (the check can tell).
 
-use bench::episode::{Pipelining, Probe};
-use bench::runner;
 use control_loop::Simulation;
+use harness::episode::{Pipelining, Probe};
+use harness::runner;
 use nalgebra::Point3;
 
 /// Per execution: MuJoCo's integration state at its start, and the true normal force on

@@ -1,17 +1,17 @@
 //! The pipelined driver (the controller's tick on a second thread beside the physics,
-//! `bench::episode::Pipelining::Pipelined`) records exactly what the sequential one does,
+//! `harness::episode::Pipelining::Pipelined`) records exactly what the sequential one does,
 //! through the driver's hand-overs between the two loops (`Pipelining::Alternating`: a
 //! hand-over every stretch, whatever the timings).
 
-use bench::episode::Pipelining;
-use bench::record::TickRecord;
+use harness::episode::Pipelining;
+use harness::record::TickRecord;
 use scenario::{self, Override};
 
 fn run(
     name: &str,
     overrides: &[Override],
     pipelined: bool,
-) -> (bench::runner::RunOutput, Vec<TickRecord>) {
+) -> (harness::runner::RunOutput, Vec<TickRecord>) {
     let file = scenario::project_root()
         .join("scenarios")
         .join(format!("{name}.toml"));
@@ -22,7 +22,7 @@ fn run(
         Pipelining::Sequential
     };
     let mut records = Vec::new();
-    let out = bench::runner::run_probed(&ls, mode, None, &mut (), &mut records).unwrap();
+    let out = harness::runner::run_probed(&ls, mode, None, &mut (), &mut records).unwrap();
     (out, records)
 }
 
@@ -77,7 +77,7 @@ fn the_pipelined_driver_records_what_the_sequential_one_does() {
     assert!(
         matches!(
             seq.summary.stopped,
-            Some(bench::episode::StopReason::ForceLimit { .. })
+            Some(harness::episode::StopReason::ForceLimit { .. })
         ),
         "{:?}",
         seq.summary.stopped
@@ -139,11 +139,11 @@ fn thread_cpu_s() -> f64 {
 #[test]
 fn a_driver_waiting_for_a_slow_controller_parks_instead_of_spinning() {
     let ls = scenario::load(&scenario::resolve("wipe_flat")).unwrap();
-    let (mut sim, robot) = bench::runner::load_simulation(&ls).unwrap();
+    let (mut sim, robot) = harness::runner::load_simulation(&ls).unwrap();
     let w = ls.scenario.wiping().unwrap();
-    let built = bench::runner::build_task(&ls, robot).unwrap();
+    let built = harness::runner::build_task(&ls, robot).unwrap();
     let mut controller = Slow(built.controller);
-    let plan = bench::episode::EpisodePlan {
+    let plan = harness::episode::EpisodePlan {
         executions: 1,
         ticks_per_execution: 200,
         initial_q: ls.scenario.scene.initial_q,
@@ -157,7 +157,7 @@ fn a_driver_waiting_for_a_slow_controller_parks_instead_of_spinning() {
     assert!(ls.scenario.sensing.command_delay_ticks >= 1);
     let cpu = thread_cpu_s();
     let wall = std::time::Instant::now();
-    let ep = bench::episode::run(&mut sim, &mut controller, &plan, None, &mut ()).unwrap();
+    let ep = harness::episode::run(&mut sim, &mut controller, &plan, None, &mut ()).unwrap();
     let (cpu, wall) = (thread_cpu_s() - cpu, wall.elapsed().as_secs_f64());
     println!("driver thread: {cpu:.3} s CPU in {wall:.3} s");
     assert_eq!(ep.pipelined_ticks, 200);
