@@ -435,7 +435,7 @@ fn without_own_name(spec: &str) -> String {
 }
 
 /// A sweep's spec file from its name or path, as `bench sweep` resolves it
-/// (`bench::sweep::spec::resolve`, which the xtask does not link: keep the two alike).
+/// (`studies::sweep::spec::resolve`, which the xtask does not link: keep the two alike).
 fn resolve_sweep(arg: &str) -> PathBuf {
     let p = PathBuf::from(arg);
     if p.is_file() || arg.ends_with(".toml") || arg.contains('/') {

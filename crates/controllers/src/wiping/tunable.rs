@@ -1,5 +1,5 @@
 //! Every wiping method's tunable parameters with the ranges its tuning searches, declared
-//! in one place (`cargo xtask tune METHOD`, `bench::tune`). Every method gets the same
+//! in one place (`cargo xtask tune METHOD`, `studies::tune`). Every method gets the same
 //! budget and the same search over the same tuning set; see "Tuning" in docs/methods-and-report.md.
 
 use super::Method;
