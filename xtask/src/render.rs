@@ -225,42 +225,68 @@ impl std::fmt::Display for Camera {
     }
 }
 
+/// What `--camera` must be, said in every refusal.
+const CAMERA_USAGE: &str = "expected `auto` or AZIMUTH,ELEVATION,DISTANCE in degrees, degrees and metres (e.g. 140,-25,1.4)";
+
+/// Why a `--camera` value is refused (clap prints it after the option and the value).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CameraError {
+    /// Not `auto` and not three values.
+    #[error("{CAMERA_USAGE}; got {0} value(s)")]
+    Count(usize),
+    /// A value that is not a finite number.
+    #[error("{CAMERA_USAGE}; the {name} `{value}` is not a number")]
+    NotANumber {
+        /// Which value (azimuth, elevation, distance).
+        name: &'static str,
+        /// The value as given.
+        value: String,
+    },
+    /// A number outside its range.
+    #[error("the {name} must be in {range} (got {value})")]
+    OutOfRange {
+        /// Which value.
+        name: &'static str,
+        /// Its range with its unit.
+        range: &'static str,
+        /// The value given.
+        value: f64,
+    },
+}
+
 /// Reads `--camera`: `auto`, or three numbers within their ranges. clap's error names the
 /// option and the value refused, with this reason.
-pub fn parse_camera(text: &str) -> Result<Camera, String> {
+pub fn parse_camera(text: &str) -> Result<Camera, CameraError> {
     if text.trim() == "auto" {
         return Ok(Camera::Auto);
     }
-    let usage = "expected `auto` or AZIMUTH,ELEVATION,DISTANCE in degrees, degrees and metres (e.g. 140,-25,1.4)";
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     let [az, el, dist] = parts[..] else {
-        return Err(format!("{usage}; got {} value(s)", parts.len()));
+        return Err(CameraError::Count(parts.len()));
     };
-    let number = |name: &str, v: &str| {
+    let number = |name: &'static str, v: &str| {
         v.parse::<f64>()
             .ok()
             .filter(|x| x.is_finite())
-            .ok_or_else(|| format!("{usage}; the {name} `{v}` is not a number"))
+            .ok_or_else(|| CameraError::NotANumber {
+                name,
+                value: v.to_string(),
+            })
     };
     let (azimuth_deg, elevation_deg, distance_m) = (
         number("azimuth", az)?,
         number("elevation", el)?,
         number("distance", dist)?,
     );
+    let out = |name, range, value| CameraError::OutOfRange { name, range, value };
     if !(-360.0..=360.0).contains(&azimuth_deg) {
-        return Err(format!(
-            "the azimuth must be in [-360, 360] degrees (got {azimuth_deg})"
-        ));
+        return Err(out("azimuth", "[-360, 360] degrees", azimuth_deg));
     }
     if !(-90.0..=90.0).contains(&elevation_deg) {
-        return Err(format!(
-            "the elevation must be in [-90, 90] degrees (got {elevation_deg})"
-        ));
+        return Err(out("elevation", "[-90, 90] degrees", elevation_deg));
     }
     if !(distance_m > 0.0 && distance_m <= 20.0) {
-        return Err(format!(
-            "the distance must be in (0, 20] m (got {distance_m})"
-        ));
+        return Err(out("distance", "(0, 20] m", distance_m));
     }
     Ok(Camera::Fixed {
         azimuth_deg,
@@ -536,7 +562,7 @@ mod tests {
             ("140,-95,1.6", "elevation must be in [-90, 90]"),
             ("140,-25,0", "distance must be in (0, 20]"),
         ] {
-            let e = parse_camera(bad).unwrap_err();
+            let e = parse_camera(bad).unwrap_err().to_string();
             assert!(e.contains(why), "{bad}: {e}");
         }
     }

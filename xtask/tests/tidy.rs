@@ -251,6 +251,18 @@ impl Imports<'_> {
                         }
                     }
                 }
+                // In the root, a bare `module::item` inside a macro call is an import too
+                // (`json!({ "build": sweep::build_fingerprint() })`), unless it is the tail of
+                // a longer path (`other_crate::module::item`).
+                TokenTree::Ident(id) if self.root && self.modules.contains(&id.to_string()) => {
+                    let followed = matches!(trees.get(i + 1), Some(TokenTree::Punct(a)) if a.as_char() == ':')
+                        && matches!(trees.get(i + 2), Some(TokenTree::Punct(b)) if b.as_char() == ':');
+                    let preceded = i >= 1
+                        && matches!(&trees[i - 1], TokenTree::Punct(p) if p.as_char() == ':');
+                    if followed && !preceded {
+                        self.out.insert(id.to_string());
+                    }
+                }
                 _ => {}
             }
         }
@@ -432,6 +444,99 @@ fn the_scans_see_every_visibility_and_macro_paths() {
     };
     i.visit_file(&parse(&f));
     assert!(i.out.contains("other"), "{:?}", i.out);
+    // In a root file, a bare module path inside a macro (the cycle issue 31 found:
+    // `json!({ "build": sweep::build_fingerprint() })`), but not another crate's path.
+    let root = dir.path().join("lib.rs");
+    std::fs::write(
+        &root,
+        "fn r() -> String {\n    format!(\"{} {}\", sweep::f(), ext::other::g())\n}\n",
+    )
+    .unwrap();
+    let modules: BTreeSet<String> = ["sweep".to_string(), "other".to_string()].into();
+    let mut i = Imports {
+        modules: &modules,
+        reexports: &BTreeMap::new(),
+        root: true,
+        out: BTreeSet::new(),
+    };
+    i.visit_file(&parse(&root));
+    assert_eq!(i.out, BTreeSet::from(["sweep".to_string()]));
+}
+
+/// The `Result<_, String>` types in product code (under `src/`, outside `#[cfg(test)]`):
+/// an error is a type with its source, never a string.
+struct StringErrors<'a> {
+    file: &'a Path,
+    out: Vec<String>,
+}
+
+impl<'ast> Visit<'ast> for StringErrors<'_> {
+    fn visit_path_segment(&mut self, seg: &'ast syn::PathSegment) {
+        if seg.ident == "Result" {
+            if let syn::PathArguments::AngleBracketed(a) = &seg.arguments {
+                let types: Vec<&syn::Type> = a
+                    .args
+                    .iter()
+                    .filter_map(|g| match g {
+                        syn::GenericArgument::Type(t) => Some(t),
+                        _ => None,
+                    })
+                    .collect();
+                if let [_, syn::Type::Path(e)] = types.as_slice() {
+                    if e.path.segments.last().is_some_and(|l| l.ident == "String") {
+                        let line = seg.ident.span().start().line;
+                        self.out.push(format!("{}:{line}", self.file.display()));
+                    }
+                }
+            }
+        }
+        syn::visit::visit_path_segment(self, seg);
+    }
+
+    fn visit_item_mod(&mut self, m: &'ast syn::ItemMod) {
+        if !is_cfg_test(&m.attrs) {
+            syn::visit::visit_item_mod(self, m);
+        }
+    }
+}
+
+fn string_errors(file: &Path) -> Vec<String> {
+    let mut v = StringErrors {
+        file,
+        out: Vec::new(),
+    };
+    v.visit_file(&parse(file));
+    v.out
+}
+
+#[test]
+fn no_product_code_returns_a_string_as_its_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("x.rs");
+    std::fs::write(
+        &f,
+        "type R = Result<(), String>;\nfn a() -> Result<u8, std::string::String> { Ok(1) }\n\
+         fn b() -> Result<u8, E> { Ok(1) }\n#[cfg(test)]\nmod tests {\n    fn c() -> Result<(), String> { Ok(()) }\n}\n",
+    )
+    .unwrap();
+    assert_eq!(
+        string_errors(&f).len(),
+        2,
+        "the scan sees an alias and a full path"
+    );
+    let mut found = Vec::new();
+    for (_, dir) in crates() {
+        let mut files = Vec::new();
+        rust_files(&dir.join("src"), &mut files);
+        for f in files {
+            found.extend(string_errors(&f));
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "Result<_, String> in product code:\n{}",
+        found.join("\n")
+    );
 }
 
 #[test]

@@ -6,6 +6,32 @@ use std::process::ExitCode;
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
+/// Writes one line to stdout. A closed stdout (the reader of a pipe gone, as in
+/// `bench run | head -1`) ends the program quietly with status 0, as ripgrep does; any
+/// other failure to write is an error (status 1). Every result is written before its
+/// account is printed, so nothing is lost.
+macro_rules! say {
+    ($($arg:tt)*) => {
+        $crate::stdout_line(format_args!($($arg)*))
+    };
+}
+
+fn stdout_line(line: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = out
+        .write_fmt(line)
+        .and_then(|()| out.write_all(b"\n"))
+        .and_then(|()| out.flush())
+    {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: writing to stdout: {e}");
+        std::process::exit(1);
+    }
+}
+
 #[derive(Parser)]
 #[command(
     name = "bench",
@@ -377,7 +403,7 @@ fn robustness_cmd(
             for (id, why) in &r.failed {
                 eprintln!("  could not run: {id}: {why}");
             }
-            let code = print_written(Ok::<_, String>((r.markdown, r.files)));
+            let code = print_written(Ok::<_, std::convert::Infallible>((r.markdown, r.files)));
             if r.failed.is_empty() {
                 code
             } else {
@@ -392,9 +418,9 @@ fn robustness_cmd(
 fn print_written<E: std::fmt::Display>(r: Result<(String, Vec<PathBuf>), E>) -> ExitCode {
     match r {
         Ok((markdown, files)) => {
-            println!("{markdown}");
+            say!("{markdown}");
             for f in &files {
-                println!("  wrote {}", f.display());
+                say!("  wrote {}", f.display());
             }
             ExitCode::SUCCESS
         }
@@ -488,16 +514,16 @@ fn report_cmd(out: Option<PathBuf>, settings: &studies::report::Settings) -> Exi
     match studies::report::run(&out, settings) {
         Ok(r) => {
             if settings.shard.is_some() {
-                println!("report shard done: run `bench report` unsharded (same --seeds and --set) to write the files");
+                say!("report shard done: run `bench report` unsharded (same --seeds and --set) to write the files");
             }
-            println!("{}", r.markdown);
+            say!("{}", r.markdown);
             for f in &r.files {
-                println!("  wrote {}", f.display());
+                say!("  wrote {}", f.display());
             }
             for (id, why) in &r.failed {
                 eprintln!("  failed: {id}: {why}");
             }
-            println!("report: {:.1} s", r.wall_s);
+            say!("report: {:.1} s", r.wall_s);
             if r.failed.is_empty() {
                 ExitCode::SUCCESS
             } else {
@@ -538,9 +564,9 @@ fn tune_cmd(
     for m in chosen {
         match studies::tune::run(m, &out.join(m.name()), force, jobs, &[]) {
             Ok(o) => {
-                println!("{}", o.markdown);
+                say!("{}", o.markdown);
                 for f in &o.files {
-                    println!("  wrote {}", f.display());
+                    say!("  wrote {}", f.display());
                 }
             }
             Err(e) => {
@@ -617,7 +643,7 @@ fn perf_cmd(scenario: Option<String>, sweep_cells: usize) -> ExitCode {
     })();
     match result {
         Ok(md) => {
-            println!("{md}");
+            say!("{md}");
             ExitCode::SUCCESS
         }
         Err(e) => {
@@ -784,24 +810,26 @@ fn no_such_scenario(arg: &str, file: &Path) -> ExitCode {
 
 /// Prints the summary of a finished `bench run` (results in `dir`).
 fn print_summary(file: &Path, dir: &Path, s: &harness::metrics::Summary) {
-    println!("scenario {}: {}", s.scenario, file.display());
-    println!(
+    say!("scenario {}: {}", s.scenario, file.display());
+    say!(
         "  force target {:.2} N, steady-state contact force {:.3} N (error {:+.3} N)",
-        s.force_target, s.force_final_mean, s.steady_state_error
+        s.force_target,
+        s.force_final_mean,
+        s.steady_state_error
     );
-    println!(
+    say!(
         "  force RMSE {:.3} N (contact) / {:.3} N (wrist sensor), max {:.2} N, contact lost {:.1}% of the time",
         s.force_rmse,
         s.force_rmse_sensor,
         s.force_max,
         100.0 * s.contact_loss_fraction
     );
-    println!(
+    say!(
         "  wrist sensor vs MuJoCo contact force: RMS difference {:.4} N",
         s.sensor_vs_contact_rmse
     );
     if s.first_period_rmse.is_finite() {
-        println!(
+        say!(
             "  wiping, {} executions: first period {:.3} N cold, {:.3} N learned; converged (last 3 periods) {:.3} N, p95 |error| {:.3} N",
             s.executions,
             s.first_period_rmse,
@@ -809,7 +837,7 @@ fn print_summary(file: &Path, dir: &Path, s: &harness::metrics::Summary) {
             s.converged_rmse,
             s.force_p95_abs_err
         );
-        println!(
+        say!(
             "  periods to converge {}, path RMSE {:.2} mm, pad tilt error {:.2} deg",
             if s.periods_to_converge.is_finite() {
                 format!("{}", s.periods_to_converge)
@@ -820,14 +848,16 @@ fn print_summary(file: &Path, dir: &Path, s: &harness::metrics::Summary) {
             s.tilt_error_deg
         );
     }
-    println!(
+    say!(
         "  {} physics steps, {:.2} s simulated in {:.2} s",
-        s.steps, s.sim_time_s, s.wall_time_s
+        s.steps,
+        s.sim_time_s,
+        s.wall_time_s
     );
     if let Some(kib) = harness::output::peak_memory_kib() {
-        println!("  peak memory {:.1} MB (resident)", kib as f64 / 1024.0);
+        say!("  peak memory {:.1} MB (resident)", kib as f64 / 1024.0);
     }
-    println!("  results: {}", dir.display());
+    say!("  results: {}", dir.display());
 }
 
 fn sweep_cmd(
@@ -867,7 +897,10 @@ fn sweep_cmd(
     };
     match sweep::run(&plan, &opts) {
         Ok(r) => {
-            sweep::print_report(&plan, &opts, &r);
+            say!("{}", sweep::account(&plan, &opts, &r));
+            for (id, why) in &r.failed {
+                eprintln!("  failed: {id}: {why}");
+            }
             if r.failed.is_empty() {
                 ExitCode::SUCCESS
             } else {
@@ -935,7 +968,7 @@ fn merge_cmd(inputs: &[String], out: Option<PathBuf>) -> ExitCode {
     match result {
         Ok((n, t)) => {
             let failed = sweep::failures(&t);
-            println!(
+            say!(
                 "merged {n} shard(s): {} cells, {} failed -> {}",
                 t.rows.len(),
                 failed.len(),

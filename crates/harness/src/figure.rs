@@ -224,10 +224,23 @@ impl Entry {
 /// A drawing area of an SVG figure.
 pub type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 
+/// Why a figure could not be drawn: plotters' error, kept as its text (plotters' errors
+/// borrow the backend and are not `'static`, so they cannot be a `#[source]`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct DrawError(String);
+
+impl DrawError {
+    /// Plotters' (or any drawing library's) error `e`.
+    pub fn new(e: impl std::fmt::Display) -> DrawError {
+        DrawError(e.to_string())
+    }
+}
+
 /// Draws `entries` in `area` (a column beside the plot), top down, the sample line and
 /// marker on the left of each label; dashed samples go to `dashes`.
-pub fn legend(area: &Area<'_>, entries: &[Entry], dashes: &mut Dashes) -> Result<(), String> {
-    let e = |e: DrawingAreaErrorKind<_>| e.to_string();
+pub fn legend(area: &Area<'_>, entries: &[Entry], dashes: &mut Dashes) -> Result<(), DrawError> {
+    let e = |e: DrawingAreaErrorKind<_>| DrawError::new(e);
     let (base_x, base_y) = area.get_base_pixel();
     let row = 20;
     let top = 30;

@@ -186,7 +186,10 @@ pub fn draw_wiping(path: &Path, run: &Run<'_>, periods: &[PeriodRow]) -> crate::
     let n = 2 + usize::from(coupling) + usize::from(learned) + usize::from(run.surface_moves);
     figure_file(path, run.title, n, 300, |panels, dashes| {
         let mut next = panels.iter();
-        let mut panel = || next.next().ok_or_else(|| "a panel too few".to_string());
+        let mut panel = || {
+            next.next()
+                .ok_or_else(|| figure::DrawError::new("a panel too few"))
+        };
         panels::force(panel()?, &d, dashes)?;
         if coupling {
             panels::coupling(panel()?, &d)?;
@@ -235,25 +238,26 @@ fn figure_file(
     title: &str,
     n: usize,
     panel_h: u32,
-    draw: impl FnOnce(&[Panel<'_>], &mut Dashes) -> Result<(), String>,
+    draw: impl FnOnce(&[Panel<'_>], &mut Dashes) -> Result<(), figure::DrawError>,
 ) -> crate::error::Result<()> {
-    let err = |e: String| crate::error::Error::output(path, e);
+    let err = |e: figure::DrawError| crate::error::Error::output(path, e);
     let mut svg = String::new();
     let mut dashes = Dashes::default();
     {
         let size = (WIDTH, panel_h * n as u32 + 40);
         let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        root.fill(&WHITE)
+            .map_err(|e| err(figure::DrawError::new(e)))?;
         let root = root
             .titled(title, ("sans-serif", 22))
-            .map_err(|e| err(e.to_string()))?;
+            .map_err(|e| err(figure::DrawError::new(e)))?;
         let panels: Vec<Panel<'_>> = root
             .split_evenly((n, 1))
             .into_iter()
             .map(|p| p.split_horizontally(WIDTH - figure::LEGEND_WIDTH))
             .collect();
         draw(&panels, &mut dashes).map_err(err)?;
-        root.present().map_err(|e| err(e.to_string()))?;
+        root.present().map_err(|e| err(figure::DrawError::new(e)))?;
     }
     figure::write_svg(path, &dashes.finish(svg)).map_err(|e| crate::error::Error::output(path, e))
 }

@@ -608,14 +608,15 @@ fn build_table(
     Ok(Table { header, rows })
 }
 
-/// Prints a short account of a sweep to stdout (and failures to stderr).
-pub fn print_report(plan: &Plan, opts: &Options, r: &Report) {
+/// A short account of a sweep (two lines: the counts and the summary file); its failed
+/// cells are in `r.failed`.
+pub fn account(plan: &Plan, opts: &Options, r: &Report) -> String {
     let shard = opts
         .shard
         .map(|s| format!(" (shard {}/{})", s.index, s.count))
         .unwrap_or_default();
-    println!(
-        "sweep {}{shard}: {} cells, {} run now, {} already finished, {} failed, {:.2} s with {} job(s)",
+    format!(
+        "sweep {}{shard}: {} cells, {} run now, {} already finished, {} failed, {:.2} s with {} job(s)\n  summary: {}",
         plan.name,
         r.cells,
         r.ran,
@@ -623,9 +624,6 @@ pub fn print_report(plan: &Plan, opts: &Options, r: &Report) {
         r.failed.len(),
         r.wall_s,
         opts.jobs.map_or_else(|| "all".to_string(), |j| j.to_string()),
-    );
-    println!("  summary: {}", r.summary_file.display());
-    for (id, why) in &r.failed {
-        eprintln!("  failed: {id}: {why}");
-    }
+        r.summary_file.display(),
+    )
 }

@@ -4,16 +4,16 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use super::{Data, Panel, Ranges};
-use crate::figure::{self, hue, lighter, Dashes, Entry, Line, Mark, Shape};
+use crate::figure::{self, hue, lighter, Dashes, DrawError, Entry, Line, Mark, Shape};
 use crate::metrics::PeriodRow;
 use crate::record::TickRecord;
 
-/// A panel's result: plotters' errors as text (they are not `'static`).
-type R = Result<(), String>;
+/// A panel's result.
+type R = Result<(), DrawError>;
 
-/// Plotters' error as text.
-fn s(e: impl std::fmt::Display) -> String {
-    e.to_string()
+/// Plotters' error.
+fn s(e: impl std::fmt::Display) -> DrawError {
+    DrawError::new(e)
 }
 
 /// Every caption's font.
@@ -37,7 +37,8 @@ fn chart<'a, 'b>(
     caption: &str,
     (x, y): (std::ops::Range<f64>, std::ops::Range<f64>),
     (x_title, y_title): (&str, &str),
-) -> Result<ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>, String> {
+) -> Result<ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>, DrawError>
+{
     let mut chart = ChartBuilder::on(area)
         .margin(8)
         .margin_right(20)
