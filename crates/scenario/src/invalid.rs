@@ -106,15 +106,23 @@ fn override_problem(path: &str, problem: &Invalid) -> String {
 }
 
 /// The known name nearest to `name` where it is near enough to be the one meant: at most
-/// 2 edits, and fewer than half of the name's length (`kc` → `k_c`, `forse_target_n` →
-/// `force_target_n`; `x` suggests nothing).
-pub fn did_you_mean<'a>(name: &str, known: &'a [String]) -> Option<&'a str> {
+/// 2 edits (Damerau-Levenshtein: a swap of two neighbours is one), and fewer than half of
+/// the longer name's length (`kc` → `k_c`, `forse_target_n` → `force_target_n`; `x`
+/// suggests nothing). The one "did you mean" of the workspace: scenario fields, override
+/// paths, the gate's tolerances, a comparison's metrics.
+pub fn did_you_mean<'a, K>(name: &str, known: impl IntoIterator<Item = &'a K>) -> Option<&'a str>
+where
+    K: AsRef<str> + ?Sized + 'a,
+{
     known
-        .iter()
-        .map(|k| (strsim::damerau_levenshtein(name, k), k))
+        .into_iter()
+        .map(|k| {
+            let k = k.as_ref();
+            (strsim::damerau_levenshtein(name, k), k)
+        })
         .filter(|&(d, k)| d <= 2 && 2 * d < name.chars().count().max(k.chars().count()))
         .min_by_key(|&(d, _)| d)
-        .map(|(_, k)| k.as_str())
+        .map(|(_, k)| k)
 }
 
 impl PathError {

@@ -32,6 +32,7 @@ use crate::randomize::PresetTableError;
 pub mod error;
 pub mod invalid;
 pub mod overrides;
+pub mod preset;
 pub mod randomize;
 pub mod rig;
 pub mod rng;
@@ -147,42 +148,16 @@ pub enum SensingPreset {
 
 /// The `[sensing]` table: its preset, with the table's other fields laid over it (nested
 /// tables field by field), then checked.
-fn sensing_from(mut table: toml::Table) -> Result<SensingConfig, PresetTableError> {
-    let decode = |source| PresetTableError::Decode {
-        table: "sensing",
-        source,
-    };
-    let preset = match table.remove("preset") {
-        None => SensingPreset::Realistic,
-        Some(v) => v.try_into().map_err(|source| PresetTableError::Decode {
-            table: "sensing.preset",
-            source,
-        })?,
-    };
-    let base = match preset {
-        SensingPreset::Realistic => SensingConfig::realistic(),
-        SensingPreset::Ideal => SensingConfig::ideal(),
-    };
-    let mut merged = toml::Table::try_from(base).map_err(|source| PresetTableError::Encode {
-        table: "sensing",
-        source,
-    })?;
-    overlay(&mut merged, table);
-    let config: SensingConfig = toml::Value::Table(merged).try_into().map_err(decode)?;
-    config.validate()?;
-    Ok(config)
-}
-
-/// Lays `top` over `base`: tables merge key by key, anything else replaces.
-fn overlay(base: &mut toml::Table, top: toml::Table) {
-    for (key, value) in top {
-        match (base.get_mut(&key), value) {
-            (Some(toml::Value::Table(b)), toml::Value::Table(t)) => overlay(b, t),
-            (_, v) => {
-                base.insert(key, v);
-            }
-        }
-    }
+fn sensing_from(table: toml::Table) -> Result<SensingConfig, PresetTableError> {
+    preset::decode(
+        table,
+        ("sensing", "sensing.preset"),
+        |preset| match preset.unwrap_or(SensingPreset::Realistic) {
+            SensingPreset::Realistic => SensingConfig::realistic(),
+            SensingPreset::Ideal => SensingConfig::ideal(),
+        },
+        SensingConfig::validate,
+    )
 }
 
 fn default_settle() -> f64 {

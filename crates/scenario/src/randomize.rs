@@ -18,6 +18,7 @@
 use controllers::field::{FieldError, Problem};
 use serde::{Deserialize, Serialize};
 
+pub use crate::preset::PresetTableError;
 use crate::rng::Rng;
 
 /// A closed range `[lo, hi]` of a drawn quantity.
@@ -193,61 +194,18 @@ impl RandomizeConfig {
     }
 }
 
-/// Why a `[randomize]` (or `[sensing]`) table was refused.
-#[derive(Debug, thiserror::Error)]
-pub enum PresetTableError {
-    /// A field out of range.
-    #[error(transparent)]
-    Field(#[from] FieldError),
-    /// The table does not decode (a wrong type, an unknown field), or its preset is not
-    /// one of the choices.
-    #[error("{table}: {}", .source.to_string().trim_end())]
-    Decode {
-        /// `randomize` or `sensing` (or their `.preset`).
-        table: &'static str,
-        /// toml's error.
-        #[source]
-        source: toml::de::Error,
-    },
-    /// The preset could not be written as a table to lay the fields over (a bug).
-    #[error("{table}: {source}")]
-    Encode {
-        /// `randomize` or `sensing`.
-        table: &'static str,
-        /// toml's error.
-        #[source]
-        source: toml::ser::Error,
-    },
-}
-
 /// The `[randomize]` table as written: its preset, with the table's other fields laid over
 /// it, then checked; unknown fields are refused with their name.
-pub fn from_table(mut table: toml::Table) -> Result<RandomizeConfig, PresetTableError> {
-    let decode = |source| PresetTableError::Decode {
-        table: "randomize",
-        source,
-    };
-    let preset = match table.remove("preset") {
-        None => RandomizePreset::None,
-        Some(v) => v.try_into().map_err(|source| PresetTableError::Decode {
-            table: "randomize.preset",
-            source,
-        })?,
-    };
-    let base = match preset {
-        RandomizePreset::None => RandomizeConfig::default(),
-        RandomizePreset::Standard => RandomizeConfig::standard(),
-    };
-    let mut merged = toml::Table::try_from(base).map_err(|source| PresetTableError::Encode {
-        table: "randomize",
-        source,
-    })?;
-    for (k, v) in table {
-        merged.insert(k, v);
-    }
-    let config: RandomizeConfig = toml::Value::Table(merged).try_into().map_err(decode)?;
-    config.validate()?;
-    Ok(config)
+pub fn from_table(table: toml::Table) -> Result<RandomizeConfig, PresetTableError> {
+    crate::preset::decode(
+        table,
+        ("randomize", "randomize.preset"),
+        |preset| match preset.unwrap_or(RandomizePreset::None) {
+            RandomizePreset::None => RandomizeConfig::default(),
+            RandomizePreset::Standard => RandomizeConfig::standard(),
+        },
+        RandomizeConfig::validate,
+    )
 }
 
 /// One drawn world: what the scenario loader writes into the scenario, and what the

@@ -184,7 +184,7 @@ fn check_fields(spec: &Path, sf: &SpecFile, base: &Path) -> Result<(), SweepErro
         .chain(std::iter::once(("periods_metric", &sf.periods_metric)));
     for (field, m) in named {
         if !known.contains(m) {
-            let hint = super::regress::closest(m, known.iter().map(String::as_str))
+            let hint = scenario::invalid::did_you_mean(m, &known)
                 .map(|k| format!("; did you mean `{k}`?"))
                 .unwrap_or_default();
             return Err(SweepError::spec(

@@ -116,32 +116,6 @@ pub fn metric_columns() -> Vec<String> {
         .collect()
 }
 
-/// The known name closest to `name` (at most 3 edits away), for "did you mean".
-pub fn closest<'a>(name: &str, known: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
-    known
-        .into_iter()
-        .map(|k| (edit_distance(name, k), k))
-        .filter(|(d, _)| *d <= 3)
-        .min_by_key(|(d, _)| *d)
-        .map(|(_, k)| k)
-}
-
-/// Levenshtein distance between `a` and `b` (characters).
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut prev = row[0];
-        row[0] = i + 1;
-        for (j, &cb) in b.iter().enumerate() {
-            let cur = row[j + 1];
-            row[j + 1] = (prev + usize::from(ca != cb)).min(row[j] + 1).min(cur + 1);
-            prev = cur;
-        }
-    }
-    row[b.len()]
-}
-
 /// Reads `tolerances.toml`. Errors name the file and field: a table that is not a metric of
 /// the runner's summary, a metric with neither a table nor a place in `not_gated`, an
 /// unknown field, a negative or non-finite number.
@@ -169,7 +143,7 @@ pub fn parse_tolerances(text: &str) -> Result<Tolerances, ToleranceError> {
     let unknown = |name: &str, in_not_gated: bool| ToleranceError::NotAMetric {
         name: name.to_string(),
         in_not_gated,
-        closest: closest(name, known.iter().map(String::as_str)).map(str::to_string),
+        closest: scenario::invalid::did_you_mean(name, &known).map(str::to_string),
         known: known.clone(),
     };
     let mut metrics = BTreeMap::new();
