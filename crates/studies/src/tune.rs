@@ -192,6 +192,26 @@ pub struct Axis {
     pub tunable: Tunable,
     /// The current range.
     pub range: (f64, f64),
+    /// How far the range may widen: the field's bound in its task's `BOUNDS` (the one
+    /// source of every range), no lower than the declaration's floor.
+    pub limits: (f64, f64),
+}
+
+/// How far `tunable`'s range may widen: its `[wiping]` field's bound
+/// (`scenario::task::wiping::BOUNDS`), raised to its floor; a switch is (0, 1). `None`: the
+/// task declares no bound for the field.
+pub fn limits(tunable: &Tunable) -> Option<(f64, f64)> {
+    if tunable.scale == Scale::Bool {
+        return Some((0.0, 1.0));
+    }
+    let field = format!("wiping.{}", tunable.field);
+    let bound = scenario::task::wiping::BOUNDS
+        .iter()
+        .find(|b| b.field == field)?;
+    let lo = tunable
+        .floor
+        .map_or(bound.range.lo, |f| f.max(bound.range.lo));
+    Some((lo, bound.range.hi))
 }
 
 impl Axis {
@@ -199,6 +219,7 @@ impl Axis {
         Axis {
             tunable,
             range: tunable.range,
+            limits: limits(&tunable).unwrap_or(tunable.range),
         }
     }
 
@@ -233,7 +254,7 @@ impl Axis {
         }
         let u = self.unit(v);
         let (lo, hi) = self.range;
-        let (min, max) = self.tunable.limits;
+        let (min, max) = self.limits;
         let log = self.tunable.scale == Scale::Log;
         let half = 0.5 * (hi - lo);
         if u <= EDGE {
@@ -690,12 +711,15 @@ mod tests {
     use super::*;
 
     fn axis(scale: Scale, range: (f64, f64), limits: (f64, f64)) -> Axis {
-        Axis::new(Tunable {
-            field: "x",
-            range,
+        Axis {
             limits,
-            scale,
-        })
+            ..Axis::new(Tunable {
+                field: "x",
+                range,
+                scale,
+                floor: None,
+            })
+        }
     }
 
     #[test]
@@ -728,6 +752,47 @@ mod tests {
         assert_eq!(b.widen_at(1.0), (false, false));
         assert_eq!(b.widen_at(0.0), (true, true));
         assert_eq!(b.range, (-1.0, 2.0));
+    }
+
+    /// Every method's every tunable widens within its task's bound (one source of every
+    /// range): the bound exists, the starting range lies inside it, a log-scaled range's
+    /// lower limit is above 0, and an open end of the bound is never a limit.
+    #[test]
+    fn every_tunable_widens_within_its_tasks_bound() {
+        for m in Method::ALL {
+            for t in m.tunables() {
+                let (lo, hi) = limits(t).unwrap_or_else(|| panic!("{m}: {} has no bound", t.field));
+                assert!(
+                    lo <= t.range.0 && t.range.1 <= hi,
+                    "{m} {}: {:?} in {lo}..{hi}",
+                    t.field,
+                    t.range
+                );
+                if t.scale == Scale::Log {
+                    assert!(lo > 0.0, "{m} {}: a log range reaching {lo}", t.field);
+                }
+                if t.scale == Scale::Bool {
+                    continue;
+                }
+                let field = format!("wiping.{}", t.field);
+                let b = scenario::task::wiping::BOUNDS
+                    .iter()
+                    .find(|b| b.field == field)
+                    .unwrap();
+                assert!(
+                    !(b.range.lo_open && lo == b.range.lo),
+                    "{m} {}: open low end",
+                    t.field
+                );
+                assert!(
+                    !(b.range.hi_open && hi == b.range.hi),
+                    "{m} {}: open high end",
+                    t.field
+                );
+            }
+        }
+        // lwpr_init_d widens to the task's 1e5, not a copy of it.
+        assert_eq!(limits(&Method::CcdmpLwpr.tunables()[2]), Some((0.1, 1e5)));
     }
 
     /// The columns of an evaluations table the objective reads.

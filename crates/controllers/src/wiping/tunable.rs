@@ -25,42 +25,49 @@ pub struct Tunable {
     pub field: &'static str,
     /// The range the search starts with: (lowest, highest).
     pub range: (f64, f64),
-    /// How far the range may be widened when the best value sits at its edge: the field's
-    /// own validation limits (a log-scaled range never reaches 0).
-    pub limits: (f64, f64),
     /// How the range is searched.
     pub scale: Scale,
+    /// The lowest value the search may widen to where the field's own bound (its task's
+    /// `BOUNDS`, the one source of every range) cannot be reached: a log-scaled range never
+    /// reaches 0, and an open end is never the value. `None`: the bound's low end. How far
+    /// a range may widen is otherwise the bound itself (`studies::tune` reads it).
+    pub floor: Option<f64>,
 }
 
-const fn t(field: &'static str, range: (f64, f64), limits: (f64, f64), scale: Scale) -> Tunable {
+const fn t(field: &'static str, range: (f64, f64), scale: Scale) -> Tunable {
     Tunable {
         field,
         range,
-        limits,
         scale,
+        floor: None,
+    }
+}
+
+impl Tunable {
+    /// This parameter, widened no lower than `floor` (see [`Tunable::floor`]).
+    const fn floor(self, floor: f64) -> Tunable {
+        Tunable {
+            floor: Some(floor),
+            ..self
+        }
     }
 }
 
 /// k_C of eq. 6 (K·m per N per tick): the default 0.002 moves the pressing depth 20 µm per
 /// tick per newton at K = 100; the range spans a factor 4 either side.
-const K_C: Tunable = t("k_c", (5e-4, 8e-3), (1e-5, 1.0), Scale::Log);
+const K_C: Tunable = t("k_c", (5e-4, 8e-3), Scale::Log).floor(1e-5);
 /// d_F of eq. 6 (s): 0 to four times the default 0.05 s.
-const D_F: Tunable = t("d_f", (0.0, 0.2), (0.0, 10.0), Scale::Linear);
+const D_F: Tunable = t("d_f", (0.0, 0.2), Scale::Linear);
 /// LWPR's init_D: receptive fields from 4.5 cm (5) down to 7 mm (200) wide.
-const LWPR_INIT_D: Tunable = t("lwpr_init_d", (5.0, 200.0), (0.1, 1e4), Scale::Log);
+const LWPR_INIT_D: Tunable = t("lwpr_init_d", (5.0, 200.0), Scale::Log).floor(0.1);
 /// The pad alignment's gain (rad/(s m)): off to four times the default.
-const ALIGN_GAIN: Tunable = t("align_gain", (0.0, 20.0), (0.0, 100.0), Scale::Linear);
+const ALIGN_GAIN: Tunable = t("align_gain", (0.0, 20.0), Scale::Linear);
 /// LWPR's distance-metric adaptation (the reference library's `update_D`), which the paper
 /// does not state: a choice it leaves open, tuned for every LWPR method.
-const LWPR_UPDATE_D: Tunable = t("lwpr_update_d", (0.0, 1.0), (0.0, 1.0), Scale::Bool);
+const LWPR_UPDATE_D: Tunable = t("lwpr_update_d", (0.0, 1.0), Scale::Bool);
 /// The virtual leader's time constant (s), which the paper leaves open: 20 ms to 0.5 s
 /// around the library's 0.1 s, for every method with a virtual leader.
-const LEADER_TIME_CONSTANT: Tunable = t(
-    "leader_time_constant_s",
-    (0.02, 0.5),
-    (0.005, 2.0),
-    Scale::Log,
-);
+const LEADER_TIME_CONSTANT: Tunable = t("leader_time_constant_s", (0.02, 0.5), Scale::Log);
 
 const LWPR: &[Tunable] = &[
     K_C,
@@ -76,72 +83,37 @@ const LWPR_DETAIL: &[Tunable] = &[
     K_C,
     D_F,
     LWPR_INIT_D,
-    // Its validation asks for at least `lwpr_init_d`; a candidate below it cannot run and
-    // scores the penalty, so the limit is the lowest `lwpr_init_d` can be.
-    t("lwpr_detail_d", (200.0, 3000.0), (0.1, 1e5), Scale::Log),
+    // Its validation asks for at least `lwpr_init_d` (or 0); a candidate below it cannot run
+    // and scores the penalty, so the floor is the lowest `lwpr_init_d` can be.
+    t("lwpr_detail_d", (200.0, 3000.0), Scale::Log).floor(0.1),
     LWPR_UPDATE_D,
     LEADER_TIME_CONSTANT,
     ALIGN_GAIN,
 ];
 const CCDMP: &[Tunable] = &[K_C, D_F, LEADER_TIME_CONSTANT, ALIGN_GAIN];
 const IMPEDANCE_PI: &[Tunable] = &[
-    t(
-        "impedance_pi_kp_m_per_n",
-        (0.0, 8e-3),
-        (0.0, 1.0),
-        Scale::Linear,
-    ),
-    t(
-        "impedance_pi_ki_m_per_ns",
-        (0.01, 1.0),
-        (1e-4, 10.0),
-        Scale::Log,
-    ),
-    t(
-        "impedance_pi_rate_limit_m_s",
-        (0.02, 0.5),
-        (1e-3, 1.0),
-        Scale::Log,
-    ),
-    t(
-        "impedance_pi_normal_blend",
-        (0.0, 1.0),
-        (0.0, 1.0),
-        Scale::Linear,
-    ),
-    t(
-        "impedance_pi_filter_accel_m_s2",
-        (0.2, 50.0),
-        (0.01, 1000.0),
-        Scale::Log,
-    ),
+    t("impedance_pi_kp_m_per_n", (0.0, 8e-3), Scale::Linear),
+    t("impedance_pi_ki_m_per_ns", (0.01, 1.0), Scale::Log).floor(1e-4),
+    t("impedance_pi_rate_limit_m_s", (0.02, 0.5), Scale::Log).floor(1e-3),
+    t("impedance_pi_normal_blend", (0.0, 1.0), Scale::Linear),
+    t("impedance_pi_filter_accel_m_s2", (0.2, 50.0), Scale::Log).floor(0.01),
 ];
 const WORLD_DMP_FORCE: &[Tunable] = &[
-    t("world_kp_m_per_n", (0.0, 8e-3), (0.0, 1.0), Scale::Linear),
-    t("world_ki_m_per_ns", (0.01, 1.0), (1e-4, 10.0), Scale::Log),
-    t("world_rate_limit_m_s", (0.02, 0.5), (1e-3, 1.0), Scale::Log),
+    t("world_kp_m_per_n", (0.0, 8e-3), Scale::Linear),
+    t("world_ki_m_per_ns", (0.01, 1.0), Scale::Log).floor(1e-4),
+    t("world_rate_limit_m_s", (0.02, 0.5), Scale::Log).floor(1e-3),
     ALIGN_GAIN,
 ];
 const PHASE_ILC: &[Tunable] = &[
     K_C,
-    t("ilc_gain", (0.2, 1.0), (0.01, 1.0), Scale::Linear),
-    t(
-        "ilc_smoothing_bins",
-        (0.0, 8.0),
-        (0.0, 100.0),
-        Scale::Integer,
-    ),
-    t("ilc_lead_s", (0.0, 0.12), (0.0, 1.0), Scale::Linear),
+    t("ilc_gain", (0.2, 1.0), Scale::Linear).floor(0.01),
+    t("ilc_smoothing_bins", (0.0, 8.0), Scale::Integer),
+    t("ilc_lead_s", (0.0, 0.12), Scale::Linear),
     LEADER_TIME_CONSTANT,
     ALIGN_GAIN,
 ];
 const FIXED_OFFSET: &[Tunable] = &[
-    t(
-        "fixed_offset_depth_m",
-        (0.002, 0.015),
-        (0.0, 0.05),
-        Scale::Linear,
-    ),
+    t("fixed_offset_depth_m", (0.002, 0.015), Scale::Linear),
     LEADER_TIME_CONSTANT,
     ALIGN_GAIN,
 ];
@@ -180,7 +152,8 @@ mod tests {
         }
     }
 
-    /// Every range lies inside its limits, is not empty, and a log-scaled one stays above 0;
+    /// Every range is not empty and lies above its floor, which is above 0 (the bounds are
+    /// checked against the task's in `studies::tune`);
     /// every method has something to tune and names each field once.
     #[test]
     fn every_range_is_searchable() {
@@ -190,9 +163,8 @@ mod tests {
             for (i, t) in ts.iter().enumerate() {
                 let (lo, hi) = t.range;
                 assert!(lo < hi, "{m} {}", t.field);
-                assert!(t.limits.0 <= lo && hi <= t.limits.1, "{m} {}", t.field);
-                if t.scale == Scale::Log {
-                    assert!(t.limits.0 > 0.0, "{m} {}", t.field);
+                if let Some(floor) = t.floor {
+                    assert!(floor > 0.0 && floor <= lo, "{m} {}", t.field);
                 }
                 assert!(
                     ts[..i].iter().all(|u| u.field != t.field),
