@@ -15,7 +15,8 @@
 //! a few seconds where nothing changed, stay quiet. The runner's `--help` names the xtask
 //! command it was started as (`BENCH_XTASK_COMMAND`).
 
-/// The xtask command a runner subcommand is started as, for its `--help`.
+/// The xtask command a runner subcommand is started as, for its `--help`: the one place the
+/// two names are mapped (the runner reads its own subcommand from its arguments).
 fn xtask_name(subcommand: &str) -> &str {
     match subcommand {
         "run" => "run-scenario",

@@ -239,8 +239,10 @@ fn parse_cli() -> Cli {
     let mut command = Cli::command();
     if let Ok(xtask) = std::env::var("BENCH_XTASK_COMMAND") {
         command = command.bin_name("cargo xtask");
-        let own = xtask_subcommand(&xtask).to_string();
-        if own != xtask {
+        // The xtask hands over its own subcommand first (`bench run ...` for
+        // `cargo xtask run-scenario ...`): the name mapping lives in the xtask only.
+        let own = std::env::args().nth(1).unwrap_or_default();
+        if own != xtask && command.find_subcommand(&own).is_some() {
             // The xtask's name differs from the runner's (`run-scenario` for `run`).
             command = command.mut_subcommand(&own, |c| {
                 let usage = c.clone().render_usage().to_string();
@@ -254,15 +256,6 @@ fn parse_cli() -> Cli {
     }
     let matches = command.get_matches();
     Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit())
-}
-
-/// The runner's subcommand for an xtask command.
-fn xtask_subcommand(xtask: &str) -> &str {
-    match xtask {
-        "run-scenario" => "run",
-        "bench" => "perf",
-        other => other,
-    }
 }
 
 fn main() -> ExitCode {

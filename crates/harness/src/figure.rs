@@ -319,11 +319,9 @@ pub fn tick_label(v: f64) -> String {
     }
 }
 
-/// Writes `svg` to `path` through a temporary file beside it, renamed into place.
+/// Writes `svg` to `path` atomically ([`crate::output::write_atomic`]).
 pub fn write_svg(path: &Path, svg: &str) -> std::io::Result<()> {
-    let tmp = path.with_extension("svg.tmp");
-    std::fs::write(&tmp, svg)?;
-    std::fs::rename(&tmp, path)
+    crate::output::write_atomic(path, svg.as_bytes())
 }
 
 #[cfg(test)]

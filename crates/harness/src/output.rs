@@ -13,6 +13,27 @@ use crate::error::{Error, Result};
 
 pub mod folder;
 
+/// Writes `bytes` to `path` atomically: a hidden temporary file beside it (parents
+/// created), renamed into place, so `path` is either the old file or the complete new one
+/// and a reader beside this process (another shard) never reads half of it. The one
+/// atomic write of every file the harness and the studies write outside a staging folder.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    fs::create_dir_all(parent)?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "file".into());
+    let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
+    fs::write(&tmp, bytes)?;
+    fs::rename(&tmp, path).inspect_err(|_| {
+        let _ = fs::remove_file(&tmp);
+    })
+}
+
 /// Writes `rows` as CSV with a header into `path`.
 pub fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<()> {
     let mut w = csv::Writer::from_path(path).map_err(|e| Error::output(path, e))?;

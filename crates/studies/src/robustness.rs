@@ -131,9 +131,9 @@ pub fn plot(points: &[Point], file: &Path) -> Result<(), SweepError> {
     let noises = axis(points, |p| p.noise_n);
     let x1 = noises.last().copied().unwrap_or(1.0).max(1e-3);
     let (lo, hi) = (0.01f64, 20.0f64);
-    let tmp = file.with_extension("svg.tmp");
+    let mut svg = String::new();
     {
-        let root = SVGBackend::new(&tmp, (1200, 420)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (1200, 420)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(&e))?;
         let panels = root.split_evenly((1, latencies.len().max(1)));
         for (panel, latency) in panels.iter().zip(&latencies) {
@@ -187,7 +187,7 @@ pub fn plot(points: &[Point], file: &Path) -> Result<(), SweepError> {
         }
         root.present().map_err(|e| err(&e))?;
     }
-    std::fs::rename(&tmp, file).map_err(|e| SweepError::io(file, e))
+    crate::sweep::table::write_atomic(file, svg.as_bytes())
 }
 
 /// What `bench robustness` wrote.

@@ -298,9 +298,7 @@ fn run_cell(cell: &Cell, cells_dir: &Path, timeseries: bool) -> Outcome {
         harness::run_loaded_and_write_to(&ls, &dest, None)?;
         // Recorded after the results are in place: an interruption in between only means
         // the cell runs again.
-        let tmp = dir.join(format!(".{CELL_INPUTS}.partial"));
-        std::fs::write(&tmp, inputs).map_err(|e| SweepError::io(&tmp, e))?;
-        std::fs::rename(&tmp, dir.join(CELL_INPUTS)).map_err(|e| SweepError::io(&dir, e))?;
+        table::write_atomic(&dir.join(CELL_INPUTS), inputs.as_bytes())?;
         Ok(())
     };
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)) {

@@ -442,9 +442,8 @@ fn write_marker_once(dir: &Path, kind: &str) -> Result<()> {
     if is_marked(dir) {
         return Ok(());
     }
-    let tmp = dir.join(format!(".{MARKER}.tmp-{}", std::process::id()));
-    fs::write(&tmp, marker_text(kind)).map_err(|e| Error::output(&tmp, e))?;
-    fs::rename(&tmp, dir.join(MARKER)).map_err(|e| Error::output(dir.join(MARKER), e))
+    let file = dir.join(MARKER);
+    super::write_atomic(&file, marker_text(kind).as_bytes()).map_err(|e| Error::output(&file, e))
 }
 
 /// The pid of a staging name `.{name}.partial-PID` or `.{name}.partial-PID.old`, or of a

@@ -747,8 +747,7 @@ pub fn run(
         ("regress.md", text.clone()),
         ("regress.junit.xml", junit::render(&outcome)),
     ] {
-        let f = out.join(name);
-        std::fs::write(&f, body).map_err(|e| SweepError::io(&f, e))?;
+        super::table::write_atomic(&out.join(name), body.as_bytes())?;
     }
     Ok((outcome, text))
 }

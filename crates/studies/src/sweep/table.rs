@@ -119,20 +119,10 @@ pub fn is_wall_clock(column: &str) -> bool {
     column.contains("wall")
 }
 
-/// Writes `bytes` to `path` through a temporary file and a rename (parents created).
+/// Writes `bytes` to `path` atomically ([`harness::output::write_atomic`]), the error
+/// naming `path`.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
-    let parent = path.parent().unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent).map_err(|e| SweepError::io(parent, e))?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "file".into());
-    let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
-    std::fs::write(&tmp, bytes).map_err(|e| SweepError::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        SweepError::io(path, e)
-    })
+    harness::output::write_atomic(path, bytes).map_err(|e| SweepError::io(path, e))
 }
 
 /// The header and separator rows of a Markdown table whose first columns are `keys` and
