@@ -259,6 +259,19 @@ fn parse_cli() -> Cli {
 }
 
 fn main() -> ExitCode {
+    match run() {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The command line, acted on: `Ok` with the status to exit with (a failure where cells
+/// failed or a run stopped, its results written and named), `Err` where nothing could be
+/// done (main prints it once).
+fn run() -> Result<ExitCode, CliError> {
     let cli = parse_cli();
     exit_with_parent();
     if let Err(e) = harness::output::folder::install_signal_cleanup() {
@@ -315,7 +328,9 @@ fn main() -> ExitCode {
         } => {
             let spec = spec.unwrap_or_else(studies::convergence::default_spec);
             let out = out.unwrap_or_else(|| scenario::project_root().join("results/convergence"));
-            print_written(studies::convergence::run(&spec, &out, force, jobs))
+            Ok(print_written(studies::convergence::run(
+                &spec, &out, force, jobs,
+            )?))
         }
         Cmd::CompareGains {
             spec,
@@ -335,10 +350,9 @@ fn main() -> ExitCode {
             let mut paths = studies::sweep::regress::Paths::resolve(baseline, suite, out);
             paths.replace = harness::output::folder::Replace::forced(force);
             if sensitivity {
-                print_written(
-                    studies::sweep::regress::sensitivity::run(&paths, &[0.9, 0.75, 0.5], jobs)
-                        .map(|(_, t)| (t, Vec::new())),
-                )
+                let (_, table) =
+                    studies::sweep::regress::sensitivity::run(&paths, &[0.9, 0.75, 0.5], jobs)?;
+                Ok(print_written((table, Vec::new())))
             } else {
                 regress_cmd(update, &paths, jobs)
             }
@@ -388,40 +402,28 @@ fn robustness_cmd(
     out: Option<PathBuf>,
     force: bool,
     jobs: Option<usize>,
-) -> ExitCode {
+) -> Result<ExitCode, CliError> {
     let spec = spec.unwrap_or_else(studies::robustness::default_spec);
     let out = out.unwrap_or_else(|| scenario::project_root().join("results/robustness"));
-    match studies::robustness::run(&spec, &out, force, jobs) {
-        Ok(r) => {
-            for (id, why) in &r.failed {
-                eprintln!("  could not run: {id}: {why}");
-            }
-            let code = print_written(Ok::<_, std::convert::Infallible>((r.markdown, r.files)));
-            if r.failed.is_empty() {
-                code
-            } else {
-                ExitCode::FAILURE
-            }
-        }
-        Err(e) => print_written(Err::<(String, Vec<PathBuf>), _>(e)),
+    let r = studies::robustness::run(&spec, &out, force, jobs)?;
+    for (id, why) in &r.failed {
+        eprintln!("  could not run: {id}: {why}");
     }
+    let code = print_written((r.markdown, r.files));
+    Ok(if r.failed.is_empty() {
+        code
+    } else {
+        ExitCode::FAILURE
+    })
 }
 
-/// Prints a command's Markdown and the files it wrote, or its error.
-fn print_written<E: std::fmt::Display>(r: Result<(String, Vec<PathBuf>), E>) -> ExitCode {
-    match r {
-        Ok((markdown, files)) => {
-            say!("{markdown}");
-            for f in &files {
-                say!("  wrote {}", f.display());
-            }
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        }
+/// Prints a command's Markdown and the files it wrote.
+fn print_written((markdown, files): (String, Vec<PathBuf>)) -> ExitCode {
+    say!("{markdown}");
+    for f in &files {
+        say!("  wrote {}", f.display());
     }
+    ExitCode::SUCCESS
 }
 
 /// Why a command line cannot be acted on.
@@ -463,12 +465,75 @@ enum CliError {
         /// Its protocol.
         protocol: u32,
     },
+    /// A scenario argument that names no scenario file.
+    #[error("{}", missing_text(arg, file, why))]
+    NoScenario {
+        /// The argument as given.
+        arg: String,
+        /// The file it resolves to.
+        file: PathBuf,
+        /// Why it is not a scenario file.
+        why: Missing,
+    },
+    /// `bench merge` of several inputs without `--out`.
+    #[error("give --out FILE when merging more than one folder or files")]
+    MergeOut,
+    /// A sweep cell that the command line's `--set` makes invalid.
+    #[error("cell {id}: {source}")]
+    Cell {
+        /// The cell.
+        id: String,
+        /// Why it cannot load.
+        #[source]
+        source: scenario::Error,
+    },
+    /// A method's tuning failed.
+    #[error("tuning {method}: {source}")]
+    Tuning {
+        /// The method.
+        method: controllers::wiping::Method,
+        /// Why.
+        #[source]
+        source: studies::sweep::SweepError,
+    },
+    /// The speed study failed.
+    #[error(transparent)]
+    Perf(#[from] studies::perf::SpeedupError),
     /// A scenario could not be loaded.
     #[error(transparent)]
     Scenario(#[from] harness::Error),
     /// The shipped scenarios or the tuned configuration could not be read.
     #[error(transparent)]
     Sweep(#[from] studies::sweep::SweepError),
+}
+
+/// Why a scenario argument names no scenario file.
+#[derive(Debug)]
+enum Missing {
+    /// The path exists but cannot be read.
+    Unreadable(std::io::Error),
+    /// The path is a folder (or another non-file).
+    NotAFile,
+    /// No such file; the shipped scenarios, for the message.
+    NoSuch {
+        /// The scenarios folder.
+        dir: PathBuf,
+        /// The shipped scenarios' names.
+        names: Vec<String>,
+    },
+}
+
+fn missing_text(arg: &str, file: &Path, why: &Missing) -> String {
+    match why {
+        Missing::Unreadable(e) => format!("scenario `{arg}`: {}: {e}", file.display()),
+        Missing::NotAFile => format!("scenario `{arg}`: {} is not a file", file.display()),
+        Missing::NoSuch { dir, names } => format!(
+            "no scenario `{arg}` ({} does not exist); the scenarios under {}: {}",
+            file.display(),
+            dir.display(),
+            names.join(", ")
+        ),
+    }
 }
 
 impl From<scenario::Error> for CliError {
@@ -494,40 +559,28 @@ fn parse_method(name: &str) -> Result<controllers::wiping::Method, CliError> {
 }
 
 /// `bench report`: runs the report and prints it with the files written.
-fn report_cmd(out: Option<PathBuf>, settings: &studies::report::Settings) -> ExitCode {
+fn report_cmd(
+    out: Option<PathBuf>,
+    settings: &studies::report::Settings,
+) -> Result<ExitCode, CliError> {
     let out = out.unwrap_or_else(|| scenario::project_root().join("results/report"));
-    if settings.seeds == 0 {
-        eprintln!("error: --seeds must be at least 1");
-        return ExitCode::FAILURE;
+    let r = studies::report::run(&out, settings)?;
+    if settings.shard.is_some() {
+        say!("report shard done: run `bench report` unsharded (same --seeds and --set) to write the files");
     }
-    if let Err(e) = check_set_on_shipped(&settings.base) {
-        eprintln!("error: {e}");
-        return ExitCode::FAILURE;
+    say!("{}", r.markdown);
+    for f in &r.files {
+        say!("  wrote {}", f.display());
     }
-    match studies::report::run(&out, settings) {
-        Ok(r) => {
-            if settings.shard.is_some() {
-                say!("report shard done: run `bench report` unsharded (same --seeds and --set) to write the files");
-            }
-            say!("{}", r.markdown);
-            for f in &r.files {
-                say!("  wrote {}", f.display());
-            }
-            for (id, why) in &r.failed {
-                eprintln!("  failed: {id}: {why}");
-            }
-            say!("report: {:.1} s", r.wall_s);
-            if r.failed.is_empty() {
-                ExitCode::SUCCESS
-            } else {
-                ExitCode::FAILURE
-            }
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        }
+    for (id, why) in &r.failed {
+        eprintln!("  failed: {id}: {why}");
     }
+    say!("report: {:.1} s", r.wall_s);
+    Ok(if r.failed.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
 }
 
 /// `bench tune`: tunes each named method (every method by default) and prints its table.
@@ -536,39 +589,26 @@ fn tune_cmd(
     out: Option<PathBuf>,
     force: bool,
     jobs: Option<usize>,
-) -> ExitCode {
+) -> Result<ExitCode, CliError> {
     use controllers::wiping::Method;
-    let chosen: Result<Vec<Method>, CliError> = if methods.is_empty() {
-        Ok(Method::ALL.to_vec())
+    let chosen: Vec<Method> = if methods.is_empty() {
+        Method::ALL.to_vec()
     } else {
         methods
             .iter()
             .map(|n| Method::from_name(n).ok_or_else(|| CliError::NoMethod { name: n.clone() }))
-            .collect()
-    };
-    let chosen = match chosen {
-        Ok(c) => c,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::FAILURE;
-        }
+            .collect::<Result<_, _>>()?
     };
     let out = out.unwrap_or_else(|| scenario::project_root().join("results/tune"));
     for m in chosen {
-        match studies::tune::run(m, &out.join(m.name()), force, jobs, &[]) {
-            Ok(o) => {
-                say!("{}", o.markdown);
-                for f in &o.files {
-                    say!("  wrote {}", f.display());
-                }
-            }
-            Err(e) => {
-                eprintln!("error: tuning {m}: {e}");
-                return ExitCode::FAILURE;
-            }
+        let o = studies::tune::run(m, &out.join(m.name()), force, jobs, &[])
+            .map_err(|source| CliError::Tuning { method: m, source })?;
+        say!("{}", o.markdown);
+        for f in &o.files {
+            say!("  wrote {}", f.display());
         }
     }
-    ExitCode::SUCCESS
+    Ok(ExitCode::SUCCESS)
 }
 
 /// `bench compare-gains`: runs the comparison and prints its table.
@@ -577,7 +617,7 @@ fn compare_gains_cmd(
     out: Option<PathBuf>,
     force: bool,
     jobs: Option<usize>,
-) -> ExitCode {
+) -> Result<ExitCode, CliError> {
     use studies::sweep::compare_gains as cg;
     let spec = spec.unwrap_or_else(cg::default_spec);
     let out = out.unwrap_or_else(|| {
@@ -585,14 +625,10 @@ fn compare_gains_cmd(
             .join("results")
             .join("compare-gains")
     });
-    print_written(
-        cg::load(&spec)
-            .and_then(|c| {
-                let replace = harness::output::folder::Replace::forced(force);
-                cg::run(&c, &out, jobs, true, replace)
-            })
-            .map(|r| (r.markdown, r.files)),
-    )
+    let comparison = cg::load(&spec)?;
+    let replace = harness::output::folder::Replace::forced(force);
+    let r = cg::run(&comparison, &out, jobs, true, replace)?;
+    Ok(print_written((r.markdown, r.files)))
 }
 
 /// `bench regress`: runs the regression gate (or updates the baseline).
@@ -600,50 +636,29 @@ fn regress_cmd(
     update: bool,
     paths: &studies::sweep::regress::Paths,
     jobs: Option<usize>,
-) -> ExitCode {
-    match studies::sweep::regress::run(paths, update, jobs, true) {
-        Ok((outcome, text)) => {
-            print!("{text}");
-            if outcome.failures() == 0 {
-                ExitCode::SUCCESS
-            } else {
-                eprintln!("regression gate FAILED: {} failure(s)", outcome.failures());
-                ExitCode::FAILURE
-            }
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        }
-    }
+) -> Result<ExitCode, CliError> {
+    let (outcome, text) = studies::sweep::regress::run(paths, update, jobs, true)?;
+    say!("{}", text.trim_end_matches('\n'));
+    Ok(if outcome.failures() == 0 {
+        ExitCode::SUCCESS
+    } else {
+        eprintln!("regression gate FAILED: {} failure(s)", outcome.failures());
+        ExitCode::FAILURE
+    })
 }
 
 /// `bench perf`: the harness against bare MuJoCo.
-fn perf_cmd(scenario: Option<String>, sweep_cells: usize) -> ExitCode {
+fn perf_cmd(scenario: Option<String>, sweep_cells: usize) -> Result<ExitCode, CliError> {
     let arg = scenario.unwrap_or_else(|| scenario::DEFAULT_SCENARIO.to_string());
-    let file = scenario::resolve(&arg);
-    if !file.is_file() {
-        return no_such_scenario(&arg, &file);
+    let file = existing_scenario(&arg)?;
+    let ls = scenario::load(&file)?;
+    let mut m = studies::perf::measure(&ls)?;
+    // The speedup sweep runs short wiping copies; a press scenario skips it.
+    if sweep_cells > 0 && ls.scenario.wiping().is_some() {
+        m.sweep = Some(studies::perf::sweep_speedup(&ls, sweep_cells)?);
     }
-    let result = (|| -> Result<String, studies::perf::SpeedupError> {
-        let ls = scenario::load(&file)?;
-        let mut m = studies::perf::measure(&ls)?;
-        // The speedup sweep runs short wiping copies; a press scenario skips it.
-        if sweep_cells > 0 && ls.scenario.wiping().is_some() {
-            m.sweep = Some(studies::perf::sweep_speedup(&ls, sweep_cells)?);
-        }
-        Ok(studies::perf::markdown(&ls.name, &m))
-    })();
-    match result {
-        Ok(md) => {
-            say!("{md}");
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    say!("{}", studies::perf::markdown(&ls.name, &m));
+    Ok(ExitCode::SUCCESS)
 }
 
 /// `bench run`: runs one scenario with a progress bar and prints its summary.
@@ -653,32 +668,18 @@ fn run_cmd(
     force: bool,
     set: &[scenario::Override],
     tuned: bool,
-) -> ExitCode {
+) -> Result<ExitCode, CliError> {
     let arg = scenario.unwrap_or_else(|| scenario::DEFAULT_SCENARIO.to_string());
-    let file = scenario::resolve(&arg);
-    if !file.is_file() {
-        return no_such_scenario(&arg, &file);
-    }
+    let file = existing_scenario(&arg)?;
     let (set, record) = if tuned {
-        match with_tuned(&file, set) {
-            Ok((s, r)) => (s, Some(r)),
-            Err(e) => {
-                eprintln!("error: {e}");
-                return ExitCode::FAILURE;
-            }
-        }
+        let (s, r) = with_tuned(&file, set)?;
+        (s, Some(r))
     } else {
         (set.to_vec(), None)
     };
-    let ls = match scenario::load_with_overrides(&file, &set) {
-        Ok(ls) => scenario::LoadedScenario {
-            tuned: record,
-            ..ls
-        },
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::FAILURE;
-        }
+    let ls = scenario::LoadedScenario {
+        tuned: record,
+        ..scenario::load_with_overrides(&file, &set)?
     };
     let pb = ProgressBar::new(0);
     pb.set_style(
@@ -695,23 +696,16 @@ fn run_cmd(
         pipelining: harness::episode::Pipelining::for_one_run(&ls.scenario.sensing),
         record_run: true,
     };
-    match harness::run_loaded_and_write_to(&ls, &dest, Some(&pb)) {
-        Ok((dir, s)) => {
-            pb.finish_and_clear();
-            print_summary(&file, &dir, &s);
-            if let Some(reason) = &s.stopped {
-                eprintln!("stopped early: {reason}");
-                ExitCode::FAILURE
-            } else {
-                ExitCode::SUCCESS
-            }
-        }
-        Err(e) => {
-            pb.finish_and_clear();
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    let result = harness::run_loaded_and_write_to(&ls, &dest, Some(&pb));
+    pb.finish_and_clear();
+    let (dir, s) = result?;
+    print_summary(&file, &dir, &s);
+    Ok(if let Some(reason) = &s.stopped {
+        eprintln!("stopped early: {reason}");
+        ExitCode::FAILURE
+    } else {
+        ExitCode::SUCCESS
+    })
 }
 
 /// The tuned configuration of the wiping method `file` with `set` runs, then `set`; and
@@ -756,30 +750,23 @@ fn with_tuned(
     Ok((all, record))
 }
 
-/// Refuses a `--set` that some shipped wiping scenario would reject, before the report runs.
-fn check_set_on_shipped(set: &[scenario::Override]) -> Result<(), CliError> {
-    if set.is_empty() {
-        return Ok(());
-    }
-    for (_, file) in studies::report::shipped_wiping_scenarios()? {
-        scenario::load_with_overrides(&file, set)?;
-    }
-    Ok(())
-}
-
-/// Says that scenario `arg` (resolved to `file`) does not exist, listing the shipped ones.
-fn no_such_scenario(arg: &str, file: &Path) -> ExitCode {
-    // A file that is there but cannot be read (a symbolic-link loop, no permission) says so.
-    match std::fs::metadata(file) {
+/// The scenario file `arg` names (a path, or a name under `scenarios/`), or why there is
+/// none: a file that cannot be read, a folder, or no such scenario (the shipped ones listed).
+fn existing_scenario(arg: &str) -> Result<PathBuf, CliError> {
+    let file = scenario::resolve(arg);
+    let not = |why| CliError::NoScenario {
+        arg: arg.to_string(),
+        file: file.clone(),
+        why,
+    };
+    match std::fs::metadata(&file) {
+        Ok(m) if m.is_file() => return Ok(file),
+        // A file that is there but cannot be read (a symbolic-link loop, no permission).
         Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-            eprintln!("error: scenario `{arg}`: {}: {e}", file.display());
-            return ExitCode::FAILURE;
+            return Err(not(Missing::Unreadable(e)))
         }
-        Ok(m) if !m.is_file() => {
-            eprintln!("error: scenario `{arg}`: {} is not a file", file.display());
-            return ExitCode::FAILURE;
-        }
-        _ => {}
+        Ok(_) => return Err(not(Missing::NotAFile)),
+        Err(_) => {}
     }
     let dir = scenario::project_root().join("scenarios");
     let mut names: Vec<String> = std::fs::read_dir(&dir)
@@ -792,13 +779,7 @@ fn no_such_scenario(arg: &str, file: &Path) -> ExitCode {
         })
         .unwrap_or_default();
     names.sort();
-    eprintln!(
-        "error: no scenario `{arg}` ({} does not exist); the scenarios under {}: {}",
-        file.display(),
-        dir.display(),
-        names.join(", ")
-    );
-    ExitCode::FAILURE
+    Err(not(Missing::NoSuch { dir, names }))
 }
 
 /// Prints the summary of a finished `bench run` (results in `dir`).
@@ -860,23 +841,19 @@ fn sweep_cmd(
     jobs: Option<usize>,
     out: Option<PathBuf>,
     set: &[scenario::Override],
-) -> ExitCode {
+) -> Result<ExitCode, CliError> {
     use studies::sweep;
     let file = sweep::spec::resolve(spec);
-    let plan = match sweep::spec::load(&file) {
-        Ok(p) => p.with_base_overrides(set),
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::FAILURE;
-        }
-    };
+    let plan = sweep::spec::load(&file)?.with_base_overrides(set);
     // A bad --set is refused before any cell runs (and before anything is written).
     if !set.is_empty() {
         for cell in &plan.cells {
-            if let Err(e) = scenario::load_with_overrides(&cell.file, &cell.overrides) {
-                eprintln!("error: cell {}: {e}", cell.id);
-                return ExitCode::FAILURE;
-            }
+            scenario::load_with_overrides(&cell.file, &cell.overrides).map_err(|source| {
+                CliError::Cell {
+                    id: cell.id.clone(),
+                    source,
+                }
+            })?;
         }
     }
     let opts = sweep::Options {
@@ -888,26 +865,20 @@ fn sweep_cmd(
         replace: harness::output::folder::Replace::forced(force),
         timeseries: true,
     };
-    match sweep::run(&plan, &opts) {
-        Ok(r) => {
-            say!("{}", sweep::account(&plan, &opts, &r));
-            for (id, why) in &r.failed {
-                eprintln!("  failed: {id}: {why}");
-            }
-            if r.failed.is_empty() {
-                ExitCode::SUCCESS
-            } else {
-                ExitCode::FAILURE
-            }
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        }
+    let r = sweep::run(&plan, &opts)?;
+    say!("{}", sweep::account(&plan, &opts, &r));
+    for (id, why) in &r.failed {
+        eprintln!("  failed: {id}: {why}");
     }
+    Ok(if r.failed.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
 }
 
-fn merge_cmd(inputs: &[String], out: Option<PathBuf>) -> ExitCode {
+/// `bench merge`: the shard summaries of `inputs` into one summary.
+fn merge_cmd(inputs: &[String], out: Option<PathBuf>) -> Result<ExitCode, CliError> {
     use studies::sweep;
     let paths: Vec<PathBuf> = inputs
         .iter()
@@ -923,62 +894,22 @@ fn merge_cmd(inputs: &[String], out: Option<PathBuf>) -> ExitCode {
     let out = match (out, paths.as_slice()) {
         (Some(o), _) => o,
         (None, [dir]) if dir.is_dir() => dir.join("summary.csv"),
-        _ => {
-            eprintln!("error: give --out FILE when merging more than one folder or files");
-            return ExitCode::FAILURE;
-        }
+        _ => return Err(CliError::MergeOut),
     };
-    // Into a sweep's own folder: not while its shards (or the whole sweep) still write it.
-    let folder = out
-        .parent()
-        .filter(|p| harness::output::folder::is_marked(p));
-    let _lock = match folder
-        .map(|f| harness::output::folder::lock(&f.join(harness::output::folder::LOCK), f))
-    {
-        Some(Err(e)) => {
-            eprintln!("error: {e}");
-            return ExitCode::FAILURE;
-        }
-        other => other.and_then(Result::ok),
-    };
-    // Only a sweep summary is replaced: the file a typo names may be anything.
-    if out.exists() {
-        let is_summary = sweep::Table::read(&out)
-            .is_ok_and(|t| t.header.starts_with(&sweep::LEAD_COLUMNS.map(String::from)));
-        if !is_summary {
-            eprintln!(
-                "error: {}: refusing to replace it: it exists and is not a sweep summary (its \
-                 header does not start with {}); name another --out",
-                out.display(),
-                sweep::LEAD_COLUMNS.join(",")
-            );
-            return ExitCode::FAILURE;
-        }
+    let (n, t) = sweep::merge::merge_into(&paths, &out)?;
+    let failed = sweep::failures(&t);
+    say!(
+        "merged {n} shard(s): {} cells, {} failed -> {}",
+        t.rows.len(),
+        failed.len(),
+        out.display()
+    );
+    for (id, why) in &failed {
+        eprintln!("  failed: {id}: {why}");
     }
-    let result = sweep::merge::shard_files(&paths)
-        .and_then(|files| sweep::merge::merge(&files).map(|t| (files.len(), t)))
-        .and_then(|(n, t)| t.write_atomic(&out).map(|()| (n, t)));
-    match result {
-        Ok((n, t)) => {
-            let failed = sweep::failures(&t);
-            say!(
-                "merged {n} shard(s): {} cells, {} failed -> {}",
-                t.rows.len(),
-                failed.len(),
-                out.display()
-            );
-            for (id, why) in &failed {
-                eprintln!("  failed: {id}: {why}");
-            }
-            if failed.is_empty() {
-                ExitCode::SUCCESS
-            } else {
-                ExitCode::FAILURE
-            }
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    Ok(if failed.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
 }

@@ -73,6 +73,22 @@ pub struct Settings {
     pub methods: Option<Vec<Method>>,
 }
 
+impl Settings {
+    /// Refuses settings the report cannot run before anything is written: no seeds, or a
+    /// `--set` that some shipped wiping scenario would reject.
+    pub fn check(&self) -> Result<(), SweepError> {
+        if self.seeds == 0 {
+            return Err(SweepError::Argument("--seeds must be at least 1".into()));
+        }
+        if !self.base.is_empty() {
+            for (_, file) in shipped_wiping_scenarios()? {
+                scenario::load_with_overrides(&file, &self.base)?;
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The overrides of seed `seed`: its sensing seed and its standard randomised world.
 fn seeded(seed: usize) -> Vec<Override> {
     vec![
@@ -389,6 +405,7 @@ fn selected_scenarios(only: Option<&[String]>) -> Result<Vec<(String, PathBuf)>,
 /// Runs the report into `out` as `settings` say.
 pub fn run(out: &Path, settings: &Settings) -> Result<Outcome, SweepError> {
     let start = Instant::now();
+    settings.check()?;
     let base = settings.base.as_slice();
     let seeds = settings.seeds.max(1);
     let scenarios = selected_scenarios(settings.scenarios.as_deref())?;

@@ -53,6 +53,16 @@ pub enum SweepError {
         /// Each failed cell, `ID: why`.
         failed: Vec<String>,
     },
+    /// A merge's output exists and is not a sweep summary: it is not replaced.
+    #[error(
+        "{}: refusing to replace it: it exists and is not a sweep summary (its header does not start with {}); name another --out",
+        file.display(),
+        super::LEAD_COLUMNS.join(",")
+    )]
+    NotASummary {
+        /// The file named as the output.
+        file: PathBuf,
+    },
     /// The worker pool could not be started.
     #[error("thread pool: {0}")]
     Pool(#[from] rayon::ThreadPoolBuildError),

@@ -126,3 +126,29 @@ pub fn merge(files: &[PathBuf]) -> Result<Table, SweepError> {
         rows: rows.into_values().map(|(_, r)| r).collect(),
     })
 }
+
+/// Merges the shard summaries of `inputs` (files, or folders of `summary.shard-*.csv`) into
+/// `out`, atomically. Into a sweep's own folder only while no shard (or the whole sweep)
+/// still writes it (its lock is held meanwhile); an existing `out` is replaced only when it
+/// is a sweep summary (the file a typo names may be anything). Returns the number of shard
+/// files and the merged table.
+pub fn merge_into(inputs: &[PathBuf], out: &Path) -> Result<(usize, Table), SweepError> {
+    use harness::output::folder;
+    let sweep_folder = out.parent().filter(|p| folder::is_marked(p));
+    let _lock = sweep_folder
+        .map(|f| folder::lock(&f.join(folder::LOCK), f))
+        .transpose()?;
+    if out.exists() {
+        let is_summary = Table::read(out)
+            .is_ok_and(|t| t.header.starts_with(&super::LEAD_COLUMNS.map(String::from)));
+        if !is_summary {
+            return Err(SweepError::NotASummary {
+                file: out.to_path_buf(),
+            });
+        }
+    }
+    let files = shard_files(inputs)?;
+    let table = merge(&files)?;
+    table.write_atomic(out)?;
+    Ok((files.len(), table))
+}
