@@ -347,11 +347,11 @@ fn run() -> Result<ExitCode, CliError> {
             force,
             jobs,
         } => {
-            let mut paths = studies::sweep::regress::Paths::resolve(baseline, suite, out);
+            let mut paths = studies::regress::Paths::resolve(baseline, suite, out);
             paths.replace = harness::output::folder::Replace::forced(force);
             if sensitivity {
                 let (_, table) =
-                    studies::sweep::regress::sensitivity::run(&paths, &[0.9, 0.75, 0.5], jobs)?;
+                    studies::regress::sensitivity::run(&paths, &[0.9, 0.75, 0.5], jobs)?;
                 Ok(print_written((table, Vec::new())))
             } else {
                 regress_cmd(update, &paths, jobs)
@@ -618,7 +618,7 @@ fn compare_gains_cmd(
     force: bool,
     jobs: Option<usize>,
 ) -> Result<ExitCode, CliError> {
-    use studies::sweep::compare_gains as cg;
+    use studies::compare_gains as cg;
     let spec = spec.unwrap_or_else(cg::default_spec);
     let out = out.unwrap_or_else(|| {
         scenario::project_root()
@@ -634,10 +634,10 @@ fn compare_gains_cmd(
 /// `bench regress`: runs the regression gate (or updates the baseline).
 fn regress_cmd(
     update: bool,
-    paths: &studies::sweep::regress::Paths,
+    paths: &studies::regress::Paths,
     jobs: Option<usize>,
 ) -> Result<ExitCode, CliError> {
-    let (outcome, text) = studies::sweep::regress::run(paths, update, jobs, true)?;
+    let (outcome, text) = studies::regress::run(paths, update, jobs, true)?;
     say!("{}", text.trim_end_matches('\n'));
     Ok(if outcome.failures() == 0 {
         ExitCode::SUCCESS

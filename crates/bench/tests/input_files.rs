@@ -205,7 +205,7 @@ proptest! {
 /// A tolerances document: tables named after metrics, typos and junk, with fields of
 /// every kind, and sometimes `seeds` and `not_gated`.
 fn any_tolerances() -> impl Strategy<Value = String> {
-    let metrics = studies::sweep::regress::metric_columns();
+    let metrics = studies::regress::metric_columns();
     let name = prop_oneof![
         prop::sample::select(metrics.clone()),
         prop::sample::select(metrics.clone()).prop_map(|m| format!("{m}x")),
@@ -261,8 +261,8 @@ proptest! {
     /// or listed as not gated.
     #[test]
     fn no_tolerances_text_panics_the_parser_or_leaves_a_metric_silent(text in any_tolerances()) {
-        if let Ok(t) = studies::sweep::regress::parse_tolerances(&text) {
-            for m in studies::sweep::regress::metric_columns() {
+        if let Ok(t) = studies::regress::parse_tolerances(&text) {
+            for m in studies::regress::metric_columns() {
                 prop_assert!(t.metrics.contains_key(&m) != t.not_gated.contains(&m), "{m}");
             }
         }
@@ -273,7 +273,7 @@ proptest! {
 #[test]
 fn the_shipped_tolerances_cover_every_metric() {
     let file = scenario::project_root().join("results/baseline/tolerances.toml");
-    let t = studies::sweep::regress::load_tolerances(&file).unwrap();
+    let t = studies::regress::load_tolerances(&file).unwrap();
     assert!(t.seeds >= 2, "the gate compares means over seeds");
 }
 

@@ -434,16 +434,16 @@ settle_time_s = 1.0
         "typo.toml",
         &text.replace("\"force_rmse\"]", "\"force_rmes\"]"),
     );
-    let err = sweep::compare_gains::load(&typo).unwrap_err().to_string();
+    let err = studies::compare_gains::load(&typo).unwrap_err().to_string();
     assert!(
         err.contains("force_rmes") && err.contains("did you mean `force_rmse`"),
         "{err}"
     );
     // A press scenario has no converged RMSE (NaN) and no periods: force_rmse and `-`.
-    let c = sweep::compare_gains::load(&spec).unwrap();
+    let c = studies::compare_gains::load(&spec).unwrap();
     assert_eq!(c.plan.cells.len(), 4);
     let out = dir.path().join("out");
-    let r = sweep::compare_gains::run(
+    let r = studies::compare_gains::run(
         &c,
         &out,
         Some(2),
@@ -533,9 +533,10 @@ scenarios = [
 ]
 "#,
     );
-    let mut paths = sweep::regress::Paths::resolve(None, Some(suite), Some(dir.path().join("out")));
+    let mut paths =
+        studies::regress::Paths::resolve(None, Some(suite), Some(dir.path().join("out")));
     paths.replace = harness::output::folder::Replace::IfMarked;
-    let (probes, text) = sweep::regress::sensitivity::run(&paths, &[0.9, 0.75], Some(2)).unwrap();
+    let (probes, text) = studies::regress::sensitivity::run(&paths, &[0.9, 0.75], Some(2)).unwrap();
     println!("{text}");
     let fails = |cell: &str, factor: f64| {
         probes

@@ -66,14 +66,28 @@ pub fn run(
     force: bool,
     jobs: Option<usize>,
 ) -> Result<(String, Vec<PathBuf>), SweepError> {
-    let plan = sweep::spec::load(spec)?;
-    let (out, _lock, opts) = sweep::claim_for(out, "convergence", force, jobs)?;
-    let out = out.as_path();
-    let report = sweep::run(&plan, &opts)?;
-    let md = markdown(&report.table);
-    let file = out.join("convergence.md");
-    sweep::table::write_atomic(&file, md.as_bytes())?;
-    Ok((md, vec![out.join("summary.csv"), file]))
+    let study = Convergence(sweep::spec::load(spec)?);
+    crate::study::conduct(&study, out, &crate::study::How::forced(force, jobs))
+}
+
+/// The learning curve as a study: one sweep and its table.
+struct Convergence(sweep::Plan);
+
+impl crate::study::Study for Convergence {
+    type Outcome = (String, Vec<PathBuf>);
+    const KIND: &'static str = "convergence";
+
+    fn conduct(
+        &self,
+        out: &Path,
+        sweeps: &mut crate::study::Sweeps,
+    ) -> Result<Self::Outcome, SweepError> {
+        let report = sweeps.run("", &self.0)?;
+        let md = markdown(&report.table);
+        let file = out.join("convergence.md");
+        sweep::table::write_atomic(&file, md.as_bytes())?;
+        Ok((md, vec![out.join("summary.csv"), file]))
+    }
 }
 
 #[cfg(test)]

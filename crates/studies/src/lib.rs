@@ -1,8 +1,9 @@
 //! The studies: many episodes, planned, run and judged. Each runs its cells through the
 //! harness (`harness::run_loaded_and_write_to`) and writes its own artefacts.
 //!
-//! - [`sweep`]: sweep specs, cells, sharding and merge, the regression gate
-//!   ([`sweep::regress`]) and the gain comparison ([`sweep::compare_gains`]);
+//! - [`sweep`]: sweep specs, cells, sharding and merge;
+//! - [`regress`]: the regression gate and its sensitivity probe; [`compare_gains`]: gains
+//!   against plane inclinations;
 //! - [`report`] and [`report_text`]: every method on every case over seeds, the transfer,
 //!   ideal and stress stages, and the paper's claims with verdicts paired by seed
 //!   (`report.md`); [`stats`]: bootstrap intervals and the paired verdict;
@@ -10,14 +11,20 @@
 //! - [`robustness`], [`convergence`]: the robustness grid and the learning curve;
 //! - [`perf`]: the speed study (`cargo xtask bench`).
 //!
+//! Every study runs on one skeleton ([`study`]: claim the folder, run the sweeps in it,
+//! write the artefacts), so each module holds only its own logic.
+//!
 //! Owns: plans over many cells and their tables. May import `harness`, `scenario` and the
 //! crates below them; never the CLI (`bench`): Cargo refuses the arrow.
 
+pub mod compare_gains;
 pub mod convergence;
 pub mod perf;
+pub mod regress;
 pub mod report;
 pub mod report_text;
 pub mod robustness;
 pub mod stats;
+pub mod study;
 pub mod sweep;
 pub mod tune;

@@ -42,7 +42,7 @@ use std::time::Instant;
 
 use controllers::wiping::Method;
 
-use crate::sweep::{self, Cell, CellStatus, Options, Plan, Shard, SweepError, Table};
+use crate::sweep::{self, Cell, CellStatus, Plan, Shard, SweepError, Table};
 use scenario::{self, Override};
 
 /// The scenarios transfer cases learn on.
@@ -405,100 +405,117 @@ fn selected_scenarios(only: Option<&[String]>) -> Result<Vec<(String, PathBuf)>,
 /// Runs the report into `out` as `settings` say.
 pub fn run(out: &Path, settings: &Settings) -> Result<Outcome, SweepError> {
     let start = Instant::now();
+    // Everything the report reads is read, and its arguments checked, before its folder
+    // is claimed.
     settings.check()?;
-    let base = settings.base.as_slice();
-    let seeds = settings.seeds.max(1);
     let scenarios = selected_scenarios(settings.scenarios.as_deref())?;
-    let sources = transfer_sources(&scenarios, base)?;
+    let sources = transfer_sources(&scenarios, &settings.base)?;
     let mut methods = method_overrides()?;
     if let Some(only) = &settings.methods {
         methods.retain(|(m, _)| only.contains(m));
     }
-    let replace = harness::output::folder::Replace::forced(settings.force);
-    let (out, _lock) = match settings.shard {
-        None => harness::output::folder::claim(out, "report", replace)?,
-        Some(s) => harness::output::folder::claim_shard(
-            out,
-            "report",
-            replace,
-            &format!("shard-{}-of-{}", s.index, s.count),
-        )?,
+    let report = Report {
+        settings,
+        scenarios,
+        sources,
+        methods,
+        start,
     };
-    let out = out.as_path();
-    let mut opts = Options::new(out.join("stage-scenarios"));
-    // The report holds its folder; its stages are its own.
-    opts.replace = harness::output::folder::Replace::Any;
-    opts.force = settings.force;
-    opts.jobs = settings.jobs;
-    opts.progress = true;
-    opts.shard = settings.shard;
-    opts.timeseries = false;
-    let methods = (methods.as_slice(), base);
-    let mut tables = Vec::new();
-    let mut times: Vec<StageTime> = Vec::new();
-    let mut stage = |folder: &str, plan: Plan, opts: &mut Options| -> Result<(), SweepError> {
-        opts.out = out.join(folder);
-        let r = sweep::run(&plan, opts)?;
-        times.push((plan.name.clone(), r.cells, r.ran, r.wall_s));
-        tables.push(r.table);
-        Ok(())
+    let how = crate::study::How {
+        replace: harness::output::folder::Replace::forced(settings.force),
+        shard: settings.shard,
+        force: settings.force,
+        jobs: settings.jobs,
+        progress: true,
+        // 10 seeds of every cell's time series would fill tens of gigabytes.
+        timeseries: false,
     };
-    stage(
-        "stage-scenarios",
-        scenario_plan(&scenarios, methods, seeds)?,
-        &mut opts,
-    )?;
-    let cells_dir = out.join("stage-scenarios").join("cells");
-    stage(
-        "stage-transfer",
-        transfer_plan(&sources, methods, &cells_dir, seeds)?,
-        &mut opts,
-    )?;
-    stage("stage-ideal", ideal_plan(&scenarios, methods)?, &mut opts)?;
-    for stress in &STRESSES {
-        let folder = format!("stage-stress{}", stress.suffix.replace('_', "-"));
+    crate::study::conduct(&report, out, &how)
+}
+
+/// The report as a study: its stages over seeds, then its tables, text and figure.
+struct Report<'a> {
+    settings: &'a Settings,
+    scenarios: Vec<(String, PathBuf)>,
+    sources: Vec<(String, PathBuf, scenario::WipingConfig)>,
+    methods: Vec<(Method, Vec<Override>)>,
+    start: Instant,
+}
+
+impl crate::study::Study for Report<'_> {
+    type Outcome = Outcome;
+    const KIND: &'static str = "report";
+
+    fn conduct(
+        &self,
+        out: &Path,
+        sweeps: &mut crate::study::Sweeps,
+    ) -> Result<Outcome, SweepError> {
+        let (scenarios, seeds) = (&self.scenarios, self.settings.seeds.max(1));
+        let methods = (self.methods.as_slice(), self.settings.base.as_slice());
+        let mut tables = Vec::new();
+        let mut times: Vec<StageTime> = Vec::new();
+        let mut stage = |folder: &str, plan: Plan| -> Result<(), SweepError> {
+            let r = sweeps.run(folder, &plan)?;
+            times.push((plan.name.clone(), r.cells, r.ran, r.wall_s));
+            tables.push(r.table);
+            Ok(())
+        };
+        stage("stage-scenarios", scenario_plan(scenarios, methods, seeds)?)?;
+        let cells_dir = out.join("stage-scenarios").join("cells");
         stage(
-            &folder,
-            stress_plan(&scenarios, methods, seeds, stress)?,
-            &mut opts,
+            "stage-transfer",
+            transfer_plan(&self.sources, methods, &cells_dir, seeds)?,
         )?;
+        stage("stage-ideal", ideal_plan(scenarios, methods)?)?;
+        for stress in &STRESSES {
+            let folder = format!("stage-stress{}", stress.suffix.replace('_', "-"));
+            stage(&folder, stress_plan(scenarios, methods, seeds, stress)?)?;
+        }
+        let refs: Vec<&Table> = tables.iter().collect();
+        let table = joined(&refs);
+        if self.settings.shard.is_some() {
+            // A shard's cells are in place; the unsharded report writes the files.
+            return Ok(Outcome {
+                markdown: String::new(),
+                files: Vec::new(),
+                failed: could_not_run(&table),
+                wall_s: self.start.elapsed().as_secs_f64(),
+            });
+        }
+        self.write(out, &table, &times)
     }
-    let refs: Vec<&Table> = tables.iter().collect();
-    let table = joined(&refs);
-    let failed = could_not_run(&table);
-    if settings.shard.is_some() {
-        // A shard's cells are in place; the unsharded report writes the files.
-        return Ok(Outcome {
-            markdown: String::new(),
-            files: Vec::new(),
-            failed,
-            wall_s: start.elapsed().as_secs_f64(),
-        });
+}
+
+impl Report<'_> {
+    /// The report's files from its joined table: `summary.csv`, `aggregate.csv`,
+    /// `report.md` and `converged_rmse.svg`.
+    fn write(&self, out: &Path, table: &Table, times: &[StageTime]) -> Result<Outcome, SweepError> {
+        let summary = out.join("summary.csv");
+        table.write_atomic(&summary)?;
+        let aggregate = out.join("aggregate.csv");
+        crate::report_text::aggregate(table).write_atomic(&aggregate)?;
+        let tuned = Method::ALL
+            .iter()
+            .map(|&m| Ok((m, crate::tune::load_tuned(m)?)))
+            .collect::<Result<Vec<_>, SweepError>>()?;
+        let run = crate::report_text::RunInfo {
+            wall_s: self.start.elapsed().as_secs_f64(),
+            seeds: self.settings.seeds.max(1),
+            stages: times,
+        };
+        let markdown = crate::report_text::markdown(table, &tuned, &run);
+        let md = out.join("report.md");
+        sweep::table::write_atomic(&md, markdown.as_bytes())?;
+        let svg = out.join("converged_rmse.svg");
+        crate::report_text::plot(table, "converged_rmse", &svg)?;
+        Ok(Outcome {
+            markdown,
+            files: vec![summary, aggregate, md, svg],
+            failed: could_not_run(table),
+            wall_s: self.start.elapsed().as_secs_f64(),
+        })
     }
-    let summary = out.join("summary.csv");
-    table.write_atomic(&summary)?;
-    let aggregate = out.join("aggregate.csv");
-    crate::report_text::aggregate(&table).write_atomic(&aggregate)?;
-    let tuned = Method::ALL
-        .iter()
-        .map(|&m| Ok((m, crate::tune::load_tuned(m)?)))
-        .collect::<Result<Vec<_>, SweepError>>()?;
-    let run = crate::report_text::RunInfo {
-        wall_s: start.elapsed().as_secs_f64(),
-        seeds,
-        stages: &times,
-    };
-    let markdown = crate::report_text::markdown(&table, &tuned, &run);
-    let md = out.join("report.md");
-    sweep::table::write_atomic(&md, markdown.as_bytes())?;
-    let svg = out.join("converged_rmse.svg");
-    crate::report_text::plot(&table, "converged_rmse", &svg)?;
-    Ok(Outcome {
-        markdown,
-        files: vec![summary, aggregate, md, svg],
-        failed,
-        wall_s: start.elapsed().as_secs_f64(),
-    })
 }
 
 /// Cells that could not run at all (status `error`): id and reason. A run stopped early

@@ -209,11 +209,29 @@ pub fn run(
     force: bool,
     jobs: Option<usize>,
 ) -> Result<Outcome, SweepError> {
-    let plan = sweep::spec::load(spec)?;
-    let (out, _lock, opts) = sweep::claim_for(out, "robustness", force, jobs)?;
-    let out = out.as_path();
-    let report = sweep::run(&plan, &opts)?;
-    let t = &report.table;
+    let study = Robustness(sweep::spec::load(spec)?);
+    crate::study::conduct(&study, out, &crate::study::How::forced(force, jobs))
+}
+
+/// The robustness grid as a study: one sweep, its table and plot.
+struct Robustness(sweep::Plan);
+
+impl crate::study::Study for Robustness {
+    type Outcome = Outcome;
+    const KIND: &'static str = "robustness";
+
+    fn conduct(
+        &self,
+        out: &Path,
+        sweeps: &mut crate::study::Sweeps,
+    ) -> Result<Outcome, SweepError> {
+        let report = sweeps.run("", &self.0)?;
+        judge(out, &report.table)
+    }
+}
+
+/// The robustness table and plot of a finished grid, written into `out`.
+fn judge(out: &Path, t: &sweep::Table) -> Result<Outcome, SweepError> {
     let failed = (0..t.rows.len())
         .filter(|&r| t.status(r) == CellStatus::Error)
         .map(|r| {

@@ -19,10 +19,8 @@
 //! `--shard I/N` keeps the cells whose index is I modulo N and writes
 //! `summary.shard-I-of-N.csv` instead; [`merge`] joins the shards' files.
 
-pub mod compare_gains;
 pub mod error;
 pub mod merge;
-pub mod regress;
 pub mod spec;
 pub mod table;
 
@@ -244,26 +242,6 @@ pub struct Report {
     pub failed: Vec<(String, String)>,
     /// Wall-clock time of the run (s).
     pub wall_s: f64,
-}
-
-/// Claims `out` for a command that runs one sweep there and writes its own files beside
-/// it (robustness, convergence): the folder's lock (held while the guard lives) and the
-/// sweep's options (`force`: redo finished cells, and write into a folder this project did
-/// not write; progress shown).
-pub fn claim_for(
-    out: &Path,
-    kind: &str,
-    force: bool,
-    jobs: Option<usize>,
-) -> Result<(PathBuf, folder::FolderLock, Options), SweepError> {
-    let (out, lock) = folder::claim(out, kind, Replace::forced(force))?;
-    let mut opts = Options::new(&out);
-    // The sweep writes inside the folder claimed here.
-    opts.replace = Replace::Any;
-    opts.force = force;
-    opts.jobs = jobs;
-    opts.progress = true;
-    Ok((out, lock, opts))
 }
 
 /// The default results folder of a sweep: `results/sweeps/NAME/`.

@@ -499,96 +499,127 @@ pub fn run(
     jobs: Option<usize>,
     base: &[Override],
 ) -> Result<Outcome, SweepError> {
-    let (out, _lock, mut opts) = sweep::claim_for(out, "tune", force, jobs)?;
-    let scenes = tuning_scenarios()?;
-    let first = scenes
-        .first()
-        .map(|(_, f)| f.clone())
-        .ok_or_else(|| SweepError::io(&scenario::project_root(), "no tuning scenarios"))?;
-    let mut axes: Vec<Axis> = method.tunables().iter().copied().map(Axis::new).collect();
-    let start = defaults(method, &axes, &first, base)?;
-    let mut rng = Rng::seeded(SEED);
-    let mut evaluations: Vec<Evaluation> = Vec::new();
-    let mut best: Option<(f64, Vec<f64>)> = None;
-    let mut default_objective = f64::NAN;
-    for round in 0..MAX_ROUNDS {
-        let mut widened = false;
-        if let Some((_, b)) = &best {
-            for (a, &v) in axes.iter_mut().zip(b) {
-                widened |= a.widen_at(v).1;
-            }
-        }
-        if evaluations.len() >= BUDGET && !widened {
-            break;
-        }
-        let candidates = candidates(&axes, best.as_ref().map(|(_, b)| b), &start, &mut rng);
-        opts.out = out.join(format!("round-{round}"));
-        let report = sweep::run(
-            &round_plan(method, round, &candidates, &axes, &scenes, base),
-            &opts,
-        )?;
-        prune_cells(&opts.out.join("cells"))?;
-        for (k, ((objective, stopped), values)) in objectives(
-            &report.table,
-            (ROUND, scenes.len() * WORLD_SEEDS.len()),
-            round,
-        )
-        .into_iter()
-        .zip(&candidates)
-        .enumerate()
-        {
-            if round == 0 && k == 0 {
-                default_objective = objective;
-            }
-            if best.as_ref().is_none_or(|(o, _)| objective < *o) {
-                best = Some((objective, values.clone()));
-            }
-            evaluations.push(Evaluation {
-                candidate: format!("r{round}-c{k:02}"),
-                round,
-                values: axes
-                    .iter()
-                    .zip(values)
-                    .map(|(a, v)| format!("{}={v}", a.tunable.field))
-                    .collect::<Vec<_>>()
-                    .join(";"),
-                objective_n: objective,
-                stopped,
-            });
-        }
+    let tuner = Tuner {
+        method,
+        base,
+        scenes: tuning_scenarios()?,
+    };
+    crate::study::conduct(&tuner, out, &crate::study::How::forced(force, jobs))
+}
+
+/// The tuning of one method as a study: rounds of candidates over the tuning set, each a
+/// sweep in `OUT/round-R/`, then the tuned configuration.
+struct Tuner<'a> {
+    method: Method,
+    base: &'a [Override],
+    scenes: Vec<(String, PathBuf)>,
+}
+
+impl crate::study::Study for Tuner<'_> {
+    type Outcome = Outcome;
+    const KIND: &'static str = "tune";
+
+    fn conduct(
+        &self,
+        out: &Path,
+        sweeps: &mut crate::study::Sweeps,
+    ) -> Result<Outcome, SweepError> {
+        self.search(out, sweeps)
     }
-    let (objective, values) = best.expect("at least one round ran");
-    // What the budget left at an edge of its (final) range.
-    let at_edge = axes
-        .iter()
-        .zip(&values)
-        .filter(|(a, &v)| {
-            let u = a.unit(v);
-            a.tunable.scale != Scale::Bool && (u <= EDGE || u >= 1.0 - EDGE)
-        })
-        .map(|(a, _)| a.tunable.field.to_string())
-        .collect();
-    let tuned = Tuned {
-        method: method.name().into(),
-        protocol: PROTOCOL,
-        objective_n: objective,
-        default_objective_n: default_objective,
-        evaluations: evaluations.len(),
-        seed: SEED,
-        tuning_set: scenes.iter().map(|(n, _)| n.clone()).collect(),
-        world_seeds: WORLD_SEEDS.to_vec(),
-        at_edge,
-        ranges: axes
-            .iter()
-            .map(|a| (a.tunable.field.to_string(), [a.range.0, a.range.1]))
-            .collect(),
-        wiping: axes
+}
+
+impl Tuner<'_> {
+    /// The seeded random search, widening a range whose best value sits at its edge.
+    fn search(&self, out: &Path, sweeps: &mut crate::study::Sweeps) -> Result<Outcome, SweepError> {
+        let (method, base, scenes) = (self.method, self.base, &self.scenes);
+        let first = scenes
+            .first()
+            .map(|(_, f)| f.clone())
+            .ok_or_else(|| SweepError::io(&scenario::project_root(), "no tuning scenarios"))?;
+        let mut axes: Vec<Axis> = method.tunables().iter().copied().map(Axis::new).collect();
+        let start = defaults(method, &axes, &first, base)?;
+        let mut rng = Rng::seeded(SEED);
+        let mut evaluations: Vec<Evaluation> = Vec::new();
+        let mut best: Option<(f64, Vec<f64>)> = None;
+        let mut default_objective = f64::NAN;
+        for round in 0..MAX_ROUNDS {
+            let mut widened = false;
+            if let Some((_, b)) = &best {
+                for (a, &v) in axes.iter_mut().zip(b) {
+                    widened |= a.widen_at(v).1;
+                }
+            }
+            if evaluations.len() >= BUDGET && !widened {
+                break;
+            }
+            let candidates = candidates(&axes, best.as_ref().map(|(_, b)| b), &start, &mut rng);
+            let report = sweeps.run(
+                &format!("round-{round}"),
+                &round_plan(method, round, &candidates, &axes, scenes, base),
+            )?;
+            prune_cells(&sweeps.options().out.join("cells"))?;
+            for (k, ((objective, stopped), values)) in objectives(
+                &report.table,
+                (ROUND, scenes.len() * WORLD_SEEDS.len()),
+                round,
+            )
+            .into_iter()
+            .zip(&candidates)
+            .enumerate()
+            {
+                if round == 0 && k == 0 {
+                    default_objective = objective;
+                }
+                if best.as_ref().is_none_or(|(o, _)| objective < *o) {
+                    best = Some((objective, values.clone()));
+                }
+                evaluations.push(Evaluation {
+                    candidate: format!("r{round}-c{k:02}"),
+                    round,
+                    values: axes
+                        .iter()
+                        .zip(values)
+                        .map(|(a, v)| format!("{}={v}", a.tunable.field))
+                        .collect::<Vec<_>>()
+                        .join(";"),
+                    objective_n: objective,
+                    stopped,
+                });
+            }
+        }
+        let (objective, values) = best.expect("at least one round ran");
+        // What the budget left at an edge of its (final) range.
+        let at_edge = axes
             .iter()
             .zip(&values)
-            .map(|(a, &v)| (a.tunable.field.to_string(), a.toml(v)))
-            .collect(),
-    };
-    write(&out, method, tuned, &axes, &evaluations)
+            .filter(|(a, &v)| {
+                let u = a.unit(v);
+                a.tunable.scale != Scale::Bool && (u <= EDGE || u >= 1.0 - EDGE)
+            })
+            .map(|(a, _)| a.tunable.field.to_string())
+            .collect();
+        let tuned = Tuned {
+            method: method.name().into(),
+            protocol: PROTOCOL,
+            objective_n: objective,
+            default_objective_n: default_objective,
+            evaluations: evaluations.len(),
+            seed: SEED,
+            tuning_set: scenes.iter().map(|(n, _)| n.clone()).collect(),
+            world_seeds: WORLD_SEEDS.to_vec(),
+            at_edge,
+            ranges: axes
+                .iter()
+                .map(|a| (a.tunable.field.to_string(), [a.range.0, a.range.1]))
+                .collect(),
+            wiping: axes
+                .iter()
+                .zip(&values)
+                .map(|(a, &v)| (a.tunable.field.to_string(), a.toml(v)))
+                .collect(),
+        };
+        write(out, method, tuned, &axes, &evaluations)
+    }
 }
 
 /// Keeps of every evaluated cell only what the search and a resumed search read (its

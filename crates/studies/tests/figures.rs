@@ -8,7 +8,7 @@
 use std::path::Path;
 
 use scenario::{self, Override};
-use studies::sweep::compare_gains::{self, Point};
+use studies::compare_gains::{self, Point};
 use studies::sweep::CellStatus;
 
 /// What a test reads of an SVG: its texts with their position and anchor, and its

@@ -67,7 +67,7 @@ pub fn render(outcome: &Outcome) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sweep::regress::Verdict;
+    use crate::regress::Verdict;
 
     /// A failing finding gets a failure element, a passing one none; names are escaped;
     /// the counts add up.

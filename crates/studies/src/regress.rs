@@ -37,8 +37,8 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use super::{
-    table::is_wall_clock, Options, SweepError, Table, ToleranceError, LEAD_COLUMNS, TAIL_COLUMNS,
+use crate::sweep::{
+    table::is_wall_clock, SweepError, Table, ToleranceError, LEAD_COLUMNS, TAIL_COLUMNS,
 };
 
 /// Which way a metric is better.
@@ -365,7 +365,7 @@ pub fn compare(baseline: &Table, now: &Table, tolerances: &Tolerances, spread: &
             continue;
         };
         let status = now.status(nr);
-        if status != super::CellStatus::Ok {
+        if status != crate::sweep::CellStatus::Ok {
             let was = baseline.get(br, "status").unwrap_or("");
             let is = format!("{status}: {}", now.get(nr, "error").unwrap_or(""));
             findings.push(Finding::plain(cell, "status", was, &is, Verdict::Fails));
@@ -574,12 +574,13 @@ pub struct SeededRuns {
     pub wall_s: f64,
 }
 
-/// The suite's cells run at sensor seeds 1..=`seeds` (cells in `OUT/seed-S/`).
+/// The suite's cells run at sensor seeds 1..=`seeds` (cells in `OUT/FOLDER/seed-S/`, the
+/// study's folder itself where `folder` is empty).
 pub fn run_seeds(
-    plan: &super::Plan,
-    out: &Path,
+    plan: &crate::sweep::Plan,
+    sweeps: &mut crate::study::Sweeps,
+    folder: &str,
     seeds: u64,
-    opts: &Options,
 ) -> Result<SeededRuns, SweepError> {
     let mut tables = Vec::new();
     let mut failed = Vec::new();
@@ -588,10 +589,12 @@ pub fn run_seeds(
         let seeded = plan
             .clone()
             .with_base_overrides(&[("sensing.seed".into(), toml::Value::Integer(seed as i64))]);
-        let mut o = opts.clone();
-        o.out = out.join(format!("seed-{seed}"));
-        o.replace = harness::output::folder::Replace::Any;
-        let report = super::run(&seeded, &o)?;
+        let sub = if folder.is_empty() {
+            format!("seed-{seed}")
+        } else {
+            format!("{folder}/seed-{seed}")
+        };
+        let report = sweeps.run(&sub, &seeded)?;
         wall_s += report.wall_s;
         failed.extend(
             report
@@ -631,7 +634,7 @@ pub fn mean_table(tables: &[Table]) -> Table {
             if name == "status" || name == "error" {
                 if let Some((t, i)) = rows
                     .iter()
-                    .find(|(t, i)| t.status(*i) != super::CellStatus::Ok)
+                    .find(|(t, i)| t.status(*i) != crate::sweep::CellStatus::Ok)
                 {
                     row[c] = t.get(*i, name).unwrap_or("").to_string();
                 }
@@ -668,33 +671,74 @@ pub fn run(
     jobs: Option<usize>,
     progress: bool,
 ) -> Result<(Outcome, String), SweepError> {
-    let plan = super::spec::load(&paths.suite)?;
-    let tolerances = load_tolerances(&paths.baseline.join("tolerances.toml"))?;
     let spread_file = paths.baseline.join("spread.csv");
-    let spread = load_spread(&spread_file)?;
     let baseline_file = paths.baseline.join("summary.csv");
-    let baseline = if update {
-        None
-    } else {
-        Some(Table::read(&baseline_file).map_err(|e| {
-            SweepError::io(
-                &baseline_file,
-                format!("{e} (no baseline yet? create it with `cargo xtask regress --update`)"),
-            )
-        })?)
+    // Everything the gate reads is read before its folder is claimed.
+    let gate = Gate {
+        plan: crate::sweep::spec::load(&paths.suite)?,
+        tolerances: load_tolerances(&paths.baseline.join("tolerances.toml"))?,
+        spread: load_spread(&spread_file)?,
+        baseline: if update {
+            None
+        } else {
+            Some(Table::read(&baseline_file).map_err(|e| {
+                SweepError::io(
+                    &baseline_file,
+                    format!("{e} (no baseline yet? create it with `cargo xtask regress --update`)"),
+                )
+            })?)
+        },
+        spread_file,
+        baseline_file,
     };
-    let (out, _lock) = harness::output::folder::claim(&paths.out, "regress", paths.replace)?;
-    let mut opts = Options::new(&out);
-    opts.force = true;
-    opts.jobs = jobs;
-    opts.progress = progress;
-    let SeededRuns {
-        tables,
-        failed,
-        wall_s,
-    } = run_seeds(&plan, &out, tolerances.seeds, &opts)?;
-    let now = mean_table(&tables);
-    if update {
+    let how = crate::study::How {
+        replace: paths.replace,
+        shard: None,
+        // Every cell, always fresh.
+        force: true,
+        jobs,
+        progress,
+        timeseries: true,
+    };
+    crate::study::conduct(&gate, &paths.out, &how)
+}
+
+/// The regression gate as a study: the suite at the tolerances' seeds, judged against the
+/// baseline (or, `baseline` `None`, written as the new baseline).
+struct Gate {
+    plan: crate::sweep::Plan,
+    tolerances: Tolerances,
+    spread: Spread,
+    spread_file: PathBuf,
+    baseline_file: PathBuf,
+    baseline: Option<Table>,
+}
+
+impl crate::study::Study for Gate {
+    type Outcome = (Outcome, String);
+    const KIND: &'static str = "regress";
+
+    fn conduct(
+        &self,
+        out: &Path,
+        sweeps: &mut crate::study::Sweeps,
+    ) -> Result<Self::Outcome, SweepError> {
+        let runs = run_seeds(&self.plan, sweeps, "", self.tolerances.seeds)?;
+        match &self.baseline {
+            None => self.update(&runs),
+            Some(baseline) => self.judge(out, baseline, &runs),
+        }
+    }
+}
+
+impl Gate {
+    /// Writes the runs' means as the new baseline (and their spread), refused when a cell
+    /// failed.
+    fn update(&self, runs: &SeededRuns) -> Result<(Outcome, String), SweepError> {
+        let (tolerances, baseline_file, spread_file) =
+            (&self.tolerances, &self.baseline_file, &self.spread_file);
+        let (tables, failed) = (&runs.tables, &runs.failed);
+        let now = mean_table(tables);
         if !failed.is_empty() {
             let list: Vec<String> = failed
                 .iter()
@@ -705,7 +749,7 @@ pub fn run(
                 failed: list,
             });
         }
-        now.write_atomic(&baseline_file)?;
+        now.write_atomic(baseline_file)?;
         let mut text = format!(
             "baseline updated: {} ({} cells, {} columns, means over sensor seeds 1..={})\n",
             baseline_file.display(),
@@ -714,10 +758,10 @@ pub fn run(
             tolerances.seeds
         );
         if tolerances.seeds >= 2 {
-            text.push_str(&spread::write(&tables, &now, &spread_file)?);
+            text.push_str(&spread::write(tables, &now, spread_file)?);
         } else if spread_file.exists() {
             // One seed measures no spread; an older one would no longer match the baseline.
-            std::fs::remove_file(&spread_file).map_err(|e| SweepError::io(&spread_file, e))?;
+            std::fs::remove_file(spread_file).map_err(|e| SweepError::io(spread_file, e))?;
             text.push_str(&format!(
                 "removed {}: one seed measures no spread (tolerances are the floors alone)\n",
                 spread_file.display()
@@ -728,28 +772,37 @@ pub fn run(
             cells: now.rows.len(),
             gated: 0,
         };
-        return Ok((outcome, text));
+        Ok((outcome, text))
     }
-    let baseline = baseline.expect("read above");
-    let outcome = compare(&baseline, &now, &tolerances, &spread);
-    let mut text = render(&outcome);
-    text.push_str(&format!(
-        "regress: {} cells, {} gated values (means over sensor seeds 1..={}), {} failure(s) against {} ({:.1} s)\n",
-        outcome.cells,
-        outcome.gated,
-        tolerances.seeds,
-        outcome.failures(),
-        baseline_file.display(),
-        wall_s
-    ));
-    // For CI: the table as Markdown, the findings as JUnit XML.
-    for (name, body) in [
-        ("regress.md", text.clone()),
-        ("regress.junit.xml", junit::render(&outcome)),
-    ] {
-        super::table::write_atomic(&out.join(name), body.as_bytes())?;
+
+    /// Compares the runs' means with `baseline` and writes `regress.md` and the JUnit file.
+    fn judge(
+        &self,
+        out: &Path,
+        baseline: &Table,
+        runs: &SeededRuns,
+    ) -> Result<(Outcome, String), SweepError> {
+        let now = mean_table(&runs.tables);
+        let outcome = compare(baseline, &now, &self.tolerances, &self.spread);
+        let mut text = render(&outcome);
+        text.push_str(&format!(
+            "regress: {} cells, {} gated values (means over sensor seeds 1..={}), {} failure(s) against {} ({:.1} s)\n",
+            outcome.cells,
+            outcome.gated,
+            self.tolerances.seeds,
+            outcome.failures(),
+            self.baseline_file.display(),
+            runs.wall_s
+        ));
+        // For CI: the table as Markdown, the findings as JUnit XML.
+        for (name, body) in [
+            ("regress.md", text.clone()),
+            ("regress.junit.xml", junit::render(&outcome)),
+        ] {
+            crate::sweep::table::write_atomic(&out.join(name), body.as_bytes())?;
+        }
+        Ok((outcome, text))
     }
-    Ok((outcome, text))
 }
 
 #[cfg(test)]

@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use controllers::wiping::Method;
 
 use super::{compare, load_spread, load_tolerances, Finding, Paths};
-use crate::sweep::{Cell, Options, Plan, SweepError, Table};
+use crate::sweep::{Cell, Plan, SweepError, Table};
 use scenario::{self, Override, Task};
 
 /// The gains a cell's controller is tuned by, as (field, value): the press loop's `kp` and
@@ -110,55 +110,101 @@ pub fn run(
         cells,
         shard_by: None,
     };
-    let (out, _lock) = harness::output::folder::claim(&paths.out, "regress", paths.replace)?;
-    let dir = out.join("sensitivity");
-    let mut opts = Options::new(&dir);
-    opts.jobs = jobs;
-    opts.progress = true;
-    let runs = super::run_seeds(&plan, &dir, tolerances.seeds, &opts)?;
-    let now = super::mean_table(&runs.tables);
-    let mut probes = Vec::new();
-    for r in 0..now.rows.len() {
-        let id = now.get(r, "cell").unwrap_or("");
-        let Some((orig, gain, factor)) = labels.get(id) else {
-            continue;
-        };
-        let Some(br) = (0..baseline.rows.len()).find(|&b| baseline.get(b, "cell") == Some(orig))
-        else {
-            return Err(SweepError::spec(
-                &baseline_file,
-                format!("the suite's cell `{orig}` has no baseline row"),
-            ));
-        };
-        let one = |t: &Table, row: usize| {
-            let mut only = Table {
-                header: t.header.clone(),
-                rows: vec![t.rows[row].clone()],
-            };
-            if let Some(c) = only.column("cell") {
-                only.rows[0][c] = orig.clone();
-            }
-            only
-        };
-        let outcome = compare(&one(&baseline, br), &one(&now, r), &tolerances, &spread);
-        let fails = outcome.failures() > 0;
-        // The failing finding that moved most, or else the gated value nearest its limit.
-        let worst = outcome
-            .findings
-            .iter()
-            .filter(|f| !fails || f.verdict.fails())
-            .max_by(|a, b| a.used().unwrap_or(0.0).total_cmp(&b.used().unwrap_or(0.0)))
-            .cloned();
-        probes.push(Probe {
-            cell: orig.clone(),
-            gain: gain.clone(),
-            factor: *factor,
-            fails,
-            worst,
-        });
-    }
+    let probe = Sensitivity {
+        plan,
+        labels,
+        tolerances,
+        spread,
+        baseline,
+        baseline_file,
+    };
+    let how = crate::study::How {
+        replace: paths.replace,
+        shard: None,
+        force: false,
+        jobs,
+        progress: true,
+        timeseries: true,
+    };
+    let probes = crate::study::conduct(&probe, &paths.out, &how)?;
     let text = markdown(&probes, factors);
     Ok((probes, text))
+}
+
+/// The sensitivity probe as a study: the suite's cells with cut gains, in the gate's folder
+/// (`OUT/sensitivity/`), each judged alone against its baseline row.
+struct Sensitivity {
+    plan: Plan,
+    /// Each probe cell's (suite cell, gain label, factor).
+    labels: BTreeMap<String, (String, String, f64)>,
+    tolerances: super::Tolerances,
+    spread: super::Spread,
+    baseline: Table,
+    baseline_file: std::path::PathBuf,
+}
+
+impl crate::study::Study for Sensitivity {
+    type Outcome = Vec<Probe>;
+    const KIND: &'static str = "regress";
+
+    fn conduct(
+        &self,
+        _out: &std::path::Path,
+        sweeps: &mut crate::study::Sweeps,
+    ) -> Result<Vec<Probe>, SweepError> {
+        let runs = super::run_seeds(&self.plan, sweeps, "sensitivity", self.tolerances.seeds)?;
+        self.judge(&super::mean_table(&runs.tables))
+    }
+}
+
+impl Sensitivity {
+    /// Each probe cell of `now` against its suite cell's baseline row.
+    fn judge(&self, now: &Table) -> Result<Vec<Probe>, SweepError> {
+        let (labels, baseline, baseline_file) = (&self.labels, &self.baseline, &self.baseline_file);
+        let (tolerances, spread) = (&self.tolerances, &self.spread);
+        let mut probes = Vec::new();
+        for r in 0..now.rows.len() {
+            let id = now.get(r, "cell").unwrap_or("");
+            let Some((orig, gain, factor)) = labels.get(id) else {
+                continue;
+            };
+            let Some(br) =
+                (0..baseline.rows.len()).find(|&b| baseline.get(b, "cell") == Some(orig))
+            else {
+                return Err(SweepError::spec(
+                    baseline_file,
+                    format!("the suite's cell `{orig}` has no baseline row"),
+                ));
+            };
+            let one = |t: &Table, row: usize| {
+                let mut only = Table {
+                    header: t.header.clone(),
+                    rows: vec![t.rows[row].clone()],
+                };
+                if let Some(c) = only.column("cell") {
+                    only.rows[0][c] = orig.clone();
+                }
+                only
+            };
+            let outcome = compare(&one(baseline, br), &one(now, r), tolerances, spread);
+            let fails = outcome.failures() > 0;
+            // The failing finding that moved most, or else the gated value nearest its limit.
+            let worst = outcome
+                .findings
+                .iter()
+                .filter(|f| !fails || f.verdict.fails())
+                .max_by(|a, b| a.used().unwrap_or(0.0).total_cmp(&b.used().unwrap_or(0.0)))
+                .cloned();
+            probes.push(Probe {
+                cell: orig.clone(),
+                gain: gain.clone(),
+                factor: *factor,
+                fails,
+                worst,
+            });
+        }
+        Ok(probes)
+    }
 }
 
 /// One probe as a table entry: FAIL or pass, with the value that moved most.

@@ -25,8 +25,8 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use super::spec::{check_paths, flatten, format_value, resolve_scenario, sanitize_id};
-use super::{Cell, CellStatus, Options, Plan, SweepError, Table};
+use crate::sweep::spec::{check_paths, flatten, format_value, resolve_scenario, sanitize_id};
+use crate::sweep::{Cell, CellStatus, Plan, SweepError, Table};
 use scenario::Override;
 
 #[derive(Debug, Deserialize)]
@@ -176,7 +176,7 @@ fn check_fields(spec: &Path, sf: &SpecFile, base: &Path) -> Result<(), SweepErro
         ));
     }
     // A misspelt metric would silently fall back to the next one, or show `-` everywhere.
-    let known = super::regress::metric_columns();
+    let known = crate::regress::metric_columns();
     let named = sf
         .rmse_metrics
         .iter()
@@ -413,14 +413,35 @@ pub fn run(
     progress: bool,
     replace: harness::output::folder::Replace,
 ) -> Result<Outcome, SweepError> {
-    let (out, _lock) = harness::output::folder::claim(out, "compare-gains", replace)?;
-    let out = out.as_path();
-    let mut opts = Options::new(out);
-    opts.replace = harness::output::folder::Replace::Any;
-    opts.force = true;
-    opts.jobs = jobs;
-    opts.progress = progress;
-    let report = super::run(&c.plan, &opts)?;
+    let how = crate::study::How {
+        replace,
+        shard: None,
+        // Every cell, always fresh.
+        force: true,
+        jobs,
+        progress,
+        timeseries: true,
+    };
+    crate::study::conduct(c, out, &how)
+}
+
+impl crate::study::Study for Comparison {
+    type Outcome = Outcome;
+    const KIND: &'static str = "compare-gains";
+
+    fn conduct(
+        &self,
+        out: &Path,
+        sweeps: &mut crate::study::Sweeps,
+    ) -> Result<Outcome, SweepError> {
+        let report = sweeps.run("", &self.plan)?;
+        judge(self, out, report)
+    }
+}
+
+/// The comparison's points, table, CSV and figure from its finished sweep, written into
+/// `out`.
+fn judge(c: &Comparison, out: &Path, report: crate::sweep::Report) -> Result<Outcome, SweepError> {
     let t = &report.table;
     // Per cell, the first RMSE column with a number (a column can be present but NaN for
     // a task that does not define it, e.g. `converged_rmse` for pressing).
@@ -462,7 +483,7 @@ pub fn run(
     };
     let markdown = markdown(c, &rmse_metric, &points);
     let md = out.join("compare-gains.md");
-    super::table::write_atomic(&md, markdown.as_bytes())?;
+    crate::sweep::table::write_atomic(&md, markdown.as_bytes())?;
     let csv_file = out.join("compare-gains.csv");
     let rows: Vec<Vec<String>> = points
         .iter()
