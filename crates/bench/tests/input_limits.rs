@@ -275,7 +275,7 @@ proptest! {
                 // sensing fields.
                 let _ = control_loop::Sensors::new(ls.scenario.sensing, robot.control_dt);
                 let _ = control_loop::CommandDelay::new(ls.scenario.sensing.command_delay_ticks);
-                let _ = harness::runner::build_task(&ls, robot);
+                let _ = harness::ready::scenario_controller(&ls, robot);
             }
             Err(e) => prop_assert!(!e.to_string().is_empty()),
         }

@@ -5,7 +5,10 @@
 //!   record with the ground truth, stop checks ([`episode::StopReason`]), advance; its
 //!   pipelined loop and the [`episode::Probe`] that the speed study and [`frames`] watch
 //!   through.
-//! - [`runner`]: one scenario end to end (simulation, task, controller, driver, metrics).
+//! - [`ready`]: the public door: a scenario (file or name, with overrides) made ready
+//!   ([`Ready`]: simulation, robot facts, plan) and any controller run through it with the
+//!   standard records and metrics.
+//! - [`runner`]: one scenario end to end with its own method, through [`Ready`].
 //! - [`record`]: the per-tick record and its sinks; [`metrics`]: the summary, periods and
 //!   executions, from MuJoCo's ground-truth contact force.
 //! - [`plot`]: every run's `plot.svg`; [`figure`]: what every figure shares.
@@ -26,11 +29,13 @@ pub mod metrics;
 pub mod output;
 pub mod plot;
 pub mod provenance;
+pub mod ready;
 pub mod record;
 pub mod results;
 pub mod runner;
 
 pub use error::{Error, Result};
+pub use ready::{Finished, Ready};
 pub use results::{
     run_and_write, run_loaded_and_write, run_loaded_and_write_to, run_record, Destination,
 };

@@ -138,26 +138,17 @@ fn thread_cpu_s() -> f64 {
 /// uses under a quarter of the wall time in CPU (spinning, it would use all of it).
 #[test]
 fn a_driver_waiting_for_a_slow_controller_parks_instead_of_spinning() {
-    let ls = scenario::load(&scenario::resolve("wipe_flat")).unwrap();
-    let (mut sim, robot) = harness::runner::load_simulation(&ls).unwrap();
-    let w = ls.scenario.wiping().unwrap();
-    let built = harness::runner::build_task(&ls, robot).unwrap();
+    let mut ready = harness::Ready::load("wipe_flat", &[]).unwrap();
+    let built = ready.scenario_controller().unwrap();
     let mut controller = Slow(built.controller);
-    let plan = harness::episode::EpisodePlan {
-        executions: 1,
-        ticks_per_execution: 200,
-        initial_q: ls.scenario.scene.initial_q,
-        surface: ls.scenario.surface.plan(),
-        force_target: w.force_target_n,
-        force_limit: None,
-        sensing: &ls.scenario.sensing,
-        world: None,
-        pipelining: Pipelining::Alternating,
-    };
-    assert!(ls.scenario.sensing.command_delay_ticks >= 1);
+    ready.task.executions = 1;
+    ready.task.ticks_per_execution = 200;
+    ready.task.force_limit_n = None;
+    ready.pipelining = Pipelining::Alternating;
+    assert!(ready.scenario.scenario.sensing.command_delay_ticks >= 1);
     let cpu = thread_cpu_s();
     let wall = std::time::Instant::now();
-    let ep = harness::episode::run(&mut sim, &mut controller, &plan, None, &mut ()).unwrap();
+    let ep = ready.run(&mut controller, &mut ()).unwrap();
     let (cpu, wall) = (thread_cpu_s() - cpu, wall.elapsed().as_secs_f64());
     println!("driver thread: {cpu:.3} s CPU in {wall:.3} s");
     assert_eq!(ep.pipelined_ticks, 200);

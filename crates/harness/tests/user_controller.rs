@@ -13,8 +13,7 @@ use controllers::{
     CartesianImpedance, Command, Controller, ControllerError, ImpedanceGains, LowPass, Observation,
     PoseTarget, RobotInfo, Telemetry, WristCompensation,
 };
-use harness::episode::{self, EpisodePlan};
-use harness::{metrics, runner};
+use harness::record::TickRecord;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 /// Circles with a PI force loop.
@@ -107,11 +106,16 @@ impl Controller for Circles {
 
 #[test]
 fn a_users_controller_runs_through_the_driver_and_is_judged_by_contact_force() {
-    let ls = scenario::load(&scenario::resolve("wipe_flat")).unwrap();
-    let (mut sim, robot) = runner::load_simulation(&ls).unwrap();
+    // The shipped scene and its world, one execution of the approach and six circles.
+    let mut ready = harness::Ready::load("wipe_flat", &[]).unwrap();
+    let robot = ready.robot;
+    ready.task.executions = 1;
+    ready.task.ticks_per_execution = ((APPROACH_S + 6.0 * PERIOD_S) / robot.control_dt) as usize;
+    ready.task.force_limit_n = Some(20.0);
+    ready.method = "circles".into();
     let mut controller = Circles {
         robot,
-        target_n: 5.0,
+        target_n: ready.task.force_target_n,
         compensation: WristCompensation::from_robot(&robot),
         impedance: CartesianImpedance::new(ImpedanceGains::default(), Default::default()),
         filter: LowPass::new(50.0, robot.control_dt),
@@ -121,33 +125,12 @@ fn a_users_controller_runs_through_the_driver_and_is_judged_by_contact_force() {
         tick: 0,
         telemetry: Telemetry::default(),
     };
-    let plan = EpisodePlan {
-        executions: 1,
-        ticks_per_execution: ((APPROACH_S + 6.0 * PERIOD_S) / robot.control_dt) as usize,
-        initial_q: ls.scenario.scene.initial_q,
-        world: ls.world.as_ref(),
-        surface: ls.scenario.surface.plan(),
-        force_target: 5.0,
-        force_limit: Some(20.0),
-        sensing: &ls.scenario.sensing,
-        pipelining: episode::Pipelining::Sequential,
-    };
-    let mut records = Vec::new();
-    let ep = episode::run(&mut sim, &mut controller, &plan, None, &mut records).unwrap();
-    assert!(ep.stopped.is_none(), "{:?}", ep.stopped);
-    assert_eq!(ep.ticks, records.len());
-    let s = metrics::summarize(
-        &records,
-        metrics::RunInfo {
-            scenario: "my_controller",
-            settle_time_s: 2.0,
-            steps: ep.steps,
-            sim_time_s: ep.sim_time_s,
-            wall_time_s: ep.wall_time_s,
-            stopped: ep.stopped.clone(),
-            pad_radius_m: sim.pad_radius(),
-        },
-    );
+    let mut records: Vec<TickRecord> = Vec::new();
+    let run = ready.run(&mut controller, &mut records).unwrap();
+    let s = &run.summary;
+    assert!(s.stopped.is_none(), "{:?}", s.stopped);
+    assert_eq!(run.ticks, records.len());
+    assert_eq!(s.method, "circles");
     println!(
         "circles + PI on wipe_flat: converged {:.3} N, path {:.2} mm",
         s.converged_rmse, s.surface_path_rmse_mm

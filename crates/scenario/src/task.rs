@@ -70,10 +70,10 @@ pub struct TaskFiles<'a> {
     pub coupling_model_in: Option<&'a PathBuf>,
 }
 
-/// A task's part of the episode plan, with the controller that runs it.
-pub struct Built {
-    /// The controller.
-    pub controller: Box<dyn Controller + Send>,
+/// A task's part of the episode plan: how long it runs, at which force, and what its
+/// records report. Any controller doing the task runs to it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TaskPlan {
     /// Executions (each from the same start).
     pub executions: usize,
     /// Control ticks per execution.
@@ -82,11 +82,19 @@ pub struct Built {
     pub force_target_n: f64,
     /// The safety layer's limit on the filtered wrist force (N).
     pub force_limit_n: Option<f64>,
-    /// The periods found in the demonstration (wiping; empty for press).
-    pub demonstration: Vec<DemoPeriod>,
     /// Whether the run has periods and executions to report (`periods.csv`,
     /// `executions.csv`): wiping does, press does not.
     pub periodic: bool,
+}
+
+/// A task's controller, with its part of the episode plan.
+pub struct Built {
+    /// The controller.
+    pub controller: Box<dyn Controller + Send>,
+    /// How long it runs, at which force.
+    pub plan: TaskPlan,
+    /// The periods found in the demonstration (wiping; empty for press).
+    pub demonstration: Vec<DemoPeriod>,
 }
 
 impl Task {
@@ -118,6 +126,15 @@ impl Task {
             Task::Wiping(w) => {
                 w.executions * wiping::ticks_per_execution(w, approach_time_s, control_dt)
             }
+        }
+    }
+
+    /// The task's part of the episode plan at `control_dt` s per tick, without building
+    /// its controller; `duration_s` is the press task's length.
+    pub fn plan(&self, approach_time_s: f64, duration_s: f64, control_dt: f64) -> TaskPlan {
+        match self {
+            Task::Press(p) => press::plan(p, duration_s, control_dt),
+            Task::Wiping(w) => wiping::plan(w, approach_time_s, control_dt),
         }
     }
 

@@ -262,7 +262,7 @@ fn measure_into(ls: &LoadedScenario, dir: &std::path::Path) -> Result<Measured> 
     )?;
     let chosen = chosen_run(ls, dir, "chosen")?;
     let loaded = loaded_runs(ls, dir)?;
-    let (mut sim, _) = harness::runner::load_simulation(ls)?;
+    let (mut sim, _) = harness::ready::load_simulation(ls)?;
     let nu = sim.controls().len();
     let mut worst: f64 = 0.0;
     let start = Instant::now();

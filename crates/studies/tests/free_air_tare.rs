@@ -14,14 +14,14 @@
 //! contact between pad and surface must be zero through the tare window of every
 //! execution.
 
+mod support;
+
 use control_loop::Simulation;
 use controllers::{Command, Controller, ControllerError, Observation, Telemetry};
-use harness::episode::{self, EpisodePlan, Probe};
-use harness::runner;
+use harness::episode::Probe;
 use nalgebra::Point3;
 
-/// Holds the arm where each execution starts (gravity and Coriolis terms plus a stiff
-/// joint PD), as the lead-in does while it tares.
+/// Holds the arm where each execution starts, as the lead-in does while it tares.
 #[derive(Default)]
 struct Hold {
     q: controllers::JointVector,
@@ -35,7 +35,7 @@ impl Controller for Hold {
     }
 
     fn tick(&mut self, obs: &Observation, command: &mut Command) {
-        command.torques = obs.bias + (self.q - obs.q) * 200.0 - obs.dq * 20.0;
+        command.torques = support::hold_torques(obs, &self.q);
     }
 
     fn telemetry(&self) -> &Telemetry {
@@ -66,34 +66,11 @@ impl Probe for Contact {
 /// The largest contact force during the tare window of each of 4 executions of `file` in
 /// world `seed`.
 fn tare_contact(file: &std::path::Path, seed: u64) -> Vec<f64> {
-    let overrides = [
-        scenario::parse_set("randomize.preset=\"standard\"").unwrap(),
-        scenario::parse_set(&format!("sensing.seed={seed}")).unwrap(),
-    ];
-    let ls = scenario::load_with_overrides(file, &overrides).unwrap();
-    let (mut sim, _robot) = runner::load_simulation(&ls).unwrap();
-    let sensing = ls.scenario.sensing;
-    let plan = EpisodePlan {
-        executions: 4,
-        ticks_per_execution: controllers::Tare::TICKS + 1,
-        initial_q: ls.scenario.scene.initial_q,
-        world: ls.world.as_ref(),
-        surface: ls.scenario.surface.plan(),
-        force_target: 5.0,
-        force_limit: None,
-        sensing: &sensing,
-        pipelining: episode::Pipelining::Sequential,
-    };
+    let mut ready = support::in_world(file, seed, &[], 4, |_| controllers::Tare::TICKS + 1);
     let mut probe = Contact::default();
-    episode::run_probed(
-        &mut sim,
-        &mut Hold::default(),
-        &plan,
-        None,
-        &mut probe,
-        &mut (),
-    )
-    .unwrap();
+    ready
+        .run_probed(&mut Hold::default(), None, &mut probe, &mut ())
+        .unwrap();
     probe.most
 }
 

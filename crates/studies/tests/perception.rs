@@ -20,14 +20,15 @@
 //! when the first sample due after one draws the next: probability rate/100 Hz, at most
 //! 0.2 %; three in a row about 4e-6, over the some 50 occlusions these seeds draw).
 
+mod support;
+
 use control_loop::Simulation;
 use controllers::{Command, Controller, ControllerError, Observation, Telemetry};
-use harness::episode::{self, EpisodePlan, Probe};
-use harness::runner;
+use harness::episode::Probe;
 use nalgebra::{Isometry3, Point3, Vector3};
 
-/// Holds the arm where each execution starts (gravity and Coriolis terms plus a stiff
-/// joint PD) and records the perceived surface pose each tick.
+/// Holds the arm where each execution starts and records the perceived surface pose each
+/// tick.
 #[derive(Default)]
 struct Watcher {
     hold: controllers::JointVector,
@@ -46,7 +47,7 @@ impl Controller for Watcher {
     }
 
     fn tick(&mut self, obs: &Observation, command: &mut Command) {
-        command.torques = obs.bias + (self.hold - obs.q) * 200.0 - obs.dq * 20.0;
+        command.torques = support::hold_torques(obs, &self.hold);
         if self.perceived.len() >= 2 && obs.time - obs.surface.stamp > 0.05 {
             self.later_blackout_ticks += 1;
         }
@@ -86,29 +87,18 @@ fn normal(p: &Isometry3<f64>) -> Vector3<f64> {
 /// tick of every execution. Returns the executions checked and the blackout ticks of the
 /// later executions.
 fn check(name: &str, seed: u64, stress: &[&str]) -> (usize, usize) {
-    let mut overrides = vec![
-        scenario::parse_set("randomize.preset=\"standard\"").unwrap(),
-        scenario::parse_set(&format!("sensing.seed={seed}")).unwrap(),
-    ];
-    overrides.extend(stress.iter().map(|s| scenario::parse_set(s).unwrap()));
-    let ls = scenario::load_with_overrides(&scenario::resolve(name), &overrides).unwrap();
-    let (mut sim, robot) = runner::load_simulation(&ls).unwrap();
-    let sensing = ls.scenario.sensing;
-    let p = sensing.perception;
-    let plan = EpisodePlan {
-        executions: 4,
-        ticks_per_execution: (8.0 / robot.control_dt) as usize,
-        initial_q: ls.scenario.scene.initial_q,
-        world: ls.world.as_ref(),
-        surface: ls.scenario.surface.plan(),
-        force_target: 5.0,
-        force_limit: None,
-        sensing: &sensing,
-        pipelining: episode::Pipelining::Sequential,
-    };
+    let file = scenario::resolve(name);
+    let mut ready = support::in_world(&file, seed, stress, 4, |dt| (8.0 / dt) as usize);
+    let (robot, p) = (ready.robot, ready.scenario.scenario.sensing.perception);
     let (mut watcher, mut truth) = (Watcher::default(), Truth::default());
-    let ep = episode::run_probed(&mut sim, &mut watcher, &plan, None, &mut truth, &mut ()).unwrap();
-    assert!(ep.stopped.is_none(), "{name} {seed}: {:?}", ep.stopped);
+    let run = ready
+        .run_probed(&mut watcher, None, &mut truth, &mut ())
+        .unwrap();
+    assert!(
+        run.summary.stopped.is_none(),
+        "{name} {seed}: {:?}",
+        run.summary.stopped
+    );
     assert_eq!(watcher.perceived.len(), 4, "{name} {seed}");
     assert_eq!(truth.poses.len(), 4, "{name} {seed}");
 

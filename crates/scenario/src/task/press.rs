@@ -4,7 +4,7 @@
 use controllers::field::{self, Bound, FieldError, Interval, Problem};
 use controllers::{PressConfig, PressController};
 
-use super::{Built, Common};
+use super::{Built, Common, TaskPlan};
 
 /// The ranges of the `[press]` table's fields.
 pub const BOUNDS: &[Bound<PressConfig>] = &[
@@ -85,11 +85,18 @@ pub fn build(p: &PressConfig, c: Common, duration_s: f64) -> Built {
     );
     Built {
         controller: Box::new(controller),
+        plan: plan(p, duration_s, c.robot.control_dt),
+        demonstration: Vec::new(),
+    }
+}
+
+/// The press task's plan: one execution of `duration_s`, no force limit, no periods.
+pub fn plan(p: &PressConfig, duration_s: f64, control_dt: f64) -> TaskPlan {
+    TaskPlan {
         executions: 1,
-        ticks_per_execution: ticks(duration_s, c.robot.control_dt),
+        ticks_per_execution: ticks(duration_s, control_dt),
         force_target_n: p.force_target_n,
         force_limit_n: None,
-        demonstration: Vec::new(),
         periodic: false,
     }
 }

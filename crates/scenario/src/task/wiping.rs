@@ -12,7 +12,7 @@ use controllers::wiping::{
 };
 use controllers::Controller;
 
-use super::{Built, Common, TaskFiles};
+use super::{Built, Common, TaskFiles, TaskPlan};
 use crate::error::{Error, Result};
 use crate::task::DemoPeriod;
 
@@ -333,20 +333,27 @@ pub fn build(w: &WipingConfig, c: Common, files: TaskFiles<'_>) -> Result<Built>
         robot: c.robot,
         primitives,
     };
-    let ticks = ticks_per_execution(w, c.approach_time_s, c.robot.control_dt);
     let learned = files
         .coupling_model_in
         .map(|f| read_learned(files.scenario, f))
         .transpose()?;
     Ok(Built {
         controller: controller(w, setup, learned.as_ref(), files.scenario)?,
+        plan: plan(w, c.approach_time_s, c.robot.control_dt),
+        demonstration,
+    })
+}
+
+/// The wiping task's plan: its executions of the approach and the pattern, its force
+/// limit, periods reported.
+pub fn plan(w: &WipingConfig, approach_time_s: f64, control_dt: f64) -> TaskPlan {
+    TaskPlan {
         executions: w.executions,
-        ticks_per_execution: ticks,
+        ticks_per_execution: ticks_per_execution(w, approach_time_s, control_dt),
         force_target_n: w.force_target_n,
         force_limit_n: Some(w.force_limit()),
-        demonstration,
         periodic: true,
-    })
+    }
 }
 
 /// The method's controller: the one place a new method is added.
