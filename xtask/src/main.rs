@@ -37,7 +37,8 @@ enum Cmd {
     /// MUJOCO_DYNAMIC_LINK_DIR is set, and print the library folder.
     Setup,
     /// Run one scenario (release build) and write results/NAME/:
-    /// `run-scenario [NAME|PATH] [--out DIR]`; without NAME, the default scenario.
+    /// `run-scenario [NAME|PATH] [--set FIELD=VALUE]... [--tuned] [--out DIR] [--force]`;
+    /// without NAME, the default scenario.
     #[command(disable_help_flag = true)]
     RunScenario {
         /// Arguments of `bench run` (see `cargo xtask run-scenario --help`).
@@ -85,7 +86,8 @@ enum Cmd {
         args: Vec<String>,
     },
     /// Every wiping method on every shipped wiping scenario and the transfer cases:
-    /// `report [--out DIR] [--force] [--jobs N]`; writes results/report/.
+    /// `report [--seeds N] [--shard I/N] [--scenarios A,B] [--methods A,B] [--set F=V]...
+    /// [--out DIR] [--force] [--jobs N]`; writes results/report/.
     #[command(disable_help_flag = true)]
     Report {
         /// Arguments of `bench report` (see `cargo xtask report --help`).
@@ -101,7 +103,8 @@ enum Cmd {
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         args: Vec<String>,
     },
-    /// Every wiping method against the wrist sensor's noise and latency:
+    /// The robustness spec's wiping methods (five as shipped) against the wrist sensor's
+    /// noise and latency:
     /// `robustness [SPEC] [--out DIR] [--force] [--jobs N]`; writes results/robustness/.
     #[command(disable_help_flag = true)]
     Robustness {

@@ -4,7 +4,7 @@
 //! (`crates/harness/tests/user_controller.rs`):
 //!
 //! ```no_run
-//! # fn demo(my_controller: &mut dyn controllers::Controller) -> harness::Result<()> {
+//! # fn demo(my_controller: &mut (dyn controllers::Controller + Send)) -> harness::Result<()> {
 //! let mut ready = harness::Ready::load("wipe_flat", &[])?;
 //! ready.task.executions = 1; // the scenario's plan, changed where a study needs it
 //! let run = ready.run(my_controller, &mut ())?;
@@ -53,6 +53,10 @@ pub struct Finished {
     pub ticks: usize,
     /// Ticks the controller ticked beside the physics ([`episode::Pipelining`]).
     pub pipelined_ticks: usize,
+    /// Why the driver stopped the run early (the force limit, a link's collision, the
+    /// physics), or `None`: it ran to its end. The summary's `stopped` adds what the
+    /// metrics find (a run that never touched the surface).
+    pub stopped: Option<episode::StopReason>,
     /// The metrics.
     pub summary: Summary,
     /// Per-period figures (a periodic task; empty otherwise).
@@ -151,7 +155,7 @@ impl Ready {
             steps: ep.steps,
             sim_time_s: ep.sim_time_s,
             wall_time_s: ep.wall_time_s,
-            stopped: ep.stopped,
+            stopped: ep.stopped.clone(),
             pad_radius_m: sim.pad_radius(),
         });
         let mut summary = figures.summary;
@@ -164,6 +168,7 @@ impl Ready {
         Ok(Finished {
             ticks: ep.ticks,
             pipelined_ticks: ep.pipelined_ticks,
+            stopped: ep.stopped,
             summary,
             periods,
             executions,

@@ -16,7 +16,8 @@
 //! ```
 //!
 //! The standard deviations are those of each (cell, metric) across sensor seeds, measured
-//! by `cargo xtask regress --spread N` into `results/baseline/spread.csv`; a value with no
+//! by `cargo xtask regress --update` (over the tolerances' `seeds`, when there are at least
+//! two) into `results/baseline/spread.csv`; a value with no
 //! measured spread is gated by its floor (`abs`, `rel`) alone. A table that names no
 //! metric of the runner's summary (a typo), a metric column that has neither a table nor a
 //! place in `not_gated`, or an unknown field is an error naming the file: the gate cannot

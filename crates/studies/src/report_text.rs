@@ -40,7 +40,7 @@ pub struct Stress {
 pub const STRESSES: [Stress; 3] = [
     Stress {
         suffix: "_physics",
-        what: "MuJoCo's default frictional impedance (`solreffriction 0.02 1`, ten times stiffer than the shipped `0.2 1`) at 10 kHz physics under the 1 kHz controller, where its figure has converged (0.186 / 0.184 N at 10 / 20 kHz on `wipe_flat`, `cargo xtask convergence`): stick-slip kept",
+        what: "MuJoCo's default frictional impedance (`solreffriction 0.02 1`, ten times stiffer than the shipped `0.2 1`) at 10 kHz physics under the 1 kHz controller, a rate at which the friction's figure has converged (`cargo xtask convergence` measures it against the timestep): stick-slip kept",
         sets: &["scene.physics_hz=10000.0", "scene.solreffriction=[0.02, 1.0]"],
     },
     Stress {

@@ -1,4 +1,5 @@
-//! `bench robustness`: every wiping method against the wrist sensor's noise and latency.
+//! `bench robustness`: the spec's wiping methods (five as shipped) against the wrist
+//! sensor's noise and latency.
 //!
 //! Runs the sweep `scenarios/sweeps/robustness.toml` (method x Gaussian wrist noise
 //! 0-1 N x wrist latency 0-20 ms on the default scenario, the rest of the realistic

@@ -94,11 +94,7 @@ fn check(name: &str, seed: u64, stress: &[&str]) -> (usize, usize) {
     let run = ready
         .run_probed(&mut watcher, None, &mut truth, &mut ())
         .unwrap();
-    assert!(
-        run.summary.stopped.is_none(),
-        "{name} {seed}: {:?}",
-        run.summary.stopped
-    );
+    assert!(run.stopped.is_none(), "{name} {seed}: {:?}", run.stopped);
     assert_eq!(watcher.perceived.len(), 4, "{name} {seed}");
     assert_eq!(truth.poses.len(), 4, "{name} {seed}");
 
