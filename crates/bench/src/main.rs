@@ -494,7 +494,7 @@ enum CliError {
         method: controllers::wiping::Method,
         /// Why.
         #[source]
-        source: studies::sweep::SweepError,
+        source: studies::sweep::StudyError,
     },
     /// The speed study failed.
     #[error(transparent)]
@@ -504,7 +504,7 @@ enum CliError {
     Scenario(#[from] harness::Error),
     /// The shipped scenarios or the tuned configuration could not be read.
     #[error(transparent)]
-    Sweep(#[from] studies::sweep::SweepError),
+    Sweep(#[from] studies::sweep::StudyError),
 }
 
 /// Why a scenario argument names no scenario file.

@@ -26,7 +26,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use crate::sweep::spec::{check_paths, flatten, format_value, resolve_scenario, sanitize_id};
-use crate::sweep::{Cell, CellStatus, Plan, SweepError, Table};
+use crate::sweep::{Cell, CellStatus, Plan, StudyError, Table};
 use scenario::Override;
 
 #[derive(Debug, Deserialize)]
@@ -95,10 +95,10 @@ pub fn default_spec() -> PathBuf {
 }
 
 /// Reads a compare-gains spec. Errors name the file and the field.
-pub fn load(spec: &Path) -> Result<Comparison, SweepError> {
-    let text = std::fs::read_to_string(spec).map_err(|e| SweepError::io(spec, e))?;
+pub fn load(spec: &Path) -> Result<Comparison, StudyError> {
+    let text = std::fs::read_to_string(spec).map_err(|e| StudyError::io(spec, e))?;
     let sf: SpecFile =
-        toml::from_str(&text).map_err(|e| SweepError::spec(spec, e.to_string().trim_end()))?;
+        toml::from_str(&text).map_err(|e| StudyError::spec(spec, e.to_string().trim_end()))?;
     let dir = spec.parent().unwrap_or(Path::new("."));
     let base = resolve_scenario(dir, &sf.scenario);
     check_fields(spec, &sf, &base)?;
@@ -149,9 +149,9 @@ fn flat(t: &toml::Table) -> Vec<Override> {
 }
 
 /// Checks that the base scenario exists and that the lists are not empty.
-fn check_fields(spec: &Path, sf: &SpecFile, base: &Path) -> Result<(), SweepError> {
+fn check_fields(spec: &Path, sf: &SpecFile, base: &Path) -> Result<(), StudyError> {
     if !base.is_file() {
-        return Err(SweepError::spec(
+        return Err(StudyError::spec(
             spec,
             format!(
                 "field `scenario`: `{}` not found ({})",
@@ -161,16 +161,16 @@ fn check_fields(spec: &Path, sf: &SpecFile, base: &Path) -> Result<(), SweepErro
         ));
     }
     if sf.gain_sets.is_empty() {
-        return Err(SweepError::spec(spec, "field `gain_sets`: no gain set"));
+        return Err(StudyError::spec(spec, "field `gain_sets`: no gain set"));
     }
     if sf.inclinations.is_empty() {
-        return Err(SweepError::spec(
+        return Err(StudyError::spec(
             spec,
             "field `inclinations`: the list is empty",
         ));
     }
     if sf.rmse_metrics.is_empty() {
-        return Err(SweepError::spec(
+        return Err(StudyError::spec(
             spec,
             "field `rmse_metrics`: the list is empty",
         ));
@@ -187,7 +187,7 @@ fn check_fields(spec: &Path, sf: &SpecFile, base: &Path) -> Result<(), SweepErro
             let hint = scenario::invalid::did_you_mean(m, &known)
                 .map(|k| format!("; did you mean `{k}`?"))
                 .unwrap_or_default();
-            return Err(SweepError::spec(
+            return Err(StudyError::spec(
                 spec,
                 format!("field `{field}`: `{m}` is not a metric of the runner's summary{hint}"),
             ));
@@ -203,7 +203,7 @@ fn inclinations(
     dir: &Path,
     list: &[toml::Value],
     base: &Path,
-) -> Result<Vec<Inclination>, SweepError> {
+) -> Result<Vec<Inclination>, StudyError> {
     let mut incl: Vec<Inclination> = Vec::new();
     for (i, v) in list.iter().enumerate() {
         let e = inclination_entry(spec, i, v)?;
@@ -211,7 +211,7 @@ fn inclinations(
             Some(s) => {
                 let f = resolve_scenario(dir, s);
                 if !f.is_file() {
-                    return Err(SweepError::spec(
+                    return Err(StudyError::spec(
                         spec,
                         format!(
                             "field `inclinations[{i}].scenario`: `{s}` not found ({})",
@@ -235,7 +235,7 @@ fn inclination_entry(
     spec: &Path,
     i: usize,
     v: &toml::Value,
-) -> Result<InclinationEntry, SweepError> {
+) -> Result<InclinationEntry, StudyError> {
     match v {
         toml::Value::Float(f) => Ok(InclinationEntry {
             deg: *f,
@@ -248,12 +248,12 @@ fn inclination_entry(
             overrides: toml::Table::new(),
         }),
         toml::Value::Table(_) => v.clone().try_into().map_err(|e: toml::de::Error| {
-            SweepError::spec(
+            StudyError::spec(
                 spec,
                 format!("field `inclinations[{i}]`: {}", e.to_string().trim_end()),
             )
         }),
-        other => Err(SweepError::spec(
+        other => Err(StudyError::spec(
             spec,
             format!("field `inclinations[{i}]`: expected a number or a table, got {other}"),
         )),
@@ -265,7 +265,7 @@ fn inclination_entry(
 fn take_max_inclinations(
     spec: &Path,
     surfaces: &mut BTreeMap<String, toml::Table>,
-) -> Result<BTreeMap<String, f64>, SweepError> {
+) -> Result<BTreeMap<String, f64>, StudyError> {
     let mut max_incl: BTreeMap<String, f64> = BTreeMap::new();
     for (n, t) in surfaces.iter_mut() {
         if let Some(v) = t.remove("max_inclination_deg") {
@@ -273,7 +273,7 @@ fn take_max_inclinations(
                 .as_float()
                 .or_else(|| v.as_integer().map(|i| i as f64))
                 .ok_or_else(|| {
-                    SweepError::spec(
+                    StudyError::spec(
                         spec,
                         format!("field `surfaces.{n}.max_inclination_deg` must be a number"),
                     )
@@ -292,7 +292,7 @@ fn check_all_paths(
     incl: &[Inclination],
     common: &[Override],
     surfaces: &BTreeMap<String, toml::Table>,
-) -> Result<(), SweepError> {
+) -> Result<(), StudyError> {
     let mut files: Vec<&PathBuf> = incl.iter().map(|(_, f, _)| f).collect();
     files.dedup();
     for file in files {
@@ -393,7 +393,7 @@ pub struct Point {
 
 /// What a comparison produced.
 #[derive(Debug, Clone)]
-pub struct Outcome {
+pub struct GainComparison {
     /// The RMSE column used.
     pub rmse_metric: String,
     /// The points, in cell order.
@@ -412,7 +412,7 @@ pub fn run(
     jobs: Option<usize>,
     progress: bool,
     replace: harness::output::folder::Replace,
-) -> Result<Outcome, SweepError> {
+) -> Result<GainComparison, StudyError> {
     let how = crate::study::How {
         replace,
         shard: None,
@@ -426,14 +426,14 @@ pub fn run(
 }
 
 impl crate::study::Study for Comparison {
-    type Outcome = Outcome;
+    type Outcome = GainComparison;
     const KIND: &'static str = "compare-gains";
 
     fn conduct(
         &self,
         out: &Path,
         sweeps: &mut crate::study::Sweeps,
-    ) -> Result<Outcome, SweepError> {
+    ) -> Result<GainComparison, StudyError> {
         let report = sweeps.run("", &self.plan)?;
         judge(self, out, report)
     }
@@ -441,7 +441,11 @@ impl crate::study::Study for Comparison {
 
 /// The comparison's points, table, CSV and figure from its finished sweep, written into
 /// `out`.
-fn judge(c: &Comparison, out: &Path, report: crate::sweep::Report) -> Result<Outcome, SweepError> {
+fn judge(
+    c: &Comparison,
+    out: &Path,
+    report: crate::sweep::Report,
+) -> Result<GainComparison, StudyError> {
     let t = &report.table;
     // Per cell, the first RMSE column with a number (a column can be present but NaN for
     // a task that does not define it, e.g. `converged_rmse` for pressing).
@@ -515,7 +519,7 @@ fn judge(c: &Comparison, out: &Path, report: crate::sweep::Report) -> Result<Out
     .write_atomic(&csv_file)?;
     let svg = out.join("rmse_vs_inclination.svg");
     plot(&rmse_metric, &points, &svg)?;
-    Ok(Outcome {
+    Ok(GainComparison {
         rmse_metric,
         points,
         markdown,
@@ -638,10 +642,10 @@ fn plot_ranges(points: &[Point]) -> ((f64, f64), (f64, f64)) {
 /// one marker shape, its first surface condition (perceived) solid with filled markers,
 /// the others (unknown) dashed with open markers in a lighter shade; the legend in a
 /// column beside the plot. Points whose RMSE is not a positive number are left out.
-pub fn plot(rmse_metric: &str, points: &[Point], file: &Path) -> Result<(), SweepError> {
+pub fn plot(rmse_metric: &str, points: &[Point], file: &Path) -> Result<(), StudyError> {
     use harness::figure::{self, Dashes, Entry, Line, Mark, Shape};
     use plotters::prelude::*;
-    let err = |e: &dyn std::fmt::Display| SweepError::io(file, e.to_string());
+    let err = |e: &dyn std::fmt::Display| StudyError::io(file, e.to_string());
     let finite = |p: &&Point| p.rmse.is_finite() && p.rmse > 0.0;
     let ((lo, hi), (x0, x1)) = plot_ranges(points);
     let series = plot_series(points);
@@ -725,5 +729,5 @@ pub fn plot(rmse_metric: &str, points: &[Point], file: &Path) -> Result<(), Swee
         figure::legend(&side, &entries, &mut dashes).map_err(|e| err(&e))?;
         root.present().map_err(|e| err(&e))?;
     }
-    figure::write_svg(file, &dashes.finish(svg)).map_err(|e| SweepError::io(file, e))
+    figure::write_svg(file, &dashes.finish(svg)).map_err(|e| StudyError::io(file, e))
 }

@@ -10,7 +10,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use crate::sweep::{self, CellStatus, SweepError, Table};
+use crate::sweep::{self, CellStatus, StudyError, Table};
 
 const IMPEDANCE: &str = "scene.solreffriction";
 const RATE: &str = "scene.physics_hz";
@@ -65,7 +65,7 @@ pub fn run(
     out: &Path,
     force: bool,
     jobs: Option<usize>,
-) -> Result<(String, Vec<PathBuf>), SweepError> {
+) -> Result<(String, Vec<PathBuf>), StudyError> {
     let study = Convergence(sweep::spec::load(spec)?);
     crate::study::conduct(&study, out, &crate::study::How::forced(force, jobs))
 }
@@ -81,7 +81,7 @@ impl crate::study::Study for Convergence {
         &self,
         out: &Path,
         sweeps: &mut crate::study::Sweeps,
-    ) -> Result<Self::Outcome, SweepError> {
+    ) -> Result<Self::Outcome, StudyError> {
         let report = sweeps.run("", &self.0)?;
         let md = markdown(&report.table);
         let file = out.join("convergence.md");

@@ -19,6 +19,7 @@
 
 pub mod compare_gains;
 pub mod convergence;
+pub mod error;
 pub mod perf;
 pub mod regress;
 pub mod report;
@@ -28,3 +29,5 @@ pub mod stats;
 pub mod study;
 pub mod sweep;
 pub mod tune;
+
+pub use error::StudyError;

@@ -299,7 +299,7 @@ fn measure_into(ls: &LoadedScenario, dir: &std::path::Path) -> Result<Measured> 
 pub enum SpeedupError {
     /// The sweep itself failed.
     #[error(transparent)]
-    Sweep(#[from] crate::sweep::SweepError),
+    Sweep(#[from] crate::sweep::StudyError),
     /// The scratch folder could not be made.
     #[error(transparent)]
     Run(#[from] harness::error::Error),

@@ -39,7 +39,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use crate::sweep::{
-    table::is_wall_clock, SweepError, Table, ToleranceError, LEAD_COLUMNS, TAIL_COLUMNS,
+    table::is_wall_clock, StudyError, Table, ToleranceError, LEAD_COLUMNS, TAIL_COLUMNS,
 };
 
 /// Which way a metric is better.
@@ -120,9 +120,9 @@ pub fn metric_columns() -> Vec<String> {
 /// Reads `tolerances.toml`. Errors name the file and field: a table that is not a metric of
 /// the runner's summary, a metric with neither a table nor a place in `not_gated`, an
 /// unknown field, a negative or non-finite number.
-pub fn load_tolerances(file: &Path) -> Result<Tolerances, SweepError> {
-    let text = std::fs::read_to_string(file).map_err(|e| SweepError::io(file, e))?;
-    parse_tolerances(&text).map_err(|e| SweepError::Tolerances {
+pub fn load_tolerances(file: &Path) -> Result<Tolerances, StudyError> {
+    let text = std::fs::read_to_string(file).map_err(|e| StudyError::io(file, e))?;
+    parse_tolerances(&text).map_err(|e| StudyError::Tolerances {
         file: file.to_path_buf(),
         source: Box::new(e),
     })
@@ -197,13 +197,13 @@ pub const SPREAD_COLUMNS: [&str; 4] = ["cell", "metric", "sd", "seeds"];
 
 /// Reads `spread.csv`, or an empty spread when the file does not exist. Errors name the
 /// file, the row and the column.
-pub fn load_spread(file: &Path) -> Result<Spread, SweepError> {
+pub fn load_spread(file: &Path) -> Result<Spread, StudyError> {
     if !file.exists() {
         return Ok(Spread::new());
     }
     let t = Table::read(file)?;
     if t.header != SPREAD_COLUMNS {
-        return Err(SweepError::spec(
+        return Err(StudyError::spec(
             file,
             format!("expected the columns {}", SPREAD_COLUMNS.join(",")),
         ));
@@ -213,7 +213,7 @@ pub fn load_spread(file: &Path) -> Result<Spread, SweepError> {
     for (i, row) in t.rows.iter().enumerate() {
         let line = i + 2;
         if !known.contains(&row[1]) {
-            return Err(SweepError::spec(
+            return Err(StudyError::spec(
                 file,
                 format!(
                     "line {line}: `{}` is not a metric of the runner's summary",
@@ -226,7 +226,7 @@ pub fn load_spread(file: &Path) -> Result<Spread, SweepError> {
             .ok()
             .filter(|v: &f64| v.is_finite() && *v >= 0.0)
             .ok_or_else(|| {
-                SweepError::spec(
+                StudyError::spec(
                     file,
                     format!(
                         "line {line}: column `sd` holds `{}`, not a number >= 0",
@@ -318,7 +318,7 @@ impl Finding {
 
 /// The gate's result.
 #[derive(Debug, Clone)]
-pub struct Outcome {
+pub struct GateVerdict {
     /// Every change found.
     pub findings: Vec<Finding>,
     /// Cells compared.
@@ -327,7 +327,7 @@ pub struct Outcome {
     pub gated: usize,
 }
 
-impl Outcome {
+impl GateVerdict {
     /// Number of failing findings.
     pub fn failures(&self) -> usize {
         self.findings.iter().filter(|f| f.verdict.fails()).count()
@@ -340,7 +340,12 @@ fn is_identity_column(c: &str) -> bool {
 
 /// Compares `now` with `baseline` (both sweep summaries) under `tolerances`, each value's
 /// tolerance widened by its measured seed-to-seed `spread`.
-pub fn compare(baseline: &Table, now: &Table, tolerances: &Tolerances, spread: &Spread) -> Outcome {
+pub fn compare(
+    baseline: &Table,
+    now: &Table,
+    tolerances: &Tolerances,
+    spread: &Spread,
+) -> GateVerdict {
     let mut findings = Vec::new();
     let mut gated = 0;
     let index = |t: &Table| -> BTreeMap<String, usize> {
@@ -423,7 +428,7 @@ pub fn compare(baseline: &Table, now: &Table, tolerances: &Tolerances, spread: &
             Verdict::New,
         ));
     }
-    Outcome {
+    GateVerdict {
         findings,
         cells: bi.len(),
         gated,
@@ -477,7 +482,7 @@ fn short(v: &str) -> String {
 
 /// Renders the findings as a Markdown table (empty string when there are none): failures
 /// first, then the gated values by how much of their tolerance they used, then the rest.
-pub fn render(outcome: &Outcome) -> String {
+pub fn render(outcome: &GateVerdict) -> String {
     if outcome.findings.is_empty() {
         return String::new();
     }
@@ -582,7 +587,7 @@ pub fn run_seeds(
     sweeps: &mut crate::study::Sweeps,
     folder: &str,
     seeds: u64,
-) -> Result<SeededRuns, SweepError> {
+) -> Result<SeededRuns, StudyError> {
     let mut tables = Vec::new();
     let mut failed = Vec::new();
     let mut wall_s = 0.0;
@@ -671,7 +676,7 @@ pub fn run(
     update: bool,
     jobs: Option<usize>,
     progress: bool,
-) -> Result<(Outcome, String), SweepError> {
+) -> Result<(GateVerdict, String), StudyError> {
     let spread_file = paths.baseline.join("spread.csv");
     let baseline_file = paths.baseline.join("summary.csv");
     // Everything the gate reads is read before its folder is claimed.
@@ -683,7 +688,7 @@ pub fn run(
             None
         } else {
             Some(Table::read(&baseline_file).map_err(|e| {
-                SweepError::io(
+                StudyError::io(
                     &baseline_file,
                     format!("{e} (no baseline yet? create it with `cargo xtask regress --update`)"),
                 )
@@ -716,14 +721,14 @@ struct Gate {
 }
 
 impl crate::study::Study for Gate {
-    type Outcome = (Outcome, String);
+    type Outcome = (GateVerdict, String);
     const KIND: &'static str = "regress";
 
     fn conduct(
         &self,
         out: &Path,
         sweeps: &mut crate::study::Sweeps,
-    ) -> Result<Self::Outcome, SweepError> {
+    ) -> Result<Self::Outcome, StudyError> {
         let runs = run_seeds(&self.plan, sweeps, "", self.tolerances.seeds)?;
         match &self.baseline {
             None => self.update(&runs),
@@ -735,7 +740,7 @@ impl crate::study::Study for Gate {
 impl Gate {
     /// Writes the runs' means as the new baseline (and their spread), refused when a cell
     /// failed.
-    fn update(&self, runs: &SeededRuns) -> Result<(Outcome, String), SweepError> {
+    fn update(&self, runs: &SeededRuns) -> Result<(GateVerdict, String), StudyError> {
         let (tolerances, baseline_file, spread_file) =
             (&self.tolerances, &self.baseline_file, &self.spread_file);
         let (tables, failed) = (&runs.tables, &runs.failed);
@@ -745,7 +750,7 @@ impl Gate {
                 .iter()
                 .map(|(id, why)| format!("{id}: {why}"))
                 .collect();
-            return Err(SweepError::NotUpdated {
+            return Err(StudyError::NotUpdated {
                 baseline: baseline_file.clone(),
                 failed: list,
             });
@@ -762,13 +767,13 @@ impl Gate {
             text.push_str(&spread::write(tables, &now, spread_file)?);
         } else if spread_file.exists() {
             // One seed measures no spread; an older one would no longer match the baseline.
-            std::fs::remove_file(spread_file).map_err(|e| SweepError::io(spread_file, e))?;
+            std::fs::remove_file(spread_file).map_err(|e| StudyError::io(spread_file, e))?;
             text.push_str(&format!(
                 "removed {}: one seed measures no spread (tolerances are the floors alone)\n",
                 spread_file.display()
             ));
         }
-        let outcome = Outcome {
+        let outcome = GateVerdict {
             findings: Vec::new(),
             cells: now.rows.len(),
             gated: 0,
@@ -782,7 +787,7 @@ impl Gate {
         out: &Path,
         baseline: &Table,
         runs: &SeededRuns,
-    ) -> Result<(Outcome, String), SweepError> {
+    ) -> Result<(GateVerdict, String), StudyError> {
         let now = mean_table(&runs.tables);
         let outcome = compare(baseline, &now, &self.tolerances, &self.spread);
         let mut text = render(&outcome);

@@ -42,7 +42,7 @@ use std::time::Instant;
 
 use controllers::wiping::Method;
 
-use crate::sweep::{self, Cell, CellStatus, Plan, Shard, SweepError, Table};
+use crate::sweep::{self, Cell, CellStatus, Plan, Shard, StudyError, Table};
 use scenario::{self, Override};
 
 /// The scenarios transfer cases learn on.
@@ -76,9 +76,9 @@ pub struct Settings {
 impl Settings {
     /// Refuses settings the report cannot run before anything is written: no seeds, or a
     /// `--set` that some shipped wiping scenario would reject.
-    pub fn check(&self) -> Result<(), SweepError> {
+    pub fn check(&self) -> Result<(), StudyError> {
         if self.seeds == 0 {
-            return Err(SweepError::Argument("--seeds must be at least 1".into()));
+            return Err(StudyError::Argument("--seeds must be at least 1".into()));
         }
         if !self.base.is_empty() {
             for (_, file) in shipped_wiping_scenarios()? {
@@ -162,7 +162,7 @@ fn transfer_cases(source: &str, w: &scenario::WipingConfig) -> Vec<(String, Vec<
 }
 
 /// Every method's tuned configuration.
-pub fn method_overrides() -> Result<Vec<(Method, Vec<Override>)>, SweepError> {
+pub fn method_overrides() -> Result<Vec<(Method, Vec<Override>)>, StudyError> {
     Method::ALL
         .iter()
         .map(|&m| Ok((m, crate::tune::tuned_overrides(m)?)))
@@ -170,10 +170,10 @@ pub fn method_overrides() -> Result<Vec<(Method, Vec<Override>)>, SweepError> {
 }
 
 /// The shipped wiping scenarios (`scenarios/wipe_*.toml`), sorted.
-pub fn shipped_wiping_scenarios() -> Result<Vec<(String, PathBuf)>, SweepError> {
+pub fn shipped_wiping_scenarios() -> Result<Vec<(String, PathBuf)>, StudyError> {
     let dir = scenario::project_root().join("scenarios");
     let mut v: Vec<(String, PathBuf)> = std::fs::read_dir(&dir)
-        .map_err(|e| SweepError::io(&dir, e))?
+        .map_err(|e| StudyError::io(&dir, e))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter_map(|p| {
             let name = p.file_stem()?.to_str()?.to_string();
@@ -192,7 +192,7 @@ fn cell(
     (case, seed): (&str, Option<usize>),
     scenario: &str,
     file: &Path,
-) -> Result<Cell, SweepError> {
+) -> Result<Cell, StudyError> {
     let mut overrides = crate::tune::under_file(tuned, file)?;
     overrides.extend(base.iter().cloned());
     overrides.push((
@@ -234,7 +234,7 @@ pub fn scenario_plan(
     scenarios: &[(String, PathBuf)],
     (methods, base): (&[(Method, Vec<Override>)], &[Override]),
     seeds: usize,
-) -> Result<Plan, SweepError> {
+) -> Result<Plan, StudyError> {
     let mut cells = Vec::new();
     for (name, file) in scenarios {
         for (m, first) in methods {
@@ -256,7 +256,7 @@ pub fn scenario_plan(
 pub fn ideal_plan(
     scenarios: &[(String, PathBuf)],
     (methods, base): (&[(Method, Vec<Override>)], &[Override]),
-) -> Result<Plan, SweepError> {
+) -> Result<Plan, StudyError> {
     let mut cells = Vec::new();
     for (name, file) in scenarios.iter().filter(|(n, _)| MAIN.contains(&n.as_str())) {
         for (m, first) in methods {
@@ -280,7 +280,7 @@ pub fn stress_plan(
     (methods, base): (&[(Method, Vec<Override>)], &[Override]),
     seeds: usize,
     stress: &Stress,
-) -> Result<Plan, SweepError> {
+) -> Result<Plan, StudyError> {
     let mut cells = Vec::new();
     let extra = stress_overrides(stress);
     for (name, file) in scenarios.iter().filter(|(n, _)| MAIN.contains(&n.as_str())) {
@@ -307,7 +307,7 @@ pub fn transfer_plan(
     (methods, base): (&[(Method, Vec<Override>)], &[Override]),
     cells_dir: &Path,
     seeds: usize,
-) -> Result<Plan, SweepError> {
+) -> Result<Plan, StudyError> {
     let mut cells = Vec::new();
     for (source, file, w) in sources {
         for (case, overrides) in transfer_cases(source, w) {
@@ -346,7 +346,7 @@ pub fn transfer_plan(
 }
 
 /// What the report did.
-pub struct Outcome {
+pub struct ReportRun {
     /// `report.md` (empty for a shard).
     pub markdown: String,
     /// Files written.
@@ -363,7 +363,7 @@ pub use crate::report_text::StageTime;
 fn transfer_sources(
     scenarios: &[(String, PathBuf)],
     base: &[Override],
-) -> Result<Vec<(String, PathBuf, scenario::WipingConfig)>, SweepError> {
+) -> Result<Vec<(String, PathBuf, scenario::WipingConfig)>, StudyError> {
     let mut sources = Vec::new();
     for name in TRANSFER_SOURCES {
         let Some(file) = scenarios
@@ -378,7 +378,7 @@ fn transfer_sources(
             .wiping()
             .cloned()
             .ok_or_else(|| {
-                SweepError::spec(&file, "a transfer source must be a wiping scenario")
+                StudyError::spec(&file, "a transfer source must be a wiping scenario")
             })?;
         sources.push((name.to_string(), file, w));
     }
@@ -386,14 +386,14 @@ fn transfer_sources(
 }
 
 /// The shipped wiping scenarios, or those of them named in `only` (`--scenarios`).
-fn selected_scenarios(only: Option<&[String]>) -> Result<Vec<(String, PathBuf)>, SweepError> {
+fn selected_scenarios(only: Option<&[String]>) -> Result<Vec<(String, PathBuf)>, StudyError> {
     let mut scenarios = shipped_wiping_scenarios()?;
     if let Some(only) = only {
         if let Some(unknown) = only
             .iter()
             .find(|n| !scenarios.iter().any(|(s, _)| s == *n))
         {
-            return Err(SweepError::Argument(format!(
+            return Err(StudyError::Argument(format!(
                 "--scenarios: `{unknown}` is not a shipped wiping scenario (scenarios/wipe_*.toml)"
             )));
         }
@@ -403,7 +403,7 @@ fn selected_scenarios(only: Option<&[String]>) -> Result<Vec<(String, PathBuf)>,
 }
 
 /// Runs the report into `out` as `settings` say.
-pub fn run(out: &Path, settings: &Settings) -> Result<Outcome, SweepError> {
+pub fn run(out: &Path, settings: &Settings) -> Result<ReportRun, StudyError> {
     let start = Instant::now();
     // Everything the report reads is read, and its arguments checked, before its folder
     // is claimed.
@@ -443,21 +443,26 @@ struct Report<'a> {
 }
 
 impl crate::study::Study for Report<'_> {
-    type Outcome = Outcome;
+    type Outcome = ReportRun;
     const KIND: &'static str = "report";
 
     fn conduct(
         &self,
         out: &Path,
         sweeps: &mut crate::study::Sweeps,
-    ) -> Result<Outcome, SweepError> {
+    ) -> Result<ReportRun, StudyError> {
         let (scenarios, seeds) = (&self.scenarios, self.settings.seeds.max(1));
         let methods = (self.methods.as_slice(), self.settings.base.as_slice());
         let mut tables = Vec::new();
         let mut times: Vec<StageTime> = Vec::new();
-        let mut stage = |folder: &str, plan: Plan| -> Result<(), SweepError> {
+        let mut stage = |folder: &str, plan: Plan| -> Result<(), StudyError> {
             let r = sweeps.run(folder, &plan)?;
-            times.push((plan.name.clone(), r.cells, r.ran, r.wall_s));
+            times.push(StageTime {
+                name: plan.name.clone(),
+                cells: r.cells,
+                ran: r.ran,
+                wall_s: r.wall_s,
+            });
             tables.push(r.table);
             Ok(())
         };
@@ -476,7 +481,7 @@ impl crate::study::Study for Report<'_> {
         let table = joined(&refs);
         if self.settings.shard.is_some() {
             // A shard's cells are in place; the unsharded report writes the files.
-            return Ok(Outcome {
+            return Ok(ReportRun {
                 markdown: String::new(),
                 files: Vec::new(),
                 failed: could_not_run(&table),
@@ -490,7 +495,12 @@ impl crate::study::Study for Report<'_> {
 impl Report<'_> {
     /// The report's files from its joined table: `summary.csv`, `aggregate.csv`,
     /// `report.md` and `converged_rmse.svg`.
-    fn write(&self, out: &Path, table: &Table, times: &[StageTime]) -> Result<Outcome, SweepError> {
+    fn write(
+        &self,
+        out: &Path,
+        table: &Table,
+        times: &[StageTime],
+    ) -> Result<ReportRun, StudyError> {
         let summary = out.join("summary.csv");
         table.write_atomic(&summary)?;
         let aggregate = out.join("aggregate.csv");
@@ -498,7 +508,7 @@ impl Report<'_> {
         let tuned = Method::ALL
             .iter()
             .map(|&m| Ok((m, crate::tune::load_tuned(m)?)))
-            .collect::<Result<Vec<_>, SweepError>>()?;
+            .collect::<Result<Vec<_>, StudyError>>()?;
         let run = crate::report_text::RunInfo {
             wall_s: self.start.elapsed().as_secs_f64(),
             seeds: self.settings.seeds.max(1),
@@ -509,7 +519,7 @@ impl Report<'_> {
         sweep::table::write_atomic(&md, markdown.as_bytes())?;
         let svg = out.join("converged_rmse.svg");
         crate::report_text::plot(table, "converged_rmse", &svg)?;
-        Ok(Outcome {
+        Ok(ReportRun {
             markdown,
             files: vec![summary, aggregate, md, svg],
             failed: could_not_run(table),

@@ -10,7 +10,7 @@ use std::path::Path;
 use controllers::wiping::Method;
 
 use crate::stats::{self, Estimate, Paired, Verdict};
-use crate::sweep::{CellStatus, SweepError, Table};
+use crate::sweep::{CellStatus, StudyError, Table};
 use crate::tune::Tuned;
 
 /// The main cases: the ideal-sensing reference and the stress stages run on these (a
@@ -67,8 +67,18 @@ pub const STRESSES: [Stress; 3] = [
     },
 ];
 
-/// One stage's figures for the report: name, cells, cells run now, wall time (s).
-pub type StageTime = (String, usize, usize, f64);
+/// One stage's figures for the report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StageTime {
+    /// The stage's plan name.
+    pub name: String,
+    /// Its cells.
+    pub cells: usize,
+    /// Cells run now (the rest were finished and reused).
+    pub ran: usize,
+    /// Its wall time (s).
+    pub wall_s: f64,
+}
 
 /// The suffix of the ideal-sensing reference cases (`wipe_flat_ideal`, ...).
 pub const IDEAL_SUFFIX: &str = "_ideal";
@@ -119,7 +129,7 @@ struct Run {
 }
 
 /// The table's runs by method and case, in seed order.
-pub struct Cells<'a> {
+pub struct RunsByCase<'a> {
     t: &'a Table,
     runs: BTreeMap<(String, String), Vec<Run>>,
     /// The cases in table order.
@@ -128,9 +138,9 @@ pub struct Cells<'a> {
     pub methods: Vec<Method>,
 }
 
-impl<'a> Cells<'a> {
+impl<'a> RunsByCase<'a> {
     /// Indexes `t`.
-    pub fn new(t: &'a Table) -> Cells<'a> {
+    pub fn new(t: &'a Table) -> RunsByCase<'a> {
         let mut runs: BTreeMap<(String, String), Vec<Run>> = BTreeMap::new();
         for r in 0..t.rows.len() {
             let key = (
@@ -151,7 +161,7 @@ impl<'a> Cells<'a> {
             .into_iter()
             .filter(|m| runs.keys().any(|(name, _)| name == m.name()))
             .collect();
-        Cells {
+        RunsByCase {
             t,
             runs,
             cases: t.distinct("case"),
@@ -269,7 +279,7 @@ fn fmt_ci(e: Option<Estimate>) -> String {
 }
 
 /// `, k stopped` (and `, j could not run`) for a cell's runs, or nothing.
-fn fmt_stops(c: &Cells<'_>, m: Method, case: &str) -> String {
+fn fmt_stops(c: &RunsByCase<'_>, m: Method, case: &str) -> String {
     let (_, stopped, error) = c.counts(m, case);
     let mut s = String::new();
     if stopped > 0 {
@@ -313,7 +323,7 @@ pub struct RunInfo<'a> {
 /// The Markdown report; `tuned` holds each method's tuned configuration (none where a
 /// method was not tuned).
 pub fn markdown(t: &Table, tuned: &[(Method, Option<Tuned>)], run: &RunInfo<'_>) -> String {
-    let c = Cells::new(t);
+    let c = RunsByCase::new(t);
     let mut s = String::new();
     let _ = writeln!(s, "# Methods on the wiping benchmark\n");
     let _ = writeln!(
@@ -338,13 +348,17 @@ pub fn markdown(t: &Table, tuned: &[(Method, Option<Tuned>)], run: &RunInfo<'_>)
 
 fn stage_table(stages: &[StageTime]) -> String {
     let mut s = String::from("| stage | cells | run now | wall time (s) |\n|---|---|---|---|\n");
-    for (name, cells, ran, wall) in stages {
-        let _ = writeln!(s, "| {name} | {cells} | {ran} | {wall:.0} |");
+    for t in stages {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {:.0} |",
+            t.name, t.cells, t.ran, t.wall_s
+        );
     }
     s
 }
 
-fn case_table(c: &Cells<'_>) -> String {
+fn case_table(c: &RunsByCase<'_>) -> String {
     let mut s = String::from("\n## Every method on every case\n\nMean [95 % interval] over the seeds; `aggregate.csv` has every metric.\n\n| case | method |");
     for (_, h) in SHOWN {
         let _ = write!(s, " {h} |");
@@ -430,7 +444,7 @@ fn is_scenario_case(c: &str) -> bool {
 
 /// Converged RMSE per main case and method: realistic (mean over seeds) beside ideal (one
 /// run in the nominal world).
-fn ideal_table(c: &Cells<'_>) -> String {
+fn ideal_table(c: &RunsByCase<'_>) -> String {
     let mut s = String::from(
         "\n## Reference: ideal sensing\n\nConverged RMSE (N): the realistic mean over the seeds (randomised worlds) beside one run under ideal sensing (exact wrist force, surface pose and joint angles, no command delay) in the exact, nominal world.\n\n| case |",
     );
@@ -458,7 +472,7 @@ fn ideal_table(c: &Cells<'_>) -> String {
 
 /// The mean over `cases` of `column` (stopped: the penalty) per seed, for each method.
 fn score_by_seed(
-    c: &Cells<'_>,
+    c: &RunsByCase<'_>,
     m: Method,
     cases: &[String],
     column: &str,
@@ -481,7 +495,7 @@ fn score_by_seed(
 
 /// One stress stage: converged RMSE per main case and method, and the ranking of the
 /// methods by their mean over the main cases, without and with the stress.
-fn stress_table(c: &Cells<'_>, stress: &Stress) -> String {
+fn stress_table(c: &RunsByCase<'_>, stress: &Stress) -> String {
     let name = stress.suffix.trim_start_matches('_');
     let mut s = format!(
         "\n## Stress: {name}\n\n{}. Converged RMSE (N), mean [95 % interval] over the seeds, the same worlds as the main table.\n\n| case | method | without | with the stress |\n|---|---|---|---|\n",
@@ -541,7 +555,7 @@ fn capitalised(s: &str) -> String {
 }
 
 /// The transfer cases in the table (warm), in order.
-fn transfer_cases(c: &Cells<'_>) -> Vec<String> {
+fn transfer_cases(c: &RunsByCase<'_>) -> Vec<String> {
     c.cases
         .iter()
         .filter(|x| x.starts_with("transfer_") && !x.ends_with("_cold"))
@@ -551,7 +565,7 @@ fn transfer_cases(c: &Cells<'_>) -> Vec<String> {
 
 /// Learned / cold first-period RMSE of `m` on transfer case `case`, per seed (a stopped
 /// run scores the penalty on its side).
-fn transfer_ratio(c: &Cells<'_>, m: Method, case: &str) -> BTreeMap<usize, f64> {
+fn transfer_ratio(c: &RunsByCase<'_>, m: Method, case: &str) -> BTreeMap<usize, f64> {
     let warm = c.per_seed(m, case, "first_period_rmse", PENALTY_N);
     let cold = c.per_seed(m, &format!("{case}_cold"), "first_period_rmse", PENALTY_N);
     warm.iter()
@@ -560,7 +574,7 @@ fn transfer_ratio(c: &Cells<'_>, m: Method, case: &str) -> BTreeMap<usize, f64> 
         .collect()
 }
 
-fn transfer_table(c: &Cells<'_>) -> String {
+fn transfer_table(c: &RunsByCase<'_>) -> String {
     let mut s = String::from(
         "\n## Transfer: learned on an unknown surface, run on a changed task\n\n\
          One execution from the learned state (of the same seed's source run) against one cold execution of the same case; \
@@ -650,7 +664,7 @@ fn strings(cases: &[&str]) -> Vec<String> {
 
 /// The paper's claims judged on `subject` (`ccdmp_lwpr`, the paper's method, or its
 /// extension `ccdmp_lwpr_detail`), paired by seed.
-fn claims(c: &Cells<'_>, subject: Method) -> String {
+fn claims(c: &RunsByCase<'_>, subject: Method) -> String {
     let title = if subject == Method::CcdmpLwpr {
         "The paper's claims, judged on `ccdmp_lwpr` (the paper's method as published)"
     } else {
@@ -664,7 +678,7 @@ fn claims(c: &Cells<'_>, subject: Method) -> String {
     s
 }
 
-fn claim_moving(c: &Cells<'_>, subject: Method) -> String {
+fn claim_moving(c: &RunsByCase<'_>, subject: Method) -> String {
     let mut s = String::from("\n### 1. CC-DMP keeps force and path on rotating and moving surfaces (against `impedance_pi` and `world_dmp_force`)\n\n| case | method | converged RMSE (N) | path on the surface (mm) |\n|---|---|---|---|\n");
     for case in MOVING {
         for m in [subject, Method::ImpedancePi, Method::WorldDmpForce] {
@@ -701,7 +715,7 @@ fn claim_moving(c: &Cells<'_>, subject: Method) -> String {
     s
 }
 
-fn claim_first_period(c: &Cells<'_>, subject: Method) -> String {
+fn claim_first_period(c: &RunsByCase<'_>, subject: Method) -> String {
     let mut s = format!("\n### 2. After learning, the same surface is wiped at the right force from the first period (against the best method that does not learn, per case)\n\n| case | `{subject}` learned first period (N) | best not learning: method | its learned first period (N) | `{subject}` learned touch-down peak (N) |\n|---|---|---|---|---|\n");
     let mut a_parts = Vec::new();
     let mut b_parts = Vec::new();
@@ -740,7 +754,7 @@ fn claim_first_period(c: &Cells<'_>, subject: Method) -> String {
     s
 }
 
-fn claim_transfer(c: &Cells<'_>, subject: Method) -> String {
+fn claim_transfer(c: &RunsByCase<'_>, subject: Method) -> String {
     let mut s = format!("\n### 3. A coupling learned over the contact position transfers to a new path, speed and amplitude where a phase-indexed one does not (against `phase_ilc`)\n\n| case | `{subject}` learned / cold | `phase_ilc` learned / cold | margin (ratio) |\n|---|---|---|---|\n");
     let cases = transfer_cases(c);
     let mut parts = Vec::new();
@@ -777,7 +791,7 @@ fn claim_transfer(c: &Cells<'_>, subject: Method) -> String {
     s
 }
 
-fn claim_force_needed(c: &Cells<'_>, subject: Method) -> String {
+fn claim_force_needed(c: &RunsByCase<'_>, subject: Method) -> String {
     let mut s = format!("\n### 4. The force controller is needed on an unknown surface (against `fixed_offset`)\n\n| case | `{subject}` converged RMSE (N) | `fixed_offset` converged RMSE (N) |\n|---|---|---|\n");
     for case in UNKNOWN {
         let _ = writeln!(
@@ -803,7 +817,7 @@ fn claim_force_needed(c: &Cells<'_>, subject: Method) -> String {
 
 /// The earlier issues' target: the learned first period at most 0.4 of the cold one on
 /// the unknown surfaces, for each method that learns (mean over seeds of the ratio).
-fn targets(c: &Cells<'_>) -> String {
+fn targets(c: &RunsByCase<'_>) -> String {
     let learners: Vec<Method> = c.methods.iter().copied().filter(|m| m.learns()).collect();
     let mut s = String::from(
         "\n## Target: the learned first period at most 0.4 of the cold first period\n\nLearned / cold first-period RMSE of each method that learns, on every unknown surface, mean [95 % interval] over the seeds (a target of earlier issues for the best learning method shipped; met where the interval's upper end is at most 0.4).\n\n| case |",
@@ -836,7 +850,7 @@ fn targets(c: &Cells<'_>) -> String {
 /// One row per method and case: runs, stops, and for every metric of [`TABLE_METRICS`]
 /// the mean and the 95 % interval over the completed seeds.
 pub fn aggregate(t: &Table) -> Table {
-    let c = Cells::new(t);
+    let c = RunsByCase::new(t);
     let mut header: Vec<String> = [
         "method",
         "case",
@@ -884,7 +898,7 @@ type Series = Vec<Vec<(f64, f64)>>;
 
 /// The points of [`plot`]: per method, `metric`'s mean on each case (x: the case's index,
 /// each method set a little apart), positive values only; and the log axis' range.
-fn plot_points(cells: &Cells<'_>, names: &[String], metric: &str) -> (Series, (f64, f64)) {
+fn plot_points(cells: &RunsByCase<'_>, names: &[String], metric: &str) -> (Series, (f64, f64)) {
     let m = cells.methods.len().max(1) as f64;
     let series: Series = (cells.methods.iter().enumerate())
         .map(|(k, method)| {
@@ -913,18 +927,18 @@ fn plot_points(cells: &Cells<'_>, names: &[String], metric: &str) -> (Series, (f
 /// steps over the range the means span): each method one hue and one marker shape, set a
 /// little apart within a case so that none hides another, the legend in a column beside
 /// the plot.
-pub fn plot(t: &Table, metric: &str, file: &Path) -> Result<(), SweepError> {
+pub fn plot(t: &Table, metric: &str, file: &Path) -> Result<(), StudyError> {
     use harness::figure::{self, Dashes, Entry, Line, Mark, Shape};
     use plotters::prelude::*;
     use plotters::style::text_anchor::{HPos, Pos, VPos};
-    let cells = Cells::new(t);
+    let cells = RunsByCase::new(t);
     let names: Vec<String> = cells
         .cases
         .iter()
         .filter(|c| is_scenario_case(c))
         .cloned()
         .collect();
-    let err = |e: &dyn std::fmt::Display| SweepError::io(file, e.to_string());
+    let err = |e: &dyn std::fmt::Display| StudyError::io(file, e.to_string());
     let (series, (lo, hi)) = plot_points(&cells, &names, metric);
     let (labelled, minor) = figure::log_ticks(lo, hi);
     let plot_w = 1000;
@@ -995,7 +1009,7 @@ pub fn plot(t: &Table, metric: &str, file: &Path) -> Result<(), SweepError> {
         figure::legend(&side, &entries, &mut dashes).map_err(|e| err(&e))?;
         root.present().map_err(|e| err(&e))?;
     }
-    figure::write_svg(file, &dashes.finish(svg)).map_err(|e| SweepError::io(file, e))
+    figure::write_svg(file, &dashes.finish(svg)).map_err(|e| StudyError::io(file, e))
 }
 
 #[cfg(test)]

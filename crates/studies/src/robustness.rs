@@ -12,7 +12,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use crate::sweep::{self, CellStatus, SweepError, Table};
+use crate::sweep::{self, CellStatus, StudyError, Table};
 
 /// The sweep's columns for the three axes.
 const METHOD: &str = "wiping.method";
@@ -125,9 +125,9 @@ pub fn markdown(points: &[Point]) -> String {
 }
 
 /// The plot: one panel per latency, converged RMSE (log) against noise, a line per method.
-pub fn plot(points: &[Point], file: &Path) -> Result<(), SweepError> {
+pub fn plot(points: &[Point], file: &Path) -> Result<(), StudyError> {
     use plotters::prelude::*;
-    let err = |e: &dyn std::fmt::Display| SweepError::io(file, e.to_string());
+    let err = |e: &dyn std::fmt::Display| StudyError::io(file, e.to_string());
     let latencies = axis(points, |p| p.latency_ms);
     let noises = axis(points, |p| p.noise_n);
     let x1 = noises.last().copied().unwrap_or(1.0).max(1e-3);
@@ -192,7 +192,7 @@ pub fn plot(points: &[Point], file: &Path) -> Result<(), SweepError> {
 }
 
 /// What `bench robustness` wrote.
-pub struct Outcome {
+pub struct RobustnessRun {
     /// `robustness.md`.
     pub markdown: String,
     /// Files written.
@@ -209,7 +209,7 @@ pub fn run(
     out: &Path,
     force: bool,
     jobs: Option<usize>,
-) -> Result<Outcome, SweepError> {
+) -> Result<RobustnessRun, StudyError> {
     let study = Robustness(sweep::spec::load(spec)?);
     crate::study::conduct(&study, out, &crate::study::How::forced(force, jobs))
 }
@@ -218,21 +218,21 @@ pub fn run(
 struct Robustness(sweep::Plan);
 
 impl crate::study::Study for Robustness {
-    type Outcome = Outcome;
+    type Outcome = RobustnessRun;
     const KIND: &'static str = "robustness";
 
     fn conduct(
         &self,
         out: &Path,
         sweeps: &mut crate::study::Sweeps,
-    ) -> Result<Outcome, SweepError> {
+    ) -> Result<RobustnessRun, StudyError> {
         let report = sweeps.run("", &self.0)?;
         judge(out, &report.table)
     }
 }
 
 /// The robustness table and plot of a finished grid, written into `out`.
-fn judge(out: &Path, t: &sweep::Table) -> Result<Outcome, SweepError> {
+fn judge(out: &Path, t: &sweep::Table) -> Result<RobustnessRun, StudyError> {
     let failed = (0..t.rows.len())
         .filter(|&r| t.status(r) == CellStatus::Error)
         .map(|r| {
@@ -248,7 +248,7 @@ fn judge(out: &Path, t: &sweep::Table) -> Result<Outcome, SweepError> {
     sweep::table::write_atomic(&md, markdown.as_bytes())?;
     let svg = out.join("robustness.svg");
     plot(&pts, &svg)?;
-    Ok(Outcome {
+    Ok(RobustnessRun {
         markdown,
         files: vec![out.join("summary.csv"), md, svg],
         failed,

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use harness::output::folder::{self, Replace};
 
-use crate::sweep::{self, Options, Plan, Shard, SweepError};
+use crate::sweep::{self, Options, Plan, Shard, StudyError};
 
 /// How a study is run: what the command line says.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -52,7 +52,7 @@ pub trait Study {
     const KIND: &'static str;
     /// Plans and runs its sweeps through `sweeps` (each in a folder under `out`), then
     /// writes its artefacts into `out`.
-    fn conduct(&self, out: &Path, sweeps: &mut Sweeps) -> Result<Self::Outcome, SweepError>;
+    fn conduct(&self, out: &Path, sweeps: &mut Sweeps) -> Result<Self::Outcome, StudyError>;
 }
 
 /// The sweeps of a claimed study folder: every plan runs in a folder under it, with the
@@ -65,7 +65,7 @@ pub struct Sweeps {
 
 impl Sweeps {
     /// Runs `plan` in `OUT/folder` (`""`: the study's folder itself).
-    pub fn run(&mut self, folder: &str, plan: &Plan) -> Result<sweep::Report, SweepError> {
+    pub fn run(&mut self, folder: &str, plan: &Plan) -> Result<sweep::Report, StudyError> {
         self.opts.out = if folder.is_empty() {
             self.out.clone()
         } else {
@@ -82,7 +82,7 @@ impl Sweeps {
 
 /// Runs `study` into `out` as `how` says: claims the folder (or, for a shard, joins it),
 /// then hands it the folder and its sweeps. The claim is released when the study ends.
-pub fn conduct<S: Study>(study: &S, out: &Path, how: &How) -> Result<S::Outcome, SweepError> {
+pub fn conduct<S: Study>(study: &S, out: &Path, how: &How) -> Result<S::Outcome, StudyError> {
     let (out, _lock) = match how.shard {
         None => folder::claim(out, S::KIND, how.replace)?,
         Some(s) => folder::claim_shard(

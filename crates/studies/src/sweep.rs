@@ -19,7 +19,6 @@
 //! `--shard I/N` keeps the cells whose index is I modulo N and writes
 //! `summary.shard-I-of-N.csv` instead; [`merge`] joins the shards' files.
 
-pub mod error;
 pub mod merge;
 pub mod spec;
 pub mod table;
@@ -32,7 +31,7 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 
-pub use error::{SummaryError, SweepError, ToleranceError};
+pub use crate::error::{StudyError, SummaryError, ToleranceError};
 use harness::output::folder::{self, Replace};
 use scenario::{self, Override};
 pub use table::Table;
@@ -156,21 +155,21 @@ pub struct Shard {
 }
 
 impl std::str::FromStr for Shard {
-    type Err = SweepError;
-    fn from_str(s: &str) -> Result<Shard, SweepError> {
+    type Err = StudyError;
+    fn from_str(s: &str) -> Result<Shard, StudyError> {
         let (i, n) = s.split_once('/').ok_or_else(|| {
-            SweepError::Argument(format!("--shard `{s}`: expected I/N, e.g. 0/4"))
+            StudyError::Argument(format!("--shard `{s}`: expected I/N, e.g. 0/4"))
         })?;
         let index: usize = i
             .trim()
             .parse()
-            .map_err(|_| SweepError::Argument(format!("--shard `{s}`: I is not a number")))?;
+            .map_err(|_| StudyError::Argument(format!("--shard `{s}`: I is not a number")))?;
         let count: usize = n
             .trim()
             .parse()
-            .map_err(|_| SweepError::Argument(format!("--shard `{s}`: N is not a number")))?;
+            .map_err(|_| StudyError::Argument(format!("--shard `{s}`: N is not a number")))?;
         if count == 0 || index >= count {
-            return Err(SweepError::Argument(format!(
+            return Err(StudyError::Argument(format!(
                 "--shard `{s}`: need 0 <= I < N (shards count from 0)"
             )));
         }
@@ -252,14 +251,14 @@ pub fn default_out(name: &str) -> PathBuf {
         .join(name)
 }
 
-/// Outcome of one cell run now.
-enum Outcome {
+/// CellRun of one cell run now.
+enum CellRun {
     Done,
     Error(String),
 }
 
-fn run_cell(cell: &Cell, cells_dir: &Path, timeseries: bool) -> Outcome {
-    let work = || -> Result<(), SweepError> {
+fn run_cell(cell: &Cell, cells_dir: &Path, timeseries: bool) -> CellRun {
+    let work = || -> Result<(), StudyError> {
         let mut ls = scenario::load_with_overrides(&cell.file, &cell.overrides)?;
         ls.name = cell.scenario.clone();
         let inputs = cell_inputs(cell)?;
@@ -280,8 +279,8 @@ fn run_cell(cell: &Cell, cells_dir: &Path, timeseries: bool) -> Outcome {
         Ok(())
     };
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)) {
-        Ok(Ok(())) => Outcome::Done,
-        Ok(Err(e)) => Outcome::Error(e.to_string()),
+        Ok(Ok(())) => CellRun::Done,
+        Ok(Err(e)) => CellRun::Error(e.to_string()),
         Err(p) => {
             let msg = p
                 .downcast_ref::<String>()
@@ -291,7 +290,7 @@ fn run_cell(cell: &Cell, cells_dir: &Path, timeseries: bool) -> Outcome {
                         .map(std::string::ToString::to_string)
                 })
                 .unwrap_or_else(|| "unknown panic".into());
-            Outcome::Error(format!("panicked: {msg}"))
+            CellRun::Error(format!("panicked: {msg}"))
         }
     }
 }
@@ -301,8 +300,8 @@ pub const CELL_INPUTS: &str = "inputs.toml";
 
 /// What a cell is computed from: the build, its scenario file's text and its overrides (the
 /// model and demonstration files it names are not included).
-fn cell_inputs(cell: &Cell) -> Result<String, SweepError> {
-    let text = std::fs::read_to_string(&cell.file).map_err(|e| SweepError::io(&cell.file, e))?;
+fn cell_inputs(cell: &Cell) -> Result<String, StudyError> {
+    let text = std::fs::read_to_string(&cell.file).map_err(|e| StudyError::io(&cell.file, e))?;
     let mut s = format!(
         "# The build, scenario file and overrides this cell was computed from.\n# build {}\n{text}\n# overrides\n",
         harness::provenance::build_fingerprint()
@@ -404,7 +403,7 @@ fn progress_bar(shown: bool, cells: usize, name: &str) -> ProgressBar {
 /// Runs the plan's cells (those of `opts.shard`) that are not finished (all with
 /// `opts.force`), then writes the summary. Failed cells are recorded, not fatal: see
 /// [`Report::failed`]. An error here means the sweep itself could not be done.
-pub fn run(plan: &Plan, opts: &Options) -> Result<Report, SweepError> {
+pub fn run(plan: &Plan, opts: &Options) -> Result<Report, StudyError> {
     let start = Instant::now();
     let cells: Vec<&Cell> = plan
         .cells
@@ -423,7 +422,7 @@ pub fn run(plan: &Plan, opts: &Options) -> Result<Report, SweepError> {
         )?,
     };
     let cells_dir = out.join("cells");
-    std::fs::create_dir_all(&cells_dir).map_err(|e| SweepError::io(&cells_dir, e))?;
+    std::fs::create_dir_all(&cells_dir).map_err(|e| StudyError::io(&cells_dir, e))?;
     // What interrupted runs left (only processes that are gone: other shards may be at
     // work beside this one).
     folder::remove_leftovers(&cells_dir, "")?;
@@ -449,14 +448,14 @@ pub fn run(plan: &Plan, opts: &Options) -> Result<Report, SweepError> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.max(1))
         .build()
-        .map_err(SweepError::Pool)?;
-    let outcomes: Vec<(String, Outcome)> = pool.install(|| {
+        .map_err(StudyError::Pool)?;
+    let outcomes: Vec<(String, CellRun)> = pool.install(|| {
         todo.par_iter()
             .map(|c| {
                 let o = run_cell(c, &cells_dir, opts.timeseries);
                 let failed = match &o {
-                    Outcome::Error(_) => true,
-                    Outcome::Done => summary_failure(&cells_dir, &c.id).is_some(),
+                    CellRun::Error(_) => true,
+                    CellRun::Done => summary_failure(&cells_dir, &c.id).is_some(),
                 };
                 if failed {
                     failed_now.fetch_add(1, Ordering::Relaxed);
@@ -471,8 +470,8 @@ pub fn run(plan: &Plan, opts: &Options) -> Result<Report, SweepError> {
     let errors: HashMap<String, String> = outcomes
         .into_iter()
         .filter_map(|(id, o)| match o {
-            Outcome::Error(e) => Some((id, e)),
-            Outcome::Done => None,
+            CellRun::Error(e) => Some((id, e)),
+            CellRun::Done => None,
         })
         .collect();
 
@@ -520,7 +519,7 @@ fn build_table(
     cells: &[&Cell],
     cells_dir: &Path,
     errors: &HashMap<String, String>,
-) -> Result<Table, SweepError> {
+) -> Result<Table, StudyError> {
     let lead: Vec<String> = LEAD_COLUMNS
         .iter()
         .map(std::string::ToString::to_string)

@@ -33,7 +33,7 @@ use controllers::wiping::{Method, Scale, Tunable};
 use scenario::rng::Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::sweep::{self, Cell, CellStatus, Plan, SweepError, Table};
+use crate::sweep::{self, Cell, CellStatus, Plan, StudyError, Table};
 use scenario::{self, Override};
 
 /// The tuning protocol's version, recorded in every tuned file. A tuning of an earlier
@@ -69,10 +69,10 @@ pub const PENALTY_N: f64 = 5.0;
 pub const WORLD_SEEDS: [u64; 2] = [1001, 1002];
 
 /// The tuning set: `scenarios/tuning/*.toml`, sorted.
-pub fn tuning_scenarios() -> Result<Vec<(String, PathBuf)>, SweepError> {
+pub fn tuning_scenarios() -> Result<Vec<(String, PathBuf)>, StudyError> {
     let dir = scenario::project_root().join("scenarios").join("tuning");
     let mut v: Vec<(String, PathBuf)> = std::fs::read_dir(&dir)
-        .map_err(|e| SweepError::io(&dir, e))?
+        .map_err(|e| StudyError::io(&dir, e))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter_map(|p| {
             let name = p.file_stem()?.to_str()?.to_string();
@@ -138,21 +138,21 @@ impl Tuned {
 
 /// Reads `method`'s tuned configuration, if it has been tuned under the present
 /// [`PROTOCOL`] (a tuning of an earlier protocol is never applied).
-pub fn load_tuned(method: Method) -> Result<Option<Tuned>, SweepError> {
+pub fn load_tuned(method: Method) -> Result<Option<Tuned>, StudyError> {
     Ok(load_tuned_file(method)?.filter(|t| t.protocol == PROTOCOL))
 }
 
 /// Reads `method`'s tuned file whatever its protocol, if there is one.
-pub fn load_tuned_file(method: Method) -> Result<Option<Tuned>, SweepError> {
+pub fn load_tuned_file(method: Method) -> Result<Option<Tuned>, StudyError> {
     let path = tuned_file(method);
     let text = match std::fs::read_to_string(&path) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(SweepError::io(&path, e)),
+        Err(e) => return Err(StudyError::io(&path, e)),
     };
-    let tuned: Tuned = toml::from_str(&text).map_err(|e| SweepError::io(&path, e))?;
+    let tuned: Tuned = toml::from_str(&text).map_err(|e| StudyError::io(&path, e))?;
     if tuned.method != method.name() {
-        return Err(SweepError::io(
+        return Err(StudyError::io(
             &path,
             format!("holds the tuning of `{}`, not of `{method}`", tuned.method),
         ));
@@ -163,9 +163,9 @@ pub fn load_tuned_file(method: Method) -> Result<Option<Tuned>, SweepError> {
 /// The tuned overrides of `tuned` that the scenario `file` does not set itself: the tuned
 /// configuration replaces the defaults, not what a scenario states about its task (the
 /// stiff brush's own `k_c`, a tool the robot knows).
-pub fn under_file(tuned: &[Override], file: &Path) -> Result<Vec<Override>, SweepError> {
-    let text = std::fs::read_to_string(file).map_err(|e| SweepError::io(file, e))?;
-    let doc: toml::Table = toml::from_str(&text).map_err(|e| SweepError::io(file, e))?;
+pub fn under_file(tuned: &[Override], file: &Path) -> Result<Vec<Override>, StudyError> {
+    let text = std::fs::read_to_string(file).map_err(|e| StudyError::io(file, e))?;
+    let doc: toml::Table = toml::from_str(&text).map_err(|e| StudyError::io(file, e))?;
     let sets = |key: &str| {
         let mut parts = key.split('.');
         let (Some(table), Some(field)) = (parts.next(), parts.next()) else {
@@ -179,7 +179,7 @@ pub fn under_file(tuned: &[Override], file: &Path) -> Result<Vec<Override>, Swee
 }
 
 /// `method`'s tuned values as overrides (none when it has not been tuned).
-pub fn tuned_overrides(method: Method) -> Result<Vec<Override>, SweepError> {
+pub fn tuned_overrides(method: Method) -> Result<Vec<Override>, StudyError> {
     Ok(load_tuned(method)?
         .map(|t| t.overrides())
         .unwrap_or_default())
@@ -308,7 +308,7 @@ pub struct Evaluation {
 
 /// What a tuning did.
 #[derive(Debug, Clone)]
-pub struct Outcome {
+pub struct TuningRun {
     /// The result, as written to `scenarios/tuned/METHOD.toml`.
     pub tuned: Tuned,
     /// `tuning.md`.
@@ -323,16 +323,16 @@ fn defaults(
     axes: &[Axis],
     first: &Path,
     base: &[Override],
-) -> Result<Vec<f64>, SweepError> {
+) -> Result<Vec<f64>, StudyError> {
     let mut overrides = base.to_vec();
     overrides.push(method_override(method));
     let ls = scenario::load_with_overrides(first, &overrides)?;
     let w = ls
         .scenario
         .wiping()
-        .ok_or_else(|| SweepError::io(first, "a tuning scenario must be a wiping scenario"))?;
+        .ok_or_else(|| StudyError::io(first, "a tuning scenario must be a wiping scenario"))?;
     // Resolved: a field that defaults to its method's choice (`lwpr_update_d`) is written.
-    let table = toml::Value::try_from(w.resolved()).map_err(|e| SweepError::io(first, e))?;
+    let table = toml::Value::try_from(w.resolved()).map_err(|e| StudyError::io(first, e))?;
     axes.iter()
         .map(|a| {
             let f = a.tunable.field;
@@ -343,7 +343,7 @@ fn defaults(
                         .or_else(|| v.as_integer().map(|i| i as f64))
                         .or_else(|| v.as_bool().map(f64::from))
                 })
-                .ok_or_else(|| SweepError::io(first, format!("no numeric field `wiping.{f}`")))
+                .ok_or_else(|| StudyError::io(first, format!("no numeric field `wiping.{f}`")))
         })
         .collect()
 }
@@ -498,7 +498,7 @@ pub fn run(
     force: bool,
     jobs: Option<usize>,
     base: &[Override],
-) -> Result<Outcome, SweepError> {
+) -> Result<TuningRun, StudyError> {
     let tuner = Tuner {
         method,
         base,
@@ -516,26 +516,30 @@ struct Tuner<'a> {
 }
 
 impl crate::study::Study for Tuner<'_> {
-    type Outcome = Outcome;
+    type Outcome = TuningRun;
     const KIND: &'static str = "tune";
 
     fn conduct(
         &self,
         out: &Path,
         sweeps: &mut crate::study::Sweeps,
-    ) -> Result<Outcome, SweepError> {
+    ) -> Result<TuningRun, StudyError> {
         self.search(out, sweeps)
     }
 }
 
 impl Tuner<'_> {
     /// The seeded random search, widening a range whose best value sits at its edge.
-    fn search(&self, out: &Path, sweeps: &mut crate::study::Sweeps) -> Result<Outcome, SweepError> {
+    fn search(
+        &self,
+        out: &Path,
+        sweeps: &mut crate::study::Sweeps,
+    ) -> Result<TuningRun, StudyError> {
         let (method, base, scenes) = (self.method, self.base, &self.scenes);
         let first = scenes
             .first()
             .map(|(_, f)| f.clone())
-            .ok_or_else(|| SweepError::io(&scenario::project_root(), "no tuning scenarios"))?;
+            .ok_or_else(|| StudyError::io(&scenario::project_root(), "no tuning scenarios"))?;
         let mut axes: Vec<Axis> = method.tunables().iter().copied().map(Axis::new).collect();
         let start = defaults(method, &axes, &first, base)?;
         let mut rng = Rng::seeded(SEED);
@@ -625,23 +629,23 @@ impl Tuner<'_> {
 /// Keeps of every evaluated cell only what the search and a resumed search read (its
 /// `summary.csv`, its inputs and its marker): a method's tuning runs about 300 cells, whose
 /// time series would fill about 5 GB.
-fn prune_cells(cells: &Path) -> Result<(), SweepError> {
+fn prune_cells(cells: &Path) -> Result<(), StudyError> {
     let keep = [
         "summary.csv",
         sweep::CELL_INPUTS,
         harness::output::folder::MARKER,
     ];
-    let dirs = std::fs::read_dir(cells).map_err(|e| SweepError::io(cells, e))?;
+    let dirs = std::fs::read_dir(cells).map_err(|e| StudyError::io(cells, e))?;
     for dir in dirs
         .filter_map(std::result::Result::ok)
         .map(|e| e.path())
         .filter(|p| p.is_dir())
     {
-        let files = std::fs::read_dir(&dir).map_err(|e| SweepError::io(&dir, e))?;
+        let files = std::fs::read_dir(&dir).map_err(|e| StudyError::io(&dir, e))?;
         for f in files.filter_map(std::result::Result::ok).map(|e| e.path()) {
             let name = f.file_name().and_then(|n| n.to_str()).unwrap_or("");
             if f.is_file() && !keep.contains(&name) {
-                std::fs::remove_file(&f).map_err(|e| SweepError::io(&f, e))?;
+                std::fs::remove_file(&f).map_err(|e| StudyError::io(&f, e))?;
             }
         }
     }
@@ -680,7 +684,7 @@ fn write(
     tuned: Tuned,
     axes: &[Axis],
     evaluations: &[Evaluation],
-) -> Result<Outcome, SweepError> {
+) -> Result<TuningRun, StudyError> {
     let csv = out.join("evaluations.csv");
     Table::from_serialize(evaluations)?.write_atomic(&csv)?;
     let markdown = markdown(&tuned, axes, evaluations);
@@ -688,16 +692,16 @@ fn write(
     sweep::table::write_atomic(&md, markdown.as_bytes())?;
     let file = tuned_file(method);
     if let Some(dir) = file.parent() {
-        std::fs::create_dir_all(dir).map_err(|e| SweepError::io(dir, e))?;
+        std::fs::create_dir_all(dir).map_err(|e| StudyError::io(dir, e))?;
     }
     let text = format!(
         "# Written by `cargo xtask tune {method}` (studies::tune): seeded random search over the\n\
          # tuning set (scenarios/tuning/), objective the mean of the converged and the learned\n\
          # first-period RMSE. The report applies `[wiping]` to every cell of the method.\n{}",
-        toml::to_string(&tuned).map_err(|e| SweepError::io(&file, e))?
+        toml::to_string(&tuned).map_err(|e| StudyError::io(&file, e))?
     );
     sweep::table::write_atomic(&file, text.as_bytes())?;
-    Ok(Outcome {
+    Ok(TuningRun {
         tuned,
         markdown,
         files: vec![file, md, csv],

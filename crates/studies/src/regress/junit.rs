@@ -5,7 +5,7 @@
 //! missing one; a failure element where it fails the gate), and one test case for the
 //! gated values that did not move at all.
 
-use super::{Finding, Outcome};
+use super::{Finding, GateVerdict};
 
 /// XML's five escapes.
 fn escape(s: &str) -> String {
@@ -42,7 +42,7 @@ fn case(f: &Finding) -> String {
 }
 
 /// The JUnit XML of `outcome`.
-pub fn render(outcome: &Outcome) -> String {
+pub fn render(outcome: &GateVerdict) -> String {
     let moved = outcome
         .findings
         .iter()
@@ -82,7 +82,7 @@ mod tests {
             change: Some(1.0),
             allowed: Some(0.1),
         };
-        let outcome = Outcome {
+        let outcome = GateVerdict {
             findings: vec![
                 f("force_rmse", Verdict::Worse),
                 f("coverage", Verdict::Better),

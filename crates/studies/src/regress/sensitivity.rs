@@ -8,13 +8,13 @@ use std::collections::BTreeMap;
 use controllers::wiping::Method;
 
 use super::{compare, load_spread, load_tolerances, Finding, Paths};
-use crate::sweep::{Cell, Plan, SweepError, Table};
+use crate::sweep::{Cell, Plan, StudyError, Table};
 use scenario::{self, Override, Task};
 
 /// The gains a cell's controller is tuned by, as (field, value): the press loop's `kp` and
 /// `ki`; the coupling gain `k_c` of eq. 6 for the methods that adapt through it; the depth
 /// loop's gains of `world_dmp_force` and `impedance_pi`. Empty for a method with no force feedback gain.
-pub fn gains(cell: &Cell) -> Result<Vec<(&'static str, f64)>, SweepError> {
+pub fn gains(cell: &Cell) -> Result<Vec<(&'static str, f64)>, StudyError> {
     let ls = scenario::load_with_overrides(&cell.file, &cell.overrides)?;
     Ok(match ls.scenario.task() {
         Task::Press(p) => vec![("press.kp", p.kp), ("press.ki", p.ki)],
@@ -71,7 +71,7 @@ pub fn run(
     paths: &Paths,
     factors: &[f64],
     jobs: Option<usize>,
-) -> Result<(Vec<Probe>, String), SweepError> {
+) -> Result<(Vec<Probe>, String), StudyError> {
     let suite = crate::sweep::spec::load(&paths.suite)?;
     let tolerances = load_tolerances(&paths.baseline.join("tolerances.toml"))?;
     let spread = load_spread(&paths.baseline.join("spread.csv"))?;
@@ -151,7 +151,7 @@ impl crate::study::Study for Sensitivity {
         &self,
         _out: &std::path::Path,
         sweeps: &mut crate::study::Sweeps,
-    ) -> Result<Vec<Probe>, SweepError> {
+    ) -> Result<Vec<Probe>, StudyError> {
         let runs = super::run_seeds(&self.plan, sweeps, "sensitivity", self.tolerances.seeds)?;
         self.judge(&super::mean_table(&runs.tables))
     }
@@ -159,7 +159,7 @@ impl crate::study::Study for Sensitivity {
 
 impl Sensitivity {
     /// Each probe cell of `now` against its suite cell's baseline row.
-    fn judge(&self, now: &Table) -> Result<Vec<Probe>, SweepError> {
+    fn judge(&self, now: &Table) -> Result<Vec<Probe>, StudyError> {
         let (labels, baseline, baseline_file) = (&self.labels, &self.baseline, &self.baseline_file);
         let (tolerances, spread) = (&self.tolerances, &self.spread);
         let mut probes = Vec::new();
@@ -171,7 +171,7 @@ impl Sensitivity {
             let Some(br) =
                 (0..baseline.rows.len()).find(|&b| baseline.get(b, "cell") == Some(orig))
             else {
-                return Err(SweepError::spec(
+                return Err(StudyError::spec(
                     baseline_file,
                     format!("the suite's cell `{orig}` has no baseline row"),
                 ));

@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use super::{metric_columns, Spread, SPREAD_COLUMNS};
-use crate::sweep::{CellStatus, SweepError, Table};
+use crate::sweep::{CellStatus, StudyError, Table};
 
 /// The sample standard deviation of `values` (n - 1 in the denominator); None for fewer
 /// than two values.
@@ -50,7 +50,7 @@ pub fn spread_of(tables: &[Table]) -> Spread {
 
 /// Writes the spread of the seeds' summaries `tables` to `file` (`spread.csv`) and
 /// returns a per-metric account of it, relative to the means `mean`.
-pub fn write(tables: &[Table], mean: &Table, file: &Path) -> Result<String, SweepError> {
+pub fn write(tables: &[Table], mean: &Table, file: &Path) -> Result<String, StudyError> {
     let spread = spread_of(tables);
     let seeds = tables.len();
     let rows: Vec<Vec<String>> = spread

@@ -4,7 +4,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use super::{SweepError, Table, TAIL_COLUMNS};
+use super::{StudyError, Table, TAIL_COLUMNS};
 
 /// Parses `summary.shard-I-of-N.csv` into (I, N).
 pub fn parse_shard_name(name: &str) -> Option<(usize, usize)> {
@@ -15,12 +15,12 @@ pub fn parse_shard_name(name: &str) -> Option<(usize, usize)> {
 
 /// The shard files of `inputs`: each a shard summary file, or a folder whose
 /// `summary.shard-*.csv` files are taken.
-pub fn shard_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, SweepError> {
+pub fn shard_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, StudyError> {
     let mut files = Vec::new();
     for p in inputs {
         if p.is_dir() {
             let mut found: Vec<PathBuf> = std::fs::read_dir(p)
-                .map_err(|e| SweepError::io(p, e))?
+                .map_err(|e| StudyError::io(p, e))?
                 .flatten()
                 .map(|e| e.path())
                 .filter(|f| {
@@ -30,7 +30,7 @@ pub fn shard_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, SweepError> {
                 })
                 .collect();
             if found.is_empty() {
-                return Err(SweepError::io(
+                return Err(StudyError::io(
                     p,
                     "no summary.shard-I-of-N.csv files in this folder",
                 ));
@@ -40,7 +40,7 @@ pub fn shard_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, SweepError> {
         } else if p.is_file() {
             files.push(p.clone());
         } else {
-            return Err(SweepError::io(p, "no such file or folder"));
+            return Err(StudyError::io(p, "no such file or folder"));
         }
     }
     Ok(files)
@@ -49,19 +49,19 @@ pub fn shard_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, SweepError> {
 /// Merges shard summaries: checks that the shards are all there (each I of one N, once),
 /// that no cell appears twice, and returns the rows in cell order with the columns'
 /// union (the runner's columns in the order first seen, `status`/`error` last).
-pub fn merge(files: &[PathBuf]) -> Result<Table, SweepError> {
+pub fn merge(files: &[PathBuf]) -> Result<Table, StudyError> {
     if files.is_empty() {
-        return Err(SweepError::Shards("nothing to merge".into()));
+        return Err(StudyError::Shards("nothing to merge".into()));
     }
     let mut shards: BTreeMap<usize, &Path> = BTreeMap::new();
     let mut count = None;
     for f in files {
         let name = f.file_name().and_then(|n| n.to_str()).unwrap_or("");
         let (i, n) = parse_shard_name(name).ok_or_else(|| {
-            SweepError::io(f, "not a shard summary (expected summary.shard-I-of-N.csv)")
+            StudyError::io(f, "not a shard summary (expected summary.shard-I-of-N.csv)")
         })?;
         if *count.get_or_insert(n) != n {
-            return Err(SweepError::io(
+            return Err(StudyError::io(
                 f,
                 format!(
                     "shard of {n}, but other files are shards of {}",
@@ -70,7 +70,7 @@ pub fn merge(files: &[PathBuf]) -> Result<Table, SweepError> {
             ));
         }
         if let Some(prev) = shards.insert(i, f) {
-            return Err(SweepError::Shards(format!(
+            return Err(StudyError::Shards(format!(
                 "shard {i} given twice: {} and {}",
                 prev.display(),
                 f.display()
@@ -83,7 +83,7 @@ pub fn merge(files: &[PathBuf]) -> Result<Table, SweepError> {
         .map(|i| i.to_string())
         .collect();
     if !missing.is_empty() {
-        return Err(SweepError::Shards(format!(
+        return Err(StudyError::Shards(format!(
             "missing shard(s) {} of {n}",
             missing.join(", ")
         )));
@@ -95,7 +95,7 @@ pub fn merge(files: &[PathBuf]) -> Result<Table, SweepError> {
     let mut header: Vec<String> = Vec::new();
     for (f, t) in &tables {
         if t.column("cell_index").is_none() || t.column("cell").is_none() {
-            return Err(SweepError::io(f, "no `cell_index`/`cell` column"));
+            return Err(StudyError::io(f, "no `cell_index`/`cell` column"));
         }
         for h in &t.header {
             if !TAIL_COLUMNS.contains(&h.as_str()) && !header.contains(h) {
@@ -110,14 +110,14 @@ pub fn merge(files: &[PathBuf]) -> Result<Table, SweepError> {
             let idx: usize = t
                 .get(r, "cell_index")
                 .and_then(|s| s.parse().ok())
-                .ok_or_else(|| SweepError::io(f, format!("row {}: bad cell_index", r + 1)))?;
+                .ok_or_else(|| StudyError::io(f, format!("row {}: bad cell_index", r + 1)))?;
             let row: Vec<String> = header
                 .iter()
                 .map(|h| t.get(r, h).unwrap_or("").to_string())
                 .collect();
             let id = t.get(r, "cell").unwrap_or("").to_string();
             if let Some((other, _)) = rows.insert(idx, (id.clone(), row)) {
-                return Err(SweepError::io(f, format!("cell {idx} ({id}) also in another shard ({other}): shards of different sweeps?")));
+                return Err(StudyError::io(f, format!("cell {idx} ({id}) also in another shard ({other}): shards of different sweeps?")));
             }
         }
     }
@@ -132,7 +132,7 @@ pub fn merge(files: &[PathBuf]) -> Result<Table, SweepError> {
 /// still writes it (its lock is held meanwhile); an existing `out` is replaced only when it
 /// is a sweep summary (the file a typo names may be anything). Returns the number of shard
 /// files and the merged table.
-pub fn merge_into(inputs: &[PathBuf], out: &Path) -> Result<(usize, Table), SweepError> {
+pub fn merge_into(inputs: &[PathBuf], out: &Path) -> Result<(usize, Table), StudyError> {
     use harness::output::folder;
     let sweep_folder = out.parent().filter(|p| folder::is_marked(p));
     let _lock = sweep_folder
@@ -142,8 +142,9 @@ pub fn merge_into(inputs: &[PathBuf], out: &Path) -> Result<(usize, Table), Swee
         let is_summary = Table::read(out)
             .is_ok_and(|t| t.header.starts_with(&super::LEAD_COLUMNS.map(String::from)));
         if !is_summary {
-            return Err(SweepError::NotASummary {
+            return Err(StudyError::NotASummary {
                 file: out.to_path_buf(),
+                lead: super::LEAD_COLUMNS.join(","),
             });
         }
     }

@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use super::{Cell, Plan, SweepError};
+use super::{Cell, Plan, StudyError};
 use scenario::{self, Override};
 
 #[derive(Debug, Deserialize)]
@@ -139,16 +139,16 @@ pub(crate) fn check_paths(
     spec: &Path,
     file: &Path,
     paths: &[(String, toml::Value, String)],
-) -> Result<(), SweepError> {
+) -> Result<(), StudyError> {
     if let Err(e) = scenario::load(file) {
         if e.is_field_path() {
-            return Err(SweepError::spec(spec, e.to_string()));
+            return Err(StudyError::spec(spec, e.to_string()));
         }
     }
     for (path, value, field) in paths {
         if let Err(e) = scenario::load_with_overrides(file, &[(path.clone(), value.clone())]) {
             if e.is_field_path() {
-                return Err(SweepError::spec(
+                return Err(StudyError::spec(
                     spec,
                     format!(
                         "field `{field}`: `{path}` is not a field of scenario {}: {e}",
@@ -165,7 +165,7 @@ pub(crate) fn check_paths(
 pub(crate) fn parse_scenarios(
     spec: &Path,
     values: &[toml::Value],
-) -> Result<Vec<(PathBuf, String, Vec<Override>)>, SweepError> {
+) -> Result<Vec<(PathBuf, String, Vec<Override>)>, StudyError> {
     let dir = spec.parent().unwrap_or(Path::new("."));
     let mut out = Vec::new();
     for (i, v) in values.iter().enumerate() {
@@ -176,13 +176,13 @@ pub(crate) fn parse_scenarios(
                 overrides: toml::Table::new(),
             },
             toml::Value::Table(_) => v.clone().try_into().map_err(|e: toml::de::Error| {
-                SweepError::spec(
+                StudyError::spec(
                     spec,
                     format!("field `scenarios[{i}]`: {}", e.to_string().trim_end()),
                 )
             })?,
             other => {
-                return Err(SweepError::spec(
+                return Err(StudyError::spec(
                     spec,
                     format!(
                         "field `scenarios[{i}]`: expected a scenario name or a table, got {other}"
@@ -192,7 +192,7 @@ pub(crate) fn parse_scenarios(
         };
         let file = resolve_scenario(dir, &entry.name);
         if !file.is_file() {
-            return Err(SweepError::spec(
+            return Err(StudyError::spec(
                 spec,
                 format!(
                     "field `scenarios[{i}]`: scenario `{}` not found ({})",
@@ -217,19 +217,19 @@ pub(crate) fn parse_scenarios(
 fn grid_axes(
     spec: &Path,
     grid: &BTreeMap<String, toml::Value>,
-) -> Result<Vec<(String, Vec<toml::Value>)>, SweepError> {
+) -> Result<Vec<(String, Vec<toml::Value>)>, StudyError> {
     let mut axes = Vec::new();
     for (path, v) in grid {
         match v {
             toml::Value::Array(a) if !a.is_empty() => axes.push((path.clone(), a.clone())),
             toml::Value::Array(_) => {
-                return Err(SweepError::spec(
+                return Err(StudyError::spec(
                     spec,
                     format!("field `grid.\"{path}\"`: the list of values is empty"),
                 ))
             }
             other => {
-                return Err(SweepError::spec(
+                return Err(StudyError::spec(
                     spec,
                     format!("field `grid.\"{path}\"`: expected a list of values, got {other}"),
                 ))
@@ -240,11 +240,11 @@ fn grid_axes(
 }
 
 /// Refuses two cells with one id (their folders would be one).
-fn distinct_ids(spec: &Path, cells: &[Cell]) -> Result<(), SweepError> {
+fn distinct_ids(spec: &Path, cells: &[Cell]) -> Result<(), StudyError> {
     let mut seen = BTreeMap::new();
     for c in cells {
         if let Some(prev) = seen.insert(c.id.clone(), c.index) {
-            return Err(SweepError::spec(
+            return Err(StudyError::spec(
                 spec,
                 format!(
                     "cells {prev} and {} have the same id `{}` (a scenario listed twice? give one a `label`)",
@@ -259,12 +259,12 @@ fn distinct_ids(spec: &Path, cells: &[Cell]) -> Result<(), SweepError> {
 /// Reads a sweep spec and expands it into its cells (in a fixed order: scenarios in the
 /// order written, then the grid's cartesian product with paths sorted, the last fastest).
 /// Errors name the file and the field; nothing is written.
-pub fn load(spec: &Path) -> Result<Plan, SweepError> {
-    let text = std::fs::read_to_string(spec).map_err(|e| SweepError::io(spec, e))?;
+pub fn load(spec: &Path) -> Result<Plan, StudyError> {
+    let text = std::fs::read_to_string(spec).map_err(|e| StudyError::io(spec, e))?;
     let sf: SpecFile =
-        toml::from_str(&text).map_err(|e| SweepError::spec(spec, e.to_string().trim_end()))?;
+        toml::from_str(&text).map_err(|e| StudyError::spec(spec, e.to_string().trim_end()))?;
     if sf.scenarios.is_empty() {
-        return Err(SweepError::spec(
+        return Err(StudyError::spec(
             spec,
             "field `scenarios`: the list is empty",
         ));

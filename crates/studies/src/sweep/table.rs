@@ -1,7 +1,7 @@
 //! A CSV table with columns known only at run time (a sweep's `summary.csv`), read and
 //! written without naming the runner's summary fields.
 
-use super::SweepError;
+use super::StudyError;
 use std::path::Path;
 
 /// A CSV table: one header, rows of strings of the same length.
@@ -15,40 +15,40 @@ pub struct Table {
 
 impl Table {
     /// Reads a CSV file with a header. Errors name the file.
-    pub fn read(path: &Path) -> Result<Table, SweepError> {
-        let mut r = csv::Reader::from_path(path).map_err(|e| SweepError::io(path, e))?;
+    pub fn read(path: &Path) -> Result<Table, StudyError> {
+        let mut r = csv::Reader::from_path(path).map_err(|e| StudyError::io(path, e))?;
         let header: Vec<String> = r
             .headers()
-            .map_err(|e| SweepError::io(path, e))?
+            .map_err(|e| StudyError::io(path, e))?
             .iter()
             .map(str::to_string)
             .collect();
         let mut rows = Vec::new();
         for rec in r.records() {
-            let rec = rec.map_err(|e| SweepError::io(path, e))?;
+            let rec = rec.map_err(|e| StudyError::io(path, e))?;
             rows.push(rec.iter().map(str::to_string).collect());
         }
         Ok(Table { header, rows })
     }
 
     /// The table of `rows` serialized through serde (one column per field).
-    pub fn from_serialize<T: serde::Serialize>(rows: &[T]) -> Result<Table, SweepError> {
+    pub fn from_serialize<T: serde::Serialize>(rows: &[T]) -> Result<Table, StudyError> {
         let mut w = csv::Writer::from_writer(Vec::new());
         for r in rows {
-            w.serialize(r).map_err(SweepError::csv)?;
+            w.serialize(r).map_err(StudyError::csv)?;
         }
-        let bytes = w.into_inner().map_err(SweepError::csv)?;
+        let bytes = w.into_inner().map_err(StudyError::csv)?;
         let mut r = csv::Reader::from_reader(bytes.as_slice());
         let header = r
             .headers()
-            .map_err(SweepError::csv)?
+            .map_err(StudyError::csv)?
             .iter()
             .map(str::to_string)
             .collect();
         let mut out = Vec::new();
         for rec in r.records() {
             out.push(
-                rec.map_err(SweepError::csv)?
+                rec.map_err(StudyError::csv)?
                     .iter()
                     .map(str::to_string)
                     .collect(),
@@ -78,18 +78,18 @@ impl Table {
     }
 
     /// The table as CSV text.
-    pub fn to_csv(&self) -> Result<Vec<u8>, SweepError> {
+    pub fn to_csv(&self) -> Result<Vec<u8>, StudyError> {
         let mut w = csv::Writer::from_writer(Vec::new());
-        w.write_record(&self.header).map_err(SweepError::csv)?;
+        w.write_record(&self.header).map_err(StudyError::csv)?;
         for r in &self.rows {
-            w.write_record(r).map_err(SweepError::csv)?;
+            w.write_record(r).map_err(StudyError::csv)?;
         }
-        w.into_inner().map_err(SweepError::csv)
+        w.into_inner().map_err(StudyError::csv)
     }
 
     /// Writes the table to `path` atomically: a temporary file beside it, renamed into
     /// place, so `path` is either the old file or the complete new one.
-    pub fn write_atomic(&self, path: &Path) -> Result<(), SweepError> {
+    pub fn write_atomic(&self, path: &Path) -> Result<(), StudyError> {
         write_atomic(path, &self.to_csv()?)
     }
 
@@ -121,8 +121,8 @@ pub fn is_wall_clock(column: &str) -> bool {
 
 /// Writes `bytes` to `path` atomically ([`harness::output::write_atomic`]), the error
 /// naming `path`.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
-    harness::output::write_atomic(path, bytes).map_err(|e| SweepError::io(path, e))
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StudyError> {
+    harness::output::write_atomic(path, bytes).map_err(|e| StudyError::io(path, e))
 }
 
 /// The header and separator rows of a Markdown table whose first columns are `keys` and

@@ -1,11 +1,12 @@
-//! Why a sweep, a merge, the regression gate, a gain comparison or the report could not be
-//! done. (A cell that fails is not one of these: it is recorded in the summary.)
+//! Why a study (a sweep, a merge, the regression gate, a gain comparison, the tuner, the
+//! report, a figure) could not be done. (A cell that fails is not one of these: it is
+//! recorded in the summary.)
 
 use std::path::{Path, PathBuf};
 
 /// A sweep-level error; each names the file (and the field) it is about.
 #[derive(Debug, thiserror::Error)]
-pub enum SweepError {
+pub enum StudyError {
     /// A spec file (sweep, suite, tolerances, comparison) is unreadable or holds a wrong
     /// field or value; the message names the field.
     #[error("{}: {message}", file.display())]
@@ -55,45 +56,46 @@ pub enum SweepError {
     },
     /// A merge's output exists and is not a sweep summary: it is not replaced.
     #[error(
-        "{}: refusing to replace it: it exists and is not a sweep summary (its header does not start with {}); name another --out",
-        file.display(),
-        super::LEAD_COLUMNS.join(",")
+        "{}: refusing to replace it: it exists and is not a sweep summary (its header does not start with {lead}); name another --out",
+        file.display()
     )]
     NotASummary {
         /// The file named as the output.
         file: PathBuf,
+        /// The columns a sweep summary starts with, comma-separated.
+        lead: String,
     },
     /// The worker pool could not be started.
     #[error("thread pool: {0}")]
     Pool(#[from] rayon::ThreadPoolBuildError),
 }
 
-impl From<scenario::Error> for SweepError {
-    fn from(e: scenario::Error) -> SweepError {
-        SweepError::Run(e.into())
+impl From<scenario::Error> for StudyError {
+    fn from(e: scenario::Error) -> StudyError {
+        StudyError::Run(e.into())
     }
 }
 
-impl SweepError {
+impl StudyError {
     /// A spec error in `file`.
-    pub fn spec(file: &Path, message: impl Into<String>) -> SweepError {
-        SweepError::Spec {
+    pub fn spec(file: &Path, message: impl Into<String>) -> StudyError {
+        StudyError::Spec {
             file: file.to_path_buf(),
             message: message.into(),
         }
     }
 
     /// An I/O (or CSV, or plotting) error at `path`.
-    pub fn io(path: &Path, e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> SweepError {
-        SweepError::Io {
+    pub fn io(path: &Path, e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> StudyError {
+        StudyError::Io {
             path: path.to_path_buf(),
             source: e.into(),
         }
     }
 
     /// A CSV error while encoding or decoding a table in memory.
-    pub fn csv(e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> SweepError {
-        SweepError::Csv(e.into())
+    pub fn csv(e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> StudyError {
+        StudyError::Csv(e.into())
     }
 }
 
@@ -102,7 +104,7 @@ impl SweepError {
 pub enum SummaryError {
     /// The file does not parse as CSV.
     #[error("summary.csv does not parse: {0}")]
-    Parse(#[source] Box<SweepError>),
+    Parse(#[source] Box<StudyError>),
     /// Its header is not the runner's columns.
     #[error(
         "summary.csv does not have the runner's columns (missing: {}; unknown: {})",
