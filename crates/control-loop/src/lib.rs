@@ -4,7 +4,7 @@
 //!   metrics need once at load time ([`scene::SceneError::MissingName`] before any
 //!   run starts), and owns the MuJoCo model and data.
 //! - [`sim`]: the robot as a controller sees it: [`sim::Simulation::observe`] fills an
-//!   [`sim::Observation`] (joint state, tool-centre-point pose and Jacobian, mass
+//!   [`Observation`] (joint state, tool-centre-point pose and Jacobian, mass
 //!   matrix, bias forces, wrist force/torque reading, *perceived* surface pose from the
 //!   scene's frame sensors), [`sim::Simulation::apply_torques`] writes motor torques
 //!   (clipped to the limits), and [`sim::Simulation::advance`] steps the physics for one

@@ -34,10 +34,10 @@ pub use stop::StopReason;
 pub enum Pipelining {
     /// One thread: observe, tick the controller, step the physics.
     Sequential,
-    /// The controller may tick on a second thread while the physics steps ([`pipeline`]:
+    /// The controller may tick on a second thread while the physics steps (`episode::pipeline`:
     /// the records are the same). Needs a fieldbus delay of at least one tick; without one
     /// the driver runs sequentially. The driver times both loops as it goes and runs the
-    /// faster ([`Chooser`]): where the second thread gets no core of its own (a machine
+    /// faster (`Chooser`): where the second thread gets no core of its own (a machine
     /// busy with other work), that is the sequential one.
     Pipelined,
     /// Stretches pipelined and sequential in turn, whatever their speed (the pipelined

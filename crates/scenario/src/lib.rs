@@ -2,8 +2,9 @@
 //! dotted overrides, the randomised world, and each task's validation. This root holds the
 //! schema's top level and loading; dotted overrides are in [`overrides`], the shared tables
 //! in [`tables`], the task tables in the task modules ([`task`]), why a scenario is refused
-//! in [`invalid`], the seeded world in [`randomize`] (drawn with [`rng`]), the surface
-//! rig's plan in plain units in [`rig`].
+//! in [`invalid`] (and [`error`]: the file and the field), the one decoder of a table with
+//! a preset in [`preset`], the seeded world in [`randomize`] (drawn with [`rng`]), the
+//! surface rig's plan in plain units in [`rig`].
 //!
 //! Owns: what a scenario says and whether it may run. May import `controllers`,
 //! `cc-dmp` and `world-model` (all MuJoCo-free); never MuJoCo, `control-loop` or the

@@ -9,7 +9,8 @@
 //!   (`report.md`); [`stats`]: bootstrap intervals and the paired verdict;
 //! - [`tune`]: every method tuned by the one protocol on the tuning set;
 //! - [`robustness`], [`convergence`]: the robustness grid and the learning curve;
-//! - [`perf`]: the speed study (`cargo xtask bench`).
+//! - [`perf`]: the speed study (`cargo xtask bench`);
+//! - [`error`]: [`StudyError`], each naming the file (and the field) it is about.
 //!
 //! Every study runs on one skeleton ([`study`]: claim the folder, run the sweeps in it,
 //! write the artefacts), so each module holds only its own logic.

@@ -3,7 +3,7 @@
 //! A demonstrated wiping motion is the sum of a slow discrete movement of the hand (the
 //! *anchor*, or setting point) and a periodic pattern that rides on it, with a period and
 //! an amplitude that vary from period to period (the paper, section V-B, after its
-//! reference [10]). [`extract`] separates them:
+//! reference \[10\]). [`extract`] separates them:
 //!
 //! 1. the dominant period `T` from the autocorrelation of the detrended in-plane motion:
 //!    the first local maximum at least [`PEAK_FRACTION`] as high as the highest one (a

@@ -216,7 +216,7 @@ pub fn marked_kind(dir: &Path) -> Option<String> {
 
 /// Whether `dest` may be written by a writer of `kind`: a new path, an empty folder, a
 /// folder marked by a writer of the same kind (or legacy results), or (with
-/// [`Replace::Any`]) any folder but those [`refuse_never_replaceable`] names. Checked
+/// [`Replace::Any`]) any folder but those `refuse_never_replaceable` names. Checked
 /// before anything runs; `dest` must be [`resolve`]d.
 pub fn check_destination_for(dest: &Path, replace: Replace, kind: &str) -> Result<()> {
     check_destination(dest, replace)?;
@@ -235,7 +235,7 @@ pub fn check_destination_for(dest: &Path, replace: Replace, kind: &str) -> Resul
 }
 
 /// Whether `dest` may be written: a new path, an empty folder, a marked folder, or (with
-/// [`Replace::Any`]) any folder but those [`refuse_never_replaceable`] names. Checked
+/// [`Replace::Any`]) any folder but those `refuse_never_replaceable` names. Checked
 /// before anything runs; `dest` must be [`resolve`]d.
 pub fn check_destination(dest: &Path, replace: Replace) -> Result<()> {
     refuse_never_replaceable(dest)?;
