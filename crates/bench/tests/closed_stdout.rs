@@ -9,7 +9,7 @@ fn a_closed_stdout_ends_the_run_quietly_with_status_0() {
     let mut child = Command::new(env!("CARGO_BIN_EXE_bench"))
         .current_dir(dir.path())
         .args(["run", "press_5N_0deg", "--out", "press"])
-        .args(["--set", "duration_s=1.0", "--set", "settle_time_s=0.5"])
+        .args(["--set", "duration_s=3.0", "--set", "settle_time_s=0.5"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
