@@ -676,3 +676,57 @@ fn coverage_falls_for_a_smaller_pattern_and_is_zero_off_the_surface() {
     lifted.for_each(|r| off.add_wiped(&r));
     assert_eq!(off.value(), 0.0);
 }
+
+/// The tuned `[wiping]` table of `method` (`scenarios/tuned/<method>.toml`) as overrides:
+/// the gains the report runs the method with.
+fn tuned(method: &str) -> Vec<Override> {
+    let path = scenario::project_root()
+        .join("scenarios/tuned")
+        .join(format!("{method}.toml"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path:?}: {e}"));
+    let table: toml::Table = text.parse().unwrap_or_else(|e| panic!("{path:?}: {e}"));
+    let wiping = table["wiping"].as_table().expect("a [wiping] table");
+    wiping
+        .iter()
+        .map(|(k, v)| (format!("wiping.{k}"), v.clone()))
+        .chain([set("wiping.method", method)])
+        .collect()
+}
+
+/// The PI baselines touch down like the CC-DMP methods (issue 30): from the approach's end
+/// the whole commanded depth, proportional term included, comes down no faster than the
+/// touch-down speed (`hover + v t` at most, t from the approach's end), and the pad meets
+/// the sponge without the strike of the unlimited proportional step (before the repair the
+/// depth stepped to its 3 cm saturation in one tick and `impedance_pi`'s learned
+/// touch-down peaked at 8.6 N in the report; measured since 5.3 N for both). The bound,
+/// 1.2 times the target, is `phase_ilc`'s for its touch-down.
+#[test]
+fn the_pi_baselines_touch_down_no_faster_than_the_touch_down_speed() {
+    for method in ["impedance_pi", "world_dmp_force"] {
+        let mut overrides = tuned(method);
+        overrides.extend([set("wiping.executions", 1), set("wiping.periods", 3)]);
+        let ls = scenario::load_with_overrides(&file("wipe_flat"), &overrides).unwrap();
+        let w = ls.scenario.wiping().unwrap().clone();
+        let mut records: Vec<TickRecord> = Vec::new();
+        let out = run_recording("wipe_flat", &overrides, &mut records);
+        let touchdown: Vec<&TickRecord> = records.iter().filter(|r| r.period == 0).collect();
+        let first = touchdown
+            .iter()
+            .position(|r| r.target_depth != -w.hover_m)
+            .expect("the force loop starts in the touch-down period");
+        assert!(first > 0, "{method}: the approach holds the hover height");
+        let start = touchdown[first - 1].t;
+        for r in &touchdown[first..] {
+            let ceiling = -w.hover_m + w.touchdown_speed_m_s * (r.t - start);
+            assert!(
+                r.target_depth <= ceiling + 1e-9,
+                "{method}: at t = {:.3} s the depth {:.4} m is below the touch-down ramp {ceiling:.4} m",
+                r.t,
+                r.target_depth
+            );
+        }
+        let peak = out.summary.touchdown_force_max;
+        println!("{method}: touch-down peak {peak:.2} N");
+        assert!(peak <= 1.2 * w.force_target_n, "{method}: {peak} N");
+    }
+}

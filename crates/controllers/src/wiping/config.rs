@@ -5,6 +5,8 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
+use super::pi_depth::DepthRates;
+
 /// How dF of eq. 6 is estimated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -263,18 +265,20 @@ pub struct WipingConfig {
     /// `world_dmp_force`: integral gain of the PI force loop (m/(N s)). Range [0, 10] m/(N
     /// s).
     pub world_ki_m_per_ns: f64,
-    /// `world_dmp_force`: the largest rate of the PI loop's integral depth (m/s); during the
-    /// touch-down period it presses no faster than `touchdown_speed_m_s` and retreats at
-    /// this limit or that speed, the faster. Range (0, 1] m/s.
+    /// `world_dmp_force`: the largest rate of the PI loop's integral depth after the
+    /// touch-down period (m/s); during it the whole commanded depth presses no faster than
+    /// `touchdown_speed_m_s` and retreats at this limit or that speed, the faster. Range
+    /// (0, 1] m/s.
     pub world_rate_limit_m_s: f64,
     /// `impedance_pi`: proportional gain of the normal-force PI loop (m/N). Range [0, 1]
     /// m/N.
     pub impedance_pi_kp_m_per_n: f64,
     /// `impedance_pi`: integral gain (m/(N s)). Range [0, 10] m/(N s).
     pub impedance_pi_ki_m_per_ns: f64,
-    /// `impedance_pi`: the largest rate of the integral depth (m/s); during the touch-down
-    /// period it presses no faster than `touchdown_speed_m_s` and retreats at this limit or
-    /// that speed, the faster. Range (0, 1] m/s.
+    /// `impedance_pi`: the largest rate of the integral depth after the touch-down period
+    /// (m/s); during it the whole commanded depth presses no faster than
+    /// `touchdown_speed_m_s` and retreats at this limit or that speed, the faster. Range
+    /// (0, 1] m/s.
     pub impedance_pi_rate_limit_m_s: f64,
     /// `impedance_pi`: the weight of the wrist force's direction in the pressing normal
     /// while in contact (0: the tracker's normal alone; 1: the force's alone). Range [0,
@@ -362,15 +366,22 @@ impl WipingConfig {
             .unwrap_or(self.method != Method::CcdmpLwprDetail)
     }
 
-    /// The rate limits (retreat, press) of a PI depth loop (m/s) whose own limit is `own`:
-    /// in the touch-down period (`period` 0) it presses no faster than the touch-down speed
-    /// and retreats at its own limit or that speed, whichever is faster (a retreat is never
-    /// the unsafe direction); after it, its own limit both ways.
-    pub fn depth_rate_limits(&self, period: u32, own: f64) -> (f64, f64) {
+    /// The rate limits of a PI depth loop ([`DepthRates`]) whose own limit is `own` (m/s):
+    /// in the touch-down period (`period` 0) its depth's ceiling and its integral press no
+    /// faster than the touch-down speed, and the integral retreats at its own limit or that
+    /// speed, whichever is faster (a retreat is never the unsafe direction); after it, its
+    /// own limit both ways.
+    pub fn depth_rate_limits(&self, period: u32, own: f64) -> DepthRates {
         if period == 0 {
-            (own.max(self.touchdown_speed_m_s), self.touchdown_speed_m_s)
+            DepthRates {
+                retreat: own.max(self.touchdown_speed_m_s),
+                press: self.touchdown_speed_m_s,
+            }
         } else {
-            (own, own)
+            DepthRates {
+                retreat: own,
+                press: own,
+            }
         }
     }
 

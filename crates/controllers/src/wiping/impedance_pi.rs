@@ -12,10 +12,11 @@
 //!   wrist force, low-passed over several pattern circles so that friction, whose direction
 //!   turns with the pattern, averages out: `n = normalize((1 - b) n_tracker + b n_force)`
 //!   while in contact (`impedance_pi_normal_blend` = b). The pad is turned onto `n`.
-//! - **The force loop** is a PI on the normal force giving a depth along `n`, with
-//!   anti-windup: the integral stops where the depth saturates (the hover height above, the
-//!   pad's travel below) and moves no faster than the touch-down speed in the touch-down
-//!   period and `impedance_pi_rate_limit_m_s` after it.
+//! - **The force loop** is a PI on the normal force giving a depth along `n`
+//!   ([`PiDepth`]), saturated at the hover height above the surface and the pad's travel
+//!   below it, its integral clamped to the same range (anti-windup). In the touch-down
+//!   period the whole depth comes toward the surface no faster than the touch-down speed;
+//!   after it the integral moves no faster than `impedance_pi_rate_limit_m_s`.
 //!
 //! Parameters (`wiping.impedance_pi_*`): tuned by `cargo xtask tune impedance_pi` on the
 //! tuning set, like every method's (`scenarios/tuned/impedance_pi.toml`).
@@ -24,6 +25,7 @@ use cc_dmp::{PeriodicDmp, TwoLayerCcDmp};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 use super::lead_in::LeadIn;
+use super::pi_depth::PiDepth;
 use super::WipingSetup;
 use crate::approach::aligned_orientation;
 use crate::{
@@ -221,9 +223,7 @@ impl ImpedancePi {
             relative,
             motion,
             force_direction: [0; 3].map(|_| LowPass::new(FORCE_DIRECTION_CUTOFF_HZ, dt)),
-            pi: PiDepth {
-                integral: -w.hover_m,
-            },
+            pi: PiDepth::at(-w.hover_m),
             period: 0,
             last_phase,
         }
@@ -253,37 +253,6 @@ impl Execution {
         } else {
             *tracked
         }
-    }
-}
-
-/// The PI loop on the normal force, its output a depth below the tracked surface.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PiDepth {
-    /// The integral depth (m; negative above the surface).
-    pub integral: f64,
-}
-
-impl PiDepth {
-    /// The depth for `error` (N) with gains `(kp, ki)` (m/N, m/(N s)), the integral's rate
-    /// limited to `retreat` away from the surface and `press` into it (m/s), and anti-windup: the output saturates at `hover` above the
-    /// surface and [`MAX_DEPTH_M`] below it, and the integral moves only while the output
-    /// is not saturated in the direction it would move (conditional integration).
-    pub fn depth(
-        &mut self,
-        error: f64,
-        (kp, ki): (f64, f64),
-        (retreat, press): (f64, f64),
-        hover: f64,
-        dt: f64,
-    ) -> f64 {
-        let rate = (ki * error).clamp(-retreat, press);
-        let unclamped = self.integral + rate * dt + kp * error;
-        let saturated =
-            (unclamped > MAX_DEPTH_M && rate > 0.0) || (unclamped < -hover && rate < 0.0);
-        if !saturated {
-            self.integral = (self.integral + rate * dt).clamp(-hover, MAX_DEPTH_M);
-        }
-        (self.integral + kp * error).clamp(-hover, MAX_DEPTH_M)
     }
 }
 
@@ -328,11 +297,11 @@ impl Controller for ImpedancePi {
         } else {
             let error = w.force_target_n - filtered;
             let limits = w.depth_rate_limits(tick_period, w.impedance_pi_rate_limit_m_s);
-            let depth = ex.pi.depth(
+            let depth = ex.pi.step(
                 error,
                 (w.impedance_pi_kp_m_per_n, w.impedance_pi_ki_m_per_ns),
                 limits,
-                w.hover_m,
+                (w.hover_m, MAX_DEPTH_M),
                 dt,
             );
             let local = ex.motion.step(dt, &Vector3::zeros());
@@ -407,20 +376,5 @@ mod tests {
             once + 0.001 * f.velocity().0.x,
             epsilon = 1e-12
         );
-    }
-
-    /// The anti-windup: with the output saturated, a persisting error leaves the integral
-    /// where the output saturated (here 2 cm below the surface, as kp e = 1 cm), so one
-    /// tick of the opposite error takes the output off its limit at once.
-    #[test]
-    fn the_integral_does_not_wind_up() {
-        let mut pi = PiDepth { integral: 0.0 };
-        let gains = (1e-3, 0.1);
-        for _ in 0..100_000 {
-            assert!(pi.depth(10.0, gains, (0.15, 0.15), 0.025, 0.001) <= MAX_DEPTH_M);
-        }
-        assert!(pi.integral <= MAX_DEPTH_M - 1e-2 + 1e-3, "{}", pi.integral);
-        let back = pi.depth(-10.0, gains, (0.15, 0.15), 0.025, 0.001);
-        assert!(back < MAX_DEPTH_M - 1.9e-2, "{back}");
     }
 }

@@ -1,10 +1,11 @@
 //! `world_dmp_force`: what a user gets without the CC-DMP. The same periodic pattern and
 //! setting-point motion as ordinary DMPs in the world frame, placed once on the surface as
 //! perceived at the start of each execution (no leader updates while it moves), with a
-//! PI force loop along that initial normal (the foundation's press loop). Its integral
-//! depth moves no faster than the touch-down speed during the touch-down period, so the pad
-//! meets the surface as gently as the CC-DMP's does, and no faster than its own limit
-//! (`wiping.world_rate_limit_m_s`) after it.
+//! PI force loop along that initial normal (the foundation's press loop, [`PiDepth`]). Its
+//! whole commanded depth moves no faster than the touch-down speed during the touch-down
+//! period, so the pad meets the surface as gently as the CC-DMP's does, and its integral
+//! no faster than its own limit (`wiping.world_rate_limit_m_s`) after it. The depth is not
+//! saturated: the surface may move any distance along the initial normal.
 //!
 //! Parameters (`wiping.world_kp_m_per_n`, `wiping.world_ki_m_per_ns`,
 //! `wiping.world_rate_limit_m_s`): tuned by `cargo xtask tune world_dmp_force` on the tuning
@@ -14,6 +15,7 @@ use cc_dmp::{PeriodicDmp, TwoLayerCcDmp};
 use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 
 use super::lead_in::LeadIn;
+use super::pi_depth::PiDepth;
 use super::WipingSetup;
 use crate::align::PadAlignment;
 use crate::approach::aligned_orientation;
@@ -30,8 +32,8 @@ struct Execution {
     lead_in: LeadIn,
     rotation: UnitQuaternion<f64>,
     motion: TwoLayerCcDmp<PeriodicDmp>,
-    /// The PI loop's integral depth below the initial surface (m; negative above it).
-    integral_depth: f64,
+    /// The PI loop: the depth below the initial surface (m; negative above it).
+    pi: PiDepth,
     period: u32,
     last_phase: f64,
     /// The pad's orientation following the surface (wrist torque).
@@ -70,7 +72,7 @@ impl WorldDmpForce {
             lead_in: LeadIn::start(&self.setup, obs),
             rotation,
             motion,
-            integral_depth: -w.hover_m,
+            pi: PiDepth::at(-w.hover_m),
             period: 0,
             last_phase,
             align: PadAlignment::new(w.alignment()),
@@ -102,13 +104,17 @@ impl Controller for WorldDmpForce {
                 .approach_target(sensed.tick, &ex.frame, &ex.rotation);
             (target, ex.lead_in.start_local(), -w.hover_m)
         } else {
-            // PI force loop along the initial normal, pressing no faster than the
-            // touch-down speed while touching down, and otherwise at its own limit.
+            // PI force loop along the initial normal: the whole depth presses no faster
+            // than the touch-down speed while touching down, the integral at its own
+            // limit after it.
             let error = w.force_target_n - filtered;
-            let (retreat, press) = w.depth_rate_limits(tick_period, w.world_rate_limit_m_s);
-            let rate = (w.world_ki_m_per_ns * error).clamp(-retreat, press);
-            ex.integral_depth += rate * dt;
-            let depth = ex.integral_depth + w.world_kp_m_per_n * error;
+            let depth = ex.pi.step(
+                error,
+                (w.world_kp_m_per_n, w.world_ki_m_per_ns),
+                w.depth_rate_limits(tick_period, w.world_rate_limit_m_s),
+                (f64::INFINITY, f64::INFINITY),
+                dt,
+            );
             let local = ex.motion.step(dt, &Vector3::zeros());
             let phase = ex.motion.pattern().phase();
             if phase < ex.last_phase - std::f64::consts::PI {
