@@ -83,3 +83,113 @@ fn the_manipulability_table_is_the_gates_baseline() {
     }
     assert!(checked >= 10, "{checked} rows matched gate cells");
 }
+
+/// The `[wiping]` values, objectives and evaluation count of one `scenarios/tuned/*.toml`
+/// (a flat file of `key = value` lines; only what the table shows is read).
+struct Tuned {
+    method: String,
+    chosen: Vec<(String, String)>,
+    objective: (f64, f64),
+    evaluations: String,
+}
+
+fn tuned_files() -> Vec<Tuned> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(root().join("scenarios/tuned"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    files
+        .iter()
+        .map(|path| {
+            let text = std::fs::read_to_string(path).unwrap();
+            let (mut table, mut tuned) = (String::new(), Vec::new());
+            let (mut method, mut evaluations) = (String::new(), String::new());
+            let (mut objective, mut default) = (f64::NAN, f64::NAN);
+            for line in text.lines().map(str::trim) {
+                if line.starts_with('[') {
+                    table = line.trim_matches(['[', ']']).to_string();
+                    continue;
+                }
+                let Some((k, v)) = line.split_once(" = ") else {
+                    continue;
+                };
+                let v = v.trim_matches('"').to_string();
+                match (table.as_str(), k) {
+                    ("", "method") => method = v,
+                    ("", "evaluations") => evaluations = v,
+                    ("", "objective_n") => objective = v.parse().unwrap(),
+                    ("", "default_objective_n") => default = v.parse().unwrap(),
+                    ("wiping", _) => tuned.push((k.to_string(), v)),
+                    _ => {}
+                }
+            }
+            Tuned {
+                method,
+                chosen: tuned,
+                objective: (default, objective),
+                evaluations,
+            }
+        })
+        .collect()
+}
+
+/// Whether `shown` (a table cell, e.g. `0.012 (at edge)`) states `value` to the three
+/// significant digits the table prints.
+fn states(shown: &str, value: &str) -> bool {
+    let first = shown.split_whitespace().next().unwrap_or("");
+    match (first.parse::<f64>(), value.parse::<f64>()) {
+        (Ok(s), Ok(v)) => (s - v).abs() <= 0.005 * v.abs().max(1e-12),
+        _ => first == value,
+    }
+}
+
+/// docs/methods-and-report.md's protocol-2 tuning table states what `scenarios/tuned/` holds:
+/// every method's chosen values, its objective (defaults → tuned) and its evaluations, so a
+/// re-tuning cannot leave the published table behind.
+#[test]
+fn the_tuning_table_is_the_tuned_files() {
+    let doc = read("docs/methods-and-report.md");
+    let start = doc.find("<!-- protocol-2 table -->").expect("the table's start");
+    let end = doc.find("<!-- /protocol-2 table -->").expect("the table's end");
+    let rows: Vec<Vec<String>> = doc[start..end]
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| method"))
+        .map(|l| l.split('|').map(|c| c.trim().to_string()).collect())
+        .collect();
+    let files = tuned_files();
+    assert!(files.len() >= 8, "{} tuned files", files.len());
+    for t in &files {
+        let first = rows
+            .iter()
+            .position(|r| r[1] == t.method)
+            .unwrap_or_else(|| panic!("no rows for {}", t.method));
+        let block: Vec<&Vec<String>> = std::iter::once(&rows[first])
+            .chain(rows[first + 1..].iter().take_while(|r| r[1].is_empty()))
+            .collect();
+        let (default, tuned) = t.objective;
+        let objective = &block[0][5];
+        let shown: Vec<&str> = objective.split(" → ").collect();
+        assert!(
+            shown.len() == 2
+                && states(shown[0], &format!("{default}"))
+                && states(shown[1], &format!("{tuned}")),
+            "{}: the table says {objective}, the file {default:.3} → {tuned:.3}",
+            t.method
+        );
+        assert_eq!(block[0][6], t.evaluations, "{}: evaluations", t.method);
+        for (field, value) in &t.chosen {
+            let row = block
+                .iter()
+                .find(|r| r[2] == format!("`{field}`"))
+                .unwrap_or_else(|| panic!("{}: no row for `{field}`", t.method));
+            assert!(
+                states(&row[4], value),
+                "{}: the table says {} for `{field}`, the file {value}",
+                t.method,
+                row[4]
+            );
+        }
+    }
+}
