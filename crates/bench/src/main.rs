@@ -441,30 +441,9 @@ enum CliError {
         /// The name given.
         name: String,
     },
-    /// `--tuned` on a scenario that is not a wiping one.
-    #[error("{}: --tuned applies to a wiping scenario; this one presses", file.display())]
-    TunedPress {
-        /// The scenario file.
-        file: PathBuf,
-    },
-    /// `--tuned` for a method that has no tuned configuration yet.
-    #[error("{}: no tuning of `{method}` yet; run `cargo xtask tune {method}`", file.display())]
-    NotTuned {
-        /// The tuned configuration's file (missing).
-        file: PathBuf,
-        /// The scenario's method.
-        method: controllers::wiping::Method,
-    },
-    /// `--tuned` for a method whose tuning is of an earlier protocol.
-    #[error("{}: the tuning of `{method}` is of protocol {protocol}, before the present {}, and is not applied; run `cargo xtask tune {method}`", file.display(), studies::tune::PROTOCOL)]
-    StaleTuning {
-        /// The tuned configuration's file.
-        file: PathBuf,
-        /// The scenario's method.
-        method: controllers::wiping::Method,
-        /// Its protocol.
-        protocol: u32,
-    },
+    /// `--tuned` could not be applied.
+    #[error(transparent)]
+    Tuned(#[from] studies::tune::TunedError),
     /// A scenario argument that names no scenario file.
     #[error("{}", missing_text(arg, file, why))]
     NoScenario {
@@ -672,7 +651,7 @@ fn run_cmd(
     let arg = scenario.unwrap_or_else(|| scenario::DEFAULT_SCENARIO.to_string());
     let file = existing_scenario(&arg)?;
     let (set, record) = if tuned {
-        let (s, r) = with_tuned(&file, set)?;
+        let (s, r) = studies::tune::with_tuned(&file, set)?;
         (s, Some(r))
     } else {
         (set.to_vec(), None)
@@ -706,48 +685,6 @@ fn run_cmd(
     } else {
         ExitCode::SUCCESS
     })
-}
-
-/// The tuned configuration of the wiping method `file` with `set` runs, then `set`; and
-/// which fields the tuned values set (those `set` does not set again).
-fn with_tuned(
-    file: &Path,
-    set: &[scenario::Override],
-) -> Result<(Vec<scenario::Override>, scenario::TunedRecord), CliError> {
-    let ls = scenario::load_with_overrides(file, set)?;
-    let Some(w) = ls.scenario.wiping() else {
-        return Err(CliError::TunedPress {
-            file: file.to_path_buf(),
-        });
-    };
-    let file_of = || studies::tune::tuned_file(w.method);
-    let tuned = match studies::tune::load_tuned_file(w.method)? {
-        None => {
-            return Err(CliError::NotTuned {
-                file: file_of(),
-                method: w.method,
-            })
-        }
-        Some(t) if t.protocol != studies::tune::PROTOCOL => {
-            return Err(CliError::StaleTuning {
-                file: file_of(),
-                method: w.method,
-                protocol: t.protocol,
-            })
-        }
-        Some(t) => t,
-    };
-    let mut all = studies::tune::under_file(&tuned.overrides(), file)?;
-    let record = scenario::TunedRecord {
-        file: Path::new("scenarios/tuned").join(format!("{}.toml", w.method)),
-        fields: all
-            .iter()
-            .map(|(p, _)| p.clone())
-            .filter(|p| set.iter().all(|(q, _)| q != p))
-            .collect(),
-    };
-    all.extend(set.iter().cloned());
-    Ok((all, record))
 }
 
 /// The scenario file `arg` names (a path, or a name under `scenarios/`), or why there is

@@ -155,3 +155,17 @@ fn a_driver_waiting_for_a_slow_controller_parks_instead_of_spinning() {
     assert!(wall >= 0.4, "{wall} s");
     assert!(cpu < 0.25 * wall, "{cpu} s CPU in {wall} s");
 }
+
+#[test]
+fn the_same_scenario_gives_a_byte_identical_timeseries() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = scenario::resolve("press_10N_30deg");
+    let a = dir.path().join("a");
+    let b = dir.path().join("b");
+    harness::run_and_write(&file, Some(&a), None).unwrap();
+    harness::run_and_write(&file, Some(&b), None).unwrap();
+    let x = std::fs::read(a.join("timeseries.csv")).unwrap();
+    let y = std::fs::read(b.join("timeseries.csv")).unwrap();
+    assert!(x.len() > 100_000, "a real timeseries ({} bytes)", x.len());
+    assert!(x == y, "two runs of one scenario differ");
+}

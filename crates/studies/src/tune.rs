@@ -160,6 +160,83 @@ pub fn load_tuned_file(method: Method) -> Result<Option<Tuned>, StudyError> {
     Ok(Some(tuned))
 }
 
+/// Why a tuned configuration cannot be applied to a scenario (the CLI's `--tuned`).
+#[derive(Debug, thiserror::Error)]
+pub enum TunedError {
+    /// The scenario is not a wiping one.
+    #[error("{}: --tuned applies to a wiping scenario; this one presses", file.display())]
+    Press {
+        /// The scenario file.
+        file: PathBuf,
+    },
+    /// The scenario's method has no tuned configuration yet.
+    #[error("{}: no tuning of `{method}` yet; run `cargo xtask tune {method}`", file.display())]
+    NotTuned {
+        /// The tuned configuration's file (missing).
+        file: PathBuf,
+        /// The scenario's method.
+        method: Method,
+    },
+    /// The method's tuning is of an earlier protocol.
+    #[error("{}: the tuning of `{method}` is of protocol {protocol}, before the present {PROTOCOL}, and is not applied; run `cargo xtask tune {method}`", file.display())]
+    Stale {
+        /// The tuned configuration's file.
+        file: PathBuf,
+        /// The scenario's method.
+        method: Method,
+        /// Its protocol.
+        protocol: u32,
+    },
+    /// The scenario could not be loaded with its overrides.
+    #[error(transparent)]
+    Scenario(#[from] scenario::Error),
+    /// The tuned file could not be read.
+    #[error(transparent)]
+    Study(#[from] StudyError),
+}
+
+/// The overrides that run `file` at its method's tuned configuration, then `set` (so `set`
+/// wins where both set a field), and the record of which fields the tuned values set (those
+/// `set` does not set again): what `--tuned` applies.
+pub fn with_tuned(
+    file: &Path,
+    set: &[Override],
+) -> Result<(Vec<Override>, scenario::TunedRecord), TunedError> {
+    let ls = scenario::load_with_overrides(file, set)?;
+    let Some(w) = ls.scenario.wiping() else {
+        return Err(TunedError::Press {
+            file: file.to_path_buf(),
+        });
+    };
+    let tuned = match load_tuned_file(w.method)? {
+        None => {
+            return Err(TunedError::NotTuned {
+                file: tuned_file(w.method),
+                method: w.method,
+            })
+        }
+        Some(t) if t.protocol != PROTOCOL => {
+            return Err(TunedError::Stale {
+                file: tuned_file(w.method),
+                method: w.method,
+                protocol: t.protocol,
+            })
+        }
+        Some(t) => t,
+    };
+    let mut all = under_file(&tuned.overrides(), file)?;
+    let record = scenario::TunedRecord {
+        file: Path::new("scenarios/tuned").join(format!("{}.toml", w.method)),
+        fields: all
+            .iter()
+            .map(|(p, _)| p.clone())
+            .filter(|p| set.iter().all(|(q, _)| q != p))
+            .collect(),
+    };
+    all.extend(set.iter().cloned());
+    Ok((all, record))
+}
+
 /// The tuned overrides of `tuned` that the scenario `file` does not set itself: the tuned
 /// configuration replaces the defaults, not what a scenario states about its task (the
 /// stiff brush's own `k_c`, a tool the robot knows).

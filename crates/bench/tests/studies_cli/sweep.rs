@@ -1,32 +1,11 @@
-//! Sweeps, shards, the regression gate and determinism, on short cells (3-4 s simulated).
+//! Sweeps: sharded and merged equals unsharded, an interrupted sweep resumes, a malformed
+//! file is refused, a failing cell is recorded, a changed scenario is run again.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
 
 use studies::sweep::{self, table::is_wall_clock, Table};
 
-fn bench(args: &[&dyn AsRef<std::ffi::OsStr>]) -> Output {
-    bench_in(&std::env::temp_dir(), args)
-}
-
-/// Runs the binary in `cwd` (MuJoCo writes MUJOCO_LOG.TXT there on a warning).
-fn bench_in(cwd: &Path, args: &[&dyn AsRef<std::ffi::OsStr>]) -> Output {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_bench"));
-    cmd.current_dir(cwd);
-    for a in args {
-        cmd.arg(a);
-    }
-    cmd.output().expect("bench runs")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
+use crate::{bench, bench_in, text, write};
 /// A small sweep: 2 scenarios x 2 forces x 2 integral gains, 3 s each.
 const SMALL: &str = r#"
 description = "test sweep"
@@ -39,14 +18,12 @@ settle_time_s = 0.5
 "press.ki" = [5.0e-3, 1.0e-2]
 "#;
 
-fn write(dir: &Path, name: &str, body: &str) -> PathBuf {
-    let f = dir.join(name);
-    std::fs::write(&f, body).unwrap();
-    f
-}
-
 fn without_wall_clock(file: &Path) -> Table {
     Table::read(file).unwrap().without_columns(is_wall_clock)
+}
+
+fn mtime(p: &Path) -> std::time::SystemTime {
+    std::fs::metadata(p).unwrap().modified().unwrap()
 }
 
 #[test]
@@ -96,10 +73,6 @@ fn sharded_and_merged_equals_unsharded() {
         let y = std::fs::read(sharded.join("cells").join(id).join("timeseries.csv")).unwrap();
         assert!(x == y, "timeseries of {id} differ");
     }
-}
-
-fn mtime(p: &Path) -> std::time::SystemTime {
-    std::fs::metadata(p).unwrap().modified().unwrap()
 }
 
 #[test]
@@ -299,186 +272,6 @@ settle_time_s = 0.5
     }
 }
 
-const SUITE_GOOD: &str = r#"
-scenarios = ["press_5N_0deg", "press_10N_30deg"]
-[overrides]
-duration_s = 4.0
-settle_time_s = 1.0
-"#;
-
-#[test]
-fn the_regression_gate_fails_on_a_worse_gain_and_passes_on_main() {
-    // On main: the committed suite against the committed baseline.
-    let dir = tempfile::tempdir().unwrap();
-    let o = bench(&[&"regress", &"--out", &dir.path().join("main")]);
-    assert!(o.status.success(), "the gate passes on main:\n{}", text(&o));
-
-    // On a copy: a baseline made with the good gains, then a worse integral gain.
-    let base = dir.path().join("baseline");
-    std::fs::create_dir_all(&base).unwrap();
-    let committed = scenario::project_root().join("results/baseline/tolerances.toml");
-    std::fs::copy(committed, base.join("tolerances.toml")).unwrap();
-    let good = write(dir.path(), "good.toml", SUITE_GOOD);
-    let bad = write(
-        dir.path(),
-        "bad.toml",
-        &SUITE_GOOD.replace("[overrides]", "[overrides]\n\"press.ki\" = 0.2"),
-    );
-    let cells = dir.path().join("cells");
-    let o = bench(&[
-        &"regress",
-        &"--update",
-        &"--baseline",
-        &base,
-        &"--suite",
-        &good,
-        &"--out",
-        &cells,
-    ]);
-    assert!(o.status.success(), "{}", text(&o));
-    let baseline = std::fs::read_to_string(base.join("summary.csv")).unwrap();
-    assert!(
-        !baseline.contains("wall_time_s"),
-        "no wall clock in the baseline"
-    );
-
-    let o = bench(&[
-        &"regress",
-        &"--baseline",
-        &base,
-        &"--suite",
-        &good,
-        &"--out",
-        &cells,
-    ]);
-    assert!(o.status.success(), "same gains pass:\n{}", text(&o));
-    let o = bench(&[
-        &"regress",
-        &"--baseline",
-        &base,
-        &"--suite",
-        &bad,
-        &"--out",
-        &cells,
-    ]);
-    let t = text(&o);
-    assert!(!o.status.success(), "a worse gain fails the gate:\n{t}");
-    assert!(
-        t.lines().any(|l| l.contains("press_5N_0deg")
-            && l.contains("| force_rmse |")
-            && l.contains("WORSE")),
-        "{t}"
-    );
-    // The baseline is only rewritten when asked.
-    assert_eq!(
-        std::fs::read_to_string(base.join("summary.csv")).unwrap(),
-        baseline
-    );
-
-    // A metric of the baseline that is missing now fails too.
-    let edited = baseline.replacen("force_rmse,", "force_rmse_old,", 1);
-    std::fs::write(base.join("summary.csv"), edited).unwrap();
-    let o = bench(&[
-        &"regress",
-        &"--baseline",
-        &base,
-        &"--suite",
-        &good,
-        &"--out",
-        &cells,
-    ]);
-    let t = text(&o);
-    assert!(!o.status.success(), "{t}");
-    assert!(t.contains("force_rmse_old") && t.contains("MISSING"), "{t}");
-}
-
-#[test]
-fn the_same_scenario_gives_a_byte_identical_timeseries() {
-    let dir = tempfile::tempdir().unwrap();
-    let file = scenario::resolve("press_10N_30deg");
-    let a = dir.path().join("a");
-    let b = dir.path().join("b");
-    harness::run_and_write(&file, Some(&a), None).unwrap();
-    harness::run_and_write(&file, Some(&b), None).unwrap();
-    let x = std::fs::read(a.join("timeseries.csv")).unwrap();
-    let y = std::fs::read(b.join("timeseries.csv")).unwrap();
-    assert!(x.len() > 100_000, "a real timeseries ({} bytes)", x.len());
-    assert!(x == y, "two runs of one scenario differ");
-}
-
-#[test]
-fn compare_gains_writes_a_table_a_csv_and_a_plot_falling_back_to_force_rmse() {
-    let dir = tempfile::tempdir().unwrap();
-    let spec = write(
-        dir.path(),
-        "cg.toml",
-        r#"
-scenario = "press_5N_30deg"
-inclinations = [0.0, 45.0]
-rmse_metrics = ["converged_rmse", "force_rmse"]
-periods_metric = "periods_to_converge"
-[overrides]
-duration_s = 4.0
-settle_time_s = 1.0
-"sensing.preset" = "ideal"
-[gain_sets.good]
-"press.ki" = 5.0e-3
-[gain_sets.bad]
-"press.ki" = 0.2
-"#,
-    );
-    // A misspelt metric is refused (it once fell back to the next one silently).
-    let text = std::fs::read_to_string(&spec).unwrap();
-    let typo = write(
-        dir.path(),
-        "typo.toml",
-        &text.replace("\"force_rmse\"]", "\"force_rmes\"]"),
-    );
-    let err = studies::compare_gains::load(&typo).unwrap_err().to_string();
-    assert!(
-        err.contains("force_rmes") && err.contains("did you mean `force_rmse`"),
-        "{err}"
-    );
-    // A press scenario has no converged RMSE (NaN) and no periods: force_rmse and `-`.
-    let c = studies::compare_gains::load(&spec).unwrap();
-    assert_eq!(c.plan.cells.len(), 4);
-    let out = dir.path().join("out");
-    let r = studies::compare_gains::run(
-        &c,
-        &out,
-        Some(2),
-        false,
-        harness::output::folder::Replace::IfMarked,
-    )
-    .unwrap();
-    assert_eq!(r.rmse_metric, "force_rmse");
-    let rmse = |g: &str, d: f64| {
-        r.points
-            .iter()
-            .find(|p| p.gain_set == g && p.inclination_deg == d)
-            .unwrap()
-            .rmse
-    };
-    for d in [0.0, 45.0] {
-        assert!(rmse("bad", d) > 5.0 * rmse("good", d), "{:?}", r.points);
-    }
-    assert!(r.markdown.contains("| good |") && r.markdown.contains("45 deg"));
-    assert!(
-        r.markdown.contains("(-)"),
-        "periods shown as -: {}",
-        r.markdown
-    );
-    for f in [
-        "compare-gains.md",
-        "compare-gains.csv",
-        "rmse_vs_inclination.svg",
-    ] {
-        assert!(out.join(f).is_file(), "{f}");
-    }
-    let svg = std::fs::read_to_string(out.join("rmse_vs_inclination.svg")).unwrap();
-    assert!(svg.contains("<svg") && svg.contains("good") && svg.contains("bad"));
-}
-
 /// A finished cell whose scenario file changed since is not taken as finished.
 #[test]
 fn a_cell_whose_scenario_changed_is_run_again() {
@@ -514,37 +307,4 @@ fn a_cell_whose_scenario_changed_is_run_again() {
         (2, 2),
         "only the edited scenario's cells run"
     );
-}
-
-/// The weakest cells of the shipped gate (`cargo xtask regress --sensitivity`): a 25 % cut
-/// of `k_c` on the vertical wall and a 10 % cut of the press gains at 10 N on 60 degrees
-/// still fail it, against the committed baseline, spread and tolerances.
-#[test]
-fn the_shipped_gate_fails_a_25_percent_wiping_gain_and_a_10_percent_press_gain_change() {
-    let dir = tempfile::tempdir().unwrap();
-    let suite = write(
-        dir.path(),
-        "weakest.toml",
-        r#"
-description = "the weakest cells of the shipped suite"
-scenarios = [
-  "press_10N_60deg",
-  { name = "wipe_vertical", label = "wipe_vertical_short", overrides = { "wiping.executions" = 2, "wiping.periods" = 3 } },
-]
-"#,
-    );
-    let mut paths =
-        studies::regress::Paths::resolve(None, Some(suite), Some(dir.path().join("out")));
-    paths.replace = harness::output::folder::Replace::IfMarked;
-    let (probes, text) = studies::regress::sensitivity::run(&paths, &[0.9, 0.75], Some(2)).unwrap();
-    println!("{text}");
-    let fails = |cell: &str, factor: f64| {
-        probes
-            .iter()
-            .find(|p| p.cell == cell && p.factor == factor)
-            .map(|p| p.fails)
-            .unwrap()
-    };
-    assert!(fails("press_10N_60deg", 0.9), "{text}");
-    assert!(fails("wipe_vertical_short", 0.75), "{text}");
 }
