@@ -197,3 +197,107 @@ fn the_tuning_table_is_the_tuned_files() {
         }
     }
 }
+
+/// The value of `const NAME: T = VALUE;` in the source file `rel` (a number without its
+/// digit separators, a string without its quotes).
+fn constant(rel: &str, name: &str) -> String {
+    let text = read(rel);
+    let at = text
+        .find(&format!("const {name}:"))
+        .unwrap_or_else(|| panic!("no const {name} in {rel}"));
+    let rest = &text[at..];
+    let value = &rest[rest.find('=').unwrap() + 1..rest.find(';').unwrap()];
+    let value = value.trim();
+    match value.strip_prefix('"') {
+        Some(string) => string.trim_end_matches('"').to_string(),
+        None => value.replace('_', ""),
+    }
+}
+
+/// Each figure the docs state of a constant, written from the constant's value in the code:
+/// (doc, source, constant, the doc's text given the value).
+type Stated = (&'static str, &'static str, &'static str, fn(&str) -> String);
+
+/// Every constant the docs quote is the code's: a changed limit, default or fraction cannot
+/// leave its documented value behind.
+#[test]
+fn the_constants_the_docs_quote_are_the_codes() {
+    let rows: [Stated; 9] = [
+        (
+            "docs/scenarios.md",
+            "crates/scenario/src/lib.rs",
+            "DEFAULT_SCENARIO",
+            |v| format!("NAME it runs `{v}`"),
+        ),
+        (
+            "README.md",
+            "crates/scenario/src/lib.rs",
+            "DEFAULT_SCENARIO",
+            |v| format!("without NAME,\n  `{v}`"),
+        ),
+        (
+            "docs/scenarios.md",
+            "crates/scenario/src/lib.rs",
+            "MAX_PHYSICS_STEPS",
+            |v| format!("more than {v} physics steps"),
+        ),
+        (
+            "docs/scenarios.md",
+            "crates/scenario/src/lib.rs",
+            "MAX_RECORDED_TICKS",
+            |v| format!("or {v} recorded ticks"),
+        ),
+        (
+            "docs/scenarios.md",
+            "crates/cc-dmp/src/demonstration.rs",
+            "MAX_ROWS",
+            |v| format!("at most 10^{} samples", v.len() - 1),
+        ),
+        (
+            "results/README.md",
+            "crates/harness/src/record.rs",
+            "CONTACT_FRACTION",
+            |v| format!("at least {} % of the", v.parse::<f64>().unwrap() * 100.0),
+        ),
+        (
+            "results/README.md",
+            "crates/harness/src/metrics.rs",
+            "SETTLE_HOLD_S",
+            |v| format!("target for {v} s"),
+        ),
+        (
+            "docs/rendering.md",
+            "crates/harness/src/frames.rs",
+            "FRAME_RATE_HZ",
+            |v| {
+                format!(
+                    "at {} frames per simulated second",
+                    v.parse::<f64>().unwrap()
+                )
+            },
+        ),
+        (
+            "docs/how-it-works.md",
+            "crates/controllers/src/wiping/pattern.rs",
+            "PEAK_FRACTION",
+            |v| {
+                format!(
+                    "within {} % of the highest",
+                    v.parse::<f64>().unwrap() * 100.0
+                )
+            },
+        ),
+    ];
+    let mut wrong = Vec::new();
+    for (doc, source, name, text) in rows {
+        let expected = text(&constant(source, name));
+        // The docs wrap lines: compare with every run of whitespace as one space.
+        let squash = |s: &str| s.split_whitespace().collect::<Vec<_>>().join(" ");
+        if !squash(&read(doc)).contains(&squash(&expected)) {
+            wrong.push(format!(
+                "{doc} does not say \"{expected}\" ({source}: {name})"
+            ));
+        }
+    }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+}
