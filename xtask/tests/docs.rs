@@ -222,7 +222,7 @@ type Stated = (&'static str, &'static str, &'static str, fn(&str) -> String);
 /// leave its documented value behind.
 #[test]
 fn the_constants_the_docs_quote_are_the_codes() {
-    let rows: [Stated; 9] = [
+    let rows: [Stated; 13] = [
         (
             "docs/scenarios.md",
             "crates/scenario/src/lib.rs",
@@ -264,6 +264,38 @@ fn the_constants_the_docs_quote_are_the_codes() {
             "crates/harness/src/metrics.rs",
             "SETTLE_HOLD_S",
             |v| format!("target for {v} s"),
+        ),
+        (
+            "results/README.md",
+            "crates/harness/src/metrics.rs",
+            "FORCE_EXCESS_SHARE",
+            |v| {
+                format!(
+                    "exceeded the target by more than {} %",
+                    v.parse::<f64>().unwrap() * 100.0
+                )
+            },
+        ),
+        (
+            "results/README.md",
+            "crates/harness/src/metrics/coverage.rs",
+            "COVERAGE_FORCE_SHARE",
+            |v| match v {
+                "0.5" => "was at least half the target".to_string(),
+                other => format!("was at least {other} of the target"),
+            },
+        ),
+        (
+            "docs/how-it-works.md",
+            "crates/controllers/src/wiping/ccdmp.rs",
+            "TRAIN_PERIOD_S",
+            |v| format!("one per {} ms", v.parse::<f64>().unwrap() * 1000.0),
+        ),
+        (
+            "docs/slurm.md",
+            "xtask/src/slurm.rs",
+            "DEFAULT_SHARDS",
+            |v| format!("the array size ({v})"),
         ),
         (
             "docs/rendering.md",
