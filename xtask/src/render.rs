@@ -525,6 +525,28 @@ fn ensure_osmesa() -> anyhow::Result<()> {
 mod tests {
     use super::*;
 
+    /// docs/rendering.md's synopsis states the options' defaults as the CLI's own.
+    #[test]
+    fn the_rendering_docs_state_the_options_defaults() {
+        #[derive(clap::Parser)]
+        struct Cli {
+            #[command(flatten)]
+            args: RenderArgs,
+        }
+        let a = <Cli as clap::Parser>::parse_from(["render", "NAME"]).args;
+        assert_eq!(a.camera, Camera::Auto);
+        let stated = format!(
+            "[--fps {}] [--width {}] [--height {}] [--still-at {}] [--camera auto]",
+            a.fps, a.width, a.height, a.still_at
+        );
+        let squash = |s: &str| s.split_whitespace().collect::<Vec<_>>().join(" ");
+        let doc = include_str!("../../docs/rendering.md");
+        assert!(
+            squash(doc).contains(&stated),
+            "docs/rendering.md does not say \"{stated}\""
+        );
+    }
+
     /// Every pin is a wheel of its package's version with a well-formed SHA-256 (a version
     /// bumped without its hashes fails here), and the mujoco pin is the xtask's one release.
     #[test]

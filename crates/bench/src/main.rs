@@ -850,3 +850,22 @@ fn merge_cmd(inputs: &[String], out: Option<PathBuf>) -> Result<ExitCode, CliErr
         ExitCode::FAILURE
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// docs/speed.md states `bench perf`'s default number of sweep cells as the CLI's own.
+    #[test]
+    fn the_speed_docs_state_the_perf_sweeps_default() {
+        let Cmd::Perf { sweep_cells, .. } = Cli::parse_from(["bench", "perf"]).command else {
+            panic!("`bench perf` did not parse as Perf");
+        };
+        let doc = include_str!("../../../docs/speed.md");
+        let stated = format!("(default {sweep_cells}, one short execution each)");
+        assert!(
+            doc.contains(&stated),
+            "docs/speed.md does not say \"{stated}\""
+        );
+    }
+}
