@@ -218,11 +218,9 @@ fn constant(rel: &str, name: &str) -> String {
 /// (doc, source, constant, the doc's text given the value).
 type Stated = (&'static str, &'static str, &'static str, fn(&str) -> String);
 
-/// Every constant the docs quote is the code's: a changed limit, default or fraction cannot
-/// leave its documented value behind.
-#[test]
-fn the_constants_the_docs_quote_are_the_codes() {
-    let rows: [Stated; 13] = [
+/// The scenario reference's and the README's: the default scenario, the run's limits.
+fn limits() -> Vec<Stated> {
+    vec![
         (
             "docs/scenarios.md",
             "crates/scenario/src/lib.rs",
@@ -253,6 +251,12 @@ fn the_constants_the_docs_quote_are_the_codes() {
             "MAX_ROWS",
             |v| format!("at most 10^{} samples", v.len() - 1),
         ),
+    ]
+}
+
+/// The results folder's, the renderer's, how-it-works' and the Slurm page's figures.
+fn figures() -> Vec<Stated> {
+    vec![
         (
             "results/README.md",
             "crates/harness/src/record.rs",
@@ -319,7 +323,14 @@ fn the_constants_the_docs_quote_are_the_codes() {
                 )
             },
         ),
-    ];
+    ]
+}
+
+/// Every constant the docs quote is the code's: a changed limit, default or fraction cannot
+/// leave its documented value behind.
+#[test]
+fn the_constants_the_docs_quote_are_the_codes() {
+    let rows: Vec<Stated> = limits().into_iter().chain(figures()).collect();
     let mut wrong = Vec::new();
     for (doc, source, name, text) in rows {
         let expected = text(&constant(source, name));
