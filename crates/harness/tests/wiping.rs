@@ -698,7 +698,7 @@ fn tuned(method: &str) -> Vec<Override> {
 /// touch-down speed (`hover + v t` at most, t from the approach's end), and the pad meets
 /// the sponge without the strike of the unlimited proportional step (before the repair the
 /// depth stepped to its 3 cm saturation in one tick and `impedance_pi`'s learned
-/// touch-down peaked at 8.6 N in the report; measured since 5.3 N for both). The bound,
+/// touch-down peaked at 8.6 N in the report; measured since 5.36 N for both). The bound,
 /// 1.2 times the target, is `phase_ilc`'s for its touch-down.
 #[test]
 fn the_pi_baselines_touch_down_no_faster_than_the_touch_down_speed() {

@@ -83,12 +83,17 @@ pub fn tuning_scenarios() -> Result<Vec<(String, PathBuf)>, StudyError> {
     Ok(v)
 }
 
-/// Where a method's tuned configuration is kept.
-pub fn tuned_file(method: Method) -> PathBuf {
-    scenario::project_root()
-        .join("scenarios")
+/// Where a method's tuned configuration is kept, relative to the project's root
+/// (`scenarios/tuned/METHOD.toml`: what a run's `config.toml` names).
+pub fn tuned_path(method: Method) -> PathBuf {
+    Path::new("scenarios")
         .join("tuned")
         .join(format!("{method}.toml"))
+}
+
+/// Where a method's tuned configuration is kept ([`tuned_path`] under the project's root).
+pub fn tuned_file(method: Method) -> PathBuf {
+    scenario::project_root().join(tuned_path(method))
 }
 
 /// A method's tuned configuration and how it was found (`scenarios/tuned/METHOD.toml`).
@@ -226,7 +231,7 @@ pub fn with_tuned(
     };
     let mut all = under_file(&tuned.overrides(), file)?;
     let record = scenario::TunedRecord {
-        file: Path::new("scenarios/tuned").join(format!("{}.toml", w.method)),
+        file: tuned_path(w.method),
         fields: all
             .iter()
             .map(|(p, _)| p.clone())
