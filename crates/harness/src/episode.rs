@@ -14,7 +14,7 @@
 use std::time::Instant;
 
 use control_loop::{
-    CommandDelay, Observation, SensingConfig, Sensors, Simulation, SurfaceEstimate,
+    CommandDelay, Observation, SensingConfig, Sensors, Simulation,
 };
 use controllers::{Command, Controller, ControllerError, Telemetry};
 use indicatif::ProgressBar;
@@ -24,7 +24,10 @@ use crate::record::{RecordSink, TickRecord};
 
 mod contention;
 mod pipeline;
+mod stepper;
 pub(crate) mod stop;
+
+pub use stepper::{Stepped, Stepper};
 
 pub use scenario::rig::{MotionPhase, SurfaceMotion, SurfacePlan, SurfaceState};
 pub use stop::StopReason;
@@ -206,11 +209,7 @@ pub fn run_probed<C: Controller + ?Sized + Send, P: Probe, S: RecordSink + Send>
             .world
             .map_or(MotionPhase::default(), |w| w.motion_phase(execution));
         let trained = start_execution(sim, plan, &mut hw, &mut obs);
-        let perceive = |obs: &mut Observation| {
-            if let Some(pose) = trained {
-                obs.surface = SurfaceEstimate::at_rest(pose, 0.0);
-            }
-        };
+        let perceive = stepper::perceiver(trained);
         perceive(&mut obs);
         controller.reset(execution, &obs)?;
         probe.execution_started(sim);

@@ -37,5 +37,6 @@ pub mod runner;
 pub use error::{Error, Result};
 pub use ready::{Finished, Ready};
 pub use results::{
-    run_and_write, run_loaded_and_write, run_loaded_and_write_to, run_record, Destination,
+    run_and_write, run_controller_and_write_to, run_loaded_and_write, run_loaded_and_write_to,
+    run_record, Destination,
 };

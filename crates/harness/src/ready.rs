@@ -102,6 +102,13 @@ impl Ready {
         plan_of(&self.scenario, &self.task, self.pipelining)
     }
 
+    /// The simulation and the episode plan of [`Ready::task`], borrowed together: what an
+    /// [`episode::Stepper`] steps.
+    pub fn parts(&mut self) -> (&mut Simulation, EpisodePlan<'_>) {
+        let plan = plan_of(&self.scenario, &self.task, self.pipelining);
+        (&mut self.sim, plan)
+    }
+
     /// Runs `controller` through the driver, every tick's record to `sink` as well (`()`:
     /// none kept; a `Vec<TickRecord>` keeps them all), and computes the standard metrics.
     pub fn run<C, S>(&mut self, controller: &mut C, sink: &mut S) -> Result<Finished>

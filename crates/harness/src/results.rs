@@ -110,6 +110,37 @@ pub fn run_loaded_and_write_to(
     dest: &Destination<'_>,
     progress: Option<&indicatif::ProgressBar>,
 ) -> Result<(PathBuf, metrics::Summary), Error> {
+    let method = ls.scenario.task.method_name().to_string();
+    write_run(ls, dest, progress, &method, |frames, sinks| {
+        runner::run_probed(ls, dest.pipelining, progress, frames, sinks)
+    })
+}
+
+/// As [`run_loaded_and_write_to`], with `controller` (one of your own, called `method` in
+/// the summary) in place of the scenario's method: the same driver, world, records,
+/// metrics and folder. The driver runs it sequentially whatever `dest` says.
+pub fn run_controller_and_write_to<C: controllers::Controller + ?Sized + Send>(
+    ls: &scenario::LoadedScenario,
+    dest: &Destination<'_>,
+    (method, controller): (&str, &mut C),
+    progress: Option<&indicatif::ProgressBar>,
+) -> Result<(PathBuf, metrics::Summary), Error> {
+    write_run(ls, dest, progress, method, |frames, sinks| {
+        runner::run_controller(ls, (method, controller), progress, frames, sinks)
+    })
+}
+
+/// The sinks a written run streams its ticks into: the time series and the plot's buffer.
+type WrittenSinks<'a> = (&'a mut Option<output::TickCsv>, &'a mut plot::PlotTicks);
+
+/// Runs `run` into a staging folder of `dest` and writes the run's files there.
+fn write_run(
+    ls: &scenario::LoadedScenario,
+    dest: &Destination<'_>,
+    progress: Option<&indicatif::ProgressBar>,
+    method: &str,
+    run: impl FnOnce(&mut frames::FrameCapture, &mut WrittenSinks<'_>) -> Result<runner::RunOutput, Error>,
+) -> Result<(PathBuf, metrics::Summary), Error> {
     let out = dest
         .path
         .map(Path::to_path_buf)
@@ -127,13 +158,7 @@ pub fn run_loaded_and_write_to(
         .transpose()?;
     let mut plotted = plot::PlotTicks::default();
     let mut frames = frames::FrameCapture::create(staging.dir())?;
-    let mut result = runner::run_probed(
-        ls,
-        dest.pipelining,
-        progress,
-        &mut frames,
-        &mut (&mut timeseries, &mut plotted),
-    )?;
+    let mut result = run(&mut frames, &mut (&mut timeseries, &mut plotted))?;
     if dest.record_run {
         result.summary.scenario = ls.label();
         let f = staging.file("config.toml");
@@ -148,7 +173,7 @@ pub fn run_loaded_and_write_to(
         std::slice::from_ref(&result.summary),
     )?;
     let ticks = plotted.into_ticks();
-    let title = format!("{} ({})", ls.name, ls.scenario.task.method_name());
+    let title = format!("{} ({method})", ls.name);
     let figure = plot::Run {
         title: &title,
         method: ls.scenario.wiping().map(|w| w.method),

@@ -11,6 +11,7 @@ use crate::error::{Error, Result};
 use crate::metrics::{self, Summary};
 use crate::ready::Ready;
 use crate::record::RecordSink;
+use controllers::Controller;
 use scenario::task::DemoPeriod;
 use scenario::LoadedScenario;
 
@@ -79,6 +80,36 @@ pub fn run_probed<P: episode::Probe, S: RecordSink + Send>(
         executions: run.executions,
         coupling_model,
         demonstration: built.demonstration,
+    })
+}
+
+/// A controller of your own (called `method` in the summary) on the scenario of `ls`, as
+/// [`run_probed`] runs the scenario's method: the same driver (sequential), world, records
+/// and metrics; what it learned comes back as its `learned_state`.
+pub fn run_controller<C: Controller + ?Sized + Send, P: episode::Probe, S: RecordSink + Send>(
+    ls: &LoadedScenario,
+    (method, controller): (&str, &mut C),
+    progress: Option<&ProgressBar>,
+    probe: &mut P,
+    sink: &mut S,
+) -> Result<RunOutput> {
+    let mut ready = Ready::new(ls.clone())?;
+    ready.method = method.to_string();
+    let run = ready.run_probed(controller, progress, probe, sink)?;
+    let coupling_model = controller
+        .learned_state()
+        .map_err(|source| Error::Controller {
+            scenario: ls.file.clone(),
+            source,
+        })?;
+    Ok(RunOutput {
+        ticks: run.ticks,
+        pipelined_ticks: run.pipelined_ticks,
+        summary: run.summary,
+        periods: run.periods,
+        executions: run.executions,
+        coupling_model,
+        demonstration: Vec::new(),
     })
 }
 
