@@ -20,6 +20,7 @@ pub mod align;
 pub mod approach;
 pub mod controller;
 pub mod error;
+pub mod example;
 pub mod field;
 pub mod impedance;
 pub mod observation;

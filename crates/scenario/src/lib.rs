@@ -278,8 +278,16 @@ impl LoadedScenario {
     }
 }
 
-/// The project's root (two levels above this crate).
+/// The environment variable that moves the project's root: the installed Python package
+/// sets it to its own copy of `scenarios/` and `models/`.
+pub const ROOT_VARIABLE: &str = "CCDMP_BENCH_ROOT";
+
+/// The project's root (two levels above this crate), or the folder [`ROOT_VARIABLE`]
+/// names.
 pub fn project_root() -> PathBuf {
+    if let Some(dir) = std::env::var_os(ROOT_VARIABLE).filter(|d| !d.is_empty()) {
+        return PathBuf::from(dir);
+    }
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../..")
         .canonicalize()
