@@ -9,6 +9,7 @@ mod forward;
 mod gen_demo;
 mod mujoco;
 mod pinned;
+mod python;
 mod render;
 mod slurm;
 mod system;
@@ -45,8 +46,12 @@ enum Cmd {
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         args: Vec<String>,
     },
-    /// The project's test command: fmt check, clippy, all tests, then the regression gate.
+    /// The project's test command: fmt check, clippy, all tests, the Python package's
+    /// suite, then the regression gate.
     Test,
+    /// The Python package alone: its wheel built from the checkout, installed into
+    /// `target/python-venv` beside hash-pinned packages, and its pytest suite run.
+    TestPython,
     /// How fast the harness is against a bare `mj_step` replay of the same run, the control
     /// tick's cost by part, and a sweep's speedup: `bench [NAME] [--sweep-cells N]`.
     #[command(disable_help_flag = true)]
@@ -153,6 +158,7 @@ fn main() -> ExitCode {
         Cmd::Setup => mujoco::ensure().map(|dir| println!("{}", dir.display())),
         Cmd::RunScenario { args } => forward::run("run", &args),
         Cmd::Test => test::run(),
+        Cmd::TestPython => mujoco::ensure().and_then(|dir| python::check(&dir)),
         Cmd::Bench { args } => forward::run("perf", &args),
         Cmd::Sweep { args } => forward::run("sweep", &args),
         Cmd::Merge { args } => forward::run("merge", &args),

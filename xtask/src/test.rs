@@ -1,5 +1,6 @@
 //! `cargo xtask test`: what CI runs. Format check, clippy with warnings denied, then
 //! every test of the workspace (MuJoCo fetched first, so a fresh clone passes), then the
+//! Python package's wheel built and its pytest suite run (`python.rs`), then the
 //! regression gate (`cargo xtask regress`), so every change is gated on force error, then
 //! `slurm-check` (the README's Slurm job array on a throwaway cluster, and a failing shard
 //! named) where the machine allows it.
@@ -28,6 +29,8 @@ pub fn run() -> anyhow::Result<()> {
         "cargo test",
         false,
     )?;
+    // The Python package: its wheel built, installed beside pinned packages, its suite.
+    crate::python::check(&dir)?;
     crate::forward::run("regress", &[])?;
     // The README's Slurm job array, for real, where the machine allows (root, apt).
     match crate::slurm::unavailable() {

@@ -2,7 +2,9 @@
 //! controller built from them computes, to the bit: the wrist's gravity compensation, the
 //! first-order low-pass filter, the Cartesian impedance law and the approach.
 
-use controllers::{CartesianImpedance, ImpedanceGains, JointVector, LowPass, PoseTarget, WristCompensation};
+use controllers::{
+    CartesianImpedance, ImpedanceGains, JointVector, LowPass, PoseTarget, WristCompensation,
+};
 use nalgebra::{Point3, Vector3, Vector6};
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -25,7 +27,11 @@ impl PyWristCompensation {
     /// The normal force (N, pressing positive) the raw wrist reading of `obs` shows
     /// along `normal` (the perceived surface's outward normal when not given).
     #[pyo3(signature = (obs, normal = None))]
-    fn normal_force(&self, obs: &PyObservation, normal: Option<&Bound<'_, PyAny>>) -> PyResult<f64> {
+    fn normal_force(
+        &self,
+        obs: &PyObservation,
+        normal: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<f64> {
         let o = &obs.0;
         let n = match normal {
             Some(n) => Vector3::from(floats::<3>(n, "normal")?),
@@ -107,7 +113,12 @@ impl PyCartesianImpedance {
 /// `end_position` (m) with the orientation of `end_rotation` (the Rust
 /// `controllers::approach::approach_pose`).
 #[pyfunction]
-pub fn approach_pose(start: &Pose, end_position: &Bound<'_, PyAny>, end_rotation: &Pose, s: f64) -> PyResult<Pose> {
+pub fn approach_pose(
+    start: &Pose,
+    end_position: &Bound<'_, PyAny>,
+    end_rotation: &Pose,
+    s: f64,
+) -> PyResult<Pose> {
     let end = Point3::from(floats::<3>(end_position, "end_position")?);
     Ok(Pose(controllers::approach::approach_pose(
         &start.0,
@@ -124,5 +135,8 @@ pub fn approach_pose(start: &Pose, end_position: &Bound<'_, PyAny>, end_rotation
 pub fn aligned_orientation(tool: &Pose, normal: &Bound<'_, PyAny>) -> PyResult<Pose> {
     let n = Vector3::from(floats::<3>(normal, "normal")?);
     let r = controllers::approach::aligned_orientation(&tool.0.rotation, &n);
-    Ok(Pose(nalgebra::Isometry3::from_parts(nalgebra::Translation3::identity(), r)))
+    Ok(Pose(nalgebra::Isometry3::from_parts(
+        nalgebra::Translation3::identity(),
+        r,
+    )))
 }

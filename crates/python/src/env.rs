@@ -89,8 +89,8 @@ impl Env {
                 sets.push(format!("randomize.preset=\"{w}\""));
             }
         }
-        let (ls, _) = crate::load(&self.scenario, &sets)?;
-        harness::Ready::new(ls).map_err(crate::harness_error)
+        let (ls, _) = crate::scenarios::load(&self.scenario, &sets)?;
+        harness::Ready::new(ls).map_err(crate::scenarios::harness_error)
     }
 
     /// Starts execution `execution` of `ep` and returns its first observation.
@@ -105,20 +105,31 @@ impl Env {
         ep.wall = std::time::Instant::now();
         ep.impedance = (self.mode == Mode::Impedance).then(|| {
             let law = CartesianImpedance::new(ep.gains, first.q);
-            let rotation = controllers::approach::aligned_orientation(&first.tcp.rotation, &first.surface.normal());
+            let rotation = controllers::approach::aligned_orientation(
+                &first.tcp.rotation,
+                &first.surface.normal(),
+            );
             (law, rotation)
         });
         ep.stepper.observe(sim, &plan).clone()
     }
 
     /// The command of `action` in the observation `obs`.
-    fn command(&self, ep: &Episode, obs: &controllers::Observation, action: &[f64]) -> PyResult<Command> {
+    fn command(
+        &self,
+        ep: &Episode,
+        obs: &controllers::Observation,
+        action: &[f64],
+    ) -> PyResult<Command> {
         let mut command = Command::default();
         let a = |i: usize| action[i].clamp(-1.0, 1.0);
         match &ep.impedance {
             None => {
                 if action.len() != 7 {
-                    return Err(PyValueError::new_err(format!("a torque action has 7 numbers, got {}", action.len())));
+                    return Err(PyValueError::new_err(format!(
+                        "a torque action has 7 numbers, got {}",
+                        action.len()
+                    )));
                 }
                 for i in 0..7 {
                     command.torques[i] = a(i) * self.limits[i];
@@ -126,11 +137,21 @@ impl Env {
             }
             Some((law, rotation)) => {
                 if action.len() != 3 {
-                    return Err(PyValueError::new_err(format!("an impedance action has 3 numbers, got {}", action.len())));
+                    return Err(PyValueError::new_err(format!(
+                        "an impedance action has 3 numbers, got {}",
+                        action.len()
+                    )));
                 }
-                let local = Point3::new(a(0) * IMPEDANCE_REACH_M, a(1) * IMPEDANCE_REACH_M, a(2) * IMPEDANCE_DEPTH_M);
+                let local = Point3::new(
+                    a(0) * IMPEDANCE_REACH_M,
+                    a(1) * IMPEDANCE_REACH_M,
+                    a(2) * IMPEDANCE_DEPTH_M,
+                );
                 let p = obs.surface.pose * local;
-                let target = PoseTarget::at_rest(Isometry3::from_parts(Translation3::from(p.coords), *rotation));
+                let target = PoseTarget::at_rest(Isometry3::from_parts(
+                    Translation3::from(p.coords),
+                    *rotation,
+                ));
                 law.torques_into(obs, &target, &mut command.torques);
             }
         }
@@ -165,7 +186,9 @@ impl Env {
 
     fn step_episode(&self, ep: &mut Episode, action: &[f64]) -> PyResult<Outcome> {
         if ep.done {
-            return Err(PyRuntimeError::new_err("step() after the episode ended: call reset()"));
+            return Err(PyRuntimeError::new_err(
+                "step() after the episode ended: call reset()",
+            ));
         }
         let obs = ep.stepper.observation().clone();
         let command = self.command(ep, &obs, action)?;
@@ -261,7 +284,12 @@ impl Env {
     /// scenario's own world).
     #[new]
     #[pyo3(signature = (scenario, overrides = Vec::new(), action = "torque", world = Some("standard".to_string())))]
-    fn new(scenario: &str, overrides: Vec<String>, action: &str, world: Option<String>) -> PyResult<Env> {
+    fn new(
+        scenario: &str,
+        overrides: Vec<String>,
+        action: &str,
+        world: Option<String>,
+    ) -> PyResult<Env> {
         let mode = match action {
             "torque" => Mode::Torque,
             "impedance" => Mode::Impedance,
@@ -277,13 +305,16 @@ impl Env {
             world,
             mode,
             limits: [0.0; 7],
-            robot: PyRobotInfo::new(&controllers::RobotInfo {
-                control_dt: 0.0,
-                tool_mass: 0.0,
-                gravity: nalgebra::Vector3::zeros(),
-                tool_com: nalgebra::Vector3::zeros(),
-                tcp_offset: nalgebra::Vector3::zeros(),
-            }, [0.0; 7]),
+            robot: PyRobotInfo::new(
+                &controllers::RobotInfo {
+                    control_dt: 0.0,
+                    tool_mass: 0.0,
+                    gravity: nalgebra::Vector3::zeros(),
+                    tool_com: nalgebra::Vector3::zeros(),
+                    tcp_offset: nalgebra::Vector3::zeros(),
+                },
+                [0.0; 7],
+            ),
             task: TaskInfo {
                 scenario: String::new(),
                 force_target_n: 0.0,
@@ -380,12 +411,21 @@ impl Env {
         action: &Bound<'py, PyAny>,
     ) -> PyResult<(PyObservation, f64, bool, bool, Bound<'py, PyDict>)> {
         let a: Vec<f64> = match action.extract::<numpy::PyReadonlyArray1<'py, f64>>() {
-            Ok(arr) => arr.as_slice().map(<[f64]>::to_vec).unwrap_or_else(|_| arr.to_vec().unwrap_or_default()),
+            Ok(arr) => arr
+                .as_slice()
+                .map(<[f64]>::to_vec)
+                .unwrap_or_else(|_| arr.to_vec().unwrap_or_default()),
             Err(_) => action.extract()?,
         };
         let o = self.step_rust(&a)?;
         let info = info(py, &o)?;
-        Ok((PyObservation(o.obs), o.reward, o.terminated, o.truncated, info))
+        Ok((
+            PyObservation(o.obs),
+            o.reward,
+            o.terminated,
+            o.truncated,
+            info,
+        ))
     }
 }
 
@@ -398,6 +438,15 @@ pub struct VecEnv {
     envs: Vec<Env>,
     needs_reset: Vec<bool>,
 }
+
+/// A vector step: the stacked observations, rewards, terminated and truncated flags, infos.
+type VecStep<'py> = (
+    Bound<'py, PyDict>,
+    Vec<f64>,
+    Vec<bool>,
+    Vec<bool>,
+    Vec<Bound<'py, PyDict>>,
+);
 
 /// Observations stacked: each key's arrays along a new first axis.
 fn stacked<'py>(py: Python<'py>, all: &[controllers::Observation]) -> PyResult<Bound<'py, PyDict>> {
@@ -422,14 +471,25 @@ impl VecEnv {
     /// `n` environments of `scenario` as [`Env`] takes them.
     #[new]
     #[pyo3(signature = (n, scenario, overrides = Vec::new(), action = "torque", world = Some("standard".to_string())))]
-    fn new(n: usize, scenario: &str, overrides: Vec<String>, action: &str, world: Option<String>) -> PyResult<VecEnv> {
+    fn new(
+        n: usize,
+        scenario: &str,
+        overrides: Vec<String>,
+        action: &str,
+        world: Option<String>,
+    ) -> PyResult<VecEnv> {
         if n == 0 {
-            return Err(PyValueError::new_err("a vector environment has at least one environment"));
+            return Err(PyValueError::new_err(
+                "a vector environment has at least one environment",
+            ));
         }
         let envs = (0..n)
             .map(|_| Env::new(scenario, overrides.clone(), action, world.clone()))
             .collect::<PyResult<Vec<_>>>()?;
-        Ok(VecEnv { envs, needs_reset: vec![false; n] })
+        Ok(VecEnv {
+            envs,
+            needs_reset: vec![false; n],
+        })
     }
 
     /// The robot's facts.
@@ -462,14 +522,23 @@ impl VecEnv {
         &mut self,
         py: Python<'py>,
         actions: PyReadonlyArray2<'py, f64>,
-    ) -> PyResult<(Bound<'py, PyDict>, Vec<f64>, Vec<bool>, Vec<bool>, Vec<Bound<'py, PyDict>>)> {
+    ) -> PyResult<VecStep<'py>> {
         let a = actions.as_array();
         if a.nrows() != self.envs.len() {
-            return Err(PyValueError::new_err(format!("{} actions for {} environments", a.nrows(), self.envs.len())));
+            return Err(PyValueError::new_err(format!(
+                "{} actions for {} environments",
+                a.nrows(),
+                self.envs.len()
+            )));
         }
         let n = self.envs.len();
-        let (mut all, mut rewards, mut terminated, mut truncated, mut infos) =
-            (Vec::with_capacity(n), vec![0.0; n], vec![false; n], vec![false; n], Vec::with_capacity(n));
+        let (mut all, mut rewards, mut terminated, mut truncated, mut infos) = (
+            Vec::with_capacity(n),
+            vec![0.0; n],
+            vec![false; n],
+            vec![false; n],
+            Vec::with_capacity(n),
+        );
         for (i, env) in self.envs.iter_mut().enumerate() {
             if self.needs_reset[i] {
                 all.push(env.reset(None, false)?.0);

@@ -70,7 +70,9 @@ impl Controller for PyController {
 
     fn end_execution(&mut self) -> Result<(), ControllerError> {
         if let Some(e) = &self.failed {
-            return Err(ControllerError::Config(format!("the Python controller's tick raised: {e}")));
+            return Err(ControllerError::Config(format!(
+                "the Python controller's tick raised: {e}"
+            )));
         }
         let r = Python::attach(|py| -> PyResult<()> {
             let obj = self.obj.bind(py);
@@ -98,7 +100,9 @@ impl Controller for PyController {
             }
             Ok(Some(s.cast::<PyString>()?.to_str()?.to_string()))
         })
-        .map_err(|e| ControllerError::Config(format!("the Python controller's learned_state raised: {e}")))
+        .map_err(|e| {
+            ControllerError::Config(format!("the Python controller's learned_state raised: {e}"))
+        })
     }
 }
 
@@ -129,8 +133,8 @@ pub fn run_controller(
     out: PathBuf,
     timeseries: bool,
 ) -> PyResult<(String, String)> {
-    let (ls, _) = crate::load(scenario, &overrides)?;
-    let ready = harness::Ready::new(ls.clone()).map_err(crate::harness_error)?;
+    let (ls, _) = crate::scenarios::load(scenario, &overrides)?;
+    let ready = harness::Ready::new(ls.clone()).map_err(crate::scenarios::harness_error)?;
     let robot = PyRobotInfo::new(&ready.robot, ready.sim.ids().torque_limits);
     let task = TaskInfo::new(&ready);
     let clock = ClockTelemetry::new(&ready);
@@ -145,7 +149,12 @@ pub fn run_controller(
         }
     }
     let telemetry_obj = match obj.getattr_opt("telemetry")? {
-        Some(t) => Some(t.cast::<PyTelemetry>().map_err(PyErr::from)?.clone().unbind()),
+        Some(t) => Some(
+            t.cast::<PyTelemetry>()
+                .map_err(PyErr::from)?
+                .clone()
+                .unbind(),
+        ),
         None => None,
     };
     let mut controller = PyController {
@@ -164,9 +173,13 @@ pub fn run_controller(
     if let Some(e) = controller.failed.take() {
         return Err(e);
     }
-    let (dir, summary) = result.map_err(crate::harness_error)?;
+    let (dir, summary) = result.map_err(crate::scenarios::harness_error)?;
     let _ = py;
-    Ok((dir.display().to_string(), serde_json::to_string(&summary).map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?))
+    Ok((
+        dir.display().to_string(),
+        serde_json::to_string(&summary)
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?,
+    ))
 }
 
 /// Runs a method of the workspace on `scenario` with `overrides` and writes the run's
@@ -183,12 +196,12 @@ pub fn run_method(
     out: PathBuf,
     timeseries: bool,
 ) -> PyResult<(String, String)> {
-    let (ls, _) = crate::load(scenario, &overrides)?;
+    let (ls, _) = crate::scenarios::load(scenario, &overrides)?;
     let dest = destination(Some(&out), timeseries);
     let (dir, summary) = match method {
         "scenario" => harness::run_loaded_and_write_to(&ls, &dest, None),
         "circles" => {
-            let ready = harness::Ready::new(ls.clone()).map_err(crate::harness_error)?;
+            let ready = harness::Ready::new(ls.clone()).map_err(crate::scenarios::harness_error)?;
             let mut c = controllers::example::Circles::new(ready.robot, ready.task.force_target_n);
             drop(ready);
             harness::run_controller_and_write_to(&ls, &dest, ("circles", &mut c), None)
@@ -199,6 +212,10 @@ pub fn run_method(
             )))
         }
     }
-    .map_err(crate::harness_error)?;
-    Ok((dir.display().to_string(), serde_json::to_string(&summary).map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?))
+    .map_err(crate::scenarios::harness_error)?;
+    Ok((
+        dir.display().to_string(),
+        serde_json::to_string(&summary)
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?,
+    ))
 }

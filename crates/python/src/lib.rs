@@ -9,12 +9,17 @@
 //! filter, the Cartesian impedance, the approach) are the Rust ones, so a Python
 //! controller written with them computes what its Rust twin computes, to the bit.
 
+// Python's arguments arrive extracted as owned values (a `Vec<String>` from a list, a
+// `PathBuf` from a str): taking them by value is PyO3's shape, not a needless copy.
+#![allow(clippy::needless_pass_by_value)]
+
 use pyo3::prelude::*;
 
 mod blocks;
 mod env;
 mod evaluate;
 mod obs;
+mod scenarios;
 mod telemetry;
 
 /// The native module (`ccdmp_bench._native`).
@@ -35,43 +40,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::VecEnv>()?;
     m.add_function(wrap_pyfunction!(evaluate::run_controller, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::run_method, m)?)?;
-    m.add_function(wrap_pyfunction!(shipped_scenarios, m)?)?;
+    m.add_function(wrap_pyfunction!(scenarios::shipped_scenarios, m)?)?;
     Ok(())
-}
-
-/// The shipped scenarios (`scenarios/*.toml`), sorted by name: `(name, path)`.
-#[pyfunction]
-fn shipped_scenarios() -> PyResult<Vec<(String, String)>> {
-    let dir = scenario::project_root().join("scenarios");
-    let mut v: Vec<(String, String)> = std::fs::read_dir(&dir)
-        .map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", dir.display())))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .filter_map(|p| Some((p.file_stem()?.to_str()?.to_string(), p.to_str()?.to_string())))
-        .collect();
-    v.sort();
-    Ok(v)
-}
-
-/// A scenario (a shipped name or a file) with `--set`-style overrides (`path=value`,
-/// TOML values), loaded; errors name the file, the field or the override.
-pub(crate) fn load(
-    scenario: &str,
-    overrides: &[String],
-) -> PyResult<(scenario::LoadedScenario, Vec<scenario::Override>)> {
-    let parsed = overrides
-        .iter()
-        .map(|s| {
-            scenario::parse_set(s)
-                .map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("override `{s}`: {e}")))
-        })
-        .collect::<PyResult<Vec<_>>>()?;
-    let ls = scenario::load_with_overrides(&scenario::resolve(scenario), &parsed)
-        .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
-    Ok((ls, parsed))
-}
-
-/// A harness error as a Python exception.
-pub(crate) fn harness_error(e: harness::Error) -> PyErr {
-    pyo3::exceptions::PyRuntimeError::new_err(e.to_string())
 }

@@ -62,20 +62,33 @@ impl Pose {
     /// A pose from a position `[x, y, z]` (m) and a quaternion `[w, x, y, z]` (normalised).
     #[new]
     #[pyo3(signature = (position = None, quaternion = None))]
-    fn new(position: Option<&Bound<'_, PyAny>>, quaternion: Option<&Bound<'_, PyAny>>) -> PyResult<Pose> {
-        let p = position.map(|p| floats::<3>(p, "position")).transpose()?.unwrap_or([0.0; 3]);
+    fn new(
+        position: Option<&Bound<'_, PyAny>>,
+        quaternion: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Pose> {
+        let p = position
+            .map(|p| floats::<3>(p, "position"))
+            .transpose()?
+            .unwrap_or([0.0; 3]);
         let q = quaternion
             .map(|q| floats::<4>(q, "quaternion"))
             .transpose()?
             .unwrap_or([1.0, 0.0, 0.0, 0.0]);
-        let rotation = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]));
-        Ok(Pose(Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), rotation)))
+        let rotation =
+            UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]));
+        Ok(Pose(Isometry3::from_parts(
+            Translation3::new(p[0], p[1], p[2]),
+            rotation,
+        )))
     }
 
     /// This pose's orientation at `position` (m).
     fn at(&self, position: &Bound<'_, PyAny>) -> PyResult<Pose> {
         let p = floats::<3>(position, "position")?;
-        Ok(Pose(Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), self.0.rotation)))
+        Ok(Pose(Isometry3::from_parts(
+            Translation3::new(p[0], p[1], p[2]),
+            self.0.rotation,
+        )))
     }
 
     /// The position (m).
@@ -103,19 +116,37 @@ impl Pose {
     }
 
     /// A point given in this frame, in the world: `R p + t`.
-    fn transform_point<'py>(&self, py: Python<'py>, p: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn transform_point<'py>(
+        &self,
+        py: Python<'py>,
+        p: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let p = floats::<3>(p, "point")?;
         Ok(vector(py, (self.0 * Point3::from(p)).coords.as_slice()))
     }
 
     /// A world point in this frame: `R^T (p - t)`.
-    fn inverse_transform_point<'py>(&self, py: Python<'py>, p: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn inverse_transform_point<'py>(
+        &self,
+        py: Python<'py>,
+        p: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let p = floats::<3>(p, "point")?;
-        Ok(vector(py, self.0.inverse_transform_point(&Point3::from(p)).coords.as_slice()))
+        Ok(vector(
+            py,
+            self.0
+                .inverse_transform_point(&Point3::from(p))
+                .coords
+                .as_slice(),
+        ))
     }
 
     /// A vector given in this frame, in the world: `R v`.
-    fn rotate<'py>(&self, py: Python<'py>, v: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn rotate<'py>(
+        &self,
+        py: Python<'py>,
+        v: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let v = floats::<3>(v, "vector")?;
         Ok(vector(py, (self.0.rotation * Vector3::from(v)).as_slice()))
     }
@@ -201,7 +232,10 @@ impl PyObservation {
     /// Orientation of the wrist sensor frame in the world (a pose at the origin).
     #[getter]
     fn wrist_frame(&self) -> Pose {
-        Pose(Isometry3::from_parts(Translation3::identity(), self.0.wrist_frame))
+        Pose(Isometry3::from_parts(
+            Translation3::identity(),
+            self.0.wrist_frame,
+        ))
     }
     /// The perceived surface frame in the world (origin on the surface, z the outward
     /// normal), as the tracker (or a frozen belief) reports it.
@@ -267,7 +301,10 @@ pub(crate) fn parts(o: &controllers::Observation) -> Vec<Part> {
         values,
     };
     let rows = |mat: &dyn Fn(usize, usize) -> f64, r: usize, c: usize| {
-        (0..r).flat_map(|i| (0..c).map(move |j| (i, j))).map(|(i, j)| mat(i, j)).collect()
+        (0..r)
+            .flat_map(|i| (0..c).map(move |j| (i, j)))
+            .map(|(i, j)| mat(i, j))
+            .collect()
     };
     let s = &o.surface;
     vec![

@@ -22,6 +22,9 @@ def test_every_shipped_scenario_is_registered():
         assert f"ccdmp_bench/{n}-v0" in gym.registry
 
 
+# The observation has no stated bound (infinite Box bounds): Gymnasium advises against
+# them, and says so; nothing else is reported.
+@pytest.mark.filterwarnings("ignore:.*infinity")
 @pytest.mark.parametrize("action", ["torque", "impedance"])
 def test_check_env_passes(action):
     check_env(make(action=action), skip_render_check=True)
