@@ -158,6 +158,11 @@ enum Cmd {
         /// `--set wiping.k_c=0.05 --set surface.tilt_deg=25` (validated like the file).
         #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = scenario::parse_set)]
         set: Vec<scenario::Override>,
+        /// A folder of an outside method's runs written by the Python package's
+        /// `evaluate` over the report's seeds (its `summary.csv`): judged beside the
+        /// methods, paired by seed (repeatable).
+        #[arg(long = "with", value_name = "DIR")]
+        with: Vec<PathBuf>,
     },
     /// Tunes wiping methods by one protocol (the same budget, search, tuning set and
     /// objective for every method; see `studies::tune`): writes scenarios/tuned/METHOD.toml,
@@ -296,6 +301,7 @@ fn run() -> Result<ExitCode, CliError> {
             force,
             jobs,
             set,
+            with,
         } => report_cmd(
             out,
             &studies::report::Settings {
@@ -306,6 +312,7 @@ fn run() -> Result<ExitCode, CliError> {
                 base: set,
                 scenarios,
                 methods,
+                outside: with,
             },
         ),
         Cmd::Robustness {

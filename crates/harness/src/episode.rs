@@ -13,9 +13,7 @@
 
 use std::time::Instant;
 
-use control_loop::{
-    CommandDelay, Observation, SensingConfig, Sensors, Simulation,
-};
+use control_loop::{CommandDelay, Observation, SensingConfig, Sensors, Simulation};
 use controllers::{Command, Controller, ControllerError, Telemetry};
 use indicatif::ProgressBar;
 use nalgebra::Point3;

@@ -139,7 +139,10 @@ fn write_run(
     dest: &Destination<'_>,
     progress: Option<&indicatif::ProgressBar>,
     method: &str,
-    run: impl FnOnce(&mut frames::FrameCapture, &mut WrittenSinks<'_>) -> Result<runner::RunOutput, Error>,
+    run: impl FnOnce(
+        &mut frames::FrameCapture,
+        &mut WrittenSinks<'_>,
+    ) -> Result<runner::RunOutput, Error>,
 ) -> Result<(PathBuf, metrics::Summary), Error> {
     let out = dest
         .path

@@ -24,6 +24,7 @@ pub mod error;
 pub mod perf;
 pub mod regress;
 pub mod report;
+pub mod report_outside;
 pub mod report_text;
 pub mod robustness;
 pub mod stats;

@@ -71,6 +71,10 @@ pub struct Settings {
     pub scenarios: Option<Vec<String>>,
     /// Only these methods (`--methods`); `None`: all.
     pub methods: Option<Vec<Method>>,
+    /// Folders of outside methods' runs (`--with`: `summary.csv` as the Python package's
+    /// `evaluate` writes it, one row per method, case and seed), judged beside the
+    /// methods, paired by seed ([`crate::report_text::outside_section`]).
+    pub outside: Vec<PathBuf>,
 }
 
 impl Settings {
@@ -85,8 +89,60 @@ impl Settings {
                 scenario::load_with_overrides(&file, &self.base)?;
             }
         }
+        for dir in &self.outside {
+            outside_rows(dir)?;
+        }
         Ok(())
     }
+}
+
+/// The columns an outside method's `summary.csv` must hold.
+const OUTSIDE_KEYS: [&str; 4] = ["method", "case", "seed", "converged_rmse"];
+
+/// The rows of the outside runs in `dir` (`dir/summary.csv`), with a `status` (`failed`
+/// where `stopped_reason` names a stop, its reason as the `error`), or an error naming the
+/// file and what it lacks. A built-in method's name is refused: the report's own cells
+/// hold it.
+pub fn outside_rows(dir: &Path) -> Result<Table, StudyError> {
+    let file = dir.join("summary.csv");
+    let mut t = Table::read(&file)?;
+    if let Some(missing) = OUTSIDE_KEYS.iter().find(|k| t.column(k).is_none()) {
+        return Err(StudyError::spec(
+            &file,
+            format!(
+                "an outside method's summary needs a `{missing}` column (as `evaluate` writes it)"
+            ),
+        ));
+    }
+    for r in 0..t.rows.len() {
+        let name = t.get(r, "method").unwrap_or("");
+        if Method::ALL.iter().any(|m| m.name() == name) {
+            return Err(StudyError::spec(
+                &file,
+                format!(
+                    "row {}: `{name}` is a method of the report; name the outside method otherwise",
+                    r + 2
+                ),
+            ));
+        }
+    }
+    let stopped = t.column("stopped_reason");
+    t.header.push("status".into());
+    t.header.push("error".into());
+    for row in &mut t.rows {
+        let reason = stopped
+            .and_then(|c| row.get(c))
+            .cloned()
+            .unwrap_or_default();
+        let status = if reason.is_empty() {
+            CellStatus::Ok
+        } else {
+            CellStatus::Failed
+        };
+        row.push(status.as_str().into());
+        row.push(reason);
+    }
+    Ok(t)
 }
 
 /// The overrides of seed `seed`: its sensing seed and its standard randomised world.
@@ -476,6 +532,9 @@ impl crate::study::Study for Report<'_> {
         for stress in &STRESSES {
             let folder = format!("stage-stress{}", stress.suffix.replace('_', "-"));
             stage(&folder, stress_plan(scenarios, methods, seeds, stress)?)?;
+        }
+        for dir in &self.settings.outside {
+            tables.push(outside_rows(dir)?);
         }
         let refs: Vec<&Table> = tables.iter().collect();
         let table = joined(&refs);

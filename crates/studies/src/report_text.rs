@@ -170,9 +170,34 @@ impl<'a> RunsByCase<'a> {
     }
 
     fn runs(&self, m: Method, case: &str) -> &[Run] {
+        self.runs_named(m.name(), case)
+    }
+
+    fn runs_named(&self, method: &str, case: &str) -> &[Run] {
         self.runs
-            .get(&(m.name().to_string(), case.to_string()))
+            .get(&(method.to_string(), case.to_string()))
             .map_or(&[], Vec::as_slice)
+    }
+
+    /// The methods of the table that are not the report's (`--with`), sorted.
+    pub fn outside_methods(&self) -> Vec<String> {
+        let mut v: Vec<String> = self
+            .runs
+            .keys()
+            .map(|(m, _)| m.clone())
+            .filter(|m| !Method::ALL.iter().any(|b| b.name() == m))
+            .collect();
+        v.dedup();
+        v
+    }
+
+    /// The cases `method` ran, in table order.
+    pub fn cases_of(&self, method: &str) -> Vec<String> {
+        self.cases
+            .iter()
+            .filter(|c| !self.runs_named(method, c).is_empty())
+            .cloned()
+            .collect()
     }
 
     fn number(&self, run: &Run, column: &str) -> f64 {
@@ -199,7 +224,12 @@ impl<'a> RunsByCase<'a> {
 
     /// `column` of the runs of `m` on `case` that ran to their end (finite values only).
     fn completed(&self, m: Method, case: &str, column: &str) -> Vec<f64> {
-        self.runs(m, case)
+        self.completed_named(m.name(), case, column)
+    }
+
+    /// [`RunsByCase::completed`] of a method by its name (an outside method's).
+    pub fn completed_named(&self, method: &str, case: &str, column: &str) -> Vec<f64> {
+        self.runs_named(method, case)
             .iter()
             .filter(|r| r.status == CellStatus::Ok)
             .map(|r| self.number(r, column))
@@ -212,8 +242,19 @@ impl<'a> RunsByCase<'a> {
     /// scores better than finishing (a run that could not run at all, or a value missing,
     /// is left out).
     fn per_seed(&self, m: Method, case: &str, column: &str, penalty: f64) -> BTreeMap<usize, f64> {
+        self.per_seed_named(m.name(), case, column, penalty)
+    }
+
+    /// [`RunsByCase::per_seed`] of a method by its name (an outside method's).
+    pub fn per_seed_named(
+        &self,
+        method: &str,
+        case: &str,
+        column: &str,
+        penalty: f64,
+    ) -> BTreeMap<usize, f64> {
         let stopped = penalty.max(self.worst_completed(case, column));
-        self.runs(m, case)
+        self.runs_named(method, case)
             .iter()
             .filter_map(|r| match r.status {
                 CellStatus::Ok => Some((r.seed, self.number(r, column))),
@@ -270,7 +311,7 @@ fn fmt(v: f64) -> String {
 }
 
 /// `mean [lo, hi]`, or `-`.
-fn fmt_ci(e: Option<Estimate>) -> String {
+pub(crate) fn fmt_ci(e: Option<Estimate>) -> String {
     match e {
         None => "-".into(),
         Some(e) if e.n == 1 => fmt(e.mean),
@@ -343,6 +384,7 @@ pub fn markdown(t: &Table, tuned: &[(Method, Option<Tuned>)], run: &RunInfo<'_>)
         s.push_str(&stress_table(&c, stress));
     }
     s.push_str(&ideal_table(&c));
+    s.push_str(&crate::report_outside::section(&c));
     s
 }
 
@@ -633,7 +675,7 @@ fn margins(parts: &[BTreeMap<usize, f64>], f: impl Fn(&[f64]) -> f64) -> Vec<f64
 }
 
 /// `**verdict**: mean margin M [lo, hi] over n seeds, positive in k of n (x %)`.
-fn fmt_paired(p: Option<Paired>, unit: &str) -> String {
+pub(crate) fn fmt_paired(p: Option<Paired>, unit: &str) -> String {
     match p {
         None => "**not separable** (no seeds to compare)".into(),
         Some(p) => format!(

@@ -207,6 +207,7 @@ fn a_sharded_report_merges_to_the_unsharded_one() {
             controllers::wiping::Method::CcdmpLwpr,
             controllers::wiping::Method::FixedOffset,
         ]),
+        outside: Vec::new(),
     };
     let once = tmp.path().join("once");
     let whole = studies::report::run(&once, &settings(None)).unwrap();
