@@ -42,6 +42,43 @@ struct Cli {
     command: Cmd,
 }
 
+/// `bench report`'s arguments.
+#[derive(clap::Args)]
+struct ReportArgs {
+    /// Output folder (default results/report/).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Seeds per case (each a sensing seed and a randomised world).
+    #[arg(long, default_value_t = studies::report::DEFAULT_SEEDS)]
+    seeds: usize,
+    /// Run only the seeds K with K mod N = I, as I/N (e.g. 0/4), into the same folder;
+    /// the report run again unsharded writes the files from the finished cells.
+    #[arg(long)]
+    shard: Option<studies::sweep::Shard>,
+    /// Only these shipped wiping scenarios, comma-separated (a smaller report: the
+    /// transfer, ideal and stress stages keep theirs among them).
+    #[arg(long, value_delimiter = ',')]
+    scenarios: Option<Vec<String>>,
+    /// Only these methods, comma-separated.
+    #[arg(long, value_delimiter = ',', value_parser = parse_method)]
+    methods: Option<Vec<controllers::wiping::Method>>,
+    /// Redo finished cells.
+    #[arg(long)]
+    force: bool,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Set one scenario field in every cell, as if written in the file:
+    /// `--set wiping.k_c=0.05 --set surface.tilt_deg=25` (validated like the file).
+    #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = scenario::parse_set)]
+    set: Vec<scenario::Override>,
+    /// A folder of an outside method's runs written by the Python package's
+    /// `evaluate` over the report's seeds (its `summary.csv`): judged beside the
+    /// methods, paired by seed (repeatable).
+    #[arg(long = "with", value_name = "DIR")]
+    with: Vec<PathBuf>,
+}
+
 #[derive(Subcommand)]
 enum Cmd {
     /// Run one scenario and write results/NAME/ (timeseries.csv, summary.csv).
@@ -130,40 +167,7 @@ enum Cmd {
     },
     /// Every wiping method on every shipped wiping scenario and the transfer cases; writes
     /// results/report/report.md, summary.csv and SVG plots.
-    Report {
-        /// Output folder (default results/report/).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Seeds per case (each a sensing seed and a randomised world).
-        #[arg(long, default_value_t = studies::report::DEFAULT_SEEDS)]
-        seeds: usize,
-        /// Run only the seeds K with K mod N = I, as I/N (e.g. 0/4), into the same folder;
-        /// the report run again unsharded writes the files from the finished cells.
-        #[arg(long)]
-        shard: Option<studies::sweep::Shard>,
-        /// Only these shipped wiping scenarios, comma-separated (a smaller report: the
-        /// transfer, ideal and stress stages keep theirs among them).
-        #[arg(long, value_delimiter = ',')]
-        scenarios: Option<Vec<String>>,
-        /// Only these methods, comma-separated.
-        #[arg(long, value_delimiter = ',', value_parser = parse_method)]
-        methods: Option<Vec<controllers::wiping::Method>>,
-        /// Redo finished cells.
-        #[arg(long)]
-        force: bool,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        jobs: Option<usize>,
-        /// Set one scenario field in every cell, as if written in the file:
-        /// `--set wiping.k_c=0.05 --set surface.tilt_deg=25` (validated like the file).
-        #[arg(long = "set", value_name = "FIELD=VALUE", value_parser = scenario::parse_set)]
-        set: Vec<scenario::Override>,
-        /// A folder of an outside method's runs written by the Python package's
-        /// `evaluate` over the report's seeds (its `summary.csv`): judged beside the
-        /// methods, paired by seed (repeatable).
-        #[arg(long = "with", value_name = "DIR")]
-        with: Vec<PathBuf>,
-    },
+    Report(ReportArgs),
     /// Tunes wiping methods by one protocol (the same budget, search, tuning set and
     /// objective for every method; see `studies::tune`): writes scenarios/tuned/METHOD.toml,
     /// which the report applies (the committed file is replaced: git keeps the earlier one),
@@ -292,29 +296,7 @@ fn run() -> Result<ExitCode, CliError> {
             set,
         } => sweep_cmd(&spec, force, shard, jobs, out, &set),
         Cmd::Merge { inputs, out } => merge_cmd(&inputs, out),
-        Cmd::Report {
-            out,
-            seeds,
-            shard,
-            scenarios,
-            methods,
-            force,
-            jobs,
-            set,
-            with,
-        } => report_cmd(
-            out,
-            &studies::report::Settings {
-                seeds,
-                shard,
-                force,
-                jobs,
-                base: set,
-                scenarios,
-                methods,
-                outside: with,
-            },
-        ),
+        Cmd::Report(args) => report_cmd(args),
         Cmd::Robustness {
             spec,
             out,
@@ -545,12 +527,21 @@ fn parse_method(name: &str) -> Result<controllers::wiping::Method, CliError> {
 }
 
 /// `bench report`: runs the report and prints it with the files written.
-fn report_cmd(
-    out: Option<PathBuf>,
-    settings: &studies::report::Settings,
-) -> Result<ExitCode, CliError> {
-    let out = out.unwrap_or_else(|| scenario::project_root().join("results/report"));
-    let r = studies::report::run(&out, settings)?;
+fn report_cmd(args: ReportArgs) -> Result<ExitCode, CliError> {
+    let settings = studies::report::Settings {
+        seeds: args.seeds,
+        shard: args.shard,
+        force: args.force,
+        jobs: args.jobs,
+        base: args.set,
+        scenarios: args.scenarios,
+        methods: args.methods,
+        outside: args.with,
+    };
+    let out = args
+        .out
+        .unwrap_or_else(|| scenario::project_root().join("results/report"));
+    let r = studies::report::run(&out, &settings)?;
     if settings.shard.is_some() {
         say!("report shard done: run `bench report` unsharded (same --seeds and --set) to write the files");
     }

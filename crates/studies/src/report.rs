@@ -573,7 +573,10 @@ impl Report<'_> {
             seeds: self.settings.seeds.max(1),
             stages: times,
         };
-        let markdown = crate::report_text::markdown(table, &tuned, &run);
+        let mut markdown = crate::report_text::markdown(table, &tuned, &run);
+        markdown.push_str(&crate::report_outside::section(
+            &crate::report_text::RunsByCase::new(table),
+        ));
         let md = out.join("report.md");
         sweep::table::write_atomic(&md, markdown.as_bytes())?;
         let svg = out.join("converged_rmse.svg");

@@ -384,7 +384,6 @@ pub fn markdown(t: &Table, tuned: &[(Method, Option<Tuned>)], run: &RunInfo<'_>)
         s.push_str(&stress_table(&c, stress));
     }
     s.push_str(&ideal_table(&c));
-    s.push_str(&crate::report_outside::section(&c));
     s
 }
 
