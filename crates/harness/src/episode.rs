@@ -113,6 +113,20 @@ pub struct Episode {
     pub stopped: Option<StopReason>,
 }
 
+impl Episode {
+    /// An episode before its first tick.
+    fn none_yet() -> Episode {
+        Episode {
+            ticks: 0,
+            pipelined_ticks: 0,
+            steps: 0,
+            sim_time_s: 0.0,
+            wall_time_s: 0.0,
+            stopped: None,
+        }
+    }
+}
+
 /// The parts of one control tick, in order, as a [`Probe`] sees them end (`phase as
 /// usize` is its place in [`Phase::ALL`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -186,14 +200,7 @@ pub fn run_probed<C: Controller + ?Sized + Send, P: Probe, S: RecordSink + Send>
     } else {
         Pipelining::Sequential
     });
-    let mut episode = Episode {
-        ticks: 0,
-        pipelined_ticks: 0,
-        steps: 0,
-        sim_time_s: 0.0,
-        wall_time_s: 0.0,
-        stopped: None,
-    };
+    let mut episode = Episode::none_yet();
     let wall = Instant::now();
     let mut obs = Observation::default();
     let mut command = Command::default();

@@ -65,8 +65,17 @@ pub fn run_probed<P: episode::Probe, S: RecordSink + Send>(
     let mut built = ready.scenario_controller()?;
     ready.task = built.plan;
     let run = ready.run_probed(&mut built.controller, progress, probe, sink)?;
-    let coupling_model = built
-        .controller
+    output(ls, run, &built.controller, built.demonstration)
+}
+
+/// A finished run's output, with what `controller` learned.
+fn output<C: Controller + ?Sized>(
+    ls: &LoadedScenario,
+    run: crate::ready::Finished,
+    controller: &C,
+    demonstration: Vec<DemoPeriod>,
+) -> Result<RunOutput> {
+    let coupling_model = controller
         .learned_state()
         .map_err(|source| Error::Controller {
             scenario: ls.file.clone(),
@@ -79,7 +88,7 @@ pub fn run_probed<P: episode::Probe, S: RecordSink + Send>(
         periods: run.periods,
         executions: run.executions,
         coupling_model,
-        demonstration: built.demonstration,
+        demonstration,
     })
 }
 
@@ -96,21 +105,7 @@ pub fn run_controller<C: Controller + ?Sized + Send, P: episode::Probe, S: Recor
     let mut ready = Ready::new(ls.clone())?;
     ready.method = method.to_string();
     let run = ready.run_probed(controller, progress, probe, sink)?;
-    let coupling_model = controller
-        .learned_state()
-        .map_err(|source| Error::Controller {
-            scenario: ls.file.clone(),
-            source,
-        })?;
-    Ok(RunOutput {
-        ticks: run.ticks,
-        pipelined_ticks: run.pipelined_ticks,
-        summary: run.summary,
-        periods: run.periods,
-        executions: run.executions,
-        coupling_model,
-        demonstration: Vec::new(),
-    })
+    output(ls, run, controller, Vec::new())
 }
 
 /// Number of control ticks the scenario runs (for a progress bar).

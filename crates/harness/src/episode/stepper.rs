@@ -57,14 +57,7 @@ impl Stepper {
             trained: None,
             truth: None,
             last_point: Point3::origin(),
-            episode: Episode {
-                ticks: 0,
-                pipelined_ticks: 0,
-                steps: 0,
-                sim_time_s: 0.0,
-                wall_time_s: 0.0,
-                stopped: None,
-            },
+            episode: Episode::none_yet(),
         }
     }
 

@@ -81,16 +81,22 @@ def evaluate(
     one more method. ``method`` defaults to the factory's name, ``case`` to the scenario's.
     """
     method = method or getattr(controller, "__name__", type(controller).__name__)
+
+    def run(sets, cell):
+        return _native.run_controller(controller, scenario, sets, method, cell, timeseries)
+
+    return _over_seeds(run, method, scenario, seeds, overrides, out, case, world)
+
+
+def _over_seeds(run, method, scenario, seeds, overrides, out, case, world):
+    """``run(overrides, cell folder)`` once per seed, each row joined to ``out/summary.csv``."""
     name = pathlib.Path(scenario).stem
     case = case or name
     folder = pathlib.Path(out)
     (folder / "cells").mkdir(parents=True, exist_ok=True)
     rows = []
     for k in seeds:
-        cell = folder / "cells" / f"{method}__{case}__s{k}"
-        _, summary = _native.run_controller(
-            controller, scenario, _seeded(overrides, k, world), method, cell, timeseries
-        )
+        _, summary = run(_seeded(overrides, k, world), folder / "cells" / f"{method}__{case}__s{k}")
         summary = json.loads(summary)
         summary["scenario"] = name
         rows.append({"method": method, "case": case, "seed": k, **summary})
@@ -114,16 +120,8 @@ def run_method(method, scenario, seeds=(1,), overrides=(), out="results/python-r
     """A method of the workspace run the way ``evaluate`` runs yours (the same seeds and
     folder layout): ``"scenario"`` (the scenario's own method) or ``"circles"`` (the Rust
     twin of ``examples/circles.py``)."""
-    name = pathlib.Path(scenario).stem
-    case = case or name
-    folder = pathlib.Path(out)
-    (folder / "cells").mkdir(parents=True, exist_ok=True)
-    rows = []
-    for k in seeds:
-        cell = folder / "cells" / f"{method}__{case}__s{k}"
-        _, summary = _native.run_method(method, scenario, _seeded(overrides, k, world), cell)
-        summary = json.loads(summary)
-        summary["scenario"] = name
-        rows.append({"method": summary.get("method", method), "case": case, "seed": k, **summary})
-    _merge_summary(folder, rows)
-    return Evaluation(folder, rows)
+
+    def run(sets, cell):
+        return _native.run_method(method, scenario, sets, cell)
+
+    return _over_seeds(run, method, scenario, seeds, overrides, out, case, world)
