@@ -22,6 +22,7 @@ pub mod compare_gains;
 pub mod convergence;
 pub mod error;
 pub mod perf;
+pub mod perf_cell;
 pub mod regress;
 pub mod report;
 pub mod report_outside;

@@ -273,6 +273,30 @@ fn cell(
     })
 }
 
+/// The scenario file and overrides of the report's cell of `method` on the shipped
+/// scenario `scenario`, seed `seed`, under `stress` (a stress stage's) or none: what
+/// `cargo xtask bench` profiles as a report cell.
+pub fn cell_inputs(
+    method: Method,
+    scenario: &str,
+    seed: usize,
+    stress: Option<&Stress>,
+) -> Result<(PathBuf, Vec<Override>), StudyError> {
+    let file = scenario::resolve(scenario);
+    let tuned = crate::tune::tuned_overrides(method)?;
+    let mut c = cell(
+        0,
+        (method, &tuned, &[]),
+        (scenario, Some(seed)),
+        scenario,
+        &file,
+    )?;
+    if let Some(stress) = stress {
+        c.overrides.extend(stress_overrides(stress));
+    }
+    Ok((file, c.overrides))
+}
+
 /// The plan of one stage.
 fn plan(name: &str, description: &str, cells: Vec<Cell>) -> Plan {
     Plan {

@@ -1,5 +1,6 @@
-//! The regression gate: it passes on main, fails a worse gain, and the shipped gate fails
-//! the weakest cells' gain cuts.
+//! The regression gate: it fails a worse gain, and the shipped gate fails the weakest
+//! cells' gain cuts. That it passes on main is the test command's own last stage
+//! (`cargo xtask test` runs `cargo xtask regress` after the tests), not run twice here.
 
 use crate::{bench, text, write};
 const SUITE_GOOD: &str = r#"
@@ -10,13 +11,9 @@ settle_time_s = 1.0
 "#;
 
 #[test]
-fn the_regression_gate_fails_on_a_worse_gain_and_passes_on_main() {
-    // On main: the committed suite against the committed baseline.
+fn the_regression_gate_fails_on_a_worse_gain() {
+    // A baseline made with the good gains, then a worse integral gain.
     let dir = tempfile::tempdir().unwrap();
-    let o = bench(&[&"regress", &"--out", &dir.path().join("main")]);
-    assert!(o.status.success(), "the gate passes on main:\n{}", text(&o));
-
-    // On a copy: a baseline made with the good gains, then a worse integral gain.
     let base = dir.path().join("baseline");
     std::fs::create_dir_all(&base).unwrap();
     let committed = scenario::project_root().join("results/baseline/tolerances.toml");
