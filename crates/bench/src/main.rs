@@ -77,6 +77,10 @@ struct ReportArgs {
     /// methods, paired by seed (repeatable).
     #[arg(long = "with", value_name = "DIR")]
     with: Vec<PathBuf>,
+    /// A cell (by id, `METHOD__CASE__sK`) that keeps its full records: the time series,
+    /// the plot and the render frames the report's cells do not write (repeatable).
+    #[arg(long = "keep-records", value_name = "CELL")]
+    keep_records: Vec<String>,
 }
 
 #[derive(Subcommand)]
@@ -537,6 +541,7 @@ fn report_cmd(args: ReportArgs) -> Result<ExitCode, CliError> {
         scenarios: args.scenarios,
         methods: args.methods,
         outside: args.with,
+        keep_records: args.keep_records,
     };
     let out = args
         .out
@@ -681,6 +686,7 @@ fn run_cmd(
         replace: harness::output::folder::Replace::forced(force),
         writers: harness::output::Writers::Anyone,
         timeseries: true,
+        figures: true,
         // One run: the controller may tick on a second core beside the physics.
         pipelining: harness::episode::Pipelining::for_one_run(&ls.scenario.sensing),
         record_run: true,
@@ -811,6 +817,7 @@ fn sweep_cmd(
         progress: true,
         replace: harness::output::folder::Replace::forced(force),
         timeseries: true,
+        keep_records: Vec::new(),
     };
     let r = sweep::run(&plan, &opts)?;
     say!("{}", sweep::account(&plan, &opts, &r));

@@ -174,6 +174,30 @@ pub trait Probe {
 
 impl Probe for () {}
 
+/// A probe that may be absent (a run that keeps no frames).
+impl<P: Probe> Probe for Option<P> {
+    fn execution_started(&mut self, sim: &Simulation) {
+        if let Some(p) = self {
+            p.execution_started(sim);
+        }
+    }
+    fn phase_ended(&mut self, phase: Phase) {
+        if let Some(p) = self {
+            p.phase_ended(phase);
+        }
+    }
+    fn controls_written(&mut self, sim: &Simulation) {
+        if let Some(p) = self {
+            p.controls_written(sim);
+        }
+    }
+    fn execution_ended(&mut self, sim: &Simulation, ran: bool) {
+        if let Some(p) = self {
+            p.execution_ended(sim, ran);
+        }
+    }
+}
+
 /// Runs `controller` on `sim` as `plan` says, handing each tick's record to `sink` as it
 /// is made (a `Vec<TickRecord>` keeps them all).
 pub fn run<C: Controller + ?Sized + Send, S: RecordSink + Send>(

@@ -31,6 +31,7 @@ pub fn run_loaded_and_write(
         replace: output::folder::Replace::IfMarked,
         writers: output::Writers::Anyone,
         timeseries: true,
+        figures: true,
         pipelining: episode::Pipelining::Sequential,
         record_run: false,
     };
@@ -49,6 +50,11 @@ pub struct Destination<'a> {
     /// Whether to write `timeseries.csv` (every tick; 4 MB per simulated minute): the
     /// report's cells keep only their summaries.
     pub timeseries: bool,
+    /// Whether to write the figures: `plot.svg`, the render frames (`scene.mjb`,
+    /// `frames.csv`) and `demonstration.csv` (about 0.85 MB a wiping run). The report's and
+    /// the tuner's cells write only what their tables and the merge read (the summary, the
+    /// periods and executions, the learned model, the inputs).
+    pub figures: bool,
     /// The driver's mode: [`episode::Pipelining::for_one_run`] for a run alone on the
     /// machine, sequential for a sweep's cells.
     pub pipelining: episode::Pipelining,
@@ -140,7 +146,7 @@ fn write_run(
     progress: Option<&indicatif::ProgressBar>,
     method: &str,
     run: impl FnOnce(
-        &mut frames::FrameCapture,
+        &mut Option<frames::FrameCapture>,
         &mut WrittenSinks<'_>,
     ) -> Result<runner::RunOutput, Error>,
 ) -> Result<(PathBuf, metrics::Summary), Error> {
@@ -160,7 +166,10 @@ fn write_run(
         .then(|| output::TickCsv::create(&staging.file("timeseries.csv")))
         .transpose()?;
     let mut plotted = plot::PlotTicks::default();
-    let mut frames = frames::FrameCapture::create(staging.dir())?;
+    let mut frames = dest
+        .figures
+        .then(|| frames::FrameCapture::create(staging.dir()))
+        .transpose()?;
     let mut result = run(&mut frames, &mut (&mut timeseries, &mut plotted))?;
     if dest.record_run {
         result.summary.scenario = ls.label();
@@ -170,7 +179,9 @@ fn write_run(
     if let Some(t) = timeseries {
         t.finish()?;
     }
-    frames.finish()?;
+    if let Some(f) = frames {
+        f.finish()?;
+    }
     output::write_csv(
         &staging.file("summary.csv"),
         std::slice::from_ref(&result.summary),
@@ -184,13 +195,17 @@ fn write_run(
         surface_moves: ls.scenario.surface.plan().motion.moves(),
     };
     if result.periods.is_empty() {
-        plot::draw_press(&staging.file("plot.svg"), &figure)?;
+        if dest.figures {
+            plot::draw_press(&staging.file("plot.svg"), &figure)?;
+        }
     } else {
         output::write_csv(&staging.file("periods.csv"), &result.periods)?;
         output::write_csv(&staging.file("executions.csv"), &result.executions)?;
-        plot::draw_wiping(&staging.file("plot.svg"), &figure, &result.periods)?;
+        if dest.figures {
+            plot::draw_wiping(&staging.file("plot.svg"), &figure, &result.periods)?;
+        }
     }
-    if !result.demonstration.is_empty() {
+    if dest.figures && !result.demonstration.is_empty() {
         output::write_csv(&staging.file("demonstration.csv"), &result.demonstration)?;
     }
     if let Some(model) = &result.coupling_model {

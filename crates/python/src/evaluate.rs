@@ -114,6 +114,7 @@ fn destination(out: Option<&std::path::Path>, timeseries: bool) -> harness::Dest
         replace: Replace::IfMarked,
         writers: Writers::Anyone,
         timeseries,
+        figures: true,
         pipelining: harness::episode::Pipelining::Sequential,
         record_run: true,
     }

@@ -421,6 +421,7 @@ pub fn run(
         jobs,
         progress,
         timeseries: true,
+        keep_records: Vec::new(),
     };
     crate::study::conduct(c, out, &how)
 }

@@ -87,6 +87,7 @@ pub fn profile(
         replace: harness::output::folder::Replace::Any,
         writers: harness::output::Writers::Anyone,
         timeseries: false,
+        figures: false,
         pipelining: Pipelining::Sequential,
         record_run: false,
     };
@@ -132,6 +133,9 @@ pub fn report_cells(dir: &Path) -> Result<Vec<CellTime>, StudyError> {
     Ok(v)
 }
 
+/// A row of the breakdown: its name and its value in a cell (s).
+type Row = (&'static str, fn(&CellTime) -> f64);
+
 /// The breakdown as a markdown table, one column per cell.
 pub fn markdown(cells: &[CellTime]) -> String {
     use std::fmt::Write as _;
@@ -142,7 +146,7 @@ pub fn markdown(cells: &[CellTime]) -> String {
     s.push_str("\n|---|");
     s.push_str(&"---|---|".repeat(cells.len()));
     s.push('\n');
-    let rows: [(&str, fn(&CellTime) -> f64); 11] = [
+    let rows: [Row; 11] = [
         ("scenario read, world drawn", |c| c.load_s),
         ("model compiled", |c| c.compile_s),
         ("controller learned", |c| c.build_s),

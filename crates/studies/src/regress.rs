@@ -705,6 +705,7 @@ pub fn run(
         jobs,
         progress,
         timeseries: true,
+        keep_records: Vec::new(),
     };
     crate::study::conduct(&gate, &paths.out, &how)
 }

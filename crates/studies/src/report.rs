@@ -75,6 +75,9 @@ pub struct Settings {
     /// `evaluate` writes it, one row per method, case and seed), judged beside the
     /// methods, paired by seed ([`crate::report_text::outside_section`]).
     pub outside: Vec<PathBuf>,
+    /// Cells (by id, `METHOD__CASE__sK`) that keep their full records (`--keep-records`):
+    /// the time series, the plot and the render frames the other cells do not write.
+    pub keep_records: Vec<String>,
 }
 
 impl Settings {
@@ -507,8 +510,10 @@ pub fn run(out: &Path, settings: &Settings) -> Result<ReportRun, StudyError> {
         force: settings.force,
         jobs: settings.jobs,
         progress: true,
-        // 10 seeds of every cell's time series would fill tens of gigabytes.
+        // 10 seeds of every cell's time series would fill tens of gigabytes, and its plot
+        // and frames 4 GB: the cells keep what the tables and the transfer stage read.
         timeseries: false,
+        keep_records: settings.keep_records.clone(),
     };
     crate::study::conduct(&report, out, &how)
 }

@@ -11,7 +11,7 @@ use harness::output::folder::{self, Replace};
 use crate::sweep::{self, Options, Plan, Shard, StudyError};
 
 /// How a study is run: what the command line says.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct How {
     /// Which existing results folder may be claimed (`--force`: one this project did not
     /// write).
@@ -25,8 +25,10 @@ pub struct How {
     pub jobs: Option<usize>,
     /// Show a progress bar on stderr (when it is a terminal).
     pub progress: bool,
-    /// Whether each cell writes its `timeseries.csv`.
+    /// Whether each cell keeps its full records ([`crate::sweep::Options::timeseries`]).
     pub timeseries: bool,
+    /// Cells (by id) that keep them all the same.
+    pub keep_records: Vec<String>,
 }
 
 impl How {
@@ -40,6 +42,7 @@ impl How {
             jobs,
             progress: true,
             timeseries: true,
+            keep_records: Vec::new(),
         }
     }
 }
@@ -100,6 +103,7 @@ pub fn conduct<S: Study>(study: &S, out: &Path, how: &How) -> Result<S::Outcome,
     opts.jobs = how.jobs;
     opts.progress = how.progress;
     opts.timeseries = how.timeseries;
+    opts.keep_records.clone_from(&how.keep_records);
     let mut sweeps = Sweeps {
         out: out.clone(),
         opts,

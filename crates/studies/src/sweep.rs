@@ -204,9 +204,12 @@ pub struct Options {
     pub progress: bool,
     /// Which existing `out` may be written into (`--force`: one this project did not write).
     pub replace: Replace,
-    /// Whether each cell writes its `timeseries.csv` (default on; the report's cells do
-    /// not: 10 seeds of every cell would fill tens of gigabytes).
+    /// Whether each cell keeps its full records: `timeseries.csv`, `plot.svg`, the render
+    /// frames (default on; the report's and the tuner's cells do not: they keep what their
+    /// tables and the merge read, 12 kB a cell against 0.85 MB and 4 MB a simulated minute).
     pub timeseries: bool,
+    /// Cells (by id) that keep their full records even where [`Options::timeseries`] is off.
+    pub keep_records: Vec<String>,
 }
 
 impl Options {
@@ -220,6 +223,7 @@ impl Options {
             progress: false,
             replace: Replace::IfMarked,
             timeseries: true,
+            keep_records: Vec::new(),
         }
     }
 }
@@ -269,6 +273,7 @@ fn run_cell(cell: &Cell, cells_dir: &Path, timeseries: bool) -> CellRun {
             replace: harness::output::folder::Replace::Any,
             writers: harness::output::Writers::CallerHoldsParent,
             timeseries,
+            figures: timeseries,
             pipelining: harness::episode::Pipelining::Sequential,
             record_run: false,
         };
@@ -452,7 +457,8 @@ pub fn run(plan: &Plan, opts: &Options) -> Result<Report, StudyError> {
     let outcomes: Vec<(String, CellRun)> = pool.install(|| {
         todo.par_iter()
             .map(|c| {
-                let o = run_cell(c, &cells_dir, opts.timeseries);
+                let full = opts.timeseries || opts.keep_records.contains(&c.id);
+                let o = run_cell(c, &cells_dir, full);
                 let failed = match &o {
                     CellRun::Error(_) => true,
                     CellRun::Done => summary_failure(&cells_dir, &c.id).is_some(),

@@ -586,7 +586,12 @@ pub fn run(
         base,
         scenes: tuning_scenarios()?,
     };
-    crate::study::conduct(&tuner, out, &crate::study::How::forced(force, jobs))
+    // The tuner reads its cells' summaries only: no time series, plot or frames.
+    let how = crate::study::How {
+        timeseries: false,
+        ..crate::study::How::forced(force, jobs)
+    };
+    crate::study::conduct(&tuner, out, &how)
 }
 
 /// The tuning of one method as a study: rounds of candidates over the tuning set, each a

@@ -192,7 +192,8 @@ fn the_controller_holds_the_nominal_model_while_the_arm_differs() {
 
 /// A small report over 2 seeds, sharded in two into one folder and then run unsharded
 /// there (the README's Slurm path), equals the same report run at once, in every column
-/// but the wall-clock ones; every cell runs once per seed.
+/// but the wall-clock ones; every cell runs once per seed. The cells keep what the tables
+/// and the transfer stage read, and the one named in `keep_records` its full records.
 #[test]
 fn a_sharded_report_merges_to_the_unsharded_one() {
     let tmp = tempfile::tempdir().unwrap();
@@ -208,6 +209,7 @@ fn a_sharded_report_merges_to_the_unsharded_one() {
             controllers::wiping::Method::FixedOffset,
         ]),
         outside: Vec::new(),
+        keep_records: vec![KEPT.into()],
     };
     let once = tmp.path().join("once");
     let whole = studies::report::run(&once, &settings(None)).unwrap();
@@ -245,4 +247,30 @@ fn a_sharded_report_merges_to_the_unsharded_one() {
     assert_eq!(seeds, ["1", "2"]);
     assert!(merged.markdown.contains("## Stress: physics"));
     assert!(studies::sweep::Table::read(&sharded.join("aggregate.csv")).is_ok());
+    let cells = once.join("stage-scenarios").join("cells");
+    let files = |id: &str| -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(cells.join(id))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| !n.starts_with('.'))
+            .collect();
+        v.sort();
+        v
+    };
+    let tables = [
+        "coupling_model.json",
+        "executions.csv",
+        "inputs.toml",
+        "periods.csv",
+        "run.json",
+        "summary.csv",
+    ];
+    assert_eq!(files("ccdmp_lwpr__wipe_incline_10deg_unknown__s2"), tables);
+    let kept = files(KEPT);
+    for f in ["timeseries.csv", "plot.svg", "scene.mjb", "frames.csv"] {
+        assert!(kept.contains(&f.to_string()), "{f}: {kept:?}");
+    }
 }
+
+/// The cell of the small report that keeps its full records.
+const KEPT: &str = "ccdmp_lwpr__wipe_incline_10deg_unknown__s1";

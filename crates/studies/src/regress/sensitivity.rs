@@ -125,6 +125,7 @@ pub fn run(
         jobs,
         progress: true,
         timeseries: true,
+        keep_records: Vec::new(),
     };
     let probes = crate::study::conduct(&probe, &paths.out, &how)?;
     let text = markdown(&probes, factors);
