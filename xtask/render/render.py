@@ -335,9 +335,19 @@ def main():
     gif = os.path.join(folder, "render.gif")
     partial = gif + ".partial"
     stream = GifStream(partial, (args.width + TRACE_WIDTH, args.height), 1000.0 * step / 30.0)
+    # A plain line every 10 s (the command is often run where no terminal shows anything
+    # else for a minute and more).
+    last_line = time.time()
     try:
-        for img in frames():
+        for n, img in enumerate(frames(), start=1):
             stream.add(img)
+            if time.time() - last_line >= 10.0:
+                last_line = time.time()
+                print(
+                    f"render: {n} frames in {last_line - started:.0f} s",
+                    file=sys.stderr,
+                    flush=True,
+                )
     finally:
         stream.close()
     with Image.open(partial) as check:

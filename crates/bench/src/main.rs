@@ -691,7 +691,9 @@ fn run_cmd(
         pipelining: harness::episode::Pipelining::for_one_run(&ls.scenario.sensing),
         record_run: true,
     };
+    let lines = harness::progress::PlainLines::new(&pb);
     let result = harness::run_loaded_and_write_to(&ls, &dest, Some(&pb));
+    drop(lines);
     pb.finish_and_clear();
     let (dir, s) = result?;
     print_summary(&file, &dir, &s);

@@ -28,6 +28,7 @@ pub mod frames;
 pub mod metrics;
 pub mod output;
 pub mod plot;
+pub mod progress;
 pub mod provenance;
 pub mod ready;
 pub mod record;

@@ -444,6 +444,10 @@ pub fn run(plan: &Plan, opts: &Options) -> Result<Report, StudyError> {
     }
 
     let pb = progress_bar(opts.progress, todo.len(), &plan.name);
+    // Where no terminal shows the bar (a Slurm log, CI): a plain line every 10 s.
+    let lines = opts
+        .progress
+        .then(|| harness::progress::PlainLines::new(&pb));
     let failed_now = AtomicUsize::new(0);
     let jobs = opts.jobs.unwrap_or_else(|| {
         std::thread::available_parallelism()
@@ -472,6 +476,7 @@ pub fn run(plan: &Plan, opts: &Options) -> Result<Report, StudyError> {
             })
             .collect()
     });
+    drop(lines);
     pb.finish_and_clear();
     let errors: HashMap<String, String> = outcomes
         .into_iter()
