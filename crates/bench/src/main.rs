@@ -642,8 +642,15 @@ fn perf_cmd(scenario: Option<String>, sweep_cells: usize) -> Result<ExitCode, Cl
     say!("{}", studies::perf::markdown(&ls.name, &m));
     let dir = tempfile_dir_for("cells")?;
     let cells = studies::perf_cell::report_cells(&dir);
+    let methods = cells
+        .as_ref()
+        .ok()
+        .map(|_| studies::perf_cell::method_ticks(&dir));
     let _ = std::fs::remove_dir_all(&dir);
     say!("\n{}", studies::perf_cell::markdown(&cells?));
+    if let Some(m) = methods {
+        say!("\n{}", studies::perf_cell::method_markdown(&m?));
+    }
     Ok(ExitCode::SUCCESS)
 }
 

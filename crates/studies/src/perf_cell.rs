@@ -133,6 +133,36 @@ pub fn report_cells(dir: &Path) -> Result<Vec<CellTime>, StudyError> {
     Ok(v)
 }
 
+/// Every method's controller tick on the report's cell of `wipe_rotating`, seed 1 (µs per
+/// tick, the mean over the run), beside the physics' (`cargo xtask bench`): the budget a
+/// method's tick spends against the step it controls.
+pub fn method_ticks(dir: &Path) -> Result<Vec<(String, f64, f64)>, StudyError> {
+    let mut v = Vec::new();
+    for m in controllers::wiping::Method::ALL {
+        let (file, overrides) = crate::report::cell_inputs(m, "wipe_rotating", 1, None)?;
+        let c = profile(m.name(), &file, &overrides, &dir.join(m.name()))?;
+        let ticks = c.steps.max(1) as f64;
+        v.push((
+            m.name().to_string(),
+            c.phases_s[1] * 1e6 / ticks,
+            c.phases_s[4] * 1e6 / ticks,
+        ));
+    }
+    Ok(v)
+}
+
+/// [`method_ticks`] as a markdown table.
+pub fn method_markdown(rows: &[(String, f64, f64)]) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::from(
+        "| method (wipe_rotating, seed 1) | controller tick (µs) | physics step (µs) | tick / step |\n|---|---|---|---|\n",
+    );
+    for (m, tick, step) in rows {
+        let _ = writeln!(s, "| {m} | {tick:.2} | {step:.2} | {:.2} |", tick / step);
+    }
+    s
+}
+
 /// A row of the breakdown: its name and its value in a cell (s).
 type Row = (&'static str, fn(&CellTime) -> f64);
 
