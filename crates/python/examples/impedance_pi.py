@@ -1,5 +1,6 @@
 """An impedance-plus-PI wiping controller in Python: back-and-forth strokes on the perceived
-surface, the depth of the impedance target set by a PI loop on the compensated wrist force.
+surface, the depth of the impedance target set by a PI loop on the wrist force, compensated
+for the tool and tared at rest before the approach (as every shipped method does).
 No primitive and no learning: the benchmark's simplest honest baseline, written outside it
 and judged by MuJoCo's contact force through the same driver, sensing and worlds."""
 
@@ -21,21 +22,24 @@ class ImpedancePI:
         self.telemetry = cb.Telemetry()
 
     def reset(self, execution, obs):
-        self.start, self.n = obs.tcp, 0
+        self.start, self.n, self.tare = obs.tcp, 0, cb.Tare()
         self.rotation = cb.aligned_orientation(obs.tcp, obs.surface_normal)
         self.impedance = cb.CartesianImpedance(obs.q, self.task.impedance)
         self.filter = cb.LowPass(self.task.lowpass_hz, self.dt)
         self.integral = -self.hover_m
 
     def tick(self, obs):
-        t, self.n = self.n * self.dt, self.n + 1
+        n, t_a = self.n, self.task.approach_time_s
+        t, self.n, approach = n * self.dt, n + 1, round(t_a / self.dt)
         surface, period_s = obs.surface, self.task.period_s
-        force = self.compensation.normal_force(obs)
+        force = self.tare.normal_force(self.compensation, n, approach, obs)
         filtered = self.filter.update(force)
-        t_a = self.task.approach_time_s
         if t < t_a:
+            # Still for the tare's window, then to above the surface.
+            hold = cb.Tare.window(approach)
+            s = max(n + 1 - hold, 0) / max(approach - hold, 1)
             above = surface.transform_point([0.0, 0.0, self.hover_m])
-            torques = self.impedance.torques(obs, cb.approach_pose(self.start, above, self.rotation, (t + self.dt) / t_a))
+            torques = self.impedance.torques(obs, cb.approach_pose(self.start, above, self.rotation, s))
             period = 0
         else:
             error = self.task.force_target_n - filtered

@@ -3,7 +3,7 @@
 //! first-order low-pass filter, the Cartesian impedance law and the approach.
 
 use controllers::{
-    CartesianImpedance, ImpedanceGains, JointVector, LowPass, PoseTarget, WristCompensation,
+    CartesianImpedance, ImpedanceGains, JointVector, LowPass, PoseTarget, Tare, WristCompensation,
 };
 use nalgebra::{Point3, Vector3, Vector6};
 use numpy::PyArray1;
@@ -13,7 +13,7 @@ use crate::obs::{floats, vector, Pose, PyObservation, PyRobotInfo};
 
 /// The wrist reading compensated for the tool's weight (the Rust
 /// `controllers::WristCompensation`): the normal force a method presses with.
-#[pyclass(name = "WristCompensation", module = "ccdmp_bench", frozen)]
+#[pyclass(name = "WristCompensation", module = "ccdmp_bench")]
 pub struct PyWristCompensation(WristCompensation);
 
 #[pymethods]
@@ -38,6 +38,50 @@ impl PyWristCompensation {
             None => o.surface.normal(),
         };
         Ok(self.0.normal_force(&o.wrist_force, &o.wrist_frame, &n))
+    }
+}
+
+/// The wrist sensor's tare at rest before the approach (the Rust `controllers::Tare`, as
+/// every shipped method does it): while the arm holds its start pose for the first
+/// [`Tare::TICKS`] ticks (at most half the approach), the readings minus the tool's expected
+/// weight are averaged, and the average becomes the compensation's bias.
+#[pyclass(name = "Tare", module = "ccdmp_bench")]
+#[derive(Default)]
+pub struct PyTare(Tare);
+
+#[pymethods]
+impl PyTare {
+    /// A tare that has seen nothing.
+    #[new]
+    fn new() -> PyTare {
+        PyTare::default()
+    }
+
+    /// The ticks the arm holds still for the tare in an approach of `approach_ticks`.
+    #[staticmethod]
+    fn window(approach_ticks: usize) -> usize {
+        Tare::window(approach_ticks)
+    }
+
+    /// Feeds tick `tick`'s readings (of an approach of `approach_ticks`) into the tare,
+    /// which sets `compensation`'s bias at the window's end, then returns the normal force
+    /// (N) along `normal` (the perceived surface's when not given) from the tared reading.
+    #[pyo3(signature = (compensation, tick, approach_ticks, obs, normal = None))]
+    fn normal_force(
+        &mut self,
+        compensation: &mut PyWristCompensation,
+        tick: usize,
+        approach_ticks: usize,
+        obs: &PyObservation,
+        normal: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<f64> {
+        let n = match normal {
+            Some(n) => Vector3::from(floats::<3>(n, "normal")?),
+            None => obs.0.surface.normal(),
+        };
+        Ok(self
+            .0
+            .normal_force(&mut compensation.0, (tick, approach_ticks), &obs.0, &n))
     }
 }
 

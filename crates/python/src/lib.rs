@@ -33,6 +33,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<telemetry::PyTelemetry>()?;
     m.add_class::<blocks::PyWristCompensation>()?;
     m.add_class::<blocks::PyLowPass>()?;
+    m.add_class::<blocks::PyTare>()?;
     m.add_class::<blocks::PyCartesianImpedance>()?;
     m.add_function(wrap_pyfunction!(blocks::approach_pose, m)?)?;
     m.add_function(wrap_pyfunction!(blocks::aligned_orientation, m)?)?;
