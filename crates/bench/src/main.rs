@@ -640,7 +640,7 @@ fn perf_cmd(scenario: Option<String>, sweep_cells: usize) -> Result<ExitCode, Cl
         m.sweep = Some(studies::perf::sweep_speedup(&ls, sweep_cells)?);
     }
     say!("{}", studies::perf::markdown(&ls.name, &m));
-    let dir = tempfile_dir_for("cells")?;
+    let dir = studies::perf::tempfile_dir("cells")?;
     let cells = studies::perf_cell::report_cells(&dir);
     let methods = cells
         .as_ref()
@@ -652,14 +652,6 @@ fn perf_cmd(scenario: Option<String>, sweep_cells: usize) -> Result<ExitCode, Cl
         say!("\n{}", studies::perf_cell::method_markdown(&m?));
     }
     Ok(ExitCode::SUCCESS)
-}
-
-/// A fresh scratch folder under the system's temporary folder.
-fn tempfile_dir_for(what: &str) -> Result<PathBuf, CliError> {
-    let dir = std::env::temp_dir().join(format!("bench-perf-{what}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).map_err(|e| studies::sweep::StudyError::io(&dir, e))?;
-    Ok(dir)
 }
 
 /// `bench run`: runs one scenario with a progress bar and prints its summary.

@@ -63,8 +63,9 @@ pub struct Env {
     world: Option<String>,
     mode: Mode,
     limits: [f64; 7],
-    robot: PyRobotInfo,
-    task: TaskInfo,
+    /// The robot's and the task's facts (set by `new`).
+    robot: Option<PyRobotInfo>,
+    task: Option<TaskInfo>,
     episode: Option<Episode>,
     /// Where a reset without a seed draws the next world's seed.
     rng: u64,
@@ -226,7 +227,6 @@ impl Env {
                 stopped: stopped.clone(),
                 pad_radius_m: sim.pad_radius(),
             });
-            let json = |v: &dyn erased::Json| v.json();
             Some((json(&figures.summary), json(&figures.periods)))
         } else {
             None
@@ -246,17 +246,9 @@ impl Env {
     }
 }
 
-/// Serialising the figures without naming their types twice.
-mod erased {
-    /// A value written as JSON.
-    pub trait Json {
-        fn json(&self) -> String;
-    }
-    impl<T: serde::Serialize> Json for T {
-        fn json(&self) -> String {
-            serde_json::to_string(self).unwrap_or_else(|e| format!("\"unserialisable: {e}\""))
-        }
-    }
+/// `v` as JSON (the figures are plain numbers and strings: it cannot fail).
+fn json<T: serde::Serialize>(v: &T) -> String {
+    serde_json::to_string(v).unwrap_or_else(|e| format!("\"unserialisable: {e}\""))
 }
 
 /// `outcome`'s info dict: the execution, its period, MuJoCo's normal force (for logging,
@@ -305,49 +297,29 @@ impl Env {
             world,
             mode,
             limits: [0.0; 7],
-            robot: PyRobotInfo::new(
-                &controllers::RobotInfo {
-                    control_dt: 0.0,
-                    tool_mass: 0.0,
-                    gravity: nalgebra::Vector3::zeros(),
-                    tool_com: nalgebra::Vector3::zeros(),
-                    tcp_offset: nalgebra::Vector3::zeros(),
-                },
-                [0.0; 7],
-            ),
-            task: TaskInfo {
-                scenario: String::new(),
-                force_target_n: 0.0,
-                force_limit_n: None,
-                executions: 0,
-                ticks_per_execution: 0,
-                approach_time_s: 0.0,
-                lowpass_hz: 0.0,
-                period_s: None,
-                periods: None,
-                impedance: [0.0; 5],
-            },
+            robot: None,
+            task: None,
             episode: None,
             rng: 0,
         };
         // The world of seed 0 for the facts: a bad scenario or override fails here.
         let ready = env.ready(Some(0))?;
         env.limits = ready.sim.ids().torque_limits;
-        env.robot = PyRobotInfo::new(&ready.robot, env.limits);
-        env.task = TaskInfo::new(&ready);
+        env.robot = Some(PyRobotInfo::new(&ready.robot, env.limits));
+        env.task = Some(TaskInfo::new(&ready));
         Ok(env)
     }
 
     /// The robot's facts.
     #[getter]
     fn robot(&self) -> PyRobotInfo {
-        self.robot.clone()
+        self.robot.clone().expect("set by new")
     }
 
     /// The task's facts.
     #[getter]
     fn task(&self) -> TaskInfo {
-        self.task.clone()
+        self.task.clone().expect("set by new")
     }
 
     /// The action's length: 7 (torque) or 3 (impedance).
@@ -451,17 +423,21 @@ type VecStep<'py> = (
 /// Observations stacked: each key's arrays along a new first axis.
 fn stacked<'py>(py: Python<'py>, all: &[controllers::Observation]) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    let parts: Vec<Vec<obs::Part>> = all.iter().map(obs::parts).collect();
-    if let Some(first) = parts.first() {
-        for (k, part) in first.iter().enumerate() {
-            let mut flat = Vec::with_capacity(all.len() * part.values.len());
-            for p in &parts {
-                flat.extend_from_slice(&p[k].values);
+    let mut keys: Vec<(&'static str, Vec<usize>, Vec<f64>)> = Vec::new();
+    for (i, o) in all.iter().enumerate() {
+        let mut k = 0;
+        obs::each_part(o, |key, shape, values| {
+            if i == 0 {
+                let mut s = vec![all.len()];
+                s.extend_from_slice(shape);
+                keys.push((key, s, Vec::with_capacity(all.len() * values.len())));
             }
-            let mut shape = vec![all.len()];
-            shape.extend_from_slice(&part.shape);
-            d.set_item(part.key, PyArray1::from_vec(py, flat).reshape(shape)?)?;
-        }
+            keys[k].2.extend_from_slice(values);
+            k += 1;
+        });
+    }
+    for (key, shape, flat) in keys {
+        d.set_item(key, PyArray1::from_vec(py, flat).reshape(shape)?)?;
     }
     Ok(d)
 }

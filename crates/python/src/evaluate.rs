@@ -126,7 +126,6 @@ fn destination(out: Option<&std::path::Path>, timeseries: bool) -> harness::Dest
 #[pyfunction]
 #[pyo3(signature = (factory, scenario, overrides, method, out, timeseries = false))]
 pub fn run_controller(
-    py: Python<'_>,
     factory: &Bound<'_, PyAny>,
     scenario: &str,
     overrides: Vec<String>,
@@ -175,7 +174,6 @@ pub fn run_controller(
         return Err(e);
     }
     let (dir, summary) = result.map_err(crate::scenarios::harness_error)?;
-    let _ = py;
     Ok((
         dir.display().to_string(),
         serde_json::to_string(&summary)

@@ -14,18 +14,12 @@ pub(crate) fn vector<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64
     PyArray1::from_slice(py, v)
 }
 
-/// A fresh C-ordered 2-D array of `m` (nalgebra stores columns first).
+/// A fresh C-ordered 2-D array of `m`.
 pub(crate) fn matrix<'py, const R: usize, const C: usize>(
     py: Python<'py>,
     m: &SMatrix<f64, R, C>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let mut rows = Vec::with_capacity(R * C);
-    for r in 0..R {
-        for c in 0..C {
-            rows.push(m[(r, c)]);
-        }
-    }
-    PyArray1::from_vec(py, rows).reshape([R, C])
+    vector(py, rows(m).as_flattened()).reshape([R, C])
 }
 
 /// A quaternion as `[w, x, y, z]`.
@@ -265,67 +259,52 @@ impl PyObservation {
     }
 
     /// The observation as a dict of fresh arrays (the Gymnasium environment's observation;
-    /// the keys and shapes of [`parts`]).
+    /// the keys and shapes of [`each_part`]).
     pub(crate) fn as_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        for p in parts(&self.0) {
-            let a = PyArray1::from_vec(py, p.values);
-            if p.shape.len() == 1 {
-                d.set_item(p.key, a)?;
-            } else {
-                d.set_item(p.key, a.reshape(p.shape)?)?;
+        let mut result = Ok(());
+        each_part(&self.0, |key, shape, values| {
+            if result.is_ok() {
+                result = vector(py, values)
+                    .reshape(shape)
+                    .and_then(|a| d.set_item(key, a));
             }
-        }
-        Ok(d)
+        });
+        result.map(|()| d)
     }
 }
 
-/// One entry of the environment's observation: its key, its shape, its values (C order).
-pub(crate) struct Part {
-    pub key: &'static str,
-    pub shape: Vec<usize>,
-    pub values: Vec<f64>,
+/// The environment's observation of `o`, entry by entry: its key, its shape, its values
+/// in C order (quaternions `[w, x, y, z]`; `surface_age` is the time since the surface
+/// estimate was taken). Nothing is allocated: a matrix is laid out row by row on the stack.
+pub(crate) fn each_part(
+    o: &controllers::Observation,
+    mut f: impl FnMut(&'static str, &[usize], &[f64]),
+) {
+    let mut v = |key, values: &[f64]| f(key, &[values.len()], values);
+    let s = &o.surface;
+    v("q", o.q.as_slice());
+    v("dq", o.dq.as_slice());
+    v("bias", o.bias.as_slice());
+    v("tcp_position", o.tcp.translation.vector.as_slice());
+    v("tcp_quaternion", &quaternion(&o.tcp.rotation));
+    v("tcp_twist", o.tcp_twist.as_slice());
+    v("wrist_force", o.wrist_force.as_slice());
+    v("wrist_torque", o.wrist_torque.as_slice());
+    v("wrist_quaternion", &quaternion(&o.wrist_frame));
+    v("surface_position", s.pose.translation.vector.as_slice());
+    v("surface_quaternion", &quaternion(&s.pose.rotation));
+    v("surface_linvel", s.linvel.as_slice());
+    v("surface_angvel", s.angvel.as_slice());
+    v("surface_age", &[o.time - s.stamp]);
+    v("time", &[o.time]);
+    f("mass", &[7, 7], rows(&o.mass).as_flattened());
+    f("jacobian", &[6, 7], rows(&o.jacobian).as_flattened());
 }
 
-/// The environment's observation of `o`, entry by entry (quaternions `[w, x, y, z]`;
-/// `surface_age` is the time since the surface estimate was taken).
-pub(crate) fn parts(o: &controllers::Observation) -> Vec<Part> {
-    let v = |key, values: &[f64]| Part {
-        key,
-        shape: vec![values.len()],
-        values: values.to_vec(),
-    };
-    let m = |key, shape: [usize; 2], values: Vec<f64>| Part {
-        key,
-        shape: shape.to_vec(),
-        values,
-    };
-    let rows = |mat: &dyn Fn(usize, usize) -> f64, r: usize, c: usize| {
-        (0..r)
-            .flat_map(|i| (0..c).map(move |j| (i, j)))
-            .map(|(i, j)| mat(i, j))
-            .collect()
-    };
-    let s = &o.surface;
-    vec![
-        v("q", o.q.as_slice()),
-        v("dq", o.dq.as_slice()),
-        m("mass", [7, 7], rows(&|i, j| o.mass[(i, j)], 7, 7)),
-        v("bias", o.bias.as_slice()),
-        m("jacobian", [6, 7], rows(&|i, j| o.jacobian[(i, j)], 6, 7)),
-        v("tcp_position", o.tcp.translation.vector.as_slice()),
-        v("tcp_quaternion", &quaternion(&o.tcp.rotation)),
-        v("tcp_twist", o.tcp_twist.as_slice()),
-        v("wrist_force", o.wrist_force.as_slice()),
-        v("wrist_torque", o.wrist_torque.as_slice()),
-        v("wrist_quaternion", &quaternion(&o.wrist_frame)),
-        v("surface_position", s.pose.translation.vector.as_slice()),
-        v("surface_quaternion", &quaternion(&s.pose.rotation)),
-        v("surface_linvel", s.linvel.as_slice()),
-        v("surface_angvel", s.angvel.as_slice()),
-        v("surface_age", &[o.time - s.stamp]),
-        v("time", &[o.time]),
-    ]
+/// `m`'s entries row by row (nalgebra stores columns first).
+fn rows<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> [[f64; C]; R] {
+    std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)]))
 }
 
 /// What the robot tells a controller once (the Rust `controllers::RobotInfo`).

@@ -134,3 +134,5 @@ def test_bad_input_names_its_source():
     env.reset(seed=1)
     with pytest.raises(ValueError, match="7 numbers"):
         env.step(np.zeros(3))
+    with pytest.raises(ValueError, match="unknown \\['next_executon'\\]"):
+        env.reset(options={"next_executon": True})

@@ -59,6 +59,46 @@ def test_the_python_impedance_pi_example_holds_the_force(tmp_path, scenario):
     assert e.mean("converged_rmse") < 5.0 / 3.0
 
 
+class Presses:
+    """A controller without a telemetry: to 1 cm above the perceived surface's origin over
+    the approach, then its target 4 mm into the surface (about 4 N)."""
+
+    def __init__(self, robot, task):
+        self.dt, self.approach_s = robot.control_dt, task.approach_time_s
+
+    def reset(self, execution, obs):
+        self.law, self.start, self.n = cb.CartesianImpedance(obs.q), obs.tcp, 0
+        self.rotation = cb.aligned_orientation(obs.tcp, obs.surface_normal)
+
+    def tick(self, obs):
+        t, self.n = self.n * self.dt, self.n + 1
+        if t < self.approach_s:
+            above = obs.surface.transform_point([0.0, 0.0, 0.01])
+            pose = cb.approach_pose(self.start, above, self.rotation, (t + self.dt) / self.approach_s)
+        else:
+            pose = self.rotation.at(obs.surface.transform_point([0.0, 0.0, -0.004]))
+        return self.law.torques(obs, pose)
+
+
+def test_without_a_telemetry_the_harness_counts_every_executions_periods(tmp_path):
+    """The harness's own report (its clock and filter) starts again with each execution:
+    the periods of both executions are counted 1, 2, 3, the second's like the first's."""
+    cb.evaluate(Presses, "wipe_flat", seeds=[1], overrides=SHORT, out=tmp_path)
+    periods = list(csv.DictReader(open(tmp_path / "cells" / "Presses__wipe_flat__s1" / "periods.csv")))
+    by_execution = {}
+    for r in periods:
+        by_execution.setdefault(r["execution"], []).append(r["period"])
+    assert by_execution == {"0": ["1", "2", "3"], "1": ["1", "2", "3"]}, by_execution
+
+
+def test_a_summary_evaluate_did_not_write_is_refused_before_any_run(tmp_path):
+    (tmp_path / "summary.csv").write_text("x,y\n1,2\n")
+    with pytest.raises(ValueError, match="not a summary evaluate wrote"):
+        cb.evaluate(Circles, "wipe_flat", seeds=[1], overrides=SHORT, out=tmp_path)
+    assert (tmp_path / "summary.csv").read_text() == "x,y\n1,2\n"
+    assert not (tmp_path / "cells").exists()
+
+
 class Raises:
     def __init__(self, robot, task):
         self.n = 0

@@ -365,7 +365,7 @@ pub fn sweep_speedup(
 }
 
 /// A scratch folder of this process's for `what`.
-fn tempfile_dir(what: &str) -> Result<std::path::PathBuf> {
+pub fn tempfile_dir(what: &str) -> Result<std::path::PathBuf> {
     let dir = std::env::temp_dir().join(format!("bench-perf-{what}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| harness::error::Error::output(&dir, e))?;
     Ok(dir)

@@ -504,6 +504,7 @@ pub fn run(out: &Path, settings: &Settings) -> Result<ReportRun, StudyError> {
         methods,
         start,
     };
+    report.check_kept(out)?;
     let how = crate::study::How {
         replace: harness::output::folder::Replace::forced(settings.force),
         shard: settings.shard,
@@ -536,12 +537,10 @@ impl crate::study::Study for Report<'_> {
         out: &Path,
         sweeps: &mut crate::study::Sweeps,
     ) -> Result<ReportRun, StudyError> {
-        let (scenarios, seeds) = (&self.scenarios, self.settings.seeds.max(1));
-        let methods = (self.methods.as_slice(), self.settings.base.as_slice());
         let mut tables = Vec::new();
         let mut times: Vec<StageTime> = Vec::new();
-        let mut stage = |folder: &str, plan: Plan| -> Result<(), StudyError> {
-            let r = sweeps.run(folder, &plan)?;
+        for (folder, plan) in self.plans(out)? {
+            let r = sweeps.run(&folder, &plan)?;
             times.push(StageTime {
                 name: plan.name.clone(),
                 cells: r.cells,
@@ -549,18 +548,6 @@ impl crate::study::Study for Report<'_> {
                 wall_s: r.wall_s,
             });
             tables.push(r.table);
-            Ok(())
-        };
-        stage("stage-scenarios", scenario_plan(scenarios, methods, seeds)?)?;
-        let cells_dir = out.join("stage-scenarios").join("cells");
-        stage(
-            "stage-transfer",
-            transfer_plan(&self.sources, methods, &cells_dir, seeds)?,
-        )?;
-        stage("stage-ideal", ideal_plan(scenarios, methods)?)?;
-        for stress in &STRESSES {
-            let folder = format!("stage-stress{}", stress.suffix.replace('_', "-"));
-            stage(&folder, stress_plan(scenarios, methods, seeds, stress)?)?;
         }
         for dir in &self.settings.outside {
             tables.push(outside_rows(dir)?);
@@ -581,6 +568,47 @@ impl crate::study::Study for Report<'_> {
 }
 
 impl Report<'_> {
+    /// The stages' plans in their order, each with its folder under `out`.
+    fn plans(&self, out: &Path) -> Result<Vec<(String, Plan)>, StudyError> {
+        let (scenarios, seeds) = (&self.scenarios, self.settings.seeds.max(1));
+        let methods = (self.methods.as_slice(), self.settings.base.as_slice());
+        let cells_dir = out.join("stage-scenarios").join("cells");
+        let mut v = vec![
+            (
+                "stage-scenarios".to_string(),
+                scenario_plan(scenarios, methods, seeds)?,
+            ),
+            (
+                "stage-transfer".to_string(),
+                transfer_plan(&self.sources, methods, &cells_dir, seeds)?,
+            ),
+            ("stage-ideal".to_string(), ideal_plan(scenarios, methods)?),
+        ];
+        for stress in &STRESSES {
+            let folder = format!("stage-stress{}", stress.suffix.replace('_', "-"));
+            v.push((folder, stress_plan(scenarios, methods, seeds, stress)?));
+        }
+        Ok(v)
+    }
+
+    /// Refuses a `--keep-records` that names no cell of the report, before anything is
+    /// written (a misspelt id would otherwise keep nothing, silently).
+    fn check_kept(&self, out: &Path) -> Result<(), StudyError> {
+        let plans = self.plans(out)?;
+        let unknown = self.settings.keep_records.iter().find(|id| {
+            !plans
+                .iter()
+                .any(|(_, p)| p.cells.iter().any(|c| &c.id == *id))
+        });
+        match unknown {
+            Some(id) => Err(StudyError::Argument(format!(
+                "--keep-records: `{id}` is no cell of this report (ids are METHOD__CASE__sK, \
+                 e.g. ccdmp_lwpr__wipe_flat__s1)"
+            ))),
+            None => Ok(()),
+        }
+    }
+
     /// The report's files from its joined table: `summary.csv`, `aggregate.csv`,
     /// `report.md` and `converged_rmse.svg`.
     fn write(

@@ -4,6 +4,7 @@
 
 mod compare_gains;
 mod gate;
+mod report;
 mod sweep;
 
 use std::path::{Path, PathBuf};

@@ -73,6 +73,13 @@ def _observation_space():
     )
 
 
+def _check_options(options, known):
+    """Refuses an option this environment does not read (a misspelt one would be ignored)."""
+    unknown = sorted(set(options or {}) - known)
+    if unknown:
+        raise ValueError(f"reset(options=...): unknown {unknown}; this environment reads {sorted(known)}")
+
+
 def _info(native_info):
     info = dict(native_info)
     if "metrics_json" in info:
@@ -96,6 +103,7 @@ class WipingEnv(gym.Env):
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
+        _check_options(options, {"next_execution"})
         if options and options.get("next_execution"):
             return self._env.reset(None, True).as_dict(), {}
         if seed is None:
@@ -126,6 +134,7 @@ class WipingVecEnv(gym.vector.VectorEnv):
         self.action_space = gym.vector.utils.batch_space(self.single_action_space, num_envs)
 
     def reset(self, *, seed=None, options=None):
+        _check_options(options, set())
         if seed is None:
             seed = int(np.random.default_rng().integers(0, 2**62))
         return self._env.reset(int(seed)), {}

@@ -51,8 +51,9 @@ def _seeded(overrides, seed, world):
 def _write_summary(folder, rows):
     path = folder / "summary.csv"
     partial = folder / "summary.csv.partial"
+    fields = list(dict.fromkeys(k for r in rows for k in r))
     with open(partial, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
+        w = csv.DictWriter(f, fieldnames=fields, restval="")
         w.writeheader()
         w.writerows(rows)
     partial.replace(path)
@@ -93,6 +94,7 @@ def _over_seeds(run, method, scenario, seeds, overrides, out, case, world):
     name = pathlib.Path(scenario).stem
     case = case or name
     folder = pathlib.Path(out)
+    kept = _kept_rows(folder)
     (folder / "cells").mkdir(parents=True, exist_ok=True)
     rows = []
     for k in seeds:
@@ -100,20 +102,25 @@ def _over_seeds(run, method, scenario, seeds, overrides, out, case, world):
         summary = json.loads(summary)
         summary["scenario"] = name
         rows.append({"method": method, "case": case, "seed": k, **summary})
-    _merge_summary(folder, rows)
+    new = {(r["method"], r["case"], str(r["seed"])) for r in rows}
+    _write_summary(folder, [r for r in kept if (r["method"], r["case"], r["seed"]) not in new] + rows)
     return Evaluation(folder, rows)
 
 
-def _merge_summary(folder, rows):
-    """``out/summary.csv`` with these rows, keeping the rows of other methods and cases
-    written there before (a folder may hold several cases)."""
+def _kept_rows(folder):
+    """The rows of ``out/summary.csv`` written there before (a folder may hold several
+    methods and cases), read before any cell runs. A ``summary.csv`` there that ``evaluate``
+    did not write (no ``method``, ``case`` and ``seed`` columns) is refused, not overwritten."""
     path = folder / "summary.csv"
-    keep = []
-    if path.exists():
-        with open(path, newline="") as f:
-            new = {(r["method"], r["case"], str(r["seed"])) for r in rows}
-            keep = [r for r in csv.DictReader(f) if (r["method"], r["case"], r["seed"]) not in new]
-    _write_summary(folder, keep + rows)
+    if not path.exists():
+        return []
+    with open(path, newline="") as f:
+        reader = csv.DictReader(f)
+        if not {"method", "case", "seed"} <= set(reader.fieldnames or []):
+            raise ValueError(
+                f"{path} is not a summary evaluate wrote (no method, case and seed columns): not overwritten"
+            )
+        return list(reader)
 
 
 def run_method(method, scenario, seeds=(1,), overrides=(), out="results/python-rust", case=None, world="standard"):
