@@ -382,14 +382,14 @@ impl Env {
         py: Python<'py>,
         action: &Bound<'py, PyAny>,
     ) -> PyResult<(PyObservation, f64, bool, bool, Bound<'py, PyDict>)> {
-        let a: Vec<f64> = match action.extract::<numpy::PyReadonlyArray1<'py, f64>>() {
-            Ok(arr) => arr
-                .as_slice()
-                .map(<[f64]>::to_vec)
-                .unwrap_or_else(|_| arr.to_vec().unwrap_or_default()),
-            Err(_) => action.extract()?,
-        };
-        let o = self.step_rust(&a)?;
+        let mut a = [0.0; 7];
+        let n = self.action_size();
+        if n == 7 {
+            a = obs::floats::<7>(action, "a torque action")?;
+        } else {
+            a[..3].copy_from_slice(&obs::floats::<3>(action, "an impedance action")?);
+        }
+        let o = self.step_rust(&a[..n])?;
         let info = info(py, &o)?;
         Ok((
             PyObservation(o.obs),
@@ -507,6 +507,13 @@ impl VecEnv {
                 self.envs.len()
             )));
         }
+        let width = self.envs[0].action_size();
+        if a.ncols() != width {
+            return Err(PyValueError::new_err(format!(
+                "each environment's action has {width} numbers, got {}",
+                a.ncols()
+            )));
+        }
         let n = self.envs.len();
         let (mut all, mut rewards, mut terminated, mut truncated, mut infos) = (
             Vec::with_capacity(n),
@@ -522,8 +529,11 @@ impl VecEnv {
                 self.needs_reset[i] = false;
                 continue;
             }
-            let row: Vec<f64> = a.row(i).to_vec();
-            let o = env.step_rust(&row)?;
+            let mut row = [0.0; 7];
+            for (k, x) in row.iter_mut().take(width).enumerate() {
+                *x = a[(i, k)];
+            }
+            let o = env.step_rust(&row[..width])?;
             rewards[i] = o.reward;
             terminated[i] = o.terminated;
             truncated[i] = o.truncated;

@@ -136,3 +136,7 @@ def test_bad_input_names_its_source():
         env.step(np.zeros(3))
     with pytest.raises(ValueError, match="unknown \\['next_executon'\\]"):
         env.reset(options={"next_executon": True})
+    vec = gym.make_vec("ccdmp_bench/wipe_flat-v0", num_envs=2, vectorization_mode="vector_entry_point", overrides=SHORT)
+    vec.reset(seed=1)
+    with pytest.raises(ValueError, match="has 7 numbers, got 8"):
+        vec.step(np.zeros((2, 8)))
