@@ -117,6 +117,14 @@ enum Cmd {
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         args: Vec<String>,
     },
+    /// Each method's force-loop bandwidth (an unknown sine and step of the surface):
+    /// `bandwidth [--out DIR] [--force] [--jobs N]`; writes results/bandwidth/.
+    #[command(disable_help_flag = true)]
+    Bandwidth {
+        /// Arguments of `bench bandwidth` (see `cargo xtask bandwidth --help`).
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
     /// The friction model against the timestep: `convergence [SPEC] [--out DIR] [--force]`;
     /// writes results/convergence/.
     #[command(disable_help_flag = true)]
@@ -166,6 +174,7 @@ fn main() -> ExitCode {
         Cmd::CompareGains { args } => forward::run("compare-gains", &args),
         Cmd::Report { args } => forward::run("report", &args),
         Cmd::Robustness { args } => forward::run("robustness", &args),
+        Cmd::Bandwidth { args } => forward::run("bandwidth", &args),
         Cmd::Tune { args } => forward::run("tune", &args),
         Cmd::Convergence { args } => forward::run("convergence", &args),
         Cmd::Render(args) => render::run(&args),

@@ -205,6 +205,20 @@ enum Cmd {
         #[arg(long)]
         jobs: Option<usize>,
     },
+    /// Each method's force-loop bandwidth: the flat plane moved along its normal (a sine at
+    /// 0.25-4.8 Hz, a 2 mm step) while the controller believes it still; writes
+    /// results/bandwidth/ (bandwidth.md: sensitivity, −3 dB frequency, step rise time).
+    Bandwidth {
+        /// Output folder (default results/bandwidth/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Redo finished cells, and write into a folder this benchmark did not write.
+        #[arg(long)]
+        force: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
     /// The friction model against the timestep: runs scenarios/sweeps/convergence.toml and
     /// writes results/convergence/ (summary.csv, convergence.md).
     Convergence {
@@ -313,6 +327,13 @@ fn run() -> Result<ExitCode, CliError> {
             force,
             jobs,
         } => tune_cmd(&methods, out, force, jobs),
+        Cmd::Bandwidth { out, force, jobs } => {
+            let out = out.unwrap_or_else(|| scenario::project_root().join("results/bandwidth"));
+            Ok(print_written(studies::bandwidth::run(
+                &out,
+                &studies::study::How::forced(force, jobs),
+            )?))
+        }
         Cmd::Convergence {
             spec,
             out,

@@ -4,7 +4,8 @@
 use std::f64::consts::TAU;
 
 /// The rig's motion: a sinusoidal tilt about the world y axis and a sinusoidal shift along
-/// the surface normal, about a fixed placement.
+/// the surface normal, about a fixed placement, and a step of the shift (the loop's step
+/// response: `bench bandwidth`).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SurfaceMotion {
     /// Mean inclination about the world y axis (rad).
@@ -19,6 +20,11 @@ pub struct SurfaceMotion {
     pub shift_amplitude_m: f64,
     /// Frequency of the shift's sine (Hz).
     pub shift_frequency_hz: f64,
+    /// A step of the shift along the normal (m, + outward: toward the pad), taken at
+    /// `shift_step_time_s` into every execution; 0: none.
+    pub shift_step_m: f64,
+    /// When the step is taken (s after the execution's start).
+    pub shift_step_time_s: f64,
 }
 
 /// Where each sine starts (rad): an execution of a randomised world meets the motion at a
@@ -49,9 +55,16 @@ impl SurfaceMotion {
     pub fn at(&self, t: f64, phase: MotionPhase) -> SurfaceState {
         let (wt, ws) = (TAU * self.tilt_frequency_hz, TAU * self.shift_frequency_hz);
         let a = self.tilt_amplitude_rad;
+        let step = if t >= self.shift_step_time_s {
+            self.shift_step_m
+        } else {
+            0.0
+        };
         SurfaceState {
             tilt_rad: self.tilt_rad + a * (wt * t + phase.tilt_rad).sin(),
-            shift_m: self.shift_m + self.shift_amplitude_m * (ws * t + phase.shift_rad).sin(),
+            shift_m: self.shift_m
+                + self.shift_amplitude_m * (ws * t + phase.shift_rad).sin()
+                + step,
             tilt_rate_rad_s: a * wt * (wt * t + phase.tilt_rad).cos(),
             shift_rate_m_s: self.shift_amplitude_m * ws * (ws * t + phase.shift_rad).cos(),
         }
@@ -61,6 +74,7 @@ impl SurfaceMotion {
     pub fn moves(&self) -> bool {
         (self.tilt_amplitude_rad != 0.0 && self.tilt_frequency_hz != 0.0)
             || (self.shift_amplitude_m != 0.0 && self.shift_frequency_hz != 0.0)
+            || self.shift_step_m != 0.0
     }
 }
 
@@ -91,6 +105,7 @@ mod tests {
             tilt_frequency_hz: 0.7,
             shift_amplitude_m: 0.02,
             shift_frequency_hz: 1.3,
+            ..SurfaceMotion::default()
         };
         let phase = MotionPhase {
             tilt_rad: 1.0,
@@ -115,5 +130,24 @@ mod tests {
         };
         assert_eq!(still.at(3.0, phase).tilt_rad, 0.2);
         assert_eq!(still.at(3.0, phase).shift_m, 0.01);
+    }
+
+    /// A step adds its height from its time on, in every execution (time is the
+    /// execution's), and only the height: a still rig with a step moves.
+    #[test]
+    fn a_step_adds_its_height_from_its_time_on() {
+        let m = SurfaceMotion {
+            shift_m: 0.01,
+            shift_step_m: 0.002,
+            shift_step_time_s: 3.0,
+            ..SurfaceMotion::default()
+        };
+        let phase = MotionPhase::default();
+        assert!(m.moves());
+        assert_eq!(m.at(2.999, phase).shift_m, 0.01);
+        assert_eq!(m.at(3.0, phase).shift_m, 0.012);
+        assert_eq!(m.at(40.0, phase).shift_m, 0.012);
+        assert_eq!(m.at(40.0, phase).shift_rate_m_s, 0.0);
+        assert_eq!(m.at(40.0, phase).tilt_rad, 0.0);
     }
 }

@@ -210,6 +210,12 @@ pub struct SurfaceConfig {
     pub shift_amplitude_m: f64,
     /// Frequency of that translation (Hz). Range [0, 5] Hz.
     pub shift_frequency_hz: f64,
+    /// A step of the surface along its normal (m, + outward: toward the pad), taken
+    /// `shift_step_time_s` into every execution: the force loop's step response (`bench
+    /// bandwidth`). Range [-0.01, 0.01] m; default 0 (none).
+    pub shift_step_m: f64,
+    /// When the step is taken (s after each execution's start). Range [0, 600] s.
+    pub shift_step_time_s: f64,
     /// Whether the controller perceives the surface (its leader frame follows the
     /// surface's frame sensors). When false, the leader frame stays where the surface was
     /// during training (`trained_tilt_deg`, shift 0), as in the paper's inclined-plane
@@ -232,6 +238,8 @@ impl Default for SurfaceConfig {
             tilt_frequency_hz: 0.0,
             shift_amplitude_m: 0.0,
             shift_frequency_hz: 0.0,
+            shift_step_m: 0.0,
+            shift_step_time_s: 0.0,
             perceived: true,
             trained_tilt_deg: 0.0,
         }
@@ -277,6 +285,18 @@ pub const SURFACE_BOUNDS: &[Bound<SurfaceConfig>] = &[
         why: "the rig's servo",
     },
     Bound {
+        field: "surface.shift_step_m",
+        value: |s| Some(s.shift_step_m),
+        range: Interval::closed(-0.01, 0.01, "m"),
+        why: "a step the pad's 15 mm travel absorbs",
+    },
+    Bound {
+        field: "surface.shift_step_time_s",
+        value: |s| Some(s.shift_step_time_s),
+        range: Interval::closed(0.0, 600.0, "s"),
+        why: "within an execution",
+    },
+    Bound {
         field: "surface.trained_tilt_deg",
         value: |s| Some(s.trained_tilt_deg),
         range: Interval::closed(-100.0, 100.0, "deg"),
@@ -295,6 +315,8 @@ impl SurfaceConfig {
                 tilt_frequency_hz: self.tilt_frequency_hz,
                 shift_amplitude_m: self.shift_amplitude_m,
                 shift_frequency_hz: self.shift_frequency_hz,
+                shift_step_m: self.shift_step_m,
+                shift_step_time_s: self.shift_step_time_s,
             },
             perceived: self.perceived,
             trained_tilt_rad: self.trained_tilt_deg.to_radians(),

@@ -9,6 +9,7 @@
 //!   (`report.md`); [`stats`]: bootstrap intervals and the paired verdict;
 //! - [`tune`]: every method tuned by the one protocol on the tuning set;
 //! - [`robustness`], [`convergence`]: the robustness grid and the learning curve;
+//! - [`bandwidth`]: each method's force loop against an unknown sine and step of the surface;
 //! - [`perf`]: the speed study (`cargo xtask bench`);
 //! - [`error`]: [`StudyError`], each naming the file (and the field) it is about.
 //!
@@ -18,6 +19,7 @@
 //! Owns: plans over many cells and their tables. May import `harness`, `scenario` and the
 //! crates below them; never the CLI (`bench`): Cargo refuses the arrow.
 
+pub mod bandwidth;
 pub mod compare_gains;
 pub mod convergence;
 pub mod error;
