@@ -234,18 +234,8 @@ pub mod bump {
         height_m: 0.012,
         sigma_m: 0.025,
     };
-    /// A wider, lower hill of the tuning set (`scenarios/tuning/tune_hill_wide_unknown.toml`),
-    /// never judged by a report table.
-    pub const HILL_WIDE: Hill = Hill {
-        name: "hill_wide",
-        path: "models/surface_hill_wide_hfield.xml",
-        surface: "surface_hill_wide.xml",
-        role: "the tuning set's wide hill",
-        height_m: 0.009,
-        sigma_m: 0.04,
-    };
     /// Every hill written by `gen-demo`.
-    pub const ALL: [Hill; 2] = [BUMP, HILL_WIDE];
+    pub const ALL: [Hill; 1] = [BUMP];
     /// Half-size of the height field (m); `SAMPLES` x `SAMPLES` grid points.
     pub const HALF_SIZE_M: f64 = 0.15;
     /// Grid points per side.

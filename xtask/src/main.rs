@@ -125,6 +125,14 @@ enum Cmd {
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         args: Vec<String>,
     },
+    /// Where learning pays, across the relief's frequency under the pad:
+    /// `crossover [--out DIR] [--force] [--jobs N] [--shard I/N]`; writes results/crossover/.
+    #[command(disable_help_flag = true)]
+    Crossover {
+        /// Arguments of `bench crossover` (see `cargo xtask crossover --help`).
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
     /// The friction model against the timestep: `convergence [SPEC] [--out DIR] [--force]`;
     /// writes results/convergence/.
     #[command(disable_help_flag = true)]
@@ -175,6 +183,7 @@ fn main() -> ExitCode {
         Cmd::Report { args } => forward::run("report", &args),
         Cmd::Robustness { args } => forward::run("robustness", &args),
         Cmd::Bandwidth { args } => forward::run("bandwidth", &args),
+        Cmd::Crossover { args } => forward::run("crossover", &args),
         Cmd::Tune { args } => forward::run("tune", &args),
         Cmd::Convergence { args } => forward::run("convergence", &args),
         Cmd::Render(args) => render::run(&args),

@@ -219,6 +219,24 @@ enum Cmd {
         #[arg(long)]
         jobs: Option<usize>,
     },
+    /// Where learning pays: every method on unknown ribs whose frequency under the pad runs
+    /// from 0.8 to 8.7 Hz, 10 seeds a point; writes results/crossover/ (crossover.md,
+    /// crossover.svg: the learned first period against the best non-learner's).
+    Crossover {
+        /// Output folder (default results/crossover/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Redo finished cells, and write into a folder this benchmark did not write.
+        #[arg(long)]
+        force: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Run only slice I of N (I from 0), e.g. --shard 0/4 (a Slurm array task; the
+        /// unsharded run writes the files from the finished cells).
+        #[arg(long)]
+        shard: Option<studies::sweep::Shard>,
+    },
     /// The friction model against the timestep: runs scenarios/sweeps/convergence.toml and
     /// writes results/convergence/ (summary.csv, convergence.md).
     Convergence {
@@ -333,6 +351,19 @@ fn run() -> Result<ExitCode, CliError> {
                 &out,
                 &studies::study::How::forced(force, jobs),
             )?))
+        }
+        Cmd::Crossover {
+            out,
+            force,
+            jobs,
+            shard,
+        } => {
+            let out = out.unwrap_or_else(|| scenario::project_root().join("results/crossover"));
+            let mut how = studies::study::How::forced(force, jobs);
+            // Its cells keep their tables only (the figure reads the summary).
+            how.timeseries = false;
+            how.shard = shard;
+            Ok(print_written(studies::crossover::run(&out, &how)?))
         }
         Cmd::Convergence {
             spec,

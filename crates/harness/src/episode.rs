@@ -453,9 +453,15 @@ impl Loop<'_, '_> {
     /// The start of a tick at `t` s into the execution: the rig's servo targets, the
     /// observation through the sensor models and the perception model.
     fn observe(&mut self, sim: &mut Simulation, plan: &EpisodePlan<'_>, t: f64) {
-        let rig = plan.surface.motion.at(t, self.hw.motion_phase);
-        sim.set_surface_servo(rig.tilt_rad, rig.shift_m);
+        // The state first (its reading does not depend on the servo targets), then the
+        // targets, the relief's height under the pad's centre included.
         sim.observe(self.obs);
+        let motion = &plan.surface.motion;
+        let rig = motion.at(t, self.hw.motion_phase);
+        sim.set_surface_servo(
+            rig.tilt_rad,
+            rig.shift_m + relief_under_pad(motion, self.obs),
+        );
         self.hw.sensors.measure(self.obs);
         (self.perceive)(self.obs);
     }
@@ -496,6 +502,17 @@ impl Loop<'_, '_> {
     }
 }
 
+/// The height (m) of the motion's relief at the pad's centre, from the true tool and
+/// surface poses in `obs` (before any sensor model has seen them).
+fn relief_under_pad(motion: &scenario::rig::SurfaceMotion, obs: &Observation) -> f64 {
+    if motion.relief == scenario::rig::Relief::None {
+        return 0.0;
+    }
+    let tcp = nalgebra::Point3::from(obs.tcp.translation.vector);
+    let p = obs.surface.pose.inverse_transform_point(&tcp);
+    motion.relief.height(p.x, p.y)
+}
+
 /// Resets the world for an execution and observes it. Returns the surface pose seen during
 /// training when the controller does not perceive the surface.
 fn start_execution(
@@ -526,6 +543,10 @@ fn start_execution(
     let rig = s.motion.at(0.0, hw.motion_phase);
     sim.place_surface(rig.tilt_rad, rig.shift_m);
     sim.observe(obs);
+    if s.motion.relief != scenario::rig::Relief::None {
+        sim.place_surface(rig.tilt_rad, rig.shift_m + relief_under_pad(&s.motion, obs));
+        sim.observe(obs);
+    }
     // The motors hold the arm against gravity until the first command arrives.
     hw.bus.start_execution(&obs.bias);
     hw.sensors.start_execution(obs);

@@ -25,6 +25,57 @@ pub struct SurfaceMotion {
     pub shift_step_m: f64,
     /// When the step is taken (s after the execution's start).
     pub shift_step_time_s: f64,
+    /// A relief the rig realises under the pad: the plane moved along its normal by the
+    /// relief's height at the pad's centre ([`Relief`]).
+    pub relief: Relief,
+}
+
+/// A relief of the surface realised by the rig, as a shaker table would: the flat plate is
+/// moved along its normal by the relief's height h(x, y) at the pad's centre (x, y in the
+/// surface frame), so the pad meets exactly the height change a relief of that shape would
+/// give under its centre, on a plane's clean contact. What it leaves out, stated: the
+/// relief's slope (the plate stays parallel: at most 7° on the shipped ribs), and the
+/// pad's footprint (a disc 6 cm across bridges a trough narrower than itself; here the
+/// centre's height is the pad's). Why not a MuJoCo height field: a disc on one meets more
+/// than MuJoCo's 50 contacts per geom pair and the contact force spikes (a *flat* height
+/// field wiped at 0.5 s: 2.5-3.0 N RMS and 26-33 N peaks against the box plane's 1.2 N and
+/// 7.5 N; `docs/bandwidth.md`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Relief {
+    /// No relief: the plate follows the motion alone.
+    #[default]
+    None,
+    /// Ribs across the frame's x axis: h = H (1 + cos(2π x / λ)) / 2, crests H high, one on
+    /// the frame's origin, troughs on the believed plane.
+    Ribs {
+        /// H: crest height (m).
+        height_m: f64,
+        /// λ: crest to crest (m).
+        wavelength_m: f64,
+    },
+    /// A Gaussian hill on the frame's origin: h = H exp(-(x² + y²) / (2 σ²)).
+    Hill {
+        /// H: its height (m).
+        height_m: f64,
+        /// σ: its width (m).
+        sigma_m: f64,
+    },
+}
+
+impl Relief {
+    /// The relief's height at (x, y) of the surface frame (m).
+    pub fn height(&self, x: f64, y: f64) -> f64 {
+        match *self {
+            Relief::None => 0.0,
+            Relief::Ribs {
+                height_m,
+                wavelength_m,
+            } => 0.5 * height_m * (1.0 + (TAU * x / wavelength_m).cos()),
+            Relief::Hill { height_m, sigma_m } => {
+                height_m * (-(x * x + y * y) / (2.0 * sigma_m * sigma_m)).exp()
+            }
+        }
+    }
 }
 
 /// Where each sine starts (rad): an execution of a randomised world meets the motion at a
@@ -75,6 +126,7 @@ impl SurfaceMotion {
         (self.tilt_amplitude_rad != 0.0 && self.tilt_frequency_hz != 0.0)
             || (self.shift_amplitude_m != 0.0 && self.shift_frequency_hz != 0.0)
             || self.shift_step_m != 0.0
+            || self.relief != Relief::None
     }
 }
 
@@ -130,6 +182,32 @@ mod tests {
         };
         assert_eq!(still.at(3.0, phase).tilt_rad, 0.2);
         assert_eq!(still.at(3.0, phase).shift_m, 0.01);
+    }
+
+    /// The ribs' crests are H high and λ apart with troughs at 0; the hill is H on its
+    /// centre and H e^{-1/2} at σ; no relief is flat.
+    #[test]
+    fn the_reliefs_have_their_stated_shapes() {
+        let ribs = Relief::Ribs {
+            height_m: 0.004,
+            wavelength_m: 0.1,
+        };
+        assert_eq!(ribs.height(0.0, 0.3), 0.004);
+        assert!((ribs.height(0.1, -0.2) - 0.004).abs() < 1e-15);
+        assert!(ribs.height(0.05, 0.0).abs() < 1e-15);
+        assert!((ribs.height(0.025, 0.0) - 0.002).abs() < 1e-15);
+        let hill = Relief::Hill {
+            height_m: 0.012,
+            sigma_m: 0.025,
+        };
+        assert_eq!(hill.height(0.0, 0.0), 0.012);
+        assert!((hill.height(0.0, 0.025) - 0.012 * (-0.5f64).exp()).abs() < 1e-15);
+        assert_eq!(Relief::None.height(0.1, 0.1), 0.0);
+        let m = SurfaceMotion {
+            relief: ribs,
+            ..SurfaceMotion::default()
+        };
+        assert!(m.moves());
     }
 
     /// A step adds its height from its time on, in every execution (time is the

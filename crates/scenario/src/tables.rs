@@ -216,6 +216,17 @@ pub struct SurfaceConfig {
     pub shift_step_m: f64,
     /// When the step is taken (s after each execution's start). Range [0, 600] s.
     pub shift_step_time_s: f64,
+    /// A relief the rig realises under the pad (the plate moved along its normal by the
+    /// relief's height at the pad's centre; `scenario::rig::Relief`): `"none"` (default),
+    /// `"ribs"` (crests `relief_height_m` high and `relief_length_m` apart across x, one on
+    /// the frame's origin) or `"hill"` (a Gaussian of height `relief_height_m` and sigma
+    /// `relief_length_m` on the origin). Unknown to the controller: the tracker sees the
+    /// plate's frame, which a relief does not move in the plane.
+    pub relief: ReliefShape,
+    /// The relief's height (m). Range [0, 0.015] m.
+    pub relief_height_m: f64,
+    /// The ribs' wavelength or the hill's sigma (m). Range [0.01, 0.5] m.
+    pub relief_length_m: f64,
     /// Whether the controller perceives the surface (its leader frame follows the
     /// surface's frame sensors). When false, the leader frame stays where the surface was
     /// during training (`trained_tilt_deg`, shift 0), as in the paper's inclined-plane
@@ -225,6 +236,19 @@ pub struct SurfaceConfig {
     /// Tilt of the surface the motion was trained on (deg), used when not perceived. Range
     /// [-100, 100] deg.
     pub trained_tilt_deg: f64,
+}
+
+/// The shape of `surface.relief`.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ReliefShape {
+    /// No relief.
+    #[default]
+    None,
+    /// Ribs across x.
+    Ribs,
+    /// A Gaussian hill.
+    Hill,
 }
 
 /// The one default of every `[surface]` field, whether the table is written, empty or
@@ -240,6 +264,9 @@ impl Default for SurfaceConfig {
             shift_frequency_hz: 0.0,
             shift_step_m: 0.0,
             shift_step_time_s: 0.0,
+            relief: ReliefShape::None,
+            relief_height_m: 0.0,
+            relief_length_m: 0.1,
             perceived: true,
             trained_tilt_deg: 0.0,
         }
@@ -297,6 +324,18 @@ pub const SURFACE_BOUNDS: &[Bound<SurfaceConfig>] = &[
         why: "within an execution",
     },
     Bound {
+        field: "surface.relief_height_m",
+        value: |s| Some(s.relief_height_m),
+        range: Interval::closed(0.0, 0.015, "m"),
+        why: "within the pad's 15 mm travel",
+    },
+    Bound {
+        field: "surface.relief_length_m",
+        value: |s| Some(s.relief_length_m),
+        range: Interval::closed(0.01, 0.5, "m"),
+        why: "from a rib to a hill wider than the plate",
+    },
+    Bound {
         field: "surface.trained_tilt_deg",
         value: |s| Some(s.trained_tilt_deg),
         range: Interval::closed(-100.0, 100.0, "deg"),
@@ -317,6 +356,17 @@ impl SurfaceConfig {
                 shift_frequency_hz: self.shift_frequency_hz,
                 shift_step_m: self.shift_step_m,
                 shift_step_time_s: self.shift_step_time_s,
+                relief: match self.relief {
+                    ReliefShape::None => crate::rig::Relief::None,
+                    ReliefShape::Ribs => crate::rig::Relief::Ribs {
+                        height_m: self.relief_height_m,
+                        wavelength_m: self.relief_length_m,
+                    },
+                    ReliefShape::Hill => crate::rig::Relief::Hill {
+                        height_m: self.relief_height_m,
+                        sigma_m: self.relief_length_m,
+                    },
+                },
             },
             perceived: self.perceived,
             trained_tilt_rad: self.trained_tilt_deg.to_radians(),

@@ -147,7 +147,8 @@ pub fn plan() -> Result<Plan, StudyError> {
     }
     Ok(Plan {
         name: "bandwidth".into(),
-        description: "each method's force loop against an unknown sine and step of the surface".into(),
+        description: "each method's force loop against an unknown sine and step of the surface"
+            .into(),
         param_columns: vec!["method".into(), "case".into(), "seed".into()],
         cells,
         shard_by: None,
@@ -385,13 +386,16 @@ pub fn peak(s: &[f64]) -> (f64, f64) {
         .into_iter()
         .zip(s.iter().copied())
         .filter(|(_, v)| v.is_finite())
-        .fold((f64::NAN, 0.0), |(f, m), (hz, v)| {
-            if v > m {
-                (hz, v)
-            } else {
-                (f, m)
-            }
-        })
+        .fold(
+            (f64::NAN, 0.0),
+            |(f, m), (hz, v)| {
+                if v > m {
+                    (hz, v)
+                } else {
+                    (f, m)
+                }
+            },
+        )
 }
 
 /// The rows, from the cells under `cells_dir` (each `ID/timeseries.csv`).
@@ -464,8 +468,14 @@ pub fn markdown(rows: &[Row]) -> String {
     );
     let mut columns: Vec<String> = frequencies().iter().map(|f| format!("{f} Hz")).collect();
     columns.extend(
-        ["−3 dB (Hz)", "peak S (at Hz)", "rise (s)", "settling (s)", "recovered"]
-            .map(String::from),
+        [
+            "−3 dB (Hz)",
+            "peak S (at Hz)",
+            "rise (s)",
+            "settling (s)",
+            "recovered",
+        ]
+        .map(String::from),
     );
     s.push_str(&sweep::table::markdown_header(&["method"], &columns));
     for r in rows {
@@ -490,7 +500,11 @@ pub fn markdown(rows: &[Row]) -> String {
         );
     }
     if let Some(open) = rows.iter().find(|r| r.method == Method::FixedOffset) {
-        let g: Vec<String> = open.gain_n_per_mm.iter().map(|g| format!("{g:.2}")).collect();
+        let g: Vec<String> = open
+            .gain_n_per_mm
+            .iter()
+            .map(|g| format!("{g:.2}"))
+            .collect();
         let _ = writeln!(
             s,
             "\nThe open loop's gain (`fixed_offset`, N per mm of surface), by frequency: {}.",

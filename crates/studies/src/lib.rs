@@ -10,6 +10,7 @@
 //! - [`tune`]: every method tuned by the one protocol on the tuning set;
 //! - [`robustness`], [`convergence`]: the robustness grid and the learning curve;
 //! - [`bandwidth`]: each method's force loop against an unknown sine and step of the surface;
+//!   [`crossover`]: where the learned coupling starts to win, across the relief's frequency;
 //! - [`perf`]: the speed study (`cargo xtask bench`);
 //! - [`error`]: [`StudyError`], each naming the file (and the field) it is about.
 //!
@@ -22,6 +23,7 @@
 pub mod bandwidth;
 pub mod compare_gains;
 pub mod convergence;
+pub mod crossover;
 pub mod error;
 pub mod perf;
 pub mod perf_cell;
