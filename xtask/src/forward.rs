@@ -1,6 +1,6 @@
 //! The commands the scenario runner does the work of: `run-scenario`, `bench` (the
 //! runner's `perf`), `sweep`, `merge`, `regress`, `compare-gains`, `report`, `robustness`,
-//! `tune`, `convergence` and `bandwidth`. Each builds the `bench` binary in release mode (MuJoCo
+//! `tune`, `convergence`, `bandwidth` and `crossover`. Each builds the `bench` binary in release mode (MuJoCo
 //! fetched first) and hands it its arguments unchanged, in the caller's folder, so paths
 //! mean what they meant where they were typed. `cargo xtask sweep --help` shows the
 //! runner's own help for that command.

@@ -730,3 +730,37 @@ fn the_pi_baselines_touch_down_no_faster_than_the_touch_down_speed() {
         assert!(peak <= 1.2 * w.force_target_n, "{method}: {peak} N");
     }
 }
+
+/// A relief realised by the rig (`surface.relief`) puts its height under the pad's centre:
+/// over every tick in contact of both executions of the unknown ribs (crests 4 mm, 10 cm
+/// apart), the plate's shift is the ribs' height at the tool's position on the plate within
+/// 0.15 mm: the servo's lag (time constant 4.5 ms, plus the tick the target waits) at the
+/// height's fastest rate under the pad, 2 mm x 2π/10 cm x 0.09 m/s = 11 mm/s, is 0.06 mm,
+/// and the contact's 5 N sets the servo (2e5 N/m) back 0.03 mm. The pad crosses at least
+/// 3 of the ribs' 4 mm, so the check compares a height that moves.
+#[test]
+fn a_realised_relief_puts_its_height_under_the_pads_centre() {
+    let mut records: Vec<TickRecord> = Vec::new();
+    run_recording(
+        "wipe_ribs_unknown",
+        &[set("wiping.executions", 2), set("wiping.periods", 3)],
+        &mut records,
+    );
+    let ribs = |x: f64| 2.0 * (1.0 + (std::f64::consts::TAU * x / 0.1).cos());
+    let contact: Vec<&TickRecord> = records.iter().filter(|r| r.in_contact == 1).collect();
+    assert!(contact.len() > 10_000, "{} ticks in contact", contact.len());
+    assert_eq!(
+        contact.iter().map(|r| r.execution).max(),
+        Some(1),
+        "both executions"
+    );
+    let worst = contact
+        .iter()
+        .map(|r| (r.surface_shift_mm - ribs(r.tool_x)).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 0.15, "the plate is {worst} mm off the ribs' height");
+    let (lo, hi) = contact.iter().fold((f64::MAX, f64::MIN), |(lo, hi), r| {
+        (lo.min(r.surface_shift_mm), hi.max(r.surface_shift_mm))
+    });
+    assert!(hi - lo > 3.0, "the plate moved {lo}..{hi} mm");
+}

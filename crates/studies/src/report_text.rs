@@ -169,6 +169,11 @@ impl<'a> RunsByCase<'a> {
         }
     }
 
+    /// Whether the table holds `case`.
+    pub fn has_case(&self, case: &str) -> bool {
+        self.cases.iter().any(|c| c == case)
+    }
+
     fn runs(&self, m: Method, case: &str) -> &[Run] {
         self.runs_named(m.name(), case)
     }
@@ -658,6 +663,9 @@ const UNKNOWN: [&str; 5] = [
     "wipe_cylinder_unknown",
     "wipe_dome_unknown",
 ];
+/// The unknown reliefs beyond the feedback loops' bandwidth: claim 2's fast regime, judged
+/// apart (`docs/bandwidth.md`; their scenario files state each one's frequency).
+const FAST: [&str; 2] = ["wipe_ribs_fast_unknown", "wipe_bump_fast_unknown"];
 /// The methods that do not learn across executions (claim 2's comparators).
 const NOT_LEARNING: [Method; 3] = [Method::Ccdmp, Method::ImpedancePi, Method::WorldDmpForce];
 
@@ -757,10 +765,34 @@ fn claim_moving(c: &RunsByCase<'_>, subject: Method) -> String {
 }
 
 fn claim_first_period(c: &RunsByCase<'_>, subject: Method) -> String {
-    let mut s = format!("\n### 2. After learning, the same surface is wiped at the right force from the first period (against the best method that does not learn, per case)\n\n| case | `{subject}` learned first period (N) | best not learning: method | its learned first period (N) | `{subject}` learned touch-down peak (N) |\n|---|---|---|---|---|\n");
+    let mut s = claim_first_period_on(
+        c,
+        subject,
+        &UNKNOWN,
+        "### 2. After learning, the same surface is wiped at the right force from the first period (against the best method that does not learn, per case)",
+    );
+    if FAST.iter().any(|case| c.has_case(case)) {
+        s.push_str(&claim_first_period_on(
+            c,
+            subject,
+            &FAST,
+            "### 2, fast. The same claim where feedback cannot follow: reliefs that pass under the pad at or above every feedback loop's −3 dB frequency (4.8-6.2 Hz, `docs/bandwidth.md`), judged separately",
+        ));
+    }
+    s
+}
+
+/// Claim 2 on `cases` under `heading`: the table and its verdict.
+fn claim_first_period_on(
+    c: &RunsByCase<'_>,
+    subject: Method,
+    cases: &[&str],
+    heading: &str,
+) -> String {
+    let mut s = format!("\n{heading}\n\n| case | `{subject}` learned first period (N) | best not learning: method | its learned first period (N) | `{subject}` learned touch-down peak (N) |\n|---|---|---|---|---|\n");
     let mut a_parts = Vec::new();
     let mut b_parts = Vec::new();
-    for case in UNKNOWN {
+    for &case in cases {
         // The strongest comparator per case (lowest mean), which only makes the claim harder.
         let best = NOT_LEARNING
             .iter()
@@ -781,7 +813,7 @@ fn claim_first_period(c: &RunsByCase<'_>, subject: Method) -> String {
         a_parts.push(c.per_seed(subject, case, "learned_first_period_rmse", PENALTY_N));
         b_parts.push(c.per_seed(best, case, "learned_first_period_rmse", PENALTY_N));
     }
-    let n = UNKNOWN.len();
+    let n = cases.len();
     let mut all = a_parts;
     all.extend(b_parts);
     let p = stats::paired(&margins(&all, |v| {
@@ -1222,6 +1254,38 @@ mod tests {
         let text = md(&table(0.2, 0.0, "failed"));
         assert_eq!(verdict_of(&text, "### 4."), "holds");
         assert!(text.contains("(6 stopped)"), "{text}");
+    }
+
+    /// Claim 2's fast regime is its own verdict over the fast cases, beside the slow one
+    /// (which it does not change), and absent from a table without them.
+    #[test]
+    fn claim_2_is_judged_apart_where_feedback_cannot_follow() {
+        let mut t = table(0.7, 0.0, "ok");
+        assert!(!md(&t).contains("### 2, fast."));
+        let header: Vec<&str> = t.header.iter().map(String::as_str).collect();
+        for case in FAST {
+            for m in Method::ALL {
+                for k in 1..=6 {
+                    let learned = if m.learns() { "0.2" } else { "1.0" };
+                    let row: Vec<String> = header
+                        .iter()
+                        .map(|&col| match col {
+                            "method" => m.name().to_string(),
+                            "case" => case.to_string(),
+                            "seed" => k.to_string(),
+                            "status" => "ok".into(),
+                            "learned_first_period_rmse" => learned.into(),
+                            "converged_rmse" => "0.3".into(),
+                            _ => String::new(),
+                        })
+                        .collect();
+                    t.rows.push(row);
+                }
+            }
+        }
+        let text = md(&t);
+        assert_eq!(verdict_of(&text, "### 2."), "does not hold");
+        assert_eq!(verdict_of(&text, "### 2, fast."), "holds");
     }
 
     #[test]
