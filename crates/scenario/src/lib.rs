@@ -531,7 +531,7 @@ impl Scenario {
     pub fn validate(&self) -> Result<(), Invalid> {
         controllers::field::check(&self.settle_time_s, std::slice::from_ref(&SETTLE))?;
         self.scene.validate()?;
-        controllers::field::check(&self.surface, tables::SURFACE_BOUNDS)?;
+        self.surface.validate()?;
         controllers::field::check(&self.impedance, tables::IMPEDANCE_BOUNDS)?;
         controllers::field::check(&self.wrist, tables::WRIST_BOUNDS)?;
         self.task.validate(self.duration_s)?;
@@ -731,6 +731,35 @@ mod tests {
         );
         assert_eq!(crate::invalid::did_you_mean("x", &known), None);
         assert_eq!(crate::invalid::did_you_mean("amplitude", &known), None);
+    }
+
+    /// A relief is one or none: a shape with a height, never perceived (the tracker follows
+    /// the plate the relief moves); each refusal names the field.
+    #[test]
+    fn a_relief_without_a_height_a_shape_or_its_secrecy_is_refused() {
+        let base = "[wiping]\nforce_target_n = 5.0\n[surface]\n";
+        for (surface, field) in [
+            (
+                "relief = \"ribs\"\nperceived = false\n",
+                "surface.relief_height_m",
+            ),
+            ("relief_height_m = 0.004\n", "surface.relief_height_m"),
+            (
+                "relief = \"hill\"\nrelief_height_m = 0.004\n",
+                "surface.perceived",
+            ),
+            (
+                "relief = \"ribs\"\nrelief_height_m = 0.1\nperceived = false\n",
+                "surface.relief_height_m",
+            ),
+        ] {
+            let err = parse(&format!("{base}{surface}")).unwrap_err().to_string();
+            assert!(err.contains(field), "{surface}: {err}");
+        }
+        let ok = parse(&format!(
+            "{base}relief = \"ribs\"\nrelief_height_m = 0.004\nperceived = false\n"
+        ));
+        assert!(ok.is_ok(), "{ok:?}");
     }
 
     #[test]

@@ -34,12 +34,13 @@ pub struct SurfaceMotion {
 /// moved along its normal by the relief's height h(x, y) at the pad's centre (x, y in the
 /// surface frame), so the pad meets exactly the height change a relief of that shape would
 /// give under its centre, on a plane's clean contact. What it leaves out, stated: the
-/// relief's slope (the plate stays parallel: at most 7° on the shipped ribs), and the
-/// pad's footprint (a disc 6 cm across bridges a trough narrower than itself; here the
-/// centre's height is the pad's). Why not a MuJoCo height field: a disc on one meets more
-/// than MuJoCo's 50 contacts per geom pair and the contact force spikes (a *flat* height
-/// field wiped at 0.5 s: 2.5-3.0 N RMS and 26-33 N peaks against the box plane's 1.2 N and
-/// 7.5 N; `docs/bandwidth.md`).
+/// relief's slope (the plate stays parallel; the ribs' steepest is atan(π H / λ): 7° on
+/// `wipe_ribs_unknown`, 27° on `wipe_ribs_fast_unknown`), and the pad's footprint (a disc
+/// 6 cm across bridges a trough narrower than itself; here the centre's height is the
+/// pad's). Why not a MuJoCo height field: a disc on one meets more than MuJoCo's 50
+/// contacts per geom pair and the contact force spikes (a *flat* height field wiped at
+/// 0.5 s: 2.5-3.0 N RMS and 26-33 N peaks against the box plane's 1.2 N and 7.5 N;
+/// `docs/scenarios.md#reliefs`).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum Relief {
     /// No relief: the plate follows the motion alone.

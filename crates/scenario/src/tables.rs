@@ -220,8 +220,8 @@ pub struct SurfaceConfig {
     /// relief's height at the pad's centre; `scenario::rig::Relief`): `"none"` (default),
     /// `"ribs"` (crests `relief_height_m` high and `relief_length_m` apart across x, one on
     /// the frame's origin) or `"hill"` (a Gaussian of height `relief_height_m` and sigma
-    /// `relief_length_m` on the origin). Unknown to the controller: the tracker sees the
-    /// plate's frame, which a relief does not move in the plane.
+    /// `relief_length_m` on the origin). Needs `perceived = false` (the tracker follows the
+    /// plate, which the relief moves): unknown to every method.
     pub relief: ReliefShape,
     /// The relief's height (m). Range [0, 0.015] m.
     pub relief_height_m: f64,
@@ -344,6 +344,29 @@ pub const SURFACE_BOUNDS: &[Bound<SurfaceConfig>] = &[
 ];
 
 impl SurfaceConfig {
+    /// Checks every range, and that a relief is one: a shape with a height, unknown to the
+    /// controller (the tracker follows the plate, which a realised relief moves, so a
+    /// perceived one would be seen).
+    pub fn validate(&self) -> Result<(), FieldError> {
+        field::check(self, SURFACE_BOUNDS)?;
+        let conflict = |f: &str, why: &str| Err(FieldError::new(f, Problem::Conflict(why.into())));
+        match (self.relief, self.relief_height_m > 0.0) {
+            (ReliefShape::None, true) => conflict(
+                "surface.relief_height_m",
+                "is set but `surface.relief` is \"none\": name the relief (\"ribs\" or \"hill\")",
+            ),
+            (ReliefShape::Ribs | ReliefShape::Hill, false) => conflict(
+                "surface.relief_height_m",
+                "must be above 0 for a relief",
+            ),
+            (ReliefShape::Ribs | ReliefShape::Hill, true) if self.perceived => conflict(
+                "surface.perceived",
+                "must be false with a relief: the rig realises it by moving the plate, which the tracker follows, so a perceived relief would be seen",
+            ),
+            _ => Ok(()),
+        }
+    }
+
     /// The surface as the driver runs it, in radians.
     pub fn plan(&self) -> crate::rig::SurfacePlan {
         crate::rig::SurfacePlan {

@@ -25,8 +25,9 @@
 //!   method's force error last leaves ±10 % of the open loop's step. The step carries every
 //!   frequency: the ratio of the two responses' spectra (their increments' Fourier sums
 //!   over [`STEP_WINDOW_S`] after the step) is S(f) at [`STEP_FREQUENCIES_HZ`], beyond the
-//!   rig servo's 5 Hz bound for sines; where the two ranges meet (2.2-4.8 Hz) the two
-//!   estimates agree to a few hundredths. The **peak** of S is where the loop amplifies a
+//!   rig servo's 5 Hz bound for sines (checked once by hand where the two could meet:
+//!   the step's spectrum at 2.2-4.8 Hz, which the study does not compute, gave
+//!   `ccdmp_lwpr`'s 0.15, 0.23, 0.37 against the sines' 0.14, 0.23, 0.37). The **peak** of S is where the loop amplifies a
 //!   relief instead of rejecting it.
 //!
 //! A relief of wavelength λ under a pad moving at v excites the loop at v / λ: a case whose
@@ -333,10 +334,17 @@ fn fourier(samples: &[(f64, f64)], hz: f64) -> f64 {
 /// when it stays below it up to the highest.
 pub fn minus_3db(hz: &[f64], s: &[f64]) -> Result<f64, bool> {
     let level = std::f64::consts::FRAC_1_SQRT_2;
+    // Only the measured points (a NaN is a frequency the runs did not give).
+    let (hz, s): (Vec<f64>, Vec<f64>) = hz
+        .iter()
+        .zip(s)
+        .filter(|(f, v)| f.is_finite() && v.is_finite())
+        .map(|(&f, &v)| (f, v))
+        .unzip();
     if s.first().is_some_and(|&v| v >= level) {
         return Err(true);
     }
-    for i in 1..hz.len().min(s.len()) {
+    for i in 1..hz.len() {
         if s[i] >= level {
             let (a, b) = (s[i - 1], s[i]);
             let x = (level - a) / (b - a);

@@ -56,16 +56,29 @@ fn case(lambda: f64) -> String {
     format!("ribs_{:.1}cm", lambda * 100.0)
 }
 
-/// The plan: every method x wavelength x seed.
+/// The plan: every method (its tuned configuration) x wavelength x seeds 1-[`SEEDS`].
 pub fn plan() -> Result<Plan, StudyError> {
+    plan_with(&crate::report::method_overrides()?, &[], SEEDS)
+}
+
+/// The plan of `methods` (each with its tuned overrides, the fields the scenario file
+/// sets left to it), then `base` (the command line's), over seeds 1-`seeds`: the report's
+/// crossover stage and `bench crossover`.
+pub fn plan_with(
+    methods: &[(Method, Vec<Override>)],
+    base: &[Override],
+    seeds: usize,
+) -> Result<Plan, StudyError> {
     let file = scenario::resolve(SCENARIO);
     let float = |k: &str, v: f64| (k.to_string(), toml::Value::Float(v));
     let mut cells = Vec::new();
-    for &method in &Method::ALL {
-        let tuned = crate::tune::under_file(&crate::tune::tuned_overrides(method)?, &file)?;
+    for (method, tuned) in methods {
+        let method = *method;
+        let tuned = crate::tune::under_file(tuned, &file)?;
         for &lambda in &WAVELENGTHS_M {
-            for seed in 1..=SEEDS {
+            for seed in 1..=seeds {
                 let mut overrides: Vec<Override> = tuned.clone();
+                overrides.extend(base.iter().cloned());
                 overrides.extend([
                     float("wiping.period_s", PERIOD_S),
                     float("wiping.hover_m", 0.01),
@@ -104,8 +117,9 @@ pub fn plan() -> Result<Plan, StudyError> {
     })
 }
 
-/// Per (method, case): seed -> value of `column` (a stopped or failed run scores
-/// [`crate::tune::PENALTY_N`]).
+/// Per (method, case): seed -> value of `column`. A run its method stopped scores
+/// [`crate::tune::PENALTY_N`]; a cell that could not run at all (status `error`, no
+/// result of its method) is left out, as the report leaves it out.
 fn by_seed(t: &Table, column: &str) -> BTreeMap<(String, String), BTreeMap<usize, f64>> {
     let mut out: BTreeMap<(String, String), BTreeMap<usize, f64>> = BTreeMap::new();
     for r in 0..t.rows.len() {
@@ -116,6 +130,9 @@ fn by_seed(t: &Table, column: &str) -> BTreeMap<(String, String), BTreeMap<usize
         ) else {
             continue;
         };
+        if t.status(r) == CellStatus::Error {
+            continue;
+        }
         let stopped = t.get(r, "stopped_reason").is_some_and(|s| !s.is_empty());
         let v = t
             .get(r, column)
@@ -258,12 +275,12 @@ fn verdict(p: &Paired) -> String {
     )
 }
 
-/// The crossover table in Markdown.
-pub fn markdown(points: &[Point]) -> String {
-    let mut s = String::from("# Where learning pays: the crossover\n\n");
+/// The crossover table in Markdown; `seeds` per point.
+pub fn markdown(points: &[Point], seeds: usize) -> String {
+    let mut s = String::new();
     let _ = writeln!(
         s,
-        "`bench crossover`: `{SCENARIO}`'s unknown ribs (crests 4 mm high, realised by the rig under the pad's centre) at six wavelengths, wiped at a {PERIOD_S} s period (the pad at {:.3} m/s), so the relief passes under the pad at v / λ from {:.1} to {:.1} Hz; every method at its tuned configuration, seeds 1-{SEEDS} with the standard randomised world, 4 executions. Learned first period: MuJoCo's force, the first counted period of executions 2-4, mean [95 % interval] over seeds (a stopped run scores {} N). The feedback loops' −3 dB frequencies are 4.8-6.2 Hz and they amplify relief at 8-10 Hz (`docs/bandwidth.md`).\n",
+        "`{SCENARIO}`'s unknown ribs (crests 4 mm high, realised by the rig under the pad's centre) at six wavelengths, wiped at a {PERIOD_S} s period (the pad at {:.3} m/s), so the relief passes under the pad at v / λ from {:.1} to {:.1} Hz; every method at its tuned configuration, seeds 1-{seeds} with the standard randomised world, 4 executions. Learned first period: MuJoCo's force, the first counted period of executions 2-4, mean [95 % interval] over seeds (a stopped run scores {} N). The feedback loops' −3 dB frequencies are 4.8-6.2 Hz and they amplify relief at 8-10 Hz (`docs/bandwidth.md`).\n",
         pad_speed(),
         relief_hz(WAVELENGTHS_M[0]),
         relief_hz(WAVELENGTHS_M[WAVELENGTHS_M.len() - 1]),
@@ -280,8 +297,13 @@ pub fn markdown(points: &[Point]) -> String {
     s.push_str("---|\n");
     for p in points {
         let _ = write!(s, "| {:.1} | {:.2} |", p.wavelength_m * 100.0, p.relief_hz);
-        for (_, e) in &p.not_learning {
-            let _ = write!(s, " {} |", ci(e));
+        for m in NOT_LEARNING {
+            match p.not_learning.iter().find(|(n, _)| *n == m) {
+                Some((_, e)) => {
+                    let _ = write!(s, " {} |", ci(e));
+                }
+                None => s.push_str(" - |"),
+            }
         }
         let _ = writeln!(s, " `{}` |", p.best.0);
     }
@@ -343,6 +365,12 @@ pub fn markdown(points: &[Point]) -> String {
 pub fn plot(points: &[Point], file: &Path) -> Result<(), StudyError> {
     use plotters::prelude::*;
     let err = |e: &dyn std::fmt::Display| StudyError::io(file, e.to_string());
+    if points.is_empty() {
+        return Err(StudyError::Argument(format!(
+            "{}: no point to draw (no method that does not learn ran, or no cell finished)",
+            file.display()
+        )));
+    }
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (900, 560)).into_drawing_area();
@@ -450,7 +478,10 @@ impl crate::study::Study for Crossover {
             return Ok((String::new(), vec![report.summary_file]));
         }
         let points = points(&report.table);
-        let md = markdown(&points);
+        let md = format!(
+            "# Where learning pays: the crossover\n\n`bench crossover`: {}",
+            markdown(&points, SEEDS)
+        );
         let file = out.join("crossover.md");
         sweep::table::write_atomic(&file, md.as_bytes())?;
         let svg = out.join("crossover.svg");

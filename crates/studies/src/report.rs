@@ -37,6 +37,7 @@
 //! Every method runs with its tuned configuration (`scenarios/tuned/METHOD.toml`, written
 //! by `cargo xtask tune`), then the command line's `--set`s, then the case's own fields.
 
+use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -539,6 +540,7 @@ impl crate::study::Study for Report<'_> {
     ) -> Result<ReportRun, StudyError> {
         let mut tables = Vec::new();
         let mut times: Vec<StageTime> = Vec::new();
+        let mut crossover = None;
         for (folder, plan) in self.plans(out)? {
             let r = sweeps.run(&folder, &plan)?;
             times.push(StageTime {
@@ -547,7 +549,12 @@ impl crate::study::Study for Report<'_> {
                 ran: r.ran,
                 wall_s: r.wall_s,
             });
-            tables.push(r.table);
+            // The crossover's ribs are its own section's, not cases of the tables.
+            if folder == CROSSOVER_STAGE {
+                crossover = Some(r.table);
+            } else {
+                tables.push(r.table);
+            }
         }
         for dir in &self.settings.outside {
             tables.push(outside_rows(dir)?);
@@ -556,16 +563,40 @@ impl crate::study::Study for Report<'_> {
         let table = joined(&refs);
         if self.settings.shard.is_some() {
             // A shard's cells are in place; the unsharded report writes the files.
+            let mut failed = could_not_run(&table);
+            failed.extend(crossover.as_ref().map(could_not_run).unwrap_or_default());
             return Ok(ReportRun {
                 markdown: String::new(),
                 files: Vec::new(),
-                failed: could_not_run(&table),
+                failed,
                 wall_s: self.start.elapsed().as_secs_f64(),
             });
         }
-        self.write(out, &table, &times)
+        let mut run = self.write(out, &table, &times)?;
+        if let Some(t) = crossover {
+            let points = crate::crossover::points(&t);
+            let body = crate::crossover::markdown(&points, self.settings.seeds.max(1));
+            let _ = write!(
+                run.markdown,
+                "\n## Where learning pays: the crossover\n\nThe report's crossover stage (`studies::crossover`, as `cargo xtask crossover` runs it, with this report's seeds and `--set`): {}",
+                body.replace("\n## ", "\n### ")
+            );
+            if !points.is_empty() {
+                let svg = out.join("crossover.svg");
+                crate::crossover::plot(&points, &svg)?;
+                run.files.push(svg);
+            }
+            let md = out.join("report.md");
+            sweep::table::write_atomic(&md, run.markdown.as_bytes())?;
+            run.failed.extend(could_not_run(&t));
+        }
+        Ok(run)
     }
 }
+
+/// The folder of the report's crossover stage (`studies::crossover`), run when the report
+/// holds the slow ribs it varies.
+const CROSSOVER_STAGE: &str = "stage-crossover";
 
 impl Report<'_> {
     /// The stages' plans in their order, each with its folder under `out`.
@@ -587,6 +618,13 @@ impl Report<'_> {
         for stress in &STRESSES {
             let folder = format!("stage-stress{}", stress.suffix.replace('_', "-"));
             v.push((folder, stress_plan(scenarios, methods, seeds, stress)?));
+        }
+        if scenarios
+            .iter()
+            .any(|(n, _)| n == crate::crossover::SCENARIO)
+        {
+            let plan = crate::crossover::plan_with(methods.0, methods.1, seeds)?;
+            v.push((CROSSOVER_STAGE.to_string(), plan));
         }
         Ok(v)
     }

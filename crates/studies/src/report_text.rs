@@ -776,7 +776,7 @@ fn claim_first_period(c: &RunsByCase<'_>, subject: Method) -> String {
             c,
             subject,
             &FAST,
-            "### 2, fast. The same claim where feedback cannot follow: reliefs that pass under the pad at or above every feedback loop's −3 dB frequency (4.8-6.2 Hz, `docs/bandwidth.md`), judged separately",
+            "### 2, fast. The same claim where feedback cannot follow: reliefs that pass under the pad around and above the feedback loops' −3 dB frequencies (4.8-6.2 Hz, `docs/bandwidth.md`; each case's frequency is in its scenario file), judged separately",
         ));
     }
     s
