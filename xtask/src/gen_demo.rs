@@ -1,6 +1,6 @@
 //! `cargo xtask gen-demo [--shape circle|stroke|figure8|spiral]`: writes a shipped
-//! human-like wiping demonstration (and the height field of the bump surface,
-//! `models/surface_bump_hfield.xml`).
+//! human-like wiping demonstration. (The surfaces' reliefs are realised by the rig:
+//! `scenario::rig::Relief`; no height field is written.)
 //!
 //! A person wiping a table: a pattern (see [`Shape`]) whose frequency and amplitude change
 //! from period to period ([`Jitter`]), while the hand drifts 6 cm across the table (the
@@ -206,92 +206,8 @@ pub fn generate_with(shape: Shape, seed: u64, jitter: Jitter) -> Generated {
     }
 }
 
-/// The hill surfaces: smooth Gaussian hills on a plane, as MuJoCo height fields.
-pub mod bump {
-    /// One hill's height field.
-    #[derive(Debug, Clone, Copy)]
-    pub struct Hill {
-        /// The height field's name in MJCF.
-        pub name: &'static str,
-        /// Output path, relative to the project root.
-        pub path: &'static str,
-        /// The surface file that carries it, and the scene that includes both.
-        pub surface: &'static str,
-        /// What it is for.
-        pub role: &'static str,
-        /// Hill height (m).
-        pub height_m: f64,
-        /// Hill width: standard deviation of the Gaussian (m).
-        pub sigma_m: f64,
-    }
-
-    /// The report's unknown bump (`wipe_bump_unknown`).
-    pub const BUMP: Hill = Hill {
-        name: "bump",
-        path: "models/surface_bump_hfield.xml",
-        surface: "surface_bump.xml",
-        role: "the bump surface",
-        height_m: 0.012,
-        sigma_m: 0.025,
-    };
-    /// Every hill written by `gen-demo`.
-    pub const ALL: [Hill; 1] = [BUMP];
-    /// Half-size of the height field (m); `SAMPLES` x `SAMPLES` grid points.
-    pub const HALF_SIZE_M: f64 = 0.15;
-    /// Grid points per side.
-    pub const SAMPLES: usize = 61;
-
-    impl Hill {
-        /// Height of the surface over its frame's plane at (x, y) (m).
-        pub fn height(&self, x: f64, y: f64) -> f64 {
-            self.height_m * (-(x * x + y * y) / (2.0 * self.sigma_m * self.sigma_m)).exp()
-        }
-
-        /// The MJCF text of its height field.
-        pub fn generate(&self) -> String {
-            use std::fmt::Write as _;
-            let mut elevation = String::new();
-            for r in 0..SAMPLES {
-                // MuJoCo's height-field rows run along y, columns along x, both from -size
-                // to +size.
-                let y = -HALF_SIZE_M + 2.0 * HALF_SIZE_M * r as f64 / (SAMPLES - 1) as f64;
-                elevation.push_str("\n      ");
-                for c in 0..SAMPLES {
-                    let x = -HALF_SIZE_M + 2.0 * HALF_SIZE_M * c as f64 / (SAMPLES - 1) as f64;
-                    let _ = write!(elevation, "{:.5} ", self.height(x, y) / self.height_m);
-                }
-            }
-            let file = self.path.rsplit('/').next().unwrap_or(self.path);
-            format!(
-                r#"<!-- {file}: written by `cargo xtask gen-demo` (xtask/src/gen_demo.rs); do not edit.
-     The height field of {role} ({surface}): a plane with a smooth hill the
-     controller does not know, height h(x, y) = {h} exp(-(x^2 + y^2) / (2 * {s}^2)) m over the surface
-     frame's plane ({h_mm} mm high, sigma {s_cm} cm, centred on P), sampled on a {n} x {n} grid
-     over +-{half} m. Included at the top level by its wiping scene. -->
-<mujoco>
-  <asset>
-    <hfield name="{name}" nrow="{n}" ncol="{n}" size="{half} {half} {h} 0.01" elevation="{elevation}
-    "/>
-  </asset>
-</mujoco>
-"#,
-                role = self.role,
-                surface = self.surface,
-                name = self.name,
-                h = self.height_m,
-                s = self.sigma_m,
-                h_mm = self.height_m * 1e3,
-                s_cm = self.sigma_m * 1e2,
-                n = SAMPLES,
-                half = HALF_SIZE_M,
-            )
-        }
-    }
-}
-
 /// Writes the demonstration of `shape` (every shape when `None`) to `path` (default
-/// [`Shape::default_path`] under the root; `path` needs a shape), and the bump's height
-/// field.
+/// [`Shape::default_path`] under the root; `path` needs a shape).
 pub fn run(shape: Option<Shape>, seed: u64, path: Option<&Path>) -> anyhow::Result<()> {
     let shapes = match (shape, path) {
         (Some(s), _) => vec![s],
@@ -314,12 +230,6 @@ pub fn run(shape: Option<Shape>, seed: u64, path: Option<&Path>) -> anyhow::Resu
             path.display(),
             g.true_period_s
         );
-    }
-    for hill in bump::ALL {
-        let path = crate::workspace::project_root().join(hill.path);
-        std::fs::write(&path, hill.generate())
-            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-        println!("wrote {}", path.display());
     }
     Ok(())
 }
@@ -388,19 +298,6 @@ mod tests {
     #[test]
     fn spiral_period_is_extracted_within_5_percent() {
         assert!(worst_period_error(Shape::Spiral) <= 0.05);
-    }
-
-    #[test]
-    fn the_shipped_height_fields_are_the_generated_ones() {
-        for hill in bump::ALL {
-            let shipped =
-                std::fs::read_to_string(crate::workspace::project_root().join(hill.path)).unwrap();
-            assert!(
-                shipped == hill.generate(),
-                "{} differs from what gen-demo writes; run `cargo xtask gen-demo`",
-                hill.path
-            );
-        }
     }
 
     #[test]
