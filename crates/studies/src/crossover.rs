@@ -58,7 +58,7 @@ fn case(lambda: f64) -> String {
 
 /// The plan: every method (its tuned configuration) x wavelength x seeds 1-[`SEEDS`].
 pub fn plan() -> Result<Plan, StudyError> {
-    plan_with(&crate::report::method_overrides()?, &[], SEEDS)
+    plan_with(&crate::tune::every_tuned_overrides()?, &[], SEEDS)
 }
 
 /// The plan of `methods` (each with its tuned overrides, the fields the scenario file
@@ -361,7 +361,7 @@ pub fn markdown(points: &[Point], seeds: usize) -> String {
 }
 
 /// The figure: learned first period against the relief's frequency, a line per method
-/// (learners solid, non-learners dashed), the interval as a bar at each point.
+/// (learners thick, non-learners thin), the interval as a bar at each point.
 pub fn plot(points: &[Point], file: &Path) -> Result<(), StudyError> {
     use plotters::prelude::*;
     let err = |e: &dyn std::fmt::Display| StudyError::io(file, e.to_string());

@@ -223,10 +223,7 @@ fn transfer_cases(source: &str, w: &scenario::WipingConfig) -> Vec<(String, Vec<
 
 /// Every method's tuned configuration.
 pub fn method_overrides() -> Result<Vec<(Method, Vec<Override>)>, StudyError> {
-    Method::ALL
-        .iter()
-        .map(|&m| Ok((m, crate::tune::tuned_overrides(m)?)))
-        .collect()
+    crate::tune::every_tuned_overrides()
 }
 
 /// The shipped wiping scenarios (`scenarios/wipe_*.toml`), sorted.

@@ -267,6 +267,15 @@ pub fn tuned_overrides(method: Method) -> Result<Vec<Override>, StudyError> {
         .unwrap_or_default())
 }
 
+/// Every method's tuned overrides, in [`Method::ALL`]'s order (none for a method without a
+/// tuning of this protocol).
+pub fn every_tuned_overrides() -> Result<Vec<(Method, Vec<Override>)>, StudyError> {
+    Method::ALL
+        .iter()
+        .map(|&m| Ok((m, tuned_overrides(m)?)))
+        .collect()
+}
+
 /// One parameter's current range.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Axis {
