@@ -326,6 +326,22 @@ pub fn markdown(points: &[Point], seeds: usize) -> String {
         }
     }
     s.push_str("\n## The crossover\n\n");
+    let from: Vec<(Method, f64)> = learners
+        .iter()
+        .filter_map(|&m| crossover(points, m).map(|f| (m, f)))
+        .collect();
+    if from.is_empty() {
+        let _ = writeln!(
+            s,
+            "**No crossover speed in this range**: no learning method is better than the best non-learner at every point from some frequency on, up to {:.1} Hz.\n",
+            points.iter().map(|p| p.relief_hz).fold(0.0, f64::max)
+        );
+    } else {
+        for (m, f) in &from {
+            let _ = writeln!(s, "**`{m}` crosses over at {f:.2} Hz**: better than the best non-learner from there on.");
+        }
+        s.push('\n');
+    }
     for &m in &learners {
         let at = |claim: bool| -> Vec<String> {
             points
