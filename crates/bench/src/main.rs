@@ -345,26 +345,13 @@ fn run() -> Result<ExitCode, CliError> {
             force,
             jobs,
         } => tune_cmd(&methods, out, force, jobs),
-        Cmd::Bandwidth { out, force, jobs } => {
-            let out = out.unwrap_or_else(|| scenario::project_root().join("results/bandwidth"));
-            Ok(print_written(studies::bandwidth::run(
-                &out,
-                &studies::study::How::forced(force, jobs),
-            )?))
-        }
+        Cmd::Bandwidth { out, force, jobs } => bandwidth_cmd(out, force, jobs),
         Cmd::Crossover {
             out,
             force,
             jobs,
             shard,
-        } => {
-            let out = out.unwrap_or_else(|| scenario::project_root().join("results/crossover"));
-            let mut how = studies::study::How::forced(force, jobs);
-            // Its cells keep their tables only (the figure reads the summary).
-            how.timeseries = false;
-            how.shard = shard;
-            Ok(print_written(studies::crossover::run(&out, &how)?))
-        }
+        } => crossover_cmd(out, force, jobs, shard),
         Cmd::Convergence {
             spec,
             out,
@@ -439,6 +426,34 @@ fn exit_with_parent() {
     }
     #[cfg(not(target_os = "linux"))]
     let _ = parent;
+}
+
+/// `bench bandwidth`: each method's force loop against an unknown sine and step of the
+/// surface; prints its table.
+fn bandwidth_cmd(
+    out: Option<PathBuf>,
+    force: bool,
+    jobs: Option<usize>,
+) -> Result<ExitCode, CliError> {
+    let out = out.unwrap_or_else(|| scenario::project_root().join("results/bandwidth"));
+    let how = studies::study::How::forced(force, jobs);
+    Ok(print_written(studies::bandwidth::run(&out, &how)?))
+}
+
+/// `bench crossover`: every method on unknown ribs across their frequency under the pad;
+/// prints its tables.
+fn crossover_cmd(
+    out: Option<PathBuf>,
+    force: bool,
+    jobs: Option<usize>,
+    shard: Option<studies::sweep::Shard>,
+) -> Result<ExitCode, CliError> {
+    let out = out.unwrap_or_else(|| scenario::project_root().join("results/crossover"));
+    let mut how = studies::study::How::forced(force, jobs);
+    // Its cells keep their tables only (the figure reads the summary).
+    how.timeseries = false;
+    how.shard = shard;
+    Ok(print_written(studies::crossover::run(&out, &how)?))
 }
 
 /// `bench robustness`: runs the robustness sweep and prints its table.

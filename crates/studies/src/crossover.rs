@@ -325,6 +325,14 @@ pub fn markdown(points: &[Point], seeds: usize) -> String {
             }
         }
     }
+    s.push_str(&summary(points, &learners));
+    s
+}
+
+/// The crossover's summary: the crossing, or that there is none, then where each learner
+/// is better and where claim 2's margin holds.
+fn summary(points: &[Point], learners: &[Method]) -> String {
+    let mut s = String::new();
     s.push_str("\n## The crossover\n\n");
     let from: Vec<(Method, f64)> = learners
         .iter()
@@ -342,7 +350,7 @@ pub fn markdown(points: &[Point], seeds: usize) -> String {
         }
         s.push('\n');
     }
-    for &m in &learners {
+    for &m in learners {
         let at = |claim: bool| -> Vec<String> {
             points
                 .iter()
