@@ -41,6 +41,7 @@ pub mod demonstration;
 pub mod discrete;
 pub mod force;
 pub mod integrator;
+pub mod leader;
 pub mod lwpr;
 pub mod orientation;
 pub mod periodic;
@@ -55,6 +56,7 @@ pub use demonstration::{Demonstration, DemonstrationError, OrientationDemonstrat
 pub use discrete::{DiscreteDmp, DiscreteDmpConfig, SpatialScaling, SpringDamper};
 pub use force::{ForceController, ForceInterpolator, ForceRateEstimator};
 pub use integrator::{Integrator, IntegratorWorkspace};
+pub use leader::{DemonstratedLeader, PoseDmp};
 pub use lwpr::{InconsistentModel, Lwpr, LwprConfig, LwprIoError, ReceptiveField};
 pub use orientation::{OrientationRelationshipDmp, QuaternionDmp, QuaternionDmpConfig};
 pub use periodic::{PeriodicDmp, PeriodicDmpConfig};

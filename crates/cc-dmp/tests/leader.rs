@@ -1,0 +1,75 @@
+//! The leader's demonstrated DMP ([`cc_dmp::PoseDmp`]) and the virtual leader that runs it
+//! ([`cc_dmp::DemonstratedLeader`]).
+
+use std::f64::consts::TAU;
+
+use cc_dmp::{DemonstratedLeader, PoseDmp, VirtualLeaderConfig};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+
+const DT: f64 = 0.001;
+
+/// A board's demonstrated motion: a sway of 8 degrees at 0.1 Hz about y and a
+/// minimum-jerk shift of 4 cm along y between 2 s and 8 s, over 16 s.
+fn demonstrated(t: f64) -> Isometry3<f64> {
+    let s = ((t - 2.0) / 6.0).clamp(0.0, 1.0);
+    let shift = 0.04 * (10.0 * s.powi(3) - 15.0 * s.powi(4) + 6.0 * s.powi(5));
+    let sway = 8f64.to_radians() * (TAU * 0.1 * t).sin();
+    Isometry3::from_parts(
+        Translation3::new(0.55, shift, 0.55),
+        UnitQuaternion::from_axis_angle(&Vector3::y_axis(), sway),
+    )
+}
+
+fn plan() -> PoseDmp {
+    let times: Vec<f64> = (0..=1600).map(|k| k as f64 * 0.01).collect();
+    let poses: Vec<_> = times.iter().map(|&t| demonstrated(t)).collect();
+    PoseDmp::from_poses(&times, &poses, 80).unwrap()
+}
+
+#[test]
+fn the_leaders_dmp_reproduces_its_demonstration() {
+    let mut dmp = plan();
+    assert_eq!(dmp.duration(), 16.0);
+    let (mut worst_p, mut worst_a) = (0.0f64, 0.0f64);
+    for k in 1..=16_000 {
+        let s = *dmp.step(DT);
+        let d = demonstrated(k as f64 * DT);
+        worst_p = worst_p.max((s.pose.translation.vector - d.translation.vector).norm());
+        worst_a = worst_a.max(s.pose.rotation.angle_to(&d.rotation));
+    }
+    // Within 2 % of each motion's size (4 cm, 8 degrees): the demonstrated DMP is the
+    // demonstration, not an approximation of it a follower would have to correct.
+    assert!(worst_p < 0.02 * 0.04, "position off by {worst_p} m");
+    assert!(worst_a < 0.02 * 8f64.to_radians(), "orientation off by {worst_a} rad");
+}
+
+#[test]
+fn perception_on_the_plan_leaves_the_plan_and_an_offset_is_taken_up() {
+    let config = VirtualLeaderConfig::default();
+    let mut reference = plan();
+    let mut leader = DemonstratedLeader::new(plan(), config);
+    for _ in 0..3000 {
+        let p = *reference.step(DT);
+        let s = *leader.step(DT, &p.pose);
+        assert!((s.pose.translation.vector - p.pose.translation.vector).norm() < 1e-12);
+        assert!((s.linear_velocity - p.linear_velocity).norm() < 1e-9);
+        assert!(s.pose.rotation.angle_to(&p.pose.rotation) < 1e-12);
+    }
+    // A perceived pose 1 cm off the plan, along the plan's own z, from here on (the leader
+    // pushed off its plan and held there): taken up with the attractor's time constant τ/√K = 0.1 s, the jump's
+    // peak acceleration bounded by K/τ² × 1 cm = 1 m/s² over the plan's own.
+    let offset = Vector3::new(0.0, 0.0, 0.01);
+    let mut peak = 0.0f64;
+    for k in 0..2000 {
+        let p = *reference.step(DT);
+        let perceived = p.pose * Translation3::from(offset);
+        let s = *leader.step(DT, &perceived);
+        peak = peak.max((s.linear_acceleration - p.linear_acceleration).norm());
+        if k == 1999 {
+            let left = (s.pose.translation.vector - perceived.translation.vector).norm();
+            assert!(left < 1e-6, "{left} m left after 2 s (20 time constants)");
+        }
+    }
+    assert!(peak <= 1.0 + 1e-6, "peak acceleration {peak} m/s^2");
+    assert!(peak > 0.5, "the correction did act ({peak} m/s^2)");
+}
