@@ -40,7 +40,10 @@ fn the_leaders_dmp_reproduces_its_demonstration() {
     // Within 2 % of each motion's size (4 cm, 8 degrees): the demonstrated DMP is the
     // demonstration, not an approximation of it a follower would have to correct.
     assert!(worst_p < 0.02 * 0.04, "position off by {worst_p} m");
-    assert!(worst_a < 0.02 * 8f64.to_radians(), "orientation off by {worst_a} rad");
+    assert!(
+        worst_a < 0.02 * 8f64.to_radians(),
+        "orientation off by {worst_a} rad"
+    );
 }
 
 #[test]

@@ -31,9 +31,14 @@ pub mod sim;
 pub use world_model::sensors;
 
 pub use controllers::{JointVector, Observation, SurfaceEstimate, ARM_DOF};
-pub use scene::{ModelMismatch, ModelOverrides, Scene, SceneError, SceneNames};
+pub use scene::{
+    HolderIds, ModelMismatch, ModelOverrides, RigIds, Scene, SceneError, SceneNames, BOARD_GRIP,
+    HOLDER_PREFIX,
+};
 pub use sensors::{CommandDelay, SensingConfig, Sensors};
-pub use sim::{ContactTruth, LoadError, Rates, RatesError, SimError, Simulation};
+pub use sim::{
+    BoardDeviation, ContactTruth, HolderState, LoadError, Rates, RatesError, SimError, Simulation,
+};
 
 /// The version of the MuJoCo library loaded at run time (`mj_versionString`, "3.17.0").
 pub fn mujoco_version() -> &'static str {

@@ -170,17 +170,61 @@ pub struct SceneIds {
     pub tool_mass: f64,
     /// Tool body.
     pub tool_body: usize,
-    /// qpos address of the surface tilt hinge.
-    pub surface_tilt_qpos: usize,
-    /// qpos address of the surface shift slide.
-    pub surface_shift_qpos: usize,
-    /// Actuator of the tilt servo.
-    pub surface_tilt_servo: usize,
-    /// Actuator of the shift servo.
-    pub surface_shift_servo: usize,
+    /// The surface rig (tilt hinge, shift slide and their servos): every wiping scene's;
+    /// `None` in a scene whose board a holding arm moves ([`HolderIds`]).
+    pub rig: Option<RigIds>,
+    /// The holding arm of a two-arm scene (`models/bimanual_scene.xml`), when the scene
+    /// has one.
+    pub holder: Option<HolderIds>,
     /// Home keyframe.
     pub home_key: usize,
 }
+
+/// The surface rig's joints and servos.
+#[derive(Debug, Clone, Copy)]
+pub struct RigIds {
+    /// qpos address of the surface tilt hinge.
+    pub tilt_qpos: usize,
+    /// qpos address of the surface shift slide.
+    pub shift_qpos: usize,
+    /// Actuator of the tilt servo.
+    pub tilt_servo: usize,
+    /// Actuator of the shift servo.
+    pub shift_servo: usize,
+}
+
+/// The holding arm of a two-arm scene: the robot file again under the prefix
+/// [`HOLDER_PREFIX`], the board (body `surface`) welded to its tool by the equality
+/// [`BOARD_GRIP`].
+#[derive(Debug, Clone, Copy)]
+pub struct HolderIds {
+    /// qpos address of each of its joints.
+    pub arm_qpos: [usize; ARM_DOF],
+    /// dof address of each of its joints.
+    pub arm_dof: [usize; ARM_DOF],
+    /// Its motors.
+    pub motors: [usize; ARM_DOF],
+    /// Their torque limits (N m).
+    pub torque_limits: [f64; ARM_DOF],
+    /// Its tool-centre-point site (the pad face of its own tool).
+    pub tcp_site: usize,
+    /// Its tool body (the weld's first body).
+    pub tool_body: usize,
+    /// The board's free joint: qpos and dof addresses.
+    pub board_qpos: usize,
+    /// The board's first dof.
+    pub board_dof: usize,
+    /// The board body.
+    pub board_body: usize,
+    /// The grip: the board's pose in the tool body's frame (the weld's relpose: position,
+    /// then quaternion w x y z).
+    pub grip: [f64; 7],
+}
+
+/// The prefix of the holding arm's names in a two-arm scene.
+pub const HOLDER_PREFIX: &str = "holder_";
+/// The equality that welds the board to the holding arm's tool.
+pub const BOARD_GRIP: &str = "board_grip";
 
 /// A loaded scene: MuJoCo model and data plus the resolved indices.
 pub struct Scene {
@@ -301,7 +345,10 @@ fn apply_overrides(
             .ok_or_else(|| missing("joint", "pad_slide"))?;
         model.jnt_stiffness_mut()[joint] *= scale;
     }
-    if o.rig_pivot_m.is_some() || o.rig_pivot_offset_m.is_some() {
+    // A scene without a rig (the two-arm scene: the holding arm places the board) has no
+    // pivot to move; the scenario refuses `scene.rig_pivot_m` there, and a randomised
+    // world's drawn pivot offset does not apply.
+    if ids.rig.is_some() && (o.rig_pivot_m.is_some() || o.rig_pivot_offset_m.is_some()) {
         let mount = model
             .name_to_id(MjtObjBase::mjOBJ_BODY, "surface_mount")
             .ok_or_else(|| missing("body", "surface_mount"))?;
@@ -417,8 +464,82 @@ fn resolve(model: &MjModel, file: &Path, names: &SceneNames) -> Result<SceneIds,
     }
     let tool_body = id(MjtObjBase::mjOBJ_BODY, "body", &names.tool_body)?;
     let home_key = id(MjtObjBase::mjOBJ_KEY, "keyframe", &names.home_key)?;
-    let tilt = joint(&names.surface_tilt_joint)?;
-    let shift = joint(&names.surface_shift_joint)?;
+    let holder_names = SceneNames::default();
+    let prefixed = |n: &str| format!("{HOLDER_PREFIX}{n}");
+    let holder = if model
+        .name_to_id(MjtObjBase::mjOBJ_JOINT, &prefixed(&holder_names.joints[0]))
+        .is_some()
+    {
+        let mut h = HolderIds {
+            arm_qpos: [0; ARM_DOF],
+            arm_dof: [0; ARM_DOF],
+            motors: [0; ARM_DOF],
+            torque_limits: [0.0; ARM_DOF],
+            tcp_site: site(&prefixed(&holder_names.tcp_site))?,
+            tool_body: id(
+                MjtObjBase::mjOBJ_BODY,
+                "body",
+                &prefixed(&holder_names.tool_body),
+            )?,
+            board_qpos: 0,
+            board_dof: 0,
+            board_body: 0,
+            grip: [0.0; 7],
+        };
+        for i in 0..ARM_DOF {
+            let j = joint(&prefixed(&holder_names.joints[i]))?;
+            h.arm_qpos[i] = model.jnt_qposadr()[j] as usize;
+            h.arm_dof[i] = model.jnt_dofadr()[j] as usize;
+            let a = actuator(&prefixed(&holder_names.motors[i]))?;
+            h.motors[i] = a;
+            let range = model.actuator_ctrlrange()[a];
+            h.torque_limits[i] = range[1].min(-range[0]);
+        }
+        let eq = id(MjtObjBase::mjOBJ_EQUALITY, "equality", BOARD_GRIP)?;
+        let board = model.eq_obj2id()[eq];
+        if model.eq_type()[eq] != MjtEq::mjEQ_WELD
+            || model.eq_obj1id()[eq] as usize != h.tool_body
+            || board < 0
+        {
+            return Err(unsuitable(
+                BOARD_GRIP,
+                format!(
+                    "must weld `{}` (body1) to the board (body2)",
+                    prefixed(&holder_names.tool_body)
+                ),
+            ));
+        }
+        h.board_body = board as usize;
+        let free = model.body_jntadr()[h.board_body];
+        if model.body_jntnum()[h.board_body] != 1
+            || model.jnt_type()[free as usize] != MjtJoint::mjJNT_FREE
+        {
+            return Err(unsuitable(
+                BOARD_GRIP,
+                "welds a board that is not a free body (one free joint)".into(),
+            ));
+        }
+        h.board_qpos = model.jnt_qposadr()[free as usize] as usize;
+        h.board_dof = model.jnt_dofadr()[free as usize] as usize;
+        h.grip.copy_from_slice(&model.eq_data()[eq][3..10]);
+        Some(h)
+    } else {
+        None
+    };
+    let rig = if holder.is_some()
+        && model
+            .name_to_id(MjtObjBase::mjOBJ_JOINT, &names.surface_tilt_joint)
+            .is_none()
+    {
+        None
+    } else {
+        Some(RigIds {
+            tilt_qpos: model.jnt_qposadr()[joint(&names.surface_tilt_joint)?] as usize,
+            shift_qpos: model.jnt_qposadr()[joint(&names.surface_shift_joint)?] as usize,
+            tilt_servo: actuator(&names.surface_tilt_servo)?,
+            shift_servo: actuator(&names.surface_shift_servo)?,
+        })
+    };
     Ok(SceneIds {
         arm_qpos,
         arm_dof,
@@ -437,10 +558,8 @@ fn resolve(model: &MjModel, file: &Path, names: &SceneNames) -> Result<SceneIds,
         surface_geom: geom(&names.surface_geom)?,
         tool_mass: model.body_subtreemass()[tool_body],
         tool_body,
-        surface_tilt_qpos: model.jnt_qposadr()[tilt] as usize,
-        surface_shift_qpos: model.jnt_qposadr()[shift] as usize,
-        surface_tilt_servo: actuator(&names.surface_tilt_servo)?,
-        surface_shift_servo: actuator(&names.surface_shift_servo)?,
+        rig,
+        holder,
         home_key,
     })
 }

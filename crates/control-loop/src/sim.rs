@@ -50,6 +50,20 @@ pub struct ContactTruth {
     pub rig_tilt_rad: f64,
     /// The rig's shift joint as it is (m, along the surface normal, outward positive).
     pub rig_shift_m: f64,
+    /// The two-arm task: the board's deviation from the holding arm's plan (the driver
+    /// fills it; `None` without a holding arm).
+    pub board_deviation: Option<BoardDeviation>,
+}
+
+/// How far the board is from where the holding arm's plan has it (ground truth).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoardDeviation {
+    /// The board frame's origin minus the plan's (world, m).
+    pub offset_m: Vector3<f64>,
+    /// Its component along the planned board normal (m, outward positive).
+    pub normal_offset_m: f64,
+    /// The angle between the board's orientation and the plan's (rad).
+    pub angle_rad: f64,
 }
 
 impl ContactTruth {
@@ -57,6 +71,24 @@ impl ContactTruth {
     pub fn point_in_surface(&self) -> Point3<f64> {
         self.surface_pose.inverse_transform_point(&self.point)
     }
+}
+
+/// The holding arm of a two-arm scene as its own controller reads it, and the board's true
+/// pose (for the metrics).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct HolderState {
+    /// Joint positions (rad).
+    pub q: JointVector,
+    /// Joint velocities (rad/s).
+    pub dq: JointVector,
+    /// Bias torques of its model (gravity, Coriolis; N m): `qfrc_bias` at its joints.
+    pub bias: JointVector,
+    /// Its tool-centre point (world).
+    pub tcp: Isometry3<f64>,
+    /// The tool-centre point's Jacobian (rows: linear, angular; world axes).
+    pub jacobian: nalgebra::SMatrix<f64, 6, ARM_DOF>,
+    /// The board's frame as it is (world).
+    pub board: Isometry3<f64>,
 }
 
 /// Why a simulation could not be set up.
@@ -247,6 +279,7 @@ impl Simulation {
             .reset_keyframe(key)
             .expect("home keyframe was resolved at load time");
         self.scene.data.forward();
+        self.place_board();
         if let Some(b) = &mut self.belief {
             b.scene
                 .data
@@ -271,27 +304,129 @@ impl Simulation {
         self.scene.data.forward();
     }
 
+    /// Sets the holding arm's joint positions (rad) at rest and the board in its grip; then
+    /// `mj_forward`. Nothing without a holding arm.
+    pub fn set_holder_posture(&mut self, q: &JointVector) {
+        let Some(h) = self.scene.ids.holder else {
+            return;
+        };
+        let qpos = self.scene.data.qpos_mut();
+        for i in 0..ARM_DOF {
+            qpos[h.arm_qpos[i]] = q[i];
+        }
+        let qvel = self.scene.data.qvel_mut();
+        for i in 0..ARM_DOF {
+            qvel[h.arm_dof[i]] = 0.0;
+        }
+        self.scene.data.forward();
+        self.place_board();
+    }
+
     /// Places the surface at `tilt` (rad, about world y) and `shift` (m, along its normal)
     /// with zero velocity, and sets both servo targets there; then `mj_forward`.
+    /// A scene without a rig (the board in a holding arm's hand) has nothing to place: the
+    /// call does nothing there (the scenario refuses a rig motion for such a scene).
     pub fn place_surface(&mut self, tilt: f64, shift: f64) {
-        let ids = self.scene.ids.clone();
+        let Some(rig) = self.scene.ids.rig else {
+            return;
+        };
         let qpos = self.scene.data.qpos_mut();
-        qpos[ids.surface_tilt_qpos] = tilt;
-        qpos[ids.surface_shift_qpos] = shift;
+        qpos[rig.tilt_qpos] = tilt;
+        qpos[rig.shift_qpos] = shift;
         self.set_surface_servo(tilt, shift);
         self.scene.data.forward();
     }
 
     /// Servo targets of the surface rig: tilt (rad) and shift (m). The servos move the
-    /// surface through its joints, so it has a real velocity for friction.
+    /// surface through its joints, so it has a real velocity for friction. Nothing where
+    /// the scene has no rig.
     pub fn set_surface_servo(&mut self, tilt: f64, shift: f64) {
-        let (t, s) = (
-            self.scene.ids.surface_tilt_servo,
-            self.scene.ids.surface_shift_servo,
-        );
+        let Some(rig) = self.scene.ids.rig else {
+            return;
+        };
         let ctrl = self.scene.data.ctrl_mut();
-        ctrl[t] = tilt;
-        ctrl[s] = shift;
+        ctrl[rig.tilt_servo] = tilt;
+        ctrl[rig.shift_servo] = shift;
+    }
+
+    /// Fills `out` with the holding arm's state as its own controller reads it (joint
+    /// encoders, the bias torques of its model, its tool-centre point and Jacobian) and the
+    /// board's true pose. Returns false, filling nothing, where the scene has no holding
+    /// arm. Allocates nothing.
+    pub fn observe_holder(&mut self, out: &mut HolderState) -> bool {
+        let Some(h) = self.scene.ids.holder else {
+            return false;
+        };
+        let data = &self.scene.data;
+        let (qpos, qvel, bias) = (data.qpos(), data.qvel(), data.qfrc_bias());
+        for i in 0..ARM_DOF {
+            out.q[i] = qpos[h.arm_qpos[i]];
+            out.dq[i] = qvel[h.arm_dof[i]];
+            out.bias[i] = bias[h.arm_dof[i]];
+        }
+        out.tcp = site_pose(data, h.tcp_site);
+        ffi::jac_site_into(data, h.tcp_site, &mut self.jacp, &mut self.jacr);
+        for (c, &d) in h.arm_dof.iter().enumerate() {
+            for r in 0..3 {
+                out.jacobian[(r, c)] = self.jacp[r * self.nv + d];
+                out.jacobian[(r + 3, c)] = self.jacr[r * self.nv + d];
+            }
+        }
+        out.board = site_pose(data, self.scene.ids.surface_site);
+        true
+    }
+
+    /// Writes the holding arm's motor torques (N m), each clipped to its limit; nothing
+    /// where the scene has none.
+    pub fn apply_holder_torques(&mut self, tau: &JointVector) {
+        let Some(h) = self.scene.ids.holder else {
+            return;
+        };
+        let ctrl = self.scene.data.ctrl_mut();
+        for i in 0..ARM_DOF {
+            ctrl[h.motors[i]] = tau[i].clamp(-h.torque_limits[i], h.torque_limits[i]);
+        }
+    }
+
+    /// The board's mass (kg) and its centre of mass in the holding arm's tool-centre-point
+    /// frame (m) at the present state: the payload its controller carries. `None` without
+    /// a holding arm.
+    pub fn holder_payload(&self) -> Option<(f64, Vector3<f64>)> {
+        let h = self.scene.ids.holder?;
+        let data = &self.scene.data;
+        let com = Point3::from(vec3(&data.xipos()[h.board_body], 0));
+        let tcp = site_pose(data, h.tcp_site);
+        Some((
+            self.scene.model().body_mass()[h.board_body],
+            tcp.inverse_transform_point(&com).coords,
+        ))
+    }
+
+    /// Puts the board where the grip holds it at the holding arm's present posture, at rest
+    /// (the free body's pose from the weld, so an execution starts with no violation).
+    fn place_board(&mut self) {
+        let Some(h) = self.scene.ids.holder else {
+            return;
+        };
+        let data = &mut self.scene.data;
+        let p = data.xpos()[h.tool_body];
+        let q = data.xquat()[h.tool_body];
+        let tool = Isometry3::from_parts(
+            Translation3::new(p[0], p[1], p[2]),
+            UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3])),
+        );
+        let g = h.grip;
+        let grip = Isometry3::from_parts(
+            Translation3::new(g[0], g[1], g[2]),
+            UnitQuaternion::from_quaternion(Quaternion::new(g[3], g[4], g[5], g[6])),
+        );
+        let board = tool * grip;
+        let r = board.rotation.quaternion();
+        let qpos = data.qpos_mut();
+        qpos[h.board_qpos..h.board_qpos + 3].copy_from_slice(board.translation.vector.as_slice());
+        qpos[h.board_qpos + 3..h.board_qpos + 7].copy_from_slice(&[r.w, r.i, r.j, r.k]);
+        data.qvel_mut()[h.board_dof..h.board_dof + 6].fill(0.0);
+        data.forward();
     }
 
     /// Fills `obs` with what the controller may know now. Allocates nothing.
@@ -545,8 +680,9 @@ impl Simulation {
             surface_pose,
             tool_pose: site_pose(data, ids.tcp_site),
             collision,
-            rig_tilt_rad: data.qpos()[ids.surface_tilt_qpos],
-            rig_shift_m: data.qpos()[ids.surface_shift_qpos],
+            rig_tilt_rad: ids.rig.map_or(0.0, |r| data.qpos()[r.tilt_qpos]),
+            rig_shift_m: ids.rig.map_or(0.0, |r| data.qpos()[r.shift_qpos]),
+            board_deviation: None,
         }
     }
 }

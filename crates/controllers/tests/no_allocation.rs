@@ -39,6 +39,7 @@ fn setup() -> WipingSetup {
         approach_time_s: 1.5,
         lowpass_hz: 50.0,
         robot: robot(),
+        leader: None,
     }
 }
 

@@ -21,6 +21,7 @@ use nalgebra::Point3;
 use crate::record::{RecordSink, TickRecord};
 
 mod contention;
+mod holder;
 mod pipeline;
 mod stepper;
 pub(crate) mod stop;
@@ -63,6 +64,18 @@ impl Pipelining {
     }
 }
 
+/// The leader's demonstrated DMP of `sim`'s two-arm task as the wiping arm holds it: the
+/// holding arm's plan for the board over executions of `duration_s`, in the wiping arm's
+/// frame through the calibrated base transform (with its error). `None` where the scene
+/// has no holding arm.
+pub fn follower_leader_dmp(
+    sim: &mut Simulation,
+    plan: &scenario::holder::HolderPlan,
+    duration_s: f64,
+) -> Option<cc_dmp::PoseDmp> {
+    holder::HolderDriver::follower_copy(sim, plan, duration_s)
+}
+
 /// What the driver runs: how many executions of how many ticks, from which posture, on
 /// which surface, under which safety limit, on how many threads.
 #[derive(Debug, Clone)]
@@ -86,6 +99,9 @@ pub struct EpisodePlan<'a> {
     pub world: Option<&'a scenario::randomize::World>,
     /// Whether the controller may tick beside the physics ([`Pipelining::for_one_run`]).
     pub pipelining: Pipelining,
+    /// The two-arm task's holding arm and what the wiping arm knows of the board
+    /// ([`scenario::holder`]); `None` for every one-arm scenario.
+    pub holder: Option<scenario::holder::HolderPlan>,
 }
 
 /// The simulated robot's hardware between the physics and the controller.
@@ -94,6 +110,8 @@ struct Hardware {
     bus: CommandDelay,
     /// Where this execution meets the surface's motion.
     motion_phase: MotionPhase,
+    /// The two-arm task's holding arm (made at the first execution's start).
+    holder: Option<holder::HolderDriver>,
 }
 
 /// What an episode measured besides its records (which went to the [`RecordSink`]).
@@ -232,6 +250,7 @@ pub fn run_probed<C: Controller + ?Sized + Send, P: Probe, S: RecordSink + Send>
         sensors: Sensors::new(*plan.sensing, sim.control_dt()),
         bus: CommandDelay::new(plan.sensing.command_delay_ticks),
         motion_phase: MotionPhase::default(),
+        holder: None,
     };
     for execution in 0..plan.executions {
         hw.motion_phase = plan
@@ -462,8 +481,25 @@ impl Loop<'_, '_> {
             rig.tilt_rad,
             rig.shift_m + relief_under_pad(motion, self.obs),
         );
+        if let Some(h) = &mut self.hw.holder {
+            h.tick(sim, self.obs.time, t == 0.0, sim.control_dt());
+        }
         self.hw.sensors.measure(self.obs);
+        if let Some(h) = &self.hw.holder {
+            if h.source() == scenario::holder::BoardPoseSource::Encoders {
+                self.obs.surface = *h.known();
+            }
+        }
         (self.perceive)(self.obs);
+    }
+
+    /// The tick's ground truth (for the records and the metrics), the holding arm's
+    /// deviation from its plan included.
+    fn truth(&mut self, sim: &Simulation) -> control_loop::ContactTruth {
+        let mut truth = sim.contact_truth(self.last_point);
+        self.last_point = truth.point;
+        truth.board_deviation = self.hw.holder.as_ref().and_then(|h| h.deviation());
+        truth
     }
 
     /// The end of a tick, the same in both drivers: the tick counted, the progress bar,
@@ -523,6 +559,16 @@ fn start_execution(
 ) -> Option<nalgebra::Isometry3<f64>> {
     let s = &plan.surface;
     sim.reset();
+    if let Some(h) = &plan.holder {
+        if hw.holder.is_none() {
+            let duration = plan.ticks_per_execution as f64 * sim.control_dt();
+            let resolution = plan.sensing.encoders.resolution_rad;
+            hw.holder = holder::HolderDriver::new(sim, h, duration, resolution);
+        }
+    }
+    if let Some(h) = &mut hw.holder {
+        h.start_execution(sim);
+    }
     if let Some(q) = plan.initial_q {
         sim.set_arm_posture(&q.into());
     }
@@ -568,8 +614,7 @@ fn run_ticks<C: Controller + ?Sized + Send, P: Probe, S: RecordSink + Send>(
     for tick in ticks {
         l.observe(sim, plan, tick as f64 * dt);
         probe.phase_ended(Phase::Observe);
-        let truth = sim.contact_truth(l.last_point);
-        l.last_point = truth.point;
+        let truth = l.truth(sim);
         probe.phase_ended(Phase::Record);
         controller.tick(l.obs, l.command);
         probe.phase_ended(Phase::Controller);

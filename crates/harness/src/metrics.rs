@@ -106,6 +106,16 @@ pub struct Summary {
     pub learned_touchdown_rmse: f64,
     /// `touchdown_settle_s` of the last execution (s).
     pub learned_touchdown_settle_s: f64,
+    /// The two-arm task: RMS distance of the board from the holding arm's plan over the
+    /// metric window (mm): what the wiping pushed it off by, with the arm's own tracking
+    /// error. NaN without a holding arm.
+    pub holder_deviation_rms_mm: f64,
+    /// The largest such distance over the metric window (mm).
+    pub holder_deviation_max_mm: f64,
+    /// RMS of its component along the planned board normal (mm): the yield under the pad.
+    pub holder_normal_deviation_rms_mm: f64,
+    /// RMS angle between the board and its plan (deg).
+    pub holder_deviation_deg: f64,
     /// Physics steps taken.
     pub steps: usize,
     /// Simulated time (s), all executions.

@@ -44,6 +44,9 @@ pub struct Ready {
     pub pipelining: Pipelining,
     /// The `method` column of the summary: the scenario's method unless changed.
     pub method: String,
+    /// The two-arm task: the leader's demonstrated DMP as the wiping arm holds it (in its
+    /// frame, through the calibrated base transform), where `holder.leader_dmp` asks for it.
+    pub leader: Option<cc_dmp::PoseDmp>,
 }
 
 /// A finished (or stopped) episode: its figures, and what the driver counted.
@@ -74,7 +77,7 @@ impl Ready {
 
     /// A loaded scenario, ready: its scene loaded at its rates with its drawn world.
     pub fn new(ls: LoadedScenario) -> Result<Ready> {
-        let (sim, robot) = load_simulation(&ls)?;
+        let (mut sim, robot) = load_simulation(&ls)?;
         let sc = &ls.scenario;
         let task = sc.task.plan(
             sc.scene.approach_time_s,
@@ -82,7 +85,16 @@ impl Ready {
             robot.control_dt,
         );
         let method = sc.task.method_name().to_string();
+        let leader = match &sc.holder {
+            Some(h) if h.leader_dmp => {
+                let plan = h.plan(ls.world.as_ref().map(|w| w.seed));
+                let duration = task.ticks_per_execution as f64 * robot.control_dt;
+                episode::follower_leader_dmp(&mut sim, &plan, duration)
+            }
+            _ => None,
+        };
         Ok(Ready {
+            leader,
             scenario: ls,
             sim,
             robot,
@@ -94,7 +106,7 @@ impl Ready {
 
     /// The scenario's own controller (its task's method, learned from its demonstration).
     pub fn scenario_controller(&self) -> Result<Built> {
-        scenario_controller(&self.scenario, self.robot)
+        scenario_controller_led(&self.scenario, self.robot, self.leader.clone())
     }
 
     /// The episode plan of [`Ready::task`] in this scenario's world.
@@ -196,18 +208,33 @@ fn plan_of<'a>(ls: &'a LoadedScenario, task: &TaskPlan, pipelining: Pipelining) 
         sensing: &sc.sensing,
         world: ls.world.as_ref(),
         pipelining,
+        holder: sc
+            .holder
+            .as_ref()
+            .map(|h| h.plan(ls.world.as_ref().map(|w| w.seed))),
     }
 }
 
 /// The scenario's own controller for the arm `robot` (no simulation needed: a test of the
 /// schema builds it with a stated arm).
 pub fn scenario_controller(ls: &LoadedScenario, robot: RobotInfo) -> Result<Built> {
+    scenario_controller_led(ls, robot, None)
+}
+
+/// [`scenario_controller`] with the leader's demonstrated DMP `leader` (the two-arm
+/// task's, from [`Ready`]).
+pub fn scenario_controller_led(
+    ls: &LoadedScenario,
+    robot: RobotInfo,
+    leader: Option<cc_dmp::PoseDmp>,
+) -> Result<Built> {
     let sc = &ls.scenario;
     let common = Common {
         impedance: sc.impedance.gains(),
         approach_time_s: sc.scene.approach_time_s,
         lowpass_hz: sc.wrist.lowpass_hz,
         robot,
+        leader,
     };
     let files = TaskFiles {
         scenario: &ls.file,

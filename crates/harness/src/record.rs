@@ -80,6 +80,14 @@ pub struct TickRecord {
     pub surface_tilt_deg: f64,
     /// The surface rig's true shift along the surface normal (mm, outward positive).
     pub surface_shift_mm: f64,
+    /// The two-arm task: the board's distance from the holding arm's plan (mm; NaN
+    /// without a holding arm).
+    pub holder_deviation_mm: f64,
+    /// Its component along the planned board normal (mm, outward positive: negative where
+    /// the pad pushes the board back).
+    pub holder_normal_deviation_mm: f64,
+    /// The angle between the board and its plan (deg).
+    pub holder_deviation_deg: f64,
 }
 
 /// Where the episode driver puts each tick's record as it is made: a results file, the
@@ -196,6 +204,15 @@ impl TickRecord {
             manipulability: manipulability(&obs.jacobian),
             surface_tilt_deg: truth.rig_tilt_rad.to_degrees(),
             surface_shift_mm: truth.rig_shift_m * 1e3,
+            holder_deviation_mm: truth
+                .board_deviation
+                .map_or(f64::NAN, |d| d.offset_m.norm() * 1e3),
+            holder_normal_deviation_mm: truth
+                .board_deviation
+                .map_or(f64::NAN, |d| d.normal_offset_m * 1e3),
+            holder_deviation_deg: truth
+                .board_deviation
+                .map_or(f64::NAN, |d| d.angle_rad.to_degrees()),
         }
     }
 }

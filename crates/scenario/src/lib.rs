@@ -31,6 +31,7 @@ pub use crate::task::{ForceRate, Method, PressConfig, Task, WipingConfig};
 use crate::randomize::PresetTableError;
 
 pub mod error;
+pub mod holder;
 pub mod invalid;
 pub mod overrides;
 pub mod preset;
@@ -72,6 +73,9 @@ pub struct Scenario {
     /// `[randomize]`: the ranges this scenario's world is drawn from (none by default; see
     /// [`crate::randomize`]).
     pub randomize: crate::randomize::RandomizeConfig,
+    /// `[holder]`: the two-arm task (a second arm holds and moves the board; see
+    /// [`crate::holder`]); `None` for every one-arm scenario.
+    pub holder: Option<crate::holder::HolderConfig>,
 }
 
 /// A scenario file as written: the task is one of two optional tables.
@@ -101,6 +105,7 @@ struct ScenarioFile {
     /// [`crate::randomize::RandomizeConfig`] to override the preset's.
     #[serde(default)]
     randomize: toml::Table,
+    holder: Option<crate::holder::HolderConfig>,
 }
 
 impl ScenarioFile {
@@ -131,6 +136,7 @@ impl ScenarioFile {
             wrist: self.wrist,
             sensing: sensing_from(self.sensing)?,
             randomize: crate::randomize::from_table(self.randomize)?,
+            holder: self.holder,
         };
         scenario.validate()?;
         Ok(scenario)
@@ -422,6 +428,9 @@ fn resolved(file: &Path, mut scenario: Scenario) -> Result<LoadedScenario, Error
     let dir = file.parent().unwrap_or(Path::new("."));
     let model = match &scenario.scene.model {
         Some(m) => dir.join(m),
+        None if scenario.holder.is_some() => {
+            project_root().join("models").join("bimanual_scene.xml")
+        }
         None => project_root().join("models").join("wiping_scene.xml"),
     };
     let name = file
@@ -509,6 +518,9 @@ impl Scenario {
         put("wrist", toml::Value::try_from(&self.wrist)?);
         put("sensing", toml::Value::try_from(self.sensing)?);
         put("randomize", toml::Value::try_from(&self.randomize)?);
+        if let Some(h) = &self.holder {
+            put("holder", toml::Value::try_from(h)?);
+        }
         Ok(t)
     }
 
@@ -535,6 +547,24 @@ impl Scenario {
         controllers::field::check(&self.impedance, tables::IMPEDANCE_BOUNDS)?;
         controllers::field::check(&self.wrist, tables::WRIST_BOUNDS)?;
         self.task.validate(self.duration_s)?;
+        if let Some(h) = &self.holder {
+            h.validate()?;
+            if let Some(e) = crate::holder::conflicting_rig(&self.surface) {
+                return Err(e.into());
+            }
+            if self.scene.rig_pivot_m.is_some() {
+                return Err(controllers::field::FieldError::new(
+                    "scene.rig_pivot_m",
+                    controllers::field::Problem::Conflict(
+                        "must be absent with a [holder] table: there is no rig".into(),
+                    ),
+                )
+                .into());
+            }
+            if self.task.wiping().is_none() {
+                return Err(Invalid::Task("a [holder] table needs a [wiping] task"));
+            }
+        }
         self.check_cost()
     }
 

@@ -47,7 +47,7 @@ pub enum Task {
 
 /// What every task's controller is built with besides its own table: the scenario's
 /// shared tables, in plain units.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Common {
     /// The arm's Cartesian impedance.
     pub impedance: ImpedanceGains,
@@ -57,6 +57,9 @@ pub struct Common {
     pub lowpass_hz: f64,
     /// The simulated arm's facts.
     pub robot: RobotInfo,
+    /// The leader's demonstrated DMP in this arm's frame (the two-arm task with
+    /// `holder.leader_dmp`); `None` otherwise.
+    pub leader: Option<cc_dmp::PoseDmp>,
 }
 
 /// The files a task reads, resolved, with the scenario file they are named in (for errors).

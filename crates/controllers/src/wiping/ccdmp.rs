@@ -5,7 +5,10 @@
 //! frozen at the surface perceived at the execution's start).
 //!
 //! - **Leader**: the perceived surface, through a [`VirtualLeader`] (a leader DMP with zero
-//!   forcing term pulled by a PD toward the perceived pose, end of section III-B).
+//!   forcing term pulled by a PD toward the perceived pose, end of section III-B); in the
+//!   two-arm task, where the leader's movement was demonstrated, its demonstrated DMP
+//!   corrected toward the perceived pose ([`DemonstratedLeader`], eq. 3 with the leader's
+//!   forcing term).
 //! - **Two-layer CC-DMP** ([`TwoLayerCcDmp`]) in the leader frame: the setting-point DMP
 //!   moves the pattern's anchor across the surface, the periodic pattern rides on it, and
 //!   both are carried into the world by the leader's motion (eq. 3). The
@@ -25,9 +28,9 @@
 //!   surface moving into the pad must not build force the loop may not take back).
 
 use cc_dmp::{
-    ForceController, ForceInterpolator, ForceRateEstimator, LeaderState, Lwpr, LwprConfig,
-    OrientationRelationshipDmp, PeriodicDmp, QuaternionDmp, QuaternionDmpConfig, TwoLayerCcDmp,
-    VirtualLeader, VirtualLeaderConfig,
+    DemonstratedLeader, ForceController, ForceInterpolator, ForceRateEstimator, LeaderState, Lwpr,
+    LwprConfig, OrientationRelationshipDmp, PeriodicDmp, QuaternionDmp, QuaternionDmpConfig,
+    TwoLayerCcDmp, VirtualLeader, VirtualLeaderConfig,
 };
 use nalgebra::{
     DVector, Isometry3, Point3, Translation3, UnitQuaternion, Vector2, Vector3, Vector6,
@@ -140,10 +143,19 @@ pub enum LeaderFrame {
     FixedAtStart,
 }
 
+/// The leader DMP of eq. 3: the zero-forcing virtual leader (the leader's state changes on
+/// the fly), or the leader's demonstrated DMP corrected toward the perceived pose (the
+/// two-arm task, where the leader's movement was demonstrated).
+#[derive(Debug, Clone)]
+enum Leader {
+    Virtual(VirtualLeader),
+    Demonstrated(Box<DemonstratedLeader>),
+}
+
 /// One execution's state.
 #[derive(Debug, Clone)]
 struct Execution {
-    leader: VirtualLeader,
+    leader: Leader,
     /// The leader frame of [`LeaderFrame::FixedAtStart`].
     fixed_leader: LeaderState,
     /// Reset, tare, filter and approach.
@@ -185,7 +197,10 @@ impl Execution {
         let turned = s.pose.rotation.angle_to(&self.surface_start.rotation);
         self.surface_moved.1 = self.surface_moved.1.max(turned);
         match frame {
-            LeaderFrame::Tracked => *self.leader.step(dt, &s.pose, &s.linvel, &s.angvel),
+            LeaderFrame::Tracked => match &mut self.leader {
+                Leader::Virtual(l) => *l.step(dt, &s.pose, &s.linvel, &s.angvel),
+                Leader::Demonstrated(l) => *l.step(dt, &s.pose),
+            },
             LeaderFrame::FixedAtStart => self.fixed_leader,
         }
     }
@@ -394,7 +409,13 @@ impl CcDmpWiping {
     fn start_execution(&self, obs: &Observation) -> Execution {
         let w = &self.setup.config;
         let pose0 = obs.surface.pose;
-        let leader = VirtualLeader::new(pose0, leader_config(w.leader_time_constant_s));
+        let config = leader_config(w.leader_time_constant_s);
+        let leader = match (&self.setup.leader, self.frame) {
+            (Some(plan), LeaderFrame::Tracked) => {
+                Leader::Demonstrated(Box::new(DemonstratedLeader::new(plan.clone(), config)))
+            }
+            _ => Leader::Virtual(VirtualLeader::new(pose0, config)),
+        };
         let relative = pose0.rotation.inverse()
             * aligned_orientation(&obs.tcp.rotation, &(pose0.rotation * Vector3::z()));
         // The orientation-relationship DMP: q_tool = q_leader * q_rel, q_rel attracted to

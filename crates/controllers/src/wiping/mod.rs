@@ -47,6 +47,10 @@ pub struct WipingSetup {
     pub robot: RobotInfo,
     /// The primitives learned from the demonstration.
     pub primitives: WipingPrimitives,
+    /// The leader's demonstrated DMP (the two-arm task's board, in this arm's frame),
+    /// where the leader's movement was demonstrated and the method's leader runs it (eq. 3
+    /// with its forcing term); `None`: the zero-forcing virtual leader.
+    pub leader: Option<cc_dmp::PoseDmp>,
 }
 
 impl WipingSetup {

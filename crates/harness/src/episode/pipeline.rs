@@ -165,8 +165,7 @@ fn drive(
         let n = n as u64 + 1;
         l.observe(sim, plan, tick as f64 * dt);
         probe.phase_ended(Phase::Observe);
-        let truth = sim.contact_truth(l.last_point);
-        l.last_point = truth.point;
+        let truth = l.truth(sim);
         let applied =
             l.hw.bus
                 .applied_next()

@@ -49,6 +49,7 @@ impl Stepper {
                 sensors: Sensors::new(*plan.sensing, sim.control_dt()),
                 bus: CommandDelay::new(plan.sensing.command_delay_ticks),
                 motion_phase: MotionPhase::default(),
+                holder: None,
             },
             obs: Observation::default(),
             execution: 0,
@@ -105,10 +106,13 @@ impl Stepper {
     /// controller sees this tick.
     pub fn observe(&mut self, sim: &mut Simulation, plan: &EpisodePlan<'_>) -> &Observation {
         let t = self.tick as f64 * sim.control_dt();
-        self.with_loop(|l| l.observe(sim, plan, t));
-        let truth = sim.contact_truth(self.last_point);
-        self.last_point = truth.point;
-        self.truth = Some(truth);
+        let truth = self.with_loop(|l| {
+            l.observe(sim, plan, t);
+            let truth = l.truth(sim);
+            (truth, l.last_point)
+        });
+        self.last_point = truth.1;
+        self.truth = Some(truth.0);
         &self.obs
     }
 

@@ -249,6 +249,10 @@ struct WindowSums {
     tilt: Rms,
     ticks: usize,
     lost: usize,
+    holder: Rms,
+    holder_normal: Rms,
+    holder_angle: Rms,
+    holder_max: f64,
 }
 
 /// What [`Accumulator::finish`] gives: the run's figures.
@@ -336,6 +340,12 @@ impl Accumulator {
             w.err_sensor.add(r.force_sensor - r.force_target);
             w.sensor_vs_contact.add(r.force_sensor - r.force_contact);
             w.tilt.add(r.tilt_error_deg);
+            if r.holder_deviation_mm.is_finite() {
+                w.holder.add(r.holder_deviation_mm);
+                w.holder_normal.add(r.holder_normal_deviation_mm);
+                w.holder_angle.add(r.holder_deviation_deg);
+                w.holder_max = w.holder_max.max(r.holder_deviation_mm);
+            }
             w.ticks += 1;
             w.lost += (r.in_contact == 0) as usize;
         }
@@ -422,6 +432,14 @@ impl Accumulator {
             learned_touchdown_force_max: w.learned_touchdown_force_max,
             learned_touchdown_rmse: w.learned_touchdown_rmse,
             learned_touchdown_settle_s: w.learned_touchdown_settle_s,
+            holder_deviation_rms_mm: win.holder.value(),
+            holder_deviation_max_mm: if win.holder.n == 0 {
+                nan
+            } else {
+                win.holder_max
+            },
+            holder_normal_deviation_rms_mm: win.holder_normal.value(),
+            holder_deviation_deg: win.holder_angle.value(),
             steps: info.steps,
             sim_time_s: info.sim_time_s,
             wall_time_s: info.wall_time_s,

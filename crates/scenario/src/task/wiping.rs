@@ -332,6 +332,7 @@ pub fn build(w: &WipingConfig, c: Common, files: TaskFiles<'_>) -> Result<Built>
         lowpass_hz: c.lowpass_hz,
         robot: c.robot,
         primitives,
+        leader: c.leader,
     };
     let learned = files
         .coupling_model_in
