@@ -485,11 +485,7 @@ impl Loop<'_, '_> {
             h.tick(sim, self.obs.time, t == 0.0, sim.control_dt());
         }
         self.hw.sensors.measure(self.obs);
-        if let Some(h) = &self.hw.holder {
-            if h.source() == scenario::holder::BoardPoseSource::Encoders {
-                self.obs.surface = *h.known();
-            }
-        }
+        known_board(self.hw, self.obs);
         (self.perceive)(self.obs);
     }
 
@@ -535,6 +531,16 @@ impl Loop<'_, '_> {
         let go_on = reason.is_none();
         self.episode.stopped = self.episode.stopped.take().or(reason);
         go_on
+    }
+}
+
+/// The two-arm task with the board known from the holding arm's encoders: the
+/// observation's surface is that, not the tracker's.
+fn known_board(hw: &Hardware, obs: &mut Observation) {
+    if let Some(h) = &hw.holder {
+        if h.source() == scenario::holder::BoardPoseSource::Encoders {
+            obs.surface = *h.known();
+        }
     }
 }
 
@@ -597,6 +603,7 @@ fn start_execution(
     hw.bus.start_execution(&obs.bias);
     hw.sensors.start_execution(obs);
     hw.sensors.measure(obs);
+    known_board(hw, obs);
     (!s.perceived).then_some(trained_pose)
 }
 

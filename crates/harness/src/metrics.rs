@@ -443,6 +443,9 @@ mod tests {
                         manipulability: 0.05,
                         surface_tilt_deg: 0.0,
                         surface_shift_mm: 0.0,
+                        holder_deviation_mm: f64::NAN,
+                        holder_normal_deviation_mm: f64::NAN,
+                        holder_deviation_deg: f64::NAN,
                     });
                     t += 0.1;
                 }

@@ -79,7 +79,12 @@ fn every_fields_doc_states_its_declared_range() {
             "crates/scenario/src/tables.rs",
             &mut wrong,
         )
-        + check(t::WRIST_BOUNDS, "crates/scenario/src/tables.rs", &mut wrong);
+        + check(t::WRIST_BOUNDS, "crates/scenario/src/tables.rs", &mut wrong)
+        + check(
+            scenario::holder::HOLDER_BOUNDS,
+            "crates/scenario/src/holder.rs",
+            &mut wrong,
+        );
     assert!(n > 60, "{n} bounds checked");
     assert!(wrong.is_empty(), "{}", wrong.join("\n"));
 }
