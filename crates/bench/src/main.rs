@@ -188,6 +188,11 @@ enum Cmd {
         /// Worker threads (default: all cores).
         #[arg(long)]
         jobs: Option<usize>,
+        /// The class of tasks to tune for, on its own tuning set: `one-arm` (default:
+        /// scenarios/tuning/, written to scenarios/tuned/) or `two-arm` (the `[holder]` task:
+        /// scenarios/tuning_two_arm/, written to scenarios/tuned/two_arm/).
+        #[arg(long, default_value = "one-arm", value_parser = ["one-arm", "two-arm"])]
+        task: String,
     },
     /// Five wiping methods against the wrist sensor's noise (0-1 N) and latency (0-20 ms):
     /// runs scenarios/sweeps/robustness.toml, writes results/robustness/ (summary.csv,
@@ -344,7 +349,8 @@ fn run() -> Result<ExitCode, CliError> {
             out,
             force,
             jobs,
-        } => tune_cmd(&methods, out, force, jobs),
+            task,
+        } => tune_cmd(&methods, out, force, jobs, &task),
         Cmd::Bandwidth { out, force, jobs } => bandwidth_cmd(out, force, jobs),
         Cmd::Crossover {
             out,
@@ -638,8 +644,15 @@ fn tune_cmd(
     out: Option<PathBuf>,
     force: bool,
     jobs: Option<usize>,
+    task: &str,
 ) -> Result<ExitCode, CliError> {
     use controllers::wiping::Method;
+    use studies::tune::TaskClass;
+    let class = if task == "two-arm" {
+        TaskClass::TwoArm
+    } else {
+        TaskClass::OneArm
+    };
     let chosen: Vec<Method> = if methods.is_empty() {
         Method::ALL.to_vec()
     } else {
@@ -648,9 +661,12 @@ fn tune_cmd(
             .map(|n| Method::from_name(n).ok_or_else(|| CliError::NoMethod { name: n.clone() }))
             .collect::<Result<_, _>>()?
     };
-    let out = out.unwrap_or_else(|| scenario::project_root().join("results/tune"));
+    let out = out.unwrap_or_else(|| match class {
+        TaskClass::OneArm => scenario::project_root().join("results/tune"),
+        TaskClass::TwoArm => scenario::project_root().join("results/tune-two-arm"),
+    });
     for m in chosen {
-        let o = studies::tune::run(m, &out.join(m.name()), force, jobs, &[])
+        let o = studies::tune::run((m, class), &out.join(m.name()), force, jobs, &[])
             .map_err(|source| CliError::Tuning { method: m, source })?;
         say!("{}", o.markdown);
         for f in &o.files {

@@ -22,6 +22,7 @@ pub mod controller;
 pub mod error;
 pub mod example;
 pub mod field;
+pub mod handover;
 pub mod impedance;
 pub mod observation;
 pub mod press;

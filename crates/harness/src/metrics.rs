@@ -13,6 +13,7 @@ use crate::record::TickRecord;
 
 mod accumulator;
 pub mod coverage;
+pub mod handover;
 
 pub use accumulator::{Accumulator, RunMetrics};
 
@@ -116,6 +117,21 @@ pub struct Summary {
     pub holder_normal_deviation_rms_mm: f64,
     /// RMS angle between the board and its plan (deg).
     pub holder_deviation_deg: f64,
+    /// The hand-over: time from an execution's start until the tool-centre point first
+    /// comes within the meeting's tolerance of the true meeting point on the hand (s), the
+    /// mean over the executions that met ([`handover`]); NaN for every other task.
+    pub handover_time_to_meet_s: f64,
+    /// The share of executions that met.
+    pub handover_met_fraction: f64,
+    /// The distance to the meeting point at the reach's planned end (mm), the mean over
+    /// the executions.
+    pub handover_position_error_mm: f64,
+    /// The speed relative to the hand there (mm/s), the mean over the executions.
+    pub handover_velocity_error_mm_s: f64,
+    /// The largest acceleration of the tool-centre point in the world over the run (m/s²).
+    pub handover_peak_accel_m_s2: f64,
+    /// The distance to the meeting point at each execution's end (mm), the mean.
+    pub handover_final_error_mm: f64,
     /// Physics steps taken.
     pub steps: usize,
     /// Simulated time (s), all executions.
@@ -429,6 +445,9 @@ mod tests {
                         tool_x: 0.0,
                         tool_y: 0.0,
                         tool_z: 0.0,
+                        tool_world_x: 0.0,
+                        tool_world_y: 0.0,
+                        tool_world_z: 0.0,
                         target_depth: f64::NAN,
                         coupling: 1.0 + period as f64,
                         coupling_predicted: 0.0,

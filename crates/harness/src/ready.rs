@@ -156,6 +156,13 @@ impl Ready {
         let sc = &ls.scenario;
         let plan = plan_of(ls, task, *pipelining);
         let mut acc = metrics::Accumulator::new(sc.settle_time_s, sim.pad_radius());
+        if let Some(h) = sc.task.handover() {
+            acc = acc.with_handover(metrics::handover::HandoverJudge {
+                offset: h.offset().coords,
+                reach_time_s: h.reach_time_s,
+                meet_within_m: h.meet_within_m,
+            });
+        }
         let ep = episode::run_probed(
             sim,
             controller,

@@ -45,6 +45,12 @@ pub struct TickRecord {
     pub tool_y: f64,
     /// Tool-centre point in the true surface frame, z (m; negative below the surface).
     pub tool_z: f64,
+    /// Tool-centre point in the world, x (m; ground truth).
+    pub tool_world_x: f64,
+    /// Tool-centre point in the world, y (m).
+    pub tool_world_y: f64,
+    /// Tool-centre point in the world, z (m).
+    pub tool_world_z: f64,
     /// Depth of the impedance target below the perceived surface set by the force loop (m).
     pub target_depth: f64,
     /// Coupling term C of eq. 4 along the normal, pressing positive (K·m; NaN for press):
@@ -186,6 +192,9 @@ impl TickRecord {
             tool_x: tool.x,
             tool_y: tool.y,
             tool_z: tool.z,
+            tool_world_x: tcp.x,
+            tool_world_y: tcp.y,
+            tool_world_z: tcp.z,
             target_depth: telemetry.target_depth,
             coupling: telemetry.coupling,
             coupling_predicted: telemetry.coupling_predicted,

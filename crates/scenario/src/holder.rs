@@ -43,7 +43,7 @@ pub struct HolderConfig {
     pub shift_m: f64,
     /// When the shift starts (s after each execution's start). Default 3. Range [0, 600] s.
     pub shift_start_s: f64,
-    /// How long it takes (s). Default 6. Range [0.5, 600] s.
+    /// How long it takes (s). Default 6. Range [0.05, 600] s.
     pub shift_duration_s: f64,
     /// The holding arm's translational stiffness toward its plan (N/m), the same on every
     /// axis: a 5 N push moves the board 2.5 mm at the default. Default 2000 (a Franka's
@@ -123,8 +123,8 @@ pub const HOLDER_BOUNDS: &[Bound<HolderConfig>] = &[
     Bound {
         field: "holder.shift_duration_s",
         value: |h| Some(h.shift_duration_s),
-        range: Interval::closed(0.5, 600.0, "s"),
-        why: "a move the holding arm's impedance follows",
+        range: Interval::closed(0.05, 600.0, "s"),
+        why: "from a sudden move (the holding arm moves as fast as its impedance lets it) to a slow one",
     },
     Bound {
         field: "holder.stiffness_n_per_m",
@@ -174,6 +174,10 @@ pub const DEMONSTRATION_STEP_S: f64 = 0.01;
 /// Basis functions of the leader's DMP per second of its movement (the sway's slowest
 /// cycle of 1 s needs about 5).
 pub const BASIS_PER_S: f64 = 5.0;
+
+/// Basis functions per duration of the shift: a shift shorter than the movement's other
+/// detail (a sudden move of the hand) gets 4 of them over its own duration.
+pub const BASIS_PER_SHIFT: f64 = 4.0;
 
 /// The two-arm task as the driver runs it, in plain units.
 #[derive(Debug, Clone, PartialEq)]
@@ -257,7 +261,8 @@ impl HolderPlan {
             .iter()
             .map(|&t| frame * self.demonstrated(home, t))
             .collect();
-        let basis = (BASIS_PER_S * duration_s).ceil().max(10.0) as usize;
+        let per_shift = BASIS_PER_SHIFT * duration_s / self.config.shift_duration_s;
+        let basis = (BASIS_PER_S * duration_s).max(per_shift).ceil().max(10.0) as usize;
         (times, poses, basis)
     }
 }

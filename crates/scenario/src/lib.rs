@@ -93,6 +93,7 @@ struct ScenarioFile {
     surface: SurfaceConfig,
     press: Option<PressConfig>,
     wiping: Option<WipingConfig>,
+    handover: Option<controllers::handover::HandoverConfig>,
     #[serde(default)]
     impedance: ImpedanceConfig,
     #[serde(default)]
@@ -111,17 +112,18 @@ struct ScenarioFile {
 impl ScenarioFile {
     /// The scenario the file describes, with its presets resolved and its values checked.
     fn into_scenario(self) -> Result<Scenario, Invalid> {
-        let task = match (self.press, self.wiping) {
-            (Some(p), None) => Task::Press(p),
-            (None, Some(w)) => Task::Wiping(w),
-            (Some(_), Some(_)) => {
+        let task = match (self.press, self.wiping, self.handover) {
+            (Some(p), None, None) => Task::Press(p),
+            (None, Some(w), None) => Task::Wiping(w),
+            (None, None, Some(h)) => Task::Handover(h),
+            (None, None, None) => {
                 return Err(Invalid::Task(
-                    "give either a [press] or a [wiping] table, not both",
+                    "missing the task: a [press], [wiping] or [handover] table",
                 ))
             }
-            (None, None) => {
+            _ => {
                 return Err(Invalid::Task(
-                    "missing the task: a [press] or a [wiping] table",
+                    "give one task table: [press], [wiping] or [handover], not two",
                 ))
             }
         };
@@ -513,6 +515,7 @@ impl Scenario {
         match &self.task {
             Task::Press(p) => put("press", toml::Value::try_from(p)?),
             Task::Wiping(w) => put("wiping", toml::Value::try_from(w.resolved())?),
+            Task::Handover(h) => put("handover", toml::Value::try_from(h)?),
         }
         put("impedance", toml::Value::try_from(&self.impedance)?);
         put("wrist", toml::Value::try_from(&self.wrist)?);
@@ -561,9 +564,15 @@ impl Scenario {
                 )
                 .into());
             }
-            if self.task.wiping().is_none() {
-                return Err(Invalid::Task("a [holder] table needs a [wiping] task"));
+            if matches!(self.task, Task::Press(_)) {
+                return Err(Invalid::Task(
+                    "a [holder] table needs a [wiping] or [handover] task",
+                ));
             }
+        } else if self.task.handover().is_some() {
+            return Err(Invalid::Task(
+                "a [handover] task needs a [holder] table: the hand it reaches to",
+            ));
         }
         self.check_cost()
     }
@@ -639,7 +648,7 @@ mod tests {
         assert_eq!(s.scene.physics_hz, 1000.0);
         match s.task {
             Task::Press(p) => assert_eq!(p.contact_point_m, [0.0, 0.0]),
-            Task::Wiping(_) => panic!("a press scenario"),
+            Task::Wiping(_) | Task::Handover(_) => panic!("a press scenario"),
         }
     }
 
@@ -650,7 +659,7 @@ mod tests {
         let both = parse("duration_s = 3.0\n[press]\nforce_target_n = 5.0\n[wiping]\n")
             .unwrap_err()
             .to_string();
-        assert!(both.contains("not both"), "{both}");
+        assert!(both.contains("not two"), "{both}");
     }
 
     #[test]

@@ -119,6 +119,8 @@ pub fn known_fields(table: &str) -> Option<Vec<String>> {
         "surface" => names(fields::<SurfaceConfig>()),
         "press" => names(fields::<PressConfig>()),
         "wiping" => names(fields::<WipingConfig>()),
+        "holder" => names(fields::<crate::holder::HolderConfig>()),
+        "handover" => names(fields::<controllers::handover::HandoverConfig>()),
         "impedance" => names(fields::<ImpedanceConfig>()),
         "wrist" => names(fields::<WristConfig>()),
         "sensing" => with_preset(names(fields::<SensingConfig>())),

@@ -15,6 +15,7 @@ pub use controllers::PressConfig;
 
 use crate::error::Result;
 
+pub mod handover;
 pub mod press;
 pub mod wiping;
 
@@ -43,6 +44,8 @@ pub enum Task {
     Press(PressConfig),
     /// The force-adaptive wiping task (the paper's section V).
     Wiping(WipingConfig),
+    /// The hand-over reach to a moving hand (`[handover]`, with `[holder]`).
+    Handover(controllers::handover::HandoverConfig),
 }
 
 /// What every task's controller is built with besides its own table: the scenario's
@@ -107,6 +110,7 @@ impl Task {
         match self {
             Task::Press(p) => press::validate(p, duration_s),
             Task::Wiping(w) => wiping::validate(w, duration_s),
+            Task::Handover(h) => handover::validate(h),
         }
     }
 
@@ -119,6 +123,10 @@ impl Task {
                 w.executions as f64 * wiping::seconds_per_execution(w, approach_time_s),
                 wiping::RUN_LENGTH,
             ),
+            Task::Handover(h) => (
+                h.executions as f64 * (h.reach_time_s + h.hold_time_s),
+                handover::RUN_LENGTH,
+            ),
         }
     }
 
@@ -129,6 +137,7 @@ impl Task {
             Task::Wiping(w) => {
                 w.executions * wiping::ticks_per_execution(w, approach_time_s, control_dt)
             }
+            Task::Handover(h) => h.executions * handover::ticks_per_execution(h, control_dt),
         }
     }
 
@@ -138,6 +147,7 @@ impl Task {
         match self {
             Task::Press(p) => press::plan(p, duration_s, control_dt),
             Task::Wiping(w) => wiping::plan(w, approach_time_s, control_dt),
+            Task::Handover(h) => handover::plan(h, control_dt),
         }
     }
 
@@ -146,6 +156,7 @@ impl Task {
         match self {
             Task::Press(p) => Ok(press::build(p, common, duration_s)),
             Task::Wiping(w) => wiping::build(w, common, files),
+            Task::Handover(h) => Ok(handover::build(h, common)),
         }
     }
 
@@ -154,6 +165,7 @@ impl Task {
         match self {
             Task::Wiping(w) => w.method.name(),
             Task::Press(_) => "press",
+            Task::Handover(h) => h.method.name(),
         }
     }
 
@@ -161,7 +173,15 @@ impl Task {
     pub fn wiping(&self) -> Option<&WipingConfig> {
         match self {
             Task::Wiping(w) => Some(w),
-            Task::Press(_) => None,
+            Task::Press(_) | Task::Handover(_) => None,
+        }
+    }
+
+    /// The hand-over table, for a hand-over scenario.
+    pub fn handover(&self) -> Option<&controllers::handover::HandoverConfig> {
+        match self {
+            Task::Handover(h) => Some(h),
+            _ => None,
         }
     }
 }

@@ -228,13 +228,18 @@ pub fn method_overrides() -> Result<Vec<(Method, Vec<Override>)>, StudyError> {
 
 /// The shipped wiping scenarios (`scenarios/wipe_*.toml`), sorted.
 pub fn shipped_wiping_scenarios() -> Result<Vec<(String, PathBuf)>, StudyError> {
+    shipped_scenarios("wipe_")
+}
+
+/// The shipped scenarios whose names start with `prefix`, sorted.
+pub fn shipped_scenarios(prefix: &str) -> Result<Vec<(String, PathBuf)>, StudyError> {
     let dir = scenario::project_root().join("scenarios");
     let mut v: Vec<(String, PathBuf)> = std::fs::read_dir(&dir)
         .map_err(|e| StudyError::io(&dir, e))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter_map(|p| {
             let name = p.file_stem()?.to_str()?.to_string();
-            (name.starts_with("wipe_") && p.extension()? == "toml").then_some((name, p))
+            (name.starts_with(prefix) && p.extension()? == "toml").then_some((name, p))
         })
         .collect();
     v.sort();
@@ -467,20 +472,61 @@ fn transfer_sources(
 }
 
 /// The shipped wiping scenarios, or those of them named in `only` (`--scenarios`).
-fn selected_scenarios(only: Option<&[String]>) -> Result<Vec<(String, PathBuf)>, StudyError> {
+/// The shipped wiping and hand-over scenarios the report runs (`--scenarios`: only those).
+type Selected = (Vec<(String, PathBuf)>, Vec<(String, PathBuf)>);
+
+fn selected_scenarios(only: Option<&[String]>) -> Result<Selected, StudyError> {
     let mut scenarios = shipped_wiping_scenarios()?;
+    let mut handover = shipped_scenarios("handover_")?;
     if let Some(only) = only {
         if let Some(unknown) = only
             .iter()
-            .find(|n| !scenarios.iter().any(|(s, _)| s == *n))
+            .find(|n| !scenarios.iter().chain(&handover).any(|(s, _)| s == *n))
         {
             return Err(StudyError::Argument(format!(
-                "--scenarios: `{unknown}` is not a shipped wiping scenario (scenarios/wipe_*.toml)"
+                "--scenarios: `{unknown}` is not a shipped wiping or hand-over scenario (scenarios/wipe_*.toml, scenarios/handover_*.toml)"
             )));
         }
         scenarios.retain(|(n, _)| only.contains(n));
+        handover.retain(|(n, _)| only.contains(n));
     }
-    Ok(scenarios)
+    Ok((scenarios, handover))
+}
+
+/// The hand-over stage: every hand-over method on every hand-over scenario, seeds
+/// `1..=seeds` (each a sensing seed and a standard randomised world, as every stage's), at
+/// the methods' stated settings (the same smoothing time constant for both DMPs).
+pub fn handover_plan(scenarios: &[(String, PathBuf)], base: &[Override], seeds: usize) -> Plan {
+    let mut cells = Vec::new();
+    for (name, file) in scenarios {
+        for m in controllers::handover::HandoverMethod::ALL {
+            for k in 1..=seeds {
+                let mut overrides = base.to_vec();
+                overrides.push((
+                    "handover.method".into(),
+                    toml::Value::String(m.name().into()),
+                ));
+                overrides.extend(seeded(k));
+                cells.push(Cell {
+                    index: cells.len(),
+                    id: format!("{}__{name}__s{k}", m.name()),
+                    scenario: name.clone(),
+                    file: file.clone(),
+                    params: vec![
+                        ("method".into(), m.name().into()),
+                        ("case".into(), name.clone()),
+                        ("seed".into(), k.to_string()),
+                    ],
+                    overrides,
+                });
+            }
+        }
+    }
+    plan(
+        "report-handover",
+        "every hand-over method on every hand-over scenario, over seeds",
+        cells,
+    )
 }
 
 /// Runs the report into `out` as `settings` say.
@@ -489,17 +535,21 @@ pub fn run(out: &Path, settings: &Settings) -> Result<ReportRun, StudyError> {
     // Everything the report reads is read, and its arguments checked, before its folder
     // is claimed.
     settings.check()?;
-    let scenarios = selected_scenarios(settings.scenarios.as_deref())?;
+    let (scenarios, handover) = selected_scenarios(settings.scenarios.as_deref())?;
     let sources = transfer_sources(&scenarios, &settings.base)?;
     let mut methods = method_overrides()?;
+    let mut two_arm = crate::tune::every_tuned_overrides_of(crate::tune::TaskClass::TwoArm)?;
     if let Some(only) = &settings.methods {
         methods.retain(|(m, _)| only.contains(m));
+        two_arm.retain(|(m, _)| only.contains(m));
     }
     let report = Report {
         settings,
         scenarios,
         sources,
         methods,
+        two_arm,
+        handover,
         start,
     };
     report.check_kept(out)?;
@@ -523,6 +573,10 @@ struct Report<'a> {
     scenarios: Vec<(String, PathBuf)>,
     sources: Vec<(String, PathBuf, scenario::WipingConfig)>,
     methods: Vec<(Method, Vec<Override>)>,
+    /// Every method's tuned configuration for the two-arm task (its own tuning set).
+    two_arm: Vec<(Method, Vec<Override>)>,
+    /// The hand-over scenarios.
+    handover: Vec<(String, PathBuf)>,
     start: Instant,
 }
 
@@ -601,11 +655,23 @@ impl Report<'_> {
         let (scenarios, seeds) = (&self.scenarios, self.settings.seeds.max(1));
         let methods = (self.methods.as_slice(), self.settings.base.as_slice());
         let cells_dir = out.join("stage-scenarios").join("cells");
+        // The two-arm task's cases run with the methods' two-arm tuning.
+        let mut one_arm = Vec::new();
+        let mut two_arm = Vec::new();
+        for s in scenarios {
+            match crate::tune::TaskClass::of_file(&s.1)? {
+                crate::tune::TaskClass::OneArm => one_arm.push(s.clone()),
+                crate::tune::TaskClass::TwoArm => two_arm.push(s.clone()),
+            }
+        }
+        let mut main = scenario_plan(&one_arm, methods, seeds)?;
+        let held = (self.two_arm.as_slice(), self.settings.base.as_slice());
+        for mut c in scenario_plan(&two_arm, held, seeds)?.cells {
+            c.index = main.cells.len();
+            main.cells.push(c);
+        }
         let mut v = vec![
-            (
-                "stage-scenarios".to_string(),
-                scenario_plan(scenarios, methods, seeds)?,
-            ),
+            ("stage-scenarios".to_string(), main),
             (
                 "stage-transfer".to_string(),
                 transfer_plan(&self.sources, methods, &cells_dir, seeds)?,
@@ -622,6 +688,10 @@ impl Report<'_> {
         {
             let plan = crate::crossover::plan_with(methods.0, methods.1, seeds)?;
             v.push((CROSSOVER_STAGE.to_string(), plan));
+        }
+        if !self.handover.is_empty() {
+            let plan = handover_plan(&self.handover, &self.settings.base, seeds);
+            v.push(("stage-handover".to_string(), plan));
         }
         Ok(v)
     }
@@ -666,9 +736,27 @@ impl Report<'_> {
             stages: times,
         };
         let mut markdown = crate::report_text::markdown(table, &tuned, &run);
-        markdown.push_str(&crate::report_outside::section(
-            &crate::report_text::RunsByCase::new(table),
-        ));
+        let cases = crate::report_text::RunsByCase::new(table);
+        let two_arm = crate::report_two_arm::section(&cases);
+        if !two_arm.is_empty() {
+            markdown.push_str(&two_arm);
+            let tuned = Method::ALL
+                .iter()
+                .map(|&m| {
+                    let t = crate::tune::load_tuned_of(m, crate::tune::TaskClass::TwoArm)?;
+                    Ok((m, t))
+                })
+                .collect::<Result<Vec<_>, StudyError>>()?;
+            markdown.push_str(
+                "
+### The two-arm tuning (`cargo xtask tune --task two-arm`)
+",
+            );
+            let table = crate::report_text::tuning_table(&tuned, crate::tune::TaskClass::TwoArm);
+            markdown.push_str(&table.replacen("\n## Tuning\n\n", "\n", 1));
+        }
+        markdown.push_str(&crate::report_handover::section(&cases));
+        markdown.push_str(&crate::report_outside::section(&cases));
         let md = out.join("report.md");
         sweep::table::write_atomic(&md, markdown.as_bytes())?;
         let svg = out.join("converged_rmse.svg");

@@ -191,6 +191,11 @@ impl<'a> RunsByCase<'a> {
             .keys()
             .map(|(m, _)| m.clone())
             .filter(|m| !Method::ALL.iter().any(|b| b.name() == m))
+            .filter(|m| {
+                !controllers::handover::HandoverMethod::ALL
+                    .iter()
+                    .any(|h| h.name() == m)
+            })
             .collect();
         v.dedup();
         v
@@ -325,7 +330,7 @@ pub(crate) fn fmt_ci(e: Option<Estimate>) -> String {
 }
 
 /// `, k stopped` (and `, j could not run`) for a cell's runs, or nothing.
-fn fmt_stops(c: &RunsByCase<'_>, m: Method, case: &str) -> String {
+pub(crate) fn fmt_stops(c: &RunsByCase<'_>, m: Method, case: &str) -> String {
     let (_, stopped, error) = c.counts(m, case);
     let mut s = String::new();
     if stopped > 0 {
@@ -379,7 +384,7 @@ pub fn markdown(t: &Table, tuned: &[(Method, Option<Tuned>)], run: &RunInfo<'_>)
     );
     s.push_str(&stage_table(run.stages));
     let _ = writeln!(s, "\n{WINDOWS}\n## Methods\n\n{METHOD_NOTES}");
-    s.push_str(&tuning_table(tuned));
+    s.push_str(&tuning_table(tuned, crate::tune::TaskClass::OneArm));
     s.push_str(&case_table(&c));
     s.push_str(&transfer_table(&c));
     s.push_str(&claims(&c, Method::CcdmpLwpr));
@@ -432,12 +437,16 @@ fn case_table(c: &RunsByCase<'_>) -> String {
 }
 
 /// Each method's tuning: parameter, final range, chosen value, objective and budget.
-fn tuning_table(tuned: &[(Method, Option<Tuned>)]) -> String {
+pub(crate) fn tuning_table(
+    tuned: &[(Method, Option<Tuned>)],
+    class: crate::tune::TaskClass,
+) -> String {
     let mut s = format!(
-        "\n## Tuning\n\n`cargo xtask tune` ({}): seeded random search, {} evaluations a method ({} a round: the first uniform over the ranges, its first candidate the defaults; later rounds perturb the best; a range whose best value sits at its edge is widened before the next round, and such a round may extend the budget). Tuning set: `scenarios/tuning/` (never a case below), each scene in the world seeds {:?} of the standard `[randomize]` preset (protocol {}). Objective: the mean over the set of (converged RMSE + learned first-period RMSE) / 2, a stopped or limit-cycling run (converged above {} N) scoring {} N or the worst completed run of its scene, whichever is larger, in both.\n\n| method | parameter | range searched | chosen | objective (N), defaults → tuned | evaluations |\n|---|---|---|---|---|---|\n",
+        "\n## Tuning\n\n`cargo xtask tune` ({}): seeded random search, {} evaluations a method ({} a round: the first uniform over the ranges, its first candidate the defaults; later rounds perturb the best; a range whose best value sits at its edge is widened before the next round, and such a round may extend the budget). Tuning set: `{}/` (never a case below), each scene in the world seeds {:?} of the standard `[randomize]` preset (protocol {}). Objective: the mean over the set of (converged RMSE + learned first-period RMSE) / 2, a stopped or limit-cycling run (converged above {} N) scoring {} N or the worst completed run of its scene, whichever is larger, in both.\n\n| method | parameter | range searched | chosen | objective (N), defaults → tuned | evaluations |\n|---|---|---|---|---|---|\n",
         "`studies::tune`",
         crate::tune::BUDGET,
         crate::tune::ROUND,
+        class.tuning_dir().display(),
         crate::tune::WORLD_SEEDS,
         crate::tune::PROTOCOL,
         crate::tune::LIMIT_CYCLE_N,
@@ -484,6 +493,7 @@ fn tuning_table(tuned: &[(Method, Option<Tuned>)]) -> String {
 /// A shipped scenario's case (not a transfer case, an ideal-sensing reference or a stress).
 fn is_scenario_case(c: &str) -> bool {
     !c.starts_with("transfer_")
+        && !crate::report_handover::is_handover_case(c)
         && !c.ends_with(IDEAL_SUFFIX)
         && !STRESSES.iter().any(|st| c.ends_with(st.suffix))
 }

@@ -68,9 +68,64 @@ pub const PENALTY_N: f64 = 5.0;
 /// the report's seed count, at most 100) and no gate cell (seeds 1 to 8) meets.
 pub const WORLD_SEEDS: [u64; 2] = [1001, 1002];
 
-/// The tuning set: `scenarios/tuning/*.toml`, sorted.
+/// A class of tasks, each tuned by the protocol on a tuning set of its own: a method's
+/// tuned configuration for one class is never applied to the other (a choice made on the
+/// one-arm tuning set is not made in the conditions the two-arm task is judged in).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TaskClass {
+    /// The one-arm wiping scenarios (the rig moves the surface).
+    OneArm,
+    /// The two-arm task (`[holder]`: a second arm holds and moves the board).
+    TwoArm,
+}
+
+impl TaskClass {
+    /// Both classes.
+    pub const ALL: [TaskClass; 2] = [TaskClass::OneArm, TaskClass::TwoArm];
+
+    /// The class's name on the command line (`bench tune --task NAME`).
+    pub fn name(self) -> &'static str {
+        match self {
+            TaskClass::OneArm => "one-arm",
+            TaskClass::TwoArm => "two-arm",
+        }
+    }
+
+    /// Its tuning set's folder, relative to the project's root.
+    pub fn tuning_dir(self) -> PathBuf {
+        match self {
+            TaskClass::OneArm => Path::new("scenarios").join("tuning"),
+            TaskClass::TwoArm => Path::new("scenarios").join("tuning_two_arm"),
+        }
+    }
+
+    /// Its tuned files' folder, relative to the project's root.
+    pub fn tuned_dir(self) -> PathBuf {
+        match self {
+            TaskClass::OneArm => Path::new("scenarios").join("tuned"),
+            TaskClass::TwoArm => Path::new("scenarios").join("tuned").join("two_arm"),
+        }
+    }
+
+    /// The class of the scenario `file` (read, not run).
+    pub fn of_file(file: &Path) -> Result<TaskClass, StudyError> {
+        let ls = scenario::load(file).map_err(|e| StudyError::io(file, e))?;
+        Ok(if ls.scenario.holder.is_some() {
+            TaskClass::TwoArm
+        } else {
+            TaskClass::OneArm
+        })
+    }
+}
+
+/// The one-arm tuning set: `scenarios/tuning/*.toml`, sorted.
 pub fn tuning_scenarios() -> Result<Vec<(String, PathBuf)>, StudyError> {
-    let dir = scenario::project_root().join("scenarios").join("tuning");
+    tuning_scenarios_of(TaskClass::OneArm)
+}
+
+/// The tuning set of `class` ([`TaskClass::tuning_dir`]`/*.toml`), sorted.
+pub fn tuning_scenarios_of(class: TaskClass) -> Result<Vec<(String, PathBuf)>, StudyError> {
+    let dir = scenario::project_root().join(class.tuning_dir());
     let mut v: Vec<(String, PathBuf)> = std::fs::read_dir(&dir)
         .map_err(|e| StudyError::io(&dir, e))?
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -86,14 +141,22 @@ pub fn tuning_scenarios() -> Result<Vec<(String, PathBuf)>, StudyError> {
 /// Where a method's tuned configuration is kept, relative to the project's root
 /// (`scenarios/tuned/METHOD.toml`: what a run's `config.toml` names).
 pub fn tuned_path(method: Method) -> PathBuf {
-    Path::new("scenarios")
-        .join("tuned")
-        .join(format!("{method}.toml"))
+    tuned_path_of(method, TaskClass::OneArm)
+}
+
+/// The same for the class `class` (the two-arm task's: `scenarios/tuned/two_arm/`).
+pub fn tuned_path_of(method: Method, class: TaskClass) -> PathBuf {
+    class.tuned_dir().join(format!("{method}.toml"))
 }
 
 /// Where a method's tuned configuration is kept ([`tuned_path`] under the project's root).
 pub fn tuned_file(method: Method) -> PathBuf {
-    scenario::project_root().join(tuned_path(method))
+    tuned_file_of(method, TaskClass::OneArm)
+}
+
+/// [`tuned_path_of`] under the project's root.
+pub fn tuned_file_of(method: Method, class: TaskClass) -> PathBuf {
+    scenario::project_root().join(tuned_path_of(method, class))
 }
 
 /// A method's tuned configuration and how it was found (`scenarios/tuned/METHOD.toml`).
@@ -144,12 +207,22 @@ impl Tuned {
 /// Reads `method`'s tuned configuration, if it has been tuned under the present
 /// [`PROTOCOL`] (a tuning of an earlier protocol is never applied).
 pub fn load_tuned(method: Method) -> Result<Option<Tuned>, StudyError> {
-    Ok(load_tuned_file(method)?.filter(|t| t.protocol == PROTOCOL))
+    load_tuned_of(method, TaskClass::OneArm)
+}
+
+/// [`load_tuned`] for the class `class`.
+pub fn load_tuned_of(method: Method, class: TaskClass) -> Result<Option<Tuned>, StudyError> {
+    Ok(load_tuned_file_of(method, class)?.filter(|t| t.protocol == PROTOCOL))
 }
 
 /// Reads `method`'s tuned file whatever its protocol, if there is one.
 pub fn load_tuned_file(method: Method) -> Result<Option<Tuned>, StudyError> {
-    let path = tuned_file(method);
+    load_tuned_file_of(method, TaskClass::OneArm)
+}
+
+/// [`load_tuned_file`] for the class `class`.
+pub fn load_tuned_file_of(method: Method, class: TaskClass) -> Result<Option<Tuned>, StudyError> {
+    let path = tuned_file_of(method, class);
     let text = match std::fs::read_to_string(&path) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
@@ -213,16 +286,21 @@ pub fn with_tuned(
             file: file.to_path_buf(),
         });
     };
-    let tuned = match load_tuned_file(w.method)? {
+    let class = if ls.scenario.holder.is_some() {
+        TaskClass::TwoArm
+    } else {
+        TaskClass::OneArm
+    };
+    let tuned = match load_tuned_file_of(w.method, class)? {
         None => {
             return Err(TunedError::NotTuned {
-                file: tuned_file(w.method),
+                file: tuned_file_of(w.method, class),
                 method: w.method,
             })
         }
         Some(t) if t.protocol != PROTOCOL => {
             return Err(TunedError::Stale {
-                file: tuned_file(w.method),
+                file: tuned_file_of(w.method, class),
                 method: w.method,
                 protocol: t.protocol,
             })
@@ -231,7 +309,7 @@ pub fn with_tuned(
     };
     let mut all = under_file(&tuned.overrides(), file)?;
     let record = scenario::TunedRecord {
-        file: tuned_path(w.method),
+        file: tuned_path_of(w.method, class),
         fields: all
             .iter()
             .map(|(p, _)| p.clone())
@@ -262,7 +340,12 @@ pub fn under_file(tuned: &[Override], file: &Path) -> Result<Vec<Override>, Stud
 
 /// `method`'s tuned values as overrides (none when it has not been tuned).
 pub fn tuned_overrides(method: Method) -> Result<Vec<Override>, StudyError> {
-    Ok(load_tuned(method)?
+    tuned_overrides_of(method, TaskClass::OneArm)
+}
+
+/// [`tuned_overrides`] for the class `class`.
+pub fn tuned_overrides_of(method: Method, class: TaskClass) -> Result<Vec<Override>, StudyError> {
+    Ok(load_tuned_of(method, class)?
         .map(|t| t.overrides())
         .unwrap_or_default())
 }
@@ -270,9 +353,16 @@ pub fn tuned_overrides(method: Method) -> Result<Vec<Override>, StudyError> {
 /// Every method's tuned overrides, in [`Method::ALL`]'s order (none for a method without a
 /// tuning of this protocol).
 pub fn every_tuned_overrides() -> Result<Vec<(Method, Vec<Override>)>, StudyError> {
+    every_tuned_overrides_of(TaskClass::OneArm)
+}
+
+/// [`every_tuned_overrides`] for the class `class`.
+pub fn every_tuned_overrides_of(
+    class: TaskClass,
+) -> Result<Vec<(Method, Vec<Override>)>, StudyError> {
     Method::ALL
         .iter()
-        .map(|&m| Ok((m, tuned_overrides(m)?)))
+        .map(|&m| Ok((m, tuned_overrides_of(m, class)?)))
         .collect()
 }
 
@@ -584,7 +674,7 @@ fn objectives(t: &Table, (candidates, scenes): (usize, usize), round: usize) -> 
 /// Tunes `method` into `out` (`force`: redo finished cells; `base`: `--set`s applied to
 /// every run) and writes `scenarios/tuned/METHOD.toml`.
 pub fn run(
-    method: Method,
+    (method, class): (Method, TaskClass),
     out: &Path,
     force: bool,
     jobs: Option<usize>,
@@ -592,8 +682,9 @@ pub fn run(
 ) -> Result<TuningRun, StudyError> {
     let tuner = Tuner {
         method,
+        class,
         base,
-        scenes: tuning_scenarios()?,
+        scenes: tuning_scenarios_of(class)?,
     };
     // The tuner reads its cells' summaries only: no time series, plot or frames.
     let how = crate::study::How {
@@ -607,6 +698,7 @@ pub fn run(
 /// sweep in `OUT/round-R/`, then the tuned configuration.
 struct Tuner<'a> {
     method: Method,
+    class: TaskClass,
     base: &'a [Override],
     scenes: Vec<(String, PathBuf)>,
 }
@@ -718,7 +810,7 @@ impl Tuner<'_> {
                 .map(|(a, &v)| (a.tunable.field.to_string(), a.toml(v)))
                 .collect(),
         };
-        write(out, method, tuned, &axes, &evaluations)
+        write(out, (method, self.class), tuned, &axes, &evaluations)
     }
 }
 
@@ -776,7 +868,7 @@ fn candidates(
 /// Writes `OUT/evaluations.csv`, `OUT/tuning.md` and `scenarios/tuned/METHOD.toml`.
 fn write(
     out: &Path,
-    method: Method,
+    (method, class): (Method, TaskClass),
     tuned: Tuned,
     axes: &[Axis],
     evaluations: &[Evaluation],
@@ -786,14 +878,17 @@ fn write(
     let markdown = markdown(&tuned, axes, evaluations);
     let md = out.join("tuning.md");
     sweep::table::write_atomic(&md, markdown.as_bytes())?;
-    let file = tuned_file(method);
+    let file = tuned_file_of(method, class);
     if let Some(dir) = file.parent() {
         std::fs::create_dir_all(dir).map_err(|e| StudyError::io(dir, e))?;
     }
+    let (task, dir) = (class.name(), class.tuning_dir());
     let text = format!(
-        "# Written by `cargo xtask tune {method}` (studies::tune): seeded random search over the\n\
-         # tuning set (scenarios/tuning/), objective the mean of the converged and the learned\n\
-         # first-period RMSE. The report applies `[wiping]` to every cell of the method.\n{}",
+        "# Written by `cargo xtask tune --task {task} {method}` (studies::tune): seeded random\n\
+         # search over the tuning set ({}/), objective the mean of the converged and the\n\
+         # learned first-period RMSE. The report applies `[wiping]` to every {task} cell of the\n\
+         # method.\n{}",
+        dir.display(),
         toml::to_string(&tuned).map_err(|e| StudyError::io(&file, e))?
     );
     sweep::table::write_atomic(&file, text.as_bytes())?;

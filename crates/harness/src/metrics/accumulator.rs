@@ -282,6 +282,10 @@ pub struct Accumulator {
     executions: Vec<ExecutionRow>,
     periods: Vec<PeriodRow>,
     current: Option<ExecutionSums>,
+    /// The hand-over's judge, its present execution and its rows (`None`: not a hand-over).
+    handover: Option<super::handover::HandoverJudge>,
+    handover_current: Option<(u32, super::handover::HandoverSums)>,
+    handover_rows: Vec<super::handover::HandoverRow>,
 }
 
 impl Accumulator {
@@ -301,11 +305,40 @@ impl Accumulator {
             executions: Vec::new(),
             periods: Vec::new(),
             current: None,
+            handover: None,
+            handover_current: None,
+            handover_rows: Vec::new(),
         }
+    }
+
+    /// The same, judging a hand-over by `judge` besides.
+    pub fn with_handover(mut self, judge: super::handover::HandoverJudge) -> Self {
+        self.handover = Some(judge);
+        self
+    }
+
+    fn push_handover(&mut self, r: &TickRecord) {
+        let Some(judge) = self.handover else {
+            return;
+        };
+        if self
+            .handover_current
+            .as_ref()
+            .is_some_and(|(e, _)| *e != r.execution)
+        {
+            if let Some((_, s)) = self.handover_current.take() {
+                self.handover_rows.push(s.row());
+            }
+        }
+        let (_, sums) = self
+            .handover_current
+            .get_or_insert_with(|| (r.execution, super::handover::HandoverSums::new(judge)));
+        sums.add(r);
     }
 
     /// Adds the next tick (ticks in run order, executions one after another).
     pub fn push(&mut self, r: &TickRecord) {
+        self.push_handover(r);
         if self.current.is_none() {
             self.target = r.force_target;
         }
@@ -371,6 +404,14 @@ impl Accumulator {
         let converged: Vec<(f64, f64)> = last.map_or(Vec::new(), |e| e.converged().collect());
         let last_paths = last.map(|e| (e.path.value(), e.tilt.value(), e.surface_path.value()));
         self.end_execution();
+        if let Some((_, s)) = self.handover_current.take() {
+            self.handover_rows.push(s.row());
+        }
+        let handover = if self.handover.is_some() {
+            super::handover::summarise(&self.handover_rows)
+        } else {
+            [nan; 6]
+        };
         let mut stopped = info.stopped;
         if self.first_contact_s.is_nan() && stopped.is_none() {
             stopped = Some(crate::episode::StopReason::NeverTouched);
@@ -440,6 +481,12 @@ impl Accumulator {
             },
             holder_normal_deviation_rms_mm: win.holder_normal.value(),
             holder_deviation_deg: win.holder_angle.value(),
+            handover_time_to_meet_s: handover[0],
+            handover_met_fraction: handover[1],
+            handover_position_error_mm: handover[2],
+            handover_velocity_error_mm_s: handover[3],
+            handover_peak_accel_m_s2: handover[4],
+            handover_final_error_mm: handover[5],
             steps: info.steps,
             sim_time_s: info.sim_time_s,
             wall_time_s: info.wall_time_s,

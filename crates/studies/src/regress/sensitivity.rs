@@ -37,6 +37,8 @@ pub fn gains(cell: &Cell) -> Result<Vec<(&'static str, f64)>, StudyError> {
             ],
             Method::FixedOffset => Vec::new(),
         },
+        // The hand-over's reach has no force feedback gain.
+        Task::Handover(_) => Vec::new(),
     })
 }
 
