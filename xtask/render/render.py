@@ -288,7 +288,8 @@ def main():
     frame_t = end_to_end(f_ex, f_t, ends)
     t_end = float(ends.sum())
     finite = s_f[np.isfinite(s_f)]
-    f_max = max(2.0 * float(np.nanmax(s_target)), float(finite.max()) if len(finite) else 0.0) * 1.05
+    # A run that presses nothing (the hand-over) still gets a 1 N scale.
+    f_max = max(2.0 * float(np.nanmax(s_target)), float(finite.max()) if len(finite) else 0.0, 1.0) * 1.05
 
     pad = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "pad_geom")
     cam = camera_for(model, data, f_q, fixed_camera)

@@ -305,6 +305,25 @@ fn anchor_frame(setting_point: &DiscreteDmp) -> LeaderState {
     }
 }
 
+/// The pose, twist and accelerations of a frame whose position is the 3-D `position` DMP's
+/// and whose orientation is the `orientation` DMP's (a leader DMP's state).
+pub(crate) fn pose_state(position: &DiscreteDmp, orientation: &QuaternionDmp) -> LeaderState {
+    let p = position.position();
+    let mut v = [0.0; 3];
+    position.velocity_into(&mut v);
+    let a = position.acceleration();
+    LeaderState {
+        pose: Isometry3::from_parts(
+            Translation3::new(p[0], p[1], p[2]),
+            orientation.orientation(),
+        ),
+        linear_velocity: Vector3::from(v),
+        angular_velocity: orientation.angular_velocity(),
+        linear_acceleration: Vector3::new(a[0], a[1], a[2]),
+        angular_acceleration: orientation.angular_acceleration(),
+    }
+}
+
 /// Configuration of a [`VirtualLeader`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct VirtualLeaderConfig {
@@ -386,20 +405,7 @@ impl VirtualLeader {
         self.orientation
             .set_goal(&perceived.rotation, perceived_angular_velocity);
         self.orientation.step(dt);
-        let p = self.position.position();
-        let mut v = [0.0; 3];
-        self.position.velocity_into(&mut v);
-        let a = self.position.acceleration();
-        self.state = LeaderState {
-            pose: Isometry3::from_parts(
-                Translation3::new(p[0], p[1], p[2]),
-                self.orientation.orientation(),
-            ),
-            linear_velocity: Vector3::from(v),
-            angular_velocity: self.orientation.angular_velocity(),
-            linear_acceleration: Vector3::new(a[0], a[1], a[2]),
-            angular_acceleration: self.orientation.angular_acceleration(),
-        };
+        self.state = pose_state(&self.position, &self.orientation);
         &self.state
     }
 

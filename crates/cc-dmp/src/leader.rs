@@ -123,20 +123,7 @@ impl PoseDmp {
     }
 
     fn read(&self) -> LeaderState {
-        let p = self.position.position();
-        let mut v = [0.0; 3];
-        self.position.velocity_into(&mut v);
-        let a = self.position.acceleration();
-        LeaderState {
-            pose: Isometry3::from_parts(
-                Translation3::new(p[0], p[1], p[2]),
-                self.orientation.orientation(),
-            ),
-            linear_velocity: Vector3::from(v),
-            angular_velocity: self.orientation.angular_velocity(),
-            linear_acceleration: Vector3::new(a[0], a[1], a[2]),
-            angular_acceleration: self.orientation.angular_acceleration(),
-        }
+        crate::ccdmp::pose_state(&self.position, &self.orientation)
     }
 }
 

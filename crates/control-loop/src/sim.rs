@@ -358,20 +358,13 @@ impl Simulation {
             return false;
         };
         let data = &self.scene.data;
-        let (qpos, qvel, bias) = (data.qpos(), data.qvel(), data.qfrc_bias());
-        for i in 0..ARM_DOF {
-            out.q[i] = qpos[h.arm_qpos[i]];
-            out.dq[i] = qvel[h.arm_dof[i]];
-            out.bias[i] = bias[h.arm_dof[i]];
-        }
-        out.tcp = site_pose(data, h.tcp_site);
-        ffi::jac_site_into(data, h.tcp_site, &mut self.jacp, &mut self.jacr);
-        for (c, &d) in h.arm_dof.iter().enumerate() {
-            for r in 0..3 {
-                out.jacobian[(r, c)] = self.jacp[r * self.nv + d];
-                out.jacobian[(r + 3, c)] = self.jacr[r * self.nv + d];
-            }
-        }
+        read_arm(
+            data,
+            (&h.arm_qpos, &h.arm_dof, h.tcp_site),
+            (&mut self.jacp, &mut self.jacr, self.nv),
+            (&mut out.q, &mut out.dq, &mut out.bias),
+            (&mut out.tcp, &mut out.jacobian),
+        );
         out.board = site_pose(data, self.scene.ids.surface_site);
         true
     }
@@ -434,20 +427,13 @@ impl Simulation {
         let ids = &self.scene.ids;
         let data = &self.scene.data;
         obs.time = data.time();
-        let (qpos, qvel, bias) = (data.qpos(), data.qvel(), data.qfrc_bias());
-        for i in 0..ARM_DOF {
-            obs.q[i] = qpos[ids.arm_qpos[i]];
-            obs.dq[i] = qvel[ids.arm_dof[i]];
-            obs.bias[i] = bias[ids.arm_dof[i]];
-        }
-        obs.tcp = site_pose(data, ids.tcp_site);
-        ffi::jac_site_into(data, ids.tcp_site, &mut self.jacp, &mut self.jacr);
-        for (c, &d) in ids.arm_dof.iter().enumerate() {
-            for r in 0..3 {
-                obs.jacobian[(r, c)] = self.jacp[r * self.nv + d];
-                obs.jacobian[(r + 3, c)] = self.jacr[r * self.nv + d];
-            }
-        }
+        read_arm(
+            data,
+            (&ids.arm_qpos, &ids.arm_dof, ids.tcp_site),
+            (&mut self.jacp, &mut self.jacr, self.nv),
+            (&mut obs.q, &mut obs.dq, &mut obs.bias),
+            (&mut obs.tcp, &mut obs.jacobian),
+        );
         obs.tcp_twist = obs.jacobian * obs.dq;
         let held = match &mut self.belief {
             None => data,
@@ -683,6 +669,32 @@ impl Simulation {
             rig_tilt_rad: ids.rig.map_or(0.0, |r| data.qpos()[r.tilt_qpos]),
             rig_shift_m: ids.rig.map_or(0.0, |r| data.qpos()[r.shift_qpos]),
             board_deviation: None,
+        }
+    }
+}
+
+/// Reads an arm (its joints at `qpos`/`dof` addresses, its tool-centre point `site`): joint
+/// positions, velocities and the model's bias torques, the tool-centre point's pose and
+/// its 6 x 7 Jacobian (rows linear then angular), through the `3 x nv` scratch buffers.
+fn read_arm<M: ModelType>(
+    data: &MjData<M>,
+    (qpos_adr, dof, site): (&[usize; ARM_DOF], &[usize; ARM_DOF], usize),
+    (jacp, jacr, nv): (&mut [f64], &mut [f64], usize),
+    (q, dq, bias): (&mut JointVector, &mut JointVector, &mut JointVector),
+    (tcp, jacobian): (&mut Isometry3<f64>, &mut nalgebra::SMatrix<f64, 6, ARM_DOF>),
+) {
+    let (qpos, qvel, qfrc_bias) = (data.qpos(), data.qvel(), data.qfrc_bias());
+    for i in 0..ARM_DOF {
+        q[i] = qpos[qpos_adr[i]];
+        dq[i] = qvel[dof[i]];
+        bias[i] = qfrc_bias[dof[i]];
+    }
+    *tcp = site_pose(data, site);
+    ffi::jac_site_into(data, site, jacp, jacr);
+    for (c, &d) in dof.iter().enumerate() {
+        for r in 0..3 {
+            jacobian[(r, c)] = jacp[r * nv + d];
+            jacobian[(r + 3, c)] = jacr[r * nv + d];
         }
     }
 }

@@ -7,14 +7,23 @@ use std::path::PathBuf;
 
 use controllers::wiping::Method;
 use scenario::{self, LoadedScenario};
+use studies::tune::TaskClass;
 
-/// The world a scenario puts the arm in: the scene file and the surface's placement and
-/// motion.
+/// The world a scenario puts the arm in: the scene file, the surface's placement and
+/// motion, and the holding arm's motion and knowledge (the two-arm task).
 fn world(ls: &LoadedScenario) -> (PathBuf, String) {
     (
         ls.model.canonicalize().unwrap_or_else(|_| ls.model.clone()),
-        format!("{:?}", ls.scenario.surface),
+        format!("{:?} {:?}", ls.scenario.surface, ls.scenario.holder),
     )
+}
+
+/// Both classes' tuning sets.
+fn every_tuning_scenario() -> Vec<(String, PathBuf)> {
+    TaskClass::ALL
+        .iter()
+        .flat_map(|&c| studies::tune::tuning_scenarios_of(c).unwrap())
+        .collect()
 }
 
 /// Every scenario a report table or the gate judges: the shipped scenarios (the report's
@@ -33,8 +42,8 @@ fn evaluation_scenarios() -> Vec<(String, PathBuf)> {
 
 #[test]
 fn no_tuning_scenario_is_an_evaluation_case() {
-    let tuning = studies::tune::tuning_scenarios().unwrap();
-    assert!(tuning.len() >= 5, "the tuning set: {tuning:?}");
+    let tuning = every_tuning_scenario();
+    assert!(tuning.len() >= 7, "the tuning sets: {tuning:?}");
     let evaluation = evaluation_scenarios();
     assert!(evaluation.len() >= 20);
     let suite =
@@ -58,14 +67,21 @@ fn no_tuning_scenario_is_an_evaluation_case() {
         // The report's cases and transfer cases are named after shipped scenarios or
         // start with `transfer_`.
         assert!(!name.starts_with("wipe_") && !name.starts_with("transfer_"));
+        assert!(!name.starts_with("handover_"));
     }
 }
 
 #[test]
 fn every_committed_tuning_is_its_methods_and_loads() {
-    let first = &studies::tune::tuning_scenarios().unwrap()[0].1;
+    for class in TaskClass::ALL {
+        every_committed_tuning_of(class);
+    }
+}
+
+fn every_committed_tuning_of(class: TaskClass) {
+    let first = &studies::tune::tuning_scenarios_of(class).unwrap()[0].1;
     for m in Method::ALL {
-        let Some(t) = studies::tune::load_tuned(m).unwrap() else {
+        let Some(t) = studies::tune::load_tuned_of(m, class).unwrap() else {
             continue;
         };
         let fields: Vec<&str> = m.tunables().iter().map(|u| u.field).collect();
@@ -105,7 +121,7 @@ fn every_committed_tuning_is_its_methods_and_loads() {
 #[test]
 fn tuning_runs_in_randomised_worlds_no_report_cell_meets() {
     let standard = scenario::randomize::RandomizeConfig::standard();
-    for (name, file) in studies::tune::tuning_scenarios().unwrap() {
+    for (name, file) in every_tuning_scenario() {
         let ls = scenario::load(&file).unwrap();
         assert_eq!(
             ls.scenario.randomize, standard,
