@@ -84,6 +84,11 @@ fn every_fields_doc_states_its_declared_range() {
             scenario::holder::HOLDER_BOUNDS,
             "crates/scenario/src/holder.rs",
             &mut wrong,
+        )
+        + check(
+            scenario::task::handover::BOUNDS,
+            "crates/controllers/src/handover.rs",
+            &mut wrong,
         );
     assert!(n > 60, "{n} bounds checked");
     assert!(wrong.is_empty(), "{}", wrong.join("\n"));

@@ -564,7 +564,13 @@ impl Sensors {
             pose: truth.surface.pose,
         };
         self.pose_truth.fill(p);
-        self.pose_samples.fill(p);
+        // The samples the velocity is differenced over, as the tracker would have seen the
+        // surface at rest there: through its calibration (the truth here would put the
+        // calibration error into the first window's velocity, 1.4 m/s at 1 degree).
+        self.pose_samples.fill(PoseSample {
+            time: truth.time,
+            pose: self.calibration * truth.surface.pose,
+        });
         self.pose_next_sample = f64::NEG_INFINITY;
         self.perceived = truth.surface;
         self.measure_wrist(w);
@@ -968,6 +974,41 @@ mod tests {
         let glance = s.glance(&truth);
         let error = glance * truth.inverse();
         assert_relative_eq!(error.rotation.angle().to_degrees(), 1.0, epsilon = 1e-9);
+    }
+
+    #[test]
+    fn a_still_surface_is_still_from_every_executions_first_sample() {
+        // The realistic tracker (100 Hz, a velocity over 10 samples) with its calibration
+        // error at the standard world's top (2 mm, 1 degree: 14 mm at the surface 0.8 m
+        // from the base): the velocity of a surface at rest is the noise's alone from the
+        // first sample of every execution, never the calibration error over the window
+        // (the defect of issue 35: the window started with the uncalibrated truth, 1.4 m/s
+        // at the first sample).
+        let mut cfg = SensingConfig::realistic();
+        cfg.perception.bias_mm = 2.0;
+        cfg.perception.bias_deg = 1.0;
+        cfg.perception.dropout_rate_hz = 0.0;
+        let dt = 0.001;
+        let mut s = Sensors::new(cfg, dt);
+        let truth = Isometry3::translation(0.55, 0.0, 0.55);
+        // Noise 0.3 mm and 0.2 degrees a sample, differenced over at least one sample
+        // (10 ms): 5 standard deviations of the difference of two samples.
+        let p = cfg.perception;
+        let bound_v = 5.0 * 2f64.sqrt() * p.noise_mm * 1e-3 * p.rate_hz;
+        let bound_w = 5.0 * 3f64.sqrt() * 2f64.sqrt() * p.noise_deg.to_radians() * p.rate_hz;
+        for execution in 0..3 {
+            let mut o = obs_at(0.0, 0.0);
+            o.surface = SurfaceEstimate::at_rest(truth, 0.0);
+            s.start_execution(&o);
+            for k in 0..300 {
+                let mut o = obs_at(k as f64 * dt, 0.0);
+                o.surface = SurfaceEstimate::at_rest(truth, o.time);
+                s.measure(&mut o);
+                let (v, w) = (o.surface.linvel.norm(), o.surface.angvel.norm());
+                assert!(v < bound_v, "execution {execution}, tick {k}: {v} m/s");
+                assert!(w < bound_w, "execution {execution}, tick {k}: {w} rad/s");
+            }
+        }
     }
 
     #[test]
