@@ -667,14 +667,32 @@ mod tests {
         let wiping = "[wiping]\nforce_target_n = 5.0\n";
         for (text, names) in [
             // The holding arm moves the board: there is no rig to tilt, shift or pivot.
-            (format!("[holder]\n[surface]\ntilt_deg = 10.0\n{wiping}"), "surface.tilt_deg"),
-            (format!("[holder]\n[scene]\nrig_pivot_m = [0.5, 0.0, 0.5]\n{wiping}"), "scene.rig_pivot_m"),
-            (format!("[holder]\nstiffness_n_per_m = 50.0\n{wiping}"), "holder.stiffness_n_per_m"),
-            (format!("[holder]\nboard_pose_from = \"camera\"\n{wiping}"), "board_pose_from"),
+            (
+                format!("[holder]\n[surface]\ntilt_deg = 10.0\n{wiping}"),
+                "surface.tilt_deg",
+            ),
+            (
+                format!("[holder]\n[scene]\nrig_pivot_m = [0.5, 0.0, 0.5]\n{wiping}"),
+                "scene.rig_pivot_m",
+            ),
+            (
+                format!("[holder]\nstiffness_n_per_m = 50.0\n{wiping}"),
+                "holder.stiffness_n_per_m",
+            ),
+            (
+                format!("[holder]\nboard_pose_from = \"camera\"\n{wiping}"),
+                "board_pose_from",
+            ),
             // A hand-over reaches to the held hand.
             ("[handover]\n".to_string(), "[holder]"),
-            ("[holder]\n[handover]\nreach_time_s = 0.1\n".to_string(), "handover.reach_time_s"),
-            ("[holder]\n[handover]\nmethod = \"teleport\"\n".to_string(), "method"),
+            (
+                "[holder]\n[handover]\nreach_time_s = 0.1\n".to_string(),
+                "handover.reach_time_s",
+            ),
+            (
+                "[holder]\n[handover]\nmethod = \"teleport\"\n".to_string(),
+                "method",
+            ),
         ] {
             let err = parse(&text).unwrap_err().to_string();
             assert!(err.contains(names), "{text}: {err}");
