@@ -464,82 +464,8 @@ fn resolve(model: &MjModel, file: &Path, names: &SceneNames) -> Result<SceneIds,
     }
     let tool_body = id(MjtObjBase::mjOBJ_BODY, "body", &names.tool_body)?;
     let home_key = id(MjtObjBase::mjOBJ_KEY, "keyframe", &names.home_key)?;
-    let holder_names = SceneNames::default();
-    let prefixed = |n: &str| format!("{HOLDER_PREFIX}{n}");
-    let holder = if model
-        .name_to_id(MjtObjBase::mjOBJ_JOINT, &prefixed(&holder_names.joints[0]))
-        .is_some()
-    {
-        let mut h = HolderIds {
-            arm_qpos: [0; ARM_DOF],
-            arm_dof: [0; ARM_DOF],
-            motors: [0; ARM_DOF],
-            torque_limits: [0.0; ARM_DOF],
-            tcp_site: site(&prefixed(&holder_names.tcp_site))?,
-            tool_body: id(
-                MjtObjBase::mjOBJ_BODY,
-                "body",
-                &prefixed(&holder_names.tool_body),
-            )?,
-            board_qpos: 0,
-            board_dof: 0,
-            board_body: 0,
-            grip: [0.0; 7],
-        };
-        for i in 0..ARM_DOF {
-            let j = joint(&prefixed(&holder_names.joints[i]))?;
-            h.arm_qpos[i] = model.jnt_qposadr()[j] as usize;
-            h.arm_dof[i] = model.jnt_dofadr()[j] as usize;
-            let a = actuator(&prefixed(&holder_names.motors[i]))?;
-            h.motors[i] = a;
-            let range = model.actuator_ctrlrange()[a];
-            h.torque_limits[i] = range[1].min(-range[0]);
-        }
-        let eq = id(MjtObjBase::mjOBJ_EQUALITY, "equality", BOARD_GRIP)?;
-        let board = model.eq_obj2id()[eq];
-        if model.eq_type()[eq] != MjtEq::mjEQ_WELD
-            || model.eq_obj1id()[eq] as usize != h.tool_body
-            || board < 0
-        {
-            return Err(unsuitable(
-                BOARD_GRIP,
-                format!(
-                    "must weld `{}` (body1) to the board (body2)",
-                    prefixed(&holder_names.tool_body)
-                ),
-            ));
-        }
-        h.board_body = board as usize;
-        let free = model.body_jntadr()[h.board_body];
-        if model.body_jntnum()[h.board_body] != 1
-            || model.jnt_type()[free as usize] != MjtJoint::mjJNT_FREE
-        {
-            return Err(unsuitable(
-                BOARD_GRIP,
-                "welds a board that is not a free body (one free joint)".into(),
-            ));
-        }
-        h.board_qpos = model.jnt_qposadr()[free as usize] as usize;
-        h.board_dof = model.jnt_dofadr()[free as usize] as usize;
-        h.grip.copy_from_slice(&model.eq_data()[eq][3..10]);
-        Some(h)
-    } else {
-        None
-    };
-    let rig = if holder.is_some()
-        && model
-            .name_to_id(MjtObjBase::mjOBJ_JOINT, &names.surface_tilt_joint)
-            .is_none()
-    {
-        None
-    } else {
-        Some(RigIds {
-            tilt_qpos: model.jnt_qposadr()[joint(&names.surface_tilt_joint)?] as usize,
-            shift_qpos: model.jnt_qposadr()[joint(&names.surface_shift_joint)?] as usize,
-            tilt_servo: actuator(&names.surface_tilt_servo)?,
-            shift_servo: actuator(&names.surface_shift_servo)?,
-        })
-    };
+    let holder = resolve_holder(model, file)?;
+    let rig = resolve_rig(model, file, names, holder.is_some())?;
     Ok(SceneIds {
         arm_qpos,
         arm_dof,
@@ -562,4 +488,133 @@ fn resolve(model: &MjModel, file: &Path, names: &SceneNames) -> Result<SceneIds,
         holder,
         home_key,
     })
+}
+
+/// The lookups of [`resolve`], by kind, naming the file and the name that is missing.
+struct Lookup<'a> {
+    model: &'a MjModel,
+    file: &'a Path,
+}
+
+impl Lookup<'_> {
+    fn missing(&self, kind: &'static str, name: &str) -> SceneError {
+        SceneError::MissingName {
+            file: self.file.to_path_buf(),
+            kind,
+            name: name.to_string(),
+        }
+    }
+
+    fn id(&self, ty: MjtObjBase, kind: &'static str, name: &str) -> Result<usize, SceneError> {
+        self.model
+            .name_to_id(ty, name)
+            .ok_or_else(|| self.missing(kind, name))
+    }
+}
+
+/// The holding arm of a two-arm scene (its joints named `holder_joint1`...), or `None`.
+fn resolve_holder(model: &MjModel, file: &Path) -> Result<Option<HolderIds>, SceneError> {
+    let l = Lookup { model, file };
+    let unsuitable = |name: &str, reason: String| SceneError::Unsuitable {
+        file: file.to_path_buf(),
+        name: name.to_string(),
+        reason,
+    };
+    let joint = |name: &str| l.id(MjtObjBase::mjOBJ_JOINT, "joint", name);
+    let actuator = |name: &str| l.id(MjtObjBase::mjOBJ_ACTUATOR, "actuator", name);
+    let site = |name: &str| l.id(MjtObjBase::mjOBJ_SITE, "site", name);
+    let id = |ty: MjtObjBase, kind: &'static str, name: &str| l.id(ty, kind, name);
+    let holder_names = SceneNames::default();
+    let prefixed = |n: &str| format!("{HOLDER_PREFIX}{n}");
+    Ok(
+        if model
+            .name_to_id(MjtObjBase::mjOBJ_JOINT, &prefixed(&holder_names.joints[0]))
+            .is_some()
+        {
+            let mut h = HolderIds {
+                arm_qpos: [0; ARM_DOF],
+                arm_dof: [0; ARM_DOF],
+                motors: [0; ARM_DOF],
+                torque_limits: [0.0; ARM_DOF],
+                tcp_site: site(&prefixed(&holder_names.tcp_site))?,
+                tool_body: id(
+                    MjtObjBase::mjOBJ_BODY,
+                    "body",
+                    &prefixed(&holder_names.tool_body),
+                )?,
+                board_qpos: 0,
+                board_dof: 0,
+                board_body: 0,
+                grip: [0.0; 7],
+            };
+            for i in 0..ARM_DOF {
+                let j = joint(&prefixed(&holder_names.joints[i]))?;
+                h.arm_qpos[i] = model.jnt_qposadr()[j] as usize;
+                h.arm_dof[i] = model.jnt_dofadr()[j] as usize;
+                let a = actuator(&prefixed(&holder_names.motors[i]))?;
+                h.motors[i] = a;
+                let range = model.actuator_ctrlrange()[a];
+                h.torque_limits[i] = range[1].min(-range[0]);
+            }
+            let eq = id(MjtObjBase::mjOBJ_EQUALITY, "equality", BOARD_GRIP)?;
+            let board = model.eq_obj2id()[eq];
+            if model.eq_type()[eq] != MjtEq::mjEQ_WELD
+                || model.eq_obj1id()[eq] as usize != h.tool_body
+                || board < 0
+            {
+                return Err(unsuitable(
+                    BOARD_GRIP,
+                    format!(
+                        "must weld `{}` (body1) to the board (body2)",
+                        prefixed(&holder_names.tool_body)
+                    ),
+                ));
+            }
+            h.board_body = board as usize;
+            let free = model.body_jntadr()[h.board_body];
+            if model.body_jntnum()[h.board_body] != 1
+                || model.jnt_type()[free as usize] != MjtJoint::mjJNT_FREE
+            {
+                return Err(unsuitable(
+                    BOARD_GRIP,
+                    "welds a board that is not a free body (one free joint)".into(),
+                ));
+            }
+            h.board_qpos = model.jnt_qposadr()[free as usize] as usize;
+            h.board_dof = model.jnt_dofadr()[free as usize] as usize;
+            h.grip.copy_from_slice(&model.eq_data()[eq][3..10]);
+            Some(h)
+        } else {
+            None
+        },
+    )
+}
+
+/// The surface rig; `None` only in a scene with a holding arm and no rig (the board in its
+/// hand).
+fn resolve_rig(
+    model: &MjModel,
+    file: &Path,
+    names: &SceneNames,
+    held: bool,
+) -> Result<Option<RigIds>, SceneError> {
+    let l = Lookup { model, file };
+    let joint = |name: &str| l.id(MjtObjBase::mjOBJ_JOINT, "joint", name);
+    let actuator = |name: &str| l.id(MjtObjBase::mjOBJ_ACTUATOR, "actuator", name);
+    Ok(
+        if held
+            && model
+                .name_to_id(MjtObjBase::mjOBJ_JOINT, &names.surface_tilt_joint)
+                .is_none()
+        {
+            None
+        } else {
+            Some(RigIds {
+                tilt_qpos: model.jnt_qposadr()[joint(&names.surface_tilt_joint)?] as usize,
+                shift_qpos: model.jnt_qposadr()[joint(&names.surface_shift_joint)?] as usize,
+                tilt_servo: actuator(&names.surface_tilt_servo)?,
+                shift_servo: actuator(&names.surface_shift_servo)?,
+            })
+        },
+    )
 }

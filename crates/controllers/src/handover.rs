@@ -143,7 +143,8 @@ fn reach_dmp(start: &Vector3<f64>, goal: &Vector3<f64>, tau: f64) -> DiscreteDmp
     )
 }
 
-/// One execution's state.
+/// One execution's state (one per execution: the variants' sizes do not matter).
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 enum Reach {
     Ccdmp {

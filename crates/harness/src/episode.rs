@@ -494,7 +494,11 @@ impl Loop<'_, '_> {
     fn truth(&mut self, sim: &Simulation) -> control_loop::ContactTruth {
         let mut truth = sim.contact_truth(self.last_point);
         self.last_point = truth.point;
-        truth.board_deviation = self.hw.holder.as_ref().and_then(|h| h.deviation());
+        truth.board_deviation = self
+            .hw
+            .holder
+            .as_ref()
+            .and_then(holder::HolderDriver::deviation);
         truth
     }
 

@@ -104,7 +104,6 @@ fn run(name: &str, sets: &[&str]) -> (harness::Ready, Vec<Tick>) {
         }
         c.end_execution().unwrap();
     }
-    drop(plan);
     (ready, out)
 }
 

@@ -154,9 +154,9 @@ impl Task {
     /// The task's controller and its part of the episode plan.
     pub fn build(&self, common: Common, duration_s: f64, files: TaskFiles<'_>) -> Result<Built> {
         match self {
-            Task::Press(p) => Ok(press::build(p, common, duration_s)),
+            Task::Press(p) => Ok(press::build(p, &common, duration_s)),
             Task::Wiping(w) => wiping::build(w, common, files),
-            Task::Handover(h) => Ok(handover::build(h, common)),
+            Task::Handover(h) => Ok(handover::build(h, &common)),
         }
     }
 

@@ -146,10 +146,13 @@ pub enum LeaderFrame {
 /// The leader DMP of eq. 3: the zero-forcing virtual leader (the leader's state changes on
 /// the fly), or the leader's demonstrated DMP corrected toward the perceived pose (the
 /// two-arm task, where the leader's movement was demonstrated).
+// One per execution, never in a collection: the variants' sizes do not matter, and the
+// one-arm methods' virtual leader stays unboxed.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 enum Leader {
     Virtual(VirtualLeader),
-    Demonstrated(Box<DemonstratedLeader>),
+    Demonstrated(DemonstratedLeader),
 }
 
 /// One execution's state.
@@ -412,7 +415,7 @@ impl CcDmpWiping {
         let config = leader_config(w.leader_time_constant_s);
         let leader = match (&self.setup.leader, self.frame) {
             (Some(plan), LeaderFrame::Tracked) => {
-                Leader::Demonstrated(Box::new(DemonstratedLeader::new(plan.clone(), config)))
+                Leader::Demonstrated(DemonstratedLeader::new(plan.clone(), config))
             }
             _ => Leader::Virtual(VirtualLeader::new(pose0, config)),
         };

@@ -141,11 +141,16 @@ mod tests {
 
     /// A tick at `t` with the tool at `local` in the hand's frame and `world` in the world.
     fn tick(t: f64, local: Vector3<f64>, world: Vector3<f64>) -> TickRecord {
-        let mut r = TickRecord::default();
-        r.t = t;
-        (r.tool_x, r.tool_y, r.tool_z) = (local.x, local.y, local.z);
-        (r.tool_world_x, r.tool_world_y, r.tool_world_z) = (world.x, world.y, world.z);
-        r
+        TickRecord {
+            t,
+            tool_x: local.x,
+            tool_y: local.y,
+            tool_z: local.z,
+            tool_world_x: world.x,
+            tool_world_y: world.y,
+            tool_world_z: world.z,
+            ..TickRecord::default()
+        }
     }
 
     #[test]

@@ -85,7 +85,7 @@ pub fn ticks_per_execution(h: &HandoverConfig, control_dt: f64) -> usize {
 }
 
 /// The controller and its plan.
-pub fn build(h: &HandoverConfig, c: Common) -> Built {
+pub fn build(h: &HandoverConfig, c: &Common) -> Built {
     Built {
         controller: Box::new(HandoverController::new(h.clone(), c.impedance, c.robot)),
         plan: plan(h, c.robot.control_dt),

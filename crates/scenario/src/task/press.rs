@@ -75,7 +75,7 @@ pub fn ticks(duration_s: f64, control_dt: f64) -> usize {
 }
 
 /// The press controller and its plan: one execution of `duration_s`.
-pub fn build(p: &PressConfig, c: Common, duration_s: f64) -> Built {
+pub fn build(p: &PressConfig, c: &Common, duration_s: f64) -> Built {
     let controller = PressController::new(
         p.clone(),
         c.impedance,
