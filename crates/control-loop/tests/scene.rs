@@ -56,7 +56,7 @@ fn the_shipped_scene_resolves_every_name() {
 #[test]
 fn a_missing_sensor_is_reported_at_load_time() {
     let dir = edited_models(
-        "scene_common.xml",
+        "scene_contact.xml",
         "name=\"wrist_force\"",
         "name=\"wrist_forc\"",
     );
