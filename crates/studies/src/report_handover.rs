@@ -6,13 +6,8 @@ use std::fmt::Write as _;
 
 use controllers::handover::HandoverMethod;
 
-use crate::report_text::{fmt_ci, fmt_paired, RunsByCase};
+use crate::report_text::{fmt_ci, fmt_paired, is_handover_case, RunsByCase};
 use crate::stats;
-
-/// Whether `case` is a hand-over case.
-pub fn is_handover_case(case: &str) -> bool {
-    case.starts_with("handover_")
-}
 
 const COLUMNS: [(&str, &str); 6] = [
     ("handover_position_error_mm", "position error at τ (mm)"),

@@ -490,10 +490,16 @@ pub(crate) fn tuning_table(
     s
 }
 
+/// Whether `case` is a hand-over case (`scenarios/handover_*.toml`: the report's hand-over
+/// section's, not the wiping tables').
+pub fn is_handover_case(case: &str) -> bool {
+    case.starts_with("handover_")
+}
+
 /// A shipped scenario's case (not a transfer case, an ideal-sensing reference or a stress).
 fn is_scenario_case(c: &str) -> bool {
     !c.starts_with("transfer_")
-        && !crate::report_handover::is_handover_case(c)
+        && !is_handover_case(c)
         && !c.ends_with(IDEAL_SUFFIX)
         && !STRESSES.iter().any(|st| c.ends_with(st.suffix))
 }

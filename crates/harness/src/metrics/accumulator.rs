@@ -317,6 +317,19 @@ impl Accumulator {
         self
     }
 
+    /// The hand-over's figures ([`super::handover::summarise`]), the present execution's
+    /// row closed; NaN where the run is no hand-over.
+    fn handover_figures(&mut self) -> [f64; 6] {
+        if let Some((_, s)) = self.handover_current.take() {
+            self.handover_rows.push(s.row());
+        }
+        if self.handover.is_some() {
+            super::handover::summarise(&self.handover_rows)
+        } else {
+            [f64::NAN; 6]
+        }
+    }
+
     fn push_handover(&mut self, r: &TickRecord) {
         let Some(judge) = self.handover else {
             return;
@@ -404,14 +417,7 @@ impl Accumulator {
         let converged: Vec<(f64, f64)> = last.map_or(Vec::new(), |e| e.converged().collect());
         let last_paths = last.map(|e| (e.path.value(), e.tilt.value(), e.surface_path.value()));
         self.end_execution();
-        if let Some((_, s)) = self.handover_current.take() {
-            self.handover_rows.push(s.row());
-        }
-        let handover = if self.handover.is_some() {
-            super::handover::summarise(&self.handover_rows)
-        } else {
-            [nan; 6]
-        };
+        let handover = self.handover_figures();
         let mut stopped = info.stopped;
         if self.first_contact_s.is_nan() && stopped.is_none() {
             stopped = Some(crate::episode::StopReason::NeverTouched);
