@@ -558,14 +558,17 @@ fn resolve_holder(model: &MjModel, file: &Path) -> Result<Option<HolderIds>, Sce
             }
             let eq = id(MjtObjBase::mjOBJ_EQUALITY, "equality", BOARD_GRIP)?;
             let board = model.eq_obj2id()[eq];
+            // A weld of bodies (not sites) with no anchor: the grip is its relpose alone.
             if model.eq_type()[eq] != MjtEq::mjEQ_WELD
+                || model.eq_objtype()[eq] != MjtObjBase::mjOBJ_BODY
                 || model.eq_obj1id()[eq] as usize != h.tool_body
                 || board < 0
+                || model.eq_data()[eq][0..3].iter().any(|&a| a != 0.0)
             {
                 return Err(unsuitable(
                     BOARD_GRIP,
                     format!(
-                        "must weld `{}` (body1) to the board (body2)",
+                        "must weld the bodies `{}` (body1) and the board (body2), with no anchor",
                         prefixed(&holder_names.tool_body)
                     ),
                 ));

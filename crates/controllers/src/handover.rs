@@ -16,9 +16,12 @@
 //!
 //! The two DMPs are learned from the same demonstration (a minimum-jerk reach of the
 //! reach's duration from the start to the meeting point) and the perceived hand is smoothed
-//! with the same time constant in both (the virtual leader's, the goal filter's): the two
-//! differ only in the frame the reach lives in. The tool's orientation is held where it
-//! starts.
+//! with the same time constant in both. They differ in the frame the reach lives in and in
+//! the smoothing's form: the virtual leader is a second-order attractor fed the perceived
+//! hand's pose and twist; the goal filter is first order on the meeting point's position.
+//! Departures from Ijspeert et al. 2013, ours: the filter's rate is fed to the DMP as the
+//! goal's velocity (eq. 2's ġ term), and the spatial scale stays the reach's start's. The
+//! tool's orientation is held where it starts.
 
 use cc_dmp::{
     transport, Demonstration, DiscreteDmp, DiscreteDmpConfig, LeaderState, PointKinematics,
@@ -72,7 +75,8 @@ pub struct HandoverConfig {
     /// The reach's duration τ (s): the DMPs' demonstration lasts this long, and the
     /// meeting is judged at its end. Default 2. Range [0.5, 10] s.
     pub reach_time_s: f64,
-    /// How long each execution goes on after the reach (s). Default 1. Range [0, 10] s.
+    /// How long each execution goes on after the reach (s; the figures at τ need a few
+    /// ticks after it). Default 1. Range [0.01, 10] s.
     pub hold_time_s: f64,
     /// Executions (each a fresh reach from the start). Default 3. Range [1, 100].
     pub executions: usize,
@@ -159,6 +163,7 @@ enum Reach {
     },
     Tracker {
         target: Vector3<f64>,
+        /// The last commanded velocity (m/s).
         velocity: Vector3<f64>,
     },
 }
@@ -290,10 +295,11 @@ impl Controller for HandoverController {
                 if speed > c.tracker_max_speed_m_s {
                     v *= c.tracker_max_speed_m_s / speed;
                 }
-                let a = (v - *velocity) / dt;
+                // A servo commands a velocity: no acceleration is fed forward (its change
+                // of speed, up to the limit in one tick, would be an impulse).
                 *velocity = v;
                 *target += v * dt;
-                (*target, v, a)
+                (*target, v, Vector3::zeros())
             }
         };
         let mut twist = Vector6::zeros();

@@ -59,7 +59,8 @@ pub struct HolderConfig {
     /// The error of the calibrated transform between the two arms' bases, as the wiping arm
     /// believes it: a translation of this length (mm), in a direction drawn from the
     /// world's seed (in the nominal world, along (1, 1, 1)/√3). Default 2, a hand-eye
-    /// calibration's typical error. Range [0, 20] mm.
+    /// calibration's typical error. The rotation part below turns about the wiping arm's
+    /// base, so at the board (0.78 m from it) 0.3° adds about 4 mm. Range [0, 20] mm.
     pub base_calibration_error_mm: f64,
     /// The rotation part of that error (deg), about an axis drawn the same way. Default 0.3.
     /// Range [0, 5] deg.
@@ -179,6 +180,11 @@ pub const BASIS_PER_S: f64 = 5.0;
 /// detail (a sudden move of the hand) gets 4 of them over its own duration.
 pub const BASIS_PER_SHIFT: f64 = 4.0;
 
+/// The most basis functions of the leader's DMP (its regression over the demonstration's
+/// samples stays a fraction of a second): a sudden shift in a long execution is smoothed
+/// to fit.
+pub const MAX_BASIS: usize = 400;
+
 /// The two-arm task as the driver runs it, in plain units.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HolderPlan {
@@ -262,7 +268,10 @@ impl HolderPlan {
             .map(|&t| frame * self.demonstrated(home, t))
             .collect();
         let per_shift = BASIS_PER_SHIFT * duration_s / self.config.shift_duration_s;
-        let basis = (BASIS_PER_S * duration_s).max(per_shift).ceil().max(10.0) as usize;
+        let basis = (BASIS_PER_S * duration_s)
+            .max(per_shift)
+            .ceil()
+            .clamp(10.0, MAX_BASIS as f64) as usize;
         (times, poses, basis)
     }
 }

@@ -565,10 +565,18 @@ impl Sensors {
         };
         self.pose_truth.fill(p);
         // The samples the velocity is differenced over, as the tracker would have seen the
-        // surface at rest there: through its calibration (the truth here would put the
-        // calibration error into the first window's velocity, 1.4 m/s at 1 degree).
+        // surface at rest before the execution: through its calibration (the truth here
+        // put the calibration error into the first window's velocity, 1.4 m/s at 1
+        // degree), and a whole window back (at the execution's own instant, the first
+        // samples' noise was differenced over 10 ms instead of the window's 100 ms).
+        let model = self.config.perception;
+        let window_s = if model.rate_hz.is_finite() {
+            model.velocity_window as f64 / model.rate_hz
+        } else {
+            0.0
+        };
         self.pose_samples.fill(PoseSample {
-            time: truth.time,
+            time: truth.time - window_s,
             pose: self.calibration * truth.surface.pose,
         });
         self.pose_next_sample = f64::NEG_INFINITY;
@@ -991,11 +999,13 @@ mod tests {
         let dt = 0.001;
         let mut s = Sensors::new(cfg, dt);
         let truth = Isometry3::translation(0.55, 0.0, 0.55);
-        // Noise 0.3 mm and 0.2 degrees a sample, differenced over at least one sample
-        // (10 ms): 5 standard deviations of the difference of two samples.
+        // Noise 0.3 mm and 0.2 degrees a sample, differenced over the whole window (100 ms)
+        // from the first sample on: 5 standard deviations of the difference of two
+        // samples over the window, as in the steady state.
         let p = cfg.perception;
-        let bound_v = 5.0 * 2f64.sqrt() * p.noise_mm * 1e-3 * p.rate_hz;
-        let bound_w = 5.0 * 3f64.sqrt() * 2f64.sqrt() * p.noise_deg.to_radians() * p.rate_hz;
+        let window_s = p.velocity_window as f64 / p.rate_hz;
+        let bound_v = 5.0 * 2f64.sqrt() * p.noise_mm * 1e-3 / window_s;
+        let bound_w = 5.0 * 3f64.sqrt() * 2f64.sqrt() * p.noise_deg.to_radians() / window_s;
         for execution in 0..3 {
             let mut o = obs_at(0.0, 0.0);
             o.surface = SurfaceEstimate::at_rest(truth, 0.0);

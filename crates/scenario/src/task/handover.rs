@@ -18,8 +18,8 @@ pub const BOUNDS: &[Bound<HandoverConfig>] = &[
     Bound {
         field: "handover.hold_time_s",
         value: |h| Some(h.hold_time_s),
-        range: Interval::closed(0.0, 10.0, "s"),
-        why: "",
+        range: Interval::closed(0.01, 10.0, "s"),
+        why: "the figures at τ difference 5 ticks after it",
     },
     Bound {
         field: "handover.executions",
