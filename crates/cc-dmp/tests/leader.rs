@@ -76,3 +76,70 @@ fn perception_on_the_plan_leaves_the_plan_and_an_offset_is_taken_up() {
     assert!(peak <= 1.0 + 1e-6, "peak acceleration {peak} m/s^2");
     assert!(peak > 0.5, "the correction did act ({peak} m/s^2)");
 }
+
+/// A frame `e` moving and turning in a frame `p` that itself turns and translates: the
+/// composed world state's velocities and accelerations are the finite differences of its
+/// composed poses (rigid-body kinematics: eq. 3's transport and its orientation counterpart).
+#[test]
+fn a_frame_carried_by_a_turning_frame_has_the_composed_twist_and_acceleration() {
+    use cc_dmp::leader::compose;
+    use cc_dmp::LeaderState;
+    // p turns at 0.7 rad/s about z and moves along (0.1 t, 0.15 t², 0); e sits at
+    // (0.2 + 0.01 t, 0.05, 0.1) in p and turns at 0.4 rad/s about p's y.
+    let world = |t: f64| {
+        let wp = Vector3::new(0.0, 0.0, 0.7);
+        let p = LeaderState {
+            pose: Isometry3::from_parts(
+                Translation3::new(0.1 * t, 0.15 * t * t, 0.0),
+                UnitQuaternion::from_scaled_axis(wp * t),
+            ),
+            linear_velocity: Vector3::new(0.1, 0.3 * t, 0.0),
+            angular_velocity: wp,
+            linear_acceleration: Vector3::new(0.0, 0.3, 0.0),
+            angular_acceleration: Vector3::zeros(),
+        };
+        let we = Vector3::new(0.0, 0.4, 0.0);
+        let e = LeaderState {
+            pose: Isometry3::from_parts(
+                Translation3::new(0.2 + 0.01 * t, 0.05, 0.1),
+                UnitQuaternion::from_scaled_axis(we * t),
+            ),
+            linear_velocity: Vector3::new(0.01, 0.0, 0.0),
+            angular_velocity: we,
+            linear_acceleration: Vector3::zeros(),
+            angular_acceleration: Vector3::zeros(),
+        };
+        compose(&p, &e)
+    };
+    let (t, h) = (1.3, 1e-4);
+    let (before, now, after) = (world(t - h), world(t), world(t + h));
+    let x = |s: &LeaderState| s.pose.translation.vector;
+    let v_fd = (x(&after) - x(&before)) / (2.0 * h);
+    let a_fd = (x(&after) - 2.0 * x(&now) + x(&before)) / (h * h);
+    assert!(
+        (v_fd - now.linear_velocity).norm() < 1e-6,
+        "{v_fd} against {}",
+        now.linear_velocity
+    );
+    assert!(
+        (a_fd - now.linear_acceleration).norm() < 1e-4,
+        "{a_fd} against {}",
+        now.linear_acceleration
+    );
+    let w_fd = (after.pose.rotation * before.pose.rotation.inverse()).scaled_axis() / (2.0 * h);
+    assert!(
+        (w_fd - now.angular_velocity).norm() < 1e-6,
+        "{w_fd} against {}",
+        now.angular_velocity
+    );
+    let alpha_fd = (after.angular_velocity - before.angular_velocity) / (2.0 * h);
+    assert!(
+        (alpha_fd - now.angular_acceleration).norm() < 1e-6,
+        "{alpha_fd} against {}",
+        now.angular_acceleration
+    );
+    assert!(
+        now.angular_acceleration.norm() > 0.1,
+        "the test turns e's axis"
+    );
+}
