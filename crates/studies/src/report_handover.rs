@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 
 use controllers::handover::HandoverMethod;
 
-use crate::report_text::{fmt_ci, fmt_paired, is_handover_case, RunsByCase};
+use crate::report_text::{fmt_ci, fmt_paired, is_handover_case, paired_margin, RunsByCase};
 use crate::stats;
 
 const COLUMNS: [(&str, &str); 6] = [
@@ -75,17 +75,13 @@ pub fn section(c: &RunsByCase<'_>) -> String {
                 ("handover_velocity_error_mm_s", "mm/s"),
                 ("handover_peak_accel_m_s2", "m/s²"),
             ] {
-                let a = c.per_seed_named(subject, case, col, PENALTY);
-                let b = c.per_seed_named(other.name(), case, col, PENALTY);
-                let margins: Vec<f64> = a
-                    .iter()
-                    .filter_map(|(k, x)| b.get(k).map(|y| y - x))
-                    .collect();
+                let groups = ((other.name(), case.as_str()), (subject, case.as_str()));
+                let p = paired_margin(c, groups, col, PENALTY);
                 let _ = writeln!(
                     s,
                     "  - against `{}`, `{col}`: {}",
                     other.name(),
-                    fmt_paired(stats::paired(&margins), unit)
+                    fmt_paired(p, unit)
                 );
             }
         }

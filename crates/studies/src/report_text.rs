@@ -697,6 +697,23 @@ fn margins(parts: &[BTreeMap<usize, f64>], f: impl Fn(&[f64]) -> f64) -> Vec<f64
         .collect()
 }
 
+/// The margin `worse − better` of `column` per seed between two (method, case) groups of
+/// runs, a stopped run scoring `penalty` (or its case's worst), paired by seed.
+pub(crate) fn paired_margin(
+    c: &RunsByCase<'_>,
+    (worse, better): ((&str, &str), (&str, &str)),
+    column: &str,
+    penalty: f64,
+) -> Option<Paired> {
+    let a = c.per_seed_named(worse.0, worse.1, column, penalty);
+    let b = c.per_seed_named(better.0, better.1, column, penalty);
+    let margins: Vec<f64> = a
+        .iter()
+        .filter_map(|(k, x)| b.get(k).map(|y| x - y))
+        .collect();
+    stats::paired(&margins)
+}
+
 /// `**verdict**: mean margin M [lo, hi] over n seeds, positive in k of n (x %)`.
 pub(crate) fn fmt_paired(p: Option<Paired>, unit: &str) -> String {
     match p {

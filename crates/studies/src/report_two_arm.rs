@@ -9,8 +9,9 @@ use std::fmt::Write as _;
 
 use controllers::wiping::Method;
 
-use crate::report_text::{fmt_ci, fmt_paired, fmt_stops, RunsByCase, PENALTY_MM, PENALTY_N};
-use crate::stats;
+use crate::report_text::{
+    fmt_ci, fmt_paired, fmt_stops, paired_margin, RunsByCase, PENALTY_MM, PENALTY_N,
+};
 
 /// The leader's demonstrated DMP, the board from the encoders.
 pub const LEADER_DMP: &str = "wipe_bimanual";
@@ -105,17 +106,8 @@ fn contrast(c: &RunsByCase<'_>, (worse, better): (&str, &str), title: &str) -> S
             ("learned_first_period_rmse", "N", PENALTY_N),
             ("surface_path_rmse_mm", "mm", PENALTY_MM),
         ] {
-            let a = c.per_seed_named(m.name(), worse, col, penalty);
-            let b = c.per_seed_named(m.name(), better, col, penalty);
-            let margins: Vec<f64> = a
-                .iter()
-                .filter_map(|(k, x)| b.get(k).map(|y| x - y))
-                .collect();
-            let _ = writeln!(
-                s,
-                "- `{m}`, `{col}`: {}",
-                fmt_paired(stats::paired(&margins), unit)
-            );
+            let p = paired_margin(c, ((m.name(), worse), (m.name(), better)), col, penalty);
+            let _ = writeln!(s, "- `{m}`, `{col}`: {}", fmt_paired(p, unit));
         }
     }
     s
@@ -135,17 +127,9 @@ fn against_the_others(c: &RunsByCase<'_>) -> String {
             ("converged_rmse", "N", PENALTY_N),
             ("surface_path_rmse_mm", "mm", PENALTY_MM),
         ] {
-            let a = c.per_seed_named(subject.name(), LEADER_DMP, col, penalty);
-            let b = c.per_seed_named(m.name(), LEADER_DMP, col, penalty);
-            let margins: Vec<f64> = a
-                .iter()
-                .filter_map(|(k, x)| b.get(k).map(|y| y - x))
-                .collect();
-            let _ = writeln!(
-                s,
-                "- against `{m}`, `{col}`: {}",
-                fmt_paired(stats::paired(&margins), unit)
-            );
+            let groups = ((m.name(), LEADER_DMP), (subject.name(), LEADER_DMP));
+            let p = paired_margin(c, groups, col, penalty);
+            let _ = writeln!(s, "- against `{m}`, `{col}`: {}", fmt_paired(p, unit));
         }
     }
     s

@@ -95,7 +95,8 @@ impl HolderDriver {
     pub(crate) fn start_execution(&mut self, sim: &mut Simulation) {
         self.dmp.reset();
         sim.observe_holder(&mut self.state);
-        self.known = self.board_known(0.0);
+        let twist = self.state.jacobian * self.state.dq;
+        self.known = self.board_known(0.0, &twist);
         self.deviation = None;
     }
 
@@ -144,7 +145,7 @@ impl HolderDriver {
         };
         let tau = jt * (wrench + payload) + s.bias + null;
         sim.apply_holder_torques(&tau);
-        self.known = self.board_known(time);
+        self.known = self.board_known(time, &twist);
         let offset = s.board.translation.vector - planned.pose.translation.vector;
         self.deviation = Some(BoardDeviation {
             offset_m: offset,
@@ -156,7 +157,7 @@ impl HolderDriver {
     /// The board as the wiping arm knows it from the encoders: the quantised joint angles
     /// through the forward kinematics (first order), the grip, then the calibrated base
     /// transform; the twist from the encoders' velocities.
-    fn board_known(&self, time: f64) -> SurfaceEstimate {
+    fn board_known(&self, time: f64, twist: &Vector6<f64>) -> SurfaceEstimate {
         let s = &self.state;
         let r = self.encoder_resolution;
         let mut dq = JointVector::zeros();
@@ -172,7 +173,6 @@ impl HolderDriver {
             nalgebra::UnitQuaternion::from_scaled_axis(dr.into_owned()) * s.tcp.rotation,
         );
         let board = tcp * self.grip;
-        let twist = s.jacobian * s.dq;
         let w = Vector3::from(twist.fixed_rows::<3>(3));
         let lever = board.translation.vector - tcp.translation.vector;
         let v = Vector3::from(twist.fixed_rows::<3>(0)) + w.cross(&lever);
