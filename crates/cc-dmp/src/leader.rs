@@ -10,10 +10,14 @@
 //!
 //! [`DemonstratedLeader`] is the first case with perception: the virtual leader follows the
 //! leader's DMP, and a correction `E` (a [`crate::VirtualLeader`] in the plan's frame, the
-//! same critically damped attractor) pulls it toward the perceived leader pose. Its pose is
-//! `P(t) E(t)`: the plan's motion feeds forward (no lag behind a leader that moves as
+//! same critically damped attractor) pulls it toward the perceived leader pose relative to
+//! the plan, with that relative pose's perceived rate of change as its goal velocity. Its
+//! pose is `P(t) E(t)`: the plan's motion feeds forward (no lag behind a leader that moves as
 //! demonstrated), the correction takes up what the plan does not know (the leader pushed off
-//! its plan, a calibration error) with the attractor's time constant, and a jump in the
+//! its plan, a calibration error) and follows the leader's motion off its plan as the
+//! virtual leader follows a perceived leader (with a zero goal velocity instead it lags that
+//! motion by the attractor's time constant: `docs/bimanual.md` traces what that cost on the
+//! held board, which the pad's friction drags at the wiping frequency), and a jump in the
 //! perception moves the correction's goal, not the leader, so the follower's acceleration
 //! stays bounded as the paper asks of the leader DMP. The way the correction combines with
 //! the plan is our choice: the paper leaves it open.
@@ -160,12 +164,33 @@ impl DemonstratedLeader {
     }
 
     /// Steps the plan and the correction toward `perceived` by `dt` seconds and returns
-    /// the virtual leader's state.
-    pub fn step(&mut self, dt: f64, perceived: &Isometry3<f64>) -> &LeaderState {
+    /// the virtual leader's state. `perceived_velocity` and `perceived_angular_velocity`
+    /// (world, m/s and rad/s) are the perceived leader's twist, as
+    /// [`crate::VirtualLeader::step`] takes it: the correction is pulled toward the
+    /// perceived pose relative to the plan, `P⁻¹ · perceived`, with that pose's own rate of
+    /// change as its goal velocity (`R_Pᵀ (v − v_P − ω_P × (p − p_P))` and
+    /// `R_Pᵀ (ω − ω_P)`), so it follows a leader moving off its plan as the virtual leader
+    /// follows a perceived leader, and does not lag it by the attractor's time constant.
+    pub fn step(
+        &mut self,
+        dt: f64,
+        perceived: &Isometry3<f64>,
+        perceived_velocity: &Vector3<f64>,
+        perceived_angular_velocity: &Vector3<f64>,
+    ) -> &LeaderState {
         let p = *self.plan.step(dt);
         let relative = p.pose.inverse() * perceived;
-        let zero = Vector3::zeros();
-        let e = *self.correction.step(dt, &relative, &zero, &zero);
+        let to_plan = p.pose.rotation.inverse();
+        let arm = perceived.translation.vector - p.pose.translation.vector;
+        let relative_velocity =
+            to_plan * (perceived_velocity - p.linear_velocity - p.angular_velocity.cross(&arm));
+        let relative_angular_velocity = to_plan * (perceived_angular_velocity - p.angular_velocity);
+        let e = *self.correction.step(
+            dt,
+            &relative,
+            &relative_velocity,
+            &relative_angular_velocity,
+        );
         self.state = compose(&p, &e);
         &self.state
     }

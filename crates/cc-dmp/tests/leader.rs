@@ -53,7 +53,7 @@ fn perception_on_the_plan_leaves_the_plan_and_an_offset_is_taken_up() {
     let mut leader = DemonstratedLeader::new(plan(), config);
     for _ in 0..3000 {
         let p = *reference.step(DT);
-        let s = *leader.step(DT, &p.pose);
+        let s = *leader.step(DT, &p.pose, &p.linear_velocity, &p.angular_velocity);
         assert!((s.pose.translation.vector - p.pose.translation.vector).norm() < 1e-12);
         assert!((s.linear_velocity - p.linear_velocity).norm() < 1e-9);
         assert!(s.pose.rotation.angle_to(&p.pose.rotation) < 1e-12);
@@ -66,7 +66,9 @@ fn perception_on_the_plan_leaves_the_plan_and_an_offset_is_taken_up() {
     for k in 0..2000 {
         let p = *reference.step(DT);
         let perceived = p.pose * Translation3::from(offset);
-        let s = *leader.step(DT, &perceived);
+        let arm = p.pose.rotation * offset;
+        let velocity = p.linear_velocity + p.angular_velocity.cross(&arm);
+        let s = *leader.step(DT, &perceived, &velocity, &p.angular_velocity);
         peak = peak.max((s.linear_acceleration - p.linear_acceleration).norm());
         if k == 1999 {
             let left = (s.pose.translation.vector - perceived.translation.vector).norm();
@@ -75,6 +77,52 @@ fn perception_on_the_plan_leaves_the_plan_and_an_offset_is_taken_up() {
     }
     assert!(peak <= 1.0 + 1e-6, "peak acceleration {peak} m/s^2");
     assert!(peak > 0.5, "the correction did act ({peak} m/s^2)");
+}
+
+/// A leader that moves off its plan (the held board dragged by the pad's friction at the
+/// wiping frequency: 1 mm along the plan's x and 0.5 degree about its z, at 0.5 Hz), seen
+/// with its twist: the correction follows that motion as the critically damped attractor
+/// with a goal velocity follows a sinusoid, with the closed-form steady amplitude
+/// `A ω² / (ω² + ω_n²)` (ω_n = √K/τ = 10 rad/s: 0.09 of the motion), not the lag of an
+/// attractor without one (`A ω √(ω² + 4ω_n²) / (ω² + ω_n²)`, 0.58 of it).
+#[test]
+fn a_leader_moving_off_its_plan_is_followed_with_the_attractors_closed_form_error() {
+    let config = VirtualLeaderConfig::default();
+    let mut reference = plan();
+    let mut leader = DemonstratedLeader::new(plan(), config);
+    let (a, phi, w) = (1e-3, 0.5f64.to_radians(), TAU * 0.5);
+    let (mut worst_p, mut worst_a) = (0.0f64, 0.0f64);
+    for k in 1..=10_000 {
+        let t = k as f64 * DT;
+        let p = *reference.step(DT);
+        let offset = Vector3::new(a * (w * t).sin(), 0.0, 0.0);
+        let offset_rate = Vector3::new(a * w * (w * t).cos(), 0.0, 0.0);
+        let turn = Vector3::z() * phi * (w * t).sin();
+        let turn_rate = Vector3::z() * phi * w * (w * t).cos();
+        let relative = Isometry3::from_parts(
+            Translation3::from(offset),
+            UnitQuaternion::from_scaled_axis(turn),
+        );
+        let perceived = p.pose * relative;
+        let arm = p.pose.rotation * offset;
+        let velocity =
+            p.linear_velocity + p.angular_velocity.cross(&arm) + p.pose.rotation * offset_rate;
+        let angular_velocity = p.angular_velocity + p.pose.rotation * turn_rate;
+        let s = *leader.step(DT, &perceived, &velocity, &angular_velocity);
+        if t >= 6.0 {
+            let d = s.pose.translation.vector - perceived.translation.vector;
+            worst_p = worst_p.max(d.norm());
+            worst_a = worst_a.max(s.pose.rotation.angle_to(&perceived.rotation));
+        }
+    }
+    let ratio = w * w / (w * w + 100.0);
+    for (worst, amplitude, what) in [(worst_p, a, "position"), (worst_a, phi, "angle")] {
+        let expected = amplitude * ratio;
+        assert!(
+            (worst - expected).abs() < 0.1 * expected,
+            "{what}: steady error {worst}, closed form {expected}"
+        );
+    }
 }
 
 /// A frame `e` moving and turning in a frame `p` that itself turns and translates: the

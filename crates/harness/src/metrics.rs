@@ -456,6 +456,8 @@ mod tests {
                         desired_z: 0.0,
                         path_error_mm: 2.0,
                         surface_path_error_mm: 2.0,
+                        leader_error_mm: 0.0,
+                        leader_normal_error_mm: 0.0,
                         tilt_error_deg: 1.0,
                         surface_height: 0.0,
                         torque_clipped: 0,

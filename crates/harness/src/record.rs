@@ -71,6 +71,15 @@ pub struct TickRecord {
     /// position (mm, from period 1): the path as drawn on the surface, whatever the
     /// controller believes.
     pub surface_path_error_mm: f64,
+    /// How far the controller's surface frame misplaces the pattern's desired point on the
+    /// true surface, tangentially (mm, from period 1; NaN without a surface frame): the
+    /// desired point `(x, y, 0)` placed by the controller's frame, in the true surface frame,
+    /// against the same point placed by the true frame. The leader's error as the path
+    /// sees it: `surface_path_error_mm` is at most `path_error_mm` plus this.
+    pub leader_error_mm: f64,
+    /// The same point's height over the true surface (mm, outward positive): the leader's
+    /// error along the normal, which the force loop has to take up.
+    pub leader_normal_error_mm: f64,
     /// Angle between the pad's axis and the true surface normal (deg).
     pub tilt_error_deg: f64,
     /// Height of the true contact point above the leader frame's plane (m; NaN without
@@ -161,8 +170,13 @@ impl TickRecord {
         let tcp = Point3::from(truth.tool_pose.translation.vector);
         let tool = truth.surface_pose.inverse_transform_point(&tcp);
         let d = &telemetry.desired;
-        let (path_error_mm, surface_height) = match &telemetry.surface_frame {
+        let (path_error_mm, surface_height, leader_error) = match &telemetry.surface_frame {
             Some(frame) => {
+                let leader_error = if telemetry.period > 0 {
+                    leader_error_mm(frame, &truth.surface_pose, d.x, d.y)
+                } else {
+                    (f64::NAN, f64::NAN)
+                };
                 let tool_leader = frame.inverse_transform_point(&tcp);
                 let path = if telemetry.period > 0 {
                     Vector2::new(tool_leader.x - d.x, tool_leader.y - d.y).norm() * 1e3
@@ -174,9 +188,9 @@ impl TickRecord {
                 } else {
                     f64::NAN
                 };
-                (path, height)
+                (path, height, leader_error)
             }
-            None => (f64::NAN, f64::NAN),
+            None => (f64::NAN, f64::NAN, (f64::NAN, f64::NAN)),
         };
         TickRecord {
             execution,
@@ -207,6 +221,8 @@ impl TickRecord {
             } else {
                 f64::NAN
             },
+            leader_error_mm: leader_error.0,
+            leader_normal_error_mm: leader_error.1,
             tilt_error_deg: tilt_error_deg(&truth.tool_pose.rotation, &truth.surface_pose),
             surface_height,
             torque_clipped: torque_clipped as u8,
@@ -226,9 +242,63 @@ impl TickRecord {
     }
 }
 
+/// How far the believed surface frame `believed` misplaces the point `(x, y, 0)` of the
+/// surface frame on the true surface `truth`: its tangential distance from `(x, y)` and its
+/// height, both in the true surface frame (mm).
+pub fn leader_error_mm(
+    believed: &nalgebra::Isometry3<f64>,
+    truth: &nalgebra::Isometry3<f64>,
+    x: f64,
+    y: f64,
+) -> (f64, f64) {
+    let placed = believed.transform_point(&Point3::new(x, y, 0.0));
+    let on_surface = truth.inverse_transform_point(&placed);
+    (
+        Vector2::new(on_surface.x - x, on_surface.y - y).norm() * 1e3,
+        on_surface.z * 1e3,
+    )
+}
+
 /// Angle between the pad's axis (tool z) and the inward true surface normal (deg).
 pub fn tilt_error_deg(tool: &UnitQuaternion<f64>, surface: &nalgebra::Isometry3<f64>) -> f64 {
     let axis = tool * Vector3::z();
     let inward = -(surface.rotation * Vector3::z());
     axis.dot(&inward).clamp(-1.0, 1.0).acos().to_degrees()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Isometry3, Translation3};
+
+    /// A believed frame shifted by (1, 2, 3) mm in the true frame misplaces every point by
+    /// sqrt(5) mm along the surface and 3 mm above it; one turned by a small angle θ about
+    /// the normal misplaces the point at radius r by r θ tangentially and not at all in
+    /// height; both invariant under a rigid motion of the two frames together.
+    #[test]
+    fn the_leader_error_is_the_misplacement_of_the_desired_point() {
+        let truth = Isometry3::from_parts(
+            Translation3::new(0.5, -0.1, 0.3),
+            UnitQuaternion::from_euler_angles(0.3, -0.2, 0.7),
+        );
+        let shifted = truth * Translation3::new(1e-3, 2e-3, 3e-3);
+        let (t, n) = leader_error_mm(&shifted, &truth, 0.04, -0.02);
+        assert!(
+            (t - 5f64.sqrt()).abs() < 1e-9 && (n - 3.0).abs() < 1e-9,
+            "{t} {n}"
+        );
+        let theta = 1e-3;
+        let turned = truth * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), theta);
+        let (t, n) = leader_error_mm(&turned, &truth, 0.05, 0.0);
+        assert!(
+            (t - 0.05 * theta * 1e3).abs() < 1e-6 && n.abs() < 1e-9,
+            "{t} {n}"
+        );
+        let motion = Isometry3::from_parts(
+            Translation3::new(-0.2, 0.4, 0.1),
+            UnitQuaternion::from_euler_angles(-0.5, 0.1, 1.2),
+        );
+        let (t2, n2) = leader_error_mm(&(motion * turned), &(motion * truth), 0.05, 0.0);
+        assert!((t2 - t).abs() < 1e-9 && (n2 - n).abs() < 1e-9);
+    }
 }

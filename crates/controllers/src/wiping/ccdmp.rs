@@ -202,7 +202,7 @@ impl Execution {
         match frame {
             LeaderFrame::Tracked => match &mut self.leader {
                 Leader::Virtual(l) => *l.step(dt, &s.pose, &s.linvel, &s.angvel),
-                Leader::Demonstrated(l) => *l.step(dt, &s.pose),
+                Leader::Demonstrated(l) => *l.step(dt, &s.pose, &s.linvel, &s.angvel),
             },
             LeaderFrame::FixedAtStart => self.fixed_leader,
         }
