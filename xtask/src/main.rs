@@ -100,7 +100,8 @@ enum Cmd {
         args: Vec<String>,
     },
     /// One tuning protocol for every wiping method: `tune [METHOD...] [--out DIR] [--force]
-    /// [--jobs N]` (every method when none is named); writes scenarios/tuned/METHOD.toml and
+    /// [--jobs N] [--task one-arm|two-arm|handover]` (every method when none is named);
+    /// writes scenarios/tuned/METHOD.toml (two_arm/, handover/ for the other tasks) and
     /// results/tune/METHOD/.
     #[command(disable_help_flag = true)]
     Tune {

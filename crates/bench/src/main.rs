@@ -189,9 +189,12 @@ enum Cmd {
         #[arg(long)]
         jobs: Option<usize>,
         /// The class of tasks to tune for, on its own tuning set: `one-arm` (default:
-        /// scenarios/tuning/, written to scenarios/tuned/) or `two-arm` (the `[holder]` task:
-        /// scenarios/tuning_two_arm/, written to scenarios/tuned/two_arm/).
-        #[arg(long, default_value = "one-arm", value_parser = ["one-arm", "two-arm"])]
+        /// scenarios/tuning/, written to scenarios/tuned/), `two-arm` (the `[holder]` task:
+        /// scenarios/tuning_two_arm/, written to scenarios/tuned/two_arm/) or `handover` (the
+        /// hand-over's methods, `ccdmp dmp_goal_switching cartesian_tracker`:
+        /// scenarios/tuning_handover/, written to scenarios/tuned/handover/; see
+        /// `studies::tune_handover`).
+        #[arg(long, default_value = "one-arm", value_parser = ["one-arm", "two-arm", "handover"])]
         task: String,
     },
     /// Five wiping methods against the wrist sensor's noise (0-1 N) and latency (0-20 ms):
@@ -532,6 +535,21 @@ enum CliError {
         #[source]
         source: scenario::Error,
     },
+    /// A hand-over method's tuning failed.
+    #[error("tuning {method}: {source}")]
+    HandoverTuning {
+        /// The method.
+        method: &'static str,
+        /// Why.
+        #[source]
+        source: studies::sweep::StudyError,
+    },
+    /// `tune --task handover` named no hand-over method.
+    #[error("`{name}` is not a hand-over method (ccdmp, dmp_goal_switching, cartesian_tracker)")]
+    NoHandoverMethod {
+        /// The name given.
+        name: String,
+    },
     /// A method's tuning failed.
     #[error("tuning {method}: {source}")]
     Tuning {
@@ -648,6 +666,9 @@ fn tune_cmd(
 ) -> Result<ExitCode, CliError> {
     use controllers::wiping::Method;
     use studies::tune::TaskClass;
+    if task == "handover" {
+        return tune_handover_cmd(methods, out, force, jobs);
+    }
     let class = if task == "two-arm" {
         TaskClass::TwoArm
     } else {
@@ -668,6 +689,44 @@ fn tune_cmd(
     for m in chosen {
         let o = studies::tune::run((m, class), &out.join(m.name()), force, jobs, &[])
             .map_err(|source| CliError::Tuning { method: m, source })?;
+        say!("{}", o.markdown);
+        for f in &o.files {
+            say!("  wrote {}", f.display());
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `bench tune --task handover`: tunes each named hand-over method (every one by default).
+fn tune_handover_cmd(
+    methods: &[String],
+    out: Option<PathBuf>,
+    force: bool,
+    jobs: Option<usize>,
+) -> Result<ExitCode, CliError> {
+    use controllers::handover::HandoverMethod;
+    let chosen: Vec<HandoverMethod> = if methods.is_empty() {
+        HandoverMethod::ALL.to_vec()
+    } else {
+        methods
+            .iter()
+            .map(|n| {
+                HandoverMethod::ALL
+                    .into_iter()
+                    .find(|m| m.name() == n)
+                    .ok_or_else(|| CliError::NoHandoverMethod { name: n.clone() })
+            })
+            .collect::<Result<_, _>>()?
+    };
+    let out = out.unwrap_or_else(|| scenario::project_root().join("results/tune-handover"));
+    for m in chosen {
+        let o =
+            studies::tune_handover::run(m, &out.join(m.name()), force, jobs).map_err(|source| {
+                CliError::HandoverTuning {
+                    method: m.name(),
+                    source,
+                }
+            })?;
         say!("{}", o.markdown);
         for f in &o.files {
             say!("  wrote {}", f.display());

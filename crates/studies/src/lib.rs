@@ -38,5 +38,6 @@ pub mod stats;
 pub mod study;
 pub mod sweep;
 pub mod tune;
+pub mod tune_handover;
 
 pub use error::StudyError;

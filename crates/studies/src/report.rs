@@ -495,13 +495,24 @@ fn selected_scenarios(only: Option<&[String]>) -> Result<Selected, StudyError> {
 
 /// The hand-over stage: every hand-over method on every hand-over scenario, seeds
 /// `1..=seeds` (each a sensing seed and a standard randomised world, as every stage's), at
-/// the methods' stated settings (the same smoothing time constant for both DMPs).
-pub fn handover_plan(scenarios: &[(String, PathBuf)], base: &[Override], seeds: usize) -> Plan {
+/// each method's tuned settings (`tuned`, from `scenarios/tuned/handover/`: none where a
+/// method has no tuned file), `base` (the `--set`s) over them.
+pub fn handover_plan(
+    scenarios: &[(String, PathBuf)],
+    tuned: &[(controllers::handover::HandoverMethod, Vec<Override>)],
+    base: &[Override],
+    seeds: usize,
+) -> Plan {
     let mut cells = Vec::new();
     for (name, file) in scenarios {
         for m in controllers::handover::HandoverMethod::ALL {
             for k in 1..=seeds {
-                let mut overrides = base.to_vec();
+                let mut overrides = tuned
+                    .iter()
+                    .find(|(t, _)| *t == m)
+                    .map(|(_, o)| o.clone())
+                    .unwrap_or_default();
+                overrides.extend_from_slice(base);
                 overrides.push((
                     "handover.method".into(),
                     toml::Value::String(m.name().into()),
@@ -543,6 +554,10 @@ pub fn run(out: &Path, settings: &Settings) -> Result<ReportRun, StudyError> {
         methods.retain(|(m, _)| only.contains(m));
         two_arm.retain(|(m, _)| only.contains(m));
     }
+    let handover_tuned = controllers::handover::HandoverMethod::ALL
+        .into_iter()
+        .map(|m| Ok((m, crate::tune_handover::tuned_overrides(m)?)))
+        .collect::<Result<Vec<_>, StudyError>>()?;
     let report = Report {
         settings,
         scenarios,
@@ -550,6 +565,7 @@ pub fn run(out: &Path, settings: &Settings) -> Result<ReportRun, StudyError> {
         methods,
         two_arm,
         handover,
+        handover_tuned,
         start,
     };
     report.check_kept(out)?;
@@ -577,6 +593,8 @@ struct Report<'a> {
     two_arm: Vec<(Method, Vec<Override>)>,
     /// The hand-over scenarios.
     handover: Vec<(String, PathBuf)>,
+    /// Each hand-over method's tuned settings (`scenarios/tuned/handover/`).
+    handover_tuned: Vec<(controllers::handover::HandoverMethod, Vec<Override>)>,
     start: Instant,
 }
 
@@ -690,7 +708,12 @@ impl Report<'_> {
             v.push((CROSSOVER_STAGE.to_string(), plan));
         }
         if !self.handover.is_empty() {
-            let plan = handover_plan(&self.handover, &self.settings.base, seeds);
+            let plan = handover_plan(
+                &self.handover,
+                &self.handover_tuned,
+                &self.settings.base,
+                seeds,
+            );
             v.push(("stage-handover".to_string(), plan));
         }
         Ok(v)

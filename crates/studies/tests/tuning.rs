@@ -18,11 +18,12 @@ fn world(ls: &LoadedScenario) -> (PathBuf, String) {
     )
 }
 
-/// Both classes' tuning sets.
+/// Every tuning set: both wiping classes' and the hand-over's.
 fn every_tuning_scenario() -> Vec<(String, PathBuf)> {
     TaskClass::ALL
         .iter()
         .flat_map(|&c| studies::tune::tuning_scenarios_of(c).unwrap())
+        .chain(studies::tune_handover::tuning_scenarios().unwrap())
         .collect()
 }
 
@@ -43,7 +44,7 @@ fn evaluation_scenarios() -> Vec<(String, PathBuf)> {
 #[test]
 fn no_tuning_scenario_is_an_evaluation_case() {
     let tuning = every_tuning_scenario();
-    assert!(tuning.len() >= 7, "the tuning sets: {tuning:?}");
+    assert!(tuning.len() >= 10, "the tuning sets: {tuning:?}");
     let evaluation = evaluation_scenarios();
     assert!(evaluation.len() >= 20);
     let suite =
@@ -75,6 +76,65 @@ fn no_tuning_scenario_is_an_evaluation_case() {
 fn every_committed_tuning_is_its_methods_and_loads() {
     for class in TaskClass::ALL {
         every_committed_tuning_of(class);
+    }
+}
+
+/// Every committed hand-over tuning holds exactly its method's open fields, each within its
+/// grid's range, chose a feasible candidate no worse than the best by more than the
+/// objective allows, and loads on a hand-over case.
+#[test]
+fn every_committed_handover_tuning_is_its_methods_and_loads() {
+    use controllers::handover::HandoverMethod;
+    use studies::tune_handover as th;
+    let case = scenario::project_root().join("scenarios/handover_moving.toml");
+    for m in HandoverMethod::ALL {
+        let overrides = th::tuned_overrides(m).unwrap();
+        if overrides.is_empty() {
+            continue;
+        }
+        let axes = th::axes(m);
+        let mut fields: Vec<String> = overrides.iter().map(|(k, _)| k.clone()).collect();
+        fields.sort();
+        let mut want: Vec<String> = axes
+            .iter()
+            .map(|a| format!("handover.{}", a.field))
+            .collect();
+        want.sort();
+        assert_eq!(
+            fields,
+            want,
+            "{}: the tuned fields are its open ones",
+            m.name()
+        );
+        for ((field, value), a) in overrides.iter().zip(&axes) {
+            let v = value.as_float().unwrap();
+            assert!(
+                (a.range.0..=a.range.1).contains(&v),
+                "{}: {field} = {v}",
+                m.name()
+            );
+        }
+        let text =
+            std::fs::read_to_string(scenario::project_root().join(th::tuned_path(m))).unwrap();
+        let t: th::TunedHandover = toml::from_str(&text).unwrap();
+        assert!(
+            t.objective_mm.is_finite(),
+            "{}: a feasible choice",
+            m.name()
+        );
+        assert_eq!(
+            t.evaluations,
+            1 + th::GRID + th::REFINE,
+            "{}: budget",
+            m.name()
+        );
+        let mut o = overrides.clone();
+        o.push((
+            "handover.method".into(),
+            toml::Value::String(m.name().into()),
+        ));
+        scenario::load_with_overrides(&case, &o)
+            .unwrap_or_else(|e| panic!("{}: its tuning does not load: {e}", m.name()));
     }
 }
 
@@ -123,10 +183,13 @@ fn tuning_runs_in_randomised_worlds_no_report_cell_meets() {
     let standard = scenario::randomize::RandomizeConfig::standard();
     for (name, file) in every_tuning_scenario() {
         let ls = scenario::load(&file).unwrap();
-        assert_eq!(
-            ls.scenario.randomize, standard,
-            "{name}: not the standard ranges"
-        );
+        let mut randomize = ls.scenario.randomize.clone();
+        // An occluded hand-over scene fixes the occlusions' rate in every world, as the
+        // judged `handover_occluded` does: the one range it may set.
+        if name.starts_with("tune_handover_") {
+            randomize.tracker_dropout_rate_hz = standard.tracker_dropout_rate_hz;
+        }
+        assert_eq!(randomize, standard, "{name}: not the standard ranges");
         assert!(ls.world.is_some(), "{name}: draws no world");
     }
     for seed in studies::tune::WORLD_SEEDS {
