@@ -778,7 +778,10 @@ impl Report<'_> {
             let table = crate::report_text::tuning_table(&tuned, crate::tune::TaskClass::TwoArm);
             markdown.push_str(&table.replacen("\n## Tuning\n\n", "\n", 1));
         }
-        markdown.push_str(&crate::report_handover::section(&cases));
+        markdown.push_str(&crate::report_handover::section(
+            &cases,
+            &self.handover_tuned,
+        ));
         markdown.push_str(&crate::report_outside::section(&cases));
         let md = out.join("report.md");
         sweep::table::write_atomic(&md, markdown.as_bytes())?;

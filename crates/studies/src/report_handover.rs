@@ -23,7 +23,7 @@ const COLUMNS: [(&str, &str); 6] = [
 const PENALTY: f64 = 250.0;
 
 /// The section, empty when the table holds no hand-over case.
-pub fn section(c: &RunsByCase<'_>) -> String {
+pub fn section(c: &RunsByCase<'_>, tuned: &[(HandoverMethod, Vec<scenario::Override>)]) -> String {
     let cases: Vec<String> = c
         .cases
         .iter()
@@ -40,11 +40,14 @@ pub fn section(c: &RunsByCase<'_>) -> String {
          in the standard randomised worlds. `ccdmp`: the reach a discrete DMP in the hand's frame, its leader the \
          zero-forcing virtual leader (eq. 3, the on-the-fly form); `dmp_goal_switching`: the same DMP in the world, its \
          goal switched through the first-order goal filter of Ijspeert et al. 2013; `cartesian_tracker`: a servo toward \
-         the perceived meeting point, 5 1/s, limited to 0.5 m/s. Both DMPs are learned from the same minimum-jerk \
-         demonstration and smooth the perceived hand with the same 0.1 s time constant. τ = 2 s, the reach's planned \
-         end. Stress cases: `handover_occluded` (occlusions at 2 Hz of 0.3-0.5 s), `handover_goal_jump` (the hand moved \
-         5 cm in 0.1 s, 1 s into the reach). Mean [95 % interval] over the seeds.\n\n| case | method |",
+         the perceived meeting point with a speed limit. Both DMPs are learned from the same minimum-jerk \
+         demonstration and smooth the perceived hand (the virtual leader's time constant τ/√K, the goal filter's τ_g). \
+         τ = 2 s, the reach's planned end. Stress cases: `handover_occluded` (occlusions at 2 Hz of 0.3-0.5 s), \
+         `handover_goal_jump` (the hand moved 5 cm in 0.1 s, 1 s into the reach). Mean [95 % interval] over the \
+         seeds.\n\n",
     );
+    let _ = writeln!(s, "{}\n", settings(tuned));
+    s.push_str("| case | method |");
     for (_, h) in COLUMNS {
         let _ = write!(s, " {h} |");
     }
@@ -87,4 +90,34 @@ pub fn section(c: &RunsByCase<'_>) -> String {
         }
     }
     s
+}
+
+/// The sentence naming each method's settings: its hand-over tuning's fields, or the
+/// defaults where it has none.
+fn settings(tuned: &[(HandoverMethod, Vec<scenario::Override>)]) -> String {
+    let each: Vec<String> = HandoverMethod::ALL
+        .iter()
+        .map(|m| {
+            let o = tuned
+                .iter()
+                .find(|(t, _)| t == m)
+                .map(|(_, o)| o.as_slice())
+                .unwrap_or_default();
+            if o.is_empty() {
+                format!("`{}` at its defaults", m.name())
+            } else {
+                let fields: Vec<String> = o
+                    .iter()
+                    .map(|(k, v)| format!("{} = {v}", k.trim_start_matches("handover.")))
+                    .collect();
+                format!("`{}` {}", m.name(), fields.join(", "))
+            }
+        })
+        .collect();
+    format!(
+        "Each method at its hand-over tuning (`scenarios/tuned/handover/`, `cargo xtask tune --task handover`: \
+         the same budget on held-out scenes, the smoothest setting within one paired standard error of the best \
+         meeting): {}.",
+        each.join("; ")
+    )
 }
