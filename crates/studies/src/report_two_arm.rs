@@ -29,10 +29,12 @@ const LED: [Method; 5] = [
     Method::FixedOffset,
 ];
 
-const COLUMNS: [(&str, &str); 7] = [
+const COLUMNS: [(&str, &str); 9] = [
     ("converged_rmse", "converged RMSE (N)"),
     ("first_period_rmse", "first period (N)"),
     ("learned_first_period_rmse", "learned first period (N)"),
+    ("touchdown_force_max", "touch-down peak (N)"),
+    ("learned_touchdown_force_max", "learned touch-down peak (N)"),
     ("surface_path_rmse_mm", "path on the board (mm)"),
     ("coverage", "coverage"),
     ("holder_deviation_rms_mm", "board off its plan (mm)"),
