@@ -116,8 +116,7 @@ fn settings(tuned: &[(HandoverMethod, Vec<scenario::Override>)]) -> String {
         .collect();
     format!(
         "Each method at its hand-over tuning (`scenarios/tuned/handover/`, `cargo xtask tune --task handover`: \
-         the same budget on held-out scenes, the smoothest setting within one paired standard error of the best \
-         meeting): {}.",
+         the same budget on held-out scenes, the best meeting whose every run stays within a Panda's 13 m/s²): {}.",
         each.join("; ")
     )
 }

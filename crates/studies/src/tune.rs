@@ -125,9 +125,13 @@ pub fn tuning_scenarios() -> Result<Vec<(String, PathBuf)>, StudyError> {
 
 /// The tuning set of `class` ([`TaskClass::tuning_dir`]`/*.toml`), sorted.
 pub fn tuning_scenarios_of(class: TaskClass) -> Result<Vec<(String, PathBuf)>, StudyError> {
-    let dir = scenario::project_root().join(class.tuning_dir());
-    let mut v: Vec<(String, PathBuf)> = std::fs::read_dir(&dir)
-        .map_err(|e| StudyError::io(&dir, e))?
+    scenarios_in(&scenario::project_root().join(class.tuning_dir()))
+}
+
+/// The scenario files (`*.toml`) of `dir`, by name, sorted.
+pub fn scenarios_in(dir: &Path) -> Result<Vec<(String, PathBuf)>, StudyError> {
+    let mut v: Vec<(String, PathBuf)> = std::fs::read_dir(dir)
+        .map_err(|e| StudyError::io(dir, e))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter_map(|p| {
             let name = p.file_stem()?.to_str()?.to_string();

@@ -18,11 +18,10 @@
 //!   keeps its peak acceleration within [`PEAK_ACCEL_CAP_M_S2`] (a Panda's Cartesian
 //!   acceleration limit: a faster command is not one the robot would execute). A run that
 //!   failed or stopped makes its candidate infeasible too.
-//! - **Choice**: the smoothest feasible candidate (the lowest peak acceleration over its
-//!   runs) whose objective is within one standard error of the best one's, paired over the
-//!   same runs (Breiman's one-standard-error rule): the meeting's error is mostly the
-//!   tracker's calibration error, which no setting removes, so the objective is flat near
-//!   its best, and a difference below its noise must not buy a harsher reach.
+//! - **Choice**: the feasible candidate with the lowest objective, as the wiping protocol
+//!   chooses (`studies::tune`). The peak acceleration is a limit, not a price: a smoother
+//!   reach that meets worse is not chosen, and the tables report each method's peak at its
+//!   best meeting (the tuning's `tuning.md` gives every candidate's, the trade-off).
 //!
 //! The report applies a method's `scenarios/tuned/handover/METHOD.toml` (its `[handover]`
 //! table) to every hand-over cell of the method.
@@ -124,17 +123,7 @@ pub fn candidates(axes: &[Axis]) -> Vec<Vec<f64>> {
 
 /// The hand-over's tuning set (`scenarios/tuning_handover/*.toml`), sorted.
 pub fn tuning_scenarios() -> Result<Vec<(String, PathBuf)>, StudyError> {
-    let dir = scenario::project_root().join("scenarios/tuning_handover");
-    let mut v: Vec<(String, PathBuf)> = std::fs::read_dir(&dir)
-        .map_err(|e| StudyError::io(&dir, e))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter_map(|p| {
-            let name = p.file_stem()?.to_str()?.to_string();
-            (p.extension()? == "toml").then_some((name, p))
-        })
-        .collect();
-    v.sort();
-    Ok(v)
+    crate::tune::scenarios_in(&scenario::project_root().join("scenarios/tuning_handover"))
 }
 
 /// Where `method`'s tuned settings are kept, relative to the project's root.
@@ -200,11 +189,6 @@ pub struct Evaluation {
     pub peak_accel_max_m_s2: f64,
     /// Runs that failed, stopped or broke the acceleration cap.
     pub infeasible_runs: usize,
-    /// Whether its objective is within one paired standard error of the best's.
-    pub tied_with_best: bool,
-    /// Each run's objective term, by `case/seed` (for the pairing).
-    #[serde(skip)]
-    pub terms: std::collections::BTreeMap<String, f64>,
 }
 
 /// What a tuning run gives back.
@@ -306,14 +290,7 @@ fn evaluate(
                 .collect();
             let scores: Vec<(Option<f64>, f64)> = rows.iter().map(|&r| run_score(t, r)).collect();
             let feasible: Vec<f64> = scores.iter().filter_map(|s| s.0).collect();
-            let terms = rows
-                .iter()
-                .zip(&scores)
-                .filter_map(|(&r, s)| {
-                    let key = format!("{}/{}", t.get(r, "case")?, t.get(r, "seed")?);
-                    Some((key, s.0?))
-                })
-                .collect();
+
             let infeasible = runs - feasible.len().min(runs);
             Evaluation {
                 candidate: id,
@@ -330,8 +307,6 @@ fn evaluate(
                 },
                 peak_accel_max_m_s2: scores.iter().map(|s| s.1).fold(f64::NAN, f64::max),
                 infeasible_runs: infeasible,
-                tied_with_best: false,
-                terms,
             }
         })
         .collect()
@@ -382,34 +357,6 @@ pub fn refinement(axes: &[Axis], centre: &[f64]) -> Vec<Vec<f64>> {
         }
         _ => unreachable!("a hand-over method tunes one or two fields"),
     }
-}
-
-/// Marks the candidates tied with the best (objective within one standard error of the
-/// best's, paired over the same runs) and returns the smoothest of them; `None` when no
-/// candidate is feasible.
-fn choose(evaluations: &mut [Evaluation]) -> Option<usize> {
-    let best = lowest(evaluations)?;
-    let reference = evaluations[best].terms.clone();
-    for e in evaluations.iter_mut() {
-        if !e.objective_mm.is_finite() {
-            continue;
-        }
-        let d: Vec<f64> = reference
-            .iter()
-            .filter_map(|(key, r)| Some(e.terms.get(key)? - r))
-            .collect();
-        let n = d.len() as f64;
-        let mean = d.iter().sum::<f64>() / n;
-        let sd = (d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
-        e.tied_with_best = d.len() >= 2 && mean <= sd / n.sqrt() || e.terms == reference;
-    }
-    (0..evaluations.len())
-        .filter(|&k| evaluations[k].tied_with_best)
-        .min_by(|&a, &b| {
-            evaluations[a]
-                .peak_accel_max_m_s2
-                .total_cmp(&evaluations[b].peak_accel_max_m_s2)
-        })
 }
 
 /// Tunes `method` into `out` (`force`: redo finished cells) and writes
@@ -464,14 +411,13 @@ impl crate::study::Study for Tuner {
         let mut candidates = candidates(&axes);
         let report = sweeps.run("grid", &plan(method, (0, &candidates), &axes, scenes))?;
         let mut evaluations = evaluate(&report.table, (0, &candidates), &axes, runs);
-        choose(&mut evaluations).ok_or_else(none)?;
-        let lowest = lowest(&evaluations).ok_or_else(none)?;
-        let refined = refinement(&axes, &candidates[lowest]);
+        let grid_best = lowest(&evaluations).ok_or_else(none)?;
+        let refined = refinement(&axes, &candidates[grid_best]);
         let first = candidates.len();
         let report = sweeps.run("refine", &plan(method, (first, &refined), &axes, scenes))?;
         evaluations.extend(evaluate(&report.table, (first, &refined), &axes, runs));
         candidates.extend(refined);
-        let best = choose(&mut evaluations).ok_or_else(none)?;
+        let best = lowest(&evaluations).ok_or_else(none)?;
         let values = &candidates[best];
         let tuned = TunedHandover {
             method: method.name().into(),
@@ -509,8 +455,8 @@ fn write(
         "## Hand-over tuning: {}\n\n{} candidates on {} ({} worlds each); objective: position \
          error at the meeting + {VELOCITY_WEIGHT_S} s × velocity error (mm), every run's peak \
          acceleration within {PEAK_ACCEL_CAP_M_S2} m/s².\n\n\
-         | candidate | values | objective (mm) | peak acceleration, largest (m/s²) | infeasible runs | within one paired SE of the best |\n\
-         |---|---|---|---|---|---|\n",
+         | candidate | values | objective (mm) | peak acceleration, largest (m/s²) | infeasible runs |\n\
+         |---|---|---|---|---|\n",
         tuned.method,
         tuned.evaluations,
         tuned.tuning_set.join(", "),
@@ -519,19 +465,13 @@ fn write(
     for e in evaluations {
         let _ = writeln!(
             md,
-            "| {} | {} | {:.2} | {:.2} | {} | {} |",
-            e.candidate,
-            e.values,
-            e.objective_mm,
-            e.peak_accel_max_m_s2,
-            e.infeasible_runs,
-            if e.tied_with_best { "yes" } else { "" }
+            "| {} | {} | {:.2} | {:.2} | {} |",
+            e.candidate, e.values, e.objective_mm, e.peak_accel_max_m_s2, e.infeasible_runs
         );
     }
     let _ = writeln!(
         md,
-        "\nTuned (the smoothest candidate within one paired standard error of the best): {} \
-         (objective {:.2} mm; the defaults {:.2}).",
+        "\nTuned (the lowest objective): {} (objective {:.2} mm; the defaults {:.2}).",
         tuned
             .handover
             .iter()
@@ -555,8 +495,7 @@ fn write(
     let text = format!(
         "# Written by `cargo xtask tune --task handover {}` (studies::tune_handover): a grid\n\
          # over the tuning set (scenarios/tuning_handover/), objective the position error at the\n\
-         # meeting + {VELOCITY_WEIGHT_S} s x the velocity error, every run within {PEAK_ACCEL_CAP_M_S2} m/s^2; the\n\
-         # smoothest candidate within one paired standard error of the best.\n\
+         # meeting + {VELOCITY_WEIGHT_S} s x the velocity error, every run within {PEAK_ACCEL_CAP_M_S2} m/s^2.\n\
          # The report applies `[handover]` to every hand-over cell of the method.\n{}",
         tuned.method,
         toml::to_string(&tuned).map_err(|e| StudyError::io(&file, e))?
@@ -615,48 +554,27 @@ mod tests {
         assert_eq!(log_grid((0.01, 1.0), 3), vec![0.01, 0.1, 1.0]);
     }
 
-    fn evaluation(terms: &[f64], peak: f64) -> Evaluation {
+    fn evaluation(objective_mm: f64, peak: f64) -> Evaluation {
         Evaluation {
             candidate: String::new(),
             values: String::new(),
-            objective_mm: terms.iter().sum::<f64>() / terms.len() as f64,
+            objective_mm,
             peak_accel_max_m_s2: peak,
-            infeasible_runs: 0,
-            tied_with_best: false,
-            terms: terms
-                .iter()
-                .enumerate()
-                .map(|(k, &v)| (format!("run{k}"), v))
-                .collect(),
+            infeasible_runs: usize::from(!objective_mm.is_finite()),
         }
     }
 
-    /// The one-standard-error rule, paired: a candidate worse than the best by less than
-    /// its paired differences' standard error is tied and chosen when smoother; one worse
-    /// in every run by more than that noise is not, however smooth; an infeasible one never.
+    /// The lowest feasible objective is chosen, however harsh its reach within the cap; an
+    /// infeasible candidate (NaN) never, however good its meeting would have been.
     #[test]
-    fn the_smoothest_candidate_within_one_paired_standard_error_is_chosen() {
-        let best = [5.0, 9.0, 7.0, 6.0];
-        // Differences 0.3, -0.1, 0.2, -0.2: mean 0.05, standard error 0.11.
-        let tied = [5.3, 8.9, 7.2, 5.8];
-        // Differences 0.5 +- 0.01 in every run: mean 0.5, standard error 0.005.
-        let worse = [5.5, 9.51, 7.49, 6.5];
-        let mut e = vec![
-            evaluation(&best, 9.0),
-            evaluation(&tied, 4.0),
-            evaluation(&worse, 1.0),
-            Evaluation {
-                objective_mm: f64::NAN,
-                ..evaluation(&best, 0.5)
-            },
+    fn the_lowest_feasible_objective_is_chosen() {
+        let e = [
+            evaluation(7.1, 1.0),
+            evaluation(f64::NAN, 20.0),
+            evaluation(6.9, 12.0),
+            evaluation(7.0, 3.0),
         ];
-        assert_eq!(choose(&mut e), Some(1));
-        let tied: Vec<bool> = e.iter().map(|e| e.tied_with_best).collect();
-        assert_eq!(tied, vec![true, true, false, false]);
-        let mut none = vec![Evaluation {
-            objective_mm: f64::NAN,
-            ..evaluation(&best, 0.5)
-        }];
-        assert_eq!(choose(&mut none), None);
+        assert_eq!(lowest(&e), Some(2));
+        assert_eq!(lowest(&[evaluation(f64::NAN, 20.0)]), None);
     }
 }
