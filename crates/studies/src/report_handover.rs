@@ -116,7 +116,7 @@ fn settings(tuned: &[(HandoverMethod, Vec<scenario::Override>)]) -> String {
         .collect();
     format!(
         "Each method at its hand-over tuning (`scenarios/tuned/handover/`, `cargo xtask tune --task handover`: \
-         the same budget on held-out scenes, the best meeting whose every run stays within a Panda's 13 m/s²): {}.",
+         the same budget on held-out scenes, every run within a Panda's 13 m/s², the smoothest setting whose meeting is within one standard error of the best): {}.",
         each.join("; ")
     )
 }

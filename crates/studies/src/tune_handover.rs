@@ -10,22 +10,25 @@
 //! - **Budget**: the defaults and [`GRID`] candidates a method on a log grid over each
 //!   field's range (16 values of one field, 4 × 4 of two), then [`REFINE`] around the
 //!   grid's best at a finer step ([`refinement`]): the same 25 evaluations for every method,
-//!   each on every tuning scene in each of [`crate::tune::WORLD_SEEDS`]'s standard
-//!   randomised worlds.
+//!   each on every tuning scene in each of [`WORLD_SEEDS`]'s standard randomised worlds.
 //! - **Objective** (mm): the mean over those runs of the position error at the meeting plus
 //!   [`VELOCITY_WEIGHT_S`] times the velocity error there (where the two would be apart that
 //!   long after the meeting: a gripper's closing time), among the candidates whose every run
 //!   keeps its peak acceleration within [`PEAK_ACCEL_CAP_M_S2`] (a Panda's Cartesian
 //!   acceleration limit: a faster command is not one the robot would execute). A run that
 //!   failed or stopped makes its candidate infeasible too.
-//! - **Choice**: the feasible candidate with the lowest objective, as the wiping protocol
-//!   chooses (`studies::tune`). The peak acceleration is a limit, not a price: a smoother
-//!   reach that meets worse is not chosen, and the tables report each method's peak at its
-//!   best meeting (the tuning's `tuning.md` gives every candidate's, the trade-off).
+//! - **Choice**: the smoothest feasible candidate (the lowest peak acceleration over its
+//!   runs) whose objective is within one standard error of the best one's (Breiman's
+//!   one-standard-error rule; the differences paired by world, the scenes as strata): the
+//!   meeting's error is mostly the tracker's calibration error, which no setting removes, so
+//!   the objective is flat to a few hundredths of a millimetre over a wide range of
+//!   settings, and its lowest point there is noise; a harsher reach is chosen only where it
+//!   meets measurably better.
 //!
 //! The report applies a method's `scenarios/tuned/handover/METHOD.toml` (its `[handover]`
 //! table) to every hand-over cell of the method.
 
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -33,11 +36,18 @@ use controllers::handover::{HandoverConfig, HandoverMethod};
 use serde::{Deserialize, Serialize};
 
 use crate::sweep::{self, Cell, CellStatus, Plan, StudyError, Table};
-use crate::tune::WORLD_SEEDS;
 use scenario::{self, Override};
 
 /// The protocol's version, recorded in every tuned file.
 pub const PROTOCOL: u32 = 1;
+/// The worlds each candidate runs in (the standard `[randomize]` preset, seeded): eight,
+/// not the wiping protocol's two, because the meeting's error is mostly the tracker's
+/// calibration error, fixed per world, and in a few worlds a lag that happens to point
+/// against it scores as a better meeting (measured: with two worlds the goal-switching
+/// DMP's position error on the moving tuning scene fell from 5.0 to 1.9 mm as its
+/// smoothing rose from 0.05 to 0.3 s, in the judged worlds it rose); a hand-over cell costs
+/// a tenth of a wiping cell.
+pub const WORLD_SEEDS: [u64; 8] = [1001, 1002, 1003, 1004, 1005, 1006, 1007, 1008];
 /// Grid candidates a method (besides its defaults), the first round.
 pub const GRID: usize = 16;
 /// Candidates of the second round, around the first round's best.
@@ -189,6 +199,12 @@ pub struct Evaluation {
     pub peak_accel_max_m_s2: f64,
     /// Runs that failed, stopped or broke the acceleration cap.
     pub infeasible_runs: usize,
+    /// Whether its objective is within one standard error of the best's (paired by world,
+    /// stratified by scene).
+    pub tied_with_best: bool,
+    /// Each feasible run's objective term, by (scene, world seed).
+    #[serde(skip)]
+    pub terms: BTreeMap<(String, String), f64>,
 }
 
 /// What a tuning run gives back.
@@ -290,7 +306,14 @@ fn evaluate(
                 .collect();
             let scores: Vec<(Option<f64>, f64)> = rows.iter().map(|&r| run_score(t, r)).collect();
             let feasible: Vec<f64> = scores.iter().filter_map(|s| s.0).collect();
-
+            let terms = rows
+                .iter()
+                .zip(&scores)
+                .filter_map(|(&r, s)| {
+                    let key = (t.get(r, "case")?.to_string(), t.get(r, "seed")?.to_string());
+                    Some((key, s.0?))
+                })
+                .collect();
             let infeasible = runs - feasible.len().min(runs);
             Evaluation {
                 candidate: id,
@@ -307,6 +330,8 @@ fn evaluate(
                 },
                 peak_accel_max_m_s2: scores.iter().map(|s| s.1).fold(f64::NAN, f64::max),
                 infeasible_runs: infeasible,
+                tied_with_best: false,
+                terms,
             }
         })
         .collect()
@@ -357,6 +382,56 @@ pub fn refinement(axes: &[Axis], centre: &[f64]) -> Vec<Vec<f64>> {
         }
         _ => unreachable!("a hand-over method tunes one or two fields"),
     }
+}
+
+/// The standard error of the mean of `d` (differences by (scene, world)) with the scenes as
+/// strata: each scene's worlds give its own variance, so a difference that is systematic
+/// but differs between scenes is not counted as noise. NaN with fewer than two worlds a
+/// scene.
+fn stratified_standard_error(d: &BTreeMap<(String, String), f64>) -> f64 {
+    let mut by_scene: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
+    for ((scene, _), &v) in d {
+        by_scene.entry(scene).or_default().push(v);
+    }
+    let scenes = by_scene.len() as f64;
+    let sum: f64 = by_scene
+        .values()
+        .map(|v| {
+            let n = v.len() as f64;
+            let mean = v.iter().sum::<f64>() / n;
+            let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+            var / n
+        })
+        .sum();
+    sum.sqrt() / scenes
+}
+
+/// Marks the feasible candidates whose objective is within one standard error of the best's
+/// (the differences paired by world, stratified by scene) and returns the smoothest of them
+/// (the lowest peak acceleration): Breiman's one-standard-error rule. `None` when no
+/// candidate is feasible.
+fn choose(evaluations: &mut [Evaluation]) -> Option<usize> {
+    let best = lowest(evaluations)?;
+    let reference = evaluations[best].terms.clone();
+    for e in evaluations.iter_mut() {
+        if !e.objective_mm.is_finite() {
+            continue;
+        }
+        let d: BTreeMap<(String, String), f64> = reference
+            .iter()
+            .filter_map(|(key, r)| Some((key.clone(), e.terms.get(key)? - r)))
+            .collect();
+        let mean = d.values().sum::<f64>() / d.len() as f64;
+        e.tied_with_best = d.len() == reference.len() && mean <= stratified_standard_error(&d);
+    }
+    evaluations[best].tied_with_best = true;
+    (0..evaluations.len())
+        .filter(|&k| evaluations[k].tied_with_best)
+        .min_by(|&a, &b| {
+            evaluations[a]
+                .peak_accel_max_m_s2
+                .total_cmp(&evaluations[b].peak_accel_max_m_s2)
+        })
 }
 
 /// Tunes `method` into `out` (`force`: redo finished cells) and writes
@@ -417,7 +492,7 @@ impl crate::study::Study for Tuner {
         let report = sweeps.run("refine", &plan(method, (first, &refined), &axes, scenes))?;
         evaluations.extend(evaluate(&report.table, (first, &refined), &axes, runs));
         candidates.extend(refined);
-        let best = lowest(&evaluations).ok_or_else(none)?;
+        let best = choose(&mut evaluations).ok_or_else(none)?;
         let values = &candidates[best];
         let tuned = TunedHandover {
             method: method.name().into(),
@@ -455,8 +530,8 @@ fn write(
         "## Hand-over tuning: {}\n\n{} candidates on {} ({} worlds each); objective: position \
          error at the meeting + {VELOCITY_WEIGHT_S} s × velocity error (mm), every run's peak \
          acceleration within {PEAK_ACCEL_CAP_M_S2} m/s².\n\n\
-         | candidate | values | objective (mm) | peak acceleration, largest (m/s²) | infeasible runs |\n\
-         |---|---|---|---|---|\n",
+         | candidate | values | objective (mm) | peak acceleration, largest (m/s²) | infeasible runs | within one SE of the best |\n\
+         |---|---|---|---|---|---|\n",
         tuned.method,
         tuned.evaluations,
         tuned.tuning_set.join(", "),
@@ -465,13 +540,19 @@ fn write(
     for e in evaluations {
         let _ = writeln!(
             md,
-            "| {} | {} | {:.2} | {:.2} | {} |",
-            e.candidate, e.values, e.objective_mm, e.peak_accel_max_m_s2, e.infeasible_runs
+            "| {} | {} | {:.2} | {:.2} | {} | {} |",
+            e.candidate,
+            e.values,
+            e.objective_mm,
+            e.peak_accel_max_m_s2,
+            e.infeasible_runs,
+            if e.tied_with_best { "yes" } else { "" }
         );
     }
     let _ = writeln!(
         md,
-        "\nTuned (the lowest objective): {} (objective {:.2} mm; the defaults {:.2}).",
+        "\nTuned (the smoothest candidate within one standard error of the best): {} \
+         (objective {:.2} mm; the defaults {:.2}).",
         tuned
             .handover
             .iter()
@@ -495,7 +576,8 @@ fn write(
     let text = format!(
         "# Written by `cargo xtask tune --task handover {}` (studies::tune_handover): a grid\n\
          # over the tuning set (scenarios/tuning_handover/), objective the position error at the\n\
-         # meeting + {VELOCITY_WEIGHT_S} s x the velocity error, every run within {PEAK_ACCEL_CAP_M_S2} m/s^2.\n\
+         # meeting + {VELOCITY_WEIGHT_S} s x the velocity error, every run within {PEAK_ACCEL_CAP_M_S2} m/s^2; the\n\
+         # smoothest candidate within one standard error of the best.\n\
          # The report applies `[handover]` to every hand-over cell of the method.\n{}",
         tuned.method,
         toml::to_string(&tuned).map_err(|e| StudyError::io(&file, e))?
@@ -554,27 +636,52 @@ mod tests {
         assert_eq!(log_grid((0.01, 1.0), 3), vec![0.01, 0.1, 1.0]);
     }
 
-    fn evaluation(objective_mm: f64, peak: f64) -> Evaluation {
+    fn evaluation(terms: &[f64], peak: f64) -> Evaluation {
         Evaluation {
             candidate: String::new(),
             values: String::new(),
-            objective_mm,
+            objective_mm: terms.iter().sum::<f64>() / terms.len() as f64,
             peak_accel_max_m_s2: peak,
-            infeasible_runs: usize::from(!objective_mm.is_finite()),
+            infeasible_runs: 0,
+            tied_with_best: false,
+            terms: terms
+                .iter()
+                .enumerate()
+                .map(|(k, &v)| ((format!("scene{}", k / 3), format!("{}", k % 3)), v))
+                .collect(),
         }
     }
 
-    /// The lowest feasible objective is chosen, however harsh its reach within the cap; an
-    /// infeasible candidate (NaN) never, however good its meeting would have been.
+    /// The one-standard-error rule, paired by world and stratified by scene (two scenes of
+    /// three worlds): a candidate worse than the best by less than the worlds' noise is tied
+    /// and chosen when smoother; one worse by a margin that differs between the scenes but
+    /// hardly between worlds is not (unstratified, the scenes' difference would count as
+    /// noise and tie it); an infeasible candidate never.
     #[test]
-    fn the_lowest_feasible_objective_is_chosen() {
-        let e = [
-            evaluation(7.1, 1.0),
-            evaluation(f64::NAN, 20.0),
-            evaluation(6.9, 12.0),
-            evaluation(7.0, 3.0),
+    fn the_smoothest_candidate_within_one_standard_error_is_chosen() {
+        let best = [5.0, 9.0, 7.0, 6.0, 4.0, 8.0];
+        // Differences +0.2, -0.1, +0.1 and -0.2, +0.1, +0.2: mean 0.05, stratified SE 0.07.
+        let tied = [5.2, 8.9, 7.1, 5.8, 4.1, 8.2];
+        // Differences -0.5 in the first scene's worlds, +0.7 in the second's (+- 0.01):
+        // mean 0.1, stratified SE 0.004; pooled over the six runs the SE would be 0.27 and
+        // tie it.
+        let worse = [4.5, 8.51, 6.49, 6.7, 4.71, 8.69];
+        let mut e = vec![
+            evaluation(&best, 9.0),
+            evaluation(&tied, 4.0),
+            evaluation(&worse, 1.0),
+            Evaluation {
+                objective_mm: f64::NAN,
+                ..evaluation(&best, 0.5)
+            },
         ];
-        assert_eq!(lowest(&e), Some(2));
-        assert_eq!(lowest(&[evaluation(f64::NAN, 20.0)]), None);
+        assert_eq!(choose(&mut e), Some(1));
+        let tied: Vec<bool> = e.iter().map(|e| e.tied_with_best).collect();
+        assert_eq!(tied, vec![true, true, false, false]);
+        let mut none = vec![Evaluation {
+            objective_mm: f64::NAN,
+            ..evaluation(&best, 0.5)
+        }];
+        assert_eq!(choose(&mut none), None);
     }
 }

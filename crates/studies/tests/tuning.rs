@@ -192,13 +192,18 @@ fn tuning_runs_in_randomised_worlds_no_report_cell_meets() {
         assert_eq!(randomize, standard, "{name}: not the standard ranges");
         assert!(ls.world.is_some(), "{name}: draws no world");
     }
-    for seed in studies::tune::WORLD_SEEDS {
+    let seeds = || {
+        studies::tune::WORLD_SEEDS
+            .into_iter()
+            .chain(studies::tune_handover::WORLD_SEEDS)
+    };
+    for seed in seeds() {
         assert!(seed > 100, "world seed {seed} is a report seed");
     }
     let tolerances =
         std::fs::read_to_string(scenario::project_root().join("results/baseline/tolerances.toml"))
             .unwrap();
-    for seed in studies::tune::WORLD_SEEDS {
+    for seed in seeds() {
         assert!(
             !tolerances.contains(&seed.to_string()),
             "world seed {seed} in the gate's tolerances"
