@@ -75,7 +75,8 @@ pub struct TickRecord {
     /// true surface, tangentially (mm, from period 1; NaN without a surface frame): the
     /// desired point `(x, y, 0)` placed by the controller's frame, in the true surface frame,
     /// against the same point placed by the true frame. The leader's error as the path
-    /// sees it: `surface_path_error_mm` is at most `path_error_mm` plus this.
+    /// sees it: `surface_path_error_mm` is about at most `path_error_mm` plus this (the two
+    /// frames' tangent planes differ by their tilt).
     pub leader_error_mm: f64,
     /// The same point's height over the true surface (mm, outward positive): the leader's
     /// error along the normal, which the force loop has to take up.

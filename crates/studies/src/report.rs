@@ -502,16 +502,19 @@ pub fn handover_plan(
     tuned: &[(controllers::handover::HandoverMethod, Vec<Override>)],
     base: &[Override],
     seeds: usize,
-) -> Plan {
+) -> Result<Plan, StudyError> {
     let mut cells = Vec::new();
     for (name, file) in scenarios {
         for m in controllers::handover::HandoverMethod::ALL {
+            // As `--tuned` applies them: not over what the scenario file sets itself.
+            let of_method = tuned
+                .iter()
+                .find(|(t, _)| *t == m)
+                .map(|(_, o)| o.as_slice())
+                .unwrap_or_default();
+            let under = crate::tune::under_file(of_method, file)?;
             for k in 1..=seeds {
-                let mut overrides = tuned
-                    .iter()
-                    .find(|(t, _)| *t == m)
-                    .map(|(_, o)| o.clone())
-                    .unwrap_or_default();
+                let mut overrides = under.clone();
                 overrides.extend_from_slice(base);
                 overrides.push((
                     "handover.method".into(),
@@ -533,11 +536,11 @@ pub fn handover_plan(
             }
         }
     }
-    plan(
+    Ok(plan(
         "report-handover",
         "every hand-over method on every hand-over scenario, over seeds",
         cells,
-    )
+    ))
 }
 
 /// Runs the report into `out` as `settings` say.
@@ -713,7 +716,7 @@ impl Report<'_> {
                 &self.handover_tuned,
                 &self.settings.base,
                 seeds,
-            );
+            )?;
             v.push(("stage-handover".to_string(), plan));
         }
         Ok(v)
@@ -781,6 +784,7 @@ impl Report<'_> {
         markdown.push_str(&crate::report_handover::section(
             &cases,
             &self.handover_tuned,
+            &self.settings.base,
         ));
         markdown.push_str(&crate::report_outside::section(&cases));
         let md = out.join("report.md");

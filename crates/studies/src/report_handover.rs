@@ -23,7 +23,11 @@ const COLUMNS: [(&str, &str); 6] = [
 const PENALTY: f64 = 250.0;
 
 /// The section, empty when the table holds no hand-over case.
-pub fn section(c: &RunsByCase<'_>, tuned: &[(HandoverMethod, Vec<scenario::Override>)]) -> String {
+pub fn section(
+    c: &RunsByCase<'_>,
+    tuned: &[(HandoverMethod, Vec<scenario::Override>)],
+    base: &[scenario::Override],
+) -> String {
     let cases: Vec<String> = c
         .cases
         .iter()
@@ -46,7 +50,7 @@ pub fn section(c: &RunsByCase<'_>, tuned: &[(HandoverMethod, Vec<scenario::Overr
          `handover_goal_jump` (the hand moved 5 cm in 0.1 s, 1 s into the reach). Mean [95 % interval] over the \
          seeds.\n\n",
     );
-    let _ = writeln!(s, "{}\n", settings(tuned));
+    let _ = writeln!(s, "{}\n", settings(tuned, base));
     s.push_str("| case | method |");
     for (_, h) in COLUMNS {
         let _ = write!(s, " {h} |");
@@ -92,21 +96,36 @@ pub fn section(c: &RunsByCase<'_>, tuned: &[(HandoverMethod, Vec<scenario::Overr
     s
 }
 
-/// The sentence naming each method's settings: its hand-over tuning's fields, or the
-/// defaults where it has none.
-fn settings(tuned: &[(HandoverMethod, Vec<scenario::Override>)]) -> String {
+/// The sentence naming each method's settings: its hand-over tuning's fields with the
+/// report's `--set`s (`base`) over them, or the defaults where it has none.
+fn settings(
+    tuned: &[(HandoverMethod, Vec<scenario::Override>)],
+    base: &[scenario::Override],
+) -> String {
     let each: Vec<String> = HandoverMethod::ALL
         .iter()
         .map(|m| {
-            let o = tuned
+            let mut fields: Vec<(String, String)> = tuned
                 .iter()
                 .find(|(t, _)| t == m)
                 .map(|(_, o)| o.as_slice())
-                .unwrap_or_default();
-            if o.is_empty() {
+                .unwrap_or_default()
+                .iter()
+                .map(|(k, v)| (k.clone(), v.to_string()))
+                .collect();
+            for (k, v) in base
+                .iter()
+                .filter(|(k, _)| k.starts_with("handover.") && k != "handover.method")
+            {
+                match fields.iter_mut().find(|(f, _)| f == k) {
+                    Some(f) => f.1 = format!("{v} (`--set`)"),
+                    None => fields.push((k.clone(), format!("{v} (`--set`)"))),
+                }
+            }
+            if fields.is_empty() {
                 format!("`{}` at its defaults", m.name())
             } else {
-                let fields: Vec<String> = o
+                let fields: Vec<String> = fields
                     .iter()
                     .map(|(k, v)| format!("{} = {v}", k.trim_start_matches("handover.")))
                     .collect();
@@ -116,7 +135,9 @@ fn settings(tuned: &[(HandoverMethod, Vec<scenario::Override>)]) -> String {
         .collect();
     format!(
         "Each method at its hand-over tuning (`scenarios/tuned/handover/`, `cargo xtask tune --task handover`: \
-         the same budget on held-out scenes, every run within a Panda's 13 m/s², the smoothest setting whose meeting is within one standard error of the best): {}.",
+         the same budget on held-out scenes, every run within {} m/s² (a Panda's limit), the smoothest setting whose \
+         meeting is within one standard error of the best): {}.",
+        crate::tune_handover::PEAK_ACCEL_CAP_M_S2,
         each.join("; ")
     )
 }

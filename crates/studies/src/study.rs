@@ -110,3 +110,17 @@ pub fn conduct<S: Study>(study: &S, out: &Path, how: &How) -> Result<S::Outcome,
     };
     study.conduct(&out, &mut sweeps)
 }
+
+/// The scenario files (`*.toml`) of `dir`, by name, sorted.
+pub fn scenarios_in(dir: &Path) -> Result<Vec<(String, PathBuf)>, StudyError> {
+    let mut v: Vec<(String, PathBuf)> = std::fs::read_dir(dir)
+        .map_err(|e| StudyError::io(dir, e))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter_map(|p| {
+            let name = p.file_stem()?.to_str()?.to_string();
+            (p.extension()? == "toml").then_some((name, p))
+        })
+        .collect();
+    v.sort();
+    Ok(v)
+}

@@ -125,21 +125,7 @@ pub fn tuning_scenarios() -> Result<Vec<(String, PathBuf)>, StudyError> {
 
 /// The tuning set of `class` ([`TaskClass::tuning_dir`]`/*.toml`), sorted.
 pub fn tuning_scenarios_of(class: TaskClass) -> Result<Vec<(String, PathBuf)>, StudyError> {
-    scenarios_in(&scenario::project_root().join(class.tuning_dir()))
-}
-
-/// The scenario files (`*.toml`) of `dir`, by name, sorted.
-pub fn scenarios_in(dir: &Path) -> Result<Vec<(String, PathBuf)>, StudyError> {
-    let mut v: Vec<(String, PathBuf)> = std::fs::read_dir(dir)
-        .map_err(|e| StudyError::io(dir, e))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter_map(|p| {
-            let name = p.file_stem()?.to_str()?.to_string();
-            (p.extension()? == "toml").then_some((name, p))
-        })
-        .collect();
-    v.sort();
-    Ok(v)
+    crate::study::scenarios_in(&scenario::project_root().join(class.tuning_dir()))
 }
 
 /// Where a method's tuned configuration is kept, relative to the project's root
@@ -245,8 +231,8 @@ pub fn load_tuned_file_of(method: Method, class: TaskClass) -> Result<Option<Tun
 /// Why a tuned configuration cannot be applied to a scenario (the CLI's `--tuned`).
 #[derive(Debug, thiserror::Error)]
 pub enum TunedError {
-    /// The scenario is not a wiping one.
-    #[error("{}: --tuned applies to a wiping scenario; this one presses", file.display())]
+    /// The scenario is neither a wiping nor a hand-over one.
+    #[error("{}: --tuned applies to a wiping or a hand-over scenario; this one presses", file.display())]
     Press {
         /// The scenario file.
         file: PathBuf,
@@ -258,6 +244,14 @@ pub enum TunedError {
         file: PathBuf,
         /// The scenario's method.
         method: Method,
+    },
+    /// The hand-over method has no tuned settings yet.
+    #[error("{}: no tuning of the hand-over method `{method}` yet; run `cargo xtask tune --task handover {method}`", file.display())]
+    HandoverNotTuned {
+        /// The tuned settings' file (missing).
+        file: PathBuf,
+        /// The scenario's hand-over method.
+        method: &'static str,
     },
     /// The method's tuning is of an earlier protocol.
     #[error("{}: the tuning of `{method}` is of protocol {protocol}, before the present {PROTOCOL}, and is not applied; run `cargo xtask tune {method}`", file.display())]
@@ -277,7 +271,8 @@ pub enum TunedError {
     Study(#[from] StudyError),
 }
 
-/// The overrides that run `file` at its method's tuned configuration, then `set` (so `set`
+/// The overrides that run `file` at its method's tuned configuration (a wiping method's for
+/// its task class, a hand-over method's: `crate::tune_handover`), then `set` (so `set`
 /// wins where both set a field), and the record of which fields the tuned values set (those
 /// `set` does not set again): what `--tuned` applies.
 pub fn with_tuned(
@@ -285,6 +280,21 @@ pub fn with_tuned(
     set: &[Override],
 ) -> Result<(Vec<Override>, scenario::TunedRecord), TunedError> {
     let ls = scenario::load_with_overrides(file, set)?;
+    if let Some(h) = ls.scenario.task().handover() {
+        let m = h.method;
+        let tuned = crate::tune_handover::tuned_overrides(m)?;
+        if tuned.is_empty() {
+            return Err(TunedError::HandoverNotTuned {
+                file: scenario::project_root().join(crate::tune_handover::tuned_path(m)),
+                method: m.name(),
+            });
+        }
+        return with_record(
+            under_file(&tuned, file)?,
+            crate::tune_handover::tuned_path(m),
+            set,
+        );
+    }
     let Some(w) = ls.scenario.wiping() else {
         return Err(TunedError::Press {
             file: file.to_path_buf(),
@@ -311,17 +321,30 @@ pub fn with_tuned(
         }
         Some(t) => t,
     };
-    let mut all = under_file(&tuned.overrides(), file)?;
+    with_record(
+        under_file(&tuned.overrides(), file)?,
+        tuned_path_of(w.method, class),
+        set,
+    )
+}
+
+/// The tuned overrides `tuned` (from the file `path`, relative to the project's root), then
+/// `set`, and the record of the fields the tuned values set and `set` does not.
+fn with_record(
+    mut tuned: Vec<Override>,
+    path: PathBuf,
+    set: &[Override],
+) -> Result<(Vec<Override>, scenario::TunedRecord), TunedError> {
     let record = scenario::TunedRecord {
-        file: tuned_path_of(w.method, class),
-        fields: all
+        file: path,
+        fields: tuned
             .iter()
             .map(|(p, _)| p.clone())
             .filter(|p| set.iter().all(|(q, _)| q != p))
             .collect(),
     };
-    all.extend(set.iter().cloned());
-    Ok((all, record))
+    tuned.extend(set.iter().cloned());
+    Ok((tuned, record))
 }
 
 /// The tuned overrides of `tuned` that the scenario `file` does not set itself: the tuned

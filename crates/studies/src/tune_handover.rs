@@ -19,7 +19,8 @@
 //!   failed or stopped makes its candidate infeasible too.
 //! - **Choice**: the smoothest feasible candidate (the lowest peak acceleration over its
 //!   runs) whose objective is within one standard error of the best one's (Breiman's
-//!   one-standard-error rule; the differences paired by world, the scenes as strata): the
+//!   one-standard-error rule; the differences paired by world, each world's averaged over
+//!   the scenes, since a world's calibration error is the same in all of them): the
 //!   meeting's error is mostly the tracker's calibration error, which no setting removes, so
 //!   the objective is flat to a few hundredths of a millimetre over a wide range of
 //!   settings, and its lowest point there is noise; a harsher reach is chosen only where it
@@ -43,10 +44,9 @@ pub const PROTOCOL: u32 = 1;
 /// The worlds each candidate runs in (the standard `[randomize]` preset, seeded): eight,
 /// not the wiping protocol's two, because the meeting's error is mostly the tracker's
 /// calibration error, fixed per world, and in a few worlds a lag that happens to point
-/// against it scores as a better meeting (measured: with two worlds the goal-switching
+/// against it scores as a better meeting (measured: in one of two worlds the goal-switching
 /// DMP's position error on the moving tuning scene fell from 5.0 to 1.9 mm as its
-/// smoothing rose from 0.05 to 0.3 s, in the judged worlds it rose); a hand-over cell costs
-/// a tenth of a wiping cell.
+/// smoothing rose from 0.05 to 0.3 s); a hand-over cell costs a tenth of a wiping cell.
 pub const WORLD_SEEDS: [u64; 8] = [1001, 1002, 1003, 1004, 1005, 1006, 1007, 1008];
 /// Grid candidates a method (besides its defaults), the first round.
 pub const GRID: usize = 16;
@@ -133,7 +133,7 @@ pub fn candidates(axes: &[Axis]) -> Vec<Vec<f64>> {
 
 /// The hand-over's tuning set (`scenarios/tuning_handover/*.toml`), sorted.
 pub fn tuning_scenarios() -> Result<Vec<(String, PathBuf)>, StudyError> {
-    crate::tune::scenarios_in(&scenario::project_root().join("scenarios/tuning_handover"))
+    crate::study::scenarios_in(&scenario::project_root().join("scenarios/tuning_handover"))
 }
 
 /// Where `method`'s tuned settings are kept, relative to the project's root.
@@ -165,12 +165,12 @@ pub struct TunedHandover {
     pub handover: toml::Table,
 }
 
-/// `method`'s tuned settings as `[handover]` overrides; none when it has no tuned file.
-/// A file that does not parse is an error naming it.
-pub fn tuned_overrides(method: HandoverMethod) -> Result<Vec<Override>, StudyError> {
+/// `method`'s tuned settings, as its file holds them; `None` without a file. A file that
+/// does not parse, or is another method's or of another protocol, is an error naming it.
+pub fn load_tuned(method: HandoverMethod) -> Result<Option<TunedHandover>, StudyError> {
     let file = scenario::project_root().join(tuned_path(method));
     if !file.exists() {
-        return Ok(Vec::new());
+        return Ok(None);
     }
     let text = std::fs::read_to_string(&file).map_err(|e| StudyError::io(&file, e))?;
     let t: TunedHandover = toml::from_str(&text).map_err(|e| StudyError::io(&file, e))?;
@@ -180,10 +180,28 @@ pub fn tuned_overrides(method: HandoverMethod) -> Result<Vec<Override>, StudyErr
             format!("`method = \"{}\"` in {}'s file", t.method, method.name()),
         ));
     }
-    Ok(t.handover
-        .into_iter()
-        .map(|(k, v)| (format!("handover.{k}"), v))
-        .collect())
+    if t.protocol != PROTOCOL {
+        return Err(StudyError::io(
+            &file,
+            format!(
+                "the tuning of `{}` is of protocol {}, not the present {PROTOCOL}; run `cargo xtask tune --task handover {}`",
+                method.name(),
+                t.protocol,
+                method.name()
+            ),
+        ));
+    }
+    Ok(Some(t))
+}
+
+/// `method`'s tuned settings as `[handover]` overrides; none when it has no tuned file.
+pub fn tuned_overrides(method: HandoverMethod) -> Result<Vec<Override>, StudyError> {
+    Ok(load_tuned(method)?.map_or_else(Vec::new, |t| {
+        t.handover
+            .into_iter()
+            .map(|(k, v)| (format!("handover.{k}"), v))
+            .collect()
+    }))
 }
 
 /// One candidate's evaluation (a row of `evaluations.csv`).
@@ -199,8 +217,7 @@ pub struct Evaluation {
     pub peak_accel_max_m_s2: f64,
     /// Runs that failed, stopped or broke the acceleration cap.
     pub infeasible_runs: usize,
-    /// Whether its objective is within one standard error of the best's (paired by world,
-    /// stratified by scene).
+    /// Whether its objective is within one standard error of the best's (paired by world).
     pub tied_with_best: bool,
     /// Each feasible run's objective term, by (scene, world seed).
     #[serde(skip)]
@@ -304,6 +321,11 @@ fn evaluate(
             let rows: Vec<usize> = (0..t.rows.len())
                 .filter(|&r| t.get(r, "candidate") == Some(id.as_str()))
                 .collect();
+            assert!(
+                rows.len() <= runs,
+                "{id}: {} rows for {runs} runs",
+                rows.len()
+            );
             let scores: Vec<(Option<f64>, f64)> = rows.iter().map(|&r| run_score(t, r)).collect();
             let feasible: Vec<f64> = scores.iter().filter_map(|s| s.0).collect();
             let terms = rows
@@ -349,32 +371,51 @@ fn lowest(evaluations: &[Evaluation]) -> Option<usize> {
 }
 
 /// The second round's [`REFINE`] candidates around `centre`, within each axis's range at a
-/// finer step than the grid's (its ratio `r` between neighbours): of one field, 8 values
-/// from `centre / r^0.8` to `centre · r^0.8`; of two, the 3 × 3 values `centre · r^{-1/2, 0,
-/// 1/2}` but the centre.
+/// finer step than the grid's (its ratio `r` between neighbours), none the centre: of one
+/// field, the 8 values `centre · r^{±k/5}` nearest it (one-sided at a range's end); of two,
+/// the 3 × 3 values `centre · r^{-1/2, 0, 1/2}` per axis (`r^{0, 1/2, 1}` inward at an end)
+/// but the centre.
 pub fn refinement(axes: &[Axis], centre: &[f64]) -> Vec<Vec<f64>> {
     let side = if axes.len() == 1 {
         GRID
     } else {
         (GRID as f64).sqrt() as usize
     };
+    let ratio = |a: &Axis| (a.range.1 / a.range.0).powf(1.0 / (side - 1) as f64);
     let at = |a: &Axis, c: f64, e: f64| {
-        let r = (a.range.1 / a.range.0).powf(1.0 / (side - 1) as f64);
-        let v = c * r.powf(e);
+        let v = c * ratio(a).powf(e);
         let scale = 10f64.powi(2 - v.log10().floor() as i32);
-        ((v * scale).round() / scale).clamp(a.range.0, a.range.1)
+        (v * scale).round() / scale
     };
+    let inside = |a: &Axis, v: f64| (a.range.0..=a.range.1).contains(&v);
     match (axes, centre) {
-        ([a], [c]) => [-4, -3, -2, -1, 1, 2, 3, 4]
-            .iter()
-            .map(|&j| vec![at(a, *c, f64::from(j) / 5.0)])
-            .collect(),
+        ([a], [c]) => {
+            let mut v: Vec<Vec<f64>> = Vec::new();
+            for k in 1..=2 * REFINE {
+                for e in [-(k as f64), k as f64] {
+                    let x = at(a, *c, e / 5.0);
+                    if v.len() < REFINE && inside(a, x) && x != *c && !v.contains(&vec![x]) {
+                        v.push(vec![x]);
+                    }
+                }
+            }
+            v
+        }
         ([a, b], [c, d]) => {
+            let offsets = |a: &Axis, c: f64| {
+                if !inside(a, at(a, c, -0.5)) {
+                    [0.0, 0.5, 1.0]
+                } else if !inside(a, at(a, c, 0.5)) {
+                    [-1.0, -0.5, 0.0]
+                } else {
+                    [-0.5, 0.0, 0.5]
+                }
+            };
             let mut v = Vec::new();
-            for i in [-1.0, 0.0, 1.0] {
-                for j in [-1.0, 0.0, 1.0] {
+            for i in offsets(a, *c) {
+                for j in offsets(b, *d) {
                     if i != 0.0 || j != 0.0 {
-                        v.push(vec![at(a, *c, i / 2.0), at(b, *d, j / 2.0)]);
+                        v.push(vec![at(a, *c, i), at(b, *d, j)]);
                     }
                 }
             }
@@ -384,30 +425,28 @@ pub fn refinement(axes: &[Axis], centre: &[f64]) -> Vec<Vec<f64>> {
     }
 }
 
-/// The standard error of the mean of `d` (differences by (scene, world)) with the scenes as
-/// strata: each scene's worlds give its own variance, so a difference that is systematic
-/// but differs between scenes is not counted as noise. NaN with fewer than two worlds a
-/// scene.
-fn stratified_standard_error(d: &BTreeMap<(String, String), f64>) -> f64 {
-    let mut by_scene: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
-    for ((scene, _), &v) in d {
-        by_scene.entry(scene).or_default().push(v);
+/// The mean of `d` (differences by (scene, world)) and its standard error with the world
+/// as the unit: each world's differences averaged over the scenes first (a world's
+/// calibration error is the same in every scene, so its scenes' differences are not
+/// independent; a difference that is systematic but differs between scenes averages out of
+/// the error instead of counting as noise). NaN with fewer than two worlds.
+fn mean_and_standard_error(d: &BTreeMap<(String, String), f64>) -> (f64, f64) {
+    let mut by_world: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
+    for ((_, world), &v) in d {
+        by_world.entry(world).or_default().push(v);
     }
-    let scenes = by_scene.len() as f64;
-    let sum: f64 = by_scene
+    let w: Vec<f64> = by_world
         .values()
-        .map(|v| {
-            let n = v.len() as f64;
-            let mean = v.iter().sum::<f64>() / n;
-            let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
-            var / n
-        })
-        .sum();
-    sum.sqrt() / scenes
+        .map(|v| v.iter().sum::<f64>() / v.len() as f64)
+        .collect();
+    let n = w.len() as f64;
+    let mean = w.iter().sum::<f64>() / n;
+    let var = w.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, (var / n).sqrt())
 }
 
 /// Marks the feasible candidates whose objective is within one standard error of the best's
-/// (the differences paired by world, stratified by scene) and returns the smoothest of them
+/// (the differences paired by world, the world the unit) and returns the smoothest of them
 /// (the lowest peak acceleration): Breiman's one-standard-error rule. `None` when no
 /// candidate is feasible.
 fn choose(evaluations: &mut [Evaluation]) -> Option<usize> {
@@ -421,8 +460,8 @@ fn choose(evaluations: &mut [Evaluation]) -> Option<usize> {
             .iter()
             .filter_map(|(key, r)| Some((key.clone(), e.terms.get(key)? - r)))
             .collect();
-        let mean = d.values().sum::<f64>() / d.len() as f64;
-        e.tied_with_best = d.len() == reference.len() && mean <= stratified_standard_error(&d);
+        let (mean, se) = mean_and_standard_error(&d);
+        e.tied_with_best = d.len() == reference.len() && mean <= se;
     }
     evaluations[best].tied_with_best = true;
     (0..evaluations.len())
@@ -627,7 +666,16 @@ mod tests {
                         .map(|b| if b == a { edge } else { default_of(b.field) })
                         .collect();
                     let k = axes.iter().position(|b| b == a).expect("its own axis");
-                    for v in refinement(&axes, &at_edge).iter().map(|c| c[k]) {
+                    let r = refinement(&axes, &at_edge);
+                    assert_eq!(r.len(), REFINE, "{}: at {edge}", a.field);
+                    for (i, x) in r.iter().enumerate() {
+                        assert!(
+                            *x != at_edge && !r[..i].contains(x),
+                            "{}: {x:?} twice",
+                            a.field
+                        );
+                    }
+                    for v in r.iter().map(|c| c[k]) {
                         assert!(bound.range.contains(v), "{} = {v}", a.field);
                     }
                 }
@@ -652,20 +700,26 @@ mod tests {
         }
     }
 
-    /// The one-standard-error rule, paired by world and stratified by scene (two scenes of
-    /// three worlds): a candidate worse than the best by less than the worlds' noise is tied
-    /// and chosen when smoother; one worse by a margin that differs between the scenes but
-    /// hardly between worlds is not (unstratified, the scenes' difference would count as
-    /// noise and tie it); an infeasible candidate never.
+    /// The one-standard-error rule, paired by world (two scenes of three worlds, a world's
+    /// differences averaged over its scenes): a candidate worse than the best by less than
+    /// the worlds' noise is tied and chosen when smoother; one whose difference repeats by
+    /// world in both scenes is tied by its worlds' spread (counting the scenes as
+    /// independent strata would halve its variance and not tie it); one worse by a margin
+    /// that differs between the scenes but hardly between worlds is not tied (pooled over
+    /// the six runs, the scenes' difference would count as noise and tie it); an infeasible
+    /// candidate never.
     #[test]
     fn the_smoothest_candidate_within_one_standard_error_is_chosen() {
         let best = [5.0, 9.0, 7.0, 6.0, 4.0, 8.0];
-        // Differences +0.2, -0.1, +0.1 and -0.2, +0.1, +0.2: mean 0.05, stratified SE 0.07.
-        let tied = [5.2, 8.9, 7.1, 5.8, 4.1, 8.2];
-        // Differences -0.5 in the first scene's worlds, +0.7 in the second's (+- 0.01):
-        // mean 0.1, stratified SE 0.004; pooled over the six runs the SE would be 0.27 and
-        // tie it.
-        let worse = [4.5, 8.51, 6.49, 6.7, 4.71, 8.69];
+        let plus = |d: [f64; 6]| -> Vec<f64> { best.iter().zip(d).map(|(b, d)| b + d).collect() };
+        // World means 0.3, -0.2, 0.05: mean 0.05, standard error 0.14.
+        let tied = plus([0.3, -0.2, 0.1, 0.3, -0.2, 0.0]);
+        // World means 0.6, -0.25, 0.25: mean 0.2, standard error 0.25 (0.17 with the scenes as
+        // independent strata).
+        let correlated = plus([0.6, -0.25, 0.25, 0.6, -0.25, 0.25]);
+        // -0.5 in the first scene's worlds, +0.7 in the second's (+- 0.01): world means 0.1,
+        // 0.11, 0.09, standard error 0.006 (pooled over the six runs 0.27).
+        let worse = plus([-0.5, -0.49, -0.51, 0.7, 0.71, 0.69]);
         let mut e = vec![
             evaluation(&best, 9.0),
             evaluation(&tied, 4.0),
@@ -674,10 +728,11 @@ mod tests {
                 objective_mm: f64::NAN,
                 ..evaluation(&best, 0.5)
             },
+            evaluation(&correlated, 3.0),
         ];
-        assert_eq!(choose(&mut e), Some(1));
+        assert_eq!(choose(&mut e), Some(4));
         let tied: Vec<bool> = e.iter().map(|e| e.tied_with_best).collect();
-        assert_eq!(tied, vec![true, true, false, false]);
+        assert_eq!(tied, vec![true, true, false, false, true]);
         let mut none = vec![Evaluation {
             objective_mm: f64::NAN,
             ..evaluation(&best, 0.5)

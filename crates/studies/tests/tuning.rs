@@ -80,8 +80,8 @@ fn every_committed_tuning_is_its_methods_and_loads() {
 }
 
 /// Every committed hand-over tuning holds exactly its method's open fields, each within its
-/// grid's range, chose a feasible candidate no worse than the best by more than the
-/// objective allows, and loads on a hand-over case.
+/// grid's range, is of the present protocol and budget, chose a feasible candidate, and
+/// loads on a hand-over case.
 #[test]
 fn every_committed_handover_tuning_is_its_methods_and_loads() {
     use controllers::handover::HandoverMethod;
@@ -106,7 +106,11 @@ fn every_committed_handover_tuning_is_its_methods_and_loads() {
             "{}: the tuned fields are its open ones",
             m.name()
         );
-        for ((field, value), a) in overrides.iter().zip(&axes) {
+        for (field, value) in &overrides {
+            let a = axes
+                .iter()
+                .find(|a| format!("handover.{}", a.field) == *field)
+                .unwrap();
             let v = value.as_float().unwrap();
             assert!(
                 (a.range.0..=a.range.1).contains(&v),
@@ -114,9 +118,8 @@ fn every_committed_handover_tuning_is_its_methods_and_loads() {
                 m.name()
             );
         }
-        let text =
-            std::fs::read_to_string(scenario::project_root().join(th::tuned_path(m))).unwrap();
-        let t: th::TunedHandover = toml::from_str(&text).unwrap();
+        let t = th::load_tuned(m).unwrap().unwrap();
+        assert_eq!(t.world_seeds, th::WORLD_SEEDS.to_vec(), "{}", m.name());
         assert!(
             t.objective_mm.is_finite(),
             "{}: a feasible choice",
