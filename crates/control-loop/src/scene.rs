@@ -405,30 +405,18 @@ fn apply_mismatch(model: &mut MjModel, ids: &SceneIds, m: &ModelMismatch) {
 }
 
 fn resolve(model: &MjModel, file: &Path, names: &SceneNames) -> Result<SceneIds, SceneError> {
-    let missing = |kind: &'static str, name: &str| SceneError::MissingName {
-        file: file.to_path_buf(),
-        kind,
-        name: name.to_string(),
-    };
-    let unsuitable = |name: &str, reason: String| SceneError::Unsuitable {
-        file: file.to_path_buf(),
-        name: name.to_string(),
-        reason,
-    };
-    let id = |ty: MjtObjBase, kind: &'static str, name: &str| {
-        model
-            .name_to_id(ty, name)
-            .ok_or_else(|| missing(kind, name))
-    };
-    let joint = |name: &str| id(MjtObjBase::mjOBJ_JOINT, "joint", name);
-    let actuator = |name: &str| id(MjtObjBase::mjOBJ_ACTUATOR, "actuator", name);
-    let site = |name: &str| id(MjtObjBase::mjOBJ_SITE, "site", name);
-    let geom = |name: &str| id(MjtObjBase::mjOBJ_GEOM, "geom", name);
+    let l = Lookup { model, file };
+    let (joint, actuator, site) = (
+        |n: &str| l.joint(n),
+        |n: &str| l.actuator(n),
+        |n: &str| l.site(n),
+    );
+    let geom = |name: &str| l.id(MjtObjBase::mjOBJ_GEOM, "geom", name);
     let sensor = |name: &str, dim: i32| -> Result<usize, SceneError> {
-        let s = id(MjtObjBase::mjOBJ_SENSOR, "sensor", name)?;
+        let s = l.id(MjtObjBase::mjOBJ_SENSOR, "sensor", name)?;
         let got = model.sensor_dim()[s];
         if got != dim {
-            return Err(unsuitable(
+            return Err(l.unsuitable(
                 name,
                 format!("is a sensor of dimension {got}, expected {dim}"),
             ));
@@ -446,7 +434,7 @@ fn resolve(model: &MjModel, file: &Path, names: &SceneNames) -> Result<SceneIds,
         arm_dof[i] = model.jnt_dofadr()[j] as usize;
         let a = actuator(&names.motors[i])?;
         if model.actuator_trnid()[a][0] as usize != j {
-            return Err(unsuitable(
+            return Err(l.unsuitable(
                 &names.motors[i],
                 format!("does not drive joint `{}`", names.joints[i]),
             ));
@@ -454,7 +442,7 @@ fn resolve(model: &MjModel, file: &Path, names: &SceneNames) -> Result<SceneIds,
         let range = model.actuator_ctrlrange()[a];
         let limit = range[1].min(-range[0]);
         if limit.is_nan() || limit <= 0.0 {
-            return Err(unsuitable(
+            return Err(l.unsuitable(
                 &names.motors[i],
                 "needs a symmetric ctrlrange (the torque limit), e.g. ctrlrange=\"-87 87\"".into(),
             ));
@@ -462,8 +450,8 @@ fn resolve(model: &MjModel, file: &Path, names: &SceneNames) -> Result<SceneIds,
         motors[i] = a;
         torque_limits[i] = limit;
     }
-    let tool_body = id(MjtObjBase::mjOBJ_BODY, "body", &names.tool_body)?;
-    let home_key = id(MjtObjBase::mjOBJ_KEY, "keyframe", &names.home_key)?;
+    let tool_body = l.id(MjtObjBase::mjOBJ_BODY, "body", &names.tool_body)?;
+    let home_key = l.id(MjtObjBase::mjOBJ_KEY, "keyframe", &names.home_key)?;
     let holder = resolve_holder(model, file)?;
     let rig = resolve_rig(model, file, names, holder.is_some())?;
     Ok(SceneIds {
@@ -510,19 +498,38 @@ impl Lookup<'_> {
             .name_to_id(ty, name)
             .ok_or_else(|| self.missing(kind, name))
     }
+
+    fn joint(&self, name: &str) -> Result<usize, SceneError> {
+        self.id(MjtObjBase::mjOBJ_JOINT, "joint", name)
+    }
+
+    fn actuator(&self, name: &str) -> Result<usize, SceneError> {
+        self.id(MjtObjBase::mjOBJ_ACTUATOR, "actuator", name)
+    }
+
+    fn site(&self, name: &str) -> Result<usize, SceneError> {
+        self.id(MjtObjBase::mjOBJ_SITE, "site", name)
+    }
+
+    /// `name` exists but cannot serve, for `reason`.
+    fn unsuitable(&self, name: &str, reason: String) -> SceneError {
+        SceneError::Unsuitable {
+            file: self.file.to_path_buf(),
+            name: name.to_string(),
+            reason,
+        }
+    }
 }
 
 /// The holding arm of a two-arm scene (its joints named `holder_joint1`...), or `None`.
 fn resolve_holder(model: &MjModel, file: &Path) -> Result<Option<HolderIds>, SceneError> {
     let l = Lookup { model, file };
-    let unsuitable = |name: &str, reason: String| SceneError::Unsuitable {
-        file: file.to_path_buf(),
-        name: name.to_string(),
-        reason,
-    };
-    let joint = |name: &str| l.id(MjtObjBase::mjOBJ_JOINT, "joint", name);
-    let actuator = |name: &str| l.id(MjtObjBase::mjOBJ_ACTUATOR, "actuator", name);
-    let site = |name: &str| l.id(MjtObjBase::mjOBJ_SITE, "site", name);
+    let unsuitable = |name: &str, reason: String| l.unsuitable(name, reason);
+    let (joint, actuator, site) = (
+        |n: &str| l.joint(n),
+        |n: &str| l.actuator(n),
+        |n: &str| l.site(n),
+    );
     let id = |ty: MjtObjBase, kind: &'static str, name: &str| l.id(ty, kind, name);
     let holder_names = SceneNames::default();
     let prefixed = |n: &str| format!("{HOLDER_PREFIX}{n}");
@@ -602,8 +609,7 @@ fn resolve_rig(
     held: bool,
 ) -> Result<Option<RigIds>, SceneError> {
     let l = Lookup { model, file };
-    let joint = |name: &str| l.id(MjtObjBase::mjOBJ_JOINT, "joint", name);
-    let actuator = |name: &str| l.id(MjtObjBase::mjOBJ_ACTUATOR, "actuator", name);
+    let (joint, actuator) = (|n: &str| l.joint(n), |n: &str| l.actuator(n));
     Ok(
         if held
             && model
