@@ -491,7 +491,7 @@ impl Axis {
 }
 
 /// `v` to `digits` significant digits.
-fn significant(v: f64, digits: i32) -> f64 {
+pub(crate) fn significant(v: f64, digits: i32) -> f64 {
     if v == 0.0 || !v.is_finite() {
         return v;
     }

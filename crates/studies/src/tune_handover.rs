@@ -37,6 +37,7 @@ use controllers::handover::{HandoverConfig, HandoverMethod};
 use serde::{Deserialize, Serialize};
 
 use crate::sweep::{self, Cell, CellStatus, Plan, StudyError, Table};
+use crate::tune::significant;
 use scenario::{self, Override};
 
 /// The protocol's version, recorded in every tuned file.
@@ -105,11 +106,19 @@ fn log_grid((lo, hi): (f64, f64), n: usize) -> Vec<f64> {
     (0..n)
         .map(|k| {
             let u = k as f64 / (n - 1) as f64;
-            let v = (lo.ln() + u * (hi.ln() - lo.ln())).exp();
-            let scale = 10f64.powi(2 - v.log10().floor() as i32);
-            ((v * scale).round() / scale).clamp(lo, hi)
+            significant((lo.ln() + u * (hi.ln() - lo.ln())).exp(), 3).clamp(lo, hi)
         })
         .collect()
+}
+
+/// The grid's points along each of `fields` axes: [`GRID`] for one field, its square root
+/// for two.
+fn grid_side(fields: usize) -> usize {
+    if fields == 1 {
+        GRID
+    } else {
+        (GRID as f64).sqrt() as usize
+    }
 }
 
 /// The candidates: the defaults first, then the grid ([`GRID`] points: 16 values of one
@@ -119,7 +128,7 @@ pub fn candidates(axes: &[Axis]) -> Vec<Vec<f64>> {
     match axes {
         [a] => v.extend(log_grid(a.range, GRID).into_iter().map(|x| vec![x])),
         [a, b] => {
-            let side = (GRID as f64).sqrt() as usize;
+            let side = grid_side(2);
             for x in log_grid(a.range, side) {
                 for y in log_grid(b.range, side) {
                     v.push(vec![x, y]);
@@ -376,17 +385,9 @@ fn lowest(evaluations: &[Evaluation]) -> Option<usize> {
 /// the 3 × 3 values `centre · r^{-1/2, 0, 1/2}` per axis (`r^{0, 1/2, 1}` inward at an end)
 /// but the centre.
 pub fn refinement(axes: &[Axis], centre: &[f64]) -> Vec<Vec<f64>> {
-    let side = if axes.len() == 1 {
-        GRID
-    } else {
-        (GRID as f64).sqrt() as usize
-    };
+    let side = grid_side(axes.len());
     let ratio = |a: &Axis| (a.range.1 / a.range.0).powf(1.0 / (side - 1) as f64);
-    let at = |a: &Axis, c: f64, e: f64| {
-        let v = c * ratio(a).powf(e);
-        let scale = 10f64.powi(2 - v.log10().floor() as i32);
-        (v * scale).round() / scale
-    };
+    let at = |a: &Axis, c: f64, e: f64| significant(c * ratio(a).powf(e), 3);
     let inside = |a: &Axis, v: f64| (a.range.0..=a.range.1).contains(&v);
     match (axes, centre) {
         ([a], [c]) => {
@@ -429,7 +430,8 @@ pub fn refinement(axes: &[Axis], centre: &[f64]) -> Vec<Vec<f64>> {
 /// as the unit: each world's differences averaged over the scenes first (a world's
 /// calibration error is the same in every scene, so its scenes' differences are not
 /// independent; a difference that is systematic but differs between scenes averages out of
-/// the error instead of counting as noise). NaN with fewer than two worlds.
+/// the error instead of counting as noise). NaN with fewer than two worlds, and then no
+/// candidate but the best is tied (a comparison with NaN is false).
 fn mean_and_standard_error(d: &BTreeMap<(String, String), f64>) -> (f64, f64) {
     let mut by_world: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
     for ((_, world), &v) in d {
@@ -553,13 +555,14 @@ impl crate::study::Study for Tuner {
                 .map(|(a, &v)| (a.field.to_string(), toml::Value::Float(v)))
                 .collect(),
         };
-        write(out, tuned, &evaluations)
+        write(out, method, tuned, &evaluations)
     }
 }
 
 /// Writes `OUT/evaluations.csv`, `OUT/tuning.md` and the tuned file.
 fn write(
     out: &Path,
+    method: HandoverMethod,
     tuned: TunedHandover,
     evaluations: &[Evaluation],
 ) -> Result<TuningRun, StudyError> {
@@ -603,12 +606,7 @@ fn write(
     );
     let md_file = out.join("tuning.md");
     sweep::table::write_atomic(&md_file, md.as_bytes())?;
-    let file = scenario::project_root().join(tuned_path(
-        HandoverMethod::ALL
-            .into_iter()
-            .find(|m| m.name() == tuned.method)
-            .expect("the tuned method is a hand-over method"),
-    ));
+    let file = scenario::project_root().join(tuned_path(method));
     if let Some(dir) = file.parent() {
         std::fs::create_dir_all(dir).map_err(|e| StudyError::io(dir, e))?;
     }
