@@ -119,6 +119,15 @@ pub fn all_of(parts: &[Verdict]) -> Verdict {
     }
 }
 
+/// `v` to `digits` significant digits.
+pub(crate) fn significant(v: f64, digits: i32) -> f64 {
+    if v == 0.0 || !v.is_finite() {
+        return v;
+    }
+    let scale = 10f64.powi(digits - 1 - v.abs().log10().floor() as i32);
+    (v * scale).round() / scale
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -33,6 +33,7 @@ use controllers::wiping::{Method, Scale, Tunable};
 use scenario::rng::Rng;
 use serde::{Deserialize, Serialize};
 
+use crate::stats::significant;
 use crate::sweep::{self, Cell, CellStatus, Plan, StudyError, Table};
 use scenario::{self, Override};
 
@@ -488,15 +489,6 @@ impl Axis {
             _ => toml::Value::Float(v),
         }
     }
-}
-
-/// `v` to `digits` significant digits.
-pub(crate) fn significant(v: f64, digits: i32) -> f64 {
-    if v == 0.0 || !v.is_finite() {
-        return v;
-    }
-    let scale = 10f64.powi(digits - 1 - v.abs().log10().floor() as i32);
-    (v * scale).round() / scale
 }
 
 /// One evaluated candidate.

@@ -36,8 +36,8 @@ use std::path::{Path, PathBuf};
 use controllers::handover::{HandoverConfig, HandoverMethod};
 use serde::{Deserialize, Serialize};
 
+use crate::stats::significant;
 use crate::sweep::{self, Cell, CellStatus, Plan, StudyError, Table};
-use crate::tune::significant;
 use scenario::{self, Override};
 
 /// The protocol's version, recorded in every tuned file.
