@@ -144,7 +144,54 @@ impl VonMisesBasis {
     pub fn exponent(&self, i: usize, phase: f64) -> f64 {
         self.concentration * (1.0 - (phase - self.centres[i]).cos())
     }
+
+    /// The kernel whose centre lies nearest to `phase`, for [`Self::exponent_lower_bound`];
+    /// `None` for a phase beyond ±100 rad (no primitive's phase goes there: it wraps every
+    /// period), where the rounding of φ − c_i would outgrow the bound's slack.
+    #[inline]
+    pub fn nearest(&self, phase: f64) -> Option<usize> {
+        let count = self.centres.len();
+        (phase.abs() <= 100.0).then(|| {
+            let spacing = std::f64::consts::TAU / count as f64;
+            ((phase / spacing).round() as i64).rem_euclid(count as i64) as usize
+        })
+    }
+
+    /// A lower bound of [`Self::exponent`] at a phase whose nearest kernel is `nearest`,
+    /// without the cosine: kernel i lies m = |i − nearest| (around the circle) kernels
+    /// away, so φ − c_i is at least w = (m − ½) · 2π/N from every multiple of 2π, and
+    /// `h (w²/2 − w⁴/24)` bounds its exponent from below (1 − cos w ≥ w²/2 − w⁴/24 for every
+    /// real w, the Taylor series' alternating bounds; 1 − cos grows on [0, π]). It lets
+    /// [`forcing_term_bounded_into`] rule out the far kernels, most of them at any phase,
+    /// at the cost of a few multiplications each instead of their `cos`. −∞ for a negative
+    /// (or NaN) concentration, where the bound would point the other way.
+    #[inline]
+    pub fn exponent_lower_bound(&self, i: usize, nearest: usize) -> f64 {
+        if self.concentration.is_nan() || self.concentration < 0.0 {
+            return f64::NEG_INFINITY;
+        }
+        let count = self.centres.len();
+        let apart = i.abs_diff(nearest);
+        let apart = apart.min(count - apart) as f64;
+        // 1e-9 of a spacing: more than the rounding of φ / spacing and of φ − c_i.
+        let w = (apart - 0.5 - 1e-9).max(0.0) * (std::f64::consts::TAU / count as f64);
+        let w2 = w * w;
+        self.concentration * (0.5 * w2 - w2 * w2 / 24.0)
+    }
 }
+
+/// Kernels below `e^-NEGLIGIBLE` of the most active one are left out of the forcing term.
+const NEGLIGIBLE: f64 = 40.0;
+
+/// Kernels whose exponents fit this buffer are evaluated once each (every basis shipped
+/// has 20-100); a larger basis evaluates each exponent twice.
+const STACK: usize = 256;
+
+/// Slack on a lower bound of an exponent before it rules a kernel out: the bound and the
+/// exponent are computed in floating point, each within about 1e-13 of its exact value for
+/// exponents up to a few hundred (h ≤ 2.5 · 100 kernels, 1 − cos ≤ 2), so 1e-6 is far more
+/// than their rounding and far less than what it spares.
+const BOUND_SLACK: f64 = 1e-6;
 
 /// Evaluates the normalised forcing term `f_j = ξ · Σ_i ψ_i w_ij / Σ_i ψ_i` (eq. 1) for all
 /// dimensions j into `out` without allocating. `exponent(i)` gives −ln ψ_i at the current
@@ -162,8 +209,23 @@ pub(crate) fn forcing_term_into(
     exponent: impl Fn(usize) -> f64,
     out: &mut [f64],
 ) {
-    const NEGLIGIBLE: f64 = 40.0;
-    const STACK: usize = 256;
+    forcing_term_bounded_into(weights, regressor, exponent, |_| f64::NEG_INFINITY, out);
+}
+
+/// [`forcing_term_into`] with a cheap lower bound of each exponent (`lower_bound(i) ≤
+/// exponent(i)`): a kernel whose bound lies more than `e^-40` (and [`BOUND_SLACK`]) beyond
+/// the exponent of the kernel with the lowest bound is one the sum leaves out anyway, so its
+/// exponent is never computed. The kernels that remain are evaluated and summed exactly as
+/// [`forcing_term_into`] sums them, in the same order: the result is the same to the bit
+/// (`bounded_forcing_term_is_the_plain_one_to_the_bit`). A bound of −∞ rules nothing out.
+#[inline]
+pub(crate) fn forcing_term_bounded_into(
+    weights: &DMatrix<f64>,
+    regressor: f64,
+    exponent: impl Fn(usize) -> f64,
+    lower_bound: impl Fn(usize) -> f64,
+    out: &mut [f64],
+) {
     let dims = weights.ncols();
     for o in out.iter_mut().take(dims) {
         *o = 0.0;
@@ -177,12 +239,35 @@ pub(crate) fn forcing_term_into(
     let mut buffer = [0.0; STACK];
     let stored = n <= STACK;
     let mut e_min = f64::INFINITY;
-    for i in 0..n {
-        let e = exponent(i);
-        if stored {
-            buffer[i] = e;
+    if stored {
+        // The kernel with the lowest bound, evaluated: its exponent is at least e_min, so a
+        // kernel whose bound exceeds it by more than NEGLIGIBLE has d > NEGLIGIBLE below and
+        // is left out of the sum; it is marked with +∞ (d = +∞) instead of evaluated.
+        let (mut lowest, mut lowest_bound) = (0, f64::INFINITY);
+        for (i, slot) in buffer.iter_mut().enumerate().take(n) {
+            let bound = lower_bound(i);
+            *slot = bound;
+            if bound < lowest_bound {
+                (lowest, lowest_bound) = (i, bound);
+            }
         }
-        e_min = e_min.min(e);
+        let lowest_exponent = exponent(lowest);
+        let cutoff = lowest_exponent + NEGLIGIBLE + BOUND_SLACK;
+        for i in 0..n {
+            let e = if i == lowest {
+                lowest_exponent
+            } else if buffer[i] > cutoff {
+                f64::INFINITY
+            } else {
+                exponent(i)
+            };
+            buffer[i] = e;
+            e_min = e_min.min(e);
+        }
+    } else {
+        for i in 0..n {
+            e_min = e_min.min(exponent(i));
+        }
     }
     let mut sum = 0.0;
     for i in 0..n {
@@ -319,6 +404,89 @@ mod tests {
             let psi: Vec<f64> = (0..50).map(|i| vm.activation(i, phase)).collect();
             let plain: f64 = psi.iter().zip(weights.iter()).map(|(p, w)| p * w).sum();
             assert_relative_eq!(out[0], plain / psi.iter().sum::<f64>(), epsilon = 1e-9);
+        }
+    }
+
+    use proptest::prelude::*;
+
+    proptest! {
+        /// `exponent_lower_bound` is a lower bound of `exponent` at every phase (including
+        /// an RK4 stage's phase past 2π and negative ones) and concentration, within the
+        /// rounding of two floating-point evaluations (1e-10, far below BOUND_SLACK).
+        #[test]
+        fn the_von_mises_bound_lies_below_its_exponent(
+            count in 1usize..120,
+            concentration in 0.0f64..300.0,
+            phase in -20.0f64..20.0,
+        ) {
+            let basis = VonMisesBasis::new(count, concentration);
+            let nearest = basis.nearest(phase).unwrap();
+            for i in 0..count {
+                let bound = basis.exponent_lower_bound(i, nearest);
+                let exact = basis.exponent(i, phase);
+                prop_assert!(bound <= exact + 1e-10, "kernel {i}: bound {bound} > {exact}");
+            }
+        }
+
+        /// The forcing term with the bound ruling kernels out is the plain one to the bit,
+        /// for uneven weights, any phase and the shipped range of kernels and concentrations.
+        #[test]
+        fn bounded_forcing_term_is_the_plain_one_to_the_bit(
+            count in 1usize..120,
+            per_basis in 0.5f64..4.0,
+            phase in -1.0f64..8.0,
+            seed in 0u64..1000,
+        ) {
+            let basis = VonMisesBasis::new(count, per_basis * count as f64);
+            let weights = DMatrix::from_fn(count, 3, |i, j| {
+                ((i as f64 + 1.0) * (j as f64 + 2.0) * (seed as f64 + 0.5) * 0.731).sin() * 40.0
+            });
+            let (mut plain, mut bounded) = ([0.0; 3], [0.0; 3]);
+            forcing_term_into(&weights, 1.0, |i| basis.exponent(i, phase), &mut plain);
+            let nearest = basis.nearest(phase).unwrap();
+            forcing_term_bounded_into(
+                &weights,
+                1.0,
+                |i| basis.exponent(i, phase),
+                |i| basis.exponent_lower_bound(i, nearest),
+                &mut bounded,
+            );
+            for j in 0..3 {
+                prop_assert_eq!(plain[j].to_bits(), bounded[j].to_bits());
+            }
+        }
+    }
+
+    /// The bound rules out what it is there for: at 50 kernels and h = 125 (the periodic
+    /// DMP's default; spacing 2π/50 = 0.1257 rad) the cutoff is the nearest kernel's exponent
+    /// (0 to h (1 − cos(π/50)) = 0.25) plus 40. The kernel m = 7 away has w = 6.5 spacings =
+    /// 0.817 rad and a bound of 125 (w²/2 − w⁴/24) = 39.4, under the cutoff; m = 8 has w =
+    /// 0.943 rad and 51.4, over it. So exactly 15 kernels (m ≤ 7 each side) are evaluated
+    /// at any phase, where the plain sum evaluates all 50.
+    #[test]
+    fn the_bound_spares_the_far_kernels_cosines() {
+        let basis = VonMisesBasis::new(50, 125.0);
+        let weights = DMatrix::from_fn(50, 2, |i, j| (i + j) as f64);
+        let mut out = [0.0; 2];
+        for k in 0..200 {
+            let phase = -0.1 + 6.6 * k as f64 / 199.0;
+            let evaluated = std::cell::Cell::new(0);
+            let nearest = basis.nearest(phase).unwrap();
+            forcing_term_bounded_into(
+                &weights,
+                1.0,
+                |i| {
+                    evaluated.set(evaluated.get() + 1);
+                    basis.exponent(i, phase)
+                },
+                |i| basis.exponent_lower_bound(i, nearest),
+                &mut out,
+            );
+            assert!(
+                evaluated.get() == 15,
+                "phase {phase}: {} kernels evaluated",
+                evaluated.get()
+            );
         }
     }
 

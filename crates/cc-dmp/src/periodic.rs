@@ -14,8 +14,8 @@
 //! by `scale_C · C / K` whatever the frequency (eq. 4; derived in [`crate::ccdmp`]).
 
 use crate::canonical::{
-    forcing_term_into, locally_weighted_regression, quadrature_weights, PhaseOscillator,
-    VonMisesBasis,
+    forcing_term_bounded_into, forcing_term_into, locally_weighted_regression, quadrature_weights,
+    PhaseOscillator, VonMisesBasis,
 };
 use crate::demonstration::Demonstration;
 use crate::discrete::SpringDamper;
@@ -24,6 +24,7 @@ use crate::integrator::{
 };
 use nalgebra::{DMatrix, DVector, DVectorView};
 use serde::{Deserialize, Serialize};
+use std::cell::RefCell;
 use std::f64::consts::TAU;
 
 /// Configuration of a [`PeriodicDmp`].
@@ -61,6 +62,21 @@ pub(crate) struct Dynamics<'a> {
     anchor: &'a DVector<f64>,
     /// Coupling term scale_C·C of the scaled-velocity equation (already multiplied).
     coupling: &'a DVector<f64>,
+    forcing: &'a RefCell<ForcingMemo>,
+}
+
+/// The forcing term f(φ) at the last phase it was evaluated at: a pure function of the
+/// phase and the weights (which only [`PeriodicDmp::learn`] changes, and clears it), so a
+/// second evaluation at the same phase is a copy. RK4's two midpoint stages share their
+/// phase, and the accelerations recomputed after a step (or after an anchor, amplitude or
+/// frequency change) share theirs with the next step's first stage: three evaluations a
+/// step instead of five or more, the same numbers to the bit.
+#[derive(Debug, Clone)]
+struct ForcingMemo {
+    /// The phase's bits (`None`: nothing evaluated since the weights were set).
+    phase: Option<u64>,
+    /// f(φ), one entry per dimension.
+    value: DVector<f64>,
 }
 
 impl Dynamics<'_> {
@@ -69,7 +85,23 @@ impl Dynamics<'_> {
     fn accel_terms(&self, state: &[f64], out: &mut [f64]) {
         let n = self.anchor.len();
         let phase = state[2 * n];
-        forcing_term_into(self.weights, 1.0, |i| self.basis.exponent(i, phase), out);
+        let mut memo = self.forcing.borrow_mut();
+        if memo.phase != Some(phase.to_bits()) {
+            let value = memo.value.as_mut_slice();
+            let exponent = |i| self.basis.exponent(i, phase);
+            match self.basis.nearest(phase) {
+                Some(nearest) => forcing_term_bounded_into(
+                    self.weights,
+                    1.0,
+                    exponent,
+                    |i| self.basis.exponent_lower_bound(i, nearest),
+                    value,
+                ),
+                None => forcing_term_into(self.weights, 1.0, exponent, value),
+            }
+            memo.phase = Some(phase.to_bits());
+        }
+        out[..n].copy_from_slice(memo.value.as_slice());
         for j in 0..n {
             let tau_vdot = self.gains.stiffness * (self.anchor[j] - state[j])
                 - self.gains.damping * state[n + j]
@@ -118,6 +150,7 @@ pub struct PeriodicDmp {
     coupling: DVector<f64>,
     time: f64,
     workspace: IntegratorWorkspace,
+    forcing: RefCell<ForcingMemo>,
 }
 
 impl SteppedPrimitive for PeriodicDmp {
@@ -134,6 +167,7 @@ impl SteppedPrimitive for PeriodicDmp {
                 weights: &self.weights,
                 anchor: &self.anchor,
                 coupling: &self.coupling,
+                forcing: &self.forcing,
             },
             integrator: self.config.integrator,
             num_positions,
@@ -174,6 +208,10 @@ impl PeriodicDmp {
             coupling: DVector::zeros(dims),
             time: 0.0,
             workspace: IntegratorWorkspace::new(2 * dims + 1),
+            forcing: RefCell::new(ForcingMemo {
+                phase: None,
+                value: DVector::zeros(dims),
+            }),
         }
     }
 
@@ -225,6 +263,7 @@ impl PeriodicDmp {
             }
         }
         self.weights = locally_weighted_regression(&activations, &vec![1.0; n], &targets, &q);
+        self.forcing.get_mut().phase = None;
         self.anchor = anchor;
         self.tau = tau;
         self.amplitude = 1.0;

@@ -110,3 +110,34 @@ fn amplitude_frequency_and_anchor_change_while_running() {
     });
     assert!(err < 1e-3, "anchor error {err}");
 }
+
+/// The forcing term's memo (the value at the last phase evaluated) never outlives the
+/// weights it was computed from: a DMP that learned and ran another pattern, then learned
+/// this one, runs it bit for bit as a DMP that only ever learned this one (a stale memo
+/// would serve the old pattern's forcing at phase 0, where `learn` resets to).
+#[test]
+fn relearning_leaves_no_forcing_of_the_old_weights() {
+    let demo = |scale: f64| {
+        let times: Vec<f64> = (0..=600).map(|k| k as f64 * 0.004).collect();
+        Demonstration::from_fn(times, 3, |t| pattern(t) * scale).unwrap()
+    };
+    let mut fresh = PeriodicDmp::from_demonstration(&demo(1.0), PERIOD, Default::default());
+    let mut relearned = PeriodicDmp::from_demonstration(&demo(3.0), PERIOD, Default::default());
+    for _ in 0..137 {
+        relearned.step(0.001);
+    }
+    // Back to phase 0, the phase `learn` resets to: the memo holds the old forcing there.
+    let zeros = DVector::zeros(3);
+    relearned.reset(&pattern(0.0), &zeros, 0.0);
+    relearned.learn(&demo(1.0), PERIOD);
+    for _ in 0..500 {
+        fresh.step(0.001);
+        relearned.step(0.001);
+        let bits = |d: &PeriodicDmp| {
+            let mut v: Vec<u64> = d.position().iter().map(|x| x.to_bits()).collect();
+            v.extend(d.acceleration().iter().map(|x| x.to_bits()));
+            v
+        };
+        assert_eq!(bits(&fresh), bits(&relearned));
+    }
+}
