@@ -180,6 +180,29 @@ impl VonMisesBasis {
     }
 }
 
+/// A primitive's forcing-term weights (`kernels × dims`), with whether they are all zero
+/// worked out once when they are set: a primitive learned from no motion (the orientation
+/// of a demonstration without one) has no forcing term, and its every evaluation skips the
+/// kernels instead of first reading every weight to find that out.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct ForcingWeights {
+    matrix: DMatrix<f64>,
+    zero: bool,
+}
+
+impl ForcingWeights {
+    /// The weights, and whether all of them are 0.
+    pub(crate) fn new(matrix: DMatrix<f64>) -> Self {
+        let zero = matrix.iter().all(|&w| w == 0.0);
+        Self { matrix, zero }
+    }
+
+    /// The `kernels × dims` matrix.
+    pub(crate) fn matrix(&self) -> &DMatrix<f64> {
+        &self.matrix
+    }
+}
+
 /// Kernels below `e^-NEGLIGIBLE` of the most active one are left out of the forcing term.
 const NEGLIGIBLE: f64 = 40.0;
 
@@ -204,7 +227,7 @@ const BOUND_SLACK: f64 = 1e-6;
 /// DMP's phase near 0) this is also better conditioned than the plain sum of tiny numbers.
 #[inline]
 pub(crate) fn forcing_term_into(
-    weights: &DMatrix<f64>,
+    weights: &ForcingWeights,
     regressor: f64,
     exponent: impl Fn(usize) -> f64,
     out: &mut [f64],
@@ -220,19 +243,21 @@ pub(crate) fn forcing_term_into(
 /// (`bounded_forcing_term_is_the_plain_one_to_the_bit`). A bound of −∞ rules nothing out.
 #[inline]
 pub(crate) fn forcing_term_bounded_into(
-    weights: &DMatrix<f64>,
+    weights: &ForcingWeights,
     regressor: f64,
     exponent: impl Fn(usize) -> f64,
     lower_bound: impl Fn(usize) -> f64,
     out: &mut [f64],
 ) {
+    let zero = weights.zero;
+    let weights = &weights.matrix;
     let dims = weights.ncols();
     for o in out.iter_mut().take(dims) {
         *o = 0.0;
     }
     // A primitive learned from no motion (the orientation of a demonstration without one)
     // has no forcing term: nothing to evaluate.
-    if weights.iter().all(|&w| w == 0.0) {
+    if zero {
         return;
     }
     let n = weights.nrows();
@@ -359,7 +384,12 @@ mod tests {
         let weights = DMatrix::from_element(10, 2, 3.0);
         let mut out = [0.0; 2];
         for &x in &[1.0, 0.5, 0.01] {
-            forcing_term_into(&weights, x, |i| basis.exponent(i, x), &mut out);
+            forcing_term_into(
+                &ForcingWeights::new(weights.clone()),
+                x,
+                |i| basis.exponent(i, x),
+                &mut out,
+            );
             assert_relative_eq!(out[0], 3.0 * x, epsilon = 1e-12);
             assert_relative_eq!(out[1], 3.0 * x, epsilon = 1e-12);
         }
@@ -377,7 +407,12 @@ mod tests {
             let weights = DMatrix::from_fn(n, 2, |i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0);
             let mut out = [0.0; 2];
             for &x in &[1.0, 0.73, 0.3, 0.05, 0.0183] {
-                forcing_term_into(&weights, x, |i| basis.exponent(i, x), &mut out);
+                forcing_term_into(
+                    &ForcingWeights::new(weights.clone()),
+                    x,
+                    |i| basis.exponent(i, x),
+                    &mut out,
+                );
                 let psi: Vec<f64> = (0..n).map(|i| basis.activation(i, x)).collect();
                 let sum: f64 = psi.iter().sum();
                 for j in 0..2 {
@@ -392,7 +427,12 @@ mod tests {
             // Far beyond the last centre (exp(-4) = 0.018): the most active kernel is the
             // last one, and the result is its weight (the others are e^-40 below it).
             let x = 1e-4;
-            forcing_term_into(&weights, x, |i| basis.exponent(i, x), &mut out);
+            forcing_term_into(
+                &ForcingWeights::new(weights.clone()),
+                x,
+                |i| basis.exponent(i, x),
+                &mut out,
+            );
             assert!(out.iter().all(|v| v.is_finite()));
             assert_relative_eq!(out[0], x * weights[(n - 1, 0)], epsilon = 1e-3 * x);
         }
@@ -400,7 +440,12 @@ mod tests {
         let weights = DMatrix::from_fn(50, 1, |i, _| (i as f64 * 0.37).sin());
         let mut out = [0.0; 1];
         for &phase in &[0.0, 0.31, 3.3, 6.2] {
-            forcing_term_into(&weights, 1.0, |i| vm.exponent(i, phase), &mut out);
+            forcing_term_into(
+                &ForcingWeights::new(weights.clone()),
+                1.0,
+                |i| vm.exponent(i, phase),
+                &mut out,
+            );
             let psi: Vec<f64> = (0..50).map(|i| vm.activation(i, phase)).collect();
             let plain: f64 = psi.iter().zip(weights.iter()).map(|(p, w)| p * w).sum();
             assert_relative_eq!(out[0], plain / psi.iter().sum::<f64>(), epsilon = 1e-9);
@@ -442,10 +487,10 @@ mod tests {
                 ((i as f64 + 1.0) * (j as f64 + 2.0) * (seed as f64 + 0.5) * 0.731).sin() * 40.0
             });
             let (mut plain, mut bounded) = ([0.0; 3], [0.0; 3]);
-            forcing_term_into(&weights, 1.0, |i| basis.exponent(i, phase), &mut plain);
+            forcing_term_into(&ForcingWeights::new(weights.clone()), 1.0, |i| basis.exponent(i, phase), &mut plain);
             let nearest = basis.nearest(phase).unwrap();
             forcing_term_bounded_into(
-                &weights,
+                &ForcingWeights::new(weights.clone()),
                 1.0,
                 |i| basis.exponent(i, phase),
                 |i| basis.exponent_lower_bound(i, nearest),
@@ -473,7 +518,7 @@ mod tests {
             let evaluated = std::cell::Cell::new(0);
             let nearest = basis.nearest(phase).unwrap();
             forcing_term_bounded_into(
-                &weights,
+                &ForcingWeights::new(weights.clone()),
                 1.0,
                 |i| {
                     evaluated.set(evaluated.get() + 1);

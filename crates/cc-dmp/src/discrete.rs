@@ -16,7 +16,7 @@
 
 use crate::canonical::{
     forcing_term_into, locally_weighted_regression, quadrature_weights, DecayingPhase,
-    GaussianBasis,
+    ForcingWeights, GaussianBasis,
 };
 use crate::demonstration::Demonstration;
 use crate::integrator::{
@@ -120,7 +120,7 @@ pub struct DiscreteDmp {
     config: DiscreteDmpConfig,
     basis: GaussianBasis,
     /// `num_basis × dims` forcing-term weights.
-    weights: DMatrix<f64>,
+    weights: ForcingWeights,
     demo_start: DVector<f64>,
     demo_goal: DVector<f64>,
     tau: f64,
@@ -143,7 +143,7 @@ pub(crate) struct Dynamics<'a> {
     alpha: f64,
     tau: f64,
     basis: &'a GaussianBasis,
-    weights: &'a DMatrix<f64>,
+    weights: &'a ForcingWeights,
     goal: &'a DVector<f64>,
     goal_velocity: &'a DVector<f64>,
     scale: &'a DVector<f64>,
@@ -237,7 +237,7 @@ impl DiscreteDmp {
         state[2 * dims] = 1.0;
         Self {
             config,
-            weights: DMatrix::zeros(basis.len(), dims),
+            weights: ForcingWeights::new(DMatrix::zeros(basis.len(), dims)),
             basis,
             demo_start: DVector::zeros(dims),
             demo_goal: DVector::zeros(dims),
@@ -295,12 +295,12 @@ impl DiscreteDmp {
                     tau * tau * acc[(j, s)] - k * (goal[j] - pos[(j, s)]) + d * tau * vel[(j, s)];
             }
         }
-        self.weights = locally_weighted_regression(
+        self.weights = ForcingWeights::new(locally_weighted_regression(
             &activations,
             &phases,
             &targets,
             &quadrature_weights(demo.times()),
-        );
+        ));
         self.demo_start = pos.column(0).into_owned();
         self.demo_goal = goal.clone();
         self.tau = tau;
@@ -451,14 +451,14 @@ impl DiscreteDmp {
 
     /// Forcing-term weights (`num_basis × dims`).
     pub fn weights(&self) -> &DMatrix<f64> {
-        &self.weights
+        self.weights.matrix()
     }
 
     /// Replaces the forcing-term weights (`num_basis × dims`); zero weights make the DMP a pure
     /// critically damped attractor (the virtual leader of Sec. III-B).
     pub fn set_weights(&mut self, weights: DMatrix<f64>) {
-        assert_eq!(weights.shape(), self.weights.shape());
-        self.weights = weights;
+        assert_eq!(weights.shape(), self.weights.matrix().shape());
+        self.weights = ForcingWeights::new(weights);
         self.update_acceleration();
     }
 

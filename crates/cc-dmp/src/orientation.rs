@@ -22,7 +22,7 @@
 
 use crate::canonical::{
     forcing_term_into, locally_weighted_regression, quadrature_weights, DecayingPhase,
-    GaussianBasis,
+    ForcingWeights, GaussianBasis,
 };
 use crate::demonstration::{DemonstrationError, OrientationDemonstration};
 use crate::discrete::SpringDamper;
@@ -95,7 +95,7 @@ pub(crate) struct Dynamics<'a> {
     alpha: f64,
     tau: f64,
     basis: &'a GaussianBasis,
-    weights: &'a DMatrix<f64>,
+    weights: &'a ForcingWeights,
     step_start: UnitQuaternion<f64>,
     goal: UnitQuaternion<f64>,
     goal_angular_velocity: Vector3<f64>,
@@ -146,7 +146,7 @@ impl FlatDynamics for Dynamics<'_> {
 pub struct QuaternionDmp {
     config: QuaternionDmpConfig,
     basis: GaussianBasis,
-    weights: DMatrix<f64>,
+    weights: ForcingWeights,
     tau: f64,
     orientation: UnitQuaternion<f64>,
     goal: UnitQuaternion<f64>,
@@ -210,7 +210,7 @@ impl QuaternionDmp {
         state[6] = 1.0;
         Self {
             config,
-            weights: DMatrix::zeros(basis.len(), 3),
+            weights: ForcingWeights::new(DMatrix::zeros(basis.len(), 3)),
             basis,
             tau: 1.0,
             orientation: UnitQuaternion::identity(),
@@ -264,12 +264,12 @@ impl QuaternionDmp {
                 tau * tau * domega[s] - k * log_map(&(goal * qs[s].inverse())) + d * tau * omega[s];
             targets.set_column(s, &target);
         }
-        self.weights = locally_weighted_regression(
+        self.weights = ForcingWeights::new(locally_weighted_regression(
             &activations,
             &phases,
             &targets,
             &quadrature_weights(demo.times()),
-        );
+        ));
         self.tau = tau;
         self.reset(&qs[0], &omega[0], &goal);
     }
@@ -360,14 +360,14 @@ impl QuaternionDmp {
 
     /// Forcing-term weights (`num_basis × 3`).
     pub fn weights(&self) -> &DMatrix<f64> {
-        &self.weights
+        self.weights.matrix()
     }
 
     /// Replaces the forcing-term weights (`num_basis × 3`); zero weights give the virtual-leader
     /// attractor of Sec. III-B.
     pub fn set_weights(&mut self, weights: DMatrix<f64>) {
-        assert_eq!(weights.shape(), self.weights.shape());
-        self.weights = weights;
+        assert_eq!(weights.shape(), self.weights.matrix().shape());
+        self.weights = ForcingWeights::new(weights);
         self.update_acceleration();
     }
 }

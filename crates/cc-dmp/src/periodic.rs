@@ -15,7 +15,7 @@
 
 use crate::canonical::{
     forcing_term_bounded_into, forcing_term_into, locally_weighted_regression, quadrature_weights,
-    PhaseOscillator, VonMisesBasis,
+    ForcingWeights, PhaseOscillator, VonMisesBasis,
 };
 use crate::demonstration::Demonstration;
 use crate::discrete::SpringDamper;
@@ -58,7 +58,7 @@ pub(crate) struct Dynamics<'a> {
     tau: f64,
     amplitude: f64,
     basis: &'a VonMisesBasis,
-    weights: &'a DMatrix<f64>,
+    weights: &'a ForcingWeights,
     anchor: &'a DVector<f64>,
     /// Coupling term scale_C·C of the scaled-velocity equation (already multiplied).
     coupling: &'a DVector<f64>,
@@ -140,7 +140,7 @@ impl FlatDynamics for Dynamics<'_> {
 pub struct PeriodicDmp {
     config: PeriodicDmpConfig,
     basis: VonMisesBasis,
-    weights: DMatrix<f64>,
+    weights: ForcingWeights,
     tau: f64,
     amplitude: f64,
     anchor: DVector<f64>,
@@ -198,7 +198,7 @@ impl PeriodicDmp {
         );
         Self {
             config,
-            weights: DMatrix::zeros(basis.len(), dims),
+            weights: ForcingWeights::new(DMatrix::zeros(basis.len(), dims)),
             basis,
             tau: 1.0 / TAU,
             amplitude: 1.0,
@@ -262,7 +262,12 @@ impl PeriodicDmp {
                     tau * tau * acc[(j, s)] - k * (anchor[j] - pos[(j, s)]) + d * tau * vel[(j, s)];
             }
         }
-        self.weights = locally_weighted_regression(&activations, &vec![1.0; n], &targets, &q);
+        self.weights = ForcingWeights::new(locally_weighted_regression(
+            &activations,
+            &vec![1.0; n],
+            &targets,
+            &q,
+        ));
         self.forcing.get_mut().phase = None;
         self.anchor = anchor;
         self.tau = tau;
@@ -381,7 +386,7 @@ impl PeriodicDmp {
 
     /// Forcing-term weights (`num_basis × dims`).
     pub fn weights(&self) -> &DMatrix<f64> {
-        &self.weights
+        self.weights.matrix()
     }
 
     /// Configuration.
