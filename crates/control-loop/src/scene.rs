@@ -227,6 +227,12 @@ pub const HOLDER_PREFIX: &str = "holder_";
 pub const BOARD_GRIP: &str = "board_grip";
 
 /// A loaded scene: MuJoCo model and data plus the resolved indices.
+///
+/// The model simulates without the scene's drawn-only geoms (contype and conaffinity 0, no
+/// mass: the `visual` class of `models/panda_arm.xml`), which MuJoCo would otherwise pose at
+/// every step though no contact and no sensor reads them (`mjs_discardVisual`, 4-8 % of a
+/// step; the same state to the bit, `tests/scene.rs::the_drawn_geoms_change_no_state`).
+/// [`Scene::drawing`] compiles the same world with them, for a renderer.
 pub struct Scene {
     /// The MuJoCo data (it owns the model).
     pub data: MjData<Box<MjModel>>,
@@ -234,6 +240,25 @@ pub struct Scene {
     pub ids: SceneIds,
     /// The file it came from.
     pub file: PathBuf,
+    /// How it was loaded (timestep, names, overrides): what [`Scene::drawing`] loads again.
+    recipe: Recipe,
+}
+
+/// What a [`Scene`] was loaded with.
+#[derive(Debug, Clone)]
+struct Recipe {
+    timestep: Option<f64>,
+    names: SceneNames,
+    overrides: ModelOverrides,
+}
+
+/// Which geoms a loaded model keeps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Geoms {
+    /// Only those that collide or that another element names: the model simulated.
+    Simulated,
+    /// Every geom of the file, the drawn ones too: the model a renderer draws.
+    Drawn,
 }
 
 impl Scene {
@@ -267,17 +292,39 @@ impl Scene {
         names: &SceneNames,
         overrides: &ModelOverrides,
     ) -> Result<Scene, SceneError> {
+        let recipe = Recipe {
+            timestep,
+            names: names.clone(),
+            overrides: *overrides,
+        };
+        Self::compile(file, recipe, Geoms::Simulated)
+    }
+
+    /// The same world (file, timestep, overrides, the simulated arm's masses) compiled
+    /// with every geom of the file, the drawn-only ones too: the model a renderer draws
+    /// (`scene.mjb`). Its data is fresh (the file's initial state).
+    pub fn drawing(&self) -> Result<Scene, SceneError> {
+        Self::compile(&self.file, self.recipe.clone(), Geoms::Drawn)
+    }
+
+    fn compile(file: &Path, recipe: Recipe, geoms: Geoms) -> Result<Scene, SceneError> {
         if !file.is_file() {
             return Err(SceneError::Load {
                 file: file.to_path_buf(),
                 message: "no such file".into(),
             });
         }
-        let mut model = MjModel::from_xml(file).map_err(|e| SceneError::Load {
+        let load = |e: &dyn fmt::Display| SceneError::Load {
             file: file.to_path_buf(),
             message: e.to_string(),
-        })?;
-        if let Some(dt) = timestep {
+        };
+        let mut spec = MjSpec::from_xml(file).map_err(|e| load(&e))?;
+        if geoms == Geoms::Simulated {
+            spec.discard_visual().map_err(|e| load(&e))?;
+        }
+        let mut model = spec.compile().map_err(|e| load(&e))?;
+        let (names, overrides) = (&recipe.names, &recipe.overrides);
+        if let Some(dt) = recipe.timestep {
             model.opt_mut().timestep = dt;
         }
         let ids = resolve(&model, file, names)?;
@@ -294,6 +341,7 @@ impl Scene {
             data,
             ids,
             file: file.to_path_buf(),
+            recipe,
         })
     }
 

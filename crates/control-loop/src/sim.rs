@@ -520,10 +520,15 @@ impl Simulation {
         self.scene.data.qpos()
     }
 
-    /// Writes the compiled model, with its overrides applied, as MuJoCo's binary model
-    /// file (MJB, readable by the same MuJoCo version: `mj_loadModel`).
+    /// Writes the compiled model, with its overrides applied and the drawn-only geoms the
+    /// simulation leaves out ([`Scene::drawing`]), as MuJoCo's binary model file (MJB,
+    /// readable by the same MuJoCo version: `mj_loadModel`).
     pub fn save_model(&self, path: &std::path::Path) -> std::io::Result<()> {
-        self.scene
+        let drawing = self
+            .scene
+            .drawing()
+            .map_err(|e| std::io::Error::other(format!("{}: {e}", path.display())))?;
+        drawing
             .model()
             .save_to_file(path)
             .map_err(|e| std::io::Error::other(format!("{}: {e}", path.display())))?;

@@ -181,19 +181,12 @@ fn wrist_reading_at_rest_is_tool_weight() {
 /// (what [`Simulation::contact_truth`] reports) equals the scene's `contact` sensor
 /// (`reduce="netforce"`) projected on the surface normal, while the arm presses the pad
 /// onto the surface with a plain impedance target 1 cm below it.
-#[test]
-fn contact_truth_matches_the_contact_sensor() {
+/// Presses the pad 1 cm into the surface under a Cartesian impedance law for `ticks`
+/// control ticks.
+fn press(sim: &mut Simulation, ticks: usize) {
     use controllers::{CartesianImpedance, ImpedanceGains, PoseTarget};
-    use mujoco_rs::prelude::*;
     use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
 
-    let mut sim = Simulation::load(&scene_file(), Rates::default()).unwrap();
-    let sensor = sim
-        .scene()
-        .model()
-        .name_to_id(MjtObjBase::mjOBJ_SENSOR, "contact_force")
-        .expect("the scene has a contact_force sensor");
-    let adr = sim.scene().model().sensor_adr()[sensor] as usize;
     let mut obs = Observation::default();
     sim.observe(&mut obs);
     let controller = CartesianImpedance::new(ImpedanceGains::default(), obs.q);
@@ -209,12 +202,27 @@ fn contact_truth_matches_the_contact_sensor() {
         down,
     ));
     let mut tau = control_loop::JointVector::zeros();
-    for _ in 0..1500 {
+    for _ in 0..ticks {
         sim.observe(&mut obs);
         controller.torques_into(&obs, &target, &mut tau);
         sim.apply_torques(&tau);
         sim.advance().unwrap();
     }
+}
+
+#[test]
+fn contact_truth_matches_the_contact_sensor() {
+    use mujoco_rs::prelude::*;
+    use nalgebra::Point3;
+
+    let mut sim = Simulation::load(&scene_file(), Rates::default()).unwrap();
+    let sensor = sim
+        .scene()
+        .model()
+        .name_to_id(MjtObjBase::mjOBJ_SENSOR, "contact_force")
+        .expect("the scene has a contact_force sensor");
+    let adr = sim.scene().model().sensor_adr()[sensor] as usize;
+    press(&mut sim, 1500);
     let truth = sim.contact_truth(Point3::origin());
     assert!(
         truth.in_contact && truth.normal_force > 1.0,
@@ -266,4 +274,48 @@ fn the_arm_loads_alone_with_separate_visual_and_collision_geoms() {
     assert_eq!(collision, links, "a collision geom on every link");
     // Joint ranges in radians: the arm's own <compiler angle="radian"> holds alone.
     assert!((arm.jnt_range()[3][1] - (-0.0698)).abs() < 1e-9);
+}
+
+/// The simulated model leaves out the drawn-only geoms (contype and conaffinity 0: the
+/// `visual` class), and they change nothing: a scene and its drawing
+/// ([`Scene::drawing`], every geom of the file, what `scene.mjb` holds), pressed by the same
+/// controller, reach the same state to the bit, and the contact forces with it. The
+/// drawing holds every geom the file compiles to; the simulated model none of the
+/// drawn-only ones.
+#[test]
+fn the_drawn_geoms_change_no_state() {
+    use mujoco_rs::prelude::*;
+    for file in [
+        "wiping_scene.xml",
+        "wiping_scene_dome.xml",
+        "wiping_scene_cylinder.xml",
+    ] {
+        let path = models().join(file);
+        let mut sim = Simulation::load(&path, Rates::default()).unwrap();
+        let drawing = sim.scene().drawing().unwrap_or_else(|e| panic!("{e}"));
+        let mut drawn = Simulation::new(drawing, Rates::default()).unwrap();
+        let full = MjModel::from_xml(&path).unwrap();
+        let geoms = |m: &MjModel| m.geom_contype().len();
+        assert_eq!(geoms(drawn.scene().model()), geoms(&full), "{file}");
+        let drawn_only = |m: &MjModel| {
+            (0..geoms(m))
+                .filter(|&g| m.geom_contype()[g] == 0 && m.geom_conaffinity()[g] == 0)
+                .filter(|&g| m.geom_group()[g] == 2)
+                .count()
+        };
+        assert!(drawn_only(&full) >= 9, "{file}: a drawn geom on every link");
+        assert_eq!(drawn_only(sim.scene().model()), 0, "{file}");
+        press(&mut sim, 800);
+        press(&mut drawn, 800);
+        let (a, b) = (&sim.scene().data, &drawn.scene().data);
+        assert!(a.ncon() > 0, "{file}: pressing");
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(a.qpos()), bits(b.qpos()), "{file}: qpos");
+        assert_eq!(bits(a.qvel()), bits(b.qvel()), "{file}: qvel");
+        assert_eq!(
+            bits(a.sensordata()),
+            bits(b.sensordata()),
+            "{file}: sensors"
+        );
+    }
 }

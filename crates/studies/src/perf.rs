@@ -129,6 +129,10 @@ pub struct Measured {
     pub bare_s: f64,
     /// Largest difference between the harness's and the replay's end states.
     pub end_state_difference: f64,
+    /// The same replay on the model with the drawn-only geoms the simulation leaves out
+    /// ([`control_loop::Scene::drawing`]): its wall time (s) and its end states' largest
+    /// difference from the harness's.
+    pub drawn: (f64, f64),
     /// Mean cost per control tick of each [`Phase`] (µs).
     pub tick_us: [f64; 5],
     /// Sweep wall time on one worker and on all cores (s), and the core count.
@@ -263,22 +267,38 @@ fn measure_into(ls: &LoadedScenario, dir: &std::path::Path) -> Result<Measured> 
     let chosen = chosen_run(ls, dir, "chosen")?;
     let loaded = loaded_runs(ls, dir)?;
     let (mut sim, _) = harness::ready::load_simulation(ls)?;
-    let nu = sim.controls().len();
-    let mut worst: f64 = 0.0;
-    let start = Instant::now();
-    for e in &capture.executions {
-        sim.set_integration_state(&e.start);
-        for ctrl in e.controls.chunks_exact(nu) {
-            sim.set_controls(ctrl);
-            sim.step_bare();
+    let rates = control_loop::Rates {
+        physics_hz: ls.scenario.scene.physics_hz,
+        control_hz: ls.scenario.scene.control_hz,
+    };
+    let mut drawn = sim
+        .scene()
+        .drawing()
+        .map_err(control_loop::LoadError::from)
+        .and_then(|scene| Simulation::new(scene, rates))
+        .map_err(|source| harness::error::Error::Simulation {
+            scenario: ls.file.clone(),
+            source,
+        })?;
+    // The two models replay execution by execution, the order alternating, so that the
+    // machine's drift falls on both.
+    let (mut bare_s, mut drawn_s, mut worst, mut drawn_worst) = (0.0, 0.0, 0.0_f64, 0.0_f64);
+    for (i, e) in capture.executions.iter().enumerate() {
+        for first in [i % 2 == 0, i % 2 != 0] {
+            let (s, end) = replay(if first { &mut sim } else { &mut drawn }, e);
+            let difference = end
+                .iter()
+                .zip(e.end.iter())
+                .fold(0.0_f64, |w, (a, b)| w.max((a - b).abs()));
+            if first {
+                bare_s += s;
+                worst = worst.max(difference);
+            } else {
+                drawn_s += s;
+                drawn_worst = drawn_worst.max(difference);
+            }
         }
-        let end = sim.integration_state();
-        worst = end
-            .iter()
-            .zip(e.end.iter())
-            .fold(worst, |w, (a, b)| w.max((a - b).abs()));
     }
-    let bare_s = start.elapsed().as_secs_f64();
     let ticks = capture.ticks.max(1) as f64;
     let tick_us = capture.phase_time.map(|d| d.as_secs_f64() * 1e6 / ticks);
     Ok(Measured {
@@ -289,9 +309,24 @@ fn measure_into(ls: &LoadedScenario, dir: &std::path::Path) -> Result<Measured> 
         loaded,
         bare_s,
         end_state_difference: worst,
+        drawn: (drawn_s, drawn_worst),
         tick_us,
         sweep: None,
     })
+}
+
+/// Replays `e`'s controls on `sim` from its start state with nothing but `mj_step`: the
+/// wall time (s) and the end state.
+fn replay(sim: &mut Simulation, e: &ExecutionCapture) -> (f64, Box<[f64]>) {
+    let nu = sim.controls().len();
+    let start = Instant::now();
+    sim.set_integration_state(&e.start);
+    for ctrl in e.controls.chunks_exact(nu) {
+        sim.set_controls(ctrl);
+        sim.step_bare();
+    }
+    let s = start.elapsed().as_secs_f64();
+    (s, sim.integration_state())
 }
 
 /// Why the speedup sweep could not be timed.
@@ -424,6 +459,13 @@ pub fn markdown(name: &str, m: &Measured) -> String {
         if c.same_records { "byte for byte" } else { "DIFFERS from" },
         m.steps,
         m.end_state_difference
+    );
+    let _ = writeln!(
+        s,
+        "The same replay with the drawn-only geoms the simulation leaves out put back (`Scene::drawing`, interleaved execution by execution): {:.3} s, **the simulated model's step {:.2} of its cost**; its end states differ from the harness's by at most {:.1e}.\n",
+        m.drawn.0,
+        m.bare_s / m.drawn.0,
+        m.drawn.1
     );
     if let Some(l) = &m.loaded {
         s.push_str(&header(&[
