@@ -704,7 +704,9 @@ pub fn run(
         force: true,
         jobs,
         progress,
-        timeseries: true,
+        // The gate reads the cells' summaries; a failing cell's records are written by
+        // running it again (`Gate::records_of_failures`).
+        timeseries: false,
         keep_records: Vec::new(),
     };
     crate::study::conduct(&gate, &paths.out, &how)
@@ -733,10 +735,13 @@ impl crate::study::Study for Gate {
         let runs = run_seeds(&self.plan, sweeps, "", self.tolerances.seeds)?;
         match &self.baseline {
             None => self.update(&runs),
-            Some(baseline) => self.judge(out, baseline, &runs),
+            Some(baseline) => self.judge(out, baseline, &runs, sweeps),
         }
     }
 }
+
+/// The folder under the gate's where its failing cells are run again with their records.
+pub const RECORDS_FOLDER: &str = "records";
 
 impl Gate {
     /// Writes the runs' means as the new baseline (and their spread), refused when a cell
@@ -788,10 +793,12 @@ impl Gate {
         out: &Path,
         baseline: &Table,
         runs: &SeededRuns,
+        sweeps: &mut crate::study::Sweeps,
     ) -> Result<(GateVerdict, String), StudyError> {
         let now = mean_table(&runs.tables);
         let outcome = compare(baseline, &now, &self.tolerances, &self.spread);
         let mut text = render(&outcome);
+        text.push_str(&self.records_of_failures(out, &outcome, sweeps)?);
         text.push_str(&format!(
             "regress: {} cells, {} gated values (means over sensor seeds 1..={}), {} failure(s) against {} ({:.1} s)\n",
             outcome.cells,
@@ -809,6 +816,37 @@ impl Gate {
             crate::sweep::table::write_atomic(&out.join(name), body.as_bytes())?;
         }
         Ok((outcome, text))
+    }
+
+    /// Runs the cells the gate failed on again, at every seed, with their full records
+    /// (time series, plot, frames) into `OUT/records/seed-S/cells/CELL/`: the gate's cells
+    /// keep only what it reads (their summaries), and a run is deterministic
+    /// (`harness/tests/wiping.rs::wiping_is_deterministic`), so the rerun is the run the
+    /// gate judged. Returns the line saying where they are (empty when nothing failed).
+    fn records_of_failures(
+        &self,
+        out: &Path,
+        outcome: &GateVerdict,
+        sweeps: &mut crate::study::Sweeps,
+    ) -> Result<String, StudyError> {
+        let failing: std::collections::BTreeSet<&str> = outcome
+            .findings
+            .iter()
+            .filter(|f| f.verdict.fails())
+            .map(|f| f.cell.as_str())
+            .collect();
+        let mut plan = self.plan.clone();
+        plan.cells.retain(|c| failing.contains(c.id.as_str()));
+        if plan.cells.is_empty() {
+            return Ok(String::new());
+        }
+        sweeps.keep_records(plan.cells.iter().map(|c| c.id.clone()).collect());
+        run_seeds(&plan, sweeps, RECORDS_FOLDER, self.tolerances.seeds)?;
+        Ok(format!(
+            "the {} failing cell(s) run again with their full records (time series, plot, frames): {}\n",
+            plan.cells.len(),
+            out.join(RECORDS_FOLDER).join("seed-S/cells/CELL").display()
+        ))
     }
 }
 

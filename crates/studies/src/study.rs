@@ -77,6 +77,12 @@ impl Sweeps {
         sweep::run(plan, &self.opts)
     }
 
+    /// Cells (by id) the sweeps run from now on keep their full records, whatever the
+    /// study's [`How::timeseries`] says.
+    pub fn keep_records(&mut self, ids: Vec<String>) {
+        self.opts.keep_records = ids;
+    }
+
     /// The options the last sweep ran with (its folder included).
     pub fn options(&self) -> &Options {
         &self.opts

@@ -69,6 +69,25 @@ fn the_regression_gate_fails_on_a_worse_gain() {
             && l.contains("WORSE")),
         "{t}"
     );
+    // The gate's cells keep only what it reads; the failing ones are run again with their
+    // full records, the same run (the same force error to the bit).
+    let judged = cells.join("seed-1/cells/press_5N_0deg");
+    assert!(judged.join("summary.csv").is_file(), "{t}");
+    assert!(!judged.join("timeseries.csv").exists(), "{t}");
+    let again = cells.join("records/seed-1/cells/press_5N_0deg");
+    assert!(again.join("timeseries.csv").is_file(), "{t}");
+    assert!(t.contains("run again with their full records"), "{t}");
+    let rmse = |dir: &std::path::Path| {
+        let mut r = csv::Reader::from_path(dir.join("summary.csv")).unwrap();
+        let col = r
+            .headers()
+            .unwrap()
+            .iter()
+            .position(|h| h == "force_rmse")
+            .unwrap();
+        r.records().next().unwrap().unwrap()[col].to_string()
+    };
+    assert_eq!(rmse(&judged), rmse(&again));
     // The baseline is only rewritten when asked.
     assert_eq!(
         std::fs::read_to_string(base.join("summary.csv")).unwrap(),
