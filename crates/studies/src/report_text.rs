@@ -436,19 +436,36 @@ fn case_table(c: &RunsByCase<'_>) -> String {
     s
 }
 
+/// The tuning worlds' corner, as the tuning table says it (empty where the class has none).
+fn corner_text(class: crate::tune::TaskClass) -> String {
+    let seeds = class.corner_seeds();
+    if seeds.is_empty() {
+        return String::new();
+    }
+    let pins: Vec<String> = crate::tune::stiff_corner()
+        .iter()
+        .map(|(k, v)| format!("`{}` {}", k.trim_start_matches("randomize."), v))
+        .collect();
+    format!(
+        ", seed {seeds:?} at the preset's stiffest, least damped corner ({}; the other ranges drawn), where a gain that limit-cycles anywhere in the range scores as a stop",
+        pins.join(", ")
+    )
+}
+
 /// Each method's tuning: parameter, final range, chosen value, objective and budget.
 pub(crate) fn tuning_table(
     tuned: &[(Method, Option<Tuned>)],
     class: crate::tune::TaskClass,
 ) -> String {
     let mut s = format!(
-        "\n## Tuning\n\n`cargo xtask tune` ({}): seeded random search, {} evaluations a method ({} a round: the first uniform over the ranges, its first candidate the defaults; later rounds perturb the best; a range whose best value sits at its edge is widened before the next round, and such a round may extend the budget). Tuning set: `{}/` (never a case below), each scene in the world seeds {:?} of the standard `[randomize]` preset (protocol {}). Objective: the mean over the set of (converged RMSE + learned first-period RMSE) / 2, a stopped or limit-cycling run (converged above {} N) scoring {} N or the worst completed run of its scene, whichever is larger, in both.\n\n| method | parameter | range searched | chosen | objective (N), defaults → tuned | evaluations |\n|---|---|---|---|---|---|\n",
+        "\n## Tuning\n\n`cargo xtask tune` ({}): seeded random search, {} evaluations a method ({} a round: the first uniform over the ranges, its first candidate the defaults; later rounds perturb the best; a range whose best value sits at its edge is widened before the next round, and such a round may extend the budget). Tuning set: `{}/` (never a case below), each scene in the world seeds {:?} of the standard `[randomize]` preset{} (protocol {}). Objective: the mean over the set of (converged RMSE + learned first-period RMSE) / 2, a stopped or limit-cycling run (converged above {} N) scoring {} N or the worst completed run of its scene, whichever is larger, in both.\n\n| method | parameter | range searched | chosen | objective (N), defaults → tuned | evaluations |\n|---|---|---|---|---|---|\n",
         "`studies::tune`",
         crate::tune::BUDGET,
         crate::tune::ROUND,
         class.tuning_dir().display(),
         crate::tune::WORLD_SEEDS,
-        crate::tune::PROTOCOL,
+        corner_text(class),
+        class.protocol(),
         crate::tune::LIMIT_CYCLE_N,
         crate::tune::PENALTY_N
     );
@@ -457,7 +474,7 @@ pub(crate) fn tuning_table(
             let _ = writeln!(
                 s,
                 "| {m} | not tuned under protocol {}: its defaults | | | | |",
-                crate::tune::PROTOCOL
+                class.protocol()
             );
             continue;
         };

@@ -6,9 +6,11 @@
 //!   unknown 5 and 15 degree inclines, a wide hill, a wider cylinder, a plane translating
 //!   and one rotating at other amplitudes and frequencies), each in the worlds the report
 //!   judges in: `[randomize] preset = "standard"` (occlusions, calibration error, pad
-//!   stiffness, friction, masses, a phase per execution), in the [`WORLD_SEEDS`], which
-//!   no report or gate cell uses. No report table and no gate cell uses the scenes
-//!   (`tests/tuning.rs` fails if one does).
+//!   stiffness, friction, masses, a phase per execution), in the class's
+//!   [`TaskClass::worlds`] (seeds [`WORLD_SEEDS`], which no report or gate cell uses; under
+//!   protocol 3 the second at the preset's [`stiff_corner`], so that a gain which
+//!   limit-cycles anywhere in the range it is judged over scores as a stop). No report
+//!   table and no gate cell uses the scenes (`tests/tuning.rs` fails if one does).
 //! - **Objective** (N, lower is better): the mean over the set of
 //!   `(converged_rmse + learned_first_period_rmse) / 2`; a run that stopped early, could
 //!   not run or limit-cycled (converged above [`LIMIT_CYCLE_N`]) scores [`PENALTY_N`] or
@@ -46,7 +48,47 @@ use scenario::{self, Override};
 /// - 2: each scene in the [`WORLD_SEEDS`] of the standard `[randomize]` preset, a stop or
 ///   a limit cycle scoring no better than the worst completed run of its scene, `update_D`
 ///   tuned for every LWPR method and the leader's time constant for every CC-DMP method.
-pub const PROTOCOL: u32 = 2;
+/// - 3: as 2, the second world seed at the preset's [`stiff_corner`] (the stiffest pad,
+///   the least friction, the lightest tool, the least joint damping and friction): protocol
+///   2's two drawn worlds missed the corner where three methods' tuned gains limit-cycled
+///   in a judged world (the report of 2026-12-24, world 10).
+///
+/// Each class has its own ([`TaskClass::protocol`]): a class is moved to a new protocol
+/// when it is tuned again under it.
+pub const PROTOCOL: u32 = 3;
+
+/// A world a tuning scene runs in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TuningWorld {
+    /// The sensing seed and the world drawn from the standard preset.
+    pub seed: u64,
+    /// Whether the preset's ranges of [`stiff_corner`] are pinned at that corner.
+    pub corner: bool,
+}
+
+/// The corner of the standard preset's ranges where a force loop has the most gain against
+/// the least damping: the stiffest pad (the contact's stiffness is the loop's gain), the
+/// least friction (the pad's sliding friction damps its bounce), the lightest tool (the
+/// least inertia behind the pad), the least joint damping and joint friction. Each range
+/// pinned at that end as `randomize.FIELD = [end, end]`; every other range is drawn.
+pub fn stiff_corner() -> Vec<Override> {
+    let standard = scenario::randomize::RandomizeConfig::standard();
+    let pin = |field: &str, range: Option<[f64; 2]>, high: bool| {
+        let [lo, hi] = range.expect("the standard preset sets every range of the corner");
+        let end = if high { hi } else { lo };
+        (
+            format!("randomize.{field}"),
+            toml::Value::Array(vec![toml::Value::Float(end), toml::Value::Float(end)]),
+        )
+    };
+    vec![
+        pin("pad_stiffness_scale", standard.pad_stiffness_scale, true),
+        pin("friction", standard.friction, false),
+        pin("tool_mass_scale", standard.tool_mass_scale, false),
+        pin("joint_damping_scale", standard.joint_damping_scale, false),
+        pin("joint_coulomb_scale", standard.joint_coulomb_scale, false),
+    ]
+}
 
 /// Evaluations per method (before any widening).
 pub const BUDGET: usize = 40;
@@ -90,6 +132,39 @@ impl TaskClass {
             TaskClass::OneArm => "one-arm",
             TaskClass::TwoArm => "two-arm",
         }
+    }
+
+    /// The protocol its present tunings are of: the one-arm class [`PROTOCOL`]; the two-arm
+    /// class 2 (tuned before protocol 3, not yet again).
+    pub fn protocol(self) -> u32 {
+        match self {
+            TaskClass::OneArm => PROTOCOL,
+            TaskClass::TwoArm => 2,
+        }
+    }
+
+    /// The worlds each of its tuning scenes runs in, under its [`TaskClass::protocol`].
+    pub fn worlds(self) -> [TuningWorld; 2] {
+        let [a, b] = WORLD_SEEDS;
+        [
+            TuningWorld {
+                seed: a,
+                corner: false,
+            },
+            TuningWorld {
+                seed: b,
+                corner: self.protocol() >= 3,
+            },
+        ]
+    }
+
+    /// The seeds of its worlds at the [`stiff_corner`].
+    pub fn corner_seeds(self) -> Vec<u64> {
+        self.worlds()
+            .iter()
+            .filter(|w| w.corner)
+            .map(|w| w.seed)
+            .collect()
     }
 
     /// Its tuning set's folder, relative to the project's root.
@@ -172,6 +247,9 @@ pub struct Tuned {
     /// The world seeds each scene of the set ran in ([`WORLD_SEEDS`]).
     #[serde(default)]
     pub world_seeds: Vec<u64>,
+    /// Those of them run at the preset's [`stiff_corner`] (protocol 3).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub corner_seeds: Vec<u64>,
     /// Fields whose chosen value sits at an edge of its final range: at a limit it cannot
     /// cross, or where the rounds ran out.
     pub at_edge: Vec<String>,
@@ -195,15 +273,15 @@ impl Tuned {
     }
 }
 
-/// Reads `method`'s tuned configuration, if it has been tuned under the present
-/// [`PROTOCOL`] (a tuning of an earlier protocol is never applied).
+/// Reads `method`'s tuned configuration, if it has been tuned under its class's present
+/// protocol ([`TaskClass::protocol`]; a tuning of an earlier protocol is never applied).
 pub fn load_tuned(method: Method) -> Result<Option<Tuned>, StudyError> {
     load_tuned_of(method, TaskClass::OneArm)
 }
 
 /// [`load_tuned`] for the class `class`.
 pub fn load_tuned_of(method: Method, class: TaskClass) -> Result<Option<Tuned>, StudyError> {
-    Ok(load_tuned_file_of(method, class)?.filter(|t| t.protocol == PROTOCOL))
+    Ok(load_tuned_file_of(method, class)?.filter(|t| t.protocol == class.protocol()))
 }
 
 /// Reads `method`'s tuned file whatever its protocol, if there is one.
@@ -255,7 +333,7 @@ pub enum TunedError {
         method: &'static str,
     },
     /// The method's tuning is of an earlier protocol.
-    #[error("{}: the tuning of `{method}` is of protocol {protocol}, before the present {PROTOCOL}, and is not applied; run `cargo xtask tune {method}`", file.display())]
+    #[error("{}: the tuning of `{method}` is of protocol {protocol}, before the present {present}, and is not applied; run `cargo xtask tune {method}`", file.display())]
     Stale {
         /// The tuned configuration's file.
         file: PathBuf,
@@ -263,6 +341,8 @@ pub enum TunedError {
         method: Method,
         /// Its protocol.
         protocol: u32,
+        /// The protocol of its class.
+        present: u32,
     },
     /// The scenario could not be loaded with its overrides.
     #[error(transparent)]
@@ -313,11 +393,12 @@ pub fn with_tuned(
                 method: w.method,
             })
         }
-        Some(t) if t.protocol != PROTOCOL => {
+        Some(t) if t.protocol != class.protocol() => {
             return Err(TunedError::Stale {
                 file: tuned_file_of(w.method, class),
                 method: w.method,
                 protocol: t.protocol,
+                present: class.protocol(),
             })
         }
         Some(t) => t,
@@ -556,9 +637,9 @@ fn method_override(method: Method) -> Override {
 }
 
 /// The round's cells: every candidate on every scenario of the set, in each of the
-/// [`WORLD_SEEDS`].
+/// class's [`TaskClass::worlds`].
 fn round_plan(
-    method: Method,
+    (method, class): (Method, TaskClass),
     round: usize,
     candidates: &[Vec<f64>],
     axes: &[Axis],
@@ -566,15 +647,20 @@ fn round_plan(
     base: &[Override],
 ) -> Plan {
     let mut cells = Vec::new();
+    let corner = stiff_corner();
     for (k, values) in candidates.iter().enumerate() {
         let candidate = format!("r{round}-c{k:02}");
-        for ((name, file), seed) in scenes
+        for ((name, file), world) in scenes
             .iter()
-            .flat_map(|s| WORLD_SEEDS.iter().map(move |&k| (s, k)))
+            .flat_map(|s| class.worlds().into_iter().map(move |w| (s, w)))
         {
+            let seed = world.seed;
             let mut overrides = base.to_vec();
             overrides.push(method_override(method));
             overrides.push(("sensing.seed".into(), toml::Value::Integer(seed as i64)));
+            if world.corner {
+                overrides.extend(corner.iter().cloned());
+            }
             let mut params = vec![
                 ("candidate".to_string(), candidate.clone()),
                 ("case".to_string(), name.clone()),
@@ -766,12 +852,19 @@ impl Tuner<'_> {
             let candidates = candidates(&axes, best.as_ref().map(|(_, b)| b), &start, &mut rng);
             let report = sweeps.run(
                 &format!("round-{round}"),
-                &round_plan(method, round, &candidates, &axes, scenes, base),
+                &round_plan(
+                    (method, self.class),
+                    round,
+                    &candidates,
+                    &axes,
+                    scenes,
+                    base,
+                ),
             )?;
             prune_cells(&sweeps.options().out.join("cells"))?;
             for (k, ((objective, stopped), values)) in objectives(
                 &report.table,
-                (ROUND, scenes.len() * WORLD_SEEDS.len()),
+                (ROUND, scenes.len() * self.class.worlds().len()),
                 round,
             )
             .into_iter()
@@ -811,13 +904,14 @@ impl Tuner<'_> {
             .collect();
         let tuned = Tuned {
             method: method.name().into(),
-            protocol: PROTOCOL,
+            protocol: self.class.protocol(),
             objective_n: objective,
             default_objective_n: default_objective,
             evaluations: evaluations.len(),
             seed: SEED,
             tuning_set: scenes.iter().map(|(n, _)| n.clone()).collect(),
             world_seeds: WORLD_SEEDS.to_vec(),
+            corner_seeds: self.class.corner_seeds(),
             at_edge,
             ranges: axes
                 .iter()

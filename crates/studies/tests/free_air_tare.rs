@@ -65,8 +65,8 @@ impl Probe for Contact {
 
 /// The largest contact force during the tare window of each of 4 executions of `file` in
 /// world `seed`.
-fn tare_contact(file: &std::path::Path, seed: u64) -> Vec<f64> {
-    let mut ready = support::in_world(file, seed, &[], 4, |_| controllers::Tare::TICKS + 1);
+fn tare_contact(file: &std::path::Path, seed: u64, set: &[&str]) -> Vec<f64> {
+    let mut ready = support::in_world(file, seed, set, 4, |_| controllers::Tare::TICKS + 1);
     let mut probe = Contact::default();
     ready
         .run_probed(&mut Hold::default(), None, &mut probe, &mut ())
@@ -96,13 +96,29 @@ fn the_pad_is_in_free_air_for_the_tare_in_every_execution_of_every_world() {
     for (file, tuning) in &files {
         // The worlds each runs in: a tuning scene its protocol's; a shipped scenario the
         // report's and the gate's (1 to 10 by default, 1 to 8) and more.
-        let seeds: Vec<u64> = if *tuning {
-            studies::tune::WORLD_SEEDS.to_vec()
+        // (A tuning world at the preset's stiff corner has those ranges pinned.)
+        let worlds: Vec<(u64, Vec<String>)> = if *tuning {
+            studies::tune::TaskClass::OneArm
+                .worlds()
+                .iter()
+                .map(|w| {
+                    let set = if w.corner {
+                        studies::tune::stiff_corner()
+                            .iter()
+                            .map(|(k, v)| format!("{k}={v}"))
+                            .collect()
+                    } else {
+                        Vec::new()
+                    };
+                    (w.seed, set)
+                })
+                .collect()
         } else {
-            (1..=40).collect()
+            (1..=40).map(|k| (k, Vec::new())).collect()
         };
-        for seed in seeds {
-            for (e, f) in tare_contact(file, seed).iter().enumerate() {
+        for (seed, set) in worlds {
+            let set: Vec<&str> = set.iter().map(String::as_str).collect();
+            for (e, f) in tare_contact(file, seed, &set).iter().enumerate() {
                 if *f > 0.0 {
                     let name = file.file_stem().unwrap().to_string_lossy();
                     touched.push(format!("{name} world {seed} execution {}: {f:.2} N", e + 1));

@@ -170,6 +170,11 @@ fn every_committed_tuning_of(class: TaskClass) {
             "{m}: tuned worse than defaults"
         );
         assert!(t.evaluations >= studies::tune::BUDGET, "{m}: budget");
+        assert_eq!(
+            t.corner_seeds,
+            class.corner_seeds(),
+            "{m}: the worlds of its protocol"
+        );
         let mut overrides = t.overrides();
         overrides.push(("wiping.method".into(), toml::Value::String(m.name().into())));
         scenario::load_with_overrides(first, &overrides)
