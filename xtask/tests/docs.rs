@@ -145,17 +145,17 @@ fn states(shown: &str, value: &str) -> bool {
     }
 }
 
-/// docs/methods-and-report.md's protocol-2 tuning table states what `scenarios/tuned/` holds:
+/// docs/methods-and-report.md's tuning table (the present protocol's) states what `scenarios/tuned/` holds:
 /// every method's chosen values, its objective (defaults → tuned) and its evaluations, so a
 /// re-tuning cannot leave the published table behind.
 #[test]
 fn the_tuning_table_is_the_tuned_files() {
     let doc = read("docs/methods-and-report.md");
     let start = doc
-        .find("<!-- protocol-2 table -->")
+        .find("<!-- tuned table -->")
         .expect("the table's start");
     let end = doc
-        .find("<!-- /protocol-2 table -->")
+        .find("<!-- /tuned table -->")
         .expect("the table's end");
     let rows: Vec<Vec<String>> = doc[start..end]
         .lines()
