@@ -151,12 +151,8 @@ fn states(shown: &str, value: &str) -> bool {
 #[test]
 fn the_tuning_table_is_the_tuned_files() {
     let doc = read("docs/methods-and-report.md");
-    let start = doc
-        .find("<!-- tuned table -->")
-        .expect("the table's start");
-    let end = doc
-        .find("<!-- /tuned table -->")
-        .expect("the table's end");
+    let start = doc.find("<!-- tuned table -->").expect("the table's start");
+    let end = doc.find("<!-- /tuned table -->").expect("the table's end");
     let rows: Vec<Vec<String>> = doc[start..end]
         .lines()
         .filter(|l| l.starts_with("| ") && !l.starts_with("| method"))

@@ -638,14 +638,8 @@ fn method_override(method: Method) -> Override {
 
 /// The round's cells: every candidate on every scenario of the set, in each of the
 /// class's [`TaskClass::worlds`].
-fn round_plan(
-    (method, class): (Method, TaskClass),
-    round: usize,
-    candidates: &[Vec<f64>],
-    axes: &[Axis],
-    scenes: &[(String, PathBuf)],
-    base: &[Override],
-) -> Plan {
+fn round_plan(tuner: &Tuner<'_>, round: usize, candidates: &[Vec<f64>], axes: &[Axis]) -> Plan {
+    let (method, class, scenes, base) = (tuner.method, tuner.class, &tuner.scenes, tuner.base);
     let mut cells = Vec::new();
     let corner = stiff_corner();
     for (k, values) in candidates.iter().enumerate() {
@@ -852,14 +846,7 @@ impl Tuner<'_> {
             let candidates = candidates(&axes, best.as_ref().map(|(_, b)| b), &start, &mut rng);
             let report = sweeps.run(
                 &format!("round-{round}"),
-                &round_plan(
-                    (method, self.class),
-                    round,
-                    &candidates,
-                    &axes,
-                    scenes,
-                    base,
-                ),
+                &round_plan(self, round, &candidates, &axes),
             )?;
             prune_cells(&sweeps.options().out.join("cells"))?;
             for (k, ((objective, stopped), values)) in objectives(
