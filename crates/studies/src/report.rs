@@ -719,7 +719,29 @@ impl Report<'_> {
             )?;
             v.push(("stage-handover".to_string(), plan));
         }
+        self.keep_read_models(&mut v);
         Ok(v)
+    }
+
+    /// A learner's cell keeps its learned coupling model (`coupling_model.json`, about 18
+    /// kB) only where a stage reads it, a transfer source's cell of stage 1, or where
+    /// `--keep-records` names the cell: the other cells' models no table reads.
+    fn keep_read_models(&self, plans: &mut [(String, Plan)]) {
+        for (folder, plan) in plans.iter_mut() {
+            if folder == "stage-handover" {
+                continue; // no `[wiping]` table: nothing learned is saved
+            }
+            for c in &mut plan.cells {
+                let source =
+                    folder == "stage-scenarios" && TRANSFER_SOURCES.contains(&c.scenario.as_str());
+                if !source && !self.settings.keep_records.contains(&c.id) {
+                    c.overrides.push((
+                        "wiping.save_coupling_model".into(),
+                        toml::Value::Boolean(false),
+                    ));
+                }
+            }
+        }
     }
 
     /// Refuses a `--keep-records` that names no cell of the report, before anything is

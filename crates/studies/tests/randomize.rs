@@ -247,9 +247,8 @@ fn a_sharded_report_merges_to_the_unsharded_one() {
     assert_eq!(seeds, ["1", "2"]);
     assert!(merged.markdown.contains("## Stress: physics"));
     assert!(studies::sweep::Table::read(&sharded.join("aggregate.csv")).is_ok());
-    let cells = once.join("stage-scenarios").join("cells");
-    let files = |id: &str| -> Vec<String> {
-        let mut v: Vec<String> = std::fs::read_dir(cells.join(id))
+    let files_in = |stage: &str, id: &str| -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(once.join(stage).join("cells").join(id))
             .unwrap()
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
             .filter(|n| !n.starts_with('.'))
@@ -257,6 +256,7 @@ fn a_sharded_report_merges_to_the_unsharded_one() {
         v.sort();
         v
     };
+    let files = |id: &str| files_in("stage-scenarios", id);
     let tables = [
         "coupling_model.json",
         "executions.csv",
@@ -266,6 +266,17 @@ fn a_sharded_report_merges_to_the_unsharded_one() {
         "summary.csv",
     ];
     assert_eq!(files("ccdmp_lwpr__wipe_incline_10deg_unknown__s2"), tables);
+    // The learned model only where the transfer stage reads it: a transfer case's and a
+    // stress case's cells keep the rest.
+    for (stage, id) in [
+        ("stage-transfer", "ccdmp_lwpr__transfer_faster__s2"),
+        (
+            "stage-stress-physics",
+            "ccdmp_lwpr__wipe_incline_10deg_unknown_physics__s1",
+        ),
+    ] {
+        assert_eq!(files_in(stage, id), tables[1..], "{stage}/{id}");
+    }
     let kept = files(KEPT);
     for f in ["timeseries.csv", "plot.svg", "scene.mjb", "frames.csv"] {
         assert!(kept.contains(&f.to_string()), "{f}: {kept:?}");
