@@ -151,14 +151,27 @@ pub fn method_ticks(dir: &Path) -> Result<Vec<(String, f64, f64)>, StudyError> {
     Ok(v)
 }
 
-/// [`method_ticks`] as a markdown table.
+/// A method's controller tick may cost at most this fraction of the physics step it
+/// controls. Under the realistic sensing the pipelined driver runs the tick and its record
+/// (about 0.2 of a step) on a second core beside the step, hidden only while both end
+/// before the step does; half a step leaves room for the record and for the machine's
+/// noise (the runs of one binary spread by up to 40 %).
+pub const TICK_BUDGET: f64 = 0.5;
+
+/// [`method_ticks`] as a markdown table, each tick against [`TICK_BUDGET`].
 pub fn method_markdown(rows: &[(String, f64, f64)]) -> String {
     use std::fmt::Write as _;
-    let mut s = String::from(
-        "| method (wipe_rotating, seed 1) | controller tick (µs) | physics step (µs) | tick / step |\n|---|---|---|---|\n",
+    let mut s = format!(
+        "| method (wipe_rotating, seed 1) | controller tick (µs) | physics step (µs) | tick / step | within {TICK_BUDGET} of the step |\n|---|---|---|---|---|\n",
     );
     for (m, tick, step) in rows {
-        let _ = writeln!(s, "| {m} | {tick:.2} | {step:.2} | {:.2} |", tick / step);
+        let ratio = tick / step;
+        let within = if ratio <= TICK_BUDGET {
+            "yes"
+        } else {
+            "**no**"
+        };
+        let _ = writeln!(s, "| {m} | {tick:.2} | {step:.2} | {ratio:.2} | {within} |");
     }
     s
 }
@@ -197,4 +210,17 @@ pub fn markdown(cells: &[CellTime]) -> String {
         s.push('\n');
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_tick_over_half_the_step_is_named_over_the_budget() {
+        let rows = [("a".to_string(), 4.0, 10.0), ("b".to_string(), 6.0, 10.0)];
+        let md = method_markdown(&rows);
+        assert!(md.contains("| a | 4.00 | 10.00 | 0.40 | yes |"), "{md}");
+        assert!(md.contains("| b | 6.00 | 10.00 | 0.60 | **no** |"), "{md}");
+    }
 }
