@@ -199,13 +199,22 @@ pub fn markdown(cells: &[CellTime]) -> String {
         ("ground truth, records, metrics", |c| c.phases_s[3]),
         ("physics", |c| c.phases_s[4]),
         ("resets, learning between executions", |c| c.episode_rest_s),
-        ("folder written", |c| c.write_s),
+        (
+            "folder written (a second run's time less the first's)",
+            |c| c.write_s,
+        ),
         ("whole cell", |c| c.total_s),
     ];
     for (name, f) in rows {
         let _ = write!(s, "| {name} |");
         for c in cells {
-            let _ = write!(s, " {:.3} | {:.0} % |", f(c), 100.0 * f(c) / c.total_s);
+            let v = f(c);
+            if v < 0.0 {
+                // The written run was the faster: the writing is under the runs' noise.
+                let _ = write!(s, " {v:.3} | under the noise |");
+            } else {
+                let _ = write!(s, " {v:.3} | {:.0} % |", 100.0 * v / c.total_s);
+            }
         }
         s.push('\n');
     }
@@ -222,5 +231,24 @@ mod tests {
         let md = method_markdown(&rows);
         assert!(md.contains("| a | 4.00 | 10.00 | 0.40 | yes |"), "{md}");
         assert!(md.contains("| b | 6.00 | 10.00 | 0.60 | **no** |"), "{md}");
+    }
+
+    #[test]
+    fn a_writing_faster_than_nothing_is_named_noise_not_a_negative_share() {
+        let cell = CellTime {
+            label: "x".into(),
+            load_s: 0.0,
+            compile_s: 0.0,
+            build_s: 0.0,
+            phases_s: [0.0, 0.0, 0.0, 1.0, 0.0],
+            episode_rest_s: 0.0,
+            write_s: -0.5,
+            total_s: 1.0,
+            steps: 1,
+        };
+        let md = markdown(&[cell]);
+        assert!(md.contains("| -0.500 | under the noise |"), "{md}");
+        assert!(md.contains("| 1.000 | 100 % |"), "{md}");
+        assert!(!md.contains("-50 %"), "{md}");
     }
 }
