@@ -726,7 +726,16 @@ impl Report<'_> {
     /// A learner's cell keeps its learned coupling model (`coupling_model.json`, about 18
     /// kB) only where a stage reads it, a transfer source's cell of stage 1, or where
     /// `--keep-records` names the cell: the other cells' models no table reads.
+    /// A `--set wiping.save_coupling_model=...` of the user's is kept as given.
     fn keep_read_models(&self, plans: &mut [(String, Plan)]) {
+        if self
+            .settings
+            .base
+            .iter()
+            .any(|(path, _)| path == "wiping.save_coupling_model")
+        {
+            return;
+        }
         for (folder, plan) in plans.iter_mut() {
             if folder == "stage-handover" {
                 continue; // no `[wiping]` table: nothing learned is saved
