@@ -562,8 +562,22 @@ impl Simulation {
 
     /// Steps the physics for one control period with the current controls.
     /// Returns an error when MuJoCo warns of an unstable simulation.
+    ///
+    /// Only the period's last step computes the sensors (`mjDSBL_SENSOR` is set for the
+    /// steps before it): nothing reads `sensordata` between the controller's ticks, and no
+    /// sensor feeds back into the dynamics, so the state is the same to the bit
+    /// (`tests/scene.rs::sensors_between_ticks_change_no_state`). At 10 kHz physics under a 1 kHz
+    /// controller this spares nine of ten steps' sensor stage, the wrist sensor's
+    /// `mj_rnePostConstraint` with it.
     pub fn advance(&mut self) -> Result<(), SimError> {
-        for _ in 0..self.substeps {
+        let flags = self.scene.data.model_opt().disableflags;
+        for step in 1..=self.substeps {
+            let last = step == self.substeps;
+            self.scene.data.model_opt_mut().disableflags = if last {
+                flags
+            } else {
+                flags | MjtDisableBit::mjDSBL_SENSOR as i32
+            };
             self.scene.data.step();
         }
         let data = &self.scene.data;

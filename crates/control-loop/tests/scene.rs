@@ -184,6 +184,11 @@ fn wrist_reading_at_rest_is_tool_weight() {
 /// Presses the pad 1 cm into the surface under a Cartesian impedance law for `ticks`
 /// control ticks.
 fn press(sim: &mut Simulation, ticks: usize) {
+    press_with(sim, ticks, |sim| sim.advance().unwrap());
+}
+
+/// [`press`], with `advance` stepping each control period's physics.
+fn press_with(sim: &mut Simulation, ticks: usize, mut advance: impl FnMut(&mut Simulation)) {
     use controllers::{CartesianImpedance, ImpedanceGains, PoseTarget};
     use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
 
@@ -206,7 +211,7 @@ fn press(sim: &mut Simulation, ticks: usize) {
         sim.observe(&mut obs);
         controller.torques_into(&obs, &target, &mut tau);
         sim.apply_torques(&tau);
-        sim.advance().unwrap();
+        advance(sim);
     }
 }
 
@@ -317,5 +322,43 @@ fn the_drawn_geoms_change_no_state() {
             bits(b.sensordata()),
             "{file}: sensors"
         );
+    }
+}
+
+/// `Simulation::advance` computes the sensors at a control period's last physics step only:
+/// at 10 kHz physics under a 1 kHz controller, a scene pressed through it and the same scene
+/// pressed through plain `mj_step`s (every step's sensors computed) reach the same state to
+/// the bit at every tick, and read the same sensors, the wrist's and the contact's among
+/// them. The model's own flags are left as they were.
+#[test]
+fn sensors_between_ticks_change_no_state() {
+    let rates = Rates {
+        physics_hz: 10_000.0,
+        control_hz: 1000.0,
+    };
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    for file in ["wiping_scene.xml", "wiping_scene_dome.xml"] {
+        let path = models().join(file);
+        let mut plain = Simulation::load(&path, rates).unwrap();
+        let mut sim = Simulation::load(&path, rates).unwrap();
+        assert_eq!(sim.substeps(), 10);
+        let flags = sim.scene().data.model_opt().disableflags;
+        let mut states = Vec::new();
+        press_with(&mut plain, 600, |s| {
+            s.step_bare();
+            let d = &s.scene().data;
+            states.push([bits(d.qpos()), bits(d.qvel()), bits(d.sensordata())]);
+        });
+        let mut tick = 0;
+        press_with(&mut sim, 600, |s| {
+            s.advance().unwrap();
+            let d = &s.scene().data;
+            let state = [bits(d.qpos()), bits(d.qvel()), bits(d.sensordata())];
+            assert_eq!(state, states[tick], "{file}: tick {tick}");
+            tick += 1;
+        });
+        assert_eq!(tick, 600);
+        assert!(sim.scene().data.ncon() > 0, "{file}: pressing");
+        assert_eq!(sim.scene().data.model_opt().disableflags, flags, "{file}");
     }
 }
