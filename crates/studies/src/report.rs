@@ -669,13 +669,18 @@ impl crate::study::Study for Report<'_> {
 /// The folder of the report's crossover stage (`studies::crossover`), run when the report
 /// holds the slow ribs it varies.
 const CROSSOVER_STAGE: &str = "stage-crossover";
+/// The folder of the report's first stage: every method on every case, the cells the
+/// transfer stage starts from.
+const SCENARIOS_STAGE: &str = "stage-scenarios";
+/// The folder of the report's hand-over stage (no `[wiping]` table in its cells).
+const HANDOVER_STAGE: &str = "stage-handover";
 
 impl Report<'_> {
     /// The stages' plans in their order, each with its folder under `out`.
     fn plans(&self, out: &Path) -> Result<Vec<(String, Plan)>, StudyError> {
         let (scenarios, seeds) = (&self.scenarios, self.settings.seeds.max(1));
         let methods = (self.methods.as_slice(), self.settings.base.as_slice());
-        let cells_dir = out.join("stage-scenarios").join("cells");
+        let cells_dir = out.join(SCENARIOS_STAGE).join("cells");
         // The two-arm task's cases run with the methods' two-arm tuning.
         let mut one_arm = Vec::new();
         let mut two_arm = Vec::new();
@@ -692,7 +697,7 @@ impl Report<'_> {
             main.cells.push(c);
         }
         let mut v = vec![
-            ("stage-scenarios".to_string(), main),
+            (SCENARIOS_STAGE.to_string(), main),
             (
                 "stage-transfer".to_string(),
                 transfer_plan(&self.sources, methods, &cells_dir, seeds)?,
@@ -717,7 +722,7 @@ impl Report<'_> {
                 &self.settings.base,
                 seeds,
             )?;
-            v.push(("stage-handover".to_string(), plan));
+            v.push((HANDOVER_STAGE.to_string(), plan));
         }
         self.keep_read_models(&mut v);
         Ok(v)
@@ -737,12 +742,12 @@ impl Report<'_> {
             return;
         }
         for (folder, plan) in plans.iter_mut() {
-            if folder == "stage-handover" {
+            if folder == HANDOVER_STAGE {
                 continue; // no `[wiping]` table: nothing learned is saved
             }
             for c in &mut plan.cells {
                 let source =
-                    folder == "stage-scenarios" && TRANSFER_SOURCES.contains(&c.scenario.as_str());
+                    folder == SCENARIOS_STAGE && TRANSFER_SOURCES.contains(&c.scenario.as_str());
                 if !source && !self.settings.keep_records.contains(&c.id) {
                     c.overrides.push((
                         "wiping.save_coupling_model".into(),
