@@ -782,6 +782,8 @@ fn perf_cmd(scenario: Option<String>, sweep_cells: usize) -> Result<ExitCode, Cl
         m.sweep = Some(studies::perf::sweep_speedup(&ls, sweep_cells)?);
     }
     say!("{}", studies::perf::markdown(&ls.name, &m));
+    let (label, world) = studies::perf::randomised_world()?;
+    say!("{}", studies::perf::world_markdown(&label, &world));
     let dir = studies::perf::tempfile_dir("cells")?;
     let cells = studies::perf_cell::report_cells(&dir);
     let methods = cells

@@ -27,6 +27,7 @@ pub mod crossover;
 pub mod error;
 pub mod perf;
 pub mod perf_cell;
+pub mod perf_own;
 pub mod regress;
 pub mod report;
 pub mod report_handover;

@@ -119,13 +119,16 @@ pub struct Measured {
     pub steps: usize,
     /// Simulated time (s).
     pub sim_time_s: f64,
-    /// Wall time of the harness's loop, sequential (s).
+    /// Wall time of the harness's loop, sequential (s; the median of [`REPLAYS`] runs
+    /// without the probe, each beside a bare replay).
     pub harness_s: f64,
     /// The run in the driver's chosen mode on the quiet machine.
     pub chosen: ChosenRun,
+    /// The harness with the method's commands replayed: its own parts alone.
+    pub own: crate::perf_own::OwnParts,
     /// The same with a busy process per core; `None` where none could be started.
     pub loaded: Option<Loaded>,
-    /// Wall time of the bare replay (s).
+    /// Wall time of the bare replay (s; the median of [`REPLAYS`]).
     pub bare_s: f64,
     /// Largest difference between the harness's and the replay's end states.
     pub end_state_difference: f64,
@@ -163,9 +166,38 @@ fn harness_run<P: Probe>(
 /// core, then the bare replay.
 pub fn measure(ls: &LoadedScenario) -> Result<Measured> {
     let dir = tempfile_dir("series")?;
-    let measured = measure_into(ls, &dir);
+    let measured = measure_into(ls, &dir, true);
     let _ = std::fs::remove_dir_all(&dir);
     measured
+}
+
+/// The report's cell of `ccdmp_lwpr` on `wipe_rotating`, seed 1 (world 1 of the standard
+/// preset: the simulated arm's masses differ from the controller's model, so the nominal
+/// model's terms are computed each tick), measured as [`measure`] measures a scenario but
+/// without the runs under load: its label and what was measured.
+pub fn randomised_world() -> std::result::Result<(String, Measured), crate::sweep::StudyError> {
+    let method = controllers::wiping::Method::CcdmpLwpr;
+    let (file, overrides) = crate::report::cell_inputs(method, "wipe_rotating", 1, None)?;
+    let ls = scenario::load_with_overrides(&file, &overrides)?;
+    let dir = tempfile_dir("world")?;
+    let measured = measure_into(&ls, &dir, false);
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok((
+        "the report's cell of ccdmp_lwpr on wipe_rotating, seed 1".into(),
+        measured?,
+    ))
+}
+
+/// [`randomised_world`]'s ratios, one paragraph.
+pub fn world_markdown(label: &str, m: &Measured) -> String {
+    format!(
+        "On a randomised world ({label}, {} physics steps): **harness / bare {:.2} sequential, {:.2} for the harness's own parts alone** (the time series {} the method's run; the replay's end states differ by at most {:.1e}).\n",
+        m.steps,
+        m.bare_s / m.harness_s,
+        m.bare_s / m.own.wall_s,
+        if m.own.same_records { "byte for byte" } else { "DIFFERS from" },
+        m.end_state_difference
+    )
 }
 
 /// The driver's choice for `ls`, run once into `dir/NAME.csv` and compared with
@@ -256,7 +288,8 @@ impl Drop for Load {
     }
 }
 
-fn measure_into(ls: &LoadedScenario, dir: &std::path::Path) -> Result<Measured> {
+/// [`measure`] into `dir`, the runs under load only where `loaded`.
+fn measure_into(ls: &LoadedScenario, dir: &std::path::Path, loaded: bool) -> Result<Measured> {
     let mut capture = Capture::default();
     let out = harness_run(
         ls,
@@ -265,7 +298,7 @@ fn measure_into(ls: &LoadedScenario, dir: &std::path::Path) -> Result<Measured> 
         &dir.join("sequential.csv"),
     )?;
     let chosen = chosen_run(ls, dir, "chosen")?;
-    let loaded = loaded_runs(ls, dir)?;
+    let loaded = if loaded { loaded_runs(ls, dir)? } else { None };
     let (mut sim, _) = harness::ready::load_simulation(ls)?;
     let rates = control_loop::Rates {
         physics_hz: ls.scenario.scene.physics_hz,
@@ -280,32 +313,36 @@ fn measure_into(ls: &LoadedScenario, dir: &std::path::Path) -> Result<Measured> 
             scenario: ls.file.clone(),
             source,
         })?;
-    // The two models replay execution by execution, the order alternating, so that the
-    // machine's drift falls on both.
-    let (mut bare_s, mut drawn_s, mut worst, mut drawn_worst) = (0.0, 0.0, 0.0_f64, 0.0_f64);
-    for (i, e) in capture.executions.iter().enumerate() {
-        for first in [i % 2 == 0, i % 2 != 0] {
-            let (s, end) = replay(if first { &mut sim } else { &mut drawn }, e);
-            let difference = end
-                .iter()
-                .zip(e.end.iter())
-                .fold(0.0_f64, |w, (a, b)| w.max((a - b).abs()));
-            if first {
-                bare_s += s;
-                worst = worst.max(difference);
-            } else {
-                drawn_s += s;
-                drawn_worst = drawn_worst.max(difference);
-            }
-        }
+    // The harness sequentially (without the probe), the harness with the method's commands
+    // replayed and the bare replays take turns, REPLAYS rounds, so that the machine's drift
+    // falls on all of them; the medians count.
+    let replay = crate::perf_own::Replay::record(ls)?;
+    let mut rounds = Vec::new();
+    for _ in 0..REPLAYS {
+        let again = harness_run(ls, Pipelining::Sequential, &mut (), &dir.join("again.csv"))?;
+        let own = replay.run(ls, dir)?;
+        let bare = replay_all(&mut sim, &mut drawn, &capture);
+        rounds.push((again.summary.wall_time_s, own, bare));
     }
+    let harness_s = median(rounds.iter().map(|r| r.0));
+    let own = crate::perf_own::OwnParts {
+        wall_s: median(rounds.iter().map(|r| r.1.wall_s)),
+        same_records: rounds.iter().all(|r| r.1.same_records),
+    };
+    let (bare_s, drawn_s) = (
+        median(rounds.iter().map(|r| r.2.bare_s)),
+        median(rounds.iter().map(|r| r.2.drawn_s)),
+    );
+    let worst = rounds.iter().fold(0.0_f64, |w, r| w.max(r.2.worst));
+    let drawn_worst = rounds.iter().fold(0.0_f64, |w, r| w.max(r.2.drawn_worst));
     let ticks = capture.ticks.max(1) as f64;
     let tick_us = capture.phase_time.map(|d| d.as_secs_f64() * 1e6 / ticks);
     Ok(Measured {
         steps: out.summary.steps,
         sim_time_s: out.summary.sim_time_s,
-        harness_s: out.summary.wall_time_s,
+        harness_s,
         chosen,
+        own,
         loaded,
         bare_s,
         end_state_difference: worst,
@@ -313,6 +350,53 @@ fn measure_into(ls: &LoadedScenario, dir: &std::path::Path) -> Result<Measured> 
         tick_us,
         sweep: None,
     })
+}
+
+/// The median of `values` (the upper one of an even count); NaN for none.
+fn median(values: impl Iterator<Item = f64>) -> f64 {
+    let mut v: Vec<f64> = values.collect();
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+/// Rounds of the harness with the method's commands replayed and the bare replays.
+pub const REPLAYS: usize = 3;
+
+/// One round of bare replays of every execution on the simulated model and on its drawing.
+struct Replays {
+    bare_s: f64,
+    drawn_s: f64,
+    /// The largest difference of the end states from the harness's, on each model.
+    worst: f64,
+    drawn_worst: f64,
+}
+
+/// Replays every execution of `capture` on both models, execution by execution, the order
+/// alternating, so that the machine's drift falls on both.
+fn replay_all(sim: &mut Simulation, drawn: &mut Simulation, capture: &Capture) -> Replays {
+    let mut r = Replays {
+        bare_s: 0.0,
+        drawn_s: 0.0,
+        worst: 0.0,
+        drawn_worst: 0.0,
+    };
+    for (i, e) in capture.executions.iter().enumerate() {
+        for first in [i % 2 == 0, i % 2 != 0] {
+            let (s, end) = replay(if first { &mut *sim } else { &mut *drawn }, e);
+            let difference = end
+                .iter()
+                .zip(e.end.iter())
+                .fold(0.0_f64, |w, (a, b)| w.max((a - b).abs()));
+            if first {
+                r.bare_s += s;
+                r.worst = r.worst.max(difference);
+            } else {
+                r.drawn_s += s;
+                r.drawn_worst = r.drawn_worst.max(difference);
+            }
+        }
+    }
+    r
 }
 
 /// Replays `e`'s controls on `sim` from its start state with nothing but `mj_step`: the
@@ -447,16 +531,25 @@ pub fn markdown(name: &str, m: &Measured) -> String {
     );
     let _ = writeln!(
         s,
+        "| harness with the method's commands replayed (its own parts alone) | {:.0} | {:.1} | {:.3} |",
+        m.steps as f64 / m.own.wall_s,
+        m.sim_time_s / m.own.wall_s,
+        m.own.wall_s
+    );
+    let _ = writeln!(
+        s,
         "| bare `mj_step` replay of the same controls | {bare_rate:.0} | {:.1} | {:.3} |",
         m.sim_time_s / m.bare_s,
         m.bare_s
     );
     let _ = writeln!(
         s,
-        "\n**Harness speed / bare speed: {:.2} sequential, {:.2} in the driver's choice** (its time series {} the sequential run's; {} physics steps; the replay's end states differ from the harness's by at most {:.1e}, so it ran the same trajectory).\n",
+        "\n**Harness speed / bare speed: {:.2} sequential, {:.2} in the driver's choice; {:.2} for the harness's own parts alone** (the driver's choice's time series {} the sequential run's, the replayed commands' {}; {} physics steps; the replay's end states differ from the harness's by at most {:.1e}, so it ran the same trajectory).\n",
         m.bare_s / m.harness_s,
         m.bare_s / c.wall_s,
+        m.bare_s / m.own.wall_s,
         if c.same_records { "byte for byte" } else { "DIFFERS from" },
+        if m.own.same_records { "byte for byte" } else { "DIFFERS from" },
         m.steps,
         m.end_state_difference
     );
@@ -467,39 +560,7 @@ pub fn markdown(name: &str, m: &Measured) -> String {
         m.bare_s / m.drawn.0,
         m.drawn.1
     );
-    if let Some(l) = &m.loaded {
-        s.push_str(&header(&[
-            "with a busy process on each core",
-            "physics steps/s",
-            "wall (s)",
-        ]));
-        let _ = writeln!(
-            s,
-            "| sequential | {:.0} | {:.3} |",
-            m.steps as f64 / l.sequential_s,
-            l.sequential_s
-        );
-        let _ = writeln!(
-            s,
-            "| the driver's choice: {} | {:.0} | {:.3} |",
-            mode(&l.chosen),
-            m.steps as f64 / l.chosen.wall_s,
-            l.chosen.wall_s
-        );
-        let _ = writeln!(
-            s,
-            "\n**Under load ({} busy processes, {LOADED_REPEATS} pairs of runs one after the other): the driver's choice at {:.2} of sequential**, the pairs' median ({:.2} to {:.2}; its time series {} the sequential run's).\n",
-            l.busy,
-            l.ratio.0,
-            l.ratio.1,
-            l.ratio.2,
-            if l.chosen.same_records { "byte for byte" } else { "DIFFERS from" },
-        );
-    } else {
-        s.push_str(
-            "\n(No busy processes could be started (`yes`): the loaded rows are missing.)\n\n",
-        );
-    }
+    loaded_markdown(&mut s, m);
     let total: f64 = m.tick_us.iter().sum();
     s.push_str(&header(&["part of the control tick", "µs", "share"]));
     for (phase, us) in Phase::ALL.iter().zip(m.tick_us) {
@@ -514,6 +575,44 @@ pub fn markdown(name: &str, m: &Measured) -> String {
         );
     }
     s
+}
+
+/// The rows and the ratio of the runs under load.
+fn loaded_markdown(s: &mut String, m: &Measured) {
+    let header = |keys: &[&str]| crate::sweep::table::markdown_header(keys, &[]);
+    if let Some(l) = &m.loaded {
+        s.push_str(&header(&[
+            "with a busy process on each core",
+            "physics steps/s",
+            "wall (s)",
+        ]));
+        let _ = writeln!(
+            *s,
+            "| sequential | {:.0} | {:.3} |",
+            m.steps as f64 / l.sequential_s,
+            l.sequential_s
+        );
+        let _ = writeln!(
+            *s,
+            "| the driver's choice: {} | {:.0} | {:.3} |",
+            mode(&l.chosen),
+            m.steps as f64 / l.chosen.wall_s,
+            l.chosen.wall_s
+        );
+        let _ = writeln!(
+            *s,
+            "\n**Under load ({} busy processes, {LOADED_REPEATS} pairs of runs one after the other): the driver's choice at {:.2} of sequential**, the pairs' median ({:.2} to {:.2}; its time series {} the sequential run's).\n",
+            l.busy,
+            l.ratio.0,
+            l.ratio.1,
+            l.ratio.2,
+            if l.chosen.same_records { "byte for byte" } else { "DIFFERS from" },
+        );
+    } else {
+        s.push_str(
+            "\n(No busy processes could be started (`yes`): the loaded rows are missing.)\n\n",
+        );
+    }
 }
 
 #[cfg(test)]
