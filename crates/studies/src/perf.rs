@@ -14,6 +14,7 @@ use std::time::{Duration, Instant};
 
 use control_loop::Simulation;
 
+use crate::perf_own::Replay;
 use harness::episode::{Phase, Pipelining, Probe};
 use harness::error::Result;
 use scenario::LoadedScenario;
@@ -125,7 +126,7 @@ pub struct Measured {
     /// The run in the driver's chosen mode on the quiet machine.
     pub chosen: ChosenRun,
     /// The harness with the method's commands replayed: its own parts alone.
-    pub own: crate::perf_own::OwnParts,
+    pub own: OwnParts,
     /// The same with a busy process per core; `None` where none could be started.
     pub loaded: Option<Loaded>,
     /// Wall time of the bare replay (s; the median of [`REPLAYS`]).
@@ -151,14 +152,57 @@ fn harness_run<P: Probe>(
     probe: &mut P,
     timeseries: &std::path::Path,
 ) -> Result<harness::runner::RunOutput> {
+    with_series(timeseries, |sinks| {
+        harness::runner::run_probed(ls, pipelining, None, probe, sinks)
+    })
+}
+
+/// The sinks a normal run streams its ticks into: the time series and the plot's buffer.
+type Series<'a> = (
+    &'a mut harness::output::TickCsv,
+    &'a mut harness::plot::PlotTicks,
+);
+
+/// Runs `run` with the ticks streamed as a normal run streams them, the time series into
+/// `timeseries`; the run's error first, then the file's.
+fn with_series<T>(
+    timeseries: &std::path::Path,
+    run: impl FnOnce(&mut Series<'_>) -> Result<T>,
+) -> Result<T> {
     let mut csv = harness::output::TickCsv::create(timeseries)?;
     let mut plotted = harness::plot::PlotTicks::default();
-    let out =
-        harness::runner::run_probed(ls, pipelining, None, probe, &mut (&mut csv, &mut plotted));
+    let out = run(&mut (&mut csv, &mut plotted));
     let written = csv.finish();
     let out = out?;
     written?;
     Ok(out)
+}
+
+/// Whether files `a` and `b` hold the same bytes.
+fn same_bytes(a: &std::path::Path, b: &std::path::Path) -> Result<bool> {
+    let read =
+        |f: &std::path::Path| std::fs::read(f).map_err(|e| harness::error::Error::output(f, e));
+    Ok(read(a)? == read(b)?)
+}
+
+/// The harness with the method's commands replayed.
+#[derive(Debug, Clone, Copy)]
+pub struct OwnParts {
+    /// Wall time of the driver's loop, sequential (s).
+    pub wall_s: f64,
+    /// Whether its `timeseries.csv` is byte for byte the method's sequential run's.
+    pub same_records: bool,
+}
+
+/// The driver with `replay`'s commands, sequentially, into `dir/own.csv` (timed), compared
+/// with `dir/sequential.csv`.
+fn own_run(ls: &LoadedScenario, replay: &Replay, dir: &std::path::Path) -> Result<OwnParts> {
+    let file = dir.join("own.csv");
+    let run = with_series(&file, |sinks| replay.run(ls, sinks))?;
+    Ok(OwnParts {
+        wall_s: run.summary.wall_time_s,
+        same_records: same_bytes(&dir.join("sequential.csv"), &file)?,
+    })
 }
 
 /// Runs the harness sequentially with the probe (the tick's parts), then in the mode the
@@ -210,12 +254,10 @@ fn chosen_run(ls: &LoadedScenario, dir: &std::path::Path, name: &str) -> Result<
         &mut (),
         &file,
     )?;
-    let read =
-        |f: &std::path::Path| std::fs::read(f).map_err(|e| harness::error::Error::output(f, e));
     Ok(ChosenRun {
         wall_s: run.summary.wall_time_s,
         pipelined_ticks: (run.pipelined_ticks, run.ticks),
-        same_records: read(&dir.join("sequential.csv"))? == read(&file)?,
+        same_records: same_bytes(&dir.join("sequential.csv"), &file)?,
     })
 }
 
@@ -243,10 +285,9 @@ fn loaded_runs(ls: &LoadedScenario, dir: &std::path::Path) -> Result<Option<Load
         sequential.push(seq);
         chosen.push(choice);
     }
-    sequential.sort_by(f64::total_cmp);
     chosen.sort_by(|a, b| a.wall_s.total_cmp(&b.wall_s));
     ratios.sort_by(f64::total_cmp);
-    let sequential_s = sequential[sequential.len() / 2];
+    let sequential_s = median(sequential.into_iter());
     let chosen = chosen.get(chosen.len() / 2).copied();
     let ratio = (
         ratios[ratios.len() / 2],
@@ -316,16 +357,16 @@ fn measure_into(ls: &LoadedScenario, dir: &std::path::Path, loaded: bool) -> Res
     // The harness sequentially (without the probe), the harness with the method's commands
     // replayed and the bare replays take turns, REPLAYS rounds, so that the machine's drift
     // falls on all of them; the medians count.
-    let replay = crate::perf_own::Replay::record(ls)?;
+    let replay = Replay::record(ls)?;
     let mut rounds = Vec::new();
     for _ in 0..REPLAYS {
         let again = harness_run(ls, Pipelining::Sequential, &mut (), &dir.join("again.csv"))?;
-        let own = replay.run(ls, dir)?;
+        let own = own_run(ls, &replay, dir)?;
         let bare = replay_all(&mut sim, &mut drawn, &capture);
         rounds.push((again.summary.wall_time_s, own, bare));
     }
     let harness_s = median(rounds.iter().map(|r| r.0));
-    let own = crate::perf_own::OwnParts {
+    let own = OwnParts {
         wall_s: median(rounds.iter().map(|r| r.1.wall_s)),
         same_records: rounds.iter().all(|r| r.1.same_records),
     };
@@ -618,6 +659,33 @@ fn loaded_markdown(s: &mut String, m: &Measured) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The replay is the method's run without the method's computation: on a randomised
+    /// world under the realistic sensing, two executions (learning between them), the
+    /// driver fed the recorded commands writes the method's time series byte for byte.
+    #[test]
+    fn the_replayed_commands_write_the_methods_time_series() {
+        let method = controllers::wiping::Method::CcdmpLwpr;
+        let (file, mut overrides) =
+            crate::report::cell_inputs(method, "wipe_rotating", 1, None).unwrap();
+        overrides.push(("wiping.executions".into(), toml::Value::Integer(2)));
+        overrides.push(("wiping.periods".into(), toml::Value::Integer(3)));
+        let ls = scenario::load_with_overrides(&file, &overrides).unwrap();
+        let dir = tempfile_dir("own-test").unwrap();
+        let run = harness_run(
+            &ls,
+            Pipelining::Sequential,
+            &mut (),
+            &dir.join("sequential.csv"),
+        )
+        .unwrap();
+        assert!(run.summary.stopped.is_none(), "{:?}", run.summary.stopped);
+        let replay = Replay::record(&ls).unwrap();
+        assert_eq!(replay.executions(), 2, "two executions recorded");
+        let own = own_run(&ls, &replay, &dir).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        assert!(own.same_records, "the replay wrote another time series");
+    }
 
     #[test]
     fn a_phase_indexes_its_place_in_the_tick() {

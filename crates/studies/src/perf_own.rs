@@ -1,6 +1,7 @@
-//! The harness's own parts alone, measured (`cargo xtask bench`): the scenario's method runs
-//! once with every tick's command and telemetry kept, then the driver runs again with a
-//! controller that only hands those back, tick by tick. Everything else is the harness's:
+//! The scenario's method's commands, recorded and replayed, so that `cargo xtask bench`
+//! measures the harness's own parts alone (`perf::measure`): the method runs once with every
+//! tick's command and telemetry kept, then the driver runs again with a controller that only
+//! hands those back, tick by tick. Everything else is the harness's:
 //! the sensor models and the rig, the fieldbus, the safety checks, the ground truth, the
 //! records streamed to `timeseries.csv` and the metrics. The world, its seeds and the
 //! commands are the same, so the run follows the same trajectory and writes the same time
@@ -10,7 +11,8 @@
 use controllers::{Command, Controller, ControllerError, JointVector, Observation, Telemetry};
 use harness::episode::Pipelining;
 use harness::error::Result;
-use harness::Ready;
+use harness::record::RecordSink;
+use harness::{Finished, Ready};
 use scenario::LoadedScenario;
 
 /// A method's commands and telemetry, tick by tick, one list per execution.
@@ -90,15 +92,6 @@ impl Controller for Replayed<'_> {
     }
 }
 
-/// The harness with the method's commands replayed, sequentially.
-#[derive(Debug, Clone, Copy)]
-pub struct OwnParts {
-    /// Wall time of the driver's loop (s).
-    pub wall_s: f64,
-    /// Whether its `timeseries.csv` is byte for byte the method's sequential run's.
-    pub same_records: bool,
-}
-
 /// The scenario's method's commands and telemetry, recorded once, to replay.
 pub struct Replay {
     ticks: Ticks,
@@ -122,9 +115,13 @@ impl Replay {
         })
     }
 
-    /// The driver with the commands replayed, sequentially, into `dir/own.csv` (timed),
-    /// compared with `dir/sequential.csv`.
-    pub fn run(&self, ls: &LoadedScenario, dir: &std::path::Path) -> Result<OwnParts> {
+    /// Executions recorded.
+    pub fn executions(&self) -> usize {
+        self.ticks.len()
+    }
+
+    /// The driver with the commands replayed, sequentially, every tick's record to `sink`.
+    pub fn run<S: RecordSink + Send>(&self, ls: &LoadedScenario, sink: &mut S) -> Result<Finished> {
         let mut replayed = Replayed {
             ticks: &self.ticks,
             execution: 0,
@@ -134,48 +131,6 @@ impl Replay {
         let mut ready = Ready::new(ls.clone())?;
         ready.task = self.plan;
         ready.pipelining = Pipelining::Sequential;
-        let file = dir.join("own.csv");
-        let mut csv = harness::output::TickCsv::create(&file)?;
-        let mut plotted = harness::plot::PlotTicks::default();
-        let run = ready.run(&mut replayed, &mut (&mut csv, &mut plotted));
-        let written = csv.finish();
-        let run = run?;
-        written?;
-        let read =
-            |f: &std::path::Path| std::fs::read(f).map_err(|e| harness::error::Error::output(f, e));
-        Ok(OwnParts {
-            wall_s: run.summary.wall_time_s,
-            same_records: read(&dir.join("sequential.csv"))? == read(&file)?,
-        })
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The replay is the method's run without the method's computation: on a randomised
-    /// world under the realistic sensing, two executions (learning between them), the
-    /// driver fed the recorded commands writes the method's time series byte for byte.
-    #[test]
-    fn the_replayed_commands_write_the_methods_time_series() {
-        let method = controllers::wiping::Method::CcdmpLwpr;
-        let (file, mut overrides) =
-            crate::report::cell_inputs(method, "wipe_rotating", 1, None).unwrap();
-        overrides.push(("wiping.executions".into(), toml::Value::Integer(2)));
-        overrides.push(("wiping.periods".into(), toml::Value::Integer(3)));
-        let ls = scenario::load_with_overrides(&file, &overrides).unwrap();
-        let dir = std::env::temp_dir().join(format!("perf-own-test-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let mut csv = harness::output::TickCsv::create(&dir.join("sequential.csv")).unwrap();
-        let run = harness::runner::run_probed(&ls, Pipelining::Sequential, None, &mut (), &mut csv)
-            .unwrap();
-        csv.finish().unwrap();
-        assert!(run.summary.stopped.is_none(), "{:?}", run.summary.stopped);
-        let replay = Replay::record(&ls).unwrap();
-        assert_eq!(replay.ticks.len(), 2, "two executions recorded");
-        let own = replay.run(&ls, &dir).unwrap();
-        let _ = std::fs::remove_dir_all(&dir);
-        assert!(own.same_records, "the replay wrote another time series");
+        ready.run(&mut replayed, sink)
     }
 }
