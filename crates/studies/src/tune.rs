@@ -137,7 +137,9 @@ impl TaskClass {
     /// The protocol its present tunings are of: the one-arm class [`PROTOCOL`]; the two-arm
     /// class 2 (a retune under protocol 3 was measured and not applied: its search missed
     /// better gains of three methods that protocol 2 had reached, by protocol 3's own
-    /// objective; docs/methods-and-report.md, "The two-arm class at protocol 2").
+    /// objective; a warm-started draft reached them, and two limit-cycle with the heaviest
+    /// tool, which no tuning world holds; docs/methods-and-report.md, "The two-arm class at
+    /// protocol 2").
     pub fn protocol(self) -> u32 {
         match self {
             TaskClass::OneArm => PROTOCOL,
