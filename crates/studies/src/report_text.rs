@@ -446,8 +446,21 @@ fn corner_text(class: crate::tune::TaskClass) -> String {
         .iter()
         .map(|(k, v)| format!("`{}` {}", k.trim_start_matches("randomize."), v))
         .collect();
+    let heavy = class.seeds_at(crate::tune::Corner::Heavy);
+    let heavy = if heavy.is_empty() {
+        String::new()
+    } else {
+        let pins: Vec<String> = crate::tune::heavy_corner()
+            .iter()
+            .map(|(k, v)| format!("`{}` {}", k.trim_start_matches("randomize."), v))
+            .collect();
+        format!(
+            ", seed {heavy:?} at its heaviest, least damped corner ({})",
+            pins.join(", ")
+        )
+    };
     format!(
-        ", seed {seeds:?} at the preset's stiffest, least damped corner ({}; the other ranges drawn), where a gain that limit-cycles anywhere in the range scores as a stop",
+        ", seed {seeds:?} at the preset's stiffest, least damped corner ({}; the other ranges drawn){heavy}, where a gain that limit-cycles anywhere in the range scores as a stop",
         pins.join(", ")
     )
 }
@@ -458,12 +471,17 @@ pub(crate) fn tuning_table(
     class: crate::tune::TaskClass,
 ) -> String {
     let mut s = format!(
-        "\n## Tuning\n\n`cargo xtask tune` ({}): seeded random search, {} evaluations a method ({} a round: the first uniform over the ranges, its first candidate the defaults; later rounds perturb the best; a range whose best value sits at its edge is widened before the next round, and such a round may extend the budget). Tuning set: `{}/` (never a case below), each scene in the world seeds {:?} of the standard `[randomize]` preset{} (protocol {}). Objective: the mean over the set of (converged RMSE + learned first-period RMSE) / 2, a stopped or limit-cycling run (converged above {} N) scoring {} N or the worst completed run of its scene, whichever is larger, in both.\n\n| method | parameter | range searched | chosen | objective (N), defaults → tuned | evaluations |\n|---|---|---|---|---|---|\n",
+        "\n## Tuning\n\n`cargo xtask tune` ({}): seeded random search, {} evaluations a method ({} a round: the first uniform over the ranges, its first candidate the defaults{}; later rounds perturb the best; a range whose best value sits at its edge is widened before the next round, and such a round may extend the budget). Tuning set: `{}/` (never a case below), each scene in the world seeds {:?} of the standard `[randomize]` preset{} (protocol {}). Objective: the mean over the set of (converged RMSE + learned first-period RMSE) / 2, a stopped or limit-cycling run (converged above {} N) scoring {} N or the worst completed run of its scene, whichever is larger, in both.\n\n| method | parameter | range searched | chosen | objective (N), defaults → tuned | evaluations |\n|---|---|---|---|---|---|\n",
         "`studies::tune`",
         crate::tune::BUDGET,
         crate::tune::ROUND,
+        if class.protocol() >= 4 {
+            ", its second the class's committed choice before the tuning, each range widened to hold it"
+        } else {
+            ""
+        },
         class.tuning_dir().display(),
-        crate::tune::WORLD_SEEDS,
+        class.worlds().iter().map(|w| w.seed).collect::<Vec<_>>(),
         corner_text(class),
         class.protocol(),
         crate::tune::LIMIT_CYCLE_N,

@@ -8,8 +8,9 @@
 //!   judges in: `[randomize] preset = "standard"` (occlusions, calibration error, pad
 //!   stiffness, friction, masses, a phase per execution), in the class's
 //!   [`TaskClass::worlds`] (seeds [`WORLD_SEEDS`], which no report or gate cell uses; under
-//!   protocol 3 the second at the preset's [`stiff_corner`], so that a gain which
-//!   limit-cycles anywhere in the range it is judged over scores as a stop). No report
+//!   protocol 3 the second at the preset's [`stiff_corner`], under protocol 4 a third at
+//!   its [`heavy_corner`], so that a gain which limit-cycles anywhere in the range it is
+//!   judged over scores as a stop). No report
 //!   table and no gate cell uses the scenes (`tests/tuning.rs` fails if one does).
 //! - **Objective** (N, lower is better): the mean over the set of
 //!   `(converged_rmse + learned_first_period_rmse) / 2`; a run that stopped early, could
@@ -17,7 +18,8 @@
 //!   the worst completed run of its scene in the round, whichever is larger, in each.
 //! - **Search**: seeded random search in [`ROUND`]-evaluation rounds, [`BUDGET`] evaluations
 //!   in all unless a range is widened. The first round samples the ranges uniformly (in the
-//!   logarithm for a log-scaled parameter), its first candidate the defaults; each later
+//!   logarithm for a log-scaled parameter), its first candidate the defaults (under protocol
+//!   4 its second the class's committed choice, each range widened to hold it); each later
 //!   round perturbs the best so far (Gaussian, standard deviation [`STEP`] of each range).
 //!   Before a later round, a parameter whose best value lies in the outer [`EDGE`] of its
 //!   range has that side widened (a log range by a factor 4, a linear one by half its
@@ -52,18 +54,57 @@ use scenario::{self, Override};
 ///   the least friction, the lightest tool, the least joint damping and friction): protocol
 ///   2's two drawn worlds missed the corner where three methods' tuned gains limit-cycled
 ///   in a judged world (the report of 2026-12-24, world 10).
+/// - 4: as 3, the first round's second candidate the class's present choice (its committed
+///   file, whatever the protocol it was tuned under), each range widened to hold it, so a
+///   retune never ends worse, by its own objective, than the choice it replaces
+///   ([`Tuned::warm_start`]): protocol 3's search on the two-arm set chose worse gains
+///   than protocol 2's for three methods, which lay above its starting range of `k_c`;
+///   and a third world seed at the preset's [`heavy_corner`] (the heaviest tool, the least
+///   joint damping and friction), where the warm-started search's first choices for two
+///   methods limit-cycled at 63 Hz in a judged world (world 9, its tool 8 % heavier)
+///   (docs/methods-and-report.md, "The two-arm class: protocol 3 measured, 4 applied").
 ///
 /// Each class has its own ([`TaskClass::protocol`]): a class is moved to a new protocol
 /// when it is tuned again under it.
-pub const PROTOCOL: u32 = 3;
+pub const PROTOCOL: u32 = 4;
 
 /// A world a tuning scene runs in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TuningWorld {
     /// The sensing seed and the world drawn from the standard preset.
     pub seed: u64,
-    /// Whether the preset's ranges of [`stiff_corner`] are pinned at that corner.
-    pub corner: bool,
+    /// The corner of the preset's ranges it is pinned at, if any.
+    pub corner: Option<Corner>,
+}
+
+/// A corner of the standard preset's ranges that a tuning world is pinned at.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Corner {
+    /// [`stiff_corner`] (protocol 3 on).
+    Stiff,
+    /// [`heavy_corner`] (protocol 4 on).
+    Heavy,
+}
+
+impl Corner {
+    /// Its pins, as `randomize.FIELD = [end, end]` overrides.
+    pub fn overrides(self) -> Vec<Override> {
+        match self {
+            Corner::Stiff => stiff_corner(),
+            Corner::Heavy => heavy_corner(),
+        }
+    }
+}
+
+/// `randomize.FIELD = [end, end]`: the standard preset's range of `field` pinned at its high
+/// or low end.
+fn pin(field: &str, range: Option<[f64; 2]>, high: bool) -> Override {
+    let [lo, hi] = range.expect("the standard preset sets every range of a corner");
+    let end = if high { hi } else { lo };
+    (
+        format!("randomize.{field}"),
+        toml::Value::Array(vec![toml::Value::Float(end), toml::Value::Float(end)]),
+    )
 }
 
 /// The corner of the standard preset's ranges where a force loop has the most gain against
@@ -73,18 +114,24 @@ pub struct TuningWorld {
 /// pinned at that end as `randomize.FIELD = [end, end]`; every other range is drawn.
 pub fn stiff_corner() -> Vec<Override> {
     let standard = scenario::randomize::RandomizeConfig::standard();
-    let pin = |field: &str, range: Option<[f64; 2]>, high: bool| {
-        let [lo, hi] = range.expect("the standard preset sets every range of the corner");
-        let end = if high { hi } else { lo };
-        (
-            format!("randomize.{field}"),
-            toml::Value::Array(vec![toml::Value::Float(end), toml::Value::Float(end)]),
-        )
-    };
     vec![
         pin("pad_stiffness_scale", standard.pad_stiffness_scale, true),
         pin("friction", standard.friction, false),
         pin("tool_mass_scale", standard.tool_mass_scale, false),
+        pin("joint_damping_scale", standard.joint_damping_scale, false),
+        pin("joint_coulomb_scale", standard.joint_coulomb_scale, false),
+    ]
+}
+
+/// The other bad corner for a high-gain force loop: the heaviest tool (the tool's resonance
+/// on the pad lowest, toward the loop's crossover) with the least joint damping and joint
+/// friction; every other range drawn. Protocol 4's draft retune of the two-arm class found
+/// gains stable at [`stiff_corner`] that limit-cycle at 63 Hz with the tool 8 % heavier
+/// (the report's world 9).
+pub fn heavy_corner() -> Vec<Override> {
+    let standard = scenario::randomize::RandomizeConfig::standard();
+    vec![
+        pin("tool_mass_scale", standard.tool_mass_scale, true),
         pin("joint_damping_scale", standard.joint_damping_scale, false),
         pin("joint_coulomb_scale", standard.joint_coulomb_scale, false),
     ]
@@ -109,7 +156,7 @@ pub const PENALTY_N: f64 = 5.0;
 /// The world seeds every tuning scene runs in (each the sensing seed and the world drawn
 /// from the scene's `[randomize]`, the standard preset): worlds no report cell (seeds 1 to
 /// the report's seed count, at most 100) and no gate cell (seeds 1 to 8) meets.
-pub const WORLD_SEEDS: [u64; 2] = [1001, 1002];
+pub const WORLD_SEEDS: [u64; 3] = [1001, 1002, 1003];
 
 /// A class of tasks, each tuned by the protocol on a tuning set of its own: a method's
 /// tuned configuration for one class is never applied to the other (a choice made on the
@@ -134,41 +181,54 @@ impl TaskClass {
         }
     }
 
-    /// The protocol its present tunings are of: the one-arm class [`PROTOCOL`]; the two-arm
-    /// class 2 (a retune under protocol 3 was measured and not applied: its search missed
-    /// better gains of three methods that protocol 2 had reached, by protocol 3's own
-    /// objective; a warm-started draft reached them, and two limit-cycle with the heaviest
-    /// tool, which no tuning world holds; docs/methods-and-report.md, "The two-arm class at
-    /// protocol 2").
+    /// The protocol its present tunings are of: the two-arm class [`PROTOCOL`]; the one-arm
+    /// class 3 (tuned before protocol 4, not yet again). The two-arm class went from 2 to 4:
+    /// its retune under protocol 3 missed better gains of three methods that protocol 2
+    /// had reached, by protocol 3's own objective, and was not applied.
     pub fn protocol(self) -> u32 {
         match self {
-            TaskClass::OneArm => PROTOCOL,
-            TaskClass::TwoArm => 2,
+            TaskClass::OneArm => 3,
+            TaskClass::TwoArm => PROTOCOL,
         }
     }
 
     /// The worlds each of its tuning scenes runs in, under its [`TaskClass::protocol`].
-    pub fn worlds(self) -> [TuningWorld; 2] {
-        let [a, b] = WORLD_SEEDS;
-        [
+    /// Protocol 2: the first two [`WORLD_SEEDS`] drawn; 3: the second at the
+    /// [`stiff_corner`]; 4: and the third at the [`heavy_corner`].
+    pub fn worlds(self) -> Vec<TuningWorld> {
+        let [a, b, c] = WORLD_SEEDS;
+        let p = self.protocol();
+        let mut worlds = vec![
             TuningWorld {
                 seed: a,
-                corner: false,
+                corner: None,
             },
             TuningWorld {
                 seed: b,
-                corner: self.protocol() >= 3,
+                corner: (p >= 3).then_some(Corner::Stiff),
             },
-        ]
+        ];
+        if p >= 4 {
+            worlds.push(TuningWorld {
+                seed: c,
+                corner: Some(Corner::Heavy),
+            });
+        }
+        worlds
+    }
+
+    /// The seeds of its worlds at `corner`.
+    pub fn seeds_at(self, corner: Corner) -> Vec<u64> {
+        self.worlds()
+            .iter()
+            .filter(|w| w.corner == Some(corner))
+            .map(|w| w.seed)
+            .collect()
     }
 
     /// The seeds of its worlds at the [`stiff_corner`].
     pub fn corner_seeds(self) -> Vec<u64> {
-        self.worlds()
-            .iter()
-            .filter(|w| w.corner)
-            .map(|w| w.seed)
-            .collect()
+        self.seeds_at(Corner::Stiff)
     }
 
     /// Its tuning set's folder, relative to the project's root.
@@ -254,6 +314,9 @@ pub struct Tuned {
     /// Those of them run at the preset's [`stiff_corner`] (protocol 3).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub corner_seeds: Vec<u64>,
+    /// Those of them run at the preset's [`heavy_corner`] (protocol 4).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub heavy_corner_seeds: Vec<u64>,
     /// Fields whose chosen value sits at an edge of its final range: at a limit it cannot
     /// cross, or where the rounds ran out.
     pub at_edge: Vec<String>,
@@ -261,6 +324,14 @@ pub struct Tuned {
     pub ranges: BTreeMap<String, [f64; 2]>,
     /// The chosen values, as `[wiping]` fields.
     pub wiping: toml::Table,
+    /// The choice the search started from beside the defaults (protocol 4: the class's
+    /// committed values before this tuning, as `[wiping]` fields), if there was one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub warm_start: Option<toml::Table>,
+    /// Its objective on the tuning set in this tuning's worlds (N): the chosen objective is
+    /// never above it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub warm_start_objective_n: Option<f64>,
 }
 
 fn first_protocol() -> u32 {
@@ -566,6 +637,14 @@ impl Axis {
         }
     }
 
+    /// `v` within the field's limits, the range widened to hold it (protocol 4's warm
+    /// start: a choice from a range that an earlier tuning widened).
+    pub fn hold(&mut self, v: f64) -> f64 {
+        let v = v.clamp(self.limits.0, self.limits.1);
+        self.range = (self.range.0.min(v), self.range.1.max(v));
+        v
+    }
+
     /// The value as a TOML override (an integer field gets an integer).
     fn toml(&self, v: f64) -> toml::Value {
         match self.tunable.scale {
@@ -623,14 +702,17 @@ fn defaults(
             let f = a.tunable.field;
             table
                 .get(f)
-                .and_then(|v| {
-                    v.as_float()
-                        .or_else(|| v.as_integer().map(|i| i as f64))
-                        .or_else(|| v.as_bool().map(f64::from))
-                })
+                .and_then(field_value)
                 .ok_or_else(|| StudyError::io(first, format!("no numeric field `wiping.{f}`")))
         })
         .collect()
+}
+
+/// A tunable's value as a number: a float, an integer, or a switch as 0 or 1.
+pub fn field_value(v: &toml::Value) -> Option<f64> {
+    v.as_float()
+        .or_else(|| v.as_integer().map(|i| i as f64))
+        .or_else(|| v.as_bool().map(f64::from))
 }
 
 fn method_override(method: Method) -> Override {
@@ -645,7 +727,6 @@ fn method_override(method: Method) -> Override {
 fn round_plan(tuner: &Tuner<'_>, round: usize, candidates: &[Vec<f64>], axes: &[Axis]) -> Plan {
     let (method, class, scenes, base) = (tuner.method, tuner.class, &tuner.scenes, tuner.base);
     let mut cells = Vec::new();
-    let corner = stiff_corner();
     for (k, values) in candidates.iter().enumerate() {
         let candidate = format!("r{round}-c{k:02}");
         for ((name, file), world) in scenes
@@ -656,8 +737,8 @@ fn round_plan(tuner: &Tuner<'_>, round: usize, candidates: &[Vec<f64>], axes: &[
             let mut overrides = base.to_vec();
             overrides.push(method_override(method));
             overrides.push(("sensing.seed".into(), toml::Value::Integer(seed as i64)));
-            if world.corner {
-                overrides.extend(corner.iter().cloned());
+            if let Some(corner) = world.corner {
+                overrides.extend(corner.overrides());
             }
             let mut params = vec![
                 ("candidate".to_string(), candidate.clone()),
@@ -832,7 +913,10 @@ impl Tuner<'_> {
             .map(|(_, f)| f.clone())
             .ok_or_else(|| StudyError::io(&scenario::project_root(), "no tuning scenarios"))?;
         let mut axes: Vec<Axis> = method.tunables().iter().copied().map(Axis::new).collect();
-        let start = defaults(method, &axes, &first, base)?;
+        let mut starts = vec![defaults(method, &axes, &first, base)?];
+        let warm = self.warm_start(&mut axes, &starts[0])?;
+        starts.extend(warm.iter().map(|(values, _)| values.clone()));
+        let mut warm_objective = None;
         let mut rng = Rng::seeded(SEED);
         let mut evaluations: Vec<Evaluation> = Vec::new();
         let mut best: Option<(f64, Vec<f64>)> = None;
@@ -847,7 +931,7 @@ impl Tuner<'_> {
             if evaluations.len() >= BUDGET && !widened {
                 break;
             }
-            let candidates = candidates(&axes, best.as_ref().map(|(_, b)| b), &start, &mut rng);
+            let candidates = candidates(&axes, best.as_ref().map(|(_, b)| b), &starts, &mut rng);
             let report = sweeps.run(
                 &format!("round-{round}"),
                 &round_plan(self, round, &candidates, &axes),
@@ -862,8 +946,10 @@ impl Tuner<'_> {
             .zip(&candidates)
             .enumerate()
             {
-                if round == 0 && k == 0 {
-                    default_objective = objective;
+                match (round, k) {
+                    (0, 0) => default_objective = objective,
+                    (0, 1) if warm.is_some() => warm_objective = Some(objective),
+                    _ => {}
                 }
                 if best.as_ref().is_none_or(|(o, _)| objective < *o) {
                     best = Some((objective, values.clone()));
@@ -882,7 +968,28 @@ impl Tuner<'_> {
                 });
             }
         }
-        let (objective, values) = best.expect("at least one round ran");
+        let best = best.expect("at least one round ran");
+        let warm_start = warm.map(|(_, table)| table).zip(warm_objective);
+        let tuned = self.tuned(
+            &axes,
+            best,
+            evaluations.len(),
+            default_objective,
+            warm_start,
+        );
+        write(out, (method, self.class), tuned, &axes, &evaluations)
+    }
+
+    /// The tuned file's record of a finished search: its best `(objective, values)`, the
+    /// evaluations it ran, the defaults' objective and the warm start with its objective.
+    fn tuned(
+        &self,
+        axes: &[Axis],
+        (objective, values): (f64, Vec<f64>),
+        evaluations: usize,
+        default_objective: f64,
+        warm_start: Option<(toml::Table, f64)>,
+    ) -> Tuned {
         // What the budget left at an edge of its (final) range.
         let at_edge = axes
             .iter()
@@ -893,16 +1000,17 @@ impl Tuner<'_> {
             })
             .map(|(a, _)| a.tunable.field.to_string())
             .collect();
-        let tuned = Tuned {
-            method: method.name().into(),
+        Tuned {
+            method: self.method.name().into(),
             protocol: self.class.protocol(),
             objective_n: objective,
             default_objective_n: default_objective,
-            evaluations: evaluations.len(),
+            evaluations,
             seed: SEED,
-            tuning_set: scenes.iter().map(|(n, _)| n.clone()).collect(),
-            world_seeds: WORLD_SEEDS.to_vec(),
+            tuning_set: self.scenes.iter().map(|(n, _)| n.clone()).collect(),
+            world_seeds: self.class.worlds().iter().map(|w| w.seed).collect(),
             corner_seeds: self.class.corner_seeds(),
+            heavy_corner_seeds: self.class.seeds_at(Corner::Heavy),
             at_edge,
             ranges: axes
                 .iter()
@@ -913,8 +1021,40 @@ impl Tuner<'_> {
                 .zip(&values)
                 .map(|(a, &v)| (a.tunable.field.to_string(), a.toml(v)))
                 .collect(),
+            warm_start_objective_n: warm_start.as_ref().map(|(_, o)| *o),
+            warm_start: warm_start.map(|(table, _)| table),
+        }
+    }
+
+    /// Protocol 4's second first-round candidate: the class's committed choice for the
+    /// method (whatever its protocol; a field it lacks at `defaults`' value), each axis's
+    /// range widened to hold it within the field's limits. `None` before protocol 4 or
+    /// where the method has no committed tuning of the class.
+    fn warm_start(
+        &self,
+        axes: &mut [Axis],
+        defaults: &[f64],
+    ) -> Result<Option<(Vec<f64>, toml::Table)>, StudyError> {
+        if self.class.protocol() < 4 {
+            return Ok(None);
+        }
+        let Some(committed) = load_tuned_file_of(self.method, self.class)? else {
+            return Ok(None);
         };
-        write(out, (method, self.class), tuned, &axes, &evaluations)
+        let values: Vec<f64> = axes
+            .iter_mut()
+            .zip(defaults)
+            .map(|(a, &d)| {
+                let v = committed.wiping.get(a.tunable.field).and_then(field_value);
+                a.hold(v.unwrap_or(d))
+            })
+            .collect();
+        let table = axes
+            .iter()
+            .zip(&values)
+            .map(|(a, &v)| (a.tunable.field.to_string(), a.toml(v)))
+            .collect();
+        Ok(Some((values, table)))
     }
 }
 
@@ -944,17 +1084,18 @@ fn prune_cells(cells: &Path) -> Result<(), StudyError> {
     Ok(())
 }
 
-/// A round's candidates: the first round's uniform over the ranges with the defaults
-/// `start` first, a later one's perturbations of the best so far.
+/// A round's candidates: the first round's uniform over the ranges with `starts` first
+/// (the defaults, then protocol 4's warm start), a later one's perturbations of the best
+/// so far.
 fn candidates(
     axes: &[Axis],
     best: Option<&Vec<f64>>,
-    start: &[f64],
+    starts: &[Vec<f64>],
     rng: &mut Rng,
 ) -> Vec<Vec<f64>> {
     (0..ROUND)
         .map(|k| match best {
-            None if k == 0 => start.to_vec(),
+            None if k < starts.len() => starts[k].clone(),
             None => axes.iter().map(|a| a.value(rng.uniform())).collect(),
             Some(b) => axes
                 .iter()
@@ -1015,6 +1156,14 @@ fn markdown(t: &Tuned, axes: &[Axis], evaluations: &[Evaluation]) -> String {
         evaluations.len(),
         t.seed
     );
+    if let (Some(w), Some(o)) = (&t.warm_start, t.warm_start_objective_n) {
+        let values: Vec<String> = w.iter().map(|(k, v)| format!("`{k}` {v}")).collect();
+        let _ = write!(
+            s,
+            "Started from the class's committed choice beside the defaults (protocol 4): {}, objective {o:.4} N.\n\n",
+            values.join(", ")
+        );
+    }
     for a in axes {
         let f = a.tunable.field;
         let chosen = t
@@ -1189,6 +1338,44 @@ mod tests {
         assert!(o[1].0 >= o[0].0, "{o:?}");
         // The limit cycle scores as the stop does.
         assert_eq!(o[2], o[1], "{o:?}");
+    }
+
+    #[test]
+    fn a_warm_start_outside_the_range_widens_it_within_the_limits() {
+        let mut a = axis(Scale::Log, (0.0005, 0.008), (0.0001, 1.0));
+        assert_eq!(a.hold(0.0788), 0.0788);
+        assert_eq!(a.range, (0.0005, 0.0788));
+        assert_eq!(a.hold(0.001), 0.001, "inside: the range stays");
+        assert_eq!(a.range, (0.0005, 0.0788));
+        assert_eq!(a.hold(5.0), 1.0, "beyond the field's limit: at the limit");
+        assert_eq!(a.range, (0.0005, 1.0));
+        assert_eq!(a.hold(0.00001), 0.0001);
+        assert_eq!(a.range, (0.0001, 1.0));
+    }
+
+    #[test]
+    fn the_first_round_runs_the_defaults_then_the_warm_start_then_the_same_draws() {
+        let axes = vec![
+            axis(Scale::Log, (0.0005, 0.008), (0.0001, 1.0)),
+            axis(Scale::Linear, (0.0, 0.2), (0.0, 1.0)),
+        ];
+        let (d, w) = (vec![0.002, 0.05], vec![0.0788, 0.0381]);
+        let one = candidates(
+            &axes,
+            None,
+            std::slice::from_ref(&d),
+            &mut Rng::seeded(SEED),
+        );
+        let two = candidates(&axes, None, &[d.clone(), w.clone()], &mut Rng::seeded(SEED));
+        assert_eq!((one.len(), two.len()), (ROUND, ROUND));
+        assert_eq!((&one[0], &two[0], &two[1]), (&d, &d, &w));
+        // The warm start displaces only the round's last draw.
+        assert_eq!(&two[2..], &one[1..ROUND - 1]);
+        for c in &two[2..] {
+            for (a, &v) in axes.iter().zip(c) {
+                assert!((a.range.0..=a.range.1).contains(&v), "{v} in {:?}", a.range);
+            }
+        }
     }
 
     #[test]

@@ -102,14 +102,12 @@ fn the_pad_is_in_free_air_for_the_tare_in_every_execution_of_every_world() {
                 .worlds()
                 .iter()
                 .map(|w| {
-                    let set = if w.corner {
-                        studies::tune::stiff_corner()
+                    let set = w.corner.map_or_else(Vec::new, |c| {
+                        c.overrides()
                             .iter()
                             .map(|(k, v)| format!("{k}={v}"))
                             .collect()
-                    } else {
-                        Vec::new()
-                    };
+                    });
                     (w.seed, set)
                 })
                 .collect()

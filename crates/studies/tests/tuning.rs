@@ -153,26 +153,44 @@ fn every_committed_tuning_of(class: TaskClass) {
         let mut want = fields.clone();
         want.sort();
         assert_eq!(chosen, want, "{m}: the tuned fields are its tunables");
-        for (field, value) in &t.wiping {
-            let v = value
-                .as_float()
-                .or_else(|| value.as_integer().map(|i| i as f64))
-                .or_else(|| value.as_bool().map(f64::from))
-                .unwrap();
-            let [lo, hi] = t.ranges[field];
-            assert!(
-                (lo..=hi).contains(&v),
-                "{m}: {field} = {v} outside {lo}..{hi}"
-            );
-        }
+        let within_ranges = |table: &toml::Table, what: &str| {
+            for (field, value) in table {
+                let v = studies::tune::field_value(value).unwrap();
+                let [lo, hi] = t.ranges[field];
+                assert!(
+                    (lo..=hi).contains(&v),
+                    "{m}: {what} {field} = {v} outside {lo}..{hi}"
+                );
+            }
+        };
+        within_ranges(&t.wiping, "chosen");
         assert!(
             t.objective_n <= t.default_objective_n,
             "{m}: tuned worse than defaults"
         );
         assert!(t.evaluations >= studies::tune::BUDGET, "{m}: budget");
+        // Protocol 4: the search ran the choice it replaced, within its final ranges, and
+        // ended no worse by its own objective.
+        if let (Some(w), Some(o)) = (&t.warm_start, t.warm_start_objective_n) {
+            assert!(t.protocol >= 4, "{m}: a warm start before protocol 4");
+            assert!(
+                t.objective_n <= o,
+                "{m}: {} above its warm start's {o}",
+                t.objective_n
+            );
+            within_ranges(w, "warm start");
+        }
         assert_eq!(
             t.corner_seeds,
             class.corner_seeds(),
+            "{m}: the worlds of its protocol"
+        );
+        assert_eq!(
+            (&t.heavy_corner_seeds, &t.world_seeds),
+            (
+                &class.seeds_at(studies::tune::Corner::Heavy),
+                &class.worlds().iter().map(|w| w.seed).collect::<Vec<_>>()
+            ),
             "{m}: the worlds of its protocol"
         );
         let mut overrides = t.overrides();
