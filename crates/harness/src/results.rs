@@ -8,6 +8,9 @@ use crate::error::Error;
 use crate::{episode, frames, metrics, output, plot, runner};
 use std::path::{Path, PathBuf};
 
+/// A run's every tick, written where its records are kept in full.
+pub const TIMESERIES: &str = "timeseries.csv";
+
 /// Runs the scenario file `file` and writes `timeseries.csv` and `summary.csv` into
 /// `out` (default `results/NAME/`). Nothing is written when the scenario is invalid.
 pub fn run_and_write(
@@ -163,7 +166,7 @@ fn write_run(
     let staging = output::Staging::new(&out, dest.replace, dest.writers)?;
     let mut timeseries = dest
         .timeseries
-        .then(|| output::TickCsv::create(&staging.file("timeseries.csv")))
+        .then(|| output::TickCsv::create(&staging.file(TIMESERIES)))
         .transpose()?;
     let mut plotted = plot::PlotTicks::default();
     let mut frames = dest

@@ -219,6 +219,47 @@ pub struct TunedRecord {
 }
 
 impl LoadedScenario {
+    /// Every file the run reads besides the scenario file: the scene file and, transitively,
+    /// each file its XML names in a `file="..."` attribute (includes, attached models,
+    /// assets; resolved against the scene file's folder, as MuJoCo does, else the naming
+    /// file's), then the demonstration and the learned model to start from. A name that
+    /// resolves to no file is left out (MuJoCo refuses it when the run compiles the scene).
+    /// Each file is listed once, in the order first met.
+    pub fn input_files(&self) -> Vec<PathBuf> {
+        let root = self.model.parent().unwrap_or(Path::new("."));
+        let mut files = vec![self.model.clone()];
+        let mut next = 0;
+        while next < files.len() {
+            let file = files[next].clone();
+            next += 1;
+            let is_xml = file
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("xml"));
+            let Some(text) = is_xml
+                .then(|| std::fs::read_to_string(&file).ok())
+                .flatten()
+            else {
+                continue;
+            };
+            let here = file.parent().unwrap_or(root);
+            for name in text
+                .split("file=\"")
+                .skip(1)
+                .filter_map(|t| t.split('"').next())
+            {
+                let found = [root.join(name), here.join(name)]
+                    .into_iter()
+                    .find(|p| p.is_file());
+                if let Some(p) = found.filter(|p| !files.contains(p)) {
+                    files.push(p);
+                }
+            }
+        }
+        files.extend(self.demonstration.iter().cloned());
+        files.extend(self.coupling_model_in.iter().cloned());
+        files
+    }
+
     /// What the `scenario` column says: the name, and the overrides where there are any
     /// (`wipe_flat [wiping.k_c=0.004 surface.tilt_deg=25]`).
     pub fn label(&self) -> String {
@@ -640,6 +681,49 @@ mod tests {
         for bad in ["wiping.k_c", "=1", "wiping..k_c=1", "wiping.k_c=[1,"] {
             assert!(parse_set(bad).is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn a_run_reads_its_scene_every_file_the_scene_names_and_its_demonstration() {
+        let root = project_root();
+        let names = |file: &str| -> Vec<String> {
+            let ls = load(&root.join("scenarios").join(file)).unwrap();
+            ls.input_files()
+                .iter()
+                .map(|p| p.strip_prefix(&root).unwrap().display().to_string())
+                .collect()
+        };
+        let wiping = [
+            "models/wiping_scene.xml",
+            "models/scene_base.xml",
+            "models/panda_arm.xml",
+            "models/wiping_tool.xml",
+            "models/surface_plane.xml",
+            "models/scene_common.xml",
+            "models/scene_contact.xml",
+            "scenarios/demos/wiping_circles.csv",
+        ];
+        let mut got = names("wipe_flat.toml");
+        let mut want: Vec<String> = wiping.iter().map(|s| (*s).to_string()).collect();
+        got.sort();
+        want.sort();
+        assert_eq!(got, want, "each once, the includes of includes among them");
+        // The two-arm scene attaches a second copy of the arm by `<model file=...>`.
+        let bimanual = names("wipe_bimanual.toml");
+        for f in [
+            "models/bimanual_scene.xml",
+            "models/panda_arm.xml",
+            "models/wiping_tool.xml",
+        ] {
+            assert!(bimanual.iter().any(|g| g == f), "{f} in {bimanual:?}");
+        }
+        assert_eq!(
+            bimanual.len(),
+            bimanual
+                .iter()
+                .collect::<std::collections::BTreeSet<_>>()
+                .len()
+        );
     }
 
     #[test]

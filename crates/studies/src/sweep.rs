@@ -265,7 +265,7 @@ fn run_cell(cell: &Cell, cells_dir: &Path, timeseries: bool) -> CellRun {
     let work = || -> Result<(), StudyError> {
         let mut ls = scenario::load_with_overrides(&cell.file, &cell.overrides)?;
         ls.name = cell.scenario.clone();
-        let inputs = cell_inputs(cell)?;
+        let inputs = cell_inputs(cell, &ls)?;
         let dir = cells_dir.join(&cell.id);
         // The sweep holds its folder, and a cell's folder is the sweep's own to replace.
         let dest = harness::Destination {
@@ -303,16 +303,30 @@ fn run_cell(cell: &Cell, cells_dir: &Path, timeseries: bool) -> CellRun {
 /// The file in a cell's folder recording what the cell was computed from.
 pub const CELL_INPUTS: &str = "inputs.toml";
 
-/// What a cell is computed from: the build, its scenario file's text and its overrides (the
-/// model and demonstration files it names are not included).
-fn cell_inputs(cell: &Cell) -> Result<String, StudyError> {
+/// What a cell is computed from: the build, its scenario file's text, its overrides and
+/// the hash of every other file the run reads ([`scenario::LoadedScenario::input_files`]:
+/// the scene and what it includes, the demonstration, a learned model to start from), so
+/// that an edited model or demonstration runs the cell again. Paths are named relative to
+/// the project's root where they lie under it.
+fn cell_inputs(cell: &Cell, loaded: &scenario::LoadedScenario) -> Result<String, StudyError> {
     let text = std::fs::read_to_string(&cell.file).map_err(|e| StudyError::io(&cell.file, e))?;
     let mut s = format!(
-        "# The build, scenario file and overrides this cell was computed from.\n# build {}\n{text}\n# overrides\n",
+        "# The build, scenario file, overrides and files read this cell was computed from.\n# build {}\n{text}\n# overrides\n",
         harness::provenance::build_fingerprint()
     );
     for (path, value) in &cell.overrides {
         s.push_str(&format!("# {path} = {value}\n"));
+    }
+    s.push_str("# files read\n");
+    let root = scenario::project_root();
+    for file in loaded.input_files() {
+        let bytes = std::fs::read(&file).map_err(|e| StudyError::io(&file, e))?;
+        let name = file.strip_prefix(&root).unwrap_or(&file);
+        s.push_str(&format!(
+            "# {} {:016x}\n",
+            name.display(),
+            harness::provenance::fnv1a(&bytes)
+        ));
     }
     Ok(s)
 }
@@ -322,7 +336,8 @@ fn cell_inputs(cell: &Cell) -> Result<String, StudyError> {
 pub enum Unfinished {
     /// It has no results yet.
     NotRun,
-    /// Its results were computed from another build, scenario text or overrides.
+    /// Its results were computed from another build, scenario text, overrides or content
+    /// of a file the run reads.
     Stale,
     /// Its results cannot be trusted: the reason (a summary that does not parse, a column
     /// missing or empty, a value that is not a number).
@@ -341,7 +356,10 @@ pub fn check_finished(cells_dir: &Path, cell: &Cell) -> Result<Table, Unfinished
     }
     // Stale first: a summary of another build may lack a column this build writes.
     let recorded = std::fs::read_to_string(dir.join(CELL_INPUTS)).ok();
-    match (recorded, cell_inputs(cell)) {
+    let now = scenario::load_with_overrides(&cell.file, &cell.overrides)
+        .map_err(StudyError::from)
+        .and_then(|ls| cell_inputs(cell, &ls));
+    match (recorded, now) {
         (Some(r), Ok(now)) if r == now => read_cell_summary(&file).map_err(Unfinished::Unreadable),
         _ => Err(Unfinished::Stale),
     }
@@ -433,8 +451,15 @@ pub fn run(plan: &Plan, opts: &Options) -> Result<Report, StudyError> {
     folder::remove_leftovers(&cells_dir, "")?;
     let mut todo: Vec<&Cell> = Vec::new();
     for c in cells.iter().copied() {
+        // A cell asked for its full records runs again where it kept only its summary.
+        let full = opts.timeseries || opts.keep_records.contains(&c.id);
+        let records = !full
+            || cells_dir
+                .join(&c.id)
+                .join(harness::results::TIMESERIES)
+                .is_file();
         match check_finished(&cells_dir, c) {
-            Ok(_) if !opts.force => {}
+            Ok(_) if !opts.force && records => {}
             Err(Unfinished::Unreadable(why)) => {
                 eprintln!("  cell {}: runs again: {why}", c.id);
                 todo.push(c);

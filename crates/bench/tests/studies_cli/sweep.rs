@@ -1,5 +1,5 @@
 //! Sweeps: sharded and merged equals unsharded, an interrupted sweep resumes, a malformed
-//! file is refused, a failing cell is recorded, a changed scenario is run again.
+//! file is refused, a failing cell is recorded, a changed scenario, model or record request is run again.
 
 use std::path::Path;
 
@@ -272,21 +272,32 @@ settle_time_s = 0.5
     }
 }
 
+/// A copy of `press_5N_0deg` in `dir` (its path and text) and a sweep of it and `others`
+/// (`, "NAME"` each) over two integral gains, 3 s each, with the `overrides` lines added.
+fn copied_press_sweep(
+    dir: &Path,
+    others: &str,
+    overrides: &str,
+) -> (std::path::PathBuf, String, std::path::PathBuf) {
+    let root = scenario::project_root();
+    let original = std::fs::read_to_string(root.join("scenarios/press_5N_0deg.toml")).unwrap();
+    let scenario = write(dir, "mine.toml", &original);
+    let spec = write(
+        dir,
+        "spec.toml",
+        &format!(
+            "description = \"a copied scenario\"\nscenarios = [\"{}\"{others}]\n[overrides]\nduration_s = 3.0\n{overrides}[grid]\n\"press.ki\" = [5.0e-3, 1.0e-2]\n",
+            scenario.display()
+        ),
+    );
+    (scenario, original, spec)
+}
+
 /// A finished cell whose scenario file changed since is not taken as finished.
 #[test]
 fn a_cell_whose_scenario_changed_is_run_again() {
     let dir = tempfile::tempdir().unwrap();
-    let root = scenario::project_root();
-    let original = std::fs::read_to_string(root.join("scenarios/press_5N_0deg.toml")).unwrap();
-    let scenario = write(dir.path(), "mine.toml", &original);
-    let spec = write(
-        dir.path(),
-        "spec.toml",
-        &format!(
-            "description = \"edited scenario\"\nscenarios = [\"{}\", \"press_5N_30deg\"]\n[overrides]\nduration_s = 3.0\n[grid]\n\"press.ki\" = [5.0e-3, 1.0e-2]\n",
-            scenario.display()
-        ),
-    );
+    let (scenario, original, spec) = copied_press_sweep(dir.path(), ", \"press_5N_30deg\"", "");
     let out = dir.path().join("out");
     let opts = sweep::Options::new(&out);
     let plan = sweep::spec::load(&spec).unwrap();
@@ -306,5 +317,58 @@ fn a_cell_whose_scenario_changed_is_run_again() {
         (again.ran, again.skipped),
         (2, 2),
         "only the edited scenario's cells run"
+    );
+}
+
+/// A finished cell is not taken as finished once a file its run reads changed: a file the
+/// scene file includes, two levels down (the results came from the old model). A cell
+/// asked for its full records runs again where it kept only its summary.
+#[test]
+fn a_cell_whose_model_changed_or_whose_records_are_asked_for_is_run_again() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = scenario::project_root();
+    let models = dir.path().join("models");
+    std::fs::create_dir(&models).unwrap();
+    for e in std::fs::read_dir(root.join("models")).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), models.join(e.file_name())).unwrap();
+    }
+    let model = "\"scene.model\" = \"models/wiping_scene.xml\"\n";
+    let (_, _, spec) = copied_press_sweep(dir.path(), "", model);
+    let out = dir.path().join("out");
+    let mut opts = sweep::Options::new(&out);
+    opts.timeseries = false;
+    let plan = sweep::spec::load(&spec).unwrap();
+    assert_eq!(sweep::run(&plan, &opts).unwrap().ran, 2);
+    assert_eq!(
+        sweep::run(&plan, &opts).unwrap().skipped,
+        2,
+        "nothing changed"
+    );
+    // wiping_scene.xml includes scene_base.xml, which includes panda_arm.xml.
+    let arm = models.join("panda_arm.xml");
+    let text = std::fs::read_to_string(&arm).unwrap();
+    std::fs::write(&arm, format!("{text}\n<!-- edited -->\n")).unwrap();
+    let again = sweep::run(&plan, &opts).unwrap();
+    assert_eq!(
+        (again.ran, again.skipped),
+        (2, 0),
+        "the included file changed"
+    );
+    let first = plan.cells.first().unwrap().id.clone();
+    let records = out.join("cells").join(&first).join("timeseries.csv");
+    assert!(!records.exists(), "a sweep's cell keeps its summary only");
+    opts.keep_records = vec![first];
+    let kept = sweep::run(&plan, &opts).unwrap();
+    assert_eq!(
+        (kept.ran, kept.skipped),
+        (1, 1),
+        "the cell asked for its records"
+    );
+    assert!(records.is_file());
+    assert_eq!(
+        sweep::run(&plan, &opts).unwrap().skipped,
+        2,
+        "and kept them"
     );
 }
