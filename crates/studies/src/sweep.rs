@@ -255,6 +255,31 @@ pub fn default_out(name: &str) -> PathBuf {
         .join(name)
 }
 
+/// The cells of `cells` that must run: those not finished ([`check_finished`]), every one
+/// under `--force`, and a finished one asked for its full records that kept only its
+/// summary. A cell whose summary cannot be read is named with the reason.
+fn to_run<'a>(cells: &[&'a Cell], cells_dir: &Path, opts: &Options) -> Vec<&'a Cell> {
+    let mut todo = Vec::new();
+    for c in cells.iter().copied() {
+        // A cell asked for its full records runs again where it kept only its summary.
+        let full = opts.timeseries || opts.keep_records.contains(&c.id);
+        let records = !full
+            || cells_dir
+                .join(&c.id)
+                .join(harness::results::TIMESERIES)
+                .is_file();
+        match check_finished(cells_dir, c) {
+            Ok(_) if !opts.force && records => {}
+            Err(Unfinished::Unreadable(why)) => {
+                eprintln!("  cell {}: runs again: {why}", c.id);
+                todo.push(c);
+            }
+            _ => todo.push(c),
+        }
+    }
+    todo
+}
+
 /// CellRun of one cell run now.
 enum CellRun {
     Done,
@@ -449,24 +474,7 @@ pub fn run(plan: &Plan, opts: &Options) -> Result<Report, StudyError> {
     // What interrupted runs left (only processes that are gone: other shards may be at
     // work beside this one).
     folder::remove_leftovers(&cells_dir, "")?;
-    let mut todo: Vec<&Cell> = Vec::new();
-    for c in cells.iter().copied() {
-        // A cell asked for its full records runs again where it kept only its summary.
-        let full = opts.timeseries || opts.keep_records.contains(&c.id);
-        let records = !full
-            || cells_dir
-                .join(&c.id)
-                .join(harness::results::TIMESERIES)
-                .is_file();
-        match check_finished(&cells_dir, c) {
-            Ok(_) if !opts.force && records => {}
-            Err(Unfinished::Unreadable(why)) => {
-                eprintln!("  cell {}: runs again: {why}", c.id);
-                todo.push(c);
-            }
-            _ => todo.push(c),
-        }
-    }
+    let todo = to_run(&cells, &cells_dir, opts);
 
     let pb = progress_bar(opts.progress, todo.len(), &plan.name);
     // Where no terminal shows the bar (a Slurm log, CI): a plain line every 10 s.
