@@ -500,7 +500,11 @@ pub(crate) fn tuning_table(
             let range = t
                 .ranges
                 .get(field)
-                .map(|[lo, hi]| format!("{lo} to {hi}"))
+                .map(|&[lo, hi]| {
+                    // A widened end is a product (0.018000000000000002): four digits.
+                    let [lo, hi] = [lo, hi].map(|v| crate::stats::significant(v, 4));
+                    format!("{lo} to {hi}")
+                })
                 .unwrap_or_default();
             let edge = if t.at_edge.iter().any(|e| e == field) {
                 " (at the range's edge)"
