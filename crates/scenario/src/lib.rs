@@ -219,15 +219,18 @@ pub struct TunedRecord {
 }
 
 impl LoadedScenario {
-    /// Every file the run reads besides the scenario file: the scene file and, transitively,
-    /// each file its XML names in a `file="..."` attribute (includes, attached models,
-    /// assets; resolved against the scene file's folder, as MuJoCo does, else the naming
-    /// file's), then the demonstration and the learned model to start from. A name that
-    /// resolves to no file is left out (MuJoCo refuses it when the run compiles the scene).
-    /// Each file is listed once, in the order first met.
+    /// Every file the run reads besides the scenario file, each canonical where it can be:
+    /// the scene file and, transitively, each file its XML names in a `file="..."`
+    /// attribute (includes, attached models, assets; resolved against the scene file's
+    /// folder, else the naming file's: a `<compiler meshdir=...>` is not applied, and the
+    /// shipped scenes set none), then the demonstration and the learned model to start
+    /// from. A name that resolves to no file is left out (MuJoCo refuses it when the run
+    /// compiles the scene). Each file is listed once, in the order first met.
     pub fn input_files(&self) -> Vec<PathBuf> {
-        let root = self.model.parent().unwrap_or(Path::new("."));
-        let mut files = vec![self.model.clone()];
+        let canonical = |p: &Path| p.canonicalize().unwrap_or_else(|_| p.to_path_buf());
+        let model = canonical(&self.model);
+        let root = model.parent().unwrap_or(Path::new(".")).to_path_buf();
+        let mut files = vec![model];
         let mut next = 0;
         while next < files.len() {
             let file = files[next].clone();
@@ -241,7 +244,7 @@ impl LoadedScenario {
             else {
                 continue;
             };
-            let here = file.parent().unwrap_or(root);
+            let here = file.parent().unwrap_or(&root);
             for name in text
                 .split("file=\"")
                 .skip(1)
@@ -249,14 +252,15 @@ impl LoadedScenario {
             {
                 let found = [root.join(name), here.join(name)]
                     .into_iter()
-                    .find(|p| p.is_file());
+                    .find(|p| p.is_file())
+                    .map(|p| canonical(&p));
                 if let Some(p) = found.filter(|p| !files.contains(p)) {
                     files.push(p);
                 }
             }
         }
-        files.extend(self.demonstration.iter().cloned());
-        files.extend(self.coupling_model_in.iter().cloned());
+        files.extend(self.demonstration.iter().map(|p| canonical(p)));
+        files.extend(self.coupling_model_in.iter().map(|p| canonical(p)));
         files
     }
 
@@ -685,7 +689,7 @@ mod tests {
 
     #[test]
     fn a_run_reads_its_scene_every_file_the_scene_names_and_its_demonstration() {
-        let root = project_root();
+        let root = project_root().canonicalize().unwrap();
         let names = |file: &str| -> Vec<String> {
             let ls = load(&root.join("scenarios").join(file)).unwrap();
             ls.input_files()

@@ -343,10 +343,17 @@ fn cell_inputs(cell: &Cell, loaded: &scenario::LoadedScenario) -> Result<String,
         s.push_str(&format!("# {path} = {value}\n"));
     }
     s.push_str("# files read\n");
+    // Named relative to the project (or by the file's name alone): shards on machines that
+    // mount it elsewhere record the same text.
     let root = scenario::project_root();
+    let root = root.canonicalize().unwrap_or(root);
     for file in loaded.input_files() {
         let bytes = std::fs::read(&file).map_err(|e| StudyError::io(&file, e))?;
-        let name = file.strip_prefix(&root).unwrap_or(&file);
+        let name = file
+            .strip_prefix(&root)
+            .ok()
+            .or_else(|| file.file_name().map(Path::new))
+            .unwrap_or(&file);
         s.push_str(&format!(
             "# {} {:016x}\n",
             name.display(),
