@@ -40,5 +40,6 @@ pub mod study;
 pub mod sweep;
 pub mod tune;
 pub mod tune_handover;
+mod tuning_files;
 
 pub use error::StudyError;

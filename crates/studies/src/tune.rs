@@ -153,9 +153,10 @@ pub const STEP: f64 = 0.15;
 /// of the tuning set, what losing contact costs.
 pub const PENALTY_N: f64 = 5.0;
 
-/// The world seeds every tuning scene runs in (each the sensing seed and the world drawn
-/// from the scene's `[randomize]`, the standard preset): worlds no report cell (seeds 1 to
-/// the report's seed count, at most 100) and no gate cell (seeds 1 to 8) meets.
+/// The world seeds a tuning scene runs in (each the sensing seed and the world drawn from
+/// the scene's `[randomize]`, the standard preset), the first two before protocol 4
+/// ([`TaskClass::worlds`]): worlds no report cell (seeds 1 to the report's seed count, at
+/// most 100) and no gate cell (seeds 1 to 8) meets.
 pub const WORLD_SEEDS: [u64; 3] = [1001, 1002, 1003];
 
 /// A class of tasks, each tuned by the protocol on a tuning set of its own: a method's
@@ -308,10 +309,10 @@ pub struct Tuned {
     pub seed: u64,
     /// The tuning set's scenarios.
     pub tuning_set: Vec<String>,
-    /// The world seeds each scene of the set ran in ([`WORLD_SEEDS`]).
+    /// The world seeds each scene of the set ran in (its class's [`TaskClass::worlds`]).
     #[serde(default)]
     pub world_seeds: Vec<u64>,
-    /// Those of them run at the preset's [`stiff_corner`] (protocol 3).
+    /// Those of them run at the preset's [`stiff_corner`] (protocol 3 on).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub corner_seeds: Vec<u64>,
     /// Those of them run at the preset's [`heavy_corner`] (protocol 4).
@@ -1027,9 +1028,12 @@ impl Tuner<'_> {
     }
 
     /// Protocol 4's second first-round candidate: the class's committed choice for the
-    /// method (whatever its protocol; a field it lacks at `defaults`' value), each axis's
-    /// range widened to hold it within the field's limits. `None` before protocol 4 or
-    /// where the method has no committed tuning of the class.
+    /// method, tuned under an earlier protocol (a field it lacks at `defaults`' value), each
+    /// axis's range widened to hold it within the field's limits. Where the committed file
+    /// is already of the present protocol it is this search's own result, so its recorded
+    /// warm start is taken again: running the tuning again reproduces the committed file
+    /// instead of starting from it. `None` before protocol 4 or where there is no warm
+    /// start.
     fn warm_start(
         &self,
         axes: &mut [Axis],
@@ -1041,11 +1045,19 @@ impl Tuner<'_> {
         let Some(committed) = load_tuned_file_of(self.method, self.class)? else {
             return Ok(None);
         };
+        let start = if committed.protocol == self.class.protocol() {
+            committed.warm_start
+        } else {
+            Some(committed.wiping)
+        };
+        let Some(start) = start else {
+            return Ok(None);
+        };
         let values: Vec<f64> = axes
             .iter_mut()
             .zip(defaults)
             .map(|(a, &d)| {
-                let v = committed.wiping.get(a.tunable.field).and_then(field_value);
+                let v = start.get(a.tunable.field).and_then(field_value);
                 a.hold(v.unwrap_or(d))
             })
             .collect();
@@ -1118,29 +1130,21 @@ fn write(
     axes: &[Axis],
     evaluations: &[Evaluation],
 ) -> Result<TuningRun, StudyError> {
-    let csv = out.join("evaluations.csv");
-    Table::from_serialize(evaluations)?.write_atomic(&csv)?;
     let markdown = markdown(&tuned, axes, evaluations);
-    let md = out.join("tuning.md");
-    sweep::table::write_atomic(&md, markdown.as_bytes())?;
-    let file = tuned_file_of(method, class);
-    if let Some(dir) = file.parent() {
-        std::fs::create_dir_all(dir).map_err(|e| StudyError::io(dir, e))?;
-    }
     let (task, dir) = (class.name(), class.tuning_dir());
-    let text = format!(
+    let header = format!(
         "# Written by `cargo xtask tune --task {task} {method}` (studies::tune): seeded random\n\
          # search over the tuning set ({}/), objective the mean of the converged and the\n\
          # learned first-period RMSE. The report applies `[wiping]` to every {task} cell of the\n\
-         # method.\n{}",
+         # method.\n",
         dir.display(),
-        toml::to_string(&tuned).map_err(|e| StudyError::io(&file, e))?
     );
-    sweep::table::write_atomic(&file, text.as_bytes())?;
+    let file = tuned_file_of(method, class);
+    let files = crate::tuning_files::write(out, evaluations, &markdown, (&file, &header, &tuned))?;
     Ok(TuningRun {
         tuned,
         markdown,
-        files: vec![file, md, csv],
+        files,
     })
 }
 
@@ -1148,7 +1152,7 @@ fn write(
 fn markdown(t: &Tuned, axes: &[Axis], evaluations: &[Evaluation]) -> String {
     let mut s = format!(
         "# Tuning of `{}`\n\nObjective on the tuning set ({} scenarios): {:.4} N chosen, {:.4} N \
-         at the defaults; {} evaluations (seed {}).\n\n| parameter | starting range | final range | chosen |\n|---|---|---|---|\n",
+         at the defaults; {} evaluations (seed {}).\n\n",
         t.method,
         t.tuning_set.len(),
         t.objective_n,
@@ -1164,6 +1168,7 @@ fn markdown(t: &Tuned, axes: &[Axis], evaluations: &[Evaluation]) -> String {
             values.join(", ")
         );
     }
+    s.push_str("| parameter | starting range | final range | chosen |\n|---|---|---|---|\n");
     for a in axes {
         let f = a.tunable.field;
         let chosen = t
@@ -1376,6 +1381,33 @@ mod tests {
                 assert!((a.range.0..=a.range.1).contains(&v), "{v} in {:?}", a.range);
             }
         }
+    }
+
+    #[test]
+    fn tuning_md_states_the_warm_start_before_its_table_and_a_row_per_tunable() {
+        let text = std::fs::read_to_string(
+            scenario::project_root().join("scenarios/tuned/two_arm/ccdmp_lwpr.toml"),
+        )
+        .unwrap();
+        let t: Tuned = toml::from_str(&text).unwrap();
+        let axes: Vec<Axis> = Method::CcdmpLwpr
+            .tunables()
+            .iter()
+            .copied()
+            .map(Axis::new)
+            .collect();
+        let md = markdown(&t, &axes, &[]);
+        let (warm, table) = (
+            md.find("Started from").unwrap(),
+            md.find("| parameter").unwrap(),
+        );
+        assert!(warm < table, "{md}");
+        // The table's rows follow its header with nothing between them.
+        let rows: Vec<&str> = md[table..]
+            .lines()
+            .take_while(|l| l.starts_with('|'))
+            .collect();
+        assert_eq!(rows.len(), 2 + axes.len(), "{md}");
     }
 
     #[test]

@@ -37,7 +37,7 @@ use controllers::handover::{HandoverConfig, HandoverMethod};
 use serde::{Deserialize, Serialize};
 
 use crate::stats::significant;
-use crate::sweep::{self, Cell, CellStatus, Plan, StudyError, Table};
+use crate::sweep::{Cell, CellStatus, Plan, StudyError, Table};
 use scenario::{self, Override};
 
 /// The protocol's version, recorded in every tuned file.
@@ -566,8 +566,6 @@ fn write(
     tuned: TunedHandover,
     evaluations: &[Evaluation],
 ) -> Result<TuningRun, StudyError> {
-    let csv = out.join("evaluations.csv");
-    Table::from_serialize(evaluations)?.write_atomic(&csv)?;
     let mut md = format!(
         "## Hand-over tuning: {}\n\n{} candidates on {} ({} worlds each); objective: position \
          error at the meeting + {VELOCITY_WEIGHT_S} s × velocity error (mm), every run's peak \
@@ -604,26 +602,20 @@ fn write(
         tuned.objective_mm,
         tuned.default_objective_mm
     );
-    let md_file = out.join("tuning.md");
-    sweep::table::write_atomic(&md_file, md.as_bytes())?;
     let file = scenario::project_root().join(tuned_path(method));
-    if let Some(dir) = file.parent() {
-        std::fs::create_dir_all(dir).map_err(|e| StudyError::io(dir, e))?;
-    }
-    let text = format!(
+    let header = format!(
         "# Written by `cargo xtask tune --task handover {}` (studies::tune_handover): a grid\n\
          # over the tuning set (scenarios/tuning_handover/), objective the position error at the\n\
          # meeting + {VELOCITY_WEIGHT_S} s x the velocity error, every run within {PEAK_ACCEL_CAP_M_S2} m/s^2; the\n\
          # smoothest candidate within one standard error of the best.\n\
-         # The report applies `[handover]` to every hand-over cell of the method.\n{}",
+         # The report applies `[handover]` to every hand-over cell of the method.\n",
         tuned.method,
-        toml::to_string(&tuned).map_err(|e| StudyError::io(&file, e))?
     );
-    sweep::table::write_atomic(&file, text.as_bytes())?;
+    let files = crate::tuning_files::write(out, evaluations, &md, (&file, &header, &tuned))?;
     Ok(TuningRun {
         tuned,
         markdown: md,
-        files: vec![file, md_file, csv],
+        files,
     })
 }
 

@@ -96,7 +96,7 @@ fn the_pad_is_in_free_air_for_the_tare_in_every_execution_of_every_world() {
     for (file, tuning) in &files {
         // The worlds each runs in: a tuning scene its protocol's; a shipped scenario the
         // report's and the gate's (1 to 10 by default, 1 to 8) and more.
-        // (A tuning world at the preset's stiff corner has those ranges pinned.)
+        // (A tuning world at a corner of the preset has those ranges pinned.)
         let worlds: Vec<(u64, Vec<String>)> = if *tuning {
             studies::tune::TaskClass::OneArm
                 .worlds()

@@ -144,9 +144,16 @@ fn every_committed_handover_tuning_is_its_methods_and_loads() {
 fn every_committed_tuning_of(class: TaskClass) {
     let first = &studies::tune::tuning_scenarios_of(class).unwrap()[0].1;
     for m in Method::ALL {
-        let Some(t) = studies::tune::load_tuned_of(m, class).unwrap() else {
+        // A committed tuning of another protocol than its class's would be skipped by the
+        // report (run at the defaults): none is.
+        let Some(t) = studies::tune::load_tuned_file_of(m, class).unwrap() else {
             continue;
         };
+        assert_eq!(
+            t.protocol,
+            class.protocol(),
+            "{m}: the protocol of its class"
+        );
         let fields: Vec<&str> = m.tunables().iter().map(|u| u.field).collect();
         let mut chosen: Vec<&str> = t.wiping.keys().map(String::as_str).collect();
         chosen.sort();
@@ -171,6 +178,11 @@ fn every_committed_tuning_of(class: TaskClass) {
         assert!(t.evaluations >= studies::tune::BUDGET, "{m}: budget");
         // Protocol 4: the search ran the choice it replaced, within its final ranges, and
         // ended no worse by its own objective.
+        assert_eq!(
+            t.warm_start.is_some(),
+            t.warm_start_objective_n.is_some(),
+            "{m}: a warm start and its objective, or neither"
+        );
         if let (Some(w), Some(o)) = (&t.warm_start, t.warm_start_objective_n) {
             assert!(t.protocol >= 4, "{m}: a warm start before protocol 4");
             assert!(
