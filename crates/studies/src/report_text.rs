@@ -436,32 +436,35 @@ fn case_table(c: &RunsByCase<'_>) -> String {
     s
 }
 
-/// The tuning worlds' corner, as the tuning table says it (empty where the class has none).
+/// The tuning worlds' corners, as the tuning table says them (empty where the class has
+/// none).
 fn corner_text(class: crate::tune::TaskClass) -> String {
+    use crate::tune::Corner;
     let seeds = class.corner_seeds();
     if seeds.is_empty() {
         return String::new();
     }
-    let pins: Vec<String> = crate::tune::stiff_corner()
-        .iter()
-        .map(|(k, v)| format!("`{}` {}", k.trim_start_matches("randomize."), v))
-        .collect();
-    let heavy = class.seeds_at(crate::tune::Corner::Heavy);
-    let heavy = if heavy.is_empty() {
-        String::new()
-    } else {
-        let pins: Vec<String> = crate::tune::heavy_corner()
+    // `field` value, each pin of a corner.
+    let pins = |corner: Corner| -> String {
+        let pins: Vec<String> = corner
+            .overrides()
             .iter()
             .map(|(k, v)| format!("`{}` {}", k.trim_start_matches("randomize."), v))
             .collect();
+        pins.join(", ")
+    };
+    let heavy = class.seeds_at(Corner::Heavy);
+    let heavy = if heavy.is_empty() {
+        String::new()
+    } else {
         format!(
             ", seed {heavy:?} at its heaviest, least damped corner ({})",
-            pins.join(", ")
+            pins(Corner::Heavy)
         )
     };
     format!(
         ", seed {seeds:?} at the preset's stiffest, least damped corner ({}; the other ranges drawn){heavy}, where a gain that limit-cycles anywhere in the range scores as a stop",
-        pins.join(", ")
+        pins(Corner::Stiff)
     )
 }
 

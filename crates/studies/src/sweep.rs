@@ -213,6 +213,12 @@ pub struct Options {
 }
 
 impl Options {
+    /// Whether the cell `id` keeps its full records ([`Options::timeseries`], or named in
+    /// [`Options::keep_records`]).
+    pub fn keeps_records(&self, id: &str) -> bool {
+        self.timeseries || self.keep_records.iter().any(|k| k == id)
+    }
+
     /// Defaults: no force, no shard, all cores, no progress bar.
     pub fn new(out: impl Into<PathBuf>) -> Options {
         Options {
@@ -262,8 +268,7 @@ fn to_run<'a>(cells: &[&'a Cell], cells_dir: &Path, opts: &Options) -> Vec<&'a C
     let mut todo = Vec::new();
     for c in cells.iter().copied() {
         // A cell asked for its full records runs again where it kept only its summary.
-        let full = opts.timeseries || opts.keep_records.contains(&c.id);
-        let records = !full
+        let records = !opts.keeps_records(&c.id)
             || cells_dir
                 .join(&c.id)
                 .join(harness::results::TIMESERIES)
@@ -501,8 +506,7 @@ pub fn run(plan: &Plan, opts: &Options) -> Result<Report, StudyError> {
     let outcomes: Vec<(String, CellRun)> = pool.install(|| {
         todo.par_iter()
             .map(|c| {
-                let full = opts.timeseries || opts.keep_records.contains(&c.id);
-                let o = run_cell(c, &cells_dir, full);
+                let o = run_cell(c, &cells_dir, opts.keeps_records(&c.id));
                 let failed = match &o {
                     CellRun::Error(_) => true,
                     CellRun::Done => summary_failure(&cells_dir, &c.id).is_some(),
